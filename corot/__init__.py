@@ -1,0 +1,51 @@
+"""Co-rotational 2D beam frames: element kernels, assembly, force and displacement control.
+
+Glossary (SI units): X nodal coordinates [m]; u displacements (ux, uy [m],
+θz [rad]) with global index 3·node + dof; L0, L initial/current element
+length [m]; β0 initial angle [rad]; q_l = [N, M1, M2] local forces [N, N·m];
+F_int internal forces [N, N·m]; K_t tangent stiffness; λ load factor;
+F_ref reference load [N]; n_inc increments; R_m = μ·R_node effective-length
+modification [m] (paper Eq. 6).
+"""
+
+from .assembly import BandedSystem, SingularTangent, assemble_sparse, assemble_vector, evaluate
+from .control import (
+    solve_displacement_control,
+    solve_force_control,
+    solve_paper_displacement_control,
+    solve_path,
+)
+from .element import ElementState, element_constants, element_state
+from .finger import PushResult, SenseResult, contact_dofs, push, sense
+from .frame_io import FrameSpec, load_frame, solve_frame
+from .model import KAPPA, LENGTH_MODELS, FrameModel, ModelError, from_design
+from .results import SolveResult
+
+__all__ = [
+    "BandedSystem",
+    "SingularTangent",
+    "assemble_sparse",
+    "assemble_vector",
+    "evaluate",
+    "solve_path",
+    "solve_force_control",
+    "solve_displacement_control",
+    "solve_paper_displacement_control",
+    "ElementState",
+    "element_constants",
+    "element_state",
+    "SenseResult",
+    "PushResult",
+    "sense",
+    "push",
+    "contact_dofs",
+    "FrameSpec",
+    "load_frame",
+    "solve_frame",
+    "FrameModel",
+    "ModelError",
+    "from_design",
+    "KAPPA",
+    "LENGTH_MODELS",
+    "SolveResult",
+]

@@ -1,0 +1,93 @@
+"""Assembly of element forces and tangents into global vectors and reduced banded systems.
+
+The free-DOF tangent is assembled straight into LAPACK band storage with a
+precomputed scatter index (one ``np.bincount``), in a reverse Cuthill–McKee
+ordering, and solved by LAPACK gbsv. On the dense finger (198 free DOFs,
+bandwidth 17) one assemble-and-solve took 210 µs through
+``scipy.linalg.solve_banded`` and about 90 µs calling gbsv directly.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.linalg import lapack
+from scipy.sparse import coo_matrix
+
+from .element import ElementState, element_state
+from .model import FrameModel
+
+__all__ = ["evaluate", "assemble_vector", "assemble_sparse", "BandedSystem", "SingularTangent"]
+
+
+class SingularTangent(RuntimeError):
+    """The reduced tangent is singular (a mechanism, or a limit point)."""
+
+
+def evaluate(model: FrameModel, u: np.ndarray, tangent: bool = True) -> ElementState:
+    """Element state at global displacements ``u`` (n_dof,) (paper Algorithms 1 and 2)."""
+    return element_state(model.constants, u[model.dofs], tangent=tangent)
+
+
+def assemble_vector(model: FrameModel, F_e: np.ndarray) -> np.ndarray:
+    """Sum element vectors (n_elem, 6) into a global vector (n_dof,)."""
+    return np.bincount(model.dofs.ravel(), weights=F_e.ravel(), minlength=model.n_dof)
+
+
+def assemble_sparse(model: FrameModel, K_e: np.ndarray):
+    """Global sparse (CSR) matrix from element matrices (n_elem, 6, 6)."""
+    d = model.dofs
+    rows = np.broadcast_to(d[:, :, None], K_e.shape).ravel()
+    cols = np.broadcast_to(d[:, None, :], K_e.shape).ravel()
+    return coo_matrix((K_e.ravel(), (rows, cols)), shape=(model.n_dof, model.n_dof)).tocsr()
+
+
+def matvec_elements(model: FrameModel, K_e: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Global K·v computed element by element (no global matrix)."""
+    return assemble_vector(model, np.einsum("eij,ej->ei", K_e, v[model.dofs]))
+
+
+class BandedSystem:
+    """The tangent restricted to a set of free DOFs, in band storage.
+
+    Parameters
+    ----------
+    model : FrameModel
+    free : (n_dof,) bool mask of the unknown DOFs
+    """
+
+    def __init__(self, model: FrameModel, free: np.ndarray):
+        order = model.dof_order
+        free_ordered = order[free[order]]
+        self.free_dofs = free_ordered  # global index of each reduced unknown
+        nf = len(free_ordered)
+        pos = np.full(model.n_dof, -1, dtype=np.int64)
+        pos[free_ordered] = np.arange(nf)
+        pe = pos[model.dofs]
+        I = np.broadcast_to(pe[:, :, None], (model.n_elem, 6, 6))
+        J = np.broadcast_to(pe[:, None, :], (model.n_elem, 6, 6))
+        keep = ((I >= 0) & (J >= 0)).ravel()
+        I, J = I.ravel()[keep], J.ravel()[keep]
+        self.kl = self.ku = int(np.max(np.abs(I - J))) if len(I) else 0
+        self.n = nf
+        # LAPACK gbsv band storage: kl extra rows on top for the LU fill-in
+        self._shape = (2 * self.kl + self.ku + 1, nf)
+        self._index = (self.kl + self.ku + I - J) * nf + J
+        self._keep = np.flatnonzero(keep)
+        self._size = self._shape[0] * nf
+
+    def band(self, K_e: np.ndarray) -> np.ndarray:
+        data = K_e.reshape(-1)[self._keep]
+        return np.bincount(self._index, weights=data, minlength=self._size).reshape(self._shape)
+
+    def solve(self, K_e: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+        """Solve K_ff x = rhs; ``rhs`` is (n_dof,) or (n_dof, k) in global numbering, result likewise."""
+        ab = self.band(K_e)
+        b = rhs[self.free_dofs]
+        _, _, x, info = lapack.dgbsv(self.kl, self.ku, ab, b, overwrite_ab=1, overwrite_b=1)
+        if info != 0:
+            raise SingularTangent(f"the tangent stiffness is singular (LAPACK gbsv info = {info})")
+        if not np.all(np.isfinite(x)):
+            raise SingularTangent("the tangent stiffness is singular (non-finite solution)")
+        out = np.zeros(rhs.shape)
+        out[self.free_dofs] = x
+        return out

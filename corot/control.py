@@ -1,0 +1,385 @@
+"""Force control (Part I, Algorithm 3) and displacement control (Part II, Algorithm 4).
+
+Both are incremental Newton–Raphson paths on a :class:`corot.model.FrameModel`.
+
+* :func:`solve_path` drives applied loads and prescribed DOF values together
+  from a start state to their targets over ``n_inc`` increments. With no
+  prescribed DOFs it is force control; with prescribed DOFs it is the exact
+  displacement control: the prescribed values are Dirichlet data, the
+  predictor is K_ff·Δu_f = R_f − K_fc·Δu_c (consistent, DESIGN.md §5) and
+  the forces at the prescribed DOFs are F_int there at equilibrium.
+* :func:`solve_paper_displacement_control` is the paper's Eqs. (29)–(42)
+  taken literally: a reference load F_ref along D_total, a load-ratio vector
+  updated element by element. It is exact for one controlled DOF; with
+  several it reaches displacements that drift from the prescribed ones,
+  which the result reports.
+
+Convergence: ||R_f|| <= max(tol·scale, atol), with ``scale`` the norm of the
+external forces (applied loads, forces at prescribed DOFs and reactions), so
+the criterion is relative and works in any unit scale. The paper's values
+tol = 1e-3 and max_iter = 100 are the defaults.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+
+from .assembly import BandedSystem, SingularTangent, assemble_vector, evaluate, matvec_elements
+from .model import FrameModel, ModelError
+from .results import SolveResult
+
+__all__ = ["solve_path", "solve_force_control", "solve_displacement_control", "solve_paper_displacement_control"]
+
+log = logging.getLogger(__name__)
+
+
+def _system(model: FrameModel, free: np.ndarray) -> BandedSystem:
+    cache = model.__dict__.setdefault("_banded_cache", {})
+    key = free.tobytes()
+    if key not in cache:
+        if len(cache) > 64:
+            cache.clear()
+        cache[key] = BandedSystem(model, free)
+    return cache[key]
+
+
+def _check_controlled(model: FrameModel, controlled, values):
+    c = np.asarray([] if controlled is None else controlled, dtype=np.int64).ravel()
+    v = np.asarray([] if values is None else values, dtype=float).ravel()
+    if c.shape != v.shape:
+        raise ModelError(f"{len(c)} controlled DOFs but {len(v)} prescribed values")
+    if len(c):
+        if c.min() < 0 or c.max() >= model.n_dof:
+            raise ModelError(f"controlled DOF indices must lie in 0..{model.n_dof - 1} (3·node + dof)")
+        if len(np.unique(c)) != len(c):
+            raise ModelError("a DOF is prescribed twice")
+        if np.any(model.fixed[c]):
+            d = int(c[np.flatnonzero(model.fixed[c])[0]])
+            raise ModelError(f"DOF {d} (node {d // 3}, dof {d % 3}) is a support and cannot be prescribed")
+        if not np.all(np.isfinite(v)):
+            raise ModelError("prescribed displacements must be finite numbers (m or rad)")
+    return c, v
+
+
+def _check_vector(model: FrameModel, name: str, F) -> np.ndarray:
+    if F is None:
+        return np.zeros(model.n_dof)
+    F = np.asarray(F, dtype=float)
+    if F.shape != (model.n_dof,):
+        raise ModelError(f"{name} must have one entry per DOF ({model.n_dof}), got shape {F.shape}")
+    if not np.all(np.isfinite(F)):
+        raise ModelError(f"{name} must be finite (N, N·m)")
+    return F
+
+
+def _check_controls(n_inc, tol, max_iter):
+    if isinstance(n_inc, bool) or not isinstance(n_inc, (int, np.integer)) or n_inc < 1:
+        raise ModelError(f"n_inc (number of increments) must be a positive integer, got {n_inc!r}")
+    if not (np.isfinite(tol) and tol > 0):
+        raise ModelError(f"tol (relative residual tolerance, -) must be positive, got {tol!r}")
+    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 1:
+        raise ModelError(f"max_iter must be a positive integer, got {max_iter!r}")
+
+
+def solve_path(
+    model: FrameModel,
+    loads=None,
+    controlled=None,
+    values=None,
+    n_inc: int = 10,
+    tol: float = 1e-3,
+    max_iter: int = 100,
+    atol: float = 0.0,
+    u0=None,
+    loads0=None,
+    max_cutbacks: int = 8,
+) -> SolveResult:
+    """Follow applied loads and prescribed DOF values to their targets.
+
+    Parameters
+    ----------
+    model : FrameModel
+    loads : (n_dof,) applied external forces at the end of the path [N, N·m]
+    controlled : (m,) DOF indices (3·node + dof) with prescribed values
+    values : (m,) prescribed values at the end of the path [m or rad]
+    n_inc : number of equal increments (paper Eq. 29); an increment that
+        fails is cut back by halves, at most ``max_cutbacks`` times in a row
+    tol, max_iter, atol : Newton controls (module docstring)
+    u0 : (n_dof,) start displacements (a previous equilibrium, for warm starts)
+    loads0 : (n_dof,) applied loads at the start state (default zero)
+
+    Returns
+    -------
+    SolveResult
+        ``converged=False`` with the failing load level and the reason when
+        an increment cannot reach equilibrium; the fields then hold the last
+        equilibrium.
+    """
+    _check_controls(n_inc, tol, max_iter)
+    F1 = _check_vector(model, "loads", loads)
+    F0 = _check_vector(model, "loads0", loads0)
+    c, v = _check_controlled(model, controlled, values)
+    u = np.zeros(model.n_dof) if u0 is None else _check_vector(model, "u0", u0).copy()
+    u[model.fixed] = 0.0
+    free = ~model.fixed
+    free[c] = False
+    system = _system(model, free)
+    uc0 = u[c].copy()
+    cmask = np.zeros(model.n_dof)
+
+    state = evaluate(model, u)
+    lam, dlam, streak, cutbacks = 0.0, 1.0 / n_inc, 0, 0
+    n_iter, norms = [], []
+    path_lam, path_u, path_F = [0.0], [u.copy()], [assemble_vector(model, state.F_int)]
+    message = "converged"
+    while lam < 1.0 - 1e-12:
+        lam_new = min(1.0, lam + dlam)
+        F_target = F0 + lam_new * (F1 - F0)
+        du_c = uc0 + lam_new * (v - uc0) - u[c]
+        ok, reason, trial, st, hist = _newton_increment(
+            model, system, state, u, c, du_c, F_target, cmask, free, tol, atol, max_iter
+        )
+        if ok:
+            u, state, lam = trial, st, lam_new
+            n_iter.append(len(hist) - 1)
+            norms.append(np.array(hist))
+            path_lam.append(lam)
+            path_u.append(u.copy())
+            path_F.append(assemble_vector(model, st.F_int))
+            cutbacks = 0
+            streak += 1
+            if streak >= 2 and dlam < 1.0 / n_inc:
+                dlam, streak = min(2 * dlam, 1.0 / n_inc), 0
+            continue
+        cutbacks += 1
+        streak = 0
+        log.debug("increment to load level %.6g failed (%s); cutting back", lam_new, reason)
+        if cutbacks > max_cutbacks:
+            message = (
+                f"no equilibrium beyond load level {lam:.6g} of the path: the increment to {lam_new:.6g} "
+                f"failed after {max_cutbacks} cut-backs ({reason})"
+            )
+            break
+        dlam /= 2.0
+    converged = lam >= 1.0 - 1e-12
+    if converged and len(n_iter) > n_inc:
+        message = f"converged ({len(n_iter) - n_inc} extra increments from automatic cut-back)"
+    return SolveResult(
+        converged=converged,
+        message=message,
+        u=u,
+        F_ext=path_F[-1],
+        lam=lam,
+        n_inc=len(n_iter),
+        n_iter=np.array(n_iter, dtype=np.int64),
+        residual_norms=tuple(norms),
+        path_lam=np.array(path_lam),
+        path_u=np.array(path_u),
+        path_F=np.array(path_F),
+        controlled=c,
+        prescribed=v,
+        method="exact" if len(c) else "force",
+    )
+
+
+def _newton_increment(model, system, state, u, c, du_c, F_target, cmask, free, tol, atol, max_iter):
+    """One increment: consistent predictor, then Newton on the free DOFs."""
+    F_int = assemble_vector(model, state.F_int)
+    rhs = F_target - F_int
+    if len(c):
+        cmask[:] = 0.0
+        cmask[c] = du_c
+        rhs = rhs - matvec_elements(model, state.K_t, cmask)
+    try:
+        du = system.solve(state.K_t, rhs)
+    except SingularTangent as exc:
+        return False, str(exc), None, None, []
+    trial = u + du
+    trial[c] += du_c
+    hist = []
+    first = None
+    for k in range(max_iter + 1):
+        st = evaluate(model, trial)
+        F_int = assemble_vector(model, st.F_int)
+        R = F_target - F_int
+        norm = float(np.linalg.norm(R[free]))
+        scale = max(float(np.linalg.norm(F_target[free])), float(np.linalg.norm(F_int[~free])))
+        hist.append(norm)
+        if not np.isfinite(norm):
+            return False, f"non-finite residual at iteration {k}", None, None, hist
+        if norm <= max(tol * scale, atol):
+            return True, "", trial, st, hist
+        if first is None:
+            first = norm
+        elif norm > 1e8 * max(first, 1e-300):
+            return False, f"Newton diverged (residual {norm:.3e} N at iteration {k})", None, None, hist
+        if k == max_iter:
+            break
+        try:
+            trial = trial + system.solve(st.K_t, R)
+        except SingularTangent as exc:
+            return False, f"{exc} at iteration {k}", None, None, hist
+    return False, f"no convergence in {max_iter} iterations (residual {hist[-1]:.3e} N, scale {scale:.3e} N)", None, None, hist
+
+
+def solve_force_control(model: FrameModel, loads, n_inc: int = 10, **kw) -> SolveResult:
+    """Force control (Part I, Algorithm 3): apply ``loads`` (n_dof,) [N, N·m] in ``n_inc`` increments."""
+    return solve_path(model, loads=loads, n_inc=n_inc, **kw)
+
+
+def solve_displacement_control(
+    model: FrameModel, controlled, values, n_inc: int = 10, method: str = "exact", **kw
+) -> SolveResult:
+    """Displacement control (Part II, Algorithm 4) of the DOFs ``controlled`` to ``values``.
+
+    ``method="exact"`` (default) treats the prescribed values as Dirichlet
+    data and hits them to round-off; ``method="paper"`` runs Eqs. (29)–(42)
+    literally (see :func:`solve_paper_displacement_control`).
+    """
+    if method == "exact":
+        return solve_path(model, controlled=controlled, values=values, n_inc=n_inc, **kw)
+    if method == "paper":
+        kw.pop("max_cutbacks", None)
+        kw.pop("loads0", None)
+        return solve_paper_displacement_control(model, controlled, values, n_inc=n_inc, **kw)
+    raise ModelError(f"method must be 'exact' or 'paper', got {method!r}")
+
+
+def solve_paper_displacement_control(
+    model: FrameModel,
+    controlled,
+    values,
+    n_inc: int = 10,
+    tol: float = 1e-3,
+    max_iter: int = 100,
+    atol: float = 0.0,
+    u0=None,
+    loads=None,
+    F_ref_scale: float | None = None,
+) -> SolveResult:
+    """The paper's displacement control, Eqs. (29)–(42), taken literally.
+
+    F_ref is directed along D_total (paper §II-B); its magnitude, left to
+    trial and error in the paper, is set automatically so that the linear
+    response K⁻¹F_ref matches D_total in the least-squares sense (or
+    ``F_ref_scale`` [N/m] times D_total). The load ratio λ is a vector, one
+    entry per controlled DOF, and Eqs. (31), (38), (39) divide element by
+    element. The result reports the displacements actually reached.
+    """
+    if loads is not None:
+        raise ModelError("method='paper' takes no other applied loads; use method='exact'")
+    _check_controls(n_inc, tol, max_iter)
+    c, v = _check_controlled(model, controlled, values)
+    if not len(c):
+        raise ModelError("displacement control needs at least one prescribed DOF")
+    u = np.zeros(model.n_dof) if u0 is None else _check_vector(model, "u0", u0).copy()
+    D_total = v - u[c]
+    if np.any(D_total == 0):
+        raise ModelError(
+            "method='paper' takes F_ref along D_total (paper Sec. II-B), so every prescribed DOF needs a "
+            "non-zero displacement (m); use method='exact' for zero values such as sticking contact"
+        )
+    free = ~model.fixed
+    system = _system(model, free)
+    m = len(c)
+    cols = np.zeros((model.n_dof, m + 1))
+
+    state = evaluate(model, u)
+    if F_ref_scale is None:
+        probe = np.zeros(model.n_dof)
+        probe[c] = D_total
+        try:
+            resp = system.solve(state.K_t, probe)[c]
+        except SingularTangent as exc:
+            raise ModelError(f"the start tangent is singular ({exc})") from None
+        F_ref_scale = float(D_total @ D_total) / float(D_total @ resp)
+    F_ref_c = F_ref_scale * D_total
+    F_ref = np.zeros(model.n_dof)
+    F_ref[c] = F_ref_c
+    F_int = assemble_vector(model, state.F_int)
+    lam = F_int[c] / F_ref_c
+    du_bar = D_total / n_inc  # Eq. (29)
+
+    n_iter, norms = [], []
+    path_lam, path_u, path_F = [0.0], [u.copy()], [F_int]
+    message = "converged"
+    converged = True
+    for n in range(n_inc):
+        try:
+            u_hat = system.solve(state.K_t, F_ref)  # Eq. (30)
+            dlam = du_bar / u_hat[c]  # Eq. (31), element by element
+            lam = lam + dlam  # Eq. (32)
+            dF = np.zeros(model.n_dof)
+            dF[c] = dlam * F_ref_c  # Eq. (33)
+            u = u + system.solve(state.K_t, dF)  # Eqs. (34), (35)
+        except SingularTangent as exc:
+            converged, message = False, f"increment {n + 1}: {exc}"
+            break
+        dl = np.zeros(m)
+        hist = []
+        ok = False
+        for k in range(max_iter + 1):
+            state = evaluate(model, u)  # Algorithm 1
+            F_int = assemble_vector(model, state.F_int)
+            R = np.zeros(model.n_dof)
+            R[c] = (lam + dl) * F_ref_c
+            R -= F_int
+            R[model.fixed] = 0.0
+            norm = float(np.linalg.norm(R))  # Eq. (37)
+            scale = float(np.linalg.norm(F_int[c]) + np.linalg.norm(F_int[model.fixed]))
+            hist.append(norm)
+            if not np.isfinite(norm):
+                break
+            if norm <= max(tol * scale, atol):
+                ok = True
+                break
+            if k == max_iter:
+                break
+            cols[:, 0] = R
+            cols[:, 1:] = 0.0
+            cols[c, 1 + np.arange(m)] = F_ref_c
+            try:
+                sol = system.solve(state.K_t, cols)  # Algorithm 2, then Eq. (38)
+            except SingularTangent as exc:
+                hist.append(np.nan)
+                message = str(exc)
+                break
+            u_acute = sol[:, 0]
+            u_grave = sol[:, 1:].sum(axis=1)
+            ratio = u_acute[c] / u_grave[c]
+            dl = dl - ratio  # Eq. (38)
+            u = u + u_acute - sol[:, 1:] @ ratio  # Eq. (39)
+        n_iter.append(len(hist) - 1)
+        norms.append(np.array(hist))
+        if not ok:
+            converged = False
+            message = (
+                f"increment {n + 1} of {n_inc}: no convergence in {max_iter} iterations "
+                f"(residual {hist[-1]:.3e} N)"
+            )
+            break
+        lam = lam + dl  # Eq. (42)
+        path_lam.append((n + 1) / n_inc)
+        path_u.append(u.copy())
+        path_F.append(F_int)
+    if converged:
+        drift = float(np.max(np.abs(u[c] - v)))
+        message = f"converged; largest drift from the prescribed displacements {drift:.3e}"
+    return SolveResult(
+        converged=converged,
+        message=message,
+        u=path_u[-1],
+        F_ext=path_F[-1],
+        lam=path_lam[-1],
+        n_inc=len(path_lam) - 1,
+        n_iter=np.array(n_iter, dtype=np.int64),
+        residual_norms=tuple(norms),
+        path_lam=np.array(path_lam),
+        path_u=np.array(path_u),
+        path_F=np.array(path_F),
+        controlled=c,
+        prescribed=v,
+        method="paper",
+    )

@@ -1,0 +1,183 @@
+"""The 2D co-rotational beam element, evaluated for all elements at once.
+
+Paper Algorithm 1 (current pose, local forces, internal forces) and
+Algorithm 2 (tangent stiffness), after Crisfield (1991) Ch. 7 and Yaw (2009).
+Two options beyond the paper, both exact in the co-rotated frame:
+
+* rigid end zones of lengths ``arm[:, 0]``, ``arm[:, 1]``: the flexible part
+  of length l = L0 - a_i - a_j has end rotations θ' = T·θ_l with
+  T = [[1 + a_i/l, a_j/l], [a_i/l, 1 + a_j/l]], so the bending stiffness is
+  Tᵀ·D_b·T and the axial stiffness EA/l acts on the elongation L - L0;
+* shear flexibility (Timoshenko): φ = 12EI/(κGA·l²),
+  D_b = EI/(l(1+φ))·[[4+φ, 2-φ], [2-φ, 4+φ]].
+
+The paper's effective length (Eq. 6) substitutes L0 - Σcut for L0 and
+L - Σcut for L everywhere (``cut`` per element end). That substitution is
+kept literally, so its tangent is the paper's Algorithm 2 and is not the
+exact derivative of its internal force when ``cut`` is non-zero.
+
+Glossary: L0, L initial and current chord length [m]; β0 initial angle
+[rad]; c, s cosine and sine of the current chord; θ_l local end rotations
+[rad]; q_l = [N, M1, M2] local forces [N, N·m, N·m]; F_int internal force
+[N, N·m]; K_t tangent stiffness.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["ElementConstants", "element_constants", "ElementState", "element_state", "bending_matrix"]
+
+
+@dataclass(frozen=True)
+class ElementConstants:
+    """Per-element constants, arrays of shape (n_elem, ...)."""
+
+    dX: np.ndarray  # (n_elem, 2) X2 - X1 [m]
+    L0: np.ndarray  # (n_elem,) [m]
+    beta0: np.ndarray  # (n_elem,) [rad]
+    cut: np.ndarray  # (n_elem,) total literal shortening (paper Eq. 6) [m]
+    EA_l: np.ndarray  # (n_elem,) axial stiffness EA/l [N/m]
+    Kb: np.ndarray  # (n_elem, 2, 2) bending stiffness on the local rotations [N·m]
+
+
+def bending_matrix(EI, l, arm_i, arm_j, kGA=None) -> np.ndarray:
+    """Bending stiffness Tᵀ·D_b·T of shape (n, 2, 2) [N·m].
+
+    Parameters
+    ----------
+    EI : (n,) flexural rigidity [N·m²]
+    l : (n,) flexible length [m]
+    arm_i, arm_j : (n,) rigid end-zone lengths [m]
+    kGA : (n,) shear rigidity κ·G·A [N], or None for Euler–Bernoulli
+    """
+    EI, l = np.asarray(EI, float), np.asarray(l, float)
+    phi = np.zeros_like(l) if kGA is None else 12.0 * EI / (np.asarray(kGA, float) * l**2)
+    k = EI / (l * (1.0 + phi))
+    Db = np.empty(l.shape + (2, 2))
+    Db[:, 0, 0] = Db[:, 1, 1] = k * (4.0 + phi)
+    Db[:, 0, 1] = Db[:, 1, 0] = k * (2.0 - phi)
+    T = np.empty_like(Db)
+    T[:, 0, 0] = 1.0 + arm_i / l
+    T[:, 0, 1] = arm_j / l
+    T[:, 1, 0] = arm_i / l
+    T[:, 1, 1] = 1.0 + arm_j / l
+    return np.einsum("eki,ekl,elj->eij", T, Db, T)
+
+
+def element_constants(X, conn, EA, EI, kGA=None, arm=None, cut=None) -> ElementConstants:
+    """Precompute the per-element constants.
+
+    Parameters
+    ----------
+    X : (n_node, 2) nodal coordinates [m]
+    conn : (n_elem, 2) node indices
+    EA, EI : (n_elem,) axial [N] and flexural [N·m²] rigidities
+    kGA : (n_elem,) shear rigidity [N], or None (Euler–Bernoulli)
+    arm : (n_elem, 2) rigid end-zone lengths [m], or None
+    cut : (n_elem, 2) literal shortening at each end (paper Eq. 6) [m], or None
+    """
+    n = len(conn)
+    dX = X[conn[:, 1]] - X[conn[:, 0]]
+    L0 = np.hypot(dX[:, 0], dX[:, 1])
+    beta0 = np.arctan2(dX[:, 1], dX[:, 0])
+    arm = np.zeros((n, 2)) if arm is None else np.asarray(arm, float)
+    cut = np.zeros((n, 2)) if cut is None else np.asarray(cut, float)
+    cut_total = cut.sum(axis=1)
+    l = L0 - cut_total - arm.sum(axis=1)
+    return ElementConstants(
+        dX=dX,
+        L0=L0,
+        beta0=beta0,
+        cut=cut_total,
+        EA_l=np.asarray(EA, float) / l,
+        Kb=bending_matrix(EI, l, arm[:, 0], arm[:, 1], kGA),
+    )
+
+
+@dataclass(frozen=True)
+class ElementState:
+    """Current state of all elements (paper Algorithm 1, and K_t of Algorithm 2)."""
+
+    L: np.ndarray  # (n_elem,) current chord length [m]
+    c: np.ndarray
+    s: np.ndarray
+    theta_l: np.ndarray  # (n_elem, 2) local rotations [rad]
+    q_l: np.ndarray  # (n_elem, 3) [N, M1, M2]
+    F_int: np.ndarray  # (n_elem, 6) element internal forces, global axes
+    K_t: np.ndarray | None  # (n_elem, 6, 6) element tangent stiffness, global axes
+
+
+# Pattern of the closed-form element tangent: entry (i, j) = sign · vals[index],
+# vals = [qxx, qyy, qxy, s·h1, c·h1, s·h2, c·h2, k11, k22, k12].
+_K_PATTERN = [
+    # 0        1        2        3        4        5
+    [(0, 1), (2, 1), (3, -1), (0, -1), (2, -1), (5, -1)],  # 0
+    [(2, 1), (1, 1), (4, 1), (2, -1), (1, -1), (6, 1)],  # 1
+    [(3, -1), (4, 1), (7, 1), (3, 1), (4, -1), (9, 1)],  # 2
+    [(0, -1), (2, -1), (3, 1), (0, 1), (2, 1), (5, 1)],  # 3
+    [(2, -1), (1, -1), (4, -1), (2, 1), (1, 1), (6, -1)],  # 4
+    [(5, -1), (6, 1), (9, 1), (5, 1), (6, -1), (8, 1)],  # 5
+]
+_K_INDEX = np.array([[e[0] for e in row] for row in _K_PATTERN]).ravel()
+_K_SIGN = np.array([[e[1] for e in row] for row in _K_PATTERN], dtype=float).ravel()
+
+
+
+def element_state(ec: ElementConstants, p: np.ndarray, tangent: bool = True) -> ElementState:
+    """Evaluate every element at element displacements ``p`` (n_elem, 6).
+
+    p = [u1, w1, θ1, u2, w2, θ2] per element (DESIGN.md §4). With
+    r = [-c, -s, 0, c, s, 0], z = [s, -c, 0, -s, c, 0] and B's rows
+    r, e3 - z/L, e6 - z/L, the tangent Bᵀ·D·B + (N/L)·z zᵀ
+    + ((M1 + M2)/L²)·(r zᵀ + z rᵀ) is written out in closed form: its
+    translational part is [[Q, -Q], [-Q, Q]] with a 2×2 block Q per element
+    (on the dense finger, 76 elements, this took one evaluation from 240 µs
+    with batched matmul/einsum to about 110 µs on the 2-core test machine).
+    """
+    dx = ec.dX[:, 0] + p[:, 3] - p[:, 0]
+    dy = ec.dX[:, 1] + p[:, 4] - p[:, 1]
+    L = np.hypot(dx, dy)
+    c, s = dx / L, dy / L
+    beta = p[:, 2::3] + ec.beta0[:, None]  # columns 2 and 5 (a view, not a copy)
+    sb, cb = np.sin(beta), np.cos(beta)
+    # robust local rotation: angle of the rotated node triad relative to the chord
+    c2, s2 = c[:, None], s[:, None]
+    theta = np.arctan2(c2 * sb - s2 * cb, c2 * cb + s2 * sb)
+    u_l = (L * L - ec.L0 * ec.L0) / (L + ec.L0)  # = L - L0, better conditioned
+    N = ec.EA_l * u_l
+    Kb = ec.Kb
+    M1 = Kb[:, 0, 0] * theta[:, 0] + Kb[:, 0, 1] * theta[:, 1]
+    M2 = Kb[:, 1, 0] * theta[:, 0] + Kb[:, 1, 1] * theta[:, 1]
+    n_e = len(L)
+    q = np.empty((n_e, 3))
+    q[:, 0], q[:, 1], q[:, 2] = N, M1, M2
+    Lm = L - ec.cut  # paper Eq. 6: L <- L - 2R_m (zero cut: the true L)
+    # F_int = Bᵀq = N·r - (M1 + M2)/L·z + M1·e3 + M2·e6
+    t = (M1 + M2) / Lm
+    fx = -N * c - t * s
+    fy = -N * s + t * c
+    F = np.empty((n_e, 6))
+    F[:, 0], F[:, 1], F[:, 2], F[:, 3], F[:, 4], F[:, 5] = fx, fy, M1, -fx, -fy, M2
+    K = None
+    if tangent:
+        k11, k12, k22 = Kb[:, 0, 0], Kb[:, 0, 1], Kb[:, 1, 1]
+        a = ec.EA_l
+        b = (k11 + 2 * k12 + k22) / Lm**2 + N / Lm
+        g = t / Lm
+        # Q = a ρρᵀ + b ζζᵀ + g (ρζᵀ + ζρᵀ), ρ = (-c, -s), ζ = (s, -c)
+        cc, ss, cs = c * c, s * s, c * s
+        qxx = a * cc + b * ss - 2 * g * cs
+        qyy = a * ss + b * cc + 2 * g * cs
+        qxy = a * cs - b * cs + g * (cc - ss)
+        # rotation coupling: -(z pᵀ + p zᵀ)/L with p = (k11 + k12) e3 + (k12 + k22) e6
+        h1 = (k11 + k12) / Lm
+        h2 = (k12 + k22) / Lm
+        vals = np.empty((n_e, 10))
+        vals[:, 0], vals[:, 1], vals[:, 2] = qxx, qyy, qxy
+        vals[:, 3], vals[:, 4], vals[:, 5], vals[:, 6] = s * h1, c * h1, s * h2, c * h2
+        vals[:, 7], vals[:, 8], vals[:, 9] = k11, k22, k12
+        K = (vals[:, _K_INDEX] * _K_SIGN).reshape(-1, 6, 6)
+    return ElementState(L=L, c=c, s=s, theta_l=theta, q_l=q, F_int=F, K_t=K)

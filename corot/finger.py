@@ -1,0 +1,209 @@
+"""Finger-level sensing and pushing on labelled contact nodes.
+
+``sense``: displacements of contact nodes -> contact forces (displacement control).
+``push``: contact forces -> deformed shape (force control).
+
+Contact is ``"sliding"`` (only the push ux prescribed, the node free to
+slide and rotate, as in the paper) or ``"sticking"`` (ux prescribed and uy
+held at its start value). Forces are those the object exerts on the finger,
++x into the finger.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .control import solve_displacement_control, solve_force_control
+from .model import FrameModel, ModelError
+from .results import SolveResult
+
+__all__ = ["SenseResult", "PushResult", "sense", "push", "contact_dofs"]
+
+CONTACTS = ("sliding", "sticking")
+
+
+def _labels(model: FrameModel, labels) -> np.ndarray:
+    labels = np.atleast_1d(np.asarray(labels))
+    n = len(model.contact_nodes)
+    if n == 0:
+        raise ModelError("this model has no labelled contact nodes (a generic frame): use corot.control directly")
+    if labels.size == 0:
+        raise ModelError("give at least one contact node label")
+    for k in labels:
+        if not float(k).is_integer() or not 1 <= int(k) <= n:
+            raise ModelError(f"node label {k!r} does not exist: contact nodes are labelled 1..{n}")
+    if len(np.unique(labels)) != len(labels):
+        raise ModelError(f"a contact node label is repeated: {labels.tolist()}")
+    return labels.astype(np.int64)
+
+
+def contact_dofs(model: FrameModel, labels) -> np.ndarray:
+    """(k, 2) global (ux, uy) DOF indices of contact labels."""
+    nodes = model.contact_nodes[_labels(model, labels) - 1]
+    return 3 * nodes[:, None] + np.arange(2)
+
+
+@dataclass(frozen=True)
+class SenseResult:
+    """Contact forces from prescribed contact-node displacements.
+
+    Attributes
+    ----------
+    labels : (k,) contact node labels
+    prescribed_m : (k,) prescribed ux [m]
+    achieved_m : (k,) ux reached [m] (equal to ``prescribed_m`` for the exact method)
+    forces_N : (k,) x-force the object exerts on the finger at each node [N]
+    tangential_N : (k,) y-force at each node [N] (zero by construction for sliding contact)
+    tensile_labels : labels whose force pulls the finger (force_N < 0): the object would have to stick
+    contact, method : options used
+    solve : the underlying SolveResult (path of every increment, reactions, residuals)
+    """
+
+    labels: np.ndarray
+    prescribed_m: np.ndarray
+    achieved_m: np.ndarray
+    forces_N: np.ndarray
+    tangential_N: np.ndarray
+    tensile_labels: tuple
+    contact: str
+    method: str
+    solve: SolveResult
+
+    @property
+    def converged(self) -> bool:
+        return self.solve.converged
+
+    @property
+    def message(self) -> str:
+        return self.solve.message
+
+    def to_json(self) -> dict:
+        return {
+            "nodes": self.labels.tolist(),
+            "prescribed_m": self.prescribed_m.tolist(),
+            "achieved_m": self.achieved_m.tolist(),
+            "forces_N": self.forces_N.tolist(),
+            "tangential_forces_N": self.tangential_N.tolist(),
+            "converged": bool(self.converged),
+            "message": self.message,
+            "increments": int(self.solve.n_inc),
+            "iterations": self.solve.n_iter.tolist(),
+            "tensile_nodes": list(self.tensile_labels),
+            "contact": self.contact,
+            "method": self.method,
+        }
+
+
+def sense(
+    model: FrameModel,
+    labels,
+    disp,
+    contact: str = "sliding",
+    method: str = "exact",
+    n_inc: int = 10,
+    start: SenseResult | None = None,
+    **kw,
+) -> SenseResult:
+    """Contact forces at contact nodes ``labels`` pushed by ``disp`` [m] in +x.
+
+    ``start``: a previous SenseResult on the same nodes to continue from
+    (a warm start, as in a control loop); the increments then run from its
+    equilibrium to the new displacements.
+    """
+    labels = _labels(model, labels)
+    disp = np.atleast_1d(np.asarray(disp, dtype=float))
+    if disp.shape != labels.shape:
+        raise ModelError(f"{len(labels)} node labels but {disp.size} displacements (m)")
+    if not np.all(np.isfinite(disp)):
+        raise ModelError("contact displacements must be finite numbers (m)")
+    if contact not in CONTACTS:
+        raise ModelError(f"contact must be one of {CONTACTS}, got {contact!r}")
+    dofs = contact_dofs(model, labels)
+    u0 = None
+    if start is not None:
+        if not np.array_equal(start.labels, labels) or start.contact != contact:
+            raise ModelError("a warm start must come from a result on the same nodes and contact")
+        u0 = start.solve.u
+    if contact == "sliding":
+        controlled, values = dofs[:, 0], disp
+    else:
+        uy0 = np.zeros(len(labels)) if u0 is None else u0[dofs[:, 1]]
+        controlled = dofs.ravel()
+        values = np.column_stack([disp, uy0]).ravel()
+    res = solve_displacement_control(model, controlled, values, n_inc=n_inc, method=method, u0=u0, **kw)
+    F = res.F_ext
+    forces = F[dofs[:, 0]]
+    tang = F[dofs[:, 1]] if contact == "sticking" else np.zeros(len(labels))
+    if not res.converged:
+        forces = np.full(len(labels), np.nan) if res.n_inc == 0 else forces
+    return SenseResult(
+        labels=labels,
+        prescribed_m=disp,
+        achieved_m=res.u[dofs[:, 0]],
+        forces_N=forces,
+        tangential_N=tang,
+        tensile_labels=tuple(int(k) for k, f in zip(labels, forces) if f < 0),
+        contact=contact,
+        method=method,
+        solve=res,
+    )
+
+
+@dataclass(frozen=True)
+class PushResult:
+    """Deformed shape from contact forces.
+
+    labels : (k,) contact labels; forces_N : (k,) applied x-forces [N];
+    displacements_m : (k, 2) (ux, uy) of each loaded node [m];
+    tip_displacement_m : (2,) (ux, uy) of the tip [m]; solve : SolveResult.
+    """
+
+    labels: np.ndarray
+    forces_N: np.ndarray
+    displacements_m: np.ndarray
+    tip_displacement_m: np.ndarray
+    solve: SolveResult
+
+    @property
+    def converged(self) -> bool:
+        return self.solve.converged
+
+    @property
+    def message(self) -> str:
+        return self.solve.message
+
+    def to_json(self) -> dict:
+        return {
+            "nodes": self.labels.tolist(),
+            "forces_N": self.forces_N.tolist(),
+            "displacements_m": self.displacements_m.tolist(),
+            "tip_displacement_m": self.tip_displacement_m.tolist(),
+            "converged": bool(self.converged),
+            "message": self.message,
+            "increments": int(self.solve.n_inc),
+            "iterations": self.solve.n_iter.tolist(),
+        }
+
+
+def push(model: FrameModel, labels, forces, n_inc: int = 10, **kw) -> PushResult:
+    """Deformed finger under x-forces ``forces`` [N] at contact nodes ``labels``."""
+    labels = _labels(model, labels)
+    forces = np.atleast_1d(np.asarray(forces, dtype=float))
+    if forces.shape != labels.shape:
+        raise ModelError(f"{len(labels)} node labels but {forces.size} forces (N)")
+    if not np.all(np.isfinite(forces)):
+        raise ModelError("contact forces must be finite numbers (N)")
+    dofs = contact_dofs(model, labels)
+    F = np.zeros(model.n_dof)
+    F[dofs[:, 0]] = forces
+    res = solve_force_control(model, F, n_inc=n_inc, **kw)
+    tip = int(len(model.contact_nodes) + 1)  # geometry numbering: the tip follows the last junction
+    return PushResult(
+        labels=labels,
+        forces_N=forces,
+        displacements_m=res.u[dofs],
+        tip_displacement_m=res.u[3 * tip : 3 * tip + 2],
+        solve=res,
+    )

@@ -1,0 +1,64 @@
+"""Result objects of the co-rotational solvers (in the style of scipy's OptimizeResult)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["SolveResult"]
+
+
+@dataclass(frozen=True)
+class SolveResult:
+    """Outcome of a load or displacement path.
+
+    Attributes
+    ----------
+    converged : every increment reached equilibrium
+    message : what happened; on failure, where (increment, load level) and why
+    u : (n_dof,) displacements at the last equilibrium [m, rad]
+    F_ext : (n_dof,) external forces at the last equilibrium: applied loads,
+        forces at controlled DOFs and support reactions, i.e. F_int at
+        equilibrium [N, N·m]
+    lam : load level (0..1) of the last equilibrium along the requested path
+    n_inc : number of converged increments (after any cut-back)
+    n_iter : (n_inc,) Newton corrector iterations of each increment
+    residual_norms : per increment, the residual norm after each iteration [N]
+    path_lam : (n_inc + 1,) load level of every equilibrium, starting at 0
+    path_u : (n_inc + 1, n_dof) displacements of every equilibrium
+    path_F : (n_inc + 1, n_dof) external forces of every equilibrium
+    controlled : (m,) controlled DOF indices (displacement control), else empty
+    prescribed : (m,) prescribed values at ``controlled`` [m or rad]
+    method : "force", "exact" or "paper"
+    """
+
+    converged: bool
+    message: str
+    u: np.ndarray
+    F_ext: np.ndarray
+    lam: float
+    n_inc: int
+    n_iter: np.ndarray
+    residual_norms: tuple
+    path_lam: np.ndarray
+    path_u: np.ndarray
+    path_F: np.ndarray
+    controlled: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    prescribed: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    method: str = "force"
+
+    @property
+    def reactions(self) -> np.ndarray:
+        """Alias of ``F_ext``: the force every DOF receives from outside [N, N·m]."""
+        return self.F_ext
+
+    @property
+    def achieved(self) -> np.ndarray:
+        """Displacements reached at the controlled DOFs [m or rad]."""
+        return self.u[self.controlled]
+
+    @property
+    def control_forces(self) -> np.ndarray:
+        """External force at each controlled DOF [N or N·m]."""
+        return self.F_ext[self.controlled]
