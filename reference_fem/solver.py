@@ -1,0 +1,461 @@
+"""Pad loading, Newton with load steps, and the public ``solve_reference``.
+
+Pads (DESIGN.md §6)
+-------------------
+A frictionless pad that translates and tilts: every x-DOF on pad k is
+u_x = u0_k + φ_k (Y − y0_k) with u0_k and φ_k new unknowns and Y the
+reference height of the DOF; the y-DOFs stay free (no friction). This is a
+transformation u = T q of the full P2 field u onto the reduced unknowns
+
+    q = [regular free DOFs | φ_1 .. φ_m | u0_1 .. u0_m]
+
+(clamped base DOFs are dropped), so the reduced residual and tangent are
+Tᵀ f_int and Tᵀ K T (the pattern with T folded in is precomputed, see
+assembly.Pattern). The pad carries a force (the u0 component of Tᵀ f_int)
+and no moment (φ is free), the analogue of the beam model prescribing u_x
+only and letting the node rotate. ``contact="point"`` ties a single vertex
+at the pad centre instead (u_x = u0_k at that vertex, no φ).
+
+Loading
+-------
+By displacement, u0 is prescribed and the reaction Tᵀ f_int at u0 is the pad
+force; by force, u0 is an unknown loaded by the given force. Both solve the
+same equations, so one is the exact inverse of the other. A path of
+waypoints is followed in order; each waypoint is reached with substeps no
+larger than ``max_step`` [m] (or its force equivalent from the initial
+compliance), cut back automatically when an element inverts (det F <= 0 at a
+quadrature point) or Newton stalls, and grown again after easy steps.
+
+Each substep starts with the consistent predictor: the prescribed increment
+Δc enters through the tangent, K_ff Δq_f = −(r_f + K_fc Δc), rather than by
+writing values into the constrained DOFs (that took ~160 iterations for one
+2 mm step, DESIGN.md §6). Convergence: ‖r_free‖ <= atol + rtol·‖Tᵀ f_int‖.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from geometry import DesignError
+
+from .assembly import discretise, evaluate, make_pattern
+from .material import MATERIALS, PLANES, cauchy_von_mises
+from .mesh import CONTACTS, ReferenceMesh, build_strip_mesh
+from .results import ReferenceResult
+
+__all__ = ["solve_reference", "solve_strip", "PadSystem", "pad_system", "linear_solve"]
+
+log = logging.getLogger(__name__)
+
+DEFAULT_MAX_STEP = 2e-3  # [m] largest pad displacement change per substep
+DEFAULT_RTOL = 1e-9
+DEFAULT_MAX_ITER = 25
+
+
+def linear_solve(K: sp.spmatrix, rhs: np.ndarray) -> np.ndarray:
+    """Solve K x = rhs with SuperLU (rhs (n,) or (n, m)).
+
+    The tangent is symmetric: the minimum-degree ordering on Kᵀ + K with
+    symmetric mode (diagonal pivots preferred) is ~2× faster than the default
+    COLAMD ordering on the finger (benchmarks/bench_reference.py).
+    """
+    lu = spla.splu(
+        sp.csc_matrix(K),
+        permc_spec="MMD_AT_PLUS_A",
+        diag_pivot_thresh=0.0,
+        options={"SymmetricMode": True},
+    )
+    return lu.solve(rhs)
+
+
+class PadSystem:
+    """The reduced unknowns for a set of loaded pads (internal helper).
+
+    Attributes
+    ----------
+    T : (n_dof, n_red) csr
+        u = T q.
+    Tt : (n_red, n_dof) csr
+        Tᵀ, for the residual.
+    pattern : assembly.Pattern
+        Reduced tangent pattern.
+    i_phi, i_u0 : (m,) int
+        Indices of φ_k and u0_k in q (i_phi empty for point contact).
+    base_dofs : (n_base,) int
+        Scalar DOFs on the clamped base.
+    """
+
+    def __init__(self, mesh: ReferenceMesh, labels: list[int], contact: str):
+        disc = discretise(mesh)
+        self.disc = disc
+        n_dof = disc.n_dof
+        base_s = disc.boundary_dofs(mesh, "base")
+        clamped = np.concatenate([2 * base_s, 2 * base_s + 1])
+        m = len(labels)
+        pad_rows, pad_cols_u0, pad_Y = [], [], []
+        for j, k in enumerate(labels):
+            idx = int(np.nonzero(mesh.pad_labels == k)[0][0])
+            if contact == "pad":
+                s = disc.boundary_dofs(mesh, f"pad_{k}")
+            else:
+                s = np.array([int(disc.basis.nodal_dofs[0, mesh.pad_vertex[idx]])])
+            pad_rows.append(2 * s)
+            pad_cols_u0.append(np.full(len(s), j))
+            pad_Y.append(disc.doflocs[s, 1] - mesh.pad_y[idx])
+        pad_rows_all = np.concatenate(pad_rows)
+        if len(np.unique(pad_rows_all)) != len(pad_rows_all) or np.intersect1d(pad_rows_all, clamped).size:
+            raise ValueError("pads overlap each other or the clamped base")
+        regular = np.setdiff1d(np.arange(n_dof), np.concatenate([clamped, pad_rows_all]))
+        n_reg = len(regular)
+        n_phi = m if contact == "pad" else 0
+        n_red = n_reg + n_phi + m
+        rows = [regular]
+        cols = [np.arange(n_reg)]
+        vals = [np.ones(n_reg)]
+        for j in range(m):
+            rows.append(pad_rows[j])
+            cols.append(np.full(len(pad_rows[j]), n_reg + n_phi + j))
+            vals.append(np.ones(len(pad_rows[j])))
+            if n_phi:
+                rows.append(pad_rows[j])
+                cols.append(np.full(len(pad_rows[j]), n_reg + j))
+                vals.append(pad_Y[j])
+        T = sp.csr_matrix(
+            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n_dof, n_red)
+        )
+        self.T = T
+        self.Tt = sp.csr_matrix(T.T)
+        self.pattern = make_pattern(disc, T)
+        self.i_phi = np.arange(n_reg, n_reg + n_phi)
+        self.i_u0 = np.arange(n_reg + n_phi, n_red)
+        self.n_red = n_red
+        self.n_free_disp = n_red - m  # unknowns under displacement control
+        self.base_s = base_s
+        self.m = m
+
+
+def pad_system(mesh: ReferenceMesh, labels, contact: str) -> PadSystem:
+    """The cached PadSystem of ``mesh`` for these loaded labels and contact model."""
+    key = ("pads", tuple(int(k) for k in labels), contact)
+    if key not in mesh._cache:
+        mesh._cache[key] = PadSystem(mesh, list(key[1]), contact)
+    return mesh._cache[key]
+
+
+def _as_path(values, m: int, name: str, unit: str) -> np.ndarray:
+    a = np.asarray(values, dtype=float)
+    if a.ndim == 0:
+        a = a.reshape(1, 1)
+    elif a.ndim == 1:
+        a = a.reshape(1, -1)
+    if a.ndim != 2 or a.shape[1] != m:
+        raise ValueError(
+            f"{name} must have shape (n_pad,) or (n_way, n_pad) with n_pad = {m} loaded nodes, got shape {np.shape(values)}"
+        )
+    if a.shape[0] == 0:
+        raise ValueError(f"{name} must hold at least one waypoint")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} must be finite (in {unit}), got {values!r}")
+    return a
+
+
+def _fmt(load: np.ndarray, loading: str) -> str:
+    if loading == "disp":
+        return "[" + ", ".join(f"{v * 1e3:.4g} mm" for v in load) + "]"
+    return "[" + ", ".join(f"{v:.4g} N" for v in load) + "]"
+
+
+def solve_reference(
+    mesh: ReferenceMesh,
+    nodes,
+    force=None,
+    disp=None,
+    material: str = "neo-hookean",
+    plane: str = "stress",
+    contact: str | None = None,
+    max_step: float = DEFAULT_MAX_STEP,
+    max_force_step: float | None = None,
+    rtol: float = DEFAULT_RTOL,
+    atol: float | None = None,
+    max_iter: int = DEFAULT_MAX_ITER,
+    max_cutbacks: int = 12,
+    keep_field: bool = True,
+) -> ReferenceResult:
+    """Load pads of the reference finger by force or by displacement along a path.
+
+    Parameters
+    ----------
+    mesh : ReferenceMesh
+        From ``build_mesh`` (or ``build_strip_mesh``); reused across calls.
+    nodes : sequence of int
+        Contact labels of the loaded pads (others are traction free).
+    force, disp : array_like
+        Exactly one: shape (n_pad,) or (n_way, n_pad), the x-force on each
+        pad [N] or its x-displacement u0 [m], +x into the finger. Rows are
+        waypoints reached in order from the unloaded state.
+    material : {"neo-hookean", "svk"}
+    plane : {"stress", "strain"}
+        Plane stress (default, matches the beam model's E·b·h³/12) or plane strain.
+    contact : {"pad", "point"}, optional
+        Default: ``mesh.contact``.
+    max_step : float
+        Largest change of any pad displacement per substep [m].
+    max_force_step : float, optional
+        Largest change of any pad force per substep [N]; default max_step
+        divided by the initial compliance (infinity norm).
+    rtol, atol : float
+        Newton stops when ‖r_free‖ <= atol + rtol·‖Tᵀ f_int‖ [N]; default
+        atol = 1e-12·E·b·h with h the mesh size.
+    max_iter : int
+        Newton iterations per substep before the step is cut back.
+    max_cutbacks : int
+        Consecutive halvings of a substep before giving up.
+    keep_field : bool
+        Keep the displacement field and stresses in the result.
+
+    Returns
+    -------
+    ReferenceResult
+        ``converged=False`` with a message (which waypoint, what load, why) and
+        NaN for unreached waypoints when the path cannot be followed.
+
+    Raises
+    ------
+    geometry.DesignError
+        A node label that does not exist.
+    ValueError
+        Bad loading arguments (both or neither of force/disp, wrong shape,
+        non-finite values), unknown material/plane/contact, duplicate nodes.
+    """
+    t_start = time.perf_counter()
+    if material not in MATERIALS:
+        raise ValueError(f"material must be one of {MATERIALS}, got {material!r}")
+    if plane not in PLANES:
+        raise ValueError(f"plane must be one of {PLANES}, got {plane!r}")
+    contact = mesh.contact if contact is None else contact
+    if contact not in CONTACTS:
+        raise ValueError(f"contact must be one of {CONTACTS}, got {contact!r}")
+    if isinstance(nodes, (int, np.integer)) and not isinstance(nodes, bool):
+        nodes = [nodes]
+    labels = [mesh.check_label(k) for k in nodes]
+    if not labels:
+        raise ValueError("nodes must name at least one contact node")
+    if len(set(labels)) != len(labels):
+        raise ValueError(f"nodes must be distinct, got {labels}")
+    if (force is None) == (disp is None):
+        raise ValueError("give exactly one of force (N) or disp (m)")
+    m = len(labels)
+    loading = "force" if force is not None else "disp"
+    path = _as_path(force, m, "force", "N") if loading == "force" else _as_path(disp, m, "disp", "m")
+    if not (math.isfinite(max_step) and max_step > 0):
+        raise ValueError(f"max_step must be a positive length in m, got {max_step!r}")
+
+    ps = pad_system(mesh, labels, contact)
+    disc = ps.disc
+    E, nu = mesh.E, mesh.nu
+    if atol is None:
+        atol = 1e-12 * E * mesh.b * mesh.mesh_size
+    nf = ps.n_free_disp if loading == "disp" else ps.n_red
+    T, Tt = ps.T, ps.Tt
+    i_u0 = ps.i_u0
+
+    def residual_parts(q, load):
+        u = T @ q
+        F, state, f, Ke = evaluate(disc, u, E, nu, material, plane, tangent=True)
+        detF = F[..., 0, 0] * F[..., 1, 1] - F[..., 0, 1] * F[..., 1, 0]
+        if not np.all(detF > 0) or not np.all(np.isfinite(state.P)):
+            return None
+        r = Tt @ f
+        if loading == "force":
+            r[i_u0] -= load
+        return u, F, state, f, Ke, r
+
+    def newton(q0, load, prev_load):
+        """One substep from the converged state q0 to ``load``; (q, info) or (None, reason)."""
+        q = q0.copy()
+        parts = residual_parts(q, prev_load)
+        if parts is None:
+            return None, "element inversion (det F <= 0) at the start of the step"
+        u, F, state, f, Ke, r = parts
+        K = ps.pattern.matrix(Ke)
+        if loading == "disp":
+            dc = load - q[i_u0]
+            rhs = -(r[:nf] + K[:nf, nf:] @ dc)
+            q[:nf] += linear_solve(K[:nf, :nf], rhs)
+            q[i_u0] = load
+        else:
+            r[i_u0] += prev_load - load
+            q += linear_solve(K, -r)
+        norms = []
+        for it in range(1, max_iter + 1):
+            parts = residual_parts(q, load)
+            if parts is None:
+                return None, f"element inversion (det F <= 0 at a quadrature point) in Newton iteration {it}"
+            u, F, state, f, Ke, r = parts
+            rn = float(np.linalg.norm(r[:nf]))
+            scale = float(np.linalg.norm(Tt @ f))
+            norms.append(rn)
+            log.debug("iteration %d: |r| = %.3e N (scale %.3e N)", it, rn, scale)
+            if not math.isfinite(rn):
+                return None, f"non-finite residual in Newton iteration {it}"
+            if rn <= atol + rtol * scale:
+                return q, dict(iterations=it, residual=rn, u=u, F=F, state=state, f=f, r=r)
+            if it >= 4 and rn > 1e3 * min(norms):
+                return None, f"Newton diverging: residual {rn:.3e} N at iteration {it}"
+            K = ps.pattern.matrix(Ke)
+            q[:nf] += linear_solve(K[:nf, :nf], -r[:nf])
+        return None, f"Newton stalled: residual {norms[-1]:.3e} N after {max_iter} iterations"
+
+    q = np.zeros(ps.n_red)
+    n_way = path.shape[0]
+    forces = np.full((n_way, m), np.nan)
+    disps = np.full((n_way, m), np.nan)
+    tilts = np.full((n_way, m), np.nan)
+    base_R = np.full((n_way, 2), np.nan)
+    iters, res_norms, sub_loads = [], [], []
+    n_cut = 0
+
+    if loading == "force":
+        if max_force_step is None:
+            # force equivalent of max_step from the initial compliance C = ∂u0/∂F
+            _, _, _, Ke0 = evaluate(disc, np.zeros(disc.n_dof), E, nu, material, plane)
+            K0 = ps.pattern.matrix(Ke0)
+            rhs = np.zeros((ps.n_red, m))
+            rhs[i_u0, np.arange(m)] = 1.0
+            Cm = linear_solve(K0, rhs)[i_u0]
+            max_force_step = max_step / float(np.abs(Cm).sum(axis=1).max())
+        step_cap = float(max_force_step)
+    else:
+        step_cap = float(max_step)
+
+    current = np.zeros(m)
+    last = None
+    message = ""
+    converged = True
+    n_reached = 0
+    for j in range(n_way):
+        target = path[j]
+        start = current.copy()
+        delta = target - start
+        span = float(np.abs(delta).max())
+        s = 0.0
+        ds = 1.0 if span == 0 else min(1.0, step_cap / span)
+        cuts_here = 0
+        reason = ""
+        while s < 1.0 - 1e-12:
+            ds = min(ds, 1.0 - s)
+            s_new = s + ds
+            if s_new >= 1.0 - 1e-12:
+                s_new, trial = 1.0, target.copy()
+            else:
+                trial = start + s_new * delta
+            q_new, info = newton(q, trial, current)
+            if q_new is None:
+                reason = info
+                n_cut += 1
+                cuts_here += 1
+                log.info("substep to %s rejected (%s); cutting back", _fmt(trial, loading), info)
+                if cuts_here > max_cutbacks:
+                    break
+                ds *= 0.5
+                continue
+            q, last = q_new, info
+            s = s_new
+            current = trial
+            cuts_here = 0
+            iters.append(info["iterations"])
+            res_norms.append(info["residual"])
+            sub_loads.append(trial.copy())
+            if info["iterations"] <= 5:
+                ds = min(2 * ds, step_cap / span if span else 1.0)
+        if s < 1.0 - 1e-12:
+            converged = False
+            message = (
+                f"waypoint {j + 1} of {n_way} ({loading} {_fmt(target, loading)} at nodes {labels}) not reached: "
+                f"stopped at {_fmt(current, loading)} after {max_cutbacks} successive cut-backs; last failure: {reason}"
+            )
+            log.warning(message)
+            break
+        r = last["r"]
+        f = last["f"]
+        forces[j] = r[i_u0] + (target if loading == "force" else 0.0)
+        disps[j] = q[i_u0]
+        tilts[j] = q[ps.i_phi] if len(ps.i_phi) else np.nan
+        base_R[j] = [f[2 * ps.base_s].sum(), f[2 * ps.base_s + 1].sum()]
+        n_reached = j + 1
+
+    if converged:
+        message = (
+            f"converged: {n_way} waypoint(s) reached in {len(iters)} substeps "
+            f"({sum(iters)} Newton iterations, {n_cut} cut-backs); {material}, "
+            f"{'plane stress' if plane == 'stress' else 'plane strain'}, {contact} contact"
+        )
+    vm = np.full(disc.n_elem, np.nan)
+    u = np.zeros(disc.n_dof)
+    if last is not None:
+        u = last["u"]
+        vm = cauchy_von_mises(last["F"], last["state"]).mean(axis=1)
+    vdofs = disc.basis.nodal_dofs[0]
+    vert_u = np.column_stack([u[2 * vdofs], u[2 * vdofs + 1]])
+    return ReferenceResult(
+        nodes=tuple(labels),
+        forces_N=forces,
+        displacements_m=disps,
+        tilts_rad=tilts,
+        base_reaction_N=base_R,
+        converged=converged,
+        message=message,
+        n_reached=n_reached,
+        loading=loading,
+        targets=path,
+        iterations=tuple(iters),
+        residual_norms=tuple(res_norms),
+        substep_loads=np.array(sub_loads).reshape(-1, m),
+        n_cutbacks=n_cut,
+        n_dof=disc.n_dof,
+        n_elem=disc.n_elem,
+        material=material,
+        plane=plane,
+        contact=contact,
+        mesh_size=mesh.mesh_size,
+        points=mesh.points,
+        triangles=mesh.triangles,
+        vertex_displacements=vert_u if keep_field else np.empty((0, 2)),
+        u=u if keep_field else np.empty(0),
+        von_mises_Pa=vm if keep_field else np.empty(0),
+        wall_time_s=time.perf_counter() - t_start,
+    )
+
+
+def solve_strip(
+    length: float,
+    thickness: float,
+    E: float,
+    nu: float,
+    b: float,
+    force=None,
+    disp=None,
+    mesh_size: float | None = None,
+    pad_half_length: float | None = None,
+    **kwargs,
+) -> tuple[ReferenceResult, ReferenceMesh]:
+    """Mesh and solve a straight strip clamped at y = 0 with one end pad (label 1).
+
+    The strip is x_face <= x <= x_face + thickness, 0 <= y <= length; the pad
+    on the face x = x_face is centred at y0 = length − c (c = pad half length,
+    default thickness/2), so a pad force acts at arc length y0 (see
+    ``mesh.build_strip_mesh``). Other keyword arguments go to
+    ``solve_reference``.
+
+    Returns
+    -------
+    (ReferenceResult, ReferenceMesh)
+    """
+    mesh = build_strip_mesh(length, thickness, E, nu, b, mesh_size=mesh_size, pad_half_length=pad_half_length)
+    return solve_reference(mesh, [1], force=force, disp=disp, **kwargs), mesh
