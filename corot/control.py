@@ -17,7 +17,10 @@ Both are incremental Newton–Raphson paths on a :class:`corot.model.FrameModel`
 Convergence: ||R_f|| <= max(tol·scale, atol), with ``scale`` the norm of the
 external forces (applied loads, forces at prescribed DOFs and reactions), so
 the criterion is relative and works in any unit scale. The paper's values
-tol = 1e-3 and max_iter = 100 are the defaults.
+tol = 1e-3 and max_iter = 100 are the defaults. A purely relative criterion
+cannot be met near zero load, where the residual is round-off: ``atol=None``
+sets the floor to the round-off level of the element forces,
+16·ε·sqrt(n_elem)·max(EA, K_b/L0) (measured noise: about 4·ε·EA).
 """
 
 from __future__ import annotations
@@ -43,6 +46,13 @@ def _system(model: FrameModel, free: np.ndarray) -> BandedSystem:
             cache.clear()
         cache[key] = BandedSystem(model, free)
     return cache[key]
+
+
+def _noise_floor(model: FrameModel) -> float:
+    """Round-off level of the residual [N]: axial forces carry ε·EA, shear forces ε·K_b/L."""
+    ec = model.constants
+    bending = float(np.max(np.abs(ec.Kb).max(axis=(1, 2)) / ec.L0))
+    return 16.0 * np.finfo(float).eps * np.sqrt(model.n_elem) * max(float(np.max(model.EA)), bending)
 
 
 def _check_controlled(model: FrameModel, controlled, values):
@@ -91,7 +101,7 @@ def solve_path(
     n_inc: int = 10,
     tol: float = 1e-3,
     max_iter: int = 100,
-    atol: float = 0.0,
+    atol: float | None = None,
     u0=None,
     loads0=None,
     max_cutbacks: int = 8,
@@ -118,6 +128,7 @@ def solve_path(
         equilibrium.
     """
     _check_controls(n_inc, tol, max_iter)
+    atol = _noise_floor(model) if atol is None else float(atol)
     F1 = _check_vector(model, "loads", loads)
     F0 = _check_vector(model, "loads0", loads0)
     c, v = _check_controlled(model, controlled, values)
@@ -254,7 +265,7 @@ def solve_paper_displacement_control(
     n_inc: int = 10,
     tol: float = 1e-3,
     max_iter: int = 100,
-    atol: float = 0.0,
+    atol: float | None = None,
     u0=None,
     loads=None,
     F_ref_scale: float | None = None,
@@ -271,6 +282,7 @@ def solve_paper_displacement_control(
     if loads is not None:
         raise ModelError("method='paper' takes no other applied loads; use method='exact'")
     _check_controls(n_inc, tol, max_iter)
+    atol = _noise_floor(model) if atol is None else float(atol)
     c, v = _check_controlled(model, controlled, values)
     if not len(c):
         raise ModelError("displacement control needs at least one prescribed DOF")

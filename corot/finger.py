@@ -33,7 +33,7 @@ def _labels(model: FrameModel, labels) -> np.ndarray:
         raise ModelError("give at least one contact node label")
     for k in labels:
         if not float(k).is_integer() or not 1 <= int(k) <= n:
-            raise ModelError(f"node label {k!r} does not exist: contact nodes are labelled 1..{n}")
+            raise ModelError(f"node label {k} does not exist: contact nodes are labelled 1..{n}")
     if len(np.unique(labels)) != len(labels):
         raise ModelError(f"a contact node label is repeated: {labels.tolist()}")
     return labels.astype(np.int64)
@@ -70,10 +70,43 @@ class SenseResult:
     contact: str
     method: str
     solve: SolveResult
+    model: FrameModel | None = None
 
     @property
     def converged(self) -> bool:
         return self.solve.converged
+
+    def contact_stiffness(self) -> np.ndarray:
+        """Tangent contact stiffness dF/dD (k, k) [N/m] at the final state.
+
+        The Schur complement K_cc - K_cf·K_ff⁻¹·K_fc of the tangent on the
+        controlled x-DOFs. If it is not positive definite the state lies
+        beyond a force limit point: displacement control holds it, but under
+        the same forces the finger would snap (force control finds another
+        branch or none). Useful too as the plant gain of a force controller.
+        """
+        from .assembly import evaluate, matvec_elements
+        from .control import _system
+
+        if self.model is None:
+            raise ModelError("this result carries no model")
+        model = self.model
+        c = contact_dofs(model, self.labels)[:, 0]
+        controlled = self.solve.controlled
+        free = ~model.fixed
+        free[controlled] = False
+        K_e = evaluate(model, self.solve.u).K_t
+        E = np.zeros((model.n_dof, len(c)))
+        E[c, np.arange(len(c))] = 1.0
+        KE = np.column_stack([matvec_elements(model, K_e, E[:, j]) for j in range(len(c))])
+        X = _system(model, free).solve(K_e, KE)
+        KX = np.column_stack([matvec_elements(model, K_e, X[:, j]) for j in range(len(c))])
+        S = KE[c] - KX[c]
+        return 0.5 * (S + S.T)
+
+    def beyond_force_limit(self) -> bool:
+        """True if the contact stiffness is not positive definite (see ``contact_stiffness``)."""
+        return bool(np.linalg.eigvalsh(self.contact_stiffness()).min() <= 0)
 
     @property
     def message(self) -> str:
@@ -148,6 +181,7 @@ def sense(
         contact=contact,
         method=method,
         solve=res,
+        model=model,
     )
 
 
