@@ -185,6 +185,7 @@ def solve_reference(
     atol: float | None = None,
     max_iter: int = DEFAULT_MAX_ITER,
     max_cutbacks: int = 12,
+    max_substeps: int = 200,
     keep_field: bool = True,
 ) -> ReferenceResult:
     """Load pads of the reference finger by force or by displacement along a path.
@@ -207,8 +208,10 @@ def solve_reference(
     max_step : float
         Largest change of any pad displacement per substep [m].
     max_force_step : float, optional
-        Largest change of any pad force per substep [N]; default max_step
-        divided by the initial compliance (infinity norm).
+        Largest change of any pad force in the first substep [N]; default
+        max_step divided by the initial compliance (infinity norm). Later
+        force steps never exceed it and shrink where the finger has softened,
+        so that the pad displacement changes by at most about max_step.
     rtol, atol : float
         Newton stops when ‖r_free‖ <= atol + rtol·‖Tᵀ f_int‖ [N]; default
         atol = 1e-12·E·b·h with h the mesh size.
@@ -216,6 +219,8 @@ def solve_reference(
         Newton iterations per substep before the step is cut back.
     max_cutbacks : int
         Consecutive halvings of a substep before giving up.
+    max_substeps : int
+        Accepted substeps over the whole path before giving up.
     keep_field : bool
         Keep the displacement field and stresses in the result.
 
@@ -365,6 +370,7 @@ def solve_reference(
                     break
                 ds *= 0.5
                 continue
+            du = float(np.abs(q_new[i_u0] - q[i_u0]).max())
             q, last = q_new, info
             s = s_new
             current = trial
@@ -372,13 +378,22 @@ def solve_reference(
             iters.append(info["iterations"])
             res_norms.append(info["residual"])
             sub_loads.append(trial.copy())
+            if len(iters) >= max_substeps and s < 1.0 - 1e-12:
+                reason = f"substep limit ({max_substeps}) reached"
+                break
             if info["iterations"] <= 5:
-                ds = min(2 * ds, step_cap / span if span else 1.0)
+                if loading == "disp":
+                    ds = min(2 * ds, step_cap / span if span else 1.0)
+                else:
+                    # at most the initial force step (a larger one can jump to another
+                    # equilibrium branch past a crossbeam's buckling load), and less
+                    # where the finger has softened so that u0 changes by <= max_step
+                    ds = min(2 * ds, step_cap / span, ds * max_step / du if du > 0 else 2 * ds)
         if s < 1.0 - 1e-12:
             converged = False
             message = (
                 f"waypoint {j + 1} of {n_way} ({loading} {_fmt(target, loading)} at nodes {labels}) not reached: "
-                f"stopped at {_fmt(current, loading)} after {max_cutbacks} successive cut-backs; last failure: {reason}"
+                f"stopped at {_fmt(current, loading)} ({reason if reason.startswith('substep limit') else f'{max_cutbacks} successive cut-backs; last failure: {reason}'})"
             )
             log.warning(message)
             break
