@@ -7,7 +7,7 @@ u_x = u0_k + φ_k (Y − y0_k) with u0_k and φ_k new unknowns and Y the
 reference height of the DOF; the y-DOFs stay free (no friction). This is a
 transformation u = T q of the full P2 field u onto the reduced unknowns
 
-    q = [regular free DOFs | φ_1 .. φ_m | u0_1 .. u0_m]
+    q = [regular free DOFs | ψ_1 .. ψ_m | u0_1 .. u0_m],  ψ = φ·R_node
 
 (clamped base DOFs are dropped), so the reduced residual and tangent are
 Tᵀ f_int and Tᵀ K T (the pattern with T folded in is precomputed, see
@@ -86,7 +86,9 @@ class PadSystem:
     pattern : assembly.Pattern
         Reduced tangent pattern.
     i_phi, i_u0 : (m,) int
-        Indices of φ_k and u0_k in q (i_phi empty for point contact).
+        Indices of ψ_k = φ_k·R_node [m] and u0_k [m] in q (i_phi empty for
+        point contact). Scaling φ by the pad half length keeps the tilt
+        unknown in the unit and on the scale of u0.
     base_dofs : (n_base,) int
         Scalar DOFs on the clamped base.
     """
@@ -107,7 +109,8 @@ class PadSystem:
                 s = np.array([int(disc.basis.nodal_dofs[0, mesh.pad_vertex[idx]])])
             pad_rows.append(2 * s)
             pad_cols_u0.append(np.full(len(s), j))
-            pad_Y.append(disc.doflocs[s, 1] - mesh.pad_y[idx])
+            # tilt unknown ψ = φ·R_node [m]: same unit and scale as u0 (conditioning)
+            pad_Y.append((disc.doflocs[s, 1] - mesh.pad_y[idx]) / mesh.pad_half_length)
         pad_rows_all = np.concatenate(pad_rows)
         if len(np.unique(pad_rows_all)) != len(pad_rows_all) or np.intersect1d(pad_rows_all, clamped).size:
             raise ValueError("pads overlap each other or the clamped base")
@@ -401,7 +404,7 @@ def solve_reference(
         f = last["f"]
         forces[j] = r[i_u0] + (target if loading == "force" else 0.0)
         disps[j] = q[i_u0]
-        tilts[j] = q[ps.i_phi] if len(ps.i_phi) else np.nan
+        tilts[j] = q[ps.i_phi] / mesh.pad_half_length if len(ps.i_phi) else np.nan
         base_R[j] = [f[2 * ps.base_s].sum(), f[2 * ps.base_s + 1].sum()]
         n_reached = j + 1
 

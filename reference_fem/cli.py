@@ -1,0 +1,175 @@
+"""Command-line hook: ``finray reference`` and ``finray convergence``.
+
+The main CLI calls ``register(subparsers)``; ``run_reference`` and
+``run_convergence`` return the exit code (0 converged, 1 not converged).
+Bad input raises ValueError / geometry.DesignError with a one-line message.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+
+import numpy as np
+
+__all__ = ["register", "run_reference", "run_convergence", "parse_quantity"]
+
+_PREFIX = {"": 1.0, "k": 1e3, "m": 1e-3, "u": 1e-6, "µ": 1e-6, "c": 1e-2, "n": 1e-9, "M": 1e6}
+_NUMBER = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([^\s\d.+-][^\s]*)?\s*$")
+
+
+def parse_quantity(text: str, unit: str) -> float:
+    """A number in SI units from ``text`` such as ``"10mm"``, ``"0.5N"``, ``"2e-3"``.
+
+    Parameters
+    ----------
+    text : str
+        Plain SI number, or a number followed by ``unit`` with an optional
+        SI prefix (k, c, m, u/µ, n, M).
+    unit : str
+        The SI unit expected (``"m"``, ``"N"``).
+
+    Raises
+    ------
+    ValueError
+        One line naming the text and the expected unit.
+    """
+    m = _NUMBER.match(str(text))
+    if not m:
+        raise ValueError(f"cannot read {text!r} as a quantity in {unit} (examples: 10mm, 0.5N, 2e-3)")
+    value, suffix = float(m.group(1)), m.group(2) or ""
+    if suffix:
+        if not suffix.endswith(unit) or suffix[: -len(unit)] not in _PREFIX:
+            raise ValueError(f"{text!r}: expected a quantity in {unit} (e.g. 2e-3, 10m{unit}), got unit {suffix!r}")
+        value *= _PREFIX[suffix[: -len(unit)]]
+    if not np.isfinite(value):
+        raise ValueError(f"{text!r} is not a finite quantity in {unit}")
+    return value
+
+
+def _add_common(p: argparse.ArgumentParser) -> None:
+    size = p.add_mutually_exclusive_group()
+    size.add_argument("--mesh-size", help="element size, e.g. 0.25mm (default: wall thickness / 4)")
+    size.add_argument("--quick", action="store_true", help="coarser mesh (wall thickness / 2)")
+    p.add_argument("--plane-strain", action="store_true", help="plane strain instead of plane stress")
+    p.add_argument("--material", choices=["neo-hookean", "svk"], default="neo-hookean")
+    p.add_argument("--contact", choices=["pad", "point"], default="pad")
+    p.add_argument("--design", help="design JSON file (FinRayDesign fields, SI units)")
+    p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+
+
+class _Load(argparse.Action):
+    """Collect --force/--disp in order, each paired with the preceding --node."""
+
+    def __call__(self, parser, ns, values, option_string=None):
+        loads = getattr(ns, "loads", None) or []
+        loads.append((self.dest, values))
+        ns.loads = loads
+
+
+def register(subparsers) -> None:
+    """Add the ``reference`` and ``convergence`` subcommands to an argparse subparsers object."""
+    p = subparsers.add_parser(
+        "reference",
+        help="solve the continuum reference finger under pad loads",
+        description="Continuum reference (gmsh + scikit-fem): push pads by force or displacement. "
+        "Example: finray reference --node 5 --disp 10mm --node 6 --disp 4mm --json",
+    )
+    p.add_argument("--node", type=int, action="append", required=True, help="contact node label 1..n (repeatable)")
+    p.add_argument("--force", dest="force", action=_Load, help="pad force, e.g. 0.5N")
+    p.add_argument("--disp", dest="disp", action=_Load, help="pad displacement, e.g. 10mm")
+    p.add_argument("--vtu", help="write the deformed mesh (displacement, von Mises) to this VTU file")
+    p.add_argument("--plot", help="draw the deformed finger to this image file")
+    _add_common(p)
+    p.set_defaults(func=run_reference, loads=None)
+
+    c = subparsers.add_parser(
+        "convergence",
+        help="mesh convergence of the pad force (Richardson extrapolation)",
+        description="Pad force at a prescribed displacement on a sequence of meshes.",
+    )
+    c.add_argument("--node", type=int, default=5)
+    c.add_argument("--disp", default="10mm")
+    c.add_argument("--sizes", help="comma-separated element sizes, e.g. 0.5mm,0.33mm,0.25mm (default h/2..h/8)")
+    c.add_argument("--plane-strain", action="store_true")
+    c.add_argument("--material", choices=["neo-hookean", "svk"], default="neo-hookean")
+    c.add_argument("--contact", choices=["pad", "point"], default="pad")
+    c.add_argument("--design", help="design JSON file")
+    c.add_argument("--json", action="store_true")
+    c.set_defaults(func=run_convergence)
+
+
+def _design(args):
+    from geometry import FinRayDesign
+
+    return FinRayDesign.load(args.design) if getattr(args, "design", None) else FinRayDesign()
+
+
+def run_reference(args) -> int:
+    """Run ``finray reference``; print a table or JSON; 0 if converged else 1."""
+    from . import build_mesh, plot_deformed, solve_reference, write_vtu
+
+    design = _design(args)
+    nodes = [design.check_label(k) for k in args.node]
+    loads = args.loads or []
+    if len(loads) != len(nodes):
+        raise ValueError(f"give one --force or --disp per --node: {len(nodes)} node(s), {len(loads)} load(s)")
+    kinds = {k for k, _ in loads}
+    if len(kinds) != 1:
+        raise ValueError("load all nodes the same way: all --force or all --disp")
+    kind = kinds.pop()
+    unit = "N" if kind == "force" else "m"
+    values = np.array([parse_quantity(v, unit) for _, v in loads])
+    mesh_size = parse_quantity(args.mesh_size, "m") if args.mesh_size else None
+    mesh = build_mesh(design, mesh_size=mesh_size, quick=args.quick, contact=args.contact)
+    res = solve_reference(
+        mesh,
+        nodes,
+        **{kind: values},
+        material=args.material,
+        plane="strain" if args.plane_strain else "stress",
+    )
+    if args.vtu:
+        write_vtu(res, args.vtu)
+    if args.plot:
+        plot_deformed(res, args.plot)
+    if args.json:
+        print(json.dumps(res.to_json(), indent=2))
+    else:
+        print(
+            f"continuum reference: {res.material}, {res.plane_label}, {res.contact} contact, "
+            f"{res.n_dof} DOFs, {res.n_elem} elements"
+        )
+        print(f"{'node':>5} {'disp [mm]':>11} {'force [N]':>11} {'tilt [rad]':>11}")
+        last = max(res.n_reached - 1, 0)
+        for j, k in enumerate(res.nodes):
+            print(
+                f"{k:5d} {res.displacements_m[last, j] * 1e3:11.4f} {res.forces_N[last, j]:11.5f} "
+                f"{res.tilts_rad[last, j]:11.4f}"
+            )
+        print(res.message)
+    return 0 if res.converged else 1
+
+
+def run_convergence(args) -> int:
+    """Run ``finray convergence``; print the table or JSON; 0 if every size converged."""
+    from . import mesh_convergence
+
+    design = _design(args)
+    design.check_label(args.node)
+    sizes = [parse_quantity(s, "m") for s in args.sizes.split(",")] if args.sizes else None
+    study = mesh_convergence(
+        design,
+        node=args.node,
+        disp=parse_quantity(args.disp, "m"),
+        sizes=sizes,
+        material=args.material,
+        plane="strain" if args.plane_strain else "stress",
+        contact=args.contact,
+    )
+    if args.json:
+        print(json.dumps(study.to_json(), indent=2))
+    else:
+        print(study.table())
+    return 0 if np.all(np.isfinite(study.forces_N)) else 1

@@ -1,0 +1,54 @@
+"""The `reference` and `convergence` subcommands (registered into a parent parser)."""
+
+import argparse
+import json
+
+import pytest
+
+from geometry import DesignError
+from reference_fem.cli import parse_quantity, register
+
+
+def _parser():
+    p = argparse.ArgumentParser(prog="finray")
+    sub = p.add_subparsers(dest="command", required=True)
+    register(sub)
+    return p
+
+
+@pytest.mark.parametrize(
+    "text,unit,value",
+    [("10mm", "m", 10e-3), ("0.5N", "N", 0.5), ("2e-3", "m", 2e-3), ("250um", "m", 250e-6), ("-1.5 mN", "N", -1.5e-3)],
+)
+def test_parse_quantity(text, unit, value):
+    assert parse_quantity(text, unit) == pytest.approx(value)
+
+
+@pytest.mark.parametrize("text", ["10kg", "abc", "1.0.0mm", "nan"])
+def test_parse_quantity_rejects(text):
+    with pytest.raises(ValueError):
+        parse_quantity(text, "m")
+
+
+def test_reference_json(capsys):
+    args = _parser().parse_args(["reference", "--node", "5", "--disp", "2mm", "--quick", "--json"])
+    assert args.func(args) == 0
+    data = json.loads(capsys.readouterr().out)
+    for key in ("nodes", "forces_N", "displacements_m", "converged", "message", "dofs", "elements"):
+        assert key in data
+    assert data["nodes"] == [5] and data["converged"]
+    assert data["displacements_m"][0][0] == pytest.approx(2e-3)
+    assert data["forces_N"][0][0] > 0
+
+
+def test_reference_bad_input_raises_one_line_errors():
+    p = _parser()
+    args = p.parse_args(["reference", "--node", "11", "--disp", "2mm", "--quick"])
+    with pytest.raises(DesignError, match="11"):
+        args.func(args)
+    args = p.parse_args(["reference", "--node", "5", "--disp", "2mm", "--mesh-size", "0mm"])
+    with pytest.raises(ValueError, match="mesh_size"):
+        args.func(args)
+    args = p.parse_args(["reference", "--node", "5", "--node", "6", "--disp", "2mm", "--quick"])
+    with pytest.raises(ValueError, match="one --force or --disp per --node"):
+        args.func(args)
