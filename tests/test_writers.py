@@ -1,0 +1,218 @@
+"""The writers compute the paper's averages of |e| correctly, leave excluded rows and N.A. out, and render
+well-formed Markdown, LaTeX, CSV, figures and the report.
+
+Every expected statistic is computed here with numpy from the synthetic error ratios, independently of
+validation.metric and validation.writers.
+"""
+
+import csv
+import re
+
+import numpy as np
+import pytest
+
+from validation import figures, writers
+
+NAN = float("nan")
+MODEL = "dense_mu&0.7"  # LaTeX specials on purpose
+REASON = "reference (force) did not converge: limit point"
+
+# Table II, columns 2, 4, 6, 8, 10 mm. Node 1 is excluded and carries large errors, so that an
+# average which wrongly included it would be far off. Node 2 has one N.A. cell.
+E_II = {
+    1: [50.0, -60.0, 70.0, -80.0, 90.0],
+    2: [-1.0, -2.0, -3.0, -4.0, NAN],
+    3: [2.0, -4.0, 6.0, -8.0, 10.0],
+}
+EXCLUDED_II = {1}
+# Table III, one two-adjacent row over two columns.
+E_III = {(2, 3): [[-1.5, -2.5], [3.5, -4.5]]}
+
+
+def _record(table, group, nodes, j, case, node, D_mm, e, excluded, reason=""):
+    return {
+        "table": table, "group": group, "nodes": "+".join(map(str, nodes)), "case": case, "column": j,
+        "node": node, "D_mm": D_mm, "model": MODEL, "model_description": "dense, rigid joint zones, mu = 0.7",
+        "method": "exact", "F_corot_N": 0.1 * (j + 1), "achieved_mm": D_mm,
+        "u_ref_mm": D_mm * (1 + e / 100), "error_pct": e, "F_ref_N": 0.11 * (j + 1),
+        "force_error_pct": (0.1 - 0.11) / 0.11 * 100, "tensile": False, "beam_beyond_force_limit": False,
+        "reference_converged_disp": True, "reason": reason, "excluded_from_average": excluded,
+    }
+
+
+@pytest.fixture
+def records():
+    recs = []
+    for node, es in E_II.items():
+        for j, e in enumerate(es):
+            D = 2.0 * (j + 1)
+            recs.append(_record("II", "single", (node,), j, f"{D:g}", node, D, e, node in EXCLUDED_II,
+                                REASON if np.isnan(e) else ""))
+    for nodes, cols in E_III.items():
+        for j, es in enumerate(cols):
+            D = 2.0 * (j + 1)
+            for node, e in zip(nodes, es):
+                recs.append(_record("III", "two-adjacent", nodes, j, f"{D:g}/{D:g}", node, D, e, False))
+    return recs
+
+
+def _md_rows(md: str) -> dict:
+    """Markdown table lines by their first cell (split on unescaped pipes)."""
+    out = {}
+    for line in md.splitlines():
+        if line.startswith("| "):
+            cells = [c.strip() for c in re.split(r"(?<!\\)\|", line)[1:-1]]
+            out[cells[0]] = cells
+    return out
+
+
+def _value(cell: str) -> float:
+    """The model's number of a cell 'v (paper)', without bold."""
+    return float(cell.strip("*").split(" ")[0])
+
+
+def test_row_mean_and_population_sd_of_abs_error_match_numpy(records):
+    rows = _md_rows(writers.table_markdown(records, "II", MODEL))
+    for node in (2, 3):
+        a = np.abs(np.array(E_II[node]))
+        a = a[np.isfinite(a)]  # the N.A. cell of node 2 is left out, not counted as 0
+        cells = rows[str(node)]
+        # printed with 2 decimals: agreement to half a unit of the last digit
+        assert _value(cells[-2]) == pytest.approx(a.mean(), abs=0.005)
+        assert _value(cells[-1]) == pytest.approx(a.std(ddof=0), abs=0.005)
+
+
+def test_excluded_rows_are_left_out_of_column_means_overall_and_summary(records):
+    rows = _md_rows(writers.table_markdown(records, "II", MODEL))
+    footer = rows["column mean \\|e\\|"]
+    included = np.array([E_II[n] for n in E_II if n not in EXCLUDED_II])  # (rows, columns)
+    for j in range(5):
+        col = np.abs(included[:, j])
+        assert _value(footer[1 + j]) == pytest.approx(col[np.isfinite(col)].mean(), abs=0.005)
+    a = np.abs(included.ravel())
+    a = a[np.isfinite(a)]
+    assert _value(footer[-2]) == pytest.approx(a.mean(), abs=0.005)
+    assert _value(footer[-1]) == pytest.approx(a.std(), abs=0.005)
+    # the excluded row itself is still printed with its own mean, and marked
+    assert "1 †" in rows
+    assert _value(rows["1 †"][-2]) == pytest.approx(np.mean(np.abs(E_II[1])), abs=0.005)
+
+    (s,) = [s for s in writers.summary_table(records) if s["table"] == "II"]
+    assert s["mean_abs_error_pct"] == pytest.approx(a.mean(), rel=1e-12)
+    assert s["sd_abs_error_pct"] == pytest.approx(a.std(), rel=1e-12)
+    assert s["max_abs_error_pct"] == pytest.approx(a.max(), rel=1e-12)
+    assert (s["n"], s["n_na"], s["n_excluded"]) == (a.size, 1, 5)
+    assert s["paper_mean_abs_error_pct"] == 3.66  # the paper's Table II average, as published
+    assert "3.66" in writers.summary_markdown(writers.summary_table(records))
+
+
+def test_na_cell_prints_na_with_its_numbered_reason(records):
+    md = writers.table_markdown(records, "II", MODEL)
+    assert "N.A.[1]" in _md_rows(md)["2"][5]
+    assert f"1. {REASON}" in md
+    assert "† excluded from averages, as in the paper." in md
+    tex = writers.table_latex(records, "II", MODEL)
+    assert r"N.A.$^{1}$" in tex and REASON in tex
+
+
+def test_paper_value_is_joined_for_a_known_case(records, tmp_path):
+    (rec,) = [r for r in records if r["table"] == "II" and r["node"] == 2 and r["case"] == "2"]
+    assert writers.paper_error(rec) == -2.0  # paper Table II, 2nd node, 2 mm
+    assert "-1.0 (-2)" in _md_rows(writers.table_markdown(records, "II", MODEL))["2"][1]
+    # a study reuses Table II's cases: no paper value unless mapped to Table II
+    assert np.isnan(writers.paper_error(dict(rec, table="mesh")))
+    assert writers.paper_error(dict(rec, table="mesh"), {"mesh": "II"}) == -2.0
+
+    path = writers.write_csv(records, tmp_path / "errors.csv")
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == len(records)
+    assert set(records[0]) | {"paper_error_pct"} == set(rows[0])
+    hit = [r for r in rows if (r["table"], r["node"], r["case"]) == ("II", "2", "2")]
+    assert float(hit[0]["paper_error_pct"]) == -2.0
+    na = [r for r in rows if (r["table"], r["node"], r["case"]) == ("II", "2", "10")]
+    assert na[0]["error_pct"] == "" and na[0]["reason"] == REASON  # NaN is an empty field
+
+
+def _unescaped(tex: str, ch: str) -> int:
+    return len(re.findall(r"(?<!\\)" + re.escape(ch), tex))
+
+
+def _span(line: str) -> int:
+    """Columns spanned by one tabular line: cells plus the extra width of \\multicolumn cells."""
+    cells = re.split(r"(?<!\\)&", line)
+    return len(cells) + sum(int(n) - 1 for n in re.findall(r"\\multicolumn\{(\d+)\}", line))
+
+
+@pytest.mark.parametrize("table", ["II", "III"])
+def test_latex_is_structurally_sound(records, table):
+    tex = writers.table_latex(records, table, MODEL)
+    assert _unescaped(tex, "{") == _unescaped(tex, "}")
+    assert _unescaped(tex, "$") % 2 == 0
+    for env in ("table", "tabular"):
+        assert tex.count(rf"\begin{{{env}}}") == tex.count(rf"\end{{{env}}}") == 1
+    i_top, i_mid, i_bot = tex.index(r"\toprule"), tex.index(r"\midrule"), tex.index(r"\bottomrule")
+    assert i_top < i_mid < i_bot
+    assert r"dense\_mu\&0.7" in tex  # the model name escaped
+
+    spec = re.search(r"\\begin\{tabular\}\{([lcr]+)\}", tex).group(1)
+    body = tex[tex.index(r"\toprule"):tex.index(r"\bottomrule")]
+    lines = [ln for ln in body.splitlines() if ln.rstrip().endswith(r"\\")]
+    n_rows = {"II": 3, "III": 1}[table]
+    assert len(lines) >= n_rows + 2  # group title, header, rows, column means
+    for ln in lines:
+        assert _span(ln) == len(spec), ln
+
+
+def test_markdown_lines_have_equal_cell_counts(records):
+    md = writers.table_markdown(records, "III", MODEL)
+    lines = [ln for ln in md.splitlines() if ln.startswith("|")]
+    counts = {len(re.split(r"(?<!\\)\|", ln)) for ln in lines}
+    assert len(counts) == 1
+    # one sub-column per loaded node: 2 columns x 2 nodes + Nodes + mean + SD
+    assert counts.pop() - 2 == 1 + 2 * 2 + 2
+
+
+def test_unknown_selection_is_a_clear_error(records):
+    with pytest.raises(ValueError, match="no records"):
+        writers.table_markdown(records, "II", "no-such-model")
+
+
+def _is_png(path) -> bool:
+    data = path.read_bytes()
+    return len(data) > 1000 and data[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_figures_are_written(records, tmp_path):
+    figures.plot_error_lines(records, tmp_path / "lines.png", table="II")
+    figures.plot_force_comparison(records, tmp_path / "forces.png", table="III")
+
+    from corot import from_design
+    from geometry import FinRayDesign
+
+    model = from_design(FinRayDesign(), mesh="sparse")
+    u = np.zeros(3 * len(model.X))
+    u[0::3] = 1e-3 * model.X[:, 1] / model.X[:, 1].max()  # a bending-like sway, 1 mm at the tip
+    # a reference "mesh": a triangulated strip around the front beam
+    xs, ys = np.meshgrid(np.linspace(-1e-3, 1e-3, 3), np.linspace(model.X[:, 1].min(), model.X[:, 1].max(), 8))
+    pts = np.column_stack([xs.ravel(), ys.ravel()])
+    idx = np.arange(pts.shape[0]).reshape(xs.shape)
+    a, b, c, d = idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel(), idx[1:, :-1].ravel(), idx[1:, 1:].ravel()
+    tris = np.concatenate([np.column_stack([a, b, d]), np.column_stack([a, d, c])])
+    disp = np.column_stack([1e-3 * pts[:, 1] / pts[:, 1].max(), np.zeros(len(pts))])
+    figures.plot_deformed_overlay(model, u, pts, tris, disp, tmp_path / "overlay.png", labels=[5], forces=[0.4])
+    for name in ("lines.png", "forces.png", "overlay.png"):
+        assert _is_png(tmp_path / name), name
+
+
+def test_report_links_every_table_and_figure(records, tmp_path):
+    (tmp_path / "tables").mkdir()
+    (tmp_path / "tables" / "table_II.md").write_text(writers.table_markdown(records, "II", MODEL))
+    (tmp_path / "tables" / "table_II.tex").write_text(writers.table_latex(records, "II", MODEL))
+    figures.plot_error_lines(records, tmp_path / "error lines.png", table="II")
+    sections = [("Design", "Paper Table I."), ("Reference", "P2 triangles, neo-Hookean, plane stress.")]
+    text = writers.write_report(tmp_path, sections).read_text()
+    assert text.index("## Design") < text.index("## Reference")
+    assert "(tables/table_II.md)" in text and "(tables/table_II.tex)" in text
+    assert "![error lines.png](error%20lines.png)" in text
+    assert str(tmp_path) not in text  # links are relative

@@ -1,0 +1,258 @@
+"""Figures: the finger under contact forces, error lines per node, deformed shapes over the reference.
+
+matplotlib is imported inside each function (Agg backend), never at module import.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["draw_frame", "plot_finger", "plot_error_lines", "plot_deformed_overlay", "plot_force_comparison"]
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def draw_frame(ax, model, u=None, **style):
+    """Draw the beam frame (undeformed if ``u`` is None) on ``ax``; coordinates in mm."""
+    X = model.X if u is None else model.X + u.reshape(-1, 3)[:, :2]
+    seg = X[model.conn] * 1e3
+    from matplotlib.collections import LineCollection
+
+    ax.add_collection(LineCollection(seg, **style))
+    return X
+
+
+def plot_finger(model, u, labels, forces, path, title: str = "") -> None:
+    """Undeformed and deformed finger with force arrows and node labels, written to ``path`` (PNG).
+
+    Parameters
+    ----------
+    model : corot.FrameModel with labelled contact nodes
+    u : (n_dof,) displacements [m, rad]
+    labels : (k,) loaded contact labels; forces : (k,) x-forces on the finger [N]
+    """
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(5, 7))
+    draw_frame(ax, model, None, colors="0.75", linewidths=1.0, label="undeformed")
+    X = draw_frame(ax, model, u, colors="C0", linewidths=1.8, label="deformed")
+    Xc = X[model.contact_nodes] * 1e3
+    for k, (x, y) in enumerate(Xc, start=1):
+        ax.annotate(str(k), (x, y), textcoords="offset points", xytext=(-12, 0), fontsize=8, color="0.3")
+    fmax = max(float(np.max(np.abs(forces))), 1e-30)
+    for k, f in zip(labels, forces):
+        x, y = Xc[k - 1]
+        length = 8.0 * f / fmax  # mm
+        ax.annotate("", xy=(x, y), xytext=(x - length, y),
+                    arrowprops=dict(arrowstyle="->", color="C3" if f >= 0 else "C1", lw=1.5))
+        ax.text(x - length - 1, y + 1.2, f"{f:.3g} N", fontsize=8, color="C3", ha="right")
+    ax.set_aspect("equal")
+    ax.autoscale()
+    ax.margins(0.15)
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel("y [mm]")
+    ax.set_title(title or "Fin-Ray finger: co-rotational model")
+    ax.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def _select(records, table, models, method):
+    """Records of ``table`` and ``method`` for ``models`` (all, in order of appearance, if None)."""
+    sel = [r for r in records if str(r["table"]) == str(table) and r["method"] == method]
+    names = list(dict.fromkeys(r["model"] for r in sel))
+    if models is not None:
+        missing = [m for m in models if m not in names]
+        if missing:
+            raise ValueError(f"no records of table {table!r}, method {method!r} for models {missing}; have {names}")
+        names = list(models)
+    if not names:
+        raise ValueError(f"no records of table {table!r}, method {method!r}")
+    return [r for r in sel if r["model"] in names], names
+
+
+def plot_error_lines(records, path, table: str = "II", models=None, method: str = "exact", title: str = "",
+                     paper_table: str | None = None) -> None:
+    """Error ratio per contact node, one line per model and displacement level (paper Figs. 9 and 10).
+
+    x is the contact label 1..n, y the error ratio e = (u_ref − D)/D [%];
+    colour encodes the displacement column, line style and marker the
+    model. Unavailable values (NaN) leave a gap. The paper's published
+    error ratios are drawn as grey crosses where it has them. Meant for
+    single-node tables (II and the studies); for multi-node rows every
+    loaded node is a point of its column's line.
+
+    Parameters
+    ----------
+    records : list of dict
+        Error records (validation.pipeline.evaluate_rows).
+    path : str or Path
+        Output PNG.
+    table : str
+        Table id of the records ("II", "mesh", "radius", ...).
+    models : list of str, optional
+        Model names to draw, in this order; default all.
+    method : str
+        "exact" or "paper".
+    title : str
+        Figure title; default names the table.
+    paper_table : str, optional
+        Paper table whose published values to draw; default ``table``
+        (pass "II" for the studies, which reuse Table II's cases).
+    """
+    from .writers import paper_errors
+
+    plt = _pyplot()
+    sel, names = _select(records, table, models, method)
+    columns = sorted({int(r["column"]) for r in sel})
+    cmap = plt.get_cmap("viridis")
+    colours = {j: cmap(0.9 * k / max(len(columns) - 1, 1)) for k, j in enumerate(columns)}
+    styles = ["-", "--", "-.", ":"]
+    markers = ["o", "s", "^", "D", "v", "P"]
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    ax.axhline(0.0, color="0.4", ls="--", lw=0.8)
+    for m_i, name in enumerate(names):
+        for j in columns:
+            pts = sorted((int(r["node"]), float(r["error_pct"])) for r in sel if r["model"] == name
+                         and int(r["column"]) == j)
+            if not pts:
+                continue
+            labels = sorted({str(r["case"]) for r in sel if r["model"] == name and int(r["column"]) == j})
+            x, y = np.array(pts).T
+            lab = f"{name}, {labels[0] if len(labels) == 1 else f'column {j + 1}'} mm"
+            ax.plot(x, y, ls=styles[m_i % len(styles)], marker=markers[m_i % len(markers)], ms=4, lw=1.2,
+                    color=colours[j], label=lab)
+    ptab = table if paper_table is None else paper_table
+    wanted = {(str(r["nodes"]), str(r["case"]), int(r["node"])) for r in sel}
+    paper = [(key[3], v) for key, (v, _) in paper_errors().items()
+             if key[0] == ptab and key[1:] in wanted and np.isfinite(v)]
+    if paper:
+        px, py = np.array(paper).T
+        ax.plot(px, py, ls="none", marker="x", ms=6, color="0.55", label=f"paper, Table {ptab} (published)")
+    ax.set_xlabel("contact node")
+    ax.set_ylabel("error ratio $(u_{ref} - D)/D$ [%]")
+    nodes = sorted({int(r["node"]) for r in sel})
+    ax.set_xticks(nodes)
+    ax.set_title(title or f"Error ratio per node: table {table}, method {method}")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, ncol=2 if len(names) * len(columns) > 6 else 1, loc="best")
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def plot_deformed_overlay(model, u_beam, ref_points, ref_triangles, ref_vertex_displacements, path, labels=None,
+                          forces=None, title: str = "") -> None:
+    """The beam model's deformed centre lines drawn over the reference's deformed mesh (paper Figs. 6, 11–15).
+
+    Parameters
+    ----------
+    model : corot.FrameModel
+        Beam model (``X (n_node, 2)`` [m], ``conn (n_elem, 2)``, ``contact_nodes``).
+    u_beam : (n_dof,) array
+        Beam displacements [m, rad], three DOFs per node.
+    ref_points : (n_pt, 2) array
+        Reference mesh points, undeformed [m].
+    ref_triangles : (n_tri, 3) or (n_tri, 6) int array
+        Triangles (the corner vertices are the first three columns).
+    ref_vertex_displacements : (n_pt, 2) array
+        Reference displacements at the points [m].
+    path : str or Path
+        Output PNG.
+    labels : (k,) int array, optional
+        Loaded contact labels (1..n); with ``forces`` an arrow per load.
+    forces : (k,) array, optional
+        x-forces on the finger [N].
+    title : str
+        Figure title.
+    """
+    import matplotlib.tri as mtri
+
+    plt = _pyplot()
+    P = np.asarray(ref_points, float)[:, :2]
+    U = np.asarray(ref_vertex_displacements, float)[:, :2]
+    T = np.asarray(ref_triangles, int)[:, :3]
+    if P.shape != U.shape:
+        raise ValueError(f"ref_vertex_displacements has shape {U.shape}, ref_points {P.shape}: one (x, y) per point")
+    x = (P + U) * 1e3
+    tri = mtri.Triangulation(x[:, 0], x[:, 1], T)
+    fig, ax = plt.subplots(figsize=(5, 7))
+    ax.tripcolor(tri, facecolors=np.ones(len(T)), cmap="Blues", vmin=0.0, vmax=2.5, alpha=0.6,
+                 edgecolors="none")
+    ax.triplot(tri, color="0.7", lw=0.2)
+    ax.plot([], [], color=plt.get_cmap("Blues")(0.35), lw=4, label="reference (deformed)")
+    draw_frame(ax, model, None, colors="0.6", linewidths=0.8, linestyles="--", label="beam model (undeformed)")
+    X = draw_frame(ax, model, np.asarray(u_beam, float), colors="C3", linewidths=1.6, label="beam model (deformed)")
+    Xc = X[model.contact_nodes] * 1e3
+    ax.plot(Xc[:, 0], Xc[:, 1], "o", ms=3, color="C3")
+    if labels is not None and forces is not None:
+        forces = np.asarray(forces, float)
+        fmax = max(float(np.max(np.abs(forces))), 1e-30)
+        for k, f in zip(labels, forces):
+            xk, yk = Xc[int(k) - 1]
+            length = 8.0 * f / fmax  # mm
+            ax.annotate("", xy=(xk, yk), xytext=(xk - length, yk),
+                        arrowprops=dict(arrowstyle="->", color="k", lw=1.2))
+            ax.text(xk - length - 1, yk + 1.2, f"{f:.3g} N", fontsize=8, ha="right")
+            ax.update_datalim([(xk - length - 6.0, yk)])  # keep arrow and label inside the axes
+    ax.set_aspect("equal")
+    ax.autoscale()
+    ax.margins(0.1)
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel("y [mm]")
+    ax.set_title(title or "Beam model over the reference (deformed)")
+    ax.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def plot_force_comparison(records, path, table: str, models=None, method: str = "exact", title: str = "") -> None:
+    """Beam-model force F_corot against the reference's F_ref(D) for the same D, with the 1:1 line.
+
+    Parameters
+    ----------
+    records : list of dict
+        Error records.
+    path : str or Path
+        Output PNG.
+    table : str
+        Table id of the records.
+    models : list of str, optional
+        Model names; default all.
+    method : str
+        "exact" or "paper".
+    title : str
+        Figure title.
+    """
+    plt = _pyplot()
+    sel, names = _select(records, table, models, method)
+    fig, ax = plt.subplots(figsize=(5, 5))
+    lo, hi = np.inf, -np.inf
+    markers = ["o", "s", "^", "D", "v", "P"]
+    for m_i, name in enumerate(names):
+        F = np.array([(r["F_ref_N"], r["F_corot_N"]) for r in sel if r["model"] == name], float).reshape(-1, 2)
+        F = F[np.isfinite(F).all(axis=1)]
+        if not len(F):
+            continue
+        lo, hi = min(lo, F.min()), max(hi, F.max())
+        ax.plot(F[:, 0], F[:, 1], ls="none", marker=markers[m_i % len(markers)], ms=4, alpha=0.8, label=name)
+    if np.isfinite(lo):
+        pad = 0.05 * (hi - lo if hi > lo else 1.0)
+        ax.plot([lo - pad, hi + pad], [lo - pad, hi + pad], color="0.4", ls="--", lw=0.8, label="1:1")
+    ax.set_xlabel("reference force $F_{ref}(D)$ [N]")
+    ax.set_ylabel("beam-model force $F_{corot}$ [N]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(alpha=0.3)
+    ax.set_title(title or f"Contact forces: table {table}, method {method}")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
