@@ -9,6 +9,7 @@ crossbeam inclination [rad].
 from .design import DesignError, FinRayDesign
 from .frame import BACK, CROSS, FRONT, BeamFrame, beam_frame, elements_per_segment
 from .outline import ContinuumOutline, Member, Pad, continuum_outline
+from .units import QuantityError, parse_quantity
 
 __all__ = [
     "DesignError",
@@ -23,4 +24,6 @@ __all__ = [
     "Member",
     "Pad",
     "continuum_outline",
+    "parse_quantity",
+    "QuantityError",
 ]

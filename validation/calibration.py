@@ -1,0 +1,146 @@
+"""Calibration of the node-radius factor μ (and optionally E) against the reference.
+
+For each effective-length model the beam solver offers (paper per-element
+Eq. 6, joint-only Eq. 6, rigid joint zones; each with and without shear
+flexibility), μ is fitted by least squares of the relative force error
+(F_corot(D; μ) − F_ref(D))/F_ref(D) over the single-node cases (Table II,
+nodes 1–9, 2–10 mm), with F_ref(D) from displacement loading of the
+reference. The multi-node tables are held out. Fitting on forces needs the
+reference only once; the paper's displacement metric is then evaluated
+with the fitted models.
+
+With ``fit_E`` the modulus is fitted too: the beam forces scale exactly
+with E, so for each μ the best scale s has the closed form Σr/Σr² with
+r = F_corot/F_ref.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+from dataclasses import asdict, dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import minimize_scalar
+
+from .pipeline import ModelVariant
+
+__all__ = ["CANDIDATES", "Calibration", "calibrate", "default_beam_options", "single_node_forces", "mu_bound"]
+
+log = logging.getLogger(__name__)
+
+CANDIDATES = tuple((lm, sh) for lm in ("paper", "joint", "rigid") for sh in (False, True))
+FALLBACK = {"length_model": "rigid", "mu": 0.3, "shear": True}
+
+
+@dataclass(frozen=True)
+class Calibration:
+    length_model: str
+    shear: bool
+    mu: float
+    E_scale: float
+    rms_force_error_pct: float
+    max_force_error_pct: float
+    n_cases: int
+    mu_bound: float
+
+    @property
+    def name(self) -> str:
+        lm = {"paper": "per-element", "joint": "joint-only", "rigid": "rigid-zones"}[self.length_model]
+        return f"{lm}{' + shear' if self.shear else ''} (calibrated)"
+
+    def variant(self, mesh="dense") -> ModelVariant:
+        return ModelVariant(name=self.name, mesh=mesh, length_model=self.length_model, mu=self.mu,
+                            shear=self.shear, E_scale=self.E_scale)
+
+
+def mu_bound(design, length_model: str, mesh="dense") -> float:
+    """Largest μ for which every effective length stays positive (a 2 % margin)."""
+    from geometry import beam_frame
+
+    frame = beam_frame(design, mesh)
+    L0 = np.hypot(*(frame.X[frame.conn[:, 1]] - frame.X[frame.conn[:, 0]]).T)
+    n_cut = np.full(len(L0), 2.0) if length_model == "paper" else frame.joint_end.sum(axis=1).astype(float)
+    with np.errstate(divide="ignore"):
+        limit = np.where(n_cut > 0, L0 / (n_cut * design.R_node), np.inf)
+    return float(0.98 * limit.min())
+
+
+def single_node_forces(model, nodes, D_levels, n_inc_per_mm: float = 1.0) -> np.ndarray:
+    """Beam forces (len(nodes), len(D_levels)) [N] at the displacement levels, one path per node."""
+    from corot import sense
+
+    D_levels = np.asarray(D_levels, float)
+    D_max = D_levels.max()
+    n_inc = max(int(round(D_max * 1e3 * n_inc_per_mm)), 1)
+    steps = D_levels / D_max * n_inc
+    if not np.allclose(steps, np.round(steps)):
+        raise ValueError("displacement levels must fall on the increments of one path")
+    out = np.full((len(nodes), len(D_levels)), np.nan)
+    for i, k in enumerate(nodes):
+        r = sense(model, [k], [D_max], n_inc=n_inc, tol=1e-9)
+        if r.converged and r.solve.n_inc == n_inc:
+            dof = 3 * model.contact_nodes[k - 1]
+            out[i] = r.solve.path_F[np.round(steps).astype(int), dof]
+        elif r.converged:  # cut-back changed the increments: solve each level on its own
+            out[i] = [sense(model, [k], [d], tol=1e-9).forces_N[0] for d in D_levels]
+    return out
+
+
+def calibrate(design, rows, disp_results, candidates=CANDIDATES, fit_E: bool = False, mesh="dense") -> list:
+    """Fit μ (and E) for each candidate on single-node ``rows``; best first."""
+    rows = [r for r in rows if len(r.nodes) == 1]
+    nodes = [r.nodes[0] for r in rows]
+    D_levels = np.array([c[0] for c in rows[0].columns])
+    F_ref = np.array([np.asarray(disp_results[(r.nodes, r.columns)]["forces_N"], float)[:, 0] for r in rows])
+    ok = np.isfinite(F_ref)
+    out = []
+    for length_model, shear in candidates:
+        bound = mu_bound(design, length_model, mesh) if length_model != "rigid" else mu_bound(design, "joint", mesh)
+
+        def fit(mu):
+            model = ModelVariant("fit", mesh, length_model, mu, shear).build(design)
+            F = single_node_forces(model, nodes, D_levels)
+            r = (F / F_ref)[ok]
+            s = float(np.sum(r) / np.sum(r * r)) if fit_E else 1.0
+            e = (s * r - 1.0) * 100.0
+            return e, s
+
+        def objective(mu):
+            e, _ = fit(mu)
+            return float(np.sqrt(np.mean(e**2))) if np.all(np.isfinite(e)) else 1e6
+
+        opt = minimize_scalar(objective, bounds=(0.0, bound), method="bounded", options={"xatol": 1e-4})
+        e, s = fit(opt.x)
+        cal = Calibration(length_model=length_model, shear=shear, mu=float(opt.x), E_scale=s,
+                          rms_force_error_pct=float(np.sqrt(np.mean(e**2))),
+                          max_force_error_pct=float(np.max(np.abs(e))), n_cases=int(ok.sum()), mu_bound=bound)
+        log.info("calibrated %s: mu = %.4f, E x %.4f, rms %.3f %%", cal.name, cal.mu, cal.E_scale,
+                 cal.rms_force_error_pct)
+        out.append(cal)
+    return sorted(out, key=lambda c: c.rms_force_error_pct)
+
+
+def save_calibration(cals, path, meta: dict) -> None:
+    data = {"best": asdict(cals[0]), "all": [asdict(c) for c in cals], **meta}
+    Path(path).write_text(json.dumps(data, indent=2) + "\n")
+
+
+def load_calibration(path=None) -> dict | None:
+    try:
+        text = Path(path).read_text() if path else \
+            resources.files("validation").joinpath("data/calibration.json").read_text()
+    except (FileNotFoundError, OSError):
+        return None
+    return json.loads(text)
+
+
+def default_beam_options() -> dict:
+    """The beam model the CLI uses by default: the committed calibration's best, else a documented fallback."""
+    data = load_calibration()
+    if not data:
+        return dict(FALLBACK)
+    b = data["best"]
+    return {"length_model": b["length_model"], "mu": b["mu"], "shear": b["shear"]}

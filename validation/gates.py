@@ -1,0 +1,60 @@
+"""Accuracy gates: thresholds live in ``validation/data/gates.json``.
+
+* every case of Tables II–IV converges in both models (beam and reference);
+* with the best calibrated model, the mean |e| of each table (rows the paper
+  averages) stays under its threshold;
+* the exact multi-node control reaches its prescribed displacements.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from importlib import resources
+
+import numpy as np
+
+from .metric import summarise
+
+__all__ = ["Gate", "load_thresholds", "check_gates"]
+
+
+@dataclass(frozen=True)
+class Gate:
+    name: str
+    value: float
+    threshold: float
+    passed: bool
+    detail: str = ""
+
+    def line(self) -> str:
+        return f"[{'PASS' if self.passed else 'FAIL'}] {self.name}: {self.value:.4g} (limit {self.threshold:.4g}) {self.detail}"
+
+
+def load_thresholds(path=None) -> dict:
+    text = open(path).read() if path else resources.files("validation").joinpath("data/gates.json").read_text()
+    return json.loads(text)
+
+
+def check_gates(records, model: str, thresholds: dict | None = None, tables=("II", "III", "IV")) -> list:
+    """Evaluate the gates on the error records of ``model`` (exact method)."""
+    th = thresholds or load_thresholds()
+    recs = [r for r in records if r["model"] == model and r["method"] == "exact" and r["table"] in tables]
+    gates = []
+    if th.get("require_all_converged", True):
+        bad = [r for r in recs if r["reason"]]
+        detail = "; ".join(sorted({f"{r['table']} {r['nodes']} @ {r['case']} mm: {r['reason']}" for r in bad})[:3])
+        gates.append(Gate("cases that did not converge", len(bad), 0, len(bad) == 0, detail))
+    for t, limit in th["table_mean_abs_error_max_pct"].items():
+        if t not in tables:
+            continue
+        vals = [r["error_pct"] for r in recs if r["table"] == t and not r["excluded_from_average"]]
+        s = summarise(vals)
+        ok = bool(np.isfinite(s["mean_abs"]) and s["mean_abs"] <= limit and s["n"] == len(vals))
+        gates.append(Gate(f"Table {t} mean |e| [%]", s["mean_abs"], limit, ok, f"over {s['n']} of {len(vals)} entries"))
+    reach = [abs(r["achieved_mm"] - r["D_mm"]) * 1e-3 for r in recs if np.isfinite(r["achieved_mm"])]
+    if reach:
+        worst = max(reach)
+        gates.append(Gate("exact control: largest miss of a prescribed displacement [m]", worst,
+                          th["exact_reach_max_m"], worst <= th["exact_reach_max_m"]))
+    return gates
