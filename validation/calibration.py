@@ -89,16 +89,24 @@ def single_node_forces(model, nodes, D_levels, n_inc_per_mm: float = 1.0) -> np.
     return out
 
 
-def calibrate(design, rows, disp_results, candidates=CANDIDATES, fit_E: bool = False, mesh="dense") -> list:
-    """Fit μ (and E) for each candidate on single-node ``rows``; best first."""
-    rows = [r for r in rows if len(r.nodes) == 1]
+def calibrate(design, rows, disp_results, candidates=CANDIDATES, fit_E: bool = False, mesh="dense",
+              fit_nodes=range(2, 9)) -> list:
+    """Fit μ (and E) for each candidate on the single-node ``rows`` of ``fit_nodes``; best first.
+
+    The default fits on nodes 2–8, the nodes the paper averages: node 1 is
+    dominated by stretching of the 8 mm base segment (a 10 mm push stretches
+    it by a quarter) and node 9 by the buckling of the lowest crossbeam.
+    μ is searched up to 3/4 of the value at which the shortest effective
+    length vanishes (beyond, elements stiffen without bound).
+    """
+    rows = [r for r in rows if len(r.nodes) == 1 and r.nodes[0] in set(fit_nodes)]
     nodes = [r.nodes[0] for r in rows]
     D_levels = np.array([c[0] for c in rows[0].columns])
     F_ref = np.array([np.asarray(disp_results[(r.nodes, r.columns)]["forces_N"], float)[:, 0] for r in rows])
     ok = np.isfinite(F_ref)
     out = []
     for length_model, shear in candidates:
-        bound = mu_bound(design, length_model, mesh) if length_model != "rigid" else mu_bound(design, "joint", mesh)
+        bound = 0.75 * mu_bound(design, "joint" if length_model == "rigid" else length_model, mesh)
 
         def fit(mu):
             model = ModelVariant("fit", mesh, length_model, mu, shear).build(design)

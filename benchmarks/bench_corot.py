@@ -1,0 +1,72 @@
+"""Speed of the sensing path (displacement -> force) on the dense finger.
+
+Prints figures; not a test. Run: python benchmarks/bench_corot.py
+Targets (issue): <= 2 ms per full solve (10 mm in 10 increments), <= 0.3 ms
+per warm-started update from the previous equilibrium (a control loop).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
+
+from corot import evaluate, from_design, sense  # noqa: E402
+from corot.control import _system  # noqa: E402
+from geometry import FinRayDesign  # noqa: E402
+
+
+def best_of(fn, repeat=7, number=20):
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for _ in range(number):
+            fn()
+        times.append((time.perf_counter() - t0) / number)
+    return min(times), float(np.median(times))
+
+
+def main():
+    model = from_design(FinRayDesign(), mesh="dense", length_model="rigid", mu=0.387, shear=True)
+    print(f"model: {model.description}; {model.n_dof} DOFs")
+    u = np.zeros(model.n_dof)
+    u[model.fixed] = 0
+    t_eval, _ = best_of(lambda: evaluate(model, u), number=200)
+    st = evaluate(model, u)
+    system = _system(model, ~model.fixed)
+    t_solve, _ = best_of(lambda: system.solve(st.K_t, u), number=200)
+    print(f"element evaluation (F_int and K_t of {model.n_elem} elements): {t_eval * 1e6:8.1f} us")
+    print(f"banded assemble + solve ({system.n} unknowns, bandwidth {system.kl}): {t_solve * 1e6:8.1f} us")
+
+    cases = [("one node (5), 10 mm", [5], [10e-3]), ("three nodes (2, 5, 8), 2/6/10 mm", [2, 5, 8], [2e-3, 6e-3, 10e-3])]
+    for name, labels, D in cases:
+        r = sense(model, labels, D, n_inc=10)
+        best, med = best_of(lambda: sense(model, labels, D, n_inc=10))
+        print(f"full solve, {name}, 10 increments: best {best * 1e3:6.2f} ms, median {med * 1e3:6.2f} ms "
+              f"({int(r.solve.n_iter.sum())} corrector iterations)")
+
+    # a control loop: the measured displacement moves by 0.1 mm per frame
+    prev = sense(model, [5], [6e-3])
+    targets = 6e-3 + 1e-4 * np.arange(1, 41)
+    t0 = time.perf_counter()
+    iters = 0
+    for d in targets:
+        prev = sense(model, [5], [d], n_inc=1, start=prev)
+        iters += int(prev.solve.n_iter.sum())
+    dt = (time.perf_counter() - t0) / len(targets)
+    print(f"warm update, one node, 0.1 mm per frame: {dt * 1e3:6.3f} ms per update ({iters / len(targets):.1f} "
+          "corrector iterations each)")
+    prev = sense(model, [2, 5, 8], [2e-3, 4e-3, 6e-3])
+    t0 = time.perf_counter()
+    for k in range(1, 41):
+        prev = sense(model, [2, 5, 8], [2e-3 + 1e-4 * k, 4e-3 + 1e-4 * k, 6e-3 + 1e-4 * k], n_inc=1, start=prev)
+    dt = (time.perf_counter() - t0) / 40
+    print(f"warm update, three nodes, 0.1 mm per frame: {dt * 1e3:6.3f} ms per update")
+
+
+if __name__ == "__main__":
+    main()
