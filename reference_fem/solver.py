@@ -189,6 +189,7 @@ def solve_reference(
     max_iter: int = DEFAULT_MAX_ITER,
     max_cutbacks: int = 12,
     max_substeps: int = 200,
+    arc_after: int = 4,
     keep_field: bool = True,
 ) -> ReferenceResult:
     """Load pads of the reference finger by force or by displacement along a path.
@@ -224,6 +225,11 @@ def solve_reference(
         Consecutive halvings of a substep before giving up.
     max_substeps : int
         Accepted substeps over the whole path before giving up.
+    arc_after : int
+        Under displacement control, after this many successive cut-backs
+        switch to arc-length continuation for the rest of the segment (a
+        fold of the path, where no nearby equilibrium exists for a slightly
+        larger displacement).
     keep_field : bool
         Keep the displacement field and stresses in the result.
 
@@ -320,6 +326,89 @@ def solve_reference(
             q[:nf] += linear_solve(K[:nf, :nf], -r[:nf])
         return None, f"Newton stalled: residual {norms[-1]:.3e} N after {max_iter} iterations"
 
+    def arc_length(q0, start, delta, s0, ds_len, n_steps_max):
+        """Follow the displacement-controlled path through a fold (snap-back).
+
+        The prescribed pad displacements are c(λ) = start + λ·delta; λ
+        becomes an unknown and the step is measured along the path (Riks–Ramm
+        normal-plane arc length on the free unknowns). Returns
+        (q, λ, info, n_steps) at the first converged point with λ >= 1 after
+        landing exactly on λ = 1, or (None, λ, reason, n_steps).
+        """
+        q, lam = q0.copy(), s0
+        lam_max = s0
+        t_prev = None
+        n_steps = 0
+        while n_steps < n_steps_max:
+            parts = residual_parts(q, None)
+            if parts is None:
+                return None, lam, "element inversion at the start of an arc-length step", n_steps
+            _, _, _, _, Ke, r = parts
+            K = ps.pattern.matrix(Ke)
+            Kfc_d = K[:nf, nf:] @ delta
+            b0 = linear_solve(K[:nf, :nf], -Kfc_d)  # dq_f/dλ
+            t = np.concatenate([b0, [1.0]])
+            t /= np.linalg.norm(t)
+            if t_prev is not None and t @ t_prev < 0:
+                t = -t
+            for _ in range(8):  # step cut-backs
+                x = np.concatenate([q[:nf], [lam]]) + ds_len * t
+                ok, it, reason = False, 0, ""
+                for it in range(1, max_iter + 1):
+                    qt = q.copy()
+                    qt[:nf] = x[:nf]
+                    qt[i_u0] = start + x[-1] * delta
+                    parts = residual_parts(qt, None)
+                    if parts is None:
+                        reason = "element inversion"
+                        break
+                    u, F, state, f, Ke, r = parts
+                    rn = float(np.linalg.norm(r[:nf]))
+                    if not math.isfinite(rn):
+                        reason = "non-finite residual"
+                        break
+                    if rn <= atol + rtol * float(np.linalg.norm(Tt @ f)):
+                        ok = True
+                        break
+                    K = ps.pattern.matrix(Ke)
+                    sol = linear_solve(K[:nf, :nf], np.column_stack([-r[:nf], -(K[:nf, nf:] @ delta)]))
+                    a, bb = sol[:, 0], sol[:, 1]
+                    # stay on the normal plane through the predictor: t·δx = 0
+                    dlam = -(t[:nf] @ a) / (t[:nf] @ bb + t[-1])
+                    x[:nf] += a + dlam * bb
+                    x[-1] += dlam
+                if ok:
+                    break
+                ds_len *= 0.5
+            else:
+                return None, lam, f"arc-length step failed ({reason or 'no convergence'})", n_steps
+            n_steps += 1
+            info = dict(iterations=it, residual=rn, u=u, F=F, state=state, f=f, r=r)
+            lam_new = x[-1]
+            log.info("arc length: λ %.6f → %.6f in %d iterations", lam, lam_new, it)
+            if lam_new >= 1.0:
+                # land on λ = 1 by displacement control from the nearer end
+                for qs, ls in ((qt, lam_new), (q, lam)):
+                    q_end, inf2 = newton(qs, start + delta, start + ls * delta)
+                    if q_end is not None:
+                        return q_end, 1.0, inf2, n_steps
+                return None, lam, "could not land on the waypoint after the arc-length step", n_steps
+            if lam_new < s0 - 0.25:
+                # the path turned back well below where it started: a snap-back,
+                # the waypoint lies on another branch
+                return None, lam, (
+                    f"the displacement-controlled path folds back (snap-back) near "
+                    f"{_fmt(start + lam_max * delta, loading)}: no nearby equilibrium beyond it"
+                ), n_steps
+            lam_max = max(lam_max, lam_new)
+            q, lam, t_prev = qt, lam_new, t
+            iters.append(it)
+            res_norms.append(rn)
+            sub_loads.append(start + lam * delta)
+            if it <= 5:
+                ds_len *= 1.5
+        return None, lam, f"arc-length limit of {n_steps_max} steps", n_steps
+
     q = np.zeros(ps.n_red)
     n_way = path.shape[0]
     forces = np.full((n_way, m), np.nan)
@@ -344,6 +433,8 @@ def solve_reference(
 
     current = np.zeros(m)
     last = None
+    q_prev_f = None
+    n_arc_steps = 0
     message = ""
     converged = True
     n_reached = 0
@@ -369,10 +460,26 @@ def solve_reference(
                 n_cut += 1
                 cuts_here += 1
                 log.info("substep to %s rejected (%s); cutting back", _fmt(trial, loading), info)
+                if loading == "disp" and cuts_here == arc_after and last is not None:
+                    # repeated failures of small displacement steps: a fold of the
+                    # equilibrium path (snap-back, e.g. past a crossbeam's buckling
+                    # load); follow it by arc length to the waypoint
+                    log.info("switching to arc-length continuation at %s", _fmt(current, loading))
+                    len0 = max(float(np.linalg.norm(q[:nf] - q_prev_f)) if q_prev_f is not None else 0.0, 1e-6)
+                    q_arc, lam, info_arc, n_arc = arc_length(q, start, delta, s, 0.5 * len0, 40)
+                    n_arc_steps += n_arc
+                    if q_arc is not None:
+                        q, last, s, current = q_arc, info_arc, 1.0, target.copy()
+                        iters.append(info_arc["iterations"])
+                        res_norms.append(info_arc["residual"])
+                        sub_loads.append(target.copy())
+                        break
+                    reason = f"{reason}; then {info_arc} at {_fmt(start + lam * delta, loading)}"
                 if cuts_here > max_cutbacks:
                     break
                 ds *= 0.5
                 continue
+            q_prev_f = q[:nf].copy()
             du = float(np.abs(q_new[i_u0] - q[i_u0]).max())
             q, last = q_new, info
             s = s_new
@@ -411,7 +518,8 @@ def solve_reference(
     if converged:
         message = (
             f"converged: {n_way} waypoint(s) reached in {len(iters)} substeps "
-            f"({sum(iters)} Newton iterations, {n_cut} cut-backs); {material}, "
+            f"({sum(iters)} Newton iterations, {n_cut} cut-backs"
+            f"{f', {n_arc_steps} arc-length steps through a fold' if n_arc_steps else ''}); {material}, "
             f"{'plane stress' if plane == 'stress' else 'plane strain'}, {contact} contact"
         )
     vm = np.full(disc.n_elem, np.nan)
