@@ -1,0 +1,111 @@
+"""The finray CLI: JSON of each command, tables for people, one-line errors with exit code 2."""
+
+import json
+
+import numpy as np
+import pytest
+
+from validation.cli import main
+
+ARGS = ["--length-model", "rigid", "--mu", "0.4"]
+
+
+def run(capsys, argv):
+    code = main(argv)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_sense_json_keys_and_values(capsys):
+    code, out, _ = run(capsys, ["sense", "--node", "5", "--disp", "6mm", "--node", "7", "--disp", "0.004", "--json", *ARGS])
+    assert code == 0
+    d = json.loads(out)
+    for key in ("nodes", "prescribed_m", "achieved_m", "forces_N", "converged", "message", "increments",
+                "iterations", "tensile_nodes"):
+        assert key in d
+    assert d["nodes"] == [5, 7] and d["prescribed_m"] == [0.006, 0.004]
+    assert np.allclose(d["achieved_m"], [0.006, 0.004], atol=1e-12)
+    assert d["converged"] and len(d["forces_N"]) == 2
+
+
+def test_push_inverts_sense_through_the_cli(capsys):
+    _, out, _ = run(capsys, ["sense", "--node", "4", "--disp", "5mm", "--json", *ARGS])
+    F = json.loads(out)["forces_N"][0]
+    code, out, _ = run(capsys, ["push", "--node", "4", "--force", repr(F), "--json", *ARGS])
+    d = json.loads(out)
+    assert code == 0
+    for key in ("nodes", "forces_N", "displacements_m", "tip_displacement_m", "converged", "message"):
+        assert key in d
+    assert d["displacements_m"][0][0] == pytest.approx(5e-3, rel=2e-3)  # default tol 1e-3 on both sides
+
+
+def test_readable_table_and_plot(capsys, tmp_path):
+    png = tmp_path / "f.png"
+    code, out, _ = run(capsys, ["sense", "--node", "5", "--disp", "3mm", "--plot", str(png), *ARGS])
+    assert code == 0 and "force [N]" in out and "converged" in out
+    assert png.stat().st_size > 1000
+
+
+def test_solve_frame_json_cantilever(capsys, tmp_path):
+    # a small-load cantilever: tip deflection P L³ / 3EI, reaction -P at the clamp
+    E, A, I, L, P = 2e11, 1e-4, 1e-8, 1.0, 1.0
+    frame = {"nodes": [[0, 0], [0.5, 0], [1, 0]], "elements": [[0, 1], [1, 2]], "E": E, "A": A, "I": I,
+             "supports": [[0, [1, 1, 1]]], "loads": [[2, [0, -P, 0]]], "steps": 2}
+    f = tmp_path / "frame.json"
+    f.write_text(json.dumps(frame))
+    code, out, _ = run(capsys, ["solve", str(f), "--json"])
+    d = json.loads(out)
+    assert code == 0 and d["converged"]
+    assert d["displacements"][2][1] == pytest.approx(-P * L**3 / (3 * E * I), rel=1e-4)
+    assert d["reactions"][0][1] == pytest.approx(P, rel=1e-6)
+    assert d["reactions"][0][2] == pytest.approx(P * L, rel=1e-4)
+
+
+def test_solve_frame_with_a_prescribed_rotation(capsys, tmp_path):
+    # a cantilever whose tip rotation is prescribed small: moment M = EI θ / L
+    E, A, I, L, th = 1e9, 1e-4, 1e-8, 1.0, 1e-5
+    frame = {"nodes": [[0, 0], [1, 0]], "elements": [[0, 1]], "E": E, "A": A, "I": I,
+             "supports": [[0, [1, 1, 1]], [1, [0, 1, 0]]], "prescribed": [[1, 2, th]], "steps": 1}
+    f = tmp_path / "frame.json"
+    f.write_text(json.dumps(frame))
+    code, out, _ = run(capsys, ["solve", str(f), "--json"])
+    d = json.loads(out)
+    # propped at the tip (uy = 0), the beam needs 4EI/L per unit rotation
+    assert d["reactions"][1][2] == pytest.approx(4 * E * I / L * th, rel=1e-4)
+
+
+@pytest.mark.parametrize("argv, fragment", [
+    (["sense", "--node", "12", "--disp", "2mm"], "node label 12 does not exist"),
+    (["sense", "--node", "3", "--disp", "2N"], "--disp: unit 'N' is not a unit of m"),
+    (["sense", "--node", "3", "--disp", "2mm", "--node", "4"], "one disp per --node"),
+    (["sense", "--node", "3", "--disp", "2mm", "--mesh", "fine"], "mesh must be 'sparse', 'dense'"),
+    (["sense", "--node", "3", "--disp", "2mm", "--length-model", "paper", "--mu", "0.7"], "non-positive effective length"),
+    (["push", "--node", "3", "--force", "abc"], "is not a number"),
+    (["solve", "/nonexistent.json"], "does not exist"),
+])
+def test_bad_input_is_one_line_on_stderr_and_exit_code_2(capsys, argv, fragment):
+    code, out, err = run(capsys, argv)
+    assert code == 2
+    assert fragment in err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+def test_non_convergence_exits_1_with_the_reason(capsys, tmp_path):
+    # a bar on a pin under a transverse load is a mechanism: no equilibrium, a singular tangent
+    frame = {"nodes": [[0, 0], [1, 0]], "elements": [[0, 1]], "E": 1e9, "A": 1e-4, "I": 1e-8,
+             "supports": [[0, [1, 1, 0]]], "loads": [[1, [0, -1.0, 0]]], "steps": 2}
+    f = tmp_path / "mechanism.json"
+    f.write_text(json.dumps(frame))
+    code, out, _ = run(capsys, ["solve", str(f)])
+    assert code == 1
+    assert "NOT CONVERGED" in out and "singular" in out and "load level" in out
+
+
+def test_design_file_is_used(capsys, tmp_path):
+    from geometry import FinRayDesign
+
+    FinRayDesign(E=4e7).save(tmp_path / "d.json")
+    _, out1, _ = run(capsys, ["sense", "--node", "5", "--disp", "2mm", "--json", *ARGS])
+    _, out2, _ = run(capsys, ["sense", "--node", "5", "--disp", "2mm", "--json", "--design", str(tmp_path / "d.json"), *ARGS])
+    f1, f2 = json.loads(out1)["forces_N"][0], json.loads(out2)["forces_N"][0]
+    assert f2 == pytest.approx(2 * f1, rel=1e-6)  # forces scale with E at a given displacement
