@@ -1,0 +1,73 @@
+"""The validation plumbing: metric, cases, cache and resume, local processes and a Dask cluster."""
+
+import json
+
+import numpy as np
+import pytest
+
+from validation import runner
+from validation.cases import CaseError, load_cases
+from validation.metric import error_ratio, force_error, summarise
+from validation.pipeline import RunConfig
+
+
+def test_error_ratio_is_the_papers_definition():
+    # e = (u_ref - D)/D × 100: a reference that moves 9.6 mm under the force estimated for 10 mm is -4 %
+    assert error_ratio(9.6e-3, 10e-3) == pytest.approx(-4.0)
+    assert force_error(1.05, 1.0) == pytest.approx(5.0)
+    s = summarise([-2, -3, -4, -5, -6, np.nan])
+    # the paper's Table II row for node 2: A. = 4, SD = 1.41 (population SD of |e|)
+    assert s["mean_abs"] == pytest.approx(4.0) and s["sd"] == pytest.approx(1.41, abs=5e-3) and s["n"] == 5
+    assert np.isnan(summarise([np.nan])["mean_abs"])
+
+
+def test_default_cases_are_the_papers_tables():
+    cs = load_cases()
+    assert [len(t.rows) for t in cs.tables] == [9, 6, 5]
+    t3 = cs.table("III")
+    assert [r.name for r in t3.rows] == ["2+3", "4+5", "6+7", "8+9", "2+8", "4+7"]
+    assert t3.rows[4].column_label(0) == "2/10"
+    assert cs.table("IV").rows[3].columns[4] == pytest.approx((10e-3, 6e-3, 2e-3))
+    assert [r.excluded_from_average for r in cs.table("II").rows] == [True] + [False] * 7 + [True]
+    assert {s.id for s in cs.studies} == {"mesh", "radius"}
+
+
+def test_user_case_file_errors_name_the_row_and_field(tmp_path):
+    f = tmp_path / "c.json"
+    f.write_text(json.dumps({"tables": [{"id": "X", "rows": [{"nodes": [3, 12], "columns": [[2, 2]]}]}]}))
+    with pytest.raises(CaseError, match=r"table X row 1: 'nodes' must be contact labels 1..9"):
+        load_cases(f)
+    f.write_text(json.dumps({"tables": [{"id": "X", "rows": [{"nodes": [3], "columns": [[-2]]}]}]}))
+    with pytest.raises(CaseError, match="positive displacement"):
+        load_cases(f)
+
+
+@pytest.fixture(scope="module")
+def small_job():
+    cfg = RunConfig(quick=True)
+    return cfg.job([5], "disp", [[1e-3], [2e-3]])
+
+
+def test_cache_makes_a_second_run_free_and_resumes_after_interruption(tmp_path, small_job, monkeypatch):
+    first = runner.run_jobs([small_job], cache_dir=tmp_path, progress=False)[0]
+    assert first["converged"] and len(list(tmp_path.glob("*.json"))) == 1
+    assert not list(tmp_path.glob("*.tmp"))  # written atomically
+
+    def boom(job):
+        raise AssertionError("a cached job was computed again")
+
+    monkeypatch.setattr(runner, "run_reference_job", boom)
+    again = runner.run_jobs([small_job], cache_dir=tmp_path, progress=False)[0]
+    assert again == first
+    # a different load case has a different key
+    other = RunConfig(quick=True).job([5], "disp", [[1e-3], [2.5e-3]])
+    assert other.key(runner.code_version()) != small_job.key(runner.code_version())
+
+
+def test_dask_cluster_gives_the_same_result_as_a_local_run(tmp_path, small_job):
+    distributed = pytest.importorskip("distributed")
+    local = runner.run_jobs([small_job], cache_dir=None, progress=False)[0]
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cl:
+        remote = runner.run_jobs([small_job], scheduler=cl.scheduler_address, cache_dir=tmp_path, progress=False)[0]
+    assert np.allclose(remote["forces_N"], local["forces_N"], rtol=1e-12)
+    assert len(list(tmp_path.glob("*.json"))) == 1  # results from the cluster are cached too
