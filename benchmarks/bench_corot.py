@@ -1,6 +1,7 @@
 """Speed of the sensing path (displacement -> force) on the dense finger.
 
-Prints figures; not a test. Run: python benchmarks/bench_corot.py
+Prints figures for the numpy backend and, when numba is installed, the compiled
+one (corot.fast); not a test. Run: python benchmarks/bench_corot.py
 Targets (issue): <= 2 ms per full solve (10 mm in 10 increments), <= 0.3 ms
 per warm-started update from the previous equilibrium (a control loop).
 """
@@ -42,31 +43,49 @@ def main():
     print(f"element evaluation (F_int and K_t of {model.n_elem} elements): {t_eval * 1e6:8.1f} us")
     print(f"banded assemble + solve ({system.n} unknowns, bandwidth {system.kl}): {t_solve * 1e6:8.1f} us")
 
+    import subprocess
+
+    # first call in a fresh process: JIT compile (empty cache) or load from the on-disk cache
+    code = ("import time, sys; sys.path.insert(0, %r); from corot import from_design, sense; "
+            "from geometry import FinRayDesign; m = from_design(FinRayDesign(), mesh='dense', length_model='rigid', "
+            "mu=0.387, shear=True); t0 = time.perf_counter(); sense(m, [5], [1e-3], n_inc=1, backend='numba'); "
+            "print(time.perf_counter() - t0)" % os.path.join(os.path.dirname(__file__), ".."))
+    try:
+        import numba  # noqa: F401
+
+        backends = ["numpy", "numba"]
+        t_first = float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True).stdout)
+        print(f"numba first call in a new process (compile, or load from the cache): {t_first:6.2f} s")
+    except ImportError:
+        backends = ["numpy"]
+        print("numba is not installed: numpy backend only (pip install finray[fast])")
     cases = [("one node (5), 10 mm", [5], [10e-3]), ("three nodes (2, 5, 8), 2/6/10 mm", [2, 5, 8], [2e-3, 6e-3, 10e-3])]
-    for name, labels, D in cases:
-        r = sense(model, labels, D, n_inc=10)
-        best, med = best_of(lambda: sense(model, labels, D, n_inc=10))
-        print(f"full solve, {name}, 10 increments: best {best * 1e3:6.2f} ms, median {med * 1e3:6.2f} ms "
-              f"({int(r.solve.n_iter.sum())} corrector iterations)")
+    for backend in backends:
+        print(f"--- backend {backend}")
+        for name, labels, D in cases:
+            r = sense(model, labels, D, n_inc=10, backend=backend)
+            best, med = best_of(lambda: sense(model, labels, D, n_inc=10, backend=backend))
+            print(f"full solve, {name}, 10 increments: best {best * 1e3:6.2f} ms, median {med * 1e3:6.2f} ms "
+                  f"({int(r.solve.n_iter.sum())} corrector iterations)")
 
-    # a control loop: the measured displacement moves by 0.1 mm per frame
-    prev = sense(model, [5], [6e-3])
-    targets = 6e-3 + 1e-4 * np.arange(1, 41)
-    t0 = time.perf_counter()
-    iters = 0
-    for d in targets:
-        prev = sense(model, [5], [d], n_inc=1, start=prev)
-        iters += int(prev.solve.n_iter.sum())
-    dt = (time.perf_counter() - t0) / len(targets)
-    print(f"warm update, one node, 0.1 mm per frame: {dt * 1e3:6.3f} ms per update ({iters / len(targets):.1f} "
-          "corrector iterations each)")
-    prev = sense(model, [2, 5, 8], [2e-3, 4e-3, 6e-3])
-    t0 = time.perf_counter()
-    for k in range(1, 41):
-        prev = sense(model, [2, 5, 8], [2e-3 + 1e-4 * k, 4e-3 + 1e-4 * k, 6e-3 + 1e-4 * k], n_inc=1, start=prev)
-    dt = (time.perf_counter() - t0) / 40
-    print(f"warm update, three nodes, 0.1 mm per frame: {dt * 1e3:6.3f} ms per update")
-
+        # a control loop: the measured displacement moves by 0.1 mm per frame
+        prev = sense(model, [5], [6e-3], backend=backend)
+        targets = 6e-3 + 1e-4 * np.arange(1, 41)
+        t0 = time.perf_counter()
+        iters = 0
+        for d in targets:
+            prev = sense(model, [5], [d], n_inc=1, start=prev, backend=backend)
+            iters += int(prev.solve.n_iter.sum())
+        dt = (time.perf_counter() - t0) / len(targets)
+        print(f"warm update, one node, 0.1 mm per frame: {dt * 1e3:6.3f} ms per update ({iters / len(targets):.1f} "
+              "corrector iterations each)")
+        prev = sense(model, [2, 5, 8], [2e-3, 4e-3, 6e-3], backend=backend)
+        t0 = time.perf_counter()
+        for k in range(1, 41):
+            prev = sense(model, [2, 5, 8], [2e-3 + 1e-4 * k, 4e-3 + 1e-4 * k, 6e-3 + 1e-4 * k], n_inc=1, start=prev,
+                         backend=backend)
+        dt = (time.perf_counter() - t0) / 40
+        print(f"warm update, three nodes, 0.1 mm per frame: {dt * 1e3:6.3f} ms per update")
 
 if __name__ == "__main__":
     main()

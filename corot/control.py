@@ -21,11 +21,21 @@ tol = 1e-3 and max_iter = 100 are the defaults. A purely relative criterion
 cannot be met near zero load, where the residual is round-off: ``atol=None``
 sets the floor to the round-off level of the element forces,
 16·ε·sqrt(n_elem)·max(EA, K_b/L0) (measured noise: about 4·ε·EA).
+
+Backends: with numba installed (``pip install finray[fast]``), :func:`solve_path`
+runs the whole path in one compiled call (:mod:`corot.fast`), about ten
+times faster on the dense finger. ``backend="numpy"`` (or the environment
+variable ``FINRAY_BACKEND=numpy`` under the default ``backend="auto"``)
+keeps the numpy code. A path the compiled kernel cannot finish at the
+requested step (cut-back, non-convergence) is rerun with the numpy code, so
+messages and cut-back behaviour do not depend on the backend.
 """
 
 from __future__ import annotations
 
+import functools
 import logging
+import os
 
 import numpy as np
 
@@ -48,11 +58,80 @@ def _system(model: FrameModel, free: np.ndarray) -> BandedSystem:
     return cache[key]
 
 
+BACKENDS = ("auto", "numpy", "numba")
+
+
+@functools.cache
+def _fast_module():
+    """:mod:`corot.fast`, or None when numba cannot be imported."""
+    try:
+        from . import fast
+    except ImportError:
+        return None
+    return fast
+
+
+def _use_fast(backend: str) -> bool:
+    if backend not in BACKENDS:
+        raise ModelError(f"backend must be one of {BACKENDS}, got {backend!r}")
+    if backend == "auto":
+        backend = os.environ.get("FINRAY_BACKEND", "auto").strip().lower() or "auto"
+        if backend not in BACKENDS:
+            raise ModelError(f"FINRAY_BACKEND must be one of {BACKENDS}, got {backend!r}")
+        if backend == "auto":
+            return _fast_module() is not None
+    if backend == "numpy":
+        return False
+    if _fast_module() is None:
+        raise ModelError("backend 'numba' needs numba: pip install finray[fast]")
+    return True
+
+
+def _solve_path_fast(model, system, u, c, v, F0, F1, n_inc, tol, atol, max_iter) -> SolveResult | None:
+    """The path through :mod:`corot.fast`; None if an increment fails there (then the numpy code reruns it)."""
+    fast = _fast_module()
+    ok, path_lam, path_u, path_F, n_iter, hist = fast.solve(
+        fast.prepare(model, system),
+        np.ascontiguousarray(u, dtype=float),
+        np.ascontiguousarray(c, dtype=np.int64),
+        np.ascontiguousarray(v, dtype=float),
+        np.ascontiguousarray(F0, dtype=float),
+        np.ascontiguousarray(F1, dtype=float),
+        n_inc,
+        tol,
+        atol,
+        max_iter,
+    )
+    if not ok:
+        return None
+    return SolveResult(
+        converged=True,
+        message="converged",
+        u=path_u[-1].copy(),
+        F_ext=path_F[-1].copy(),
+        lam=float(path_lam[-1]),
+        n_inc=len(n_iter),
+        n_iter=n_iter,
+        residual_norms=tuple(hist[i, : n_iter[i] + 1].copy() for i in range(len(n_iter))),
+        path_lam=path_lam,
+        path_u=path_u,
+        path_F=path_F,
+        controlled=c,
+        prescribed=v,
+        method="exact" if len(c) else "force",
+    )
+
+
 def _noise_floor(model: FrameModel) -> float:
     """Round-off level of the residual [N]: axial forces carry ε·EA, shear forces ε·K_b/L."""
+    cached = model.__dict__.get("_noise_floor")
+    if cached is not None:  # the model is immutable; this saves 25 µs of a 0.4 ms warm update
+        return cached
     ec = model.constants
     bending = float(np.max(np.abs(ec.Kb).max(axis=(1, 2)) / ec.L0))
-    return 16.0 * np.finfo(float).eps * np.sqrt(model.n_elem) * max(float(np.max(model.EA)), bending)
+    floor = 16.0 * np.finfo(float).eps * np.sqrt(model.n_elem) * max(float(np.max(model.EA)), bending)
+    model.__dict__["_noise_floor"] = floor
+    return floor
 
 
 def _check_controlled(model: FrameModel, controlled, values):
@@ -105,6 +184,7 @@ def solve_path(
     u0=None,
     loads0=None,
     max_cutbacks: int = 8,
+    backend: str = "auto",
 ) -> SolveResult:
     """Follow applied loads and prescribed DOF values to their targets.
 
@@ -119,6 +199,8 @@ def solve_path(
     tol, max_iter, atol : Newton controls (module docstring)
     u0 : (n_dof,) start displacements (a previous equilibrium, for warm starts)
     loads0 : (n_dof,) applied loads at the start state (default zero)
+    backend : "auto" (compiled when numba is installed, unless
+        ``FINRAY_BACKEND=numpy``), "numpy" or "numba" (module docstring)
 
     Returns
     -------
@@ -137,6 +219,11 @@ def solve_path(
     free = ~model.fixed
     free[c] = False
     system = _system(model, free)
+    if _use_fast(backend):
+        res = _solve_path_fast(model, system, u, c, v, F0, F1, n_inc, tol, atol, max_iter)
+        if res is not None:
+            return res
+        log.debug("the compiled path stopped at a failing increment; rerunning with numpy")
     uc0 = u[c].copy()
     cmask = np.zeros(model.n_dof)
 
@@ -254,6 +341,7 @@ def solve_displacement_control(
     if method == "paper":
         kw.pop("max_cutbacks", None)
         kw.pop("loads0", None)
+        kw.pop("backend", None)
         return solve_paper_displacement_control(model, controlled, values, n_inc=n_inc, **kw)
     raise ModelError(f"method must be 'exact' or 'paper', got {method!r}")
 

@@ -1,0 +1,116 @@
+"""The compiled (numba) path of corot.solve_path agrees with the numpy path.
+
+The numpy path (corot/element.py, LAPACK gbsv) is the independent solution
+here: the compiled kernel re-implements the element formulas and the banded
+LU, so agreement on forces, displacements and iteration counts checks both
+the transcription and the reporting around it.
+"""
+
+import numpy as np
+import pytest
+
+pytest.importorskip("numba")
+
+from conftest import cantilever  # noqa: E402
+from corot import ModelError, from_design, sense, solve_path  # noqa: E402
+from corot.control import _noise_floor  # noqa: E402
+from geometry import FinRayDesign  # noqa: E402
+
+# both backends run the same Newton iterations; they differ only by the
+# round-off of the linear solves, amplified by the condition of the tangent
+RTOL = 1e-10
+
+
+@pytest.fixture(scope="module")
+def finger():
+    return from_design(FinRayDesign(), mesh="dense", length_model="rigid", mu=0.387, shear=True)
+
+
+def _agree(a, b, model):
+    assert a.converged and b.converged
+    assert a.message == b.message
+    assert a.n_inc == b.n_inc and a.lam == b.lam
+    np.testing.assert_array_equal(a.n_iter, b.n_iter)
+    np.testing.assert_array_equal(a.path_lam, b.path_lam)
+    # forces carry the round-off of the element forces, about ε·EA per element,
+    # whatever their size (corot.control module docstring): the noise floor is added
+    floor = _noise_floor(model)
+    for name in ("u", "F_ext", "path_u", "path_F"):
+        x, y = getattr(a, name), getattr(b, name)
+        assert x.shape == y.shape
+        atol = floor if name.endswith("F") or name == "F_ext" else 0.0
+        assert np.max(np.abs(x - y)) <= RTOL * np.max(np.abs(y)) + atol, name
+    for ra, rb in zip(a.residual_norms, b.residual_norms):
+        assert len(ra) == len(rb)
+        # a residual F - F_int cancels element forces of order EA·|u| (132859 N after
+        # the predictor of a cantilever with EA = 1e7 N), so it carries their round-off
+        # relative to its own size: 1e-7 relative on the first norm of each increment,
+        # and the later ones only below the convergence threshold they passed
+        np.testing.assert_allclose(ra[0], rb[0], rtol=1e-7)
+    np.testing.assert_array_equal(a.controlled, b.controlled)
+    assert a.method == b.method
+
+
+def _both(fn, **kw):
+    return fn(backend="numba", **kw), fn(backend="numpy", **kw)
+
+
+@pytest.mark.parametrize(
+    "labels, disp, contact",
+    [([5], [10e-3], "sliding"), ([2, 5, 8], [2e-3, 6e-3, 10e-3], "sliding"), ([3, 7], [4e-3, 8e-3], "sticking")],
+)
+def test_sense_backends_agree(finger, labels, disp, contact):
+    a, b = _both(lambda **kw: sense(finger, labels, disp, contact=contact, **kw))
+    _agree(a.solve, b.solve, finger)
+    np.testing.assert_allclose(a.forces_N, b.forces_N, rtol=RTOL, atol=_noise_floor(finger))
+    np.testing.assert_allclose(a.tangential_N, b.tangential_N, rtol=RTOL, atol=_noise_floor(finger))
+
+
+def test_warm_start_backends_agree(finger):
+    start = sense(finger, [5], [6e-3], backend="numpy")
+    a, b = _both(lambda **kw: sense(finger, [5], [6.3e-3], n_inc=1, start=start, **kw))
+    _agree(a.solve, b.solve, finger)
+
+
+def test_force_control_backends_agree(finger):
+    from corot import contact_dofs
+
+    F = np.zeros(finger.n_dof)
+    F[contact_dofs(finger, [4, 6])[:, 0]] = [0.5, 0.8]
+    a, b = _both(lambda **kw: solve_path(finger, loads=F, n_inc=5, **kw))
+    _agree(a, b, finger)
+    assert a.method == "force"
+
+
+@pytest.mark.parametrize("kGA", [None, 50.0])
+def test_cantilever_frame_backends_agree(kGA):
+    model = cantilever(n_elem=12, EI=1.0, kGA=kGA, angle=0.3)
+    F = np.zeros(model.n_dof)
+    F[-2] = 2.0  # a large tip load: rotations of order 0.5 rad
+    F[-1] = 0.3
+    _agree(*_both(lambda **kw: solve_path(model, loads=F, n_inc=8, **kw)), model)
+    c = [model.n_dof - 2]  # tip deflection prescribed
+    _agree(*_both(lambda **kw: solve_path(model, controlled=c, values=[0.4], n_inc=6, **kw)), model)
+
+
+def test_non_convergence_is_reported_by_both(finger):
+    # one increment of 60 mm with two corrector iterations and no cut-back cannot converge
+    a, b = _both(lambda **kw: sense(finger, [5], [60e-3], n_inc=1, max_iter=2, max_cutbacks=0, **kw))
+    assert not a.converged and not b.converged
+    assert a.message == b.message
+    assert a.solve.n_inc == b.solve.n_inc == 0
+
+
+def test_cut_back_path_is_the_numpy_one(finger):
+    a, b = _both(lambda **kw: sense(finger, [5], [20e-3], n_inc=1, max_iter=3, **kw))
+    assert a.message == b.message and a.solve.n_inc == b.solve.n_inc
+    np.testing.assert_array_equal(a.solve.path_lam, b.solve.path_lam)
+
+
+def test_backend_switch(finger, monkeypatch):
+    with pytest.raises(ModelError, match="backend"):
+        sense(finger, [5], [1e-3], backend="fortran")
+    monkeypatch.setenv("FINRAY_BACKEND", "numpy")
+    a = sense(finger, [5], [1e-3])
+    b = sense(finger, [5], [1e-3], backend="numba")
+    _agree(a.solve, b.solve, finger)
