@@ -87,7 +87,7 @@ def _use_fast(backend: str) -> bool:
     return True
 
 
-def _solve_path_fast(model, system, u, c, v, F0, F1, n_inc, tol, atol, max_iter) -> SolveResult | None:
+def _solve_path_fast(model, system, u, c, v, F0, F1, n_inc, tol, atol, max_iter, max_correction) -> SolveResult | None:
     """The path through :mod:`corot.fast`; None if an increment fails there (then the numpy code reruns it)."""
     fast = _fast_module()
     ok, path_lam, path_u, path_F, n_iter, hist = fast.solve(
@@ -101,6 +101,7 @@ def _solve_path_fast(model, system, u, c, v, F0, F1, n_inc, tol, atol, max_iter)
         tol,
         atol,
         max_iter,
+        max_correction,
     )
     if not ok:
         return None
@@ -185,6 +186,7 @@ def solve_path(
     loads0=None,
     max_cutbacks: int = 8,
     backend: str = "auto",
+    max_correction: float = 1.0,
 ) -> SolveResult:
     """Follow applied loads and prescribed DOF values to their targets.
 
@@ -201,6 +203,11 @@ def solve_path(
     loads0 : (n_dof,) applied loads at the start state (default zero)
     backend : "auto" (compiled when numba is installed, unless
         ``FINRAY_BACKEND=numpy``), "numpy" or "numba" (module docstring)
+    max_correction : an increment whose Newton corrections move the state
+        further than its predictor step (norm ratio above this) is rejected
+        and cut back: Newton has left the connected equilibrium path, as it
+        can past a crossbeam's buckling point, and would otherwise land on
+        another branch without saying so
 
     Returns
     -------
@@ -220,7 +227,7 @@ def solve_path(
     free[c] = False
     system = _system(model, free)
     if _use_fast(backend):
-        res = _solve_path_fast(model, system, u, c, v, F0, F1, n_inc, tol, atol, max_iter)
+        res = _solve_path_fast(model, system, u, c, v, F0, F1, n_inc, tol, atol, max_iter, max_correction)
         if res is not None:
             return res
         log.debug("the compiled path stopped at a failing increment; rerunning with numpy")
@@ -232,14 +239,29 @@ def solve_path(
     n_iter, norms = [], []
     path_lam, path_u, path_F = [0.0], [u.copy()], [assemble_vector(model, state.F_int)]
     message = "converged"
+    snaps = []
     while lam < 1.0 - 1e-12:
         lam_new = min(1.0, lam + dlam)
         F_target = F0 + lam_new * (F1 - F0)
         du_c = uc0 + lam_new * (v - uc0) - u[c]
         ok, reason, trial, st, hist = _newton_increment(
-            model, system, state, u, c, du_c, F_target, cmask, free, tol, atol, max_iter
+            model, system, state, u, c, du_c, F_target, cmask, free, tol, atol, max_iter, max_correction
         )
-        if ok:
+        if ok == "jump" and cutbacks >= max_cutbacks and _stable(model, system, st):
+            # the connected path ends at a singular point (a member buckles) even for a tiny
+            # step: the structure snaps to the stable equilibrium Newton found; say so
+            F_before = assemble_vector(model, state.F_int)
+            F_after = assemble_vector(model, st.F_int)
+            where = c if len(c) else np.flatnonzero(F1 != 0)
+            snaps.append(
+                f"snap at load level {lam_new:.6g}: the connected equilibrium path ends at a singular point "
+                f"(a member buckles); the stable state reached changes the forces at the loaded DOFs from "
+                f"{np.round(F_before[where], 4).tolist()} to {np.round(F_after[where], 4).tolist()} N"
+            )
+            log.warning(snaps[-1])
+            ok = True
+            dlam = 1.0 / n_inc
+        if ok is True:
             u, state, lam = trial, st, lam_new
             n_iter.append(len(hist) - 1)
             norms.append(np.array(hist))
@@ -264,6 +286,8 @@ def solve_path(
     converged = lam >= 1.0 - 1e-12
     if converged and len(n_iter) > n_inc:
         message = f"converged ({len(n_iter) - n_inc} extra increments from automatic cut-back)"
+    if converged and snaps:
+        message += "; " + "; ".join(snaps)
     return SolveResult(
         converged=converged,
         message=message,
@@ -279,10 +303,25 @@ def solve_path(
         controlled=c,
         prescribed=v,
         method="exact" if len(c) else "force",
+        snaps=tuple(snaps),
     )
 
 
-def _newton_increment(model, system, state, u, c, du_c, F_target, cmask, free, tol, atol, max_iter):
+def _stable(model: FrameModel, system: BandedSystem, state) -> bool:
+    """True if the free-DOF tangent at ``state`` is positive definite (a stable equilibrium)."""
+    from .assembly import assemble_sparse
+
+    f = system.free_dofs
+    K = assemble_sparse(model, state.K_t)[f][:, f].toarray()
+    try:
+        np.linalg.cholesky(0.5 * (K + K.T))
+    except np.linalg.LinAlgError:
+        return False
+    return True
+
+
+def _newton_increment(model, system, state, u, c, du_c, F_target, cmask, free, tol, atol, max_iter,
+                      max_correction=np.inf):
     """One increment: consistent predictor, then Newton on the free DOFs."""
     F_int = assemble_vector(model, state.F_int)
     rhs = F_target - F_int
@@ -296,6 +335,7 @@ def _newton_increment(model, system, state, u, c, du_c, F_target, cmask, free, t
         return False, str(exc), None, None, []
     trial = u + du
     trial[c] += du_c
+    pred = trial.copy()
     hist = []
     first = None
     for k in range(max_iter + 1):
@@ -308,6 +348,10 @@ def _newton_increment(model, system, state, u, c, du_c, F_target, cmask, free, t
         if not np.isfinite(norm):
             return False, f"non-finite residual at iteration {k}", None, None, hist
         if norm <= max(tol * scale, atol):
+            corr, step = float(np.linalg.norm(trial - pred)), float(np.linalg.norm(pred - u))
+            if step > 0 and corr > max_correction * step:
+                return "jump", (f"Newton left the connected path (corrections {corr / step:.3g} times the "
+                                "predictor step: a branch jump past a buckling point)"), trial, st, hist
             return True, "", trial, st, hist
         if first is None:
             first = norm

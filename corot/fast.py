@@ -224,7 +224,7 @@ def _band_solve(K_e, dofs, pos, n, kl, B, piv, d, urow, b):
 @numba.njit(cache=True)
 def path_kernel(
     dX, L0, beta0, cut, EA_l, Kb, dofs, KI, KS, pos, free_dofs, kl,
-    u0, c, v, F0, F1, n_inc, tol, atol, max_iter,
+    u0, c, v, F0, F1, n_inc, tol, atol, max_iter, max_correction,
 ):  # fmt: skip
     """The increments of :func:`corot.control.solve_path` at the requested step, in one call.
 
@@ -237,7 +237,7 @@ def path_kernel(
     u0 : (n_dof,) start displacements, zero at the supports
     c, v : (m,) controlled DOFs and their target values
     F0, F1 : (n_dof,) applied loads at the start and at the end of the path
-    n_inc, tol, atol, max_iter : as in ``solve_path``
+    n_inc, tol, atol, max_iter, max_correction : as in ``solve_path``
 
     Returns
     -------
@@ -311,6 +311,7 @@ def path_kernel(
             trial[free_dofs[a]] += x[a]
         for a in range(len(c)):
             trial[c[a]] += cmask[c[a]]
+        pred = trial.copy()
         ok = False
         first = -1.0
         for k in range(max_iter + 1):
@@ -348,6 +349,13 @@ def path_kernel(
                 trial[free_dofs[a]] += x[a]
         if not ok:
             return False, path_lam, path_u, path_F, n_iter, hist
+        corr = 0.0
+        step = 0.0
+        for i in range(n_dof):
+            corr += (trial[i] - pred[i]) ** 2
+            step += (pred[i] - u[i]) ** 2
+        if step > 0.0 and math.sqrt(corr) > max_correction * math.sqrt(step):
+            return False, path_lam, path_u, path_F, n_iter, hist  # a branch jump: numpy cuts back
         u[:] = trial
         lam = lam_new
         inc += 1
@@ -357,9 +365,9 @@ def path_kernel(
     return inc == n_inc, path_lam, path_u, path_F, n_iter, hist
 
 
-def solve(fs: FastSystem, u0, c, v, F0, F1, n_inc, tol, atol, max_iter):
+def solve(fs: FastSystem, u0, c, v, F0, F1, n_inc, tol, atol, max_iter, max_correction):
     """Run :func:`path_kernel` on a :class:`FastSystem`; the arguments are those of ``path_kernel``."""
     return path_kernel(
         fs.dX, fs.L0, fs.beta0, fs.cut, fs.EA_l, fs.Kb, fs.dofs, _KI, _KS, fs.pos, fs.free_dofs, fs.kl,
-        u0, c, v, F0, F1, int(n_inc), float(tol), float(atol), int(max_iter),
+        u0, c, v, F0, F1, int(n_inc), float(tol), float(atol), int(max_iter), float(max_correction),
     )  # fmt: skip

@@ -124,6 +124,7 @@ class SenseResult:
             "increments": int(self.solve.n_inc),
             "iterations": self.solve.n_iter.tolist(),
             "tensile_nodes": list(self.tensile_labels),
+            "snaps": list(self.solve.snaps),
             "contact": self.contact,
             "method": self.method,
         }

@@ -31,6 +31,9 @@ class SolveResult:
     controlled : (m,) controlled DOF indices (displacement control), else empty
     prescribed : (m,) prescribed values at ``controlled`` [m or rad]
     method : "force", "exact" or "paper"
+    snaps : where the connected path ended at a singular point (a member
+        buckled) and the structure snapped to a stable equilibrium; empty
+        when the path was followed continuously
     """
 
     converged: bool
@@ -47,6 +50,7 @@ class SolveResult:
     controlled: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     prescribed: np.ndarray = field(default_factory=lambda: np.zeros(0))
     method: str = "force"
+    snaps: tuple = ()
 
     @property
     def reactions(self) -> np.ndarray:

@@ -191,6 +191,7 @@ def solve_reference(
     max_substeps: int = 200,
     arc_after: int = 4,
     keep_field: bool = True,
+    guide_disp=None,
 ) -> ReferenceResult:
     """Load pads of the reference finger by force or by displacement along a path.
 
@@ -232,6 +233,14 @@ def solve_reference(
         larger displacement).
     keep_field : bool
         Keep the displacement field and stresses in the result.
+    guide_disp : array_like, optional
+        Force loading only, same shape as ``force``: before each force
+        waypoint the pads are first brought to these displacements [m] by
+        displacement control, then released to carry the waypoint's force
+        (Newton from there, with force substeps if needed). This finds the
+        equilibrium under the force that lies next to the guide, also past a
+        force limit point where plain force loading has no nearby
+        equilibrium on its path (it would snap).
 
     Returns
     -------
@@ -279,26 +288,29 @@ def solve_reference(
     T, Tt = ps.T, ps.Tt
     i_u0 = ps.i_u0
 
-    def residual_parts(q, load):
+    def residual_parts(q, load, mode=None):
+        mode = mode or loading
         u = T @ q
         F, state, f, Ke = evaluate(disc, u, E, nu, material, plane, tangent=True)
         detF = F[..., 0, 0] * F[..., 1, 1] - F[..., 0, 1] * F[..., 1, 0]
         if not np.all(detF > 0) or not np.all(np.isfinite(state.P)):
             return None
         r = Tt @ f
-        if loading == "force":
+        if mode == "force":
             r[i_u0] -= load
         return u, F, state, f, Ke, r
 
-    def newton(q0, load, prev_load):
+    def newton(q0, load, prev_load, mode=None):
         """One substep from the converged state q0 to ``load``; (q, info) or (None, reason)."""
+        mode = mode or loading
+        nf = ps.n_free_disp if mode == "disp" else ps.n_red
         q = q0.copy()
-        parts = residual_parts(q, prev_load)
+        parts = residual_parts(q, prev_load, mode)
         if parts is None:
             return None, "element inversion (det F <= 0) at the start of the step"
         u, F, state, f, Ke, r = parts
         K = ps.pattern.matrix(Ke)
-        if loading == "disp":
+        if mode == "disp":
             dc = load - q[i_u0]
             rhs = -(r[:nf] + K[:nf, nf:] @ dc)
             q[:nf] += linear_solve(K[:nf, :nf], rhs)
@@ -308,7 +320,7 @@ def solve_reference(
             q += linear_solve(K, -r)
         norms = []
         for it in range(1, max_iter + 1):
-            parts = residual_parts(q, load)
+            parts = residual_parts(q, load, mode)
             if parts is None:
                 return None, f"element inversion (det F <= 0 at a quadrature point) in Newton iteration {it}"
             u, F, state, f, Ke, r = parts
@@ -438,7 +450,57 @@ def solve_reference(
     message = ""
     converged = True
     n_reached = 0
-    for j in range(n_way):
+    guide = None
+    if guide_disp is not None:
+        if loading != "force":
+            raise ValueError("guide_disp (m) applies to force loading only")
+        guide = _as_path(guide_disp, m, "guide_disp", "m")
+        if guide.shape != path.shape:
+            raise ValueError(f"guide_disp must have the shape of force {path.shape}, got {guide.shape}")
+
+    def march(q, last, start, target, mode, cap):
+        """Substeps with cut-back from load ``start`` to ``target``; (q, last, reason or "")."""
+        span = float(np.abs(target - start).max())
+        s, ds, cuts, prev = 0.0, (1.0 if span == 0 else min(1.0, cap / span)), 0, start
+        while s < 1.0 - 1e-12:
+            ds = min(ds, 1.0 - s)
+            s_new = 1.0 if s + ds >= 1.0 - 1e-12 else s + ds
+            trial = target.copy() if s_new == 1.0 else start + s_new * (target - start)
+            q_new, info = newton(q, trial, prev, mode)
+            if q_new is None:
+                cuts += 1
+                if cuts > max_cutbacks or len(iters) >= max_substeps:
+                    return q, last, f"{info} (after {cuts - 1} cut-backs, {mode} {_fmt(trial, mode)})"
+                ds *= 0.5
+                continue
+            q, last, s, prev, cuts = q_new, info, s_new, trial, 0
+            iters.append(info["iterations"])
+            res_norms.append(info["residual"])
+            sub_loads.append(trial.copy())
+            if info["iterations"] <= 5:
+                ds = min(2 * ds, cap / span if span else 1.0)
+        return q, last, ""
+
+    for j in range(n_way if guide is not None else 0):
+        # guided force waypoint: displacement control to the guide, then release to the force
+        q, last, reason = march(q, last, q[i_u0].copy(), guide[j], "disp", float(max_step))
+        if not reason:
+            f_guide = last["r"][i_u0].copy()  # pad reactions at the guide displacements
+            q, last, reason = march(q, last, f_guide, path[j], "force", float(max_force_step or np.inf))
+        if reason:
+            converged = False
+            message = (f"waypoint {j + 1} of {n_way} (force {_fmt(path[j], 'force')} guided by "
+                       f"{_fmt(guide[j], 'disp')} at nodes {labels}) not reached: {reason}")
+            log.warning(message)
+            break
+        current = path[j].copy()
+        forces[j] = last["r"][i_u0] + path[j]
+        disps[j] = q[i_u0]
+        tilts[j] = q[ps.i_phi] / mesh.pad_half_length if len(ps.i_phi) else np.nan
+        base_R[j] = [last["f"][2 * ps.base_s].sum(), last["f"][2 * ps.base_s + 1].sum()]
+        n_reached = j + 1
+
+    for j in range(n_way if guide is None else 0):
         target = path[j]
         start = current.copy()
         delta = target - start

@@ -10,6 +10,16 @@ every beam-model variant:
 3. the reference is also loaded by the displacements D themselves (one path
    per row, shared by all variants) and gives F_ref(D): force error.
 
+The reference is loaded at the contact nodes by point contact (a single
+vertex on the front face, free to slide in y and to rotate, exactly the
+beam model's contact). The tilting pads are the alternative
+(``RunConfig(contact="pad")``), but with a pad the displacement-controlled
+path at node 9 folds back near 9.0 mm (a snap-back once the lowest
+crossbeam buckles), while with point contact it passes 10 mm at a force
+maximum; at the other nodes the two contacts differ by about 0.3 %.
+Newton's relative tolerance is 1e-7: near the buckling load the residual
+stalls at a few 1e-9 of the pad force, which is converged.
+
 Force loading of the reference is *guided*: before each force waypoint the
 pads are first brought to the beam model's displacements, then released to
 carry the force. Near 10 mm at the base and the tip the finger passes a
@@ -21,7 +31,7 @@ equilibrium under F next to D, which is what the metric asks.
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -72,7 +82,8 @@ class RunConfig:
     mesh_size: float | None = None
     material: str = "neo-hookean"
     plane: str = "stress"
-    contact: str = "pad"
+    contact: str = "point"
+    rtol: float = 1e-7
     n_jobs: int = 1
     scheduler: str | None = None
     cache_dir: object = None
@@ -89,7 +100,7 @@ class RunConfig:
         return ReferenceJob(
             design=self.design.to_dict(), quick=self.quick, mesh_size=self.mesh_size, nodes=tuple(nodes),
             loading=loading, path=tuple(map(tuple, np.asarray(path, float).tolist())),
-            material=self.material, plane=self.plane, contact=self.contact,
+            material=self.material, plane=self.plane, contact=self.contact, rtol=self.rtol,
             guide_disp=None if guide is None else tuple(map(tuple, np.asarray(guide, float).tolist())),
         )
 

@@ -53,7 +53,8 @@ class ReferenceJob:
     path: tuple
     material: str = "neo-hookean"
     plane: str = "stress"
-    contact: str = "pad"
+    contact: str = "point"
+    rtol: float = 1e-7
     guide_disp: tuple | None = None  # force jobs: pad displacements approached before each force waypoint
 
     def key(self, version: str) -> str:
@@ -107,7 +108,7 @@ def run_reference_job(job: ReferenceJob) -> dict:
     from reference_fem import solve_reference
 
     mesh = _mesh(job.design, job.quick, job.mesh_size, job.contact)
-    kw = dict(material=job.material, plane=job.plane, contact=job.contact, keep_field=False)
+    kw = dict(material=job.material, plane=job.plane, contact=job.contact, rtol=job.rtol, keep_field=False)
     path = np.asarray(job.path, float)
     if job.loading == "force":
         if job.guide_disp is not None:
