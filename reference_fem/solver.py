@@ -483,7 +483,15 @@ def solve_reference(
 
     for j in range(n_way if guide is not None else 0):
         # guided force waypoint: displacement control to the guide, then release to the force
+        q_keep, last_keep = q, last
         q, last, reason = march(q, last, q[i_u0].copy(), guide[j], "disp", float(max_step))
+        if reason and j > 0:
+            # near a buckling load the path from the previous force state can stall where the
+            # displacement path from the unloaded finger passes: start the guide from there
+            log.info("guide from the previous waypoint failed (%s); guiding from the unloaded state", reason)
+            q, last, reason = march(np.zeros_like(q_keep), None, np.zeros(m), guide[j], "disp", float(max_step))
+            if reason:
+                q, last = q_keep, last_keep
         if not reason:
             f_guide = last["r"][i_u0].copy()  # pad reactions at the guide displacements
             q, last, reason = march(q, last, f_guide, path[j], "force", float(max_force_step or np.inf))

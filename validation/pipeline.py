@@ -17,8 +17,9 @@ beam model's contact). The tilting pads are the alternative
 path at node 9 folds back near 9.0 mm (a snap-back once the lowest
 crossbeam buckles), while with point contact it passes 10 mm at a force
 maximum; at the other nodes the two contacts differ by about 0.3 %.
-Newton's relative tolerance is 1e-7: near the buckling load the residual
-stalls at a few 1e-9 of the pad force, which is converged.
+Newton's relative tolerance is 1e-6 (40 iterations a substep): near the
+buckling loads the residual stalls at 1e-9 to 1e-7 of the pad forces,
+which is converged for a metric read to 0.01 %.
 
 Force loading of the reference is *guided*: before each force waypoint the
 pads are first brought to the beam model's displacements, then released to
@@ -83,7 +84,7 @@ class RunConfig:
     material: str = "neo-hookean"
     plane: str = "stress"
     contact: str = "point"
-    rtol: float = 1e-7
+    rtol: float = 1e-6
     n_jobs: int = 1
     scheduler: str | None = None
     cache_dir: object = None

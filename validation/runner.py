@@ -54,7 +54,9 @@ class ReferenceJob:
     material: str = "neo-hookean"
     plane: str = "stress"
     contact: str = "point"
-    rtol: float = 1e-7
+    rtol: float = 1e-6
+    max_iter: int = 40
+    max_cutbacks: int = 6
     guide_disp: tuple | None = None  # force jobs: pad displacements approached before each force waypoint
 
     def key(self, version: str) -> str:
@@ -108,7 +110,8 @@ def run_reference_job(job: ReferenceJob) -> dict:
     from reference_fem import solve_reference
 
     mesh = _mesh(job.design, job.quick, job.mesh_size, job.contact)
-    kw = dict(material=job.material, plane=job.plane, contact=job.contact, rtol=job.rtol, keep_field=False)
+    kw = dict(material=job.material, plane=job.plane, contact=job.contact, rtol=job.rtol, max_iter=job.max_iter,
+              max_cutbacks=job.max_cutbacks, keep_field=False)
     path = np.asarray(job.path, float)
     if job.loading == "force":
         if job.guide_disp is not None:

@@ -1,0 +1,48 @@
+"""Time the full regeneration of Tables II-IV and both studies (prints figures; not a test).
+
+Run: python benchmarks/bench_tables.py [--quick] [--jobs 2] [--out DIR]
+Target (issue): <= 10 minutes on the default reference mesh on a 2-core machine.
+Uses a fresh cache so that every reference solve is timed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
+
+
+def main():
+    from validation.commands import regenerate
+    from validation.pipeline import RunConfig
+    from validation import writers
+
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--out", default=None)
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory() as cache:
+        out = Path(args.out or tempfile.mkdtemp(prefix="finray-bench-"))
+        config = RunConfig(quick=args.quick, n_jobs=args.jobs, cache_dir=cache, progress=False)
+        t0 = time.perf_counter()
+        records, cals, best, timings = regenerate(config, out)
+        total = time.perf_counter() - t0
+        n_ref = len(list(Path(cache).glob("*.json")))
+    print(f"reference mesh: {config.mesh_label()}; {args.jobs} worker processes")
+    print(f"reference solves: {n_ref}; error records: {len(records)}")
+    for k, v in timings.items():
+        print(f"{k:>32}: {v:8.1f} s")
+    print(f"{'total wall time':>32}: {total:8.1f} s ({total / 60:.1f} min; target 10 min)")
+    print(f"best calibrated model: {best}")
+    print(writers.summary_markdown(writers.summary_table(records)))
+    print(f"outputs in {out}")
+
+
+if __name__ == "__main__":
+    main()
