@@ -9,44 +9,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
 
 import numpy as np
 
+from geometry.units import parse_quantity  # re-exported: one parser for every command
+
 __all__ = ["register", "run_reference", "run_convergence", "parse_quantity"]
-
-_PREFIX = {"": 1.0, "k": 1e3, "m": 1e-3, "u": 1e-6, "µ": 1e-6, "c": 1e-2, "n": 1e-9, "M": 1e6}
-_NUMBER = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([^\s\d.+-][^\s]*)?\s*$")
-
-
-def parse_quantity(text: str, unit: str) -> float:
-    """A number in SI units from ``text`` such as ``"10mm"``, ``"0.5N"``, ``"2e-3"``.
-
-    Parameters
-    ----------
-    text : str
-        Plain SI number, or a number followed by ``unit`` with an optional
-        SI prefix (k, c, m, u/µ, n, M).
-    unit : str
-        The SI unit expected (``"m"``, ``"N"``).
-
-    Raises
-    ------
-    ValueError
-        One line naming the text and the expected unit.
-    """
-    m = _NUMBER.match(str(text))
-    if not m:
-        raise ValueError(f"cannot read {text!r} as a quantity in {unit} (examples: 10mm, 0.5N, 2e-3)")
-    value, suffix = float(m.group(1)), m.group(2) or ""
-    if suffix:
-        if not suffix.endswith(unit) or suffix[: -len(unit)] not in _PREFIX:
-            raise ValueError(f"{text!r}: expected a quantity in {unit} (e.g. 2e-3, 10m{unit}), got unit {suffix!r}")
-        value *= _PREFIX[suffix[: -len(unit)]]
-    if not np.isfinite(value):
-        raise ValueError(f"{text!r} is not a finite quantity in {unit}")
-    return value
-
 
 def _add_common(p: argparse.ArgumentParser) -> None:
     size = p.add_mutually_exclusive_group()

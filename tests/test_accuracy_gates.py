@@ -1,0 +1,83 @@
+"""CI accuracy gates on the quick reference mesh (thresholds in validation/data/gates.json).
+
+The beam model is calibrated here against the reference (Table II force
+errors, nodes 2-8, by displacement loading), then evaluated with the
+paper's displacement metric (the reference loaded by the beam forces). The
+Table II gate runs in the default suite and must fail for a model whose
+modulus is off by 10 %. The full gates over Tables II-IV take about ten
+minutes and run with ``--runslow``; they do not all hold yet (see the
+module-level note in ``test_all_gates_on_tables_II_to_IV``).
+"""
+
+import dataclasses
+import os
+
+import pytest
+
+from validation.calibration import calibrate
+from validation.cases import load_cases
+from validation.gates import check_gates
+from validation.pipeline import RunConfig, evaluate_rows, reference_disp_rows
+
+
+def _config(tmp_path_factory):
+    # FINRAY_TEST_CACHE reuses reference results between local runs; CI starts empty
+    cache = os.environ.get("FINRAY_TEST_CACHE") or tmp_path_factory.mktemp("cache")
+    return RunConfig(quick=True, n_jobs=2, progress=False, cache_dir=cache)
+
+
+@pytest.fixture(scope="module")
+def table2(tmp_path_factory):
+    config = _config(tmp_path_factory)
+    cases = load_cases()
+    rows = cases.table("II").rows
+    disp = reference_disp_rows(config, rows)
+    cals = calibrate(config.design, rows, disp)
+    best = cals[0].variant()
+    records = evaluate_rows(config, rows, [best], disp_results=disp)
+    return dict(config=config, rows=rows, disp=disp, cals=cals, best=best, records=records)
+
+
+def _gate(records, model, name, tables=("II",)):
+    return {g.name: g for g in check_gates(records, model, tables=tables)}[name]
+
+
+def test_reference_displacement_paths_reach_10mm_at_every_node(table2):
+    bad = [v["message"] for v in table2["disp"].values() if not v["converged"]]
+    assert not bad, bad
+
+
+def test_calibration_picks_the_model_with_the_smallest_force_error(table2):
+    best = table2["cals"][0]
+    assert best.rms_force_error_pct < 1.0  # relative force error over nodes 2-8, 2-10 mm
+    assert all(best.rms_force_error_pct <= c.rms_force_error_pct for c in table2["cals"])
+
+
+def test_table_II_gate_holds_for_the_calibrated_model(table2):
+    gate = _gate(table2["records"], table2["best"].name, "Table II mean |e| [%]")
+    assert gate.passed, gate.line()
+
+
+def test_table_II_gate_fails_when_the_modulus_is_off_by_ten_percent(table2):
+    stiff = dataclasses.replace(table2["best"], name="E + 10 %", E_scale=1.1)
+    records = evaluate_rows(table2["config"], table2["rows"], [stiff], disp_results=table2["disp"])
+    gate = _gate(records, stiff.name, "Table II mean |e| [%]")
+    assert not gate.passed
+    # a 10 % stiffer model overestimates the forces by 10 %, so the reference moves about 10 % too far
+    assert 7.0 < gate.value < 11.0
+
+
+@pytest.mark.slow
+def test_all_gates_on_tables_II_to_IV(tmp_path_factory):
+    # Measured on the quick mesh: Table II 0.41 %, Table III 0.93 %, Table IV 2.72 % (limit 1.5 %:
+    # the 1+2+3 row at 8-10 mm, where the 8 mm base segment stretches by a quarter), and 11 cells
+    # near the tip (9 @ 10 mm, 8+9 and 7+8+9 @ 8-10 mm) where the force-loaded reference does not
+    # converge close to the lowest crossbeam's buckling load. This test states the target.
+    config = _config(tmp_path_factory)
+    cases = load_cases()
+    rows = [r for t in cases.tables for r in t.rows]
+    disp = reference_disp_rows(config, rows)
+    best = calibrate(config.design, cases.table("II").rows, disp)[0].variant()
+    records = evaluate_rows(config, rows, [best], disp_results=disp)
+    gates = check_gates(records, best.name)
+    assert all(g.passed for g in gates), "\n".join(g.line() for g in gates)
