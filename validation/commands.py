@@ -172,8 +172,43 @@ def _write_outputs(config, out, cases, records, cals, best, paper, timings):
         path = out / f"error_lines_{table}.png"
         figures.plot_error_lines(records, path, table=table, models=mods, title=f"Error ratio per node, {table}")
         figs.append(path.name)
+    if best is not None:
+        figs += _deformed_figures(config, out, best)
     sections.append(("Figures", "\n".join(f"![{f}]({f})" for f in figs)))
     writers.write_report(out, sections)
+
+
+DEFORMED_CASES = (((5,), (10e-3,)), ((4, 5), (10e-3, 10e-3)), ((2, 5, 8), (6e-3, 6e-3, 6e-3)))
+
+
+def _deformed_figures(config, out, variant) -> list:
+    """The beam model's deformed line over the reference mesh, loaded by the beam forces (Figs. 6, 11-15)."""
+    from corot import sense
+    from reference_fem import build_mesh, solve_reference
+
+    from . import figures
+
+    model = variant.build(config.design)
+    mesh = build_mesh(config.design, mesh_size=config.mesh_size, quick=config.quick, contact=config.contact)
+    names = []
+    for nodes, D in DEFORMED_CASES:
+        s = sense(model, nodes, D, tol=1e-9)
+        if not s.converged:
+            log.warning("deformed-shape figure %s skipped: %s", nodes, s.message)
+            continue
+        res = solve_reference(mesh, list(nodes), force=s.forces_N, guide_disp=D, contact=config.contact,
+                              rtol=config.rtol, keep_field=True)
+        if not res.converged:
+            log.warning("deformed-shape figure %s skipped: %s", nodes, res.message)
+            continue
+        name = "deformed_" + "_".join(map(str, nodes)) + ".png"
+        e = (res.displacements_m[-1] - np.asarray(D)) / np.asarray(D) * 100
+        figures.plot_deformed_overlay(
+            model, s.solve.u, res.points, res.triangles, res.vertex_displacements, out / name, labels=list(nodes),
+            forces=s.forces_N, title=f"nodes {'+'.join(map(str, nodes))} at {'/'.join(f'{d * 1e3:g}' for d in D)} mm: "
+                                     f"e = {', '.join(f'{v:+.2f}' for v in e)} %")
+        names.append(name)
+    return names
 
 
 def _slug(text: str) -> str:
