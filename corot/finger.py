@@ -41,8 +41,11 @@ def _labels(model: FrameModel, labels) -> np.ndarray:
 
 def contact_dofs(model: FrameModel, labels) -> np.ndarray:
     """(k, 2) global (ux, uy) DOF indices of contact labels."""
-    nodes = model.contact_nodes[_labels(model, labels) - 1]
-    return 3 * nodes[:, None] + np.arange(2)
+    return _dofs(model, _labels(model, labels))
+
+
+def _dofs(model: FrameModel, labels: np.ndarray) -> np.ndarray:
+    return 3 * model.contact_nodes[labels - 1][:, None] + np.arange(2)
 
 
 @dataclass(frozen=True)
@@ -154,7 +157,7 @@ def sense(
         raise ModelError("contact displacements must be finite numbers (m)")
     if contact not in CONTACTS:
         raise ModelError(f"contact must be one of {CONTACTS}, got {contact!r}")
-    dofs = contact_dofs(model, labels)
+    dofs = _dofs(model, labels)
     u0 = None
     if start is not None:
         if not np.array_equal(start.labels, labels) or start.contact != contact:
@@ -230,7 +233,7 @@ def push(model: FrameModel, labels, forces, n_inc: int = 10, **kw) -> PushResult
         raise ModelError(f"{len(labels)} node labels but {forces.size} forces (N)")
     if not np.all(np.isfinite(forces)):
         raise ModelError("contact forces must be finite numbers (N)")
-    dofs = contact_dofs(model, labels)
+    dofs = _dofs(model, labels)
     F = np.zeros(model.n_dof)
     F[dofs[:, 0]] = forces
     res = solve_force_control(model, F, n_inc=n_inc, **kw)
