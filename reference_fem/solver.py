@@ -477,6 +477,8 @@ def solve_reference(
             iters.append(info["iterations"])
             res_norms.append(info["residual"])
             sub_loads.append(trial.copy())
+            if len(iters) >= max_substeps and s < 1.0 - 1e-12:
+                return q, last, f"substep limit ({max_substeps}) reached at {mode} {_fmt(trial, mode)}"
             if info["iterations"] <= 5:
                 ds = min(2 * ds, cap / span if span else 1.0)
         return q, last, ""
@@ -494,7 +496,10 @@ def solve_reference(
                 q, last = q_keep, last_keep
         if not reason:
             f_guide = last["r"][i_u0].copy()  # pad reactions at the guide displacements
-            q, last, reason = march(q, last, f_guide, path[j], "force", float(max_force_step or np.inf))
+            # steps of the initial force step, or of half the force already carried (stiffened
+            # states, e.g. node 1 stretching its base segment, carry tens of N)
+            cap = max(float(max_force_step or np.inf), 0.5 * float(np.abs(f_guide).max()))
+            q, last, reason = march(q, last, f_guide, path[j], "force", cap)
         if reason:
             converged = False
             message = (f"waypoint {j + 1} of {n_way} (force {_fmt(path[j], 'force')} guided by "

@@ -57,6 +57,7 @@ class ReferenceJob:
     rtol: float = 1e-6
     max_iter: int = 40
     max_cutbacks: int = 6
+    max_substeps: int = 60
     guide_disp: tuple | None = None  # force jobs: pad displacements approached before each force waypoint
 
     def key(self, version: str) -> str:
@@ -111,7 +112,7 @@ def run_reference_job(job: ReferenceJob) -> dict:
 
     mesh = _mesh(job.design, job.quick, job.mesh_size, job.contact)
     kw = dict(material=job.material, plane=job.plane, contact=job.contact, rtol=job.rtol, max_iter=job.max_iter,
-              max_cutbacks=job.max_cutbacks, keep_field=False)
+              max_cutbacks=job.max_cutbacks, max_substeps=job.max_substeps, keep_field=False)
     path = np.asarray(job.path, float)
     if job.loading == "force":
         if job.guide_disp is not None:
