@@ -232,7 +232,8 @@ def run_tables(args) -> int:
     print(writers.summary_markdown(writers.summary_table(records)))
     print(f"\nwritten to {out}/report.md in {timings['total_s']:.1f} s")
     if args.gates:
-        gates = check_gates(records, best, tables=tuple(t for t in TABLE_IDS if t in only))
+        present = {r["table"] for r in records}
+        gates = check_gates(records, best, tables=tuple(t for t in TABLE_IDS if t in only and t in present))
         for g in gates:
             print(g.line())
         return 0 if all(g.passed for g in gates) else 1
