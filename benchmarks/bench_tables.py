@@ -18,7 +18,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 
 def main():
-    from validation.commands import regenerate
+    from validation.cli_tables import regenerate
     from validation.pipeline import RunConfig
     from validation import writers
 

@@ -74,9 +74,9 @@ def build_parser() -> argparse.ArgumentParser:
     if register is not None:
         register(sub)
 
-    from . import commands
+    from . import cli_tables
 
-    commands.register(sub)
+    cli_tables.register(sub)
     return parser
 
 
