@@ -42,8 +42,6 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from geometry import DesignError
-
 from .assembly import discretise, evaluate, make_pattern
 from .material import MATERIALS, PLANES, cauchy_von_mises
 from .mesh import CONTACTS, ReferenceMesh, build_strip_mesh

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from corot import (ModelError, contact_dofs, from_design, push, sense, solve_displacement_control,
-                   solve_force_control, solve_path)
+                   solve_force_control)
 from geometry import DesignError, FinRayDesign, beam_frame
 
 DESIGN = FinRayDesign()

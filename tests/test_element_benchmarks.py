@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from conftest import cantilever
-from corot import FrameModel, KAPPA, evaluate, solve_force_control, assemble_vector
+from corot import KAPPA, evaluate, solve_force_control
 
 
 def tip_load(model, node, Fx=0.0, Fy=0.0, Mz=0.0):
