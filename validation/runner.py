@@ -32,6 +32,8 @@ def code_version() -> str:
     h = hashlib.sha256()
     root = Path(reference_fem.__file__).parent
     for p in sorted(root.glob("*.py")):
+        if p.name == "cli.py":  # the command line does not change results
+            continue
         h.update(p.name.encode())
         h.update(p.read_bytes())
     return h.hexdigest()[:16]

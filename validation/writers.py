@@ -394,6 +394,26 @@ def _md_escape(s: str) -> str:
     return str(s).replace("|", "\\|")
 
 
+def _footer_cells(b, lay, title: str, join, bold) -> list:
+    """The footer line of a block: column means of |e|, then the overall mean (bold) and SD,
+    each beside the paper's value; ``join`` renders a (value, paper) pair for Markdown or LaTeX."""
+    cm = b.column_means()
+    pm = b.column_means("paper") if lay.with_paper else None
+    cells = [title]
+    for j in range(len(b.labels)):
+        for i in range(b.k):
+            cells.append(join(*_stat_pair(cm[j, i], pm[j, i] if pm is not None else None)))
+    ov = b.overall()
+    if lay.with_paper:
+        pov = b.paper_published if _finite(b.paper_published) else b.overall("paper")["mean_abs"]
+        psd = b.overall("paper")["sd"]
+    else:
+        pov = psd = None
+    cells.append(bold(join(*_stat_pair(ov["mean_abs"], pov))))
+    cells.append(join(*_stat_pair(ov["sd"], psd)))
+    return cells
+
+
 def _md_join(v: str, p: str | None) -> str:
     return v if p is None else f"{v} ({p})"
 
@@ -457,20 +477,7 @@ def table_markdown(records, table: str, model: str, method: str = "exact", metri
             cells.append(_md_join(*_stat_pair(s["mean_abs"], ps["mean_abs"] if ps else None)))
             cells.append(_md_join(*_stat_pair(s["sd"], ps["sd"] if ps else None)))
             out.append("| " + " | ".join(cells) + " |")
-        cm = b.column_means()
-        pm = b.column_means("paper") if lay.with_paper else None
-        cells = ["column mean \\|e\\|"]
-        for j in range(len(b.labels)):
-            for i in range(b.k):
-                cells.append(_md_join(*_stat_pair(cm[j, i], pm[j, i] if pm is not None else None)))
-        ov = b.overall()
-        if lay.with_paper:
-            pov = b.paper_published if _finite(b.paper_published) else b.overall("paper")["mean_abs"]
-            psd = b.overall("paper")["sd"]
-        else:
-            pov = psd = None
-        cells.append("**" + _md_join(*_stat_pair(ov["mean_abs"], pov)) + "**")
-        cells.append(_md_join(*_stat_pair(ov["sd"], psd)))
+        cells = _footer_cells(b, lay, "column mean \\|e\\|", _md_join, lambda t: "**" + t + "**")
         out += ["| " + " | ".join(cells) + " |", ""]
     if len(lay.blocks) > 1:
         ov = lay.overall()
@@ -583,20 +590,7 @@ def table_latex(records, table: str, model: str, method: str = "exact", metric: 
             cells.append(_tex_join(*_stat_pair(s["sd"], ps["sd"] if ps else None)))
             out.append(line(cells, used))
         out.append(r"\midrule")
-        cm = b.column_means()
-        pm = b.column_means("paper") if lay.with_paper else None
-        cells = [r"column mean $|e|$"]
-        for j in range(len(b.labels)):
-            for i in range(b.k):
-                cells.append(_tex_join(*_stat_pair(cm[j, i], pm[j, i] if pm is not None else None)))
-        ov = b.overall()
-        if lay.with_paper:
-            pov = b.paper_published if _finite(b.paper_published) else b.overall("paper")["mean_abs"]
-            psd = b.overall("paper")["sd"]
-        else:
-            pov = psd = None
-        cells.append(r"\textbf{" + _tex_join(*_stat_pair(ov["mean_abs"], pov)) + "}")
-        cells.append(_tex_join(*_stat_pair(ov["sd"], psd)))
+        cells = _footer_cells(b, lay, r"column mean $|e|$", _tex_join, lambda t: r"\textbf{" + t + "}")
         out.append(line(cells, used))
     out += [r"\bottomrule", r"\end{tabular}", "", r"\par\smallskip\footnotesize"]
     notes = []
