@@ -9,7 +9,13 @@ Two options beyond the paper, both exact in the co-rotated frame:
   T = [[1 + a_i/l, a_j/l], [a_i/l, 1 + a_j/l]], so the bending stiffness is
   Tᵀ·D_b·T and the axial stiffness EA/l acts on the elongation L - L0;
 * shear flexibility (Timoshenko): φ = 12EI/(κGA·l²),
-  D_b = EI/(l(1+φ))·[[4+φ, 2-φ], [2-φ, 4+φ]].
+  D_b = EI/(l(1+φ))·[[4+φ, 2-φ], [2-φ, 4+φ]];
+* a neo-Hookean axial law (``axial_nu``): the axial force is the
+  uniaxial-stress response of the compressible neo-Hookean solid of the
+  continuum reference (:func:`neo_hookean_uniaxial`) at the stretch
+  λ = 1 + (L - L0)/l of the flexible part, instead of Hooke's N = EA·(L - L0)/l.
+  Bending stays linear. The two agree to first order; at 25 % stretch
+  (ν = 0.4) the neo-Hookean force is 17 % lower.
 
 The paper's effective length (Eq. 6) substitutes L0 - Σcut for L0 and
 L - Σcut for L everywhere (``cut`` per element end). That substitution is
@@ -28,7 +34,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ElementConstants", "element_constants", "ElementState", "element_state", "bending_matrix"]
+__all__ = [
+    "ElementConstants",
+    "element_constants",
+    "ElementState",
+    "element_state",
+    "bending_matrix",
+    "neo_hookean_uniaxial",
+]
 
 
 @dataclass(frozen=True)
@@ -41,6 +54,54 @@ class ElementConstants:
     cut: np.ndarray  # (n_elem,) total literal shortening (paper Eq. 6) [m]
     EA_l: np.ndarray  # (n_elem,) axial stiffness EA/l [N/m]
     Kb: np.ndarray  # (n_elem, 2, 2) bending stiffness on the local rotations [N·m]
+    l: np.ndarray | None = None  # (n_elem,) flexible length [m]
+    lame: tuple | None = None  # (λ/E, μ/E) of the neo-Hookean axial law, None for Hooke's law
+
+
+def neo_hookean_uniaxial(stretch, nu: float):
+    """Nominal uniaxial stress of the compressible neo-Hookean solid, divided by E.
+
+    W = μ/2 (I₁ − 3) − μ ln J + λ/2 (ln J)² (the continuum reference's law)
+    under uniaxial stress: both lateral stretches t are free, so
+    μ (t² − 1) + λ ln(λ₁ t²) = 0, solved for ln t by Newton's method
+    (monotone and convex in ln t). The Kirchhoff stress is then
+    τ₁ = μ (λ₁² − t²) and the nominal stress P₁ = τ₁/λ₁.
+
+    Parameters
+    ----------
+    stretch : array of axial stretches λ₁ > 0 [-]
+    nu : Poisson's ratio [-], 0 <= nu < 0.5
+
+    Returns
+    -------
+    P/E, (dP/dλ₁)/E, t : arrays of the shape of ``stretch``; the slope is
+    1 at λ₁ = 1 (Hooke's law to first order).
+    """
+    lam, mu = _lame_over_E(nu)
+    return _nh_uniaxial(np.asarray(stretch, float), lam, mu)
+
+
+def _lame_over_E(nu: float) -> tuple[float, float]:
+    return nu / ((1 + nu) * (1 - 2 * nu)), 1.0 / (2 * (1 + nu))
+
+
+def _nh_uniaxial(l1, lam, mu):
+    # a non-positive stretch (an inverted element) gives NaN: Newton reports it as divergence
+    ln1 = np.log(np.where(l1 > 0, l1, np.nan))
+    y = -lam / (2 * (lam + mu)) * ln1  # ln t, exact to first order (t = λ₁^-ν)
+    for _ in range(30):
+        t2 = np.exp(2 * y)
+        g = mu * (t2 - 1) + lam * (ln1 + 2 * y)
+        dy = g / (2 * mu * t2 + 2 * lam)
+        y = y - dy
+        if np.all(np.abs(dy) < 1e-15):
+            break
+    t = np.exp(y)
+    t2 = t * t
+    P = mu * (l1 * l1 - t2) / l1
+    dy_dl = -lam / (l1 * (2 * mu * t2 + 2 * lam))
+    dP = mu * (1 + t2 / (l1 * l1)) - 2 * mu * t2 * dy_dl / l1
+    return P, dP, t
 
 
 def bending_matrix(EI, l, arm_i, arm_j, kGA=None) -> np.ndarray:
@@ -67,7 +128,7 @@ def bending_matrix(EI, l, arm_i, arm_j, kGA=None) -> np.ndarray:
     return np.einsum("eki,ekl,elj->eij", T, Db, T)
 
 
-def element_constants(X, conn, EA, EI, kGA=None, arm=None, cut=None) -> ElementConstants:
+def element_constants(X, conn, EA, EI, kGA=None, arm=None, cut=None, axial_nu=None) -> ElementConstants:
     """Precompute the per-element constants.
 
     Parameters
@@ -78,6 +139,7 @@ def element_constants(X, conn, EA, EI, kGA=None, arm=None, cut=None) -> ElementC
     kGA : (n_elem,) shear rigidity [N], or None (Euler–Bernoulli)
     arm : (n_elem, 2) rigid end-zone lengths [m], or None
     cut : (n_elem, 2) literal shortening at each end (paper Eq. 6) [m], or None
+    axial_nu : Poisson's ratio of the neo-Hookean axial law, or None (Hooke's law)
     """
     n = len(conn)
     dX = X[conn[:, 1]] - X[conn[:, 0]]
@@ -94,6 +156,8 @@ def element_constants(X, conn, EA, EI, kGA=None, arm=None, cut=None) -> ElementC
         cut=cut_total,
         EA_l=np.asarray(EA, float) / l,
         Kb=bending_matrix(EI, l, arm[:, 0], arm[:, 1], kGA),
+        l=l,
+        lame=None if axial_nu is None else _lame_over_E(float(axial_nu)),
     )
 
 
@@ -147,7 +211,11 @@ def element_state(ec: ElementConstants, p: np.ndarray, tangent: bool = True) -> 
     c2, s2 = c[:, None], s[:, None]
     theta = np.arctan2(c2 * sb - s2 * cb, c2 * cb + s2 * sb)
     u_l = (L * L - ec.L0 * ec.L0) / (L + ec.L0)  # = L - L0, better conditioned
-    N = ec.EA_l * u_l
+    if ec.lame is None:
+        N, a = ec.EA_l * u_l, ec.EA_l
+    else:  # neo-Hookean axial law: N = EA·P(λ)/E, dN/du_l = EA/l·P'(λ)/E
+        P, dP, _ = _nh_uniaxial(1.0 + u_l / ec.l, *ec.lame)
+        N, a = ec.EA_l * ec.l * P, ec.EA_l * dP
     Kb = ec.Kb
     M1 = Kb[:, 0, 0] * theta[:, 0] + Kb[:, 0, 1] * theta[:, 1]
     M2 = Kb[:, 1, 0] * theta[:, 0] + Kb[:, 1, 1] * theta[:, 1]
@@ -164,7 +232,6 @@ def element_state(ec: ElementConstants, p: np.ndarray, tangent: bool = True) -> 
     K = None
     if tangent:
         k11, k12, k22 = Kb[:, 0, 0], Kb[:, 0, 1], Kb[:, 1, 1]
-        a = ec.EA_l
         b = (k11 + 2 * k12 + k22) / Lm**2 + N / Lm
         g = t / Lm
         # Q = a ρρᵀ + b ζζᵀ + g (ρζᵀ + ζρᵀ), ρ = (-c, -s), ζ = (s, -c)

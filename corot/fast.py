@@ -60,6 +60,9 @@ class FastSystem:
         self.cut = np.ascontiguousarray(ec.cut, dtype=float)
         self.EA_l = np.ascontiguousarray(ec.EA_l, dtype=float)
         self.Kb = np.ascontiguousarray(ec.Kb, dtype=float)
+        # neo-Hookean axial law: flexible lengths and (λ/E, μ/E); μ/E = 0 selects Hooke's law
+        self.l = np.ascontiguousarray(ec.l if ec.l is not None else ec.L0, dtype=float)
+        self.nh = np.array(ec.lame if ec.lame is not None else (0.0, 0.0), dtype=float)
 
 
 def prepare(model, system) -> FastSystem:
@@ -79,10 +82,33 @@ _KS = np.ascontiguousarray(_K_SIGN, dtype=float)
 
 
 @numba.njit(cache=True)
-def _elements(dX, L0, beta0, cut, EA_l, Kb, dofs, u, KI, KS, F_int, K_e):
+def _nh_axial(u_l, l, EA_l, lam, mu):
+    """Axial force and stiffness of the neo-Hookean axial law (as :func:`corot.element._nh_uniaxial`)."""
+    l1 = 1.0 + u_l / l
+    if not l1 > 0.0:
+        return math.nan, math.nan
+    ln1 = math.log(l1)
+    y = -lam / (2 * (lam + mu)) * ln1
+    for _ in range(30):
+        t2 = math.exp(2 * y)
+        dy = (mu * (t2 - 1) + lam * (ln1 + 2 * y)) / (2 * mu * t2 + 2 * lam)
+        y -= dy
+        if abs(dy) < 1e-15:
+            break
+    t2 = math.exp(2 * y)
+    P = mu * (l1 * l1 - t2) / l1
+    dy_dl = -lam / (l1 * (2 * mu * t2 + 2 * lam))
+    dP = mu * (1 + t2 / (l1 * l1)) - 2 * mu * t2 * dy_dl / l1
+    return EA_l * l * P, EA_l * dP
+
+
+@numba.njit(cache=True)
+def _elements(dX, L0, beta0, cut, EA_l, Kb, ll, nh, dofs, u, KI, KS, F_int, K_e):
     """Paper Algorithms 1 and 2 on every element; F_int (n_dof,) assembled, K_e (n_elem, 6, 6) per element.
 
-    Element by element the same arithmetic as :func:`corot.element.element_state`.
+    Element by element the same arithmetic as :func:`corot.element.element_state`;
+    ``ll`` the flexible lengths and ``nh`` = (λ/E, μ/E) of the neo-Hookean
+    axial law (μ/E = 0: Hooke's law).
     """
     F_int[:] = 0.0
     vals = np.empty(10)
@@ -100,7 +126,10 @@ def _elements(dX, L0, beta0, cut, EA_l, Kb, dofs, u, KI, KS, F_int, K_e):
         th1 = math.atan2(c * sb1 - s * cb1, c * cb1 + s * sb1)
         th2 = math.atan2(c * sb2 - s * cb2, c * cb2 + s * sb2)
         u_l = (L * L - L0[e] * L0[e]) / (L + L0[e])  # = L - L0, better conditioned
-        N = EA_l[e] * u_l
+        if nh[1] > 0.0:
+            N, a = _nh_axial(u_l, ll[e], EA_l[e], nh[0], nh[1])
+        else:
+            N, a = EA_l[e] * u_l, EA_l[e]
         k11, k12, k21, k22 = Kb[e, 0, 0], Kb[e, 0, 1], Kb[e, 1, 0], Kb[e, 1, 1]
         M1 = k11 * th1 + k12 * th2
         M2 = k21 * th1 + k22 * th2
@@ -114,7 +143,6 @@ def _elements(dX, L0, beta0, cut, EA_l, Kb, dofs, u, KI, KS, F_int, K_e):
         F_int[d[3]] += -fx
         F_int[d[4]] += -fy
         F_int[d[5]] += M2
-        a = EA_l[e]
         b = (k11 + 2 * k12 + k22) / (Lm * Lm) + N / Lm
         g = t / Lm
         cc, ss, cs = c * c, s * s, c * s
@@ -223,7 +251,7 @@ def _band_solve(K_e, dofs, pos, n, kl, B, piv, d, urow, b):
 
 @numba.njit(cache=True)
 def path_kernel(
-    dX, L0, beta0, cut, EA_l, Kb, dofs, KI, KS, pos, free_dofs, kl,
+    dX, L0, beta0, cut, EA_l, Kb, ll, nh, dofs, KI, KS, pos, free_dofs, kl,
     u0, c, v, F0, F1, n_inc, tol, atol, max_iter, max_correction,
 ):  # fmt: skip
     """The increments of :func:`corot.control.solve_path` at the requested step, in one call.
@@ -231,6 +259,7 @@ def path_kernel(
     Parameters
     ----------
     dX .. Kb : element constants (:class:`corot.element.ElementConstants`)
+    ll, nh : flexible lengths and (λ/E, μ/E) of the neo-Hookean axial law (μ/E = 0: Hooke)
     dofs : (n_elem, 6) global DOFs of each element
     KI, KS : closed-form tangent pattern of :mod:`corot.element`
     pos, free_dofs, kl : band numbering (:class:`FastSystem`)
@@ -275,7 +304,7 @@ def path_kernel(
 
     u = u0.copy()
     uc0 = u0[c].copy()
-    _elements(dX, L0, beta0, cut, EA_l, Kb, dofs, u, KI, KS, F_int, K_e)
+    _elements(dX, L0, beta0, cut, EA_l, Kb, ll, nh, dofs, u, KI, KS, F_int, K_e)
     path_u[0] = u
     path_F[0] = F_int
     lam = 0.0
@@ -315,7 +344,7 @@ def path_kernel(
         ok = False
         first = -1.0
         for k in range(max_iter + 1):
-            _elements(dX, L0, beta0, cut, EA_l, Kb, dofs, trial, KI, KS, F_int, K_e)
+            _elements(dX, L0, beta0, cut, EA_l, Kb, ll, nh, dofs, trial, KI, KS, F_int, K_e)
             sq = 0.0
             sq_t = 0.0
             sq_r = 0.0
@@ -368,6 +397,6 @@ def path_kernel(
 def solve(fs: FastSystem, u0, c, v, F0, F1, n_inc, tol, atol, max_iter, max_correction):
     """Run :func:`path_kernel` on a :class:`FastSystem`; the arguments are those of ``path_kernel``."""
     return path_kernel(
-        fs.dX, fs.L0, fs.beta0, fs.cut, fs.EA_l, fs.Kb, fs.dofs, _KI, _KS, fs.pos, fs.free_dofs, fs.kl,
+        fs.dX, fs.L0, fs.beta0, fs.cut, fs.EA_l, fs.Kb, fs.l, fs.nh, fs.dofs, _KI, _KS, fs.pos, fs.free_dofs, fs.kl,
         u0, c, v, F0, F1, int(n_inc), float(tol), float(atol), int(max_iter), float(max_correction),
     )  # fmt: skip

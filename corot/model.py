@@ -14,6 +14,13 @@ Effective-length models (``length_model``), with R_m = mu·R_node:
     Plain elements.
 
 ``shear=True`` adds Timoshenko shear flexibility (κ = 5/6, G = E/(2(1+ν))).
+
+Axial laws (``axial``): ``"linear"`` (Hooke, N = EA·ε, the paper's) or
+``"neo-hookean"`` (the uniaxial-stress response of the continuum
+reference's compressible neo-Hookean solid with the design's ν; see
+:func:`corot.element.neo_hookean_uniaxial`). They differ only where a member
+stretches by more than a few percent: the base segment when node 1 is
+pushed past about 8 mm.
 """
 
 from __future__ import annotations
@@ -25,9 +32,10 @@ import numpy as np
 
 from .element import ElementConstants, element_constants
 
-__all__ = ["ModelError", "FrameModel", "from_design", "LENGTH_MODELS", "KAPPA"]
+__all__ = ["ModelError", "FrameModel", "from_design", "LENGTH_MODELS", "AXIAL_LAWS", "KAPPA"]
 
 LENGTH_MODELS = ("paper", "joint", "rigid", "none")
+AXIAL_LAWS = ("linear", "neo-hookean")
 KAPPA = 5.0 / 6.0  # shear coefficient of a rectangular section
 
 
@@ -67,6 +75,7 @@ class FrameModel:
     fixed : (n_dof,) bool, supported DOFs
     contact_nodes : (n,) node of contact label k at position k-1 (empty for a generic frame)
     description : text naming the options, for reports
+    axial_nu : Poisson's ratio of the neo-Hookean axial law [-], or None for Hooke's law
     """
 
     X: np.ndarray
@@ -79,6 +88,7 @@ class FrameModel:
     fixed: np.ndarray
     contact_nodes: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     description: str = ""
+    axial_nu: float | None = None
 
     def __post_init__(self) -> None:
         X = np.asarray(self.X, dtype=float)
@@ -111,6 +121,12 @@ class FrameModel:
             raise ModelError("the frame has no supports: fix at least one node (a free frame is a mechanism)")
         object.__setattr__(self, "fixed", fixed)
         object.__setattr__(self, "contact_nodes", np.asarray(self.contact_nodes, dtype=np.int64))
+        if self.axial_nu is not None:
+            nu = float(self.axial_nu)
+            if not 0.0 <= nu < 0.5:
+                raise ModelError(f"axial_nu (Poisson's ratio of the neo-Hookean axial law, -) must lie in [0, 0.5), "
+                                 f"got {self.axial_nu!r}")
+            object.__setattr__(self, "axial_nu", nu)
         l_eff = L0 - self.cut.sum(1) - self.arm.sum(1)
         if np.any(l_eff <= 0):
             e = int(np.flatnonzero(l_eff <= 0)[0])
@@ -138,7 +154,7 @@ class FrameModel:
     # ------------------------------------------------------------------ derived, cached
     @cached_property
     def constants(self) -> ElementConstants:
-        return element_constants(self.X, self.conn, self.EA, self.EI, self.kGA, self.arm, self.cut)
+        return element_constants(self.X, self.conn, self.EA, self.EI, self.kGA, self.arm, self.cut, self.axial_nu)
 
     @cached_property
     def dofs(self) -> np.ndarray:
@@ -168,6 +184,7 @@ def from_design(
     length_model: str = "rigid",
     mu: float | None = None,
     shear: bool = True,
+    axial: str = "linear",
 ) -> FrameModel:
     """Build the beam model of a :class:`geometry.FinRayDesign`.
 
@@ -178,11 +195,14 @@ def from_design(
     length_model : "paper", "joint", "rigid" or "none" (module docstring)
     mu : node-radius modification factor; ``design.mu`` when None
     shear : Timoshenko shear flexibility
+    axial : "linear" (Hooke) or "neo-hookean" axial law (module docstring)
     """
     from geometry import beam_frame
 
     if length_model not in LENGTH_MODELS:
         raise ModelError(f"length_model must be one of {LENGTH_MODELS}, got {length_model!r}")
+    if axial not in AXIAL_LAWS:
+        raise ModelError(f"axial must be one of {AXIAL_LAWS}, got {axial!r}")
     mu = design.mu if mu is None else float(mu)
     if not np.isfinite(mu) or mu < 0:
         raise ModelError(f"mu (node-radius modification factor, -) must be >= 0, got {mu!r}")
@@ -215,5 +235,7 @@ def from_design(
         description=(
             f"{mesh} mesh ({frame.n_node} nodes, {frame.n_elem} elements), length model '{length_model}', "
             f"mu = {mu:g} (R_m = {R_m * 1e3:.4g} mm), {'Timoshenko' if shear else 'Euler-Bernoulli'}"
+            + (f", neo-Hookean axial law (nu = {design.nu:g})" if axial == "neo-hookean" else "")
         ),
+        axial_nu=design.nu if axial == "neo-hookean" else None,
     )

@@ -66,6 +66,13 @@ def test_sense_backends_agree(finger, labels, disp, contact):
     np.testing.assert_allclose(a.tangential_N, b.tangential_N, rtol=RTOL, atol=_noise_floor(finger))
 
 
+def test_neo_hookean_axial_law_backends_agree():
+    # node 1 at 10 mm stretches the base segment by a quarter, where the two axial laws differ
+    nh = from_design(FinRayDesign(), mesh="dense", length_model="rigid", mu=0.387, shear=True, axial="neo-hookean")
+    a, b = (sense(nh, (1, 2), (0.01, 0.006), backend=be) for be in ("numba", "numpy"))
+    _agree(a.solve, b.solve, nh)
+
+
 def test_warm_start_backends_agree(finger):
     start = sense(finger, [5], [6e-3], backend="numpy")
     a, b = _both(lambda **kw: sense(finger, [5], [6.3e-3], n_inc=1, start=start, **kw))

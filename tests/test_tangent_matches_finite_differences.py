@@ -17,9 +17,13 @@ def fd_tangent(model, u, h=1e-7):
     return K
 
 
-@pytest.mark.parametrize("length_model, shear", [("none", False), ("rigid", False), ("rigid", True), ("none", True)])
-def test_finger_tangent_matches_central_differences(length_model, shear):
-    model = from_design(FinRayDesign(), mesh="sparse", length_model=length_model, mu=0.7, shear=shear)
+@pytest.mark.parametrize(
+    "length_model, shear, axial",
+    [("none", False, "linear"), ("rigid", False, "linear"), ("rigid", True, "linear"), ("none", True, "linear"),
+     ("rigid", True, "neo-hookean")],
+)
+def test_finger_tangent_matches_central_differences(length_model, shear, axial):
+    model = from_design(FinRayDesign(), mesh="sparse", length_model=length_model, mu=0.7, shear=shear, axial=axial)
     rng = np.random.default_rng(3)
     # a large, smooth deformation: a few mm and ~0.3 rad
     u = np.zeros(model.n_dof)

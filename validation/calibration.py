@@ -31,8 +31,12 @@ __all__ = ["CANDIDATES", "Calibration", "calibrate", "default_beam_options", "si
 
 log = logging.getLogger(__name__)
 
-CANDIDATES = tuple((lm, sh) for lm in ("paper", "joint", "rigid") for sh in (False, True))
-FALLBACK = {"length_model": "rigid", "mu": 0.3, "shear": True}
+# (length model, shear, axial law): the six effective-length forms of the issue, and the best-placed
+# form (rigid zones + shear) with the neo-Hookean axial law, which differs only at large member stretch
+CANDIDATES = tuple((lm, sh, "linear") for lm in ("paper", "joint", "rigid") for sh in (False, True)) + (
+    ("rigid", True, "neo-hookean"),
+)
+FALLBACK = {"length_model": "rigid", "mu": 0.3, "shear": True, "axial": "linear"}
 
 
 @dataclass(frozen=True)
@@ -45,15 +49,17 @@ class Calibration:
     max_force_error_pct: float
     n_cases: int
     mu_bound: float
+    axial: str = "linear"
 
     @property
     def name(self) -> str:
         lm = {"paper": "per-element", "joint": "joint-only", "rigid": "rigid-zones"}[self.length_model]
-        return f"{lm}{' + shear' if self.shear else ''} (calibrated)"
+        ax = " + neo-Hookean axial" if self.axial == "neo-hookean" else ""
+        return f"{lm}{' + shear' if self.shear else ''}{ax} (calibrated)"
 
     def variant(self, mesh="dense") -> ModelVariant:
         return ModelVariant(name=self.name, mesh=mesh, length_model=self.length_model, mu=self.mu,
-                            shear=self.shear, E_scale=self.E_scale)
+                            shear=self.shear, E_scale=self.E_scale, axial=self.axial)
 
 
 def mu_bound(design, length_model: str, mesh="dense") -> float:
@@ -105,11 +111,12 @@ def calibrate(design, rows, disp_results, candidates=CANDIDATES, fit_E: bool = F
     F_ref = np.array([np.asarray(disp_results[(r.nodes, r.columns)]["forces_N"], float)[:, 0] for r in rows])
     ok = np.isfinite(F_ref)
     out = []
-    for length_model, shear in candidates:
+    for length_model, shear, *axial in candidates:
+        axial = axial[0] if axial else "linear"
         bound = 0.75 * mu_bound(design, "joint" if length_model == "rigid" else length_model, mesh)
 
         def fit(mu):
-            model = ModelVariant("fit", mesh, length_model, mu, shear).build(design)
+            model = ModelVariant("fit", mesh, length_model, mu, shear, axial=axial).build(design)
             F = single_node_forces(model, nodes, D_levels)
             r = (F / F_ref)[ok]
             s = float(np.sum(r) / np.sum(r * r)) if fit_E else 1.0
@@ -124,7 +131,8 @@ def calibrate(design, rows, disp_results, candidates=CANDIDATES, fit_E: bool = F
         e, s = fit(opt.x)
         cal = Calibration(length_model=length_model, shear=shear, mu=float(opt.x), E_scale=s,
                           rms_force_error_pct=float(np.sqrt(np.mean(e**2))),
-                          max_force_error_pct=float(np.max(np.abs(e))), n_cases=int(ok.sum()), mu_bound=bound)
+                          max_force_error_pct=float(np.max(np.abs(e))), n_cases=int(ok.sum()), mu_bound=bound,
+                          axial=axial)
         log.info("calibrated %s: mu = %.4f, E x %.4f, rms %.3f %%", cal.name, cal.mu, cal.E_scale,
                  cal.rms_force_error_pct)
         out.append(cal)
@@ -151,4 +159,4 @@ def default_beam_options() -> dict:
     if not data:
         return dict(FALLBACK)
     b = data["best"]
-    return {"length_model": b["length_model"], "mu": b["mu"], "shear": b["shear"]}
+    return {"length_model": b["length_model"], "mu": b["mu"], "shear": b["shear"], "axial": b.get("axial", "linear")}

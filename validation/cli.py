@@ -36,6 +36,9 @@ def _model_options(p: argparse.ArgumentParser) -> None:
                    help="effective-length model (default: the calibrated model)")
     g.add_argument("--mu", default=None, type=float, help="node-radius modification factor (default: calibrated)")
     g.add_argument("--no-shear", action="store_true", help="Euler-Bernoulli instead of Timoshenko elements")
+    g.add_argument("--axial", default=None, choices=["linear", "neo-hookean"],
+                   help="axial law: Hooke (linear) or the reference's neo-Hookean solid in uniaxial stress "
+                        "(matters where a member stretches by more than a few percent; default: calibrated)")
     g.add_argument("--steps", type=int, default=10, help="load increments (default 10)")
 
 
@@ -105,7 +108,8 @@ def beam_model(args, design=None):
     else:
         mu = None  # the design's own mu
     shear = opts["shear"] and not args.no_shear if args.length_model is None else not args.no_shear
-    return from_design(design, mesh=mesh, length_model=length_model, mu=mu, shear=shear)
+    axial = args.axial or opts.get("axial", "linear")
+    return from_design(design, mesh=mesh, length_model=length_model, mu=mu, shear=shear, axial=axial)
 
 
 def _pairs(args, values, unit, name):

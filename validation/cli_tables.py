@@ -89,9 +89,10 @@ def run_calibrate(args) -> int:
         print(json.dumps([c.__dict__ for c in cals], indent=2))
     else:
         print(f"calibration against the {config.mesh_label()} (single-node cases, relative force error)")
-        print(f"{'model':<34} {'mu':>7} {'E x':>7} {'rms [%]':>8} {'max [%]':>8}")
+        w = max(len(c.name) for c in cals)
+        print(f"{'model':<{w}} {'mu':>7} {'E x':>7} {'rms [%]':>8} {'max [%]':>8}")
         for c in cals:
-            print(f"{c.name:<34} {c.mu:>7.4f} {c.E_scale:>7.4f} {c.rms_force_error_pct:>8.3f} "
+            print(f"{c.name:<{w}} {c.mu:>7.4f} {c.E_scale:>7.4f} {c.rms_force_error_pct:>8.3f} "
                   f"{c.max_force_error_pct:>8.3f}")
         print(f"best: {cals[0].name}, mu = {cals[0].mu:.4f}")
     return 0

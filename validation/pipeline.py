@@ -55,22 +55,26 @@ class ModelVariant:
     mu: float = 0.3
     shear: bool = True
     E_scale: float = 1.0
+    axial: str = "linear"
 
     @classmethod
     def from_dict(cls, d: dict) -> "ModelVariant":
-        return cls(**{k: d[k] for k in ("name", "mesh", "length_model", "mu", "shear", "E_scale") if k in d})
+        return cls(**{k: d[k] for k in ("name", "mesh", "length_model", "mu", "shear", "E_scale", "axial") if k in d})
 
     def build(self, design):
         from corot import from_design
 
         if self.E_scale != 1.0:
             design = design.replace(E=design.E * self.E_scale)
-        return from_design(design, mesh=self.mesh, length_model=self.length_model, mu=self.mu, shear=self.shear)
+        return from_design(design, mesh=self.mesh, length_model=self.length_model, mu=self.mu, shear=self.shear,
+                           axial=self.axial)
 
     def describe(self) -> str:
         form = {"paper": "per-element Eq. 6", "joint": "joint-only Eq. 6", "rigid": "rigid joint zones",
                 "none": "plain"}[self.length_model]
         s = f"{self.mesh}, {form}, mu = {self.mu:.4g}, {'Timoshenko' if self.shear else 'Euler-Bernoulli'}"
+        if self.axial != "linear":
+            s += f", {self.axial} axial law"
         return s + (f", E x {self.E_scale:.4g}" if self.E_scale != 1.0 else "")
 
 
