@@ -67,6 +67,26 @@ def test_table_II_gate_fails_when_the_modulus_is_off_by_ten_percent(table2):
     assert 7.0 < gate.value < 11.0
 
 
+@pytest.fixture(scope="module")
+def table3(table2):
+    # held out from the calibration: the adjacent and non-adjacent pairs
+    rows = load_cases().table("III").rows
+    config = table2["config"]
+    disp = reference_disp_rows(config, rows)
+    return evaluate_rows(config, rows, [table2["best"]], disp_results=disp)
+
+
+def test_table_III_gate_holds_for_the_calibrated_model(table2, table3):
+    gate = _gate(table3, table2["best"].name, "Table III mean |e| [%]", tables=("III",))
+    assert gate.passed, gate.line()
+
+
+def test_exact_multi_node_control_reaches_its_prescribed_displacements(table2, table3):
+    reach = [g for g in check_gates(table3, table2["best"].name, tables=("III",)) if g.name.startswith("exact")]
+    assert len(reach) == 1, "no exact-control gate was evaluated"
+    assert reach[0].passed, reach[0].line()
+
+
 @pytest.mark.slow
 def test_all_gates_on_tables_II_to_IV(tmp_path_factory):
     # Measured on the quick mesh: Table II 0.41 %, Table III 0.93 %, Table IV 2.72 % (limit 1.5 %:
