@@ -1,6 +1,6 @@
 """Time the full regeneration of Tables II-IV and both studies (prints figures; not a test).
 
-Run: python benchmarks/bench_tables.py [--quick] [--jobs 2] [--out DIR]
+Run: python benchmarks/bench_tables.py [--quick] [--jobs 2] [--out DIR] [--contact point|pad]
 Target (issue): <= 10 minutes on the default reference mesh on a 2-core machine.
 Uses a fresh cache so that every reference solve is timed.
 """
@@ -26,15 +26,16 @@ def main():
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", default=None)
+    ap.add_argument("--contact", default="point", choices=["point", "pad"])
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as cache:
         out = Path(args.out or tempfile.mkdtemp(prefix="finray-bench-"))
-        config = RunConfig(quick=args.quick, n_jobs=args.jobs, cache_dir=cache, progress=False)
+        config = RunConfig(quick=args.quick, n_jobs=args.jobs, cache_dir=cache, progress=False, contact=args.contact)
         t0 = time.perf_counter()
         records, cals, best, timings = regenerate(config, out)
         total = time.perf_counter() - t0
         n_ref = len(list(Path(cache).glob("*.json")))
-    print(f"reference mesh: {config.mesh_label()}; {args.jobs} worker processes")
+    print(f"reference mesh: {config.mesh_label()}, {config.contact} contact; {args.jobs} worker processes")
     print(f"reference solves: {n_ref}; error records: {len(records)}")
     for k, v in timings.items():
         print(f"{k:>32}: {v:8.1f} s")

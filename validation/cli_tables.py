@@ -27,6 +27,8 @@ def _run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--cache", default=None, metavar="DIR", help="reference result cache (default ~/.cache/finray)")
     p.add_argument("--no-cache", action="store_true", help="recompute every reference solve")
     p.add_argument("--design", metavar="FILE", help="design JSON (default: the paper's finger)")
+    p.add_argument("--contact", default="point", choices=["point", "pad"],
+                   help="reference contact: a front-face vertex (default) or a rigid 2·R_node pad that tilts")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -64,7 +66,7 @@ def _config(args):
         raise ValueError(f"--jobs must be at least 1, got {args.jobs}")
     cache = None if args.no_cache else (args.cache or default_cache_dir())
     return RunConfig(design=design, quick=args.quick, mesh_size=size, n_jobs=args.jobs, scheduler=args.scheduler,
-                     cache_dir=cache, progress=not args.no_progress)
+                     cache_dir=cache, progress=not args.no_progress, contact=args.contact)
 
 
 def _calibrations(config, cases, disp):
