@@ -3,10 +3,11 @@
 The beam model is calibrated here against the reference (Table II force
 errors, nodes 2-8, by displacement loading), then evaluated with the
 paper's displacement metric (the reference loaded by the beam forces). The
-Table II gate runs in the default suite and must fail for a model whose
-modulus is off by 10 %. The full gates over Tables II-IV take about ten
+Table II gate, the held-out Table III gate and the exact multi-node reach
+run in the default suite; the Table II gate must fail for a model whose
+modulus is off by 10 %. The full gates over Tables II-IV take about seven
 minutes and run with ``--runslow``; they do not all hold yet (see the
-module-level note in ``test_all_gates_on_tables_II_to_IV``).
+note in ``test_all_gates_on_tables_II_to_IV``).
 """
 
 import dataclasses
@@ -89,10 +90,11 @@ def test_exact_multi_node_control_reaches_its_prescribed_displacements(table2, t
 
 @pytest.mark.slow
 def test_all_gates_on_tables_II_to_IV(tmp_path_factory):
-    # Measured on the quick mesh: Table II 0.41 %, Table III 0.93 %, Table IV 2.72 % (limit 1.5 %:
-    # the 1+2+3 row at 8-10 mm, where the 8 mm base segment stretches by a quarter), and 11 cells
-    # near the tip (9 @ 10 mm, 8+9 and 7+8+9 @ 8-10 mm) where the force-loaded reference does not
-    # converge close to the lowest crossbeam's buckling load. This test states the target.
+    # Measured on the quick mesh with the calibrated model (neo-Hookean axial law): Table II 0.41 %,
+    # Table III 0.93 %, Table IV 2.31 % (limit 1.5 %: the 1+2+3 row, 8-9 % already at 2 mm and
+    # 11-24 % at 10 mm, where the 8 mm base segment stretches by a quarter; without that row 0.91 %),
+    # and five cases near the tip (9 @ 10 mm, 8+9 and 7+8+9 @ 8 and 10 mm) that do not converge in
+    # one model or the other close to the lowest crossbeam's buckling. This test states the target.
     config = _config(tmp_path_factory)
     cases = load_cases()
     rows = [r for t in cases.tables for r in t.rows]
