@@ -218,6 +218,10 @@ def evaluate_rows(config: RunConfig, rows, variants, methods=("exact",), disp_re
                     reason = f"beam model did not converge: {beam.messages[j]}"
                 elif not np.isfinite(u_ref[j, i]):
                     reason = f"reference (force) did not converge: {fres['message'] if fres else 'not run'}"
+                    if len(row.nodes) == 1 and np.isfinite(F_ref[:, i]).any() and \
+                            beam.forces[j, i] > np.nanmax(F_ref[:, i]):
+                        reason += (f" (the beam force {beam.forces[j, i]:.4g} N is larger than the reference's "
+                                   f"force at every displacement of this row, at most {np.nanmax(F_ref[:, i]):.4g} N)")
                 F_c = beam.forces[j, i] if beam is not None else np.nan
                 rec = {
                     "table": row.table, "group": row.group, "nodes": row.name, "case": row.column_label(j),
