@@ -71,3 +71,32 @@ def test_dask_cluster_gives_the_same_result_as_a_local_run(tmp_path, small_job):
         remote = runner.run_jobs([small_job], scheduler=cl.scheduler_address, cache_dir=tmp_path, progress=False)[0]
     assert np.allclose(remote["forces_N"], local["forces_N"], rtol=1e-12)
     assert len(list(tmp_path.glob("*.json"))) == 1  # results from the cluster are cached too
+
+
+def test_a_force_beyond_the_references_path_is_named_in_the_na_reason(monkeypatch):
+    # the reference is stubbed: by displacement it carries at most 0.01 N at node 5, and by
+    # force it does not converge; the beam model's own forces (about 0.4 N at 2 mm) are larger
+    from validation import pipeline
+    from validation.pipeline import ModelVariant, evaluate_rows
+
+    row = [r for r in load_cases().table("II").rows if r.nodes == (5,)][0]
+
+    def fake_run_jobs(jobs, **kw):
+        out = []
+        for job in jobs:
+            n = len(job.path)
+            if job.loading == "disp":
+                out.append({"forces_N": [[0.002 * (k + 1)] for k in range(n)], "converged": True, "message": "ok"})
+            else:
+                out.append({"forces_N": [[np.nan]] * n, "displacements_m": [[np.nan]] * n, "converged": False,
+                            "message": "stalled (stub)"})
+        return out
+
+    monkeypatch.setattr(pipeline, "run_jobs", fake_run_jobs)
+    config = RunConfig(quick=True, progress=False)
+    recs = evaluate_rows(config, [row], [ModelVariant("m", length_model="rigid", mu=0.37)])
+    assert len(recs) == len(row.columns)
+    for r in recs:
+        assert np.isnan(r["error_pct"])
+        assert "stalled (stub)" in r["reason"]
+        assert "larger than the reference's force at every displacement of this row, at most 0.01 N" in r["reason"]
