@@ -26,7 +26,7 @@ def main():
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", default=None)
-    ap.add_argument("--contact", default="point", choices=["point", "pad"])
+    ap.add_argument("--contact", default="pad", choices=["pad", "point"])
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as cache:
         out = Path(args.out or tempfile.mkdtemp(prefix="finray-bench-"))

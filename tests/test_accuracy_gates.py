@@ -22,9 +22,12 @@ from validation.pipeline import RunConfig, evaluate_rows, reference_disp_rows
 
 
 def _config(tmp_path_factory):
-    # FINRAY_TEST_CACHE reuses reference results between local runs; CI starts empty
+    # FINRAY_TEST_CACHE reuses reference results between local runs; CI starts empty.
+    # Point contact: on the quick mesh the pads' displacement path at node 9 folds back at
+    # 9.02 mm (a discretisation effect: it passes 10 mm on the default mesh), while point
+    # contact passes 10 mm there (validation/pipeline.py docstring)
     cache = os.environ.get("FINRAY_TEST_CACHE") or tmp_path_factory.mktemp("cache")
-    return RunConfig(quick=True, n_jobs=2, progress=False, cache_dir=cache)
+    return RunConfig(quick=True, n_jobs=2, progress=False, cache_dir=cache, contact="point")
 
 
 @pytest.fixture(scope="module")

@@ -27,8 +27,9 @@ def _run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--cache", default=None, metavar="DIR", help="reference result cache (default ~/.cache/finray)")
     p.add_argument("--no-cache", action="store_true", help="recompute every reference solve")
     p.add_argument("--design", metavar="FILE", help="design JSON (default: the paper's finger)")
-    p.add_argument("--contact", default="point", choices=["point", "pad"],
-                   help="reference contact: a front-face vertex (default) or a rigid 2·R_node pad that tilts")
+    p.add_argument("--contact", default="pad", choices=["pad", "point"],
+                   help="reference contact: a rigid 2·R_node pad that slides and tilts (default), or one "
+                        "front-face vertex (a point load: not mesh-converged at large forces)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 

@@ -10,13 +10,20 @@ every beam-model variant:
 3. the reference is also loaded by the displacements D themselves (one path
    per row, shared by all variants) and gives F_ref(D): force error.
 
-The reference is loaded at the contact nodes by point contact (a single
-vertex on the front face, free to slide in y and to rotate, exactly the
-beam model's contact). The tilting pads are the alternative
-(``RunConfig(contact="pad")``), but with a pad the displacement-controlled
-path at node 9 folds back near 9.0 mm (a snap-back once the lowest
-crossbeam buckles), while with point contact it passes 10 mm at a force
-maximum; at the other nodes the two contacts differ by about 0.3 %.
+The reference is loaded at the contact nodes by frictionless rigid pads
+(2·R_node long on the front face, free to slide in y and to tilt) by
+default. A point load (``RunConfig(contact="point")``, a single vertex of
+the front face, exactly the beam model's contact) is singular in a 2D
+continuum: its local indentation grows as the mesh is refined. At the
+soft nodes this is invisible (node 5: pad and point differ by 0.3 %), but
+at node 1, 10 mm (60-70 N) the point gives 58 N on the quick mesh and
+stops at 8.49 mm on the default mesh, where the pad gives 69.9 N (quick)
+and 69.1 N (default). On the default mesh every displacement row of
+Tables II-IV converges with pads (in about 4 minutes on 2 workers); with
+point contact nodes 1 and 9 stop short of 10 mm after 15 and 12 minutes.
+The quick mesh is the exception the other way round: with pads its path
+at node 9 folds back at 9.02 mm (as on 0.4 and 0.33 mm meshes), so the CI
+gates run the quick mesh with point contact (``tests/test_accuracy_gates.py``).
 Newton's relative tolerance is 1e-6 (40 iterations a substep): near the
 buckling loads the residual stalls at 1e-9 to 1e-7 of the pad forces,
 which is converged for a metric read to 0.01 %.
@@ -87,7 +94,7 @@ class RunConfig:
     mesh_size: float | None = None
     material: str = "neo-hookean"
     plane: str = "stress"
-    contact: str = "point"
+    contact: str = "pad"
     rtol: float = 1e-6
     n_jobs: int = 1
     scheduler: str | None = None
