@@ -86,8 +86,9 @@ def run_calibrate(args) -> int:
     disp = reference_disp_rows(config, rows)
     cals = calibrate(config.design, rows, disp, fit_E=args.fit_E)
     if args.write:
-        save_calibration(cals, args.write, {"reference": config.mesh_label(), "fit_E": args.fit_E,
-                                            "cases": "Table II, nodes 1-9, 2-10 mm (force error)"})
+        save_calibration(cals, args.write, {"reference": f"{config.mesh_label()}, {config.contact} contact",
+                                            "fit_E": args.fit_E,
+                                            "cases": "Table II, nodes 2-8, 2-10 mm (force error)"})
     if args.json:
         print(json.dumps([c.__dict__ for c in cals], indent=2))
     else:
