@@ -42,8 +42,15 @@ def _model_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--steps", type=int, default=10, help="load increments (default 10)")
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (no usage block): ``finray sense: error: ...``, exit code 2."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="finray", description="Fin-Ray finger deformation <-> contact force")
+    parser = _Parser(prog="finray", description="Fin-Ray finger deformation <-> contact force")
     parser.add_argument("-v", "--verbose", action="store_true", help="log progress to stderr")
     sub = parser.add_subparsers(dest="command", required=True)
 
@@ -196,7 +203,10 @@ def _run_solve(args) -> int:
 def main(argv=None) -> int:
     """Entry point; returns the exit code (0 ok, 1 not converged, 2 bad input)."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help (0) or a one-line usage error (2), already printed
+        return int(exc.code or 0)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING, format="%(name)s: %(message)s")
     from corot import ModelError
     from geometry import DesignError
