@@ -2,9 +2,9 @@
 
 For each effective-length model the beam solver offers (paper per-element
 Eq. 6, joint-only Eq. 6, rigid joint zones; each with and without shear
-flexibility), μ is fitted by least squares of the relative force error
-(F_corot(D; μ) − F_ref(D))/F_ref(D) over the single-node cases (Table II,
-nodes 1–9, 2–10 mm), with F_ref(D) from displacement loading of the
+flexibility; and rigid zones + shear with the neo-Hookean axial law), μ is fitted by least squares of the relative force error
+(F_corot(D; μ) − F_ref(D))/F_ref(D) over single-node cases (Table II,
+nodes 2–8 by default, 2–10 mm), with F_ref(D) from displacement loading of the
 reference. The multi-node tables are held out. Fitting on forces needs the
 reference only once; the paper's displacement metric is then evaluated
 with the fitted models.
