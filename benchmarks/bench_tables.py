@@ -1,8 +1,9 @@
 """Time the full regeneration of Tables II-IV and both studies (prints figures; not a test).
 
-Run: python benchmarks/bench_tables.py [--quick] [--jobs 2] [--out DIR] [--contact point|pad]
+Run: python benchmarks/bench_tables.py [--quick] [--jobs 2] [--out DIR] [--contact point|pad] [--cache DIR]
 Target (issue): <= 10 minutes on the default reference mesh on a 2-core machine.
-Uses a fresh cache so that every reference solve is timed.
+Uses a fresh cache so that every reference solve is timed (``--cache DIR`` keeps
+it; a non-empty one times only what it lacks). Prints the slowest solves.
 """
 
 from __future__ import annotations
@@ -27,14 +28,27 @@ def main():
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", default=None)
     ap.add_argument("--contact", default="pad", choices=["pad", "point"])
+    ap.add_argument("--cache", default=None, metavar="DIR", help="keep the reference cache here")
     args = ap.parse_args()
-    with tempfile.TemporaryDirectory() as cache:
+    import contextlib
+    import json
+
+    with (contextlib.nullcontext(args.cache) if args.cache else tempfile.TemporaryDirectory()) as cache:
         out = Path(args.out or tempfile.mkdtemp(prefix="finray-bench-"))
         config = RunConfig(quick=args.quick, n_jobs=args.jobs, cache_dir=cache, progress=False, contact=args.contact)
         t0 = time.perf_counter()
         records, cals, best, timings = regenerate(config, out)
         total = time.perf_counter() - t0
         n_ref = len(list(Path(cache).glob("*.json")))
+        solves = []
+        for f in Path(cache).glob("*.json"):
+            d = json.loads(f.read_text())
+            solves.append((d.get("wall_time_s", 0.0), d.get("converged"), d.get("message", "")[:150]))
+    solves.sort(reverse=True)
+    busy = sum(t for t, _, _ in solves)
+    print(f"sum of solve times {busy:.0f} s over {len(solves)} solves; the slowest:")
+    for t, ok, msg in solves[:8]:
+        print(f"  {t:7.1f} s  {'ok  ' if ok else 'FAIL'}  {msg}")
     print(f"reference mesh: {config.mesh_label()}, {config.contact} contact; {args.jobs} worker processes")
     print(f"reference solves: {n_ref}; error records: {len(records)}")
     for k, v in timings.items():

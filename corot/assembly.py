@@ -9,6 +9,8 @@ bandwidth 17) one assemble-and-solve took 210 µs through
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 from scipy.linalg import lapack
 from scipy.sparse import coo_matrix
@@ -24,8 +26,28 @@ class SingularTangent(RuntimeError):
 
 
 def evaluate(model: FrameModel, u: np.ndarray, tangent: bool = True) -> ElementState:
-    """Element state at global displacements ``u`` (n_dof,) (paper Algorithms 1 and 2)."""
-    return element_state(model.constants, u[model.dofs], tangent=tangent)
+    """Element state at global displacements ``u`` (n_dof,) (paper Algorithms 1 and 2).
+
+    For a model with ``fd_tangent`` (literal Eq. 6 cuts, ``cut_tangent="exact"``)
+    the element tangent is the central difference of the element internal
+    force, all elements at once: steps of 1e-6·L0 in translation and 1e-6 rad
+    in rotation (truncation error about 1e-12 relative, round-off about 1e-10).
+    """
+    p = u[model.dofs]
+    if not (tangent and model.fd_tangent):
+        return element_state(model.constants, p, tangent=tangent)
+    ec = model.constants
+    st = element_state(ec, p, tangent=False)
+    K = np.empty((len(p), 6, 6))
+    h_t = 1e-6 * ec.L0
+    for j in range(6):
+        h = h_t if j % 3 != 2 else np.full(len(p), 1e-6)
+        dp = np.zeros_like(p)
+        dp[:, j] = h
+        Fp = element_state(ec, p + dp, tangent=False).F_int
+        Fm = element_state(ec, p - dp, tangent=False).F_int
+        K[:, :, j] = (Fp - Fm) / (2 * h[:, None])
+    return dataclasses.replace(st, K_t=K)
 
 
 def assemble_vector(model: FrameModel, F_e: np.ndarray) -> np.ndarray:

@@ -226,7 +226,7 @@ def solve_path(
     free = ~model.fixed
     free[c] = False
     system = _system(model, free)
-    if _use_fast(backend):
+    if _use_fast(backend) and not model.fd_tangent:
         res = _solve_path_fast(model, system, u, c, v, F0, F1, n_inc, tol, atol, max_iter, max_correction)
         if res is not None:
             return res
@@ -281,6 +281,9 @@ def solve_path(
                 f"no equilibrium beyond load level {lam:.6g} of the path: the increment to {lam_new:.6g} "
                 f"failed after {max_cutbacks} cut-backs ({reason})"
             )
+            why = singular_point(model, state, free, c, v - uc0, F1 - F0)
+            if why:
+                message += f"; {why}"
             break
         dlam /= 2.0
     converged = lam >= 1.0 - 1e-12
@@ -305,6 +308,58 @@ def solve_path(
         method="exact" if len(c) else "force",
         snaps=tuple(snaps),
     )
+
+
+def singular_point(model: FrameModel, state, free: np.ndarray, controlled, dv, dF, max_dof: int = 3000) -> str:
+    """Why a path stops at ``state``: "" unless the free tangent there is (nearly) singular.
+
+    The lowest eigenpair (λ, φ) of the symmetric part of K_ff is compared
+    with the unloaded finger's lowest eigenvalue λ₀; below 2 % of it (or
+    negative) the tangent counts as singular. The load direction
+    g = dF_f − K_fc·dv (applied load and prescribed-displacement
+    increments) then tells a *bifurcation* (|φ·g| < 10⁻³·‖g‖: the buckling
+    mode is orthogonal to the load, a member buckles and the path branches)
+    from a *limit point* (the path folds back: the structure would snap).
+    The member holding most of the mode's strain energy φₑᵀKₑφₑ is named.
+    Dense eigen-solves, skipped (returns "") above ``max_dof`` free DOFs.
+    """
+    from .assembly import assemble_sparse
+
+    f = np.flatnonzero(free)
+    if len(f) == 0 or len(f) > max_dof:
+        return ""
+    K = assemble_sparse(model, state.K_t)
+    Kff = K[f][:, f].toarray()
+    w, V = np.linalg.eigh(0.5 * (Kff + Kff.T))
+    K0 = assemble_sparse(model, evaluate(model, np.zeros(model.n_dof)).K_t)[f][:, f].toarray()
+    w0 = float(np.linalg.eigvalsh(0.5 * (K0 + K0.T))[0])
+    if not (w0 > 0 and w[0] < 0.02 * w0):
+        return ""
+    phi = np.zeros(model.n_dof)
+    phi[f] = V[:, 0]
+    c = np.asarray(controlled, dtype=np.int64)
+    g = np.asarray(dF, float)[f].copy()
+    if len(c):
+        g -= K[f][:, c] @ np.asarray(dv, float)
+    gn = float(np.linalg.norm(g))
+    align = abs(float(V[:, 0] @ g)) / gn if gn > 0 else 0.0
+    kind = ("a bifurcation: the mode is orthogonal to the load (|phi.g| = %.1e |g|), a member buckles and the "
+            "path branches" % align) if align < 1e-3 else \
+        ("a limit point: the mode carries the load (|phi.g| = %.2g |g|), the path folds back and the "
+         "structure would snap" % align)
+    pe = phi[model.dofs]
+    energy = np.abs(np.einsum("ei,eij,ej->e", pe, state.K_t, pe))
+    if model.member:
+        names = np.asarray(model.member)
+        share = {n: float(energy[names == n].sum()) for n in dict.fromkeys(model.member)}
+    else:
+        share = {f"element {e}": float(energy[e]) for e in range(model.n_elem)}
+    total = sum(share.values()) or 1.0
+    top = sorted(share.items(), key=lambda kv: -kv[1])[:2]
+    where = ", ".join(f"{n} ({100 * v / total:.0f} %)" for n, v in top)
+    state_word = "singular" if w[0] >= 0 else "past singular (indefinite)"
+    return (f"the tangent is {state_word} there (its lowest eigenvalue is {w[0] / w0:.2g} times the unloaded "
+            f"structure's): {kind}; the mode's strain energy is in {where}")
 
 
 def _stable(model: FrameModel, system: BandedSystem, state) -> bool:
@@ -357,6 +412,11 @@ def _newton_increment(model, system, state, u, c, du_c, F_target, cmask, free, t
             first = norm
         elif norm > 1e8 * max(first, 1e-300):
             return False, f"Newton diverged (residual {norm:.3e} N at iteration {k})", None, None, hist
+        if k >= 8 and norm > 0.5 * hist[k - 4]:
+            # with the exact tangent Newton converges in a few iterations; a residual that has not
+            # halved in four more is stalling (near a singular tangent): cut the increment back
+            return False, (f"Newton stalled (residual {norm:.3e} N at iteration {k}, {hist[k - 4]:.3e} N four "
+                           "iterations earlier)"), None, None, hist
         if k == max_iter:
             break
         try:

@@ -368,6 +368,8 @@ def path_kernel(
                 first = norm
             elif norm > 1e8 * max(first, 1e-300):
                 break
+            if k >= 8 and norm > 0.5 * hist[inc, k - 4]:
+                break  # stalling (control.py's rule): the numpy path cuts the increment back
             if k == max_iter:
                 break
             for a in range(n):

@@ -76,6 +76,17 @@ class FrameModel:
     contact_nodes : (n,) node of contact label k at position k-1 (empty for a generic frame)
     description : text naming the options, for reports
     axial_nu : Poisson's ratio of the neo-Hookean axial law [-], or None for Hooke's law
+    member : (n_elem,) name of the physical member of each element, for
+        messages (empty for a generic frame)
+    cut_tangent : "exact" or "paper". With a literal Eq. 6 ``cut`` the
+        paper's closed-form tangent (Algorithm 2) is not the derivative of its
+        own internal force (that derivative is not even symmetric: the
+        substitution has no strain energy), so Newton converges only
+        linearly (about 80 iterations an increment on the dense mesh at
+        mu = 0.5). "exact" (default) takes the element tangent from central
+        differences of the internal force instead (the equilibria are the
+        same; Newton converges in a few iterations); "paper" keeps
+        Algorithm 2 literally. Without ``cut`` both are the closed form.
     """
 
     X: np.ndarray
@@ -89,6 +100,8 @@ class FrameModel:
     contact_nodes: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     description: str = ""
     axial_nu: float | None = None
+    member: tuple = ()
+    cut_tangent: str = "exact"
 
     def __post_init__(self) -> None:
         X = np.asarray(self.X, dtype=float)
@@ -127,6 +140,11 @@ class FrameModel:
                 raise ModelError(f"axial_nu (Poisson's ratio of the neo-Hookean axial law, -) must lie in [0, 0.5), "
                                  f"got {self.axial_nu!r}")
             object.__setattr__(self, "axial_nu", nu)
+        object.__setattr__(self, "member", tuple(str(x) for x in self.member))
+        if self.cut_tangent not in ("exact", "paper"):
+            raise ModelError(f"cut_tangent must be 'exact' or 'paper', got {self.cut_tangent!r}")
+        if self.member and len(self.member) != n:
+            raise ModelError(f"member must name every element ({n}), got {len(self.member)} names")
         l_eff = L0 - self.cut.sum(1) - self.arm.sum(1)
         if np.any(l_eff <= 0):
             e = int(np.flatnonzero(l_eff <= 0)[0])
@@ -152,6 +170,11 @@ class FrameModel:
         return 3 * len(self.X)
 
     # ------------------------------------------------------------------ derived, cached
+    @cached_property
+    def fd_tangent(self) -> bool:
+        """True when the element tangent comes from differences of the internal force (``cut_tangent``)."""
+        return self.cut_tangent == "exact" and bool(np.any(self.cut != 0))
+
     @cached_property
     def constants(self) -> ElementConstants:
         return element_constants(self.X, self.conn, self.EA, self.EI, self.kGA, self.arm, self.cut, self.axial_nu)
@@ -185,6 +208,7 @@ def from_design(
     mu: float | None = None,
     shear: bool = True,
     axial: str = "linear",
+    cut_tangent: str = "exact",
 ) -> FrameModel:
     """Build the beam model of a :class:`geometry.FinRayDesign`.
 
@@ -238,4 +262,6 @@ def from_design(
             + (f", neo-Hookean axial law (nu = {design.nu:g})" if axial == "neo-hookean" else "")
         ),
         axial_nu=design.nu if axial == "neo-hookean" else None,
+        member=frame.member,
+        cut_tangent=cut_tangent,
     )

@@ -54,6 +54,8 @@ class BeamFrame:
     clamped : node indices whose three DOFs are fixed (the base corners)
     contact_nodes : (n,) node index of contact label k at position k-1
     joint_nodes : node indices of physical joints (junctions and tip)
+    member : (n_elem,) name of the physical member each element belongs to,
+        e.g. "crossbeam 1" or "front beam, base to node 1"
     """
 
     X: np.ndarray
@@ -66,6 +68,7 @@ class BeamFrame:
     contact_nodes: np.ndarray
     joint_nodes: tuple[int, ...]
     design: FinRayDesign = field(repr=False, default=None)
+    member: tuple = ()
 
     @property
     def n_node(self) -> int:
@@ -99,18 +102,23 @@ def beam_frame(design: FinRayDesign, mesh: str | int = "dense") -> BeamFrame:
     def back_node(k: int) -> int:  # k = 1..n
         return n + 1 + k
 
-    segments = []  # (a, b, family, n_sub)
+    segments = []  # (a, b, family, n_sub, member name)
+
+    def where(k: int) -> str:
+        return "the base" if k == 0 else ("the tip" if k == n + 1 else f"node {k}")
+
     for k in range(n + 1):
-        segments.append((k, k + 1, FRONT, m))
+        segments.append((k, k + 1, FRONT, m, f"front beam, {where(k)} to {where(k + 1)}"))
     back_chain = [back_base] + [back_node(k) for k in range(1, n + 1)] + [tip]
-    for a, b in zip(back_chain[:-1], back_chain[1:]):
-        segments.append((a, b, BACK, m))
+    for i, (a, b) in enumerate(zip(back_chain[:-1], back_chain[1:])):
+        segments.append((a, b, BACK, m, f"back beam, {where(i)} to {where(i + 1)}"))
     for k in range(1, n + 1):
-        segments.append((k, back_node(k), CROSS, 2 * m))
+        segments.append((k, back_node(k), CROSS, 2 * m, f"crossbeam {k}"))
 
     thickness = {FRONT: design.h_front, BACK: design.h_back, CROSS: design.h_cross}
-    conn, fam = [], []
-    for a, b, f, n_sub in segments:
+    conn, fam, member = [], [], []
+    for a, b, f, n_sub, name in segments:
+        member.extend([name] * n_sub)
         chain = [a]
         for i in range(1, n_sub):
             t = i / n_sub
@@ -137,4 +145,5 @@ def beam_frame(design: FinRayDesign, mesh: str | int = "dense") -> BeamFrame:
         contact_nodes=np.arange(1, n + 1),
         joint_nodes=joint_nodes,
         design=design,
+        member=tuple(member),
     )

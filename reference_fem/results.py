@@ -72,6 +72,12 @@ class ReferenceResult:
         Element mean of the von Mises equivalent Cauchy stress there [Pa].
     wall_time_s : float
         Solve time [s].
+    states : (n_way, n_red) float
+        The reduced unknowns q (pad system order) at each waypoint, NaN rows
+        for unreached ones; only with ``return_states=True`` (else empty).
+        They are starting states for ``solve_reference(start_states=...)``.
+    waypoint_messages : tuple of str
+        Per waypoint: "" if reached, else why not.
     """
 
     nodes: tuple
@@ -100,6 +106,8 @@ class ReferenceResult:
     u: np.ndarray = field(repr=False)
     von_mises_Pa: np.ndarray = field(repr=False)
     wall_time_s: float = float("nan")
+    states: np.ndarray = field(default_factory=lambda: np.empty((0, 0)), repr=False)
+    waypoint_messages: tuple = ()
 
     @property
     def n_way(self) -> int:

@@ -190,6 +190,8 @@ def solve_reference(
     arc_after: int = 4,
     keep_field: bool = True,
     guide_disp=None,
+    start_states=None,
+    return_states: bool = False,
 ) -> ReferenceResult:
     """Load pads of the reference finger by force or by displacement along a path.
 
@@ -239,6 +241,18 @@ def solve_reference(
         equilibrium under the force that lies next to the guide, also past a
         force limit point where plain force loading has no nearby
         equilibrium on its path (it would snap).
+    start_states : array_like, optional
+        Force loading only, shape (n_way, n_red): waypoint j is solved by
+        Newton (force substeps from the state's own pad reactions, with
+        cut-back) from the reduced state ``start_states[j]``, typically the
+        ``states`` of a displacement-loaded solve on the same mesh, pads and
+        contact at displacements near the answer. Each waypoint starts
+        afresh, so one that fails (or whose row is NaN: no start state) does
+        not stop the others. This is the guided solve with the guide path
+        already computed, and shares one displacement path among many force
+        vectors.
+    return_states : bool
+        Keep the reduced state at every waypoint in ``result.states``.
 
     Returns
     -------
@@ -332,6 +346,11 @@ def solve_reference(
                 return q, dict(iterations=it, residual=rn, u=u, F=F, state=state, f=f, r=r)
             if it >= 4 and rn > 1e3 * min(norms):
                 return None, f"Newton diverging: residual {rn:.3e} N at iteration {it}"
+            if mode == "force" and it >= 8 and rn > 0.5 * norms[-5]:
+                # under force control a residual that has not halved in four iterations is stalling
+                # at a force limit (no equilibrium nearby): cut back now, not after max_iter
+                return None, (f"Newton stalled: residual {rn:.3e} N at iteration {it}, {norms[-5]:.3e} N four "
+                              "iterations earlier (near a force limit point)")
             K = ps.pattern.matrix(Ke)
             q[:nf] += linear_solve(K[:nf, :nf], -r[:nf])
         return None, f"Newton stalled: residual {norms[-1]:.3e} N after {max_iter} iterations"
@@ -481,6 +500,50 @@ def solve_reference(
                 ds = min(2 * ds, cap / span if span else 1.0)
         return q, last, ""
 
+    starts = None
+    if start_states is not None:
+        if loading != "force" or guide is not None:
+            raise ValueError("start_states applies to force loading without guide_disp")
+        starts = np.asarray(start_states, dtype=float)
+        if starts.shape != (n_way, ps.n_red):
+            raise ValueError(f"start_states must have shape (n_way, n_red) = {(n_way, ps.n_red)} for these pads, "
+                             f"got {starts.shape}")
+    states = np.full((n_way, ps.n_red), np.nan) if return_states else np.empty((0, 0))
+    failures = []
+    way_msgs = [""] * n_way
+    for j in range(n_way if starts is not None else 0):
+        # force waypoint released from its own starting state
+        if not np.all(np.isfinite(starts[j])):
+            failures.append(f"waypoint {j + 1} of {n_way} (force {_fmt(path[j], 'force')}): no start state")
+            way_msgs[j] = failures[-1]
+            continue
+        parts = residual_parts(starts[j], np.zeros(m), "disp")
+        if parts is None:
+            failures.append(f"waypoint {j + 1} of {n_way}: element inversion (det F <= 0) in the start state")
+            way_msgs[j] = failures[-1]
+            continue
+        f_start = parts[5][i_u0].copy()
+        cap = max(float(max_force_step or np.inf), 0.5 * float(np.abs(f_start).max()))
+        qj, lastj, reason = march(starts[j].copy(), dict(r=parts[5], f=parts[3], u=parts[0], F=parts[1],
+                                                          state=parts[2]), f_start, path[j], "force", cap)
+        if reason:
+            failures.append(f"waypoint {j + 1} of {n_way} (force {_fmt(path[j], 'force')} from the state at "
+                            f"{_fmt(starts[j][i_u0], 'disp')}) not reached: {reason}")
+            log.warning(failures[-1])
+            way_msgs[j] = failures[-1]
+            continue
+        q, last = qj, lastj
+        forces[j] = last["r"][i_u0] + path[j]
+        disps[j] = q[i_u0]
+        tilts[j] = q[ps.i_phi] / mesh.pad_half_length if len(ps.i_phi) else np.nan
+        base_R[j] = [last["f"][2 * ps.base_s].sum(), last["f"][2 * ps.base_s + 1].sum()]
+        if return_states:
+            states[j] = q
+        n_reached += 1
+    if failures:
+        converged = False
+        message = f"{len(failures)} of {n_way} waypoint(s) not reached at nodes {labels}: " + "; ".join(failures)
+
     for j in range(n_way if guide is not None else 0):
         # guided force waypoint: displacement control to the guide, then release to the force
         q_keep, last_keep = q, last
@@ -509,9 +572,11 @@ def solve_reference(
         disps[j] = q[i_u0]
         tilts[j] = q[ps.i_phi] / mesh.pad_half_length if len(ps.i_phi) else np.nan
         base_R[j] = [last["f"][2 * ps.base_s].sum(), last["f"][2 * ps.base_s + 1].sum()]
+        if return_states:
+            states[j] = q
         n_reached = j + 1
 
-    for j in range(n_way if guide is None else 0):
+    for j in range(n_way if guide is None and starts is None else 0):
         target = path[j]
         start = current.copy()
         delta = target - start
@@ -586,8 +651,12 @@ def solve_reference(
         disps[j] = q[i_u0]
         tilts[j] = q[ps.i_phi] / mesh.pad_half_length if len(ps.i_phi) else np.nan
         base_R[j] = [f[2 * ps.base_s].sum(), f[2 * ps.base_s + 1].sum()]
+        if return_states:
+            states[j] = q
         n_reached = j + 1
 
+    if starts is None and not converged:
+        way_msgs = ["" if j < n_reached else message for j in range(n_way)]
     if converged:
         message = (
             f"converged: {n_way} waypoint(s) reached in {len(iters)} substeps "
@@ -629,6 +698,8 @@ def solve_reference(
         u=u if keep_field else np.empty(0),
         von_mises_Pa=vm if keep_field else np.empty(0),
         wall_time_s=time.perf_counter() - t_start,
+        states=states,
+        waypoint_messages=tuple(way_msgs),
     )
 
 

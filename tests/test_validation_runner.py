@@ -67,10 +67,16 @@ def test_cache_makes_a_second_run_free_and_resumes_after_interruption(tmp_path, 
 def test_dask_cluster_gives_the_same_result_as_a_local_run(tmp_path, small_job):
     distributed = pytest.importorskip("distributed")
     local = runner.run_jobs([small_job], cache_dir=None, progress=False)[0]
+    force = RunConfig(quick=True).job([5], "force", np.asarray(local["forces_N"]) * 1.01, start_disp=small_job.path)
+    local_f = runner.run_reference_job(force)  # computes its own displacement path
+    runner._STATES.clear()
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cl:
-        remote = runner.run_jobs([small_job], scheduler=cl.scheduler_address, cache_dir=tmp_path, progress=False)[0]
+        remote, remote_f = runner.run_jobs([small_job, force], scheduler=cl.scheduler_address, cache_dir=tmp_path,
+                                           progress=False)
     assert np.allclose(remote["forces_N"], local["forces_N"], rtol=1e-12)
-    assert len(list(tmp_path.glob("*.json"))) == 1  # results from the cluster are cached too
+    # the force job got the states of the path from the client (the worker shares no disk)
+    assert np.allclose(remote_f["displacements_m"], local_f["displacements_m"], rtol=1e-12)
+    assert len(list(tmp_path.glob("*.json"))) == 2  # results from the cluster are cached too
 
 
 def test_a_force_beyond_the_references_path_is_named_in_the_na_reason(monkeypatch):
@@ -100,3 +106,33 @@ def test_a_force_beyond_the_references_path_is_named_in_the_na_reason(monkeypatc
         assert np.isnan(r["error_pct"])
         assert "stalled (stub)" in r["reason"]
         assert "larger than the reference's force at every displacement of this row, at most 0.01 N" in r["reason"]
+
+
+def test_force_jobs_share_their_rows_displacement_path(tmp_path, monkeypatch):
+    cfg = RunConfig(quick=True)
+    D = [[1e-3], [2e-3]]
+    by_disp = runner.run_jobs([cfg.job([5], "disp", D)], cache_dir=None, progress=False)[0]
+    F0 = np.asarray(by_disp["forces_N"])
+    jobs = [cfg.job([5], "force", F0 * s, start_disp=D) for s in (1.02, 0.97)]
+    runner._STATES.clear()
+    calls = []
+    real = runner.run_reference_job
+
+    def counting(job, *states):
+        calls.append((job.loading, bool(states) and states[0] is not None))
+        return real(job, *states)
+
+    monkeypatch.setattr(runner, "run_reference_job", counting)
+    got = runner.run_jobs(jobs, cache_dir=tmp_path, progress=False)
+    # one displacement path (the parent), then both force jobs started from its states
+    assert calls == [("disp", False), ("force", True), ("force", True)]
+    assert len(list(tmp_path.glob("*.states.npy"))) == 1
+    for s, g in zip((1.02, 0.97), got):
+        assert g["converged"], g["message"]
+        guided = real(cfg.job([5], "force", F0 * s, guide=D))
+        assert np.allclose(g["displacements_m"], guided["displacements_m"], rtol=1e-6)
+    # a new variant of the row in a new process: the states come from disk, no path is recomputed
+    runner._STATES.clear()
+    calls.clear()
+    runner.run_jobs([cfg.job([5], "force", F0 * 1.01, start_disp=D)], cache_dir=tmp_path, progress=False)
+    assert calls == [("force", True)]

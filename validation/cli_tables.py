@@ -108,7 +108,8 @@ def regenerate(config, out: Path, only=("II", "III", "IV", "mesh", "radius"), ca
     Returns (records, calibrations, best variant name, timings).
     """
     from .cases import load_cases
-    from .pipeline import ModelVariant, evaluate_rows, reference_disp_rows
+    from .pipeline import ModelVariant, offset_plans, plan_rows, records_from_plans, reference_disp_rows
+    from .runner import run_jobs
 
     t0 = time.perf_counter()
     cases = cases or load_cases()
@@ -126,18 +127,29 @@ def regenerate(config, out: Path, only=("II", "III", "IV", "mesh", "radius"), ca
     variants = [v for v in (best, paper) if v is not None]
     if all_models:
         variants += [c.variant() for c in cals[1:]]
-    records += evaluate_rows(config, main_rows, variants[:1], methods=("exact", "paper"), disp_results=disp)
-    records += evaluate_rows(config, main_rows, variants[1:], methods=("exact",), disp_results=disp)
+    groups = [(main_rows, variants[:1], ("exact", "paper"), None), (main_rows, variants[1:], ("exact",), None)]
     for study in cases.studies:
-        if study.id not in only:
-            continue
-        srows = cases.table(study.rows_from).rows
-        recs = evaluate_rows(config, srows, [ModelVariant.from_dict(v) for v in study.variants], disp_results=disp)
+        if study.id in only:
+            groups.append((cases.table(study.rows_from).rows, [ModelVariant.from_dict(v) for v in study.variants],
+                           ("exact",), study.id))
+    # every beam row first, then one pool for every force job (they overlap; equal jobs run once)
+    planned, jobs = [], []
+    for g_rows, g_variants, methods, tag in groups:
+        plans, g_jobs = plan_rows(config, g_rows, g_variants, methods)
+        planned.append((offset_plans(plans, len(jobs)), tag))
+        jobs += g_jobs
+    t_beam = time.perf_counter() - t0 - t_disp - t_cal
+    results = run_jobs(jobs, n_jobs=config.n_jobs, scheduler=config.scheduler, cache_dir=config.cache_dir,
+                       progress=config.progress, desc="reference by force") if jobs else []
+    for plans, tag in planned:
+        recs = records_from_plans(plans, results, disp)
         for r in recs:
-            r["table"] = study.id
+            if tag is not None:
+                r["table"] = tag
         records += recs
     t_all = time.perf_counter() - t0
-    timings = {"reference_by_displacement_s": t_disp, "calibration_s": t_cal, "total_s": t_all}
+    timings = {"reference_by_displacement_s": t_disp, "calibration_s": t_cal, "beam_models_s": t_beam,
+               "reference_by_force_s": t_all - t_disp - t_cal - t_beam, "total_s": t_all}
     _write_outputs(config, out, cases, records, cals, best, paper, timings)
     return records, cals, (best.name if best else paper.name), timings
 

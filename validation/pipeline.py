@@ -28,12 +28,17 @@ Newton's relative tolerance is 1e-6 (40 iterations a substep): near the
 buckling loads the residual stalls at 1e-9 to 1e-7 of the pad forces,
 which is converged for a metric read to 0.01 %.
 
-Force loading of the reference is *guided*: before each force waypoint the
-pads are first brought to the beam model's displacements, then released to
-carry the force. Near 10 mm at the base and the tip the finger passes a
-force limit point (a crossbeam buckles), where plain force loading has no
-nearby equilibrium on the loading path; the guided solve finds the
-equilibrium under F next to D, which is what the metric asks.
+Force loading of the reference starts from its displacement path: each
+column's beam forces are solved by Newton (force substeps with cut-back)
+from the reference's own equilibrium at that column's displacements D,
+taken from step 3's path (``ReferenceJob.start_disp``). Near 10 mm at the
+base and the tip the finger passes a force limit point (a crossbeam
+buckles), where plain force loading from the unloaded finger has no nearby
+equilibrium on its path; starting next to D finds the equilibrium under F
+next to D, which is what the metric asks. It is the same state as guiding
+the pads to D first and then releasing them (tested), with the guide path
+computed once per row instead of once per variant: every variant's force
+job of a row reuses the states of one displacement path.
 """
 
 from __future__ import annotations
@@ -47,7 +52,8 @@ from .cases import Row
 from .metric import error_ratio, force_error
 from .runner import ReferenceJob, run_jobs
 
-__all__ = ["ModelVariant", "RunConfig", "beam_row", "evaluate_rows", "reference_disp_rows"]
+__all__ = ["ModelVariant", "RunConfig", "beam_row", "evaluate_rows", "plan_rows", "offset_plans", "records_from_plans",
+           "reference_disp_rows"]
 
 log = logging.getLogger(__name__)
 
@@ -108,12 +114,14 @@ class RunConfig:
 
             object.__setattr__(self, "design", FinRayDesign())
 
-    def job(self, nodes, loading, path, guide=None) -> ReferenceJob:
+    def job(self, nodes, loading, path, guide=None, start_disp=None) -> ReferenceJob:
+        def tup(a):
+            return None if a is None else tuple(map(tuple, np.asarray(a, float).tolist()))
+
         return ReferenceJob(
             design=self.design.to_dict(), quick=self.quick, mesh_size=self.mesh_size, nodes=tuple(nodes),
-            loading=loading, path=tuple(map(tuple, np.asarray(path, float).tolist())),
-            material=self.material, plane=self.plane, contact=self.contact, rtol=self.rtol,
-            guide_disp=None if guide is None else tuple(map(tuple, np.asarray(guide, float).tolist())),
+            loading=loading, path=tup(path), material=self.material, plane=self.plane, contact=self.contact,
+            rtol=self.rtol, guide_disp=tup(guide), start_disp=tup(start_disp),
         )
 
     def mesh_label(self) -> str:
@@ -183,6 +191,19 @@ def evaluate_rows(config: RunConfig, rows, variants, methods=("exact",), disp_re
     rows = list(rows)
     if disp_results is None:
         disp_results = reference_disp_rows(config, rows)
+    plans, jobs = plan_rows(config, rows, variants, methods)
+    force_results = run_jobs(jobs, n_jobs=config.n_jobs, scheduler=config.scheduler, cache_dir=config.cache_dir,
+                             progress=config.progress, desc="reference by force") if jobs else []
+    return records_from_plans(plans, force_results, disp_results)
+
+
+def plan_rows(config: RunConfig, rows, variants, methods=("exact",)):
+    """Beam-model forces for ``rows`` × ``variants`` × ``methods``: (plans, force jobs).
+
+    A plan's job index points into the returned job list (None: nothing to
+    run, the beam model failed at the first column or is invalid). Plans of
+    several calls can share one ``run_jobs`` call (``offset_plans``).
+    """
     plans, jobs = [], []
     for variant in variants:
         try:
@@ -201,12 +222,19 @@ def evaluate_rows(config: RunConfig, rows, variants, methods=("exact",), disp_re
                 n_ok = _leading(beam.converged)
                 job_index = None
                 if n_ok:
-                    jobs.append(config.job(row.nodes, "force", beam.forces[:n_ok], guide=beam.achieved[:n_ok]))
+                    jobs.append(config.job(row.nodes, "force", beam.forces[:n_ok], start_disp=row.columns))
                     job_index = len(jobs) - 1
                 plans.append((variant, row, method, beam, None, job_index))
-    force_results = run_jobs(jobs, n_jobs=config.n_jobs, scheduler=config.scheduler, cache_dir=config.cache_dir,
-                             progress=config.progress, desc="reference by force") if jobs else []
+    return plans, jobs
 
+
+def offset_plans(plans, offset: int):
+    """``plans`` with their job indices shifted by ``offset`` (for a concatenated job list)."""
+    return [(v, r, m, b, e, None if j is None else j + offset) for v, r, m, b, e, j in plans]
+
+
+def records_from_plans(plans, force_results, disp_results) -> list[dict]:
+    """Error records from plans, the force jobs' results and the displacement rows' results."""
     records = []
     for variant, row, method, beam, model_error, job_index in plans:
         dres = disp_results[(row.nodes, row.columns)]
@@ -224,7 +252,10 @@ def evaluate_rows(config: RunConfig, rows, variants, methods=("exact",), disp_re
                 elif not beam.converged[j]:
                     reason = f"beam model did not converge: {beam.messages[j]}"
                 elif not np.isfinite(u_ref[j, i]):
-                    reason = f"reference (force) did not converge: {fres['message'] if fres else 'not run'}"
+                    msg = fres["message"] if fres else "not run"
+                    if fres and j < len(fres.get("waypoint_messages", ())) and fres["waypoint_messages"][j]:
+                        msg = fres["waypoint_messages"][j]
+                    reason = f"reference (force) did not converge: {msg}"
                     if len(row.nodes) == 1 and np.isfinite(F_ref[:, i]).any() and \
                             beam.forces[j, i] > np.nanmax(F_ref[:, i]):
                         reason += (f" (the beam force {beam.forces[j, i]:.4g} N is larger than the reference's "

@@ -5,10 +5,20 @@ force or displacement waypoints. Its result is cached on disk under a key
 made from all of these and the reference code version, written atomically
 (temporary file, then ``os.replace``), so an interrupted run resumes and no
 job is computed twice.
+
+A force job with ``start_disp`` (what the validation pipeline makes) solves
+each force waypoint by Newton from the reference's equilibrium at the
+displacements ``start_disp[j]``, reached along the displacement path of the
+same row. That path is its *parent*, a displacement job whose states (the
+reduced unknowns at each waypoint) are kept in memory and cached on disk
+beside its result, so one displacement path serves every beam-model
+variant of a row: ``run_jobs`` runs the parents first and hands their
+states to the force jobs (also to Dask workers, which need no shared disk).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import logging
@@ -61,10 +71,18 @@ class ReferenceJob:
     max_cutbacks: int = 6
     max_substeps: int = 60
     guide_disp: tuple | None = None  # force jobs: pad displacements approached before each force waypoint
+    start_disp: tuple | None = None  # force jobs: the displacement row whose states start the waypoints
 
     def key(self, version: str) -> str:
-        blob = json.dumps({**self.__dict__, "version": version}, sort_keys=True, default=float)
+        d = {k: v for k, v in self.__dict__.items() if not (k == "start_disp" and v is None)}
+        blob = json.dumps({**d, "version": version}, sort_keys=True, default=float)
         return hashlib.sha256(blob.encode()).hexdigest()[:32]
+
+    def parent(self) -> "ReferenceJob | None":
+        """The displacement job whose states start this force job (None if it has none)."""
+        if self.loading != "force" or self.start_disp is None:
+            return None
+        return dataclasses.replace(self, loading="disp", path=self.start_disp, guide_disp=None, start_disp=None)
 
 
 class DiskCache:
@@ -92,6 +110,23 @@ class DiskCache:
             json.dump(value, fh)
         os.replace(tmp, self.dir / f"{key}.json")
 
+    def get_states(self, key: str):
+        """The states array of a displacement job, or None."""
+        if self.dir is None:
+            return None
+        try:
+            return np.load(self.dir / f"{key}.states.npy", allow_pickle=False)
+        except (FileNotFoundError, ValueError, OSError):
+            return None
+
+    def put_states(self, key: str, states: np.ndarray) -> None:
+        if self.dir is None:
+            return
+        fd, tmp = tempfile.mkstemp(dir=self.dir, suffix=".tmp")
+        with os.fdopen(fd, "wb") as fh:
+            np.save(fh, np.asarray(states, float), allow_pickle=False)
+        os.replace(tmp, self.dir / f"{key}.states.npy")
+
 
 _MESHES: dict = {}  # per-process memo of built meshes (pure function of its key)
 
@@ -108,30 +143,53 @@ def _mesh(design_dict, quick, mesh_size, contact):
     return _MESHES[key]
 
 
-def run_reference_job(job: ReferenceJob) -> dict:
-    """Solve one job; a plain dict (JSON-able) with NaN for anything not reached."""
+_STATES: dict = {}  # per-process memo of displacement-job states, by job key
+
+
+def run_reference_job(job: ReferenceJob, states=None) -> dict:
+    """Solve one job; a plain dict (JSON-able) with NaN for anything not reached.
+
+    A displacement job's dict also carries ``"_states"`` (its reduced states,
+    a numpy array; not JSON). A force job with ``start_disp`` starts from
+    ``states`` (the parent's), computing the parent's path itself when they
+    are not given or do not fit the pads.
+    """
     from reference_fem import solve_reference
 
     mesh = _mesh(job.design, job.quick, job.mesh_size, job.contact)
     kw = dict(material=job.material, plane=job.plane, contact=job.contact, rtol=job.rtol, max_iter=job.max_iter,
               max_cutbacks=job.max_cutbacks, max_substeps=job.max_substeps, keep_field=False)
     path = np.asarray(job.path, float)
-    if job.loading == "force":
+    extra = {}
+    if job.loading == "force" and job.start_disp is not None:
+        from reference_fem.solver import pad_system
+
+        n_red = pad_system(mesh, list(job.nodes), job.contact).n_red
+        states = None if states is None else np.asarray(states, float)
+        if states is None or states.ndim != 2 or states.shape[1] != n_red or len(states) < len(path):
+            parent = solve_reference(mesh, list(job.nodes), disp=np.asarray(job.start_disp, float),
+                                     return_states=True, **kw)
+            states = parent.states
+        res = solve_reference(mesh, list(job.nodes), force=path, start_states=states[: len(path)], **kw)
+    elif job.loading == "force":
         if job.guide_disp is not None:
             kw["guide_disp"] = np.asarray(job.guide_disp, float)
         res = solve_reference(mesh, list(job.nodes), force=path, **kw)
     else:
-        res = solve_reference(mesh, list(job.nodes), disp=path, **kw)
+        res = solve_reference(mesh, list(job.nodes), disp=path, return_states=True, **kw)
+        extra["_states"] = res.states
     return {
         "forces_N": np.asarray(res.forces_N, float).tolist(),
         "displacements_m": np.asarray(res.displacements_m, float).tolist(),
         "converged": bool(res.converged),
         "message": res.message,
+        "waypoint_messages": list(res.waypoint_messages),
         "n_reached": int(res.n_reached),
         "n_dof": int(res.n_dof),
         "n_elem": int(res.n_elem),
         "wall_time_s": float(res.wall_time_s),
         "mesh_size_m": float(res.mesh_size),
+        **extra,
     }
 
 
@@ -141,60 +199,116 @@ def _progress(total, desc, enabled):
     return tqdm(total=total, desc=desc, disable=not enabled, unit="job", leave=False)
 
 
+def _execute(calls, n_jobs, scheduler, done):
+    """Run ``calls`` [(index, args)] of ``run_reference_job``; ``done(index, value)`` as each finishes."""
+    if not calls:
+        return
+    if scheduler:
+        from distributed import Client, as_completed as dask_completed
+
+        with Client(scheduler) as client:
+            futures = {client.submit(run_reference_job, *args, pure=False): i for i, args in calls}
+            for fut in dask_completed(futures):
+                done(futures[fut], fut.result())
+    elif n_jobs <= 1 or len(calls) == 1:
+        for i, args in calls:
+            done(i, run_reference_job(*args))
+    else:
+        import multiprocessing as mp
+
+        old = {k: os.environ.get(k) for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS")}
+        os.environ.update(OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
+        try:
+            with ProcessPoolExecutor(max_workers=n_jobs, mp_context=mp.get_context("spawn")) as pool:
+                futures = {pool.submit(run_reference_job, *args): i for i, args in calls}
+                for fut in as_completed(futures):
+                    done(futures[fut], fut.result())
+        finally:
+            for k, v in old.items():
+                if v is None:
+                    os.environ.pop(k, None)
+                else:
+                    os.environ[k] = v
+
+
 def run_jobs(jobs, n_jobs: int = 1, scheduler: str | None = None, cache_dir=None, progress: bool = True,
              desc: str = "reference") -> list[dict]:
     """Run ``jobs`` (cached), in order of the input; returns one result dict per job.
 
     ``scheduler``: address of a Dask distributed scheduler (``tcp://host:8786``)
     to submit the uncached jobs to; otherwise ``n_jobs`` local processes.
+    Displacement jobs run first (with the parents of force jobs whose states
+    are neither in memory nor on disk), then the force jobs.
     """
     version = code_version()
     cache = DiskCache(cache_dir)
     results: list = [None] * len(jobs)
-    todo = []
+    todo, twins = [], {}  # twins: key -> indices of equal jobs (run once)
     for i, job in enumerate(jobs):
-        hit = cache.get(job.key(version))
+        k = job.key(version)
+        hit = cache.get(k)
         if hit is not None:
             results[i] = hit
+        elif k in twins:
+            twins[k].append(i)
         else:
+            twins[k] = [i]
             todo.append(i)
-    log.info("%d jobs: %d cached, %d to run", len(jobs), len(jobs) - len(todo), len(todo))
+    log.info("%d jobs: %d cached, %d to run", len(jobs), len(jobs) - sum(map(len, twins.values())), len(todo))
     if not todo:
         return results
-    bar = _progress(len(todo), desc, progress)
 
-    def done(i, value):
+    def states_of(job):
+        k = job.key(version)
+        if k not in _STATES:
+            st = cache.get_states(k)
+            if st is not None:
+                _STATES[k] = st
+        return _STATES.get(k)
+
+    # phase 1: displacement paths (requested ones, and parents without states)
+    first: list = []  # (job, index into results or None)
+    seen = set()
+    for i in todo:
+        if jobs[i].loading == "disp":
+            first.append((jobs[i], i))
+            seen.add(jobs[i].key(version))
+    for i in todo:
+        par = jobs[i].parent()
+        if par is not None and par.key(version) not in seen and states_of(par) is None:
+            seen.add(par.key(version))
+            first.append((par, None))
+    second = [i for i in todo if jobs[i].loading != "disp"]
+    bar = _progress(len(first) + len(second), desc, progress)
+
+    def done_first(n, value):
+        job, i = first[n]
+        k = job.key(version)
+        st = value.pop("_states", None)
+        if st is not None:
+            _STATES[k] = np.asarray(st, float)
+            cache.put_states(k, st)
+        cache.put(k, value)
+        if i is not None:
+            results[i] = value
+        bar.update(1)
+
+    def done_second(i, value):
+        value.pop("_states", None)
         results[i] = value
         cache.put(jobs[i].key(version), value)
         bar.update(1)
 
     try:
-        if scheduler:
-            from distributed import Client, as_completed as dask_completed
-
-            with Client(scheduler) as client:
-                futures = {client.submit(run_reference_job, jobs[i], pure=False): i for i in todo}
-                for fut in dask_completed(futures):
-                    done(futures[fut], fut.result())
-        elif n_jobs <= 1 or len(todo) == 1:
-            for i in todo:
-                done(i, run_reference_job(jobs[i]))
-        else:
-            import multiprocessing as mp
-
-            old = {k: os.environ.get(k) for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS")}
-            os.environ.update(OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
-            try:
-                with ProcessPoolExecutor(max_workers=n_jobs, mp_context=mp.get_context("spawn")) as pool:
-                    futures = {pool.submit(run_reference_job, jobs[i]): i for i in todo}
-                    for fut in as_completed(futures):
-                        done(futures[fut], fut.result())
-            finally:
-                for k, v in old.items():
-                    if v is None:
-                        os.environ.pop(k, None)
-                    else:
-                        os.environ[k] = v
+        _execute([(n, (job,)) for n, (job, _) in enumerate(first)], n_jobs, scheduler, done_first)
+        calls = []
+        for i in second:
+            par = jobs[i].parent()
+            calls.append((i, (jobs[i], states_of(par)) if par is not None else (jobs[i],)))
+        _execute(calls, n_jobs, scheduler, done_second)
     finally:
         bar.close()
+    for idx in twins.values():
+        for i in idx[1:]:
+            results[i] = results[idx[0]]
     return results
