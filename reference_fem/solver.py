@@ -56,20 +56,24 @@ DEFAULT_RTOL = 1e-9
 DEFAULT_MAX_ITER = 25
 
 
-def linear_solve(K: sp.spmatrix, rhs: np.ndarray) -> np.ndarray:
-    """Solve K x = rhs with SuperLU (rhs (n,) or (n, m)).
+def factorize(K: sp.spmatrix):
+    """SuperLU factors of K (``.solve(rhs)``).
 
     The tangent is symmetric: the minimum-degree ordering on Kᵀ + K with
     symmetric mode (diagonal pivots preferred) is ~2× faster than the default
     COLAMD ordering on the finger (benchmarks/bench_reference.py).
     """
-    lu = spla.splu(
+    return spla.splu(
         sp.csc_matrix(K),
         permc_spec="MMD_AT_PLUS_A",
         diag_pivot_thresh=0.0,
         options={"SymmetricMode": True},
     )
-    return lu.solve(rhs)
+
+
+def linear_solve(K: sp.spmatrix, rhs: np.ndarray) -> np.ndarray:
+    """Solve K x = rhs with SuperLU (rhs (n,) or (n, m)); see ``factorize``."""
+    return factorize(K).solve(rhs)
 
 
 class PadSystem:
@@ -192,6 +196,7 @@ def solve_reference(
     guide_disp=None,
     start_states=None,
     return_states: bool = False,
+    start_cache: dict | None = None,
 ) -> ReferenceResult:
     """Load pads of the reference finger by force or by displacement along a path.
 
@@ -250,7 +255,15 @@ def solve_reference(
         afresh, so one that fails (or whose row is NaN: no start state) does
         not stop the others. This is the guided solve with the guide path
         already computed, and shares one displacement path among many force
-        vectors.
+        vectors. Each waypoint first tries modified Newton with the start
+        state's factorised tangent (the force is usually within a few % of
+        the state's own pad reactions): at most 12 iterations, each
+        reducing the residual at least threefold, else the full march.
+    start_cache : dict, optional
+        With ``start_states``: a dict shared by calls on the same states (and
+        the same mesh, pads and material), in which each start state's
+        residual and factorised tangent are kept, so that many force paths
+        from one displacement path factorise each state once.
     return_states : bool
         Keep the reduced state at every waypoint in ``result.states``.
 
@@ -449,13 +462,15 @@ def solve_reference(
 
     if loading == "force":
         if max_force_step is None:
-            # force equivalent of max_step from the initial compliance C = ∂u0/∂F
-            _, _, _, Ke0 = evaluate(disc, np.zeros(disc.n_dof), E, nu, material, plane)
-            K0 = ps.pattern.matrix(Ke0)
-            rhs = np.zeros((ps.n_red, m))
-            rhs[i_u0, np.arange(m)] = 1.0
-            Cm = linear_solve(K0, rhs)[i_u0]
-            max_force_step = max_step / float(np.abs(Cm).sum(axis=1).max())
+            # force equivalent of max_step from the initial compliance C = ∂u0/∂F (kept per mesh and pads)
+            ckey = ("compliance", tuple(labels), contact, material, plane)
+            if ckey not in mesh._cache:
+                _, _, _, Ke0 = evaluate(disc, np.zeros(disc.n_dof), E, nu, material, plane)
+                K0 = ps.pattern.matrix(Ke0)
+                rhs = np.zeros((ps.n_red, m))
+                rhs[i_u0, np.arange(m)] = 1.0
+                mesh._cache[ckey] = float(np.abs(linear_solve(K0, rhs)[i_u0]).sum(axis=1).max())
+            max_force_step = max_step / mesh._cache[ckey]
         step_cap = float(max_force_step)
     else:
         step_cap = float(max_step)
@@ -511,21 +526,56 @@ def solve_reference(
     states = np.full((n_way, ps.n_red), np.nan) if return_states else np.empty((0, 0))
     failures = []
     way_msgs = [""] * n_way
+    def modified_newton(q0, r0, lu, load):
+        """Force-controlled Newton from q0 with the fixed factors ``lu``; (q, info) or None if slow."""
+        q = q0.copy()
+        r = r0.copy()
+        r[i_u0] -= load
+        prev = float(np.linalg.norm(r))
+        for it in range(1, 13):
+            q -= lu.solve(r)
+            u = T @ q
+            F, state, f, _ = evaluate(disc, u, E, nu, material, plane, tangent=False)
+            detF = F[..., 0, 0] * F[..., 1, 1] - F[..., 0, 1] * F[..., 1, 0]
+            if not np.all(detF > 0) or not np.all(np.isfinite(state.P)):
+                return None
+            r = Tt @ f
+            r[i_u0] -= load
+            rn = float(np.linalg.norm(r))
+            if rn <= atol + rtol * float(np.linalg.norm(Tt @ f)):
+                return q, dict(iterations=it, residual=rn, u=u, F=F, state=state, f=f, r=r)
+            if not math.isfinite(rn) or rn > prev / 3.0:
+                return None
+            prev = rn
+        return None
+
+    cache = {} if start_cache is None else start_cache
     for j in range(n_way if starts is not None else 0):
         # force waypoint released from its own starting state
         if not np.all(np.isfinite(starts[j])):
             failures.append(f"waypoint {j + 1} of {n_way} (force {_fmt(path[j], 'force')}): no start state")
             way_msgs[j] = failures[-1]
             continue
-        parts = residual_parts(starts[j], np.zeros(m), "disp")
+        if j not in cache:
+            parts = residual_parts(starts[j], np.zeros(m), "disp")
+            cache[j] = (parts, None if parts is None else factorize(ps.pattern.matrix(parts[4])))
+        parts, lu = cache[j]
         if parts is None:
             failures.append(f"waypoint {j + 1} of {n_way}: element inversion (det F <= 0) in the start state")
             way_msgs[j] = failures[-1]
             continue
         f_start = parts[5][i_u0].copy()
-        cap = max(float(max_force_step or np.inf), 0.5 * float(np.abs(f_start).max()))
-        qj, lastj, reason = march(starts[j].copy(), dict(r=parts[5], f=parts[3], u=parts[0], F=parts[1],
-                                                          state=parts[2]), f_start, path[j], "force", cap)
+        quick = modified_newton(starts[j], parts[5], lu, path[j])
+        if quick is not None:
+            qj, lastj = quick
+            iters.append(lastj["iterations"])
+            res_norms.append(lastj["residual"])
+            sub_loads.append(path[j].copy())
+            reason = ""
+        else:
+            cap = max(float(max_force_step or np.inf), 0.5 * float(np.abs(f_start).max()))
+            qj, lastj, reason = march(starts[j].copy(), dict(r=parts[5], f=parts[3], u=parts[0], F=parts[1],
+                                                              state=parts[2]), f_start, path[j], "force", cap)
         if reason:
             failures.append(f"waypoint {j + 1} of {n_way} (force {_fmt(path[j], 'force')} from the state at "
                             f"{_fmt(starts[j][i_u0], 'disp')}) not reached: {reason}")

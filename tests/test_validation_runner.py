@@ -118,9 +118,9 @@ def test_force_jobs_share_their_rows_displacement_path(tmp_path, monkeypatch):
     calls = []
     real = runner.run_reference_job
 
-    def counting(job, *states):
+    def counting(job, *states, **kw):
         calls.append((job.loading, bool(states) and states[0] is not None))
-        return real(job, *states)
+        return real(job, *states, **kw)
 
     monkeypatch.setattr(runner, "run_reference_job", counting)
     got = runner.run_jobs(jobs, cache_dir=tmp_path, progress=False)

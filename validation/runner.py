@@ -146,7 +146,37 @@ def _mesh(design_dict, quick, mesh_size, contact):
 _STATES: dict = {}  # per-process memo of displacement-job states, by job key
 
 
-def run_reference_job(job: ReferenceJob, states=None) -> dict:
+def _run_group(jobs, states=None) -> list[dict]:
+    """Jobs of one group: force jobs of one parent, or one job without a parent."""
+    if jobs[0].parent() is None:
+        return [run_reference_job(job) for job in jobs]
+    return run_release_group(jobs, states)
+
+
+def run_release_group(jobs, states=None) -> list[dict]:
+    """Force jobs that share one parent (a row's displacement path), in one process.
+
+    The parent's path is computed once if its ``states`` are not given, and
+    each start state's tangent is factorised once for all the jobs
+    (``solve_reference(start_cache=...)``).
+    """
+    jobs = list(jobs)
+    if states is None or not _states_fit(jobs[0], states, max(len(j.path) for j in jobs)):
+        states = run_reference_job(jobs[0].parent())["_states"]
+    cache: dict = {}
+    return [run_reference_job(job, states, start_cache=cache) for job in jobs]
+
+
+def _states_fit(job: ReferenceJob, states, n_way: int) -> bool:
+    from reference_fem.solver import pad_system
+
+    mesh = _mesh(job.design, job.quick, job.mesh_size, job.contact)
+    n_red = pad_system(mesh, list(job.nodes), job.contact).n_red
+    states = np.asarray(states, float)
+    return states.ndim == 2 and states.shape[1] == n_red and len(states) >= n_way
+
+
+def run_reference_job(job: ReferenceJob, states=None, start_cache: dict | None = None) -> dict:
     """Solve one job; a plain dict (JSON-able) with NaN for anything not reached.
 
     A displacement job's dict also carries ``"_states"`` (its reduced states,
@@ -162,15 +192,12 @@ def run_reference_job(job: ReferenceJob, states=None) -> dict:
     path = np.asarray(job.path, float)
     extra = {}
     if job.loading == "force" and job.start_disp is not None:
-        from reference_fem.solver import pad_system
-
-        n_red = pad_system(mesh, list(job.nodes), job.contact).n_red
-        states = None if states is None else np.asarray(states, float)
-        if states is None or states.ndim != 2 or states.shape[1] != n_red or len(states) < len(path):
+        if states is None or not _states_fit(job, states, len(path)):
             parent = solve_reference(mesh, list(job.nodes), disp=np.asarray(job.start_disp, float),
                                      return_states=True, **kw)
-            states = parent.states
-        res = solve_reference(mesh, list(job.nodes), force=path, start_states=states[: len(path)], **kw)
+            states, start_cache = parent.states, None
+        res = solve_reference(mesh, list(job.nodes), force=path, start_states=np.asarray(states, float)[: len(path)],
+                              start_cache=start_cache, **kw)
     elif job.loading == "force":
         if job.guide_disp is not None:
             kw["guide_disp"] = np.asarray(job.guide_disp, float)
@@ -199,20 +226,22 @@ def _progress(total, desc, enabled):
     return tqdm(total=total, desc=desc, disable=not enabled, unit="job", leave=False)
 
 
-def _execute(calls, n_jobs, scheduler, done):
-    """Run ``calls`` [(index, args)] of ``run_reference_job``; ``done(index, value)`` as each finishes."""
+def _execute(calls, n_jobs, scheduler, done, fn=None):
+    """Run ``calls`` [(index, args)] of ``fn`` (default ``run_reference_job``); ``done(index, value)`` as each
+    finishes."""
     if not calls:
         return
+    fn = fn or run_reference_job
     if scheduler:
         from distributed import Client, as_completed as dask_completed
 
         with Client(scheduler) as client:
-            futures = {client.submit(run_reference_job, *args, pure=False): i for i, args in calls}
+            futures = {client.submit(fn, *args, pure=False): i for i, args in calls}
             for fut in dask_completed(futures):
                 done(futures[fut], fut.result())
     elif n_jobs <= 1 or len(calls) == 1:
         for i, args in calls:
-            done(i, run_reference_job(*args))
+            done(i, fn(*args))
     else:
         import multiprocessing as mp
 
@@ -220,7 +249,7 @@ def _execute(calls, n_jobs, scheduler, done):
         os.environ.update(OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
         try:
             with ProcessPoolExecutor(max_workers=n_jobs, mp_context=mp.get_context("spawn")) as pool:
-                futures = {pool.submit(run_reference_job, *args): i for i, args in calls}
+                futures = {pool.submit(fn, *args): i for i, args in calls}
                 for fut in as_completed(futures):
                     done(futures[fut], fut.result())
         finally:
@@ -299,13 +328,27 @@ def run_jobs(jobs, n_jobs: int = 1, scheduler: str | None = None, cache_dir=None
         cache.put(jobs[i].key(version), value)
         bar.update(1)
 
+    # force jobs of one parent run together (each start state factorised once for all of them)
+    groups: dict = {}
+    for i in second:
+        par = jobs[i].parent()
+        groups.setdefault(par.key(version) if par is not None else f"alone {i}", []).append(i)
+
+    def done_group(g, values):
+        for i, value in zip(group_list[g], values):
+            done_second(i, value)
+
     try:
         _execute([(n, (job,)) for n, (job, _) in enumerate(first)], n_jobs, scheduler, done_first)
+        group_list = list(groups.values())
         calls = []
-        for i in second:
-            par = jobs[i].parent()
-            calls.append((i, (jobs[i], states_of(par)) if par is not None else (jobs[i],)))
-        _execute(calls, n_jobs, scheduler, done_second)
+        for g, idx in enumerate(group_list):
+            par = jobs[idx[0]].parent()
+            if par is None:
+                calls.append((g, ([jobs[i] for i in idx], None)))
+            else:
+                calls.append((g, ([jobs[i] for i in idx], states_of(par))))
+        _execute(calls, n_jobs, scheduler, done_group, fn=_run_group)
     finally:
         bar.close()
     for idx in twins.values():
