@@ -258,7 +258,11 @@ def solve_reference(
         vectors. Each waypoint first tries modified Newton with the start
         state's factorised tangent (the force is usually within a few % of
         the state's own pad reactions): at most 12 iterations, each
-        reducing the residual at least threefold, else the full march.
+        reducing the residual at least threefold; then full Newton from
+        the point of the displacement path (piecewise linear through the
+        unloaded state and the start states) whose pad reactions are
+        nearest the force; then the full march with cut-back from the start
+        state.
     start_cache : dict, optional
         With ``start_states``: a dict shared by calls on the same states (and
         the same mesh, pads and material), in which each start state's
@@ -550,6 +554,33 @@ def solve_reference(
         return None
 
     cache = {} if start_cache is None else start_cache
+
+    def interpolated_state(load):
+        """q on the path 0 → starts[0] → starts[1] … at the point nearest ``load`` in pad reactions (or None)."""
+        pts_q, pts_f = [np.zeros(ps.n_red)], [np.zeros(m)]
+        for k in range(n_way):
+            if not np.all(np.isfinite(starts[k])):
+                break
+            if k not in cache:
+                pk = residual_parts(starts[k], np.zeros(m), "disp")
+                cache[k] = (pk, None if pk is None else factorize(ps.pattern.matrix(pk[4])))
+            if cache[k][0] is None:
+                break
+            pts_q.append(starts[k])
+            pts_f.append(cache[k][0][5][i_u0])
+        best, best_d = None, np.inf
+        for a in range(len(pts_q) - 1):
+            fa, df = pts_f[a], pts_f[a + 1] - pts_f[a]
+            den = float(df @ df)
+            if den == 0:
+                continue
+            hi = 2.0 if a == len(pts_q) - 2 else 1.0  # extrapolate past the last state by one segment at most
+            t = min(max(float((load - fa) @ df) / den, 0.0), hi)
+            d = float(np.linalg.norm(fa + t * df - load))
+            if d < best_d:
+                best, best_d = pts_q[a] + t * (pts_q[a + 1] - pts_q[a]), d
+        return best
+
     for j in range(n_way if starts is not None else 0):
         # force waypoint released from its own starting state
         if not np.all(np.isfinite(starts[j])):
@@ -566,6 +597,13 @@ def solve_reference(
             continue
         f_start = parts[5][i_u0].copy()
         quick = modified_newton(starts[j], parts[5], lu, path[j])
+        if quick is None:
+            # far from the state's own reactions: Newton from the point of the displacement path
+            # (piecewise linear through the start states) whose pad reactions are nearest the force
+            guess = interpolated_state(path[j])
+            if guess is not None:
+                q_g, info_g = newton(guess, path[j], path[j], "force")
+                quick = None if q_g is None else (q_g, info_g)
         if quick is not None:
             qj, lastj = quick
             iters.append(lastj["iterations"])

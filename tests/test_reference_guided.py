@@ -66,7 +66,7 @@ def test_start_states_fail_per_waypoint_with_a_reason(mesh):
         solve_reference(mesh, [5], disp=D, start_states=states)
 
 
-def test_a_far_force_falls_back_from_modified_newton_to_the_full_march_and_shares_factorisations(mesh):
+def test_a_far_force_is_found_from_the_displacement_path_and_factorisations_are_shared(mesh):
     D = np.array([[2e-3], [5e-3]])
     by_disp = solve_reference(mesh, [5], disp=D, rtol=1e-9, keep_field=False, return_states=True)
     cache = {}
@@ -77,6 +77,5 @@ def test_a_far_force_falls_back_from_modified_newton_to_the_full_march_and_share
                           keep_field=False, start_cache=cache)
     guided = solve_reference(mesh, [5], force=by_disp.forces_N * 1.6, guide_disp=D, rtol=1e-9, keep_field=False)
     assert near.converged and far.converged and guided.converged
-    assert len(far.iterations) > 2  # substeps of the full march, not one modified-Newton solve per waypoint
     assert np.allclose(far.displacements_m, guided.displacements_m, rtol=1e-7)
     assert np.all(far.displacements_m > 1.5 * D)
