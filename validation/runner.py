@@ -226,6 +226,20 @@ def _progress(total, desc, enabled):
     return tqdm(total=total, desc=desc, disable=not enabled, unit="job", leave=False)
 
 
+def _die_with_parent() -> None:
+    """Worker initializer: on Linux, end this worker when the parent process dies (a killed run
+    must not leave workers computing in the background)."""
+    import ctypes
+    import signal
+    import sys
+
+    if sys.platform.startswith("linux"):
+        try:
+            ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, int(signal.SIGTERM))  # PR_SET_PDEATHSIG
+        except OSError:
+            pass
+
+
 def _execute(calls, n_jobs, scheduler, done, fn=None):
     """Run ``calls`` [(index, args)] of ``fn`` (default ``run_reference_job``); ``done(index, value)`` as each
     finishes."""
@@ -248,7 +262,8 @@ def _execute(calls, n_jobs, scheduler, done, fn=None):
         old = {k: os.environ.get(k) for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS")}
         os.environ.update(OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
         try:
-            with ProcessPoolExecutor(max_workers=n_jobs, mp_context=mp.get_context("spawn")) as pool:
+            with ProcessPoolExecutor(max_workers=n_jobs, mp_context=mp.get_context("spawn"),
+                                     initializer=_die_with_parent) as pool:
                 futures = {pool.submit(fn, *args): i for i, args in calls}
                 for fut in as_completed(futures):
                     done(futures[fut], fut.result())
