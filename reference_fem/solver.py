@@ -317,10 +317,10 @@ def solve_reference(
     T, Tt = ps.T, ps.Tt
     i_u0 = ps.i_u0
 
-    def residual_parts(q, load, mode=None):
+    def residual_parts(q, load, mode=None, tangent=True):
         mode = mode or loading
         u = T @ q
-        F, state, f, Ke = evaluate(disc, u, E, nu, material, plane, tangent=True)
+        F, state, f, Ke = evaluate(disc, u, E, nu, material, plane, tangent=tangent)
         detF = F[..., 0, 0] * F[..., 1, 1] - F[..., 0, 1] * F[..., 1, 0]
         if not np.all(detF > 0) or not np.all(np.isfinite(state.P)):
             return None
@@ -538,13 +538,10 @@ def solve_reference(
         prev = float(np.linalg.norm(r))
         for it in range(1, 13):
             q -= lu.solve(r)
-            u = T @ q
-            F, state, f, _ = evaluate(disc, u, E, nu, material, plane, tangent=False)
-            detF = F[..., 0, 0] * F[..., 1, 1] - F[..., 0, 1] * F[..., 1, 0]
-            if not np.all(detF > 0) or not np.all(np.isfinite(state.P)):
+            parts = residual_parts(q, load, "force", tangent=False)
+            if parts is None:
                 return None
-            r = Tt @ f
-            r[i_u0] -= load
+            u, F, state, f, _, r = parts
             rn = float(np.linalg.norm(r))
             if rn <= atol + rtol * float(np.linalg.norm(Tt @ f)):
                 return q, dict(iterations=it, residual=rn, u=u, F=F, state=state, f=f, r=r)
