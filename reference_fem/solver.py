@@ -528,6 +528,15 @@ def solve_reference(
             raise ValueError(f"start_states must have shape (n_way, n_red) = {(n_way, ps.n_red)} for these pads, "
                              f"got {starts.shape}")
     states = np.full((n_way, ps.n_red), np.nan) if return_states else np.empty((0, 0))
+
+    def record(j, q, last, load):
+        """Store waypoint j's pad forces (reactions + applied ``load``), displacements, tilts, base reaction."""
+        forces[j] = last["r"][i_u0] + load
+        disps[j] = q[i_u0]
+        tilts[j] = q[ps.i_phi] / mesh.pad_half_length if len(ps.i_phi) else np.nan
+        base_R[j] = [last["f"][2 * ps.base_s].sum(), last["f"][2 * ps.base_s + 1].sum()]
+        if return_states:
+            states[j] = q
     failures = []
     way_msgs = [""] * n_way
     def modified_newton(q0, r0, lu, load):
@@ -618,12 +627,7 @@ def solve_reference(
             way_msgs[j] = failures[-1]
             continue
         q, last = qj, lastj
-        forces[j] = last["r"][i_u0] + path[j]
-        disps[j] = q[i_u0]
-        tilts[j] = q[ps.i_phi] / mesh.pad_half_length if len(ps.i_phi) else np.nan
-        base_R[j] = [last["f"][2 * ps.base_s].sum(), last["f"][2 * ps.base_s + 1].sum()]
-        if return_states:
-            states[j] = q
+        record(j, q, last, path[j])
         n_reached += 1
     if failures:
         converged = False
@@ -653,12 +657,7 @@ def solve_reference(
             log.warning(message)
             break
         current = path[j].copy()
-        forces[j] = last["r"][i_u0] + path[j]
-        disps[j] = q[i_u0]
-        tilts[j] = q[ps.i_phi] / mesh.pad_half_length if len(ps.i_phi) else np.nan
-        base_R[j] = [last["f"][2 * ps.base_s].sum(), last["f"][2 * ps.base_s + 1].sum()]
-        if return_states:
-            states[j] = q
+        record(j, q, last, path[j])
         n_reached = j + 1
 
     for j in range(n_way if guide is None and starts is None else 0):
@@ -730,14 +729,7 @@ def solve_reference(
             )
             log.warning(message)
             break
-        r = last["r"]
-        f = last["f"]
-        forces[j] = r[i_u0] + (target if loading == "force" else 0.0)
-        disps[j] = q[i_u0]
-        tilts[j] = q[ps.i_phi] / mesh.pad_half_length if len(ps.i_phi) else np.nan
-        base_R[j] = [f[2 * ps.base_s].sum(), f[2 * ps.base_s + 1].sum()]
-        if return_states:
-            states[j] = q
+        record(j, q, last, target if loading == "force" else 0.0)
         n_reached = j + 1
 
     if starts is None and not converged:
