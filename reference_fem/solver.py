@@ -561,19 +561,24 @@ def solve_reference(
 
     cache = {} if start_cache is None else start_cache
 
+    def start_entry(k):
+        """(residual parts, factorised tangent) of start state k, computed once; parts None on inversion."""
+        if k not in cache:
+            pk = residual_parts(starts[k], np.zeros(m), "disp")
+            cache[k] = (pk, None if pk is None else factorize(ps.pattern.matrix(pk[4])))
+        return cache[k]
+
     def interpolated_state(load):
         """q on the path 0 → starts[0] → starts[1] … at the point nearest ``load`` in pad reactions (or None)."""
         pts_q, pts_f = [np.zeros(ps.n_red)], [np.zeros(m)]
         for k in range(n_way):
             if not np.all(np.isfinite(starts[k])):
                 break
-            if k not in cache:
-                pk = residual_parts(starts[k], np.zeros(m), "disp")
-                cache[k] = (pk, None if pk is None else factorize(ps.pattern.matrix(pk[4])))
-            if cache[k][0] is None:
+            pk = start_entry(k)[0]
+            if pk is None:
                 break
             pts_q.append(starts[k])
-            pts_f.append(cache[k][0][5][i_u0])
+            pts_f.append(pk[5][i_u0])
         best, best_d = None, np.inf
         for a in range(len(pts_q) - 1):
             fa, df = pts_f[a], pts_f[a + 1] - pts_f[a]
@@ -593,10 +598,7 @@ def solve_reference(
             failures.append(f"waypoint {j + 1} of {n_way} (force {_fmt(path[j], 'force')}): no start state")
             way_msgs[j] = failures[-1]
             continue
-        if j not in cache:
-            parts = residual_parts(starts[j], np.zeros(m), "disp")
-            cache[j] = (parts, None if parts is None else factorize(ps.pattern.matrix(parts[4])))
-        parts, lu = cache[j]
+        parts, lu = start_entry(j)
         if parts is None:
             failures.append(f"waypoint {j + 1} of {n_way}: element inversion (det F <= 0) in the start state")
             way_msgs[j] = failures[-1]

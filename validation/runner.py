@@ -193,9 +193,7 @@ def run_reference_job(job: ReferenceJob, states=None, start_cache: dict | None =
     extra = {}
     if job.loading == "force" and job.start_disp is not None:
         if states is None or not _states_fit(job, states, len(path)):
-            parent = solve_reference(mesh, list(job.nodes), disp=np.asarray(job.start_disp, float),
-                                     return_states=True, **kw)
-            states, start_cache = parent.states, None
+            states, start_cache = run_reference_job(job.parent())["_states"], None
         res = solve_reference(mesh, list(job.nodes), force=path, start_states=np.asarray(states, float)[: len(path)],
                               start_cache=start_cache, **kw)
     elif job.loading == "force":
