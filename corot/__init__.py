@@ -18,7 +18,7 @@ from .control import (
 from .element import ElementState, element_constants, element_state
 from .finger import PushResult, SenseResult, contact_dofs, push, sense
 from .frame_io import FrameSpec, load_frame, solve_frame
-from .model import AXIAL_LAWS, KAPPA, LENGTH_MODELS, FrameModel, ModelError, from_design
+from .model import AXIAL_LAWS, CONTACT_POINTS, KAPPA, LENGTH_MODELS, FrameModel, ModelError, add_contact_links, from_design
 from .results import SolveResult
 
 __all__ = [
@@ -45,6 +45,8 @@ __all__ = [
     "FrameModel",
     "ModelError",
     "from_design",
+    "add_contact_links",
+    "CONTACT_POINTS",
     "KAPPA",
     "LENGTH_MODELS",
     "SolveResult",

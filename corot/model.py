@@ -15,6 +15,16 @@ Effective-length models (``length_model``), with R_m = mu·R_node:
 
 ``shear=True`` adds Timoshenko shear flexibility (κ = 5/6, G = E/(2(1+ν))).
 
+Contact points (``contact_point``): ``"centre"`` (the paper's: an object
+pushes the front beam's centre-line node) or ``"face"``: it pushes the
+material point of the front beam's outer face at the node's height, joined
+to the node by a rigid link of length h_front/2 (:func:`add_contact_links`).
+Where the front beam turns by θ, a push at the face moves the centre line by
+(h/2)(1 − cos θ) less and adds a moment (h/2)·sin θ·F about the node: small
+at the soft nodes, but the tip then no longer meets a perfect bifurcation,
+and the base segment's large rotation at node 1 is carried correctly. It is
+where a real object (and the continuum reference's pad) touches the finger.
+
 Axial laws (``axial``): ``"linear"`` (Hooke, N = EA·ε, the paper's) or
 ``"neo-hookean"`` (the uniaxial-stress response of the continuum
 reference's compressible neo-Hookean solid with the design's ν; see
@@ -25,6 +35,7 @@ pushed past about 8 mm.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -32,11 +43,16 @@ import numpy as np
 
 from .element import ElementConstants, element_constants
 
-__all__ = ["ModelError", "FrameModel", "from_design", "LENGTH_MODELS", "AXIAL_LAWS", "KAPPA"]
+__all__ = ["ModelError", "FrameModel", "from_design", "add_contact_links", "LENGTH_MODELS", "AXIAL_LAWS",
+           "CONTACT_POINTS", "KAPPA", "LINK_STIFFNESS"]
 
 LENGTH_MODELS = ("paper", "joint", "rigid", "none")
 AXIAL_LAWS = ("linear", "neo-hookean")
+CONTACT_POINTS = ("centre", "face")
 KAPPA = 5.0 / 6.0  # shear coefficient of a rectangular section
+# a rigid link is a beam this many times stiffer (EA, EI, κGA) than the member it leaves; at 0.5 mm
+# long it then bends by about 1e-7 of the member's own deflection (tests/test_contact_links.py)
+LINK_STIFFNESS = 1e3
 
 
 class ModelError(ValueError):
@@ -209,6 +225,7 @@ def from_design(
     shear: bool = True,
     axial: str = "linear",
     cut_tangent: str = "exact",
+    contact_point: str = "centre",
 ) -> FrameModel:
     """Build the beam model of a :class:`geometry.FinRayDesign`.
 
@@ -220,6 +237,8 @@ def from_design(
     mu : node-radius modification factor; ``design.mu`` when None
     shear : Timoshenko shear flexibility
     axial : "linear" (Hooke) or "neo-hookean" axial law (module docstring)
+    cut_tangent : "exact" or "paper" (see :class:`FrameModel`)
+    contact_point : "centre" (the front beam's node) or "face" (its outer face, module docstring)
     """
     from geometry import beam_frame
 
@@ -227,6 +246,8 @@ def from_design(
         raise ModelError(f"length_model must be one of {LENGTH_MODELS}, got {length_model!r}")
     if axial not in AXIAL_LAWS:
         raise ModelError(f"axial must be one of {AXIAL_LAWS}, got {axial!r}")
+    if contact_point not in CONTACT_POINTS:
+        raise ModelError(f"contact_point must be one of {CONTACT_POINTS}, got {contact_point!r}")
     mu = design.mu if mu is None else float(mu)
     if not np.isfinite(mu) or mu < 0:
         raise ModelError(f"mu (node-radius modification factor, -) must be >= 0, got {mu!r}")
@@ -246,7 +267,7 @@ def from_design(
     fixed = np.zeros(frame.n_dof, dtype=bool)
     for node in frame.clamped:
         fixed[3 * node : 3 * node + 3] = True
-    return FrameModel(
+    model = FrameModel(
         X=frame.X,
         conn=frame.conn,
         EA=design.E * A,
@@ -264,4 +285,50 @@ def from_design(
         axial_nu=design.nu if axial == "neo-hookean" else None,
         member=frame.member,
         cut_tangent=cut_tangent,
+    )
+    if contact_point == "face":
+        # the outer face of the front beam is at x = -h_front/2 (the finger lies at x > 0)
+        model = add_contact_links(model, np.tile([-design.h_front / 2, 0.0], (len(frame.contact_nodes), 1)))
+    return model
+
+
+def add_contact_links(model: FrameModel, offsets) -> FrameModel:
+    """``model`` with its contact points moved by ``offsets`` (n_contact, 2) [m] on rigid links.
+
+    Each contact node gets a new node at X + offset, joined to it by a link
+    element ``LINK_STIFFNESS`` times as stiff (EA, EI, κGA) as the stiffest
+    element at that node, and the new node becomes the contact point of its
+    label: a push there acts on the node through a rigid arm (its offset
+    turns with the node).
+    """
+    offsets = np.asarray(offsets, dtype=float)
+    n = len(model.contact_nodes)
+    if offsets.shape != (n, 2) or not np.all(np.isfinite(offsets)):
+        raise ModelError(f"contact offsets must be finite [dx, dy] pairs in m, one per contact node ({n})")
+    if np.any(np.hypot(*offsets.T) <= 0):
+        raise ModelError("a contact offset has zero length (m): leave that contact point on its node")
+    base = model.contact_nodes
+    X = np.vstack([model.X, model.X[base] + offsets])
+    new = np.arange(model.n_node, model.n_node + n)
+    conn = np.vstack([model.conn, np.column_stack([base, new])])
+
+    def stiffest(values):
+        at = [values[np.any(model.conn == node, axis=1)].max() for node in base]
+        return np.concatenate([values, LINK_STIFFNESS * np.asarray(at)])
+
+    names = tuple(model.member) + tuple(f"contact link at contact node {k}" for k in range(1, n + 1)) \
+        if model.member else ()
+    return dataclasses.replace(
+        model,
+        X=X,
+        conn=conn,
+        EA=stiffest(model.EA),
+        EI=stiffest(model.EI),
+        kGA=None if model.kGA is None else stiffest(model.kGA),
+        arm=np.vstack([model.arm, np.zeros((n, 2))]),
+        cut=np.vstack([model.cut, np.zeros((n, 2))]),
+        fixed=np.concatenate([model.fixed, np.zeros(3 * n, dtype=bool)]),
+        contact_nodes=new,
+        member=names,
+        description=model.description + f", contact points on rigid links ({np.hypot(*offsets.T).max() * 1e3:.3g} mm)",
     )

@@ -31,12 +31,18 @@ __all__ = ["CANDIDATES", "Calibration", "calibrate", "default_beam_options", "si
 
 log = logging.getLogger(__name__)
 
-# (length model, shear, axial law): the six effective-length forms of the issue, and the best-placed
-# form (rigid zones + shear) with the neo-Hookean axial law, which differs only at large member stretch
-CANDIDATES = tuple((lm, sh, "linear") for lm in ("paper", "joint", "rigid") for sh in (False, True)) + (
-    ("rigid", True, "neo-hookean"),
+# (length model, shear, axial law, contact point, beam mesh): the six effective-length forms of the issue
+# on the paper's dense mesh; the best-placed form (rigid zones + shear) with the neo-Hookean axial law,
+# which differs only at large member stretch; and that form pushed at the front face (where the
+# reference's pads are) on the dense mesh and on 6 elements per segment, where the beam model is
+# mesh-converged within 0.1 % at nodes 2-8 and 2 % at node 1 (README, "Beam models")
+CANDIDATES = tuple((lm, sh, "linear", "centre", "dense") for lm in ("paper", "joint", "rigid") for sh in (False, True)) + (
+    ("rigid", True, "neo-hookean", "centre", "dense"),
+    ("rigid", True, "neo-hookean", "face", "dense"),
+    ("rigid", True, "neo-hookean", "face", 6),
 )
-FALLBACK = {"length_model": "rigid", "mu": 0.3, "shear": True, "axial": "linear"}
+FALLBACK = {"length_model": "rigid", "mu": 0.3, "shear": True, "axial": "linear", "contact_point": "centre",
+            "mesh": "dense"}
 
 
 @dataclass(frozen=True)
@@ -50,16 +56,21 @@ class Calibration:
     n_cases: int
     mu_bound: float
     axial: str = "linear"
+    contact_point: str = "centre"
+    mesh: str | int = "dense"
 
     @property
     def name(self) -> str:
         lm = {"paper": "per-element", "joint": "joint-only", "rigid": "rigid-zones"}[self.length_model]
         ax = " + neo-Hookean axial" if self.axial == "neo-hookean" else ""
-        return f"{lm}{' + shear' if self.shear else ''}{ax} (calibrated)"
+        face = " + face contact" if self.contact_point == "face" else ""
+        mesh = "" if self.mesh == "dense" else f", {self.mesh}" + ("" if isinstance(self.mesh, str) else " per segment")
+        return f"{lm}{' + shear' if self.shear else ''}{ax}{face}{mesh} (calibrated)"
 
-    def variant(self, mesh="dense") -> ModelVariant:
-        return ModelVariant(name=self.name, mesh=mesh, length_model=self.length_model, mu=self.mu,
-                            shear=self.shear, E_scale=self.E_scale, axial=self.axial)
+    def variant(self, mesh=None) -> ModelVariant:
+        return ModelVariant(name=self.name, mesh=self.mesh if mesh is None else mesh, length_model=self.length_model,
+                            mu=self.mu, shear=self.shear, E_scale=self.E_scale, axial=self.axial,
+                            contact_point=self.contact_point)
 
 
 def mu_bound(design, length_model: str, mesh="dense") -> float:
@@ -95,15 +106,21 @@ def single_node_forces(model, nodes, D_levels, n_inc_per_mm: float = 1.0) -> np.
     return out
 
 
-def calibrate(design, rows, disp_results, candidates=CANDIDATES, fit_E: bool = False, mesh="dense",
+def calibrate(design, rows, disp_results, candidates=CANDIDATES, fit_E: bool = False, mesh=None,
               fit_nodes=range(2, 9)) -> list:
     """Fit μ (and E) for each candidate on the single-node ``rows`` of ``fit_nodes``; best first.
+
+    A candidate is (length model, shear[, axial law[, contact point[, mesh]]]);
+    ``mesh`` given here overrides the candidates' own.
 
     The default fits on nodes 2–8, the nodes the paper averages: node 1 is
     dominated by stretching of the 8 mm base segment (a 10 mm push stretches
     it by a quarter) and node 9 by the buckling of the lowest crossbeam.
-    μ is searched up to 3/4 of the value at which the shortest effective
-    length vanishes (beyond, elements stiffen without bound).
+    With Eq. 6 cuts μ is searched up to 3/4 of the value at which the
+    shortest effective length vanishes (beyond, elements stiffen without
+    bound); rigid zones leave each member the flexible length L − 2R_m on
+    any mesh, so there μ may go up to where a joint element's own flexible
+    part vanishes (2 % margin, ``mu_bound``).
     """
     rows = [r for r in rows if len(r.nodes) == 1 and r.nodes[0] in set(fit_nodes)]
     nodes = [r.nodes[0] for r in rows]
@@ -111,12 +128,17 @@ def calibrate(design, rows, disp_results, candidates=CANDIDATES, fit_E: bool = F
     F_ref = np.array([np.asarray(disp_results[(r.nodes, r.columns)]["forces_N"], float)[:, 0] for r in rows])
     ok = np.isfinite(F_ref)
     out = []
-    for length_model, shear, *axial in candidates:
-        axial = axial[0] if axial else "linear"
-        bound = 0.75 * mu_bound(design, "joint" if length_model == "rigid" else length_model, mesh)
+    for length_model, shear, *more in candidates:
+        axial, contact_point, c_mesh = (*more, *("linear", "centre", "dense")[len(more):])
+        c_mesh = c_mesh if mesh is None else mesh
+        if length_model == "rigid":
+            bound = mu_bound(design, "joint", c_mesh)
+        else:
+            bound = 0.75 * mu_bound(design, length_model, c_mesh)
 
         def fit(mu):
-            model = ModelVariant("fit", mesh, length_model, mu, shear, axial=axial).build(design)
+            model = ModelVariant("fit", c_mesh, length_model, mu, shear, axial=axial,
+                                 contact_point=contact_point).build(design)
             F = single_node_forces(model, nodes, D_levels)
             r = (F / F_ref)[ok]
             s = float(np.sum(r) / np.sum(r * r)) if fit_E else 1.0
@@ -132,7 +154,7 @@ def calibrate(design, rows, disp_results, candidates=CANDIDATES, fit_E: bool = F
         cal = Calibration(length_model=length_model, shear=shear, mu=float(opt.x), E_scale=s,
                           rms_force_error_pct=float(np.sqrt(np.mean(e**2))),
                           max_force_error_pct=float(np.max(np.abs(e))), n_cases=int(ok.sum()), mu_bound=bound,
-                          axial=axial)
+                          axial=axial, contact_point=contact_point, mesh=c_mesh)
         log.info("calibrated %s: mu = %.4f, E x %.4f, rms %.3f %%", cal.name, cal.mu, cal.E_scale,
                  cal.rms_force_error_pct)
         out.append(cal)
@@ -159,4 +181,5 @@ def default_beam_options() -> dict:
     if not data:
         return dict(FALLBACK)
     b = data["best"]
-    return {"length_model": b["length_model"], "mu": b["mu"], "shear": b["shear"], "axial": b.get("axial", "linear")}
+    return {"length_model": b["length_model"], "mu": b["mu"], "shear": b["shear"], "axial": b.get("axial", "linear"),
+            "contact_point": b.get("contact_point", "centre"), "mesh": b.get("mesh", "dense")}

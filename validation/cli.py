@@ -31,7 +31,8 @@ class CliError(Exception):
 def _model_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("beam model")
     g.add_argument("--design", metavar="FILE", help="design JSON (SI units); default: the paper's Table I finger")
-    g.add_argument("--mesh", default="dense", help="sparse (30 nodes), dense (68 nodes) or elements per segment")
+    g.add_argument("--mesh", default=None,
+                   help="sparse (30 nodes), dense (68 nodes) or elements per segment (default: the calibrated model's)")
     g.add_argument("--length-model", default=None, choices=["rigid", "joint", "paper", "none"],
                    help="effective-length model (default: the calibrated model)")
     g.add_argument("--mu", default=None, type=float, help="node-radius modification factor (default: calibrated)")
@@ -39,6 +40,9 @@ def _model_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--axial", default=None, choices=["linear", "neo-hookean"],
                    help="axial law: Hooke (linear) or the reference's neo-Hookean solid in uniaxial stress "
                         "(matters where a member stretches by more than a few percent; default: calibrated)")
+    g.add_argument("--contact-point", default=None, choices=["centre", "face"],
+                   help="where the object pushes: the front beam's centre line (the paper's) or its outer face, "
+                        "on a rigid link of h_front/2 (default: the calibrated model's)")
     g.add_argument("--steps", type=int, default=10, help="load increments (default 10)")
 
 
@@ -103,10 +107,10 @@ def beam_model(args, design=None):
     from .calibration import default_beam_options
 
     design = design or _design(args.design)
-    mesh = args.mesh
+    opts = default_beam_options()
+    mesh = args.mesh or opts.get("mesh", "dense")
     if isinstance(mesh, str) and mesh.isdigit():
         mesh = int(mesh)
-    opts = default_beam_options()
     length_model = args.length_model or opts["length_model"]
     if args.mu is not None:
         mu = args.mu
@@ -116,7 +120,9 @@ def beam_model(args, design=None):
         mu = None  # the design's own mu
     shear = opts["shear"] and not args.no_shear if args.length_model is None else not args.no_shear
     axial = args.axial or opts.get("axial", "linear")
-    return from_design(design, mesh=mesh, length_model=length_model, mu=mu, shear=shear, axial=axial)
+    contact_point = args.contact_point or opts.get("contact_point", "centre")
+    return from_design(design, mesh=mesh, length_model=length_model, mu=mu, shear=shear, axial=axial,
+                       contact_point=contact_point)
 
 
 def _pairs(args, values, unit, name):

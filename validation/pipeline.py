@@ -69,10 +69,12 @@ class ModelVariant:
     shear: bool = True
     E_scale: float = 1.0
     axial: str = "linear"
+    contact_point: str = "centre"
 
     @classmethod
     def from_dict(cls, d: dict) -> "ModelVariant":
-        return cls(**{k: d[k] for k in ("name", "mesh", "length_model", "mu", "shear", "E_scale", "axial") if k in d})
+        keys = ("name", "mesh", "length_model", "mu", "shear", "E_scale", "axial", "contact_point")
+        return cls(**{k: d[k] for k in keys if k in d})
 
     def build(self, design):
         from corot import from_design
@@ -80,14 +82,17 @@ class ModelVariant:
         if self.E_scale != 1.0:
             design = design.replace(E=design.E * self.E_scale)
         return from_design(design, mesh=self.mesh, length_model=self.length_model, mu=self.mu, shear=self.shear,
-                           axial=self.axial)
+                           axial=self.axial, contact_point=self.contact_point)
 
     def describe(self) -> str:
         form = {"paper": "per-element Eq. 6", "joint": "joint-only Eq. 6", "rigid": "rigid joint zones",
                 "none": "plain"}[self.length_model]
-        s = f"{self.mesh}, {form}, mu = {self.mu:.4g}, {'Timoshenko' if self.shear else 'Euler-Bernoulli'}"
+        mesh = self.mesh if isinstance(self.mesh, str) else f"{self.mesh} elements per segment"
+        s = f"{mesh}, {form}, mu = {self.mu:.4g}, {'Timoshenko' if self.shear else 'Euler-Bernoulli'}"
         if self.axial != "linear":
             s += f", {self.axial} axial law"
+        if self.contact_point == "face":
+            s += ", contact on the front face"
         return s + (f", E x {self.E_scale:.4g}" if self.E_scale != 1.0 else "")
 
 
