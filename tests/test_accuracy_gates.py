@@ -4,20 +4,22 @@ The beam model is calibrated here against the reference (Table II force
 errors, nodes 2-8, by displacement loading), then evaluated with the
 paper's displacement metric (the reference loaded by the beam forces). The
 Table II gate, the held-out Table III gate and the exact multi-node reach
-run in the default suite; the Table II gate must fail for a model whose
-modulus is off by 10 %. The full gates over Tables II-IV take about seven
-minutes and run with ``--runslow``; they do not all hold yet (see the
-note in ``test_all_gates_on_tables_II_to_IV``).
+run in the default suite, and so does Table IV's mean over the cells that
+converge (its gate also asks for all of them); the Table II gate must fail
+for a model whose modulus is off by 10 %. The full gates over Tables II-IV
+take about five minutes and run with ``--runslow``; they do not all hold yet
+(see the note in ``test_all_gates_on_tables_II_to_IV``).
 """
 
 import dataclasses
 import os
 
+import numpy as np
 import pytest
 
 from validation.calibration import calibrate
 from validation.cases import load_cases
-from validation.gates import check_gates
+from validation.gates import check_gates, load_thresholds
 from validation.pipeline import RunConfig, evaluate_rows, reference_disp_rows
 
 
@@ -91,13 +93,32 @@ def test_exact_multi_node_control_reaches_its_prescribed_displacements(table2, t
     assert reach[0].passed, reach[0].line()
 
 
+def test_table_IV_mean_over_its_converged_cells_holds_for_the_calibrated_model(table2):
+    # held out from the calibration like Table III; the gate itself also requires every cell, which
+    # fails at 7+8+9 @ 10 mm (test_all_gates_on_tables_II_to_IV): here the accuracy of the cells that
+    # exist, and that every missing one says why (a named singular point of the beam model's path)
+    rows = load_cases().table("IV").rows
+    config = table2["config"]
+    disp = reference_disp_rows(config, rows)
+    records = [r for r in evaluate_rows(config, rows, [table2["best"]], disp_results=disp)
+               if not r["excluded_from_average"]]
+    errors = np.array([r["error_pct"] for r in records], float)
+    ok = np.isfinite(errors)
+    assert ok.sum() >= 0.9 * len(errors)
+    assert np.mean(np.abs(errors[ok])) <= load_thresholds()["table_mean_abs_error_max_pct"]["IV"]
+    for r in records:
+        if not np.isfinite(r["error_pct"]):
+            assert "bifurcation" in r["reason"] or "limit point" in r["reason"], r["reason"]
+
+
 @pytest.mark.slow
 def test_all_gates_on_tables_II_to_IV(tmp_path_factory):
-    # Measured on the quick mesh with the calibrated model (neo-Hookean axial law): Table II 0.41 %,
-    # Table III 0.93 %, Table IV 2.31 % (limit 1.5 %: the 1+2+3 row, 8-9 % already at 2 mm and
-    # 11-24 % at 10 mm, where the 8 mm base segment stretches by a quarter; without that row 0.91 %),
-    # and five cases near the tip (9 @ 10 mm, 8+9 and 7+8+9 @ 8 and 10 mm) that do not converge in
-    # one model or the other close to the lowest crossbeam's buckling. This test states the target.
+    # Measured on the quick mesh with the calibrated model (face contact, 6 elements per segment):
+    # Table II 0.15 %, Table III 0.41 %, Table IV 1.10 % over 72 of its 75 cells. Two cases near the
+    # tip do not converge in the beam model: 9 @ 10 mm and 7+8+9 @ 10 mm, whose connected paths end at
+    # a bifurcation at 9.07 and 8.30 mm (crossbeam 1 and the back beam's base segment buckle; the
+    # reference's path with pads folds at 9.02 mm on the 0.5, 0.4 and 0.33 mm meshes). So the
+    # convergence gate and Table IV's completeness fail. This test states the target.
     config = _config(tmp_path_factory)
     cases = load_cases()
     rows = [r for t in cases.tables for r in t.rows]
