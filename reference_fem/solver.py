@@ -197,6 +197,7 @@ def solve_reference(
     start_states=None,
     return_states: bool = False,
     start_cache: dict | None = None,
+    max_correction: float = 1.0,
 ) -> ReferenceResult:
     """Load pads of the reference finger by force or by displacement along a path.
 
@@ -270,6 +271,14 @@ def solve_reference(
         from one displacement path factorise each state once.
     return_states : bool
         Keep the reduced state at every waypoint in ``result.states``.
+    max_correction : float
+        Under displacement control a substep whose Newton corrections move
+        the free unknowns further than its predictor did (norm ratio above
+        this) is rejected and cut back: Newton has left the connected path,
+        as it can over a fold (the tip's path folds at 9.04 mm on the
+        default mesh, and a 2 mm substep from 8 mm lands on a distant state
+        at 10 mm); the cut-backs then hand the fold to arc-length
+        continuation, which reports it.
 
     Returns
     -------
@@ -344,6 +353,8 @@ def solve_reference(
             rhs = -(r[:nf] + K[:nf, nf:] @ dc)
             q[:nf] += linear_solve(K[:nf, :nf], rhs)
             q[i_u0] = load
+            q_pred = q[:nf].copy()
+            pred_step = float(np.linalg.norm(q_pred - q0[:nf]))
         else:
             r[i_u0] += prev_load - load
             q += linear_solve(K, -r)
@@ -360,7 +371,16 @@ def solve_reference(
             if not math.isfinite(rn):
                 return None, f"non-finite residual in Newton iteration {it}"
             if rn <= atol + rtol * scale:
+                if mode == "disp" and pred_step > 0:
+                    corr = float(np.linalg.norm(q[:nf] - q_pred))
+                    if corr > max_correction * pred_step:
+                        return None, (f"Newton left the connected path (corrections {corr / pred_step:.3g} times "
+                                      "the predictor step: over a fold, to a distant equilibrium)")
                 return q, dict(iterations=it, residual=rn, u=u, F=F, state=state, f=f, r=r)
+            if mode == "disp" and pred_step > 0 and \
+                    float(np.linalg.norm(q[:nf] - q_pred)) > 3 * max_correction * pred_step:
+                return None, (f"Newton leaving the connected path in iteration {it} (corrections over "
+                              f"{3 * max_correction:g} times the predictor step: over a fold)")
             if it >= 4 and rn > 1e3 * min(norms):
                 return None, f"Newton diverging: residual {rn:.3e} N at iteration {it}"
             if mode == "force" and it >= 8 and rn > 0.5 * norms[-5]:
@@ -671,6 +691,7 @@ def solve_reference(
         ds = 1.0 if span == 0 else min(1.0, step_cap / span)
         cuts_here = 0
         reason = ""
+        arc_note = ""
         while s < 1.0 - 1e-12:
             ds = min(ds, 1.0 - s)
             s_new = s + ds
@@ -699,6 +720,10 @@ def solve_reference(
                         sub_loads.append(target.copy())
                         break
                     reason = f"{reason}; then {info_arc} at {_fmt(start + lam * delta, loading)}"
+                    arc_note = f"arc-length continuation from {_fmt(current, loading)}: {info_arc}"
+                    if "folds back" in info_arc:
+                        reason = f"fold: {info_arc} (found by arc-length continuation after {cuts_here} cut-backs)"
+                        break  # the fold is established: smaller steps cannot pass it
                 if cuts_here > max_cutbacks:
                     break
                 ds *= 0.5
@@ -727,7 +752,9 @@ def solve_reference(
             converged = False
             message = (
                 f"waypoint {j + 1} of {n_way} ({loading} {_fmt(target, loading)} at nodes {labels}) not reached: "
-                f"stopped at {_fmt(current, loading)} ({reason if reason.startswith('substep limit') else f'{max_cutbacks} successive cut-backs; last failure: {reason}'})"
+                + (f"stopped at {_fmt(current, loading)}: {reason[len('fold: '):]}" if reason.startswith("fold: ") else
+                   f"stopped at {_fmt(current, loading)} ({reason if reason.startswith('substep limit') else f'{max_cutbacks} successive cut-backs; last failure: {reason}'})"
+                   + (f"; {arc_note}" if arc_note else ""))
             )
             log.warning(message)
             break

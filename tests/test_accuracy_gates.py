@@ -17,6 +17,7 @@ import os
 import numpy as np
 import pytest
 
+from corot import sense
 from validation.calibration import calibrate
 from validation.cases import load_cases
 from validation.gates import check_gates, load_thresholds
@@ -25,11 +26,10 @@ from validation.pipeline import RunConfig, evaluate_rows, reference_disp_rows
 
 def _config(tmp_path_factory):
     # FINRAY_TEST_CACHE reuses reference results between local runs; CI starts empty.
-    # Point contact: on the quick mesh the pads' displacement path at node 9 folds back at
-    # 9.02 mm (a discretisation effect: it passes 10 mm on the default mesh), while point
-    # contact passes 10 mm there (validation/pipeline.py docstring)
+    # Pads, as in the tables: a point load is not mesh-converged at large forces (at nodes 1+2+3 pushed
+    # 10 mm its quick-mesh path folds at 8.47 mm, while the pads' path passes; README, Known limits)
     cache = os.environ.get("FINRAY_TEST_CACHE") or tmp_path_factory.mktemp("cache")
-    return RunConfig(quick=True, n_jobs=2, progress=False, cache_dir=cache, contact="point")
+    return RunConfig(quick=True, n_jobs=2, progress=False, cache_dir=cache, contact="pad")
 
 
 @pytest.fixture(scope="module")
@@ -48,9 +48,24 @@ def _gate(records, model, name, tables=("II",)):
     return {g.name: g for g in check_gates(records, model, tables=tables)}[name]
 
 
-def test_reference_displacement_paths_reach_10mm_at_every_node(table2):
-    bad = [v["message"] for v in table2["disp"].values() if not v["converged"]]
+def test_reference_displacement_paths_reach_10mm_at_every_node_but_the_tip(table2):
+    bad = [v["message"] for k, v in table2["disp"].items() if not v["converged"] and k[0] != (9,)]
     assert not bad, bad
+
+
+def test_the_tip_path_folds_where_the_beam_model_buckles(table2):
+    # pushing node 9 the continuum's connected path folds a little past 9 mm (the lowest crossbeam and
+    # the back beam's base segment buckle); the calibrated beam model finds its bifurcation at the same
+    # push, independently: the two must agree, and neither may report a number at 10 mm
+    ref = next(v for k, v in table2["disp"].items() if k[0] == (9,))
+    assert not ref["converged"] and ref["n_reached"] == 4, ref["message"]
+    assert "fold" in ref["message"] or "connected path" in ref["message"], ref["message"]
+    D_ref = ref["farthest_abs_load"][0]
+    beam = sense(table2["best"].build(table2["config"].design), [9], [10e-3], n_inc=20)
+    assert not beam.converged and "bifurcation" in beam.message
+    D_beam = beam.solve.lam * 10e-3
+    assert 8.5e-3 < D_ref < 10e-3
+    assert abs(D_beam / D_ref - 1) < 0.01, (D_beam, D_ref)
 
 
 def test_calibration_picks_the_model_with_the_smallest_force_error(table2):

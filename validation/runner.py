@@ -210,6 +210,8 @@ def run_reference_job(job: ReferenceJob, states=None, start_cache: dict | None =
         "message": res.message,
         "waypoint_messages": list(res.waypoint_messages),
         "n_reached": int(res.n_reached),
+        # the largest |load| of any accepted substep, per pad: how far a path that stopped got
+        "farthest_abs_load": (np.abs(res.substep_loads).max(axis=0).tolist() if len(res.substep_loads) else None),
         "n_dof": int(res.n_dof),
         "n_elem": int(res.n_elem),
         "wall_time_s": float(res.wall_time_s),
