@@ -1,4 +1,4 @@
-"""Speed of the sensing path (displacement -> force) on the dense finger.
+"""Speed of the sensing path (displacement -> force): the dense finger, and the calibrated default.
 
 Prints figures for the numpy backend and, when numba is installed, the compiled
 one (corot.fast); not a test. Run: python benchmarks/bench_corot.py
@@ -32,8 +32,16 @@ def best_of(fn, repeat=7, number=20):
 
 
 def main():
-    model = from_design(FinRayDesign(), mesh="dense", length_model="rigid", mu=0.387, shear=True)
-    print(f"model: {model.description}; {model.n_dof} DOFs")
+    from validation.calibration import default_beam_options
+
+    dense = from_design(FinRayDesign(), mesh="dense", length_model="rigid", mu=0.387, shear=True)
+    default = from_design(FinRayDesign(), **default_beam_options())
+    for model in (dense, default):
+        bench(model)
+
+
+def bench(model):
+    print(f"=== model: {model.description}; {model.n_dof} DOFs")
     u = np.zeros(model.n_dof)
     u[model.fixed] = 0
     t_eval, _ = best_of(lambda: evaluate(model, u), number=200)
@@ -55,7 +63,7 @@ def main():
 
         backends = ["numpy", "numba"]
         t_first = float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True).stdout)
-        print(f"numba first call in a new process (compile, or load from the cache): {t_first:6.2f} s")
+        print(f"numba first call in a new process, dense model (compile, or load from the cache): {t_first:6.2f} s")
     except ImportError:
         backends = ["numpy"]
         print("numba is not installed: numpy backend only (pip install finray[fast])")

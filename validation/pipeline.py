@@ -13,17 +13,17 @@ every beam-model variant:
 The reference is loaded at the contact nodes by frictionless rigid pads
 (2·R_node long on the front face, free to slide in y and to tilt) by
 default. A point load (``RunConfig(contact="point")``, a single vertex of
-the front face, exactly the beam model's contact) is singular in a 2D
+the front face, exactly the face-contact beam model's) is singular in a 2D
 continuum: its local indentation grows as the mesh is refined. At the
 soft nodes this is invisible (node 5: pad and point differ by 0.3 %), but
 at node 1, 10 mm (60-70 N) the point gives 58 N on the quick mesh and
 stops at 8.49 mm on the default mesh, where the pad gives 69.9 N (quick)
-and 69.1 N (default). On the default mesh every displacement row of
-Tables II-IV converges with pads (in about 4 minutes on 2 workers); with
-point contact nodes 1 and 9 stop short of 10 mm after 15 and 12 minutes.
-The quick mesh is the exception the other way round: with pads its path
-at node 9 folds back at 9.02 mm (as on 0.4 and 0.33 mm meshes), so the CI
-gates run the quick mesh with point contact (``tests/test_accuracy_gates.py``).
+and 69.1 N (default), and with point contact on the quick mesh nodes
+1+2+3 pushed 10 mm fold at 8.47 mm. So the tables and the CI gates use
+pads. On every mesh the tip's path (node 9 alone) folds at 9.02-9.04 mm
+with pads (9.08 mm with a point on the quick mesh), where the calibrated
+beam model finds its bifurcation (9.07 mm): that case is N.A. with the
+reason in both models (``tests/test_accuracy_gates.py``).
 Newton's relative tolerance is 1e-6 (40 iterations a substep): near the
 buckling loads the residual stalls at 1e-9 to 1e-7 of the pad forces,
 which is converged for a metric read to 0.01 %.
