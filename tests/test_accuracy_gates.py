@@ -128,12 +128,13 @@ def test_table_IV_mean_over_its_converged_cells_holds_for_the_calibrated_model(t
 
 @pytest.mark.slow
 def test_all_gates_on_tables_II_to_IV(tmp_path_factory):
-    # Measured on the quick mesh with the calibrated model (face contact, 6 elements per segment):
-    # Table II 0.15 %, Table III 0.41 %, Table IV 1.10 % over 72 of its 75 cells. Two cases near the
-    # tip do not converge in the beam model: 9 @ 10 mm and 7+8+9 @ 10 mm, whose connected paths end at
-    # a bifurcation at 9.07 and 8.30 mm (crossbeam 1 and the back beam's base segment buckle; the
-    # reference's path with pads folds at 9.02 mm on the 0.5, 0.4 and 0.33 mm meshes). So the
-    # convergence gate and Table IV's completeness fail. This test states the target.
+    # Measured on the quick mesh with pads and the calibrated model (face contact, 6 elements per
+    # segment): Table II 0.08 %, Table III 0.20 %, Table IV 0.33 % over 72 of its 75 cells. Three cases
+    # past the tip's buckling do not converge in the beam model: 9, 8+9 and 7+8+9 @ 10 mm, whose
+    # connected paths end at a bifurcation at 9.04, 8.1 and 8.2 mm (crossbeam 1 and the back beam's
+    # base segment buckle; the reference's path at node 9 folds at 9.02 mm here, 9.04 mm on the
+    # default mesh). So the convergence gate and Table IV's completeness fail. This test states the
+    # target.
     config = _config(tmp_path_factory)
     cases = load_cases()
     rows = [r for t in cases.tables for r in t.rows]
