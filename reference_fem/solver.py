@@ -691,7 +691,7 @@ def solve_reference(
         ds = 1.0 if span == 0 else min(1.0, step_cap / span)
         cuts_here = 0
         reason = ""
-        arc_note = ""
+        arc_note = fold = ""
         while s < 1.0 - 1e-12:
             ds = min(ds, 1.0 - s)
             s_new = s + ds
@@ -721,8 +721,8 @@ def solve_reference(
                         break
                     reason = f"{reason}; then {info_arc} at {_fmt(start + lam * delta, loading)}"
                     arc_note = f"arc-length continuation from {_fmt(current, loading)}: {info_arc}"
-                    if "folds back" in info_arc:
-                        reason = f"fold: {info_arc} (found by arc-length continuation after {cuts_here} cut-backs)"
+                    if "folds back" in info_arc:  # arc_length's snap-back verdict
+                        fold = f"{info_arc} (found by arc-length continuation after {cuts_here} cut-backs)"
                         break  # the fold is established: smaller steps cannot pass it
                 if cuts_here > max_cutbacks:
                     break
@@ -752,7 +752,7 @@ def solve_reference(
             converged = False
             message = (
                 f"waypoint {j + 1} of {n_way} ({loading} {_fmt(target, loading)} at nodes {labels}) not reached: "
-                + (f"stopped at {_fmt(current, loading)}: {reason[len('fold: '):]}" if reason.startswith("fold: ") else
+                + (f"stopped at {_fmt(current, loading)}: {fold}" if fold else
                    f"stopped at {_fmt(current, loading)} ({reason if reason.startswith('substep limit') else f'{max_cutbacks} successive cut-backs; last failure: {reason}'})"
                    + (f"; {arc_note}" if arc_note else ""))
             )
