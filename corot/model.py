@@ -21,9 +21,9 @@ material point of the front beam's outer face at the node's height, joined
 to the node by a rigid link of length h_front/2 (:func:`add_contact_links`).
 Where the front beam turns by θ, a push at the face moves the centre line by
 (h/2)(1 − cos θ) less and adds a moment (h/2)·sin θ·F about the node: small
-at the soft nodes, but the tip then no longer meets a perfect bifurcation,
-and the base segment's large rotation at node 1 is carried correctly. It is
-where a real object (and the continuum reference's pad) touches the finger.
+at the soft nodes, but it carries the base segment's large rotation at
+node 1 correctly (README, "Beam models"). It is where a real object (and
+the continuum reference's pad) touches the finger.
 
 Axial laws (``axial``): ``"linear"`` (Hooke, N = EA·ε, the paper's) or
 ``"neo-hookean"`` (the uniaxial-stress response of the continuum
@@ -50,8 +50,8 @@ LENGTH_MODELS = ("paper", "joint", "rigid", "none")
 AXIAL_LAWS = ("linear", "neo-hookean")
 CONTACT_POINTS = ("centre", "face")
 KAPPA = 5.0 / 6.0  # shear coefficient of a rectangular section
-# a rigid link is a beam this many times stiffer (EA, EI, κGA) than the member it leaves; at 0.5 mm
-# long it then bends by about 1e-7 of the member's own deflection (tests/test_contact_links.py)
+# a rigid link is a beam this many times stiffer (EA, EI, κGA) than the member it leaves: under node 1's
+# 70 N at 10 mm its end stays within 1e-3 of its length of the rigid position (tests/test_contact_links.py)
 LINK_STIFFNESS = 1e3
 
 
