@@ -78,6 +78,12 @@ class ReferenceResult:
         They are starting states for ``solve_reference(start_states=...)``.
     waypoint_messages : tuple of str
         Per waypoint: "" if reached, else why not.
+    substep_forces_N : (n_sub, n_pad) float
+        Pad forces at the end of each accepted substep [N] (the force along
+        the path, also between waypoints).
+    fold_m : tuple of float
+        Pad displacements [m] near which the displacement-controlled path
+        was found to fold back (empty if it did not).
     """
 
     nodes: tuple
@@ -108,6 +114,8 @@ class ReferenceResult:
     wall_time_s: float = float("nan")
     states: np.ndarray = field(default_factory=lambda: np.empty((0, 0)), repr=False)
     waypoint_messages: tuple = ()
+    substep_forces_N: np.ndarray = field(default_factory=lambda: np.empty((0, 0)), repr=False)
+    fold_m: tuple = ()
 
     @property
     def n_way(self) -> int:
@@ -139,6 +147,7 @@ class ReferenceResult:
             "iterations": [int(i) for i in self.iterations],
             "residual_norms": [float(r) for r in self.residual_norms],
             "n_cutbacks": int(self.n_cutbacks),
+            "fold_m": [float(v) for v in self.fold_m],
             "wall_time_s": float(self.wall_time_s),
         }
 

@@ -3,9 +3,10 @@
 Pushing the tip (node 9) folds the finger's path a little past 9 mm: the
 lowest crossbeam and the back beam's base segment buckle. With 2 mm
 substeps Newton can converge from the 8 mm state straight onto a distant
-equilibrium at 10 mm; the correction guard (``max_correction``) must reject
-that step and report the fold, and without the guard the same solve must
-land there (so this test can fail).
+equilibrium at 10 mm. The stability guard (the tangent's negative pivots,
+``inertia_guard``) must reject that step and report the fold, on its own as
+well as with the secondary correction guard (``max_correction``); without
+either guard the same solve must land there (so these tests can fail).
 """
 
 import numpy as np
@@ -28,6 +29,17 @@ def test_the_tip_path_stops_at_its_fold_and_says_so(mesh):
     assert 8.5e-3 < farthest < 9.5e-3
 
 
-def test_without_the_guard_newton_lands_on_a_distant_state(mesh):
+def test_the_tangents_inertia_alone_finds_the_fold(mesh):
     r = solve_reference(mesh, [9], disp=[[8e-3], [10e-3]], rtol=1e-6, keep_field=False, max_correction=np.inf)
+    assert not r.converged
+    assert "folds back" in r.message, r.message
+    assert 8.5e-3 < r.fold_m[0] < 9.5e-3
+
+
+@pytest.mark.parametrize("backend", ["cholmod", "superlu"])
+def test_without_the_guards_newton_lands_on_a_distant_state(mesh, backend):
+    if backend == "cholmod":
+        pytest.importorskip("sksparse.cholmod")
+    r = solve_reference(mesh, [9], disp=[[8e-3], [10e-3]], rtol=1e-6, keep_field=False, max_correction=np.inf,
+                        inertia_guard=False, backend=backend)
     assert r.converged, r.message
