@@ -30,7 +30,7 @@ __all__ = ["solve_reference", "solve_strip", "PadSystem", "pad_system"]
 
 log = logging.getLogger(__name__)
 
-DEFAULT_MAX_STEP = 2e-3  # [m] largest pad displacement change per substep
+DEFAULT_MAX_STEP = 5e-3  # [m] largest pad displacement change per substep
 DEFAULT_RTOL = 1e-9
 DEFAULT_MAX_ITER = 25
 

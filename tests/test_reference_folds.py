@@ -43,3 +43,22 @@ def test_without_the_guards_newton_lands_on_a_distant_state(mesh, backend):
     r = solve_reference(mesh, [9], disp=[[8e-3], [10e-3]], rtol=1e-6, keep_field=False, max_correction=np.inf,
                         inertia_guard=False, backend=backend)
     assert r.converged, r.message
+
+
+def test_a_single_pad_force_beyond_the_folding_paths_largest_force_ends_at_once(mesh):
+    from validation.runner import path_force_limit
+
+    path = solve_reference(mesh, [9], disp=[[8e-3], [10e-3]], rtol=1e-6, keep_field=False, return_states=True)
+    limit = path_force_limit(path)
+    assert limit is not None and limit >= path.forces_N[0, 0]
+    starts = path.states[:1]
+    # just below the limit the force has an equilibrium on the path: the rule must not discard it
+    below = solve_reference(mesh, [9], force=[[0.99 * limit]], start_states=starts, rtol=1e-6, keep_field=False,
+                            force_limit=limit)
+    assert below.converged, below.message
+    assert 8e-3 < below.displacements_m[0, 0] < path.fold_m[0] + 0.2e-3
+    above = solve_reference(mesh, [9], force=[[1.05 * limit]], start_states=starts, rtol=1e-6, keep_field=False,
+                            force_limit=limit)
+    assert not above.converged
+    assert "no equilibrium on the connected path" in above.waypoint_messages[0]
+    assert above.iterations == ()  # no search was made

@@ -146,14 +146,27 @@ def _mesh(design_dict, quick, mesh_size, contact):
 _STATES: dict = {}  # per-process memo of displacement-job states, by job key
 
 
-def _run_group(jobs, states=None) -> list[dict]:
+def _run_group(jobs, states=None, force_limit=None) -> list[dict]:
     """Jobs of one group: force jobs of one parent, or one job without a parent."""
     if jobs[0].parent() is None:
         return [run_reference_job(job) for job in jobs]
-    return run_release_group(jobs, states)
+    return run_release_group(jobs, states, force_limit)
 
 
-def run_release_group(jobs, states=None) -> list[dict]:
+def path_force_limit(result) -> float | None:
+    """The largest force [N] a single pad carries on a displacement path that folds, else None.
+
+    On one pad the force-controlled path is the displacement-controlled path
+    up to its first force maximum; where that path folds (``fold_m``), the
+    largest force along its accepted substeps bounds every force with an
+    equilibrium on the connected path.
+    """
+    if len(result.nodes) != 1 or not result.fold_m or not len(result.substep_forces_N):
+        return None
+    return float(np.abs(result.substep_forces_N).max())
+
+
+def run_release_group(jobs, states=None, force_limit=None) -> list[dict]:
     """Force jobs that share one parent (a row's displacement path), in one process.
 
     The parent's path is computed once if its ``states`` are not given, and
@@ -162,9 +175,10 @@ def run_release_group(jobs, states=None) -> list[dict]:
     """
     jobs = list(jobs)
     if states is None or not _states_fit(jobs[0], states, max(len(j.path) for j in jobs)):
-        states = run_reference_job(jobs[0].parent())["_states"]
+        parent = run_reference_job(jobs[0].parent())
+        states, force_limit = parent["_states"], parent.get("path_force_limit")
     cache: dict = {}
-    return [run_reference_job(job, states, start_cache=cache) for job in jobs]
+    return [run_reference_job(job, states, start_cache=cache, force_limit=force_limit) for job in jobs]
 
 
 def _states_fit(job: ReferenceJob, states, n_way: int) -> bool:
@@ -176,13 +190,15 @@ def _states_fit(job: ReferenceJob, states, n_way: int) -> bool:
     return states.ndim == 2 and states.shape[1] == n_red and len(states) >= n_way
 
 
-def run_reference_job(job: ReferenceJob, states=None, start_cache: dict | None = None) -> dict:
+def run_reference_job(job: ReferenceJob, states=None, start_cache: dict | None = None,
+                      force_limit: float | None = None) -> dict:
     """Solve one job; a plain dict (JSON-able) with NaN for anything not reached.
 
     A displacement job's dict also carries ``"_states"`` (its reduced states,
     a numpy array; not JSON). A force job with ``start_disp`` starts from
     ``states`` (the parent's), computing the parent's path itself when they
-    are not given or do not fit the pads.
+    are not given or do not fit the pads. ``force_limit`` is the parent's
+    ``path_force_limit`` (a single-pad force beyond it is N.A. at once).
     """
     from reference_fem import solve_reference
 
@@ -193,9 +209,10 @@ def run_reference_job(job: ReferenceJob, states=None, start_cache: dict | None =
     extra = {}
     if job.loading == "force" and job.start_disp is not None:
         if states is None or not _states_fit(job, states, len(path)):
-            states, start_cache = run_reference_job(job.parent())["_states"], None
+            parent = run_reference_job(job.parent())
+            states, start_cache, force_limit = parent["_states"], None, parent.get("path_force_limit")
         res = solve_reference(mesh, list(job.nodes), force=path, start_states=np.asarray(states, float)[: len(path)],
-                              start_cache=start_cache, **kw)
+                              start_cache=start_cache, force_limit=force_limit, **kw)
     elif job.loading == "force":
         if job.guide_disp is not None:
             kw["guide_disp"] = np.asarray(job.guide_disp, float)
@@ -203,6 +220,7 @@ def run_reference_job(job: ReferenceJob, states=None, start_cache: dict | None =
     else:
         res = solve_reference(mesh, list(job.nodes), disp=path, return_states=True, **kw)
         extra["_states"] = res.states
+        extra["path_force_limit"] = path_force_limit(res)
     return {
         "forces_N": np.asarray(res.forces_N, float).tolist(),
         "displacements_m": np.asarray(res.displacements_m, float).tolist(),
@@ -335,6 +353,7 @@ def run_jobs(jobs, n_jobs: int = 1, scheduler: str | None = None, cache_dir=None
         cache.put(k, value)
         if i is not None:
             results[i] = value
+        limits[k] = value.get("path_force_limit")
         bar.update(1)
 
     def done_second(i, value):
@@ -342,6 +361,15 @@ def run_jobs(jobs, n_jobs: int = 1, scheduler: str | None = None, cache_dir=None
         results[i] = value
         cache.put(jobs[i].key(version), value)
         bar.update(1)
+
+    limits: dict = {}  # parent key -> its path_force_limit
+
+    def limit_of(par):
+        k = par.key(version)
+        if k not in limits:
+            hit = cache.get(k)
+            limits[k] = None if hit is None else hit.get("path_force_limit")
+        return limits[k]
 
     # force jobs of one parent run together (each start state factorised once for all of them)
     groups: dict = {}
@@ -362,7 +390,7 @@ def run_jobs(jobs, n_jobs: int = 1, scheduler: str | None = None, cache_dir=None
             if par is None:
                 calls.append((g, ([jobs[i] for i in idx], None)))
             else:
-                calls.append((g, ([jobs[i] for i in idx], states_of(par))))
+                calls.append((g, ([jobs[i] for i in idx], states_of(par), limit_of(par))))
         _execute(calls, n_jobs, scheduler, done_group, fn=_run_group)
     finally:
         bar.close()
