@@ -8,8 +8,8 @@ displacement control, after ``arc_after`` successive rejections at the same
 place it switches to arc-length continuation (Riks–Ramm, normal plane) with
 the load factor λ as an extra unknown; arc length either passes the
 difficulty and lands on the target, or establishes that the path folds back
-(a snap-back: λ falls well below where it started), which is returned as a
-``Fold`` verdict rather than a failure to converge.
+(a snap-back: λ turns back), which is returned as a ``Fold`` verdict rather
+than a failure to converge.
 """
 
 from __future__ import annotations
@@ -26,6 +26,8 @@ __all__ = ["Fold", "Substep", "MarchResult", "march", "fmt_load", "substep_of"]
 log = logging.getLogger(__name__)
 
 _END = 1.0 - 1e-12
+#: [m] a turn back of the pad displacements along the arc-length path larger than this is a fold
+FOLD_BACK = 1e-6
 
 
 def fmt_load(load, mode: str) -> str:
@@ -150,11 +152,14 @@ def arc_length(start: Point, load0, delta, s0: float, opts: NewtonOptions, subs:
     space of the free unknowns and λ (Riks–Ramm normal plane). Accepted
     steps are appended to ``subs``. Ends at the first converged point with
     λ >= 1 after landing exactly on λ = 1 by displacement control, or with a
-    ``Fold`` once λ has fallen 0.25 below s0 (the path turned back: the
-    target lies on another branch).
+    ``Fold`` as soon as the pad displacements have turned back by more than
+    ``FOLD_BACK`` from the farthest point reached: the path folds there, and
+    whatever lies beyond is reached only by a snap, whichever waypoints the
+    path was split into.
     """
     pb = start.problem
-    nf, i_u0 = pb.n_free("disp"), pb.i_u0
+    nf = pb.n_free("disp")
+    span = float(np.abs(delta).max())
     point, lam, lam_max, t_prev = start, s0, s0, None
     ds_len = 1e-6 if ds_len is None else ds_len
     for n_steps in range(n_steps_max):
@@ -181,7 +186,7 @@ def arc_length(start: Point, load0, delta, s0: float, opts: NewtonOptions, subs:
                     subs.append(substep_of(res.point, load0 + delta, res.iterations, res.residual))
                     return _Arc(res.point, 1.0, n_steps + 1)
             return _Arc(None, lam, n_steps + 1, "could not land on the waypoint after the arc-length step")
-        if lam_new < s0 - 0.25:
+        if (lam_max - lam_new) * span > FOLD_BACK:
             at = load0 + lam_max * delta
             msg = (f"the displacement-controlled path folds back (snap-back) near {fmt_load(at, 'disp')}: "
                    "no nearby equilibrium beyond it")

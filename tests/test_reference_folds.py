@@ -62,3 +62,14 @@ def test_a_single_pad_force_beyond_the_folding_paths_largest_force_ends_at_once(
     assert not above.converged
     assert "no equilibrium on the connected path" in above.waypoint_messages[0]
     assert above.iterations == ()  # no search was made
+
+
+def test_one_case_has_one_verdict_whichever_waypoints_reach_it():
+    # the tip pushed 10 mm in one waypoint meets the same fold as the tables' 2 mm waypoints
+    mesh = build_mesh(quick=True)
+    one = solve_reference(mesh, [9], disp=[[10e-3]], rtol=1e-6, keep_field=False)
+    steps = solve_reference(mesh, [9], disp=[[2e-3], [4e-3], [6e-3], [8e-3], [10e-3]], rtol=1e-6, keep_field=False)
+    assert not one.converged and not steps.converged
+    assert "folds back" in one.message and "folds back" in steps.message
+    # the fold is located by arc length from wherever the substeps stopped, to a few hundredths of a mm
+    assert one.fold_m[0] == pytest.approx(steps.fold_m[0], abs=0.05e-3)
