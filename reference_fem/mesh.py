@@ -44,6 +44,10 @@ log = logging.getLogger(__name__)
 N_THROUGH_DEFAULT = 4
 N_THROUGH_QUICK = 2
 CONTACTS = ("pad", "point")
+#: elements through the thinnest wall a finger mesh may have: fewer cannot bend it (P2 with one
+#: element across is far from converged), more than MAX_THROUGH exceeds a few million unknowns
+MIN_THROUGH = 2
+MAX_THROUGH = 16
 
 _GMSH_LOCK = threading.Lock()
 
@@ -320,12 +324,21 @@ def build_mesh(
     Raises
     ------
     ValueError
-        If ``mesh_size`` is not a positive length in m, or ``contact`` unknown.
+        If ``mesh_size`` is not a positive length in m, gives fewer than
+        ``MIN_THROUGH`` or more than ``MAX_THROUGH`` elements through the
+        thinnest wall, or ``contact`` is unknown.
     """
     design = FinRayDesign() if design is None else design
     if contact not in CONTACTS:
         raise ValueError(f"contact must be one of {CONTACTS}, got {contact!r}")
     size = default_mesh_size(design, quick) if mesh_size is None else _check_size(mesh_size)
+    h_min = min(design.h_front, design.h_back, design.h_cross)
+    if not MIN_THROUGH <= h_min / size <= MAX_THROUGH:
+        raise ValueError(
+            f"mesh_size must give {MIN_THROUGH}-{MAX_THROUGH} elements through the thinnest wall "
+            f"({h_min * 1e3:g} mm): between {h_min / MAX_THROUGH * 1e3:.3g} and {h_min / MIN_THROUGH * 1e3:.3g} mm, "
+            f"got {size * 1e3:.3g} mm (in m: {size!r})"
+        )
     outline = continuum_outline(design)
     pad_y = np.array([p.y for p in outline.pads])
     half = outline.pads[0].half_length
