@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from .material import MaterialState, stress_and_tangent
+from .material import MaterialState, lame, stress_and_tangent
 from .mesh import ReferenceMesh
 
 __all__ = ["Discretisation", "discretise", "Pattern", "make_pattern", "INTORDER"]
@@ -179,10 +179,28 @@ def make_pattern(disc: Discretisation, T: sp.csr_matrix) -> Pattern:
 
 
 def evaluate(
-    disc: Discretisation, u: np.ndarray, E: float, nu: float, material: str, plane: str, tangent: bool = True
+    disc: Discretisation, u: np.ndarray, E: float, nu: float, material: str, plane: str, tangent: bool = True,
+    kernel: str | None = None,
 ) -> tuple[np.ndarray, MaterialState, np.ndarray, np.ndarray | None]:
-    """F, material state, f_int and (optionally) element tangents at displacement u."""
+    """F, material state, f_int and (optionally) element tangents at displacement u.
+
+    ``kernel``: "numpy" (batched numpy, the definition) or "numba" (``kernels``,
+    neo-Hookean only; its state carries no A); default numba where available.
+    """
+    from . import kernels
+
+    if kernel is None:
+        kernel = "numba" if material == "neo-hookean" and kernels.available() else "numpy"
     F = disc.deformation_gradient(u)
+    if kernel == "numba":
+        lam, mu = lame(E, nu)
+        fe, Ke, P, J, lam3 = kernels.neo_hookean_elements(disc.B, u[disc.edofs], disc.dV, lam, mu,
+                                                          plane == "stress", tangent)
+        with np.errstate(invalid="ignore"):
+            S33 = np.zeros_like(J) if plane == "stress" else lam * np.log(J)
+        state = MaterialState(P=P, A=None, J=J, lam3=lam3, S33=S33)
+        f = np.bincount(disc.edofs.ravel(), weights=fe.ravel(), minlength=disc.n_dof)
+        return F, state, f, Ke
     state = stress_and_tangent(F, E, nu, material, plane, tangent=tangent)
     f = disc.internal_force(state.P)
     Ke = disc.element_tangent(state.A) if tangent else None
