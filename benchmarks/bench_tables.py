@@ -20,8 +20,9 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 def main():
     from validation.cli_tables import regenerate
+    from validation.layout import summary_table
+    from validation.markdown import summary_markdown
     from validation.pipeline import RunConfig
-    from validation import writers
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
@@ -37,7 +38,8 @@ def main():
         out = Path(args.out or tempfile.mkdtemp(prefix="finray-bench-"))
         config = RunConfig(quick=args.quick, n_jobs=args.jobs, cache_dir=cache, progress=False, contact=args.contact)
         t0 = time.perf_counter()
-        records, cals, best, timings = regenerate(config, out)
+        result = regenerate(config, out)
+        records, timings = result.records, result.timings
         total = time.perf_counter() - t0
         n_ref = len(list(Path(cache).glob("*.json")))
         solves = []
@@ -54,8 +56,8 @@ def main():
     for k, v in timings.items():
         print(f"{k:>32}: {v:8.1f} s")
     print(f"{'total wall time':>32}: {total:8.1f} s ({total / 60:.1f} min; target 10 min)")
-    print(f"best calibrated model: {best}")
-    print(writers.summary_markdown(writers.summary_table(records)))
+    print(f"best calibrated model: {result.main_model}")
+    print(summary_markdown(summary_table(records)))
     print(f"outputs in {out}")
 
 

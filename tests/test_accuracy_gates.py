@@ -21,7 +21,8 @@ from corot import sense
 from validation.calibration import calibrate
 from validation.cases import load_cases
 from validation.gates import check_gates, load_thresholds
-from validation.pipeline import RunConfig, evaluate_rows, reference_disp_rows
+from validation.cases import Table
+from validation.pipeline import ModelRun, RunConfig, evaluate, reference_by_displacement
 
 
 def _config(tmp_path_factory):
@@ -32,12 +33,18 @@ def _config(tmp_path_factory):
     return RunConfig(quick=True, n_jobs=2, progress=False, cache_dir=cache, contact="pad")
 
 
+def evaluate_rows(config, rows, variants, disp_results):
+    """Records of ``rows`` (one table) for each variant, exact method."""
+    return evaluate(config, [Table(rows[0].table, "", tuple(rows))], [ModelRun(v) for v in variants],
+                    disp_results=disp_results)
+
+
 @pytest.fixture(scope="module")
 def table2(tmp_path_factory):
     config = _config(tmp_path_factory)
     cases = load_cases()
     rows = cases.table("II").rows
-    disp = reference_disp_rows(config, rows)
+    disp = reference_by_displacement(config, rows)
     cals = calibrate(config.design, rows, disp)
     best = cals[0].variant()
     records = evaluate_rows(config, rows, [best], disp_results=disp)
@@ -49,7 +56,7 @@ def _gate(records, model, name, tables=("II",)):
 
 
 def test_reference_displacement_paths_reach_10mm_at_every_node_but_the_tip(table2):
-    bad = [v["message"] for k, v in table2["disp"].items() if not v["converged"] and k[0] != (9,)]
+    bad = [v.message for k, v in table2["disp"].items() if not v.converged and k[0] != (9,)]
     assert not bad, bad
 
 
@@ -58,9 +65,9 @@ def test_the_tip_path_folds_where_the_beam_model_buckles(table2):
     # the back beam's base segment buckle); the calibrated beam model finds its bifurcation at the same
     # push, independently: the two must agree, and neither may report a number at 10 mm
     ref = next(v for k, v in table2["disp"].items() if k[0] == (9,))
-    assert not ref["converged"] and ref["n_reached"] == 4, ref["message"]
-    assert "fold" in ref["message"] or "connected path" in ref["message"], ref["message"]
-    D_ref = ref["farthest_abs_load"][0]
+    assert not ref.converged and ref.n_reached == 4, ref.message
+    assert "fold" in ref.message or "connected path" in ref.message, ref.message
+    D_ref = ref.farthest_abs_load[0]
     beam = sense(table2["best"].build(table2["config"].design), [9], [10e-3], n_inc=20)
     assert not beam.converged and "bifurcation" in beam.message
     D_beam = beam.solve.lam * 10e-3
@@ -93,7 +100,7 @@ def table3(table2):
     # held out from the calibration: the adjacent and non-adjacent pairs
     rows = load_cases().table("III").rows
     config = table2["config"]
-    disp = reference_disp_rows(config, rows)
+    disp = reference_by_displacement(config, rows)
     return evaluate_rows(config, rows, [table2["best"]], disp_results=disp)
 
 
@@ -114,16 +121,16 @@ def test_table_IV_mean_over_its_converged_cells_holds_for_the_calibrated_model(t
     # exist, and that every missing one says why (a named singular point of the beam model's path)
     rows = load_cases().table("IV").rows
     config = table2["config"]
-    disp = reference_disp_rows(config, rows)
+    disp = reference_by_displacement(config, rows)
     records = [r for r in evaluate_rows(config, rows, [table2["best"]], disp_results=disp)
-               if not r["excluded_from_average"]]
-    errors = np.array([r["error_pct"] for r in records], float)
+               if not r.excluded_from_average]
+    errors = np.array([r.error_pct for r in records], float)
     ok = np.isfinite(errors)
     assert ok.sum() >= 0.9 * len(errors)
     assert np.mean(np.abs(errors[ok])) <= load_thresholds()["table_mean_abs_error_max_pct"]["IV"]
     for r in records:
-        if not np.isfinite(r["error_pct"]):
-            assert "bifurcation" in r["reason"] or "limit point" in r["reason"], r["reason"]
+        if not np.isfinite(r.error_pct):
+            assert "bifurcation" in r.reason or "limit point" in r.reason, r.reason
 
 
 @pytest.mark.slow
@@ -138,8 +145,8 @@ def test_all_gates_on_tables_II_to_IV(tmp_path_factory):
     config = _config(tmp_path_factory)
     cases = load_cases()
     rows = [r for t in cases.tables for r in t.rows]
-    disp = reference_disp_rows(config, rows)
+    disp = reference_by_displacement(config, rows)
     best = calibrate(config.design, cases.table("II").rows, disp)[0].variant()
-    records = evaluate_rows(config, rows, [best], disp_results=disp)
+    records = evaluate(config, cases.tables, [ModelRun(best)], disp_results=disp)
     gates = check_gates(records, best.name)
     assert all(g.passed for g in gates), "\n".join(g.line() for g in gates)

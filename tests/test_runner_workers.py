@@ -14,13 +14,13 @@ pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR
 CHILD = textwrap.dedent("""
     import multiprocessing as mp, sys, time
     from concurrent.futures import ProcessPoolExecutor
-    from validation.runner import _die_with_parent
+    from validation.runner import init_worker
 
     def work(x):
         time.sleep(60)
 
     if __name__ == "__main__":
-        with ProcessPoolExecutor(2, mp_context=mp.get_context("spawn"), initializer=_die_with_parent) as pool:
+        with ProcessPoolExecutor(2, mp_context=mp.get_context("spawn"), initializer=init_worker) as pool:
             futures = [pool.submit(work, i) for i in range(2)]
             time.sleep(4)
             print(" ".join(str(p) for p in pool._processes), flush=True)

@@ -1,6 +1,7 @@
 """The validation plumbing: metric, cases, cache and resume, local processes and a Dask cluster."""
 
 import json
+import os
 
 import numpy as np
 import pytest
@@ -8,7 +9,8 @@ import pytest
 from validation import runner
 from validation.cases import CaseError, load_cases
 from validation.metric import error_ratio, force_error, summarise
-from validation.pipeline import RunConfig
+from validation.pipeline import ModelRun, ModelVariant, RunConfig, evaluate
+from validation.records import ReferenceOutcome
 
 
 def test_error_ratio_is_the_papers_definition():
@@ -50,7 +52,7 @@ def small_job():
 
 def test_cache_makes_a_second_run_free_and_resumes_after_interruption(tmp_path, small_job, monkeypatch):
     first = runner.run_jobs([small_job], cache_dir=tmp_path, progress=False)[0]
-    assert first["converged"] and len(list(tmp_path.glob("*.json"))) == 1
+    assert first.converged and len(list(tmp_path.glob("*.json"))) == 1
     assert not list(tmp_path.glob("*.tmp"))  # written atomically
 
     def boom(job):
@@ -58,7 +60,7 @@ def test_cache_makes_a_second_run_free_and_resumes_after_interruption(tmp_path, 
 
     monkeypatch.setattr(runner, "run_reference_job", boom)
     again = runner.run_jobs([small_job], cache_dir=tmp_path, progress=False)[0]
-    assert again == first
+    assert again.to_json() == first.to_json()
     # a different load case has a different key
     other = RunConfig(quick=True).job([5], "disp", [[1e-3], [2.5e-3]])
     assert other.key(runner.code_version()) != small_job.key(runner.code_version())
@@ -67,54 +69,52 @@ def test_cache_makes_a_second_run_free_and_resumes_after_interruption(tmp_path, 
 def test_dask_cluster_gives_the_same_result_as_a_local_run(tmp_path, small_job):
     distributed = pytest.importorskip("distributed")
     local = runner.run_jobs([small_job], cache_dir=None, progress=False)[0]
-    force = RunConfig(quick=True).job([5], "force", np.asarray(local["forces_N"]) * 1.01, start_disp=small_job.path)
-    local_f = runner.run_reference_job(force)  # computes its own displacement path
-    runner._STATES.clear()
+    force = RunConfig(quick=True).job([5], "force", local.forces_N * 1.01, start_disp=small_job.path)
+    local_f, _ = runner.run_reference_job(force)  # computes its own displacement path
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cl:
         remote, remote_f = runner.run_jobs([small_job, force], scheduler=cl.scheduler_address, cache_dir=tmp_path,
                                            progress=False)
-    assert np.allclose(remote["forces_N"], local["forces_N"], rtol=1e-12)
+    assert np.allclose(remote.forces_N, local.forces_N, rtol=1e-12)
     # the force job got the states of the path from the client (the worker shares no disk)
-    assert np.allclose(remote_f["displacements_m"], local_f["displacements_m"], rtol=1e-12)
+    assert np.allclose(remote_f.displacements_m, local_f.displacements_m, rtol=1e-12)
     assert len(list(tmp_path.glob("*.json"))) == 2  # results from the cluster are cached too
 
 
 def test_a_force_beyond_the_references_path_is_named_in_the_na_reason(monkeypatch):
     # the reference is stubbed: by displacement it carries at most 0.01 N at node 5, and by
     # force it does not converge; the beam model's own forces (about 0.4 N at 2 mm) are larger
-    from validation import pipeline
-    from validation.pipeline import ModelVariant, evaluate_rows
+    from validation.cases import Table
 
     row = [r for r in load_cases().table("II").rows if r.nodes == (5,)][0]
 
-    def fake_run_jobs(jobs, **kw):
+    def fake_run(self, jobs, desc=""):
         out = []
         for job in jobs:
             n = len(job.path)
             if job.loading == "disp":
-                out.append({"forces_N": [[0.002 * (k + 1)] for k in range(n)], "converged": True, "message": "ok"})
+                out.append(ReferenceOutcome([[0.002 * (k + 1)] for k in range(n)], [[np.nan]] * n, True, "ok"))
             else:
-                out.append({"forces_N": [[np.nan]] * n, "displacements_m": [[np.nan]] * n, "converged": False,
-                            "message": "stalled (stub)"})
+                out.append(ReferenceOutcome([[np.nan]] * n, [[np.nan]] * n, False, "stalled (stub)"))
         return out
 
-    monkeypatch.setattr(pipeline, "run_jobs", fake_run_jobs)
+    monkeypatch.setattr(runner.Runner, "run", fake_run)
     config = RunConfig(quick=True, progress=False)
-    recs = evaluate_rows(config, [row], [ModelVariant("m", length_model="rigid", mu=0.37)])
+    recs = evaluate(config, [Table("II", "", (row,))], [ModelRun(ModelVariant("m", length_model="rigid", mu=0.37))])
     assert len(recs) == len(row.columns)
     for r in recs:
-        assert np.isnan(r["error_pct"])
-        assert "stalled (stub)" in r["reason"]
-        assert "larger than the reference's force at every displacement of this row, at most 0.01 N" in r["reason"]
+        assert np.isnan(r.error_pct)
+        assert "stalled (stub)" in r.reason
+        assert "larger than the reference's force at every displacement of this row, at most 0.01 N" in r.reason
 
 
 def test_force_jobs_share_their_rows_displacement_path(tmp_path, monkeypatch):
+    from reference_fem import build_mesh, solve_reference
+
     cfg = RunConfig(quick=True)
     D = [[1e-3], [2e-3]]
     by_disp = runner.run_jobs([cfg.job([5], "disp", D)], cache_dir=None, progress=False)[0]
-    F0 = np.asarray(by_disp["forces_N"])
+    F0 = by_disp.forces_N
     jobs = [cfg.job([5], "force", F0 * s, start_disp=D) for s in (1.02, 0.97)]
-    runner._STATES.clear()
     calls = []
     real = runner.run_reference_job
 
@@ -127,12 +127,63 @@ def test_force_jobs_share_their_rows_displacement_path(tmp_path, monkeypatch):
     # one displacement path (the parent), then both force jobs started from its states
     assert calls == [("disp", False), ("force", True), ("force", True)]
     assert len(list(tmp_path.glob("*.states.npy"))) == 1
+    mesh = build_mesh(cfg.design, quick=True, contact=cfg.contact)
     for s, g in zip((1.02, 0.97), got):
-        assert g["converged"], g["message"]
-        guided = real(cfg.job([5], "force", F0 * s, guide=D))
-        assert np.allclose(g["displacements_m"], guided["displacements_m"], rtol=1e-6)
+        assert g.converged, g.message
+        # the same state as guiding the pads to D and releasing them there (an independent route)
+        guided = solve_reference(mesh, [5], force=F0 * s, guide_disp=D, contact=cfg.contact, rtol=cfg.rtol,
+                                 max_iter=40, max_cutbacks=6, max_substeps=60, keep_field=False)
+        assert np.allclose(g.displacements_m, guided.displacements_m, rtol=1e-6)
     # a new variant of the row in a new process: the states come from disk, no path is recomputed
-    runner._STATES.clear()
     calls.clear()
     runner.run_jobs([cfg.job([5], "force", F0 * 1.01, start_disp=D)], cache_dir=tmp_path, progress=False)
     assert calls == [("force", True)]
+
+
+def test_a_change_in_geometry_code_misses_the_cache(tmp_path, small_job, monkeypatch):
+    # the key covers the code that determines a result: copies of geometry/ and reference_fem/ stand in
+    # for the installed packages, and one line added to a geometry module must make the cached result stale
+    import shutil
+
+    import geometry
+    import reference_fem
+
+    roots = []
+    for pkg in (geometry, reference_fem):
+        src = os.path.dirname(pkg.__file__)
+        roots.append(shutil.copytree(src, tmp_path / "code" / os.path.basename(src),
+                                     ignore=shutil.ignore_patterns("__pycache__")))
+    monkeypatch.setattr(runner, "code_version", lambda real=runner.code_version: real(roots))
+    calls = []
+
+    def fake(job, *args, **kw):  # a stand-in solve: only whether it runs matters here
+        calls.append(job.loading)
+        return ReferenceOutcome([[0.1], [0.2]], [[1e-3], [2e-3]], True, "stub"), np.zeros((2, 3))
+
+    monkeypatch.setattr(runner, "run_reference_job", fake)
+    cache = tmp_path / "cache"
+    runner.run_jobs([small_job], cache_dir=cache, progress=False)
+    runner.run_jobs([small_job], cache_dir=cache, progress=False)
+    assert calls == ["disp"]  # the second run is a cache hit
+    with open(roots[0] / "frame.py", "a") as fh:
+        fh.write("\n# a change in the beam frame's code\n")
+    runner.run_jobs([small_job], cache_dir=cache, progress=False)
+    assert calls == ["disp", "disp"]
+    # and the result format version is part of the key as well
+    monkeypatch.setattr(runner, "RESULT_FORMAT", runner.RESULT_FORMAT + 1)
+    runner.run_jobs([small_job], cache_dir=cache, progress=False)
+    assert calls == ["disp", "disp", "disp"]
+
+
+def test_the_runner_keeps_a_bounded_number_of_paths_in_memory(tmp_path, monkeypatch):
+    def fake(job, *args, **kw):
+        return ReferenceOutcome([[0.1]], [[1e-3]], True, "stub"), np.zeros((1, 3))
+
+    monkeypatch.setattr(runner, "run_reference_job", fake)
+    cfg = RunConfig(quick=True)
+    r = runner.Runner(cache_dir=None, progress=False, max_states=2)
+    jobs = [cfg.job([k], "disp", [[1e-3]]) for k in (2, 3, 4)]
+    r.run(jobs)
+    assert len(r.states) == 2  # the least recently used path was dropped
+    version = runner.code_version()
+    assert r.states_of(jobs[0], version) is None and r.states_of(jobs[2], version) is not None

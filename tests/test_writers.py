@@ -1,17 +1,19 @@
-"""The writers compute the paper's averages of |e| correctly, leave excluded rows and N.A. out, and render
-well-formed Markdown, LaTeX, CSV, figures and the report.
+"""The renderers compute the paper's averages of |e| correctly, leave excluded rows and N.A. out, and render
+well-formed Markdown, LaTeX, CSV, JSON, figures and the report.
 
 Every expected statistic is computed here with numpy from the synthetic error ratios, independently of
-validation.metric and validation.writers.
+validation.metric and validation.layout.
 """
 
 import csv
+import dataclasses
 import re
 
 import numpy as np
 import pytest
 
-from validation import figures, writers
+from validation import figures, latex, layout, markdown, paper, records as rec_io, report
+from validation.records import ErrorRecord
 
 NAN = float("nan")
 MODEL = "dense_mu&0.7"  # LaTeX specials on purpose
@@ -30,14 +32,14 @@ E_III = {(2, 3): [[-1.5, -2.5], [3.5, -4.5]]}
 
 
 def _record(table, group, nodes, j, case, node, D_mm, e, excluded, reason=""):
-    return {
-        "table": table, "group": group, "nodes": "+".join(map(str, nodes)), "case": case, "column": j,
-        "node": node, "D_mm": D_mm, "model": MODEL, "model_description": "dense, rigid joint zones, mu = 0.7",
-        "method": "exact", "F_corot_N": 0.1 * (j + 1), "achieved_mm": D_mm,
-        "u_ref_mm": D_mm * (1 + e / 100), "error_pct": e, "F_ref_N": 0.11 * (j + 1),
-        "force_error_pct": (0.1 - 0.11) / 0.11 * 100, "tensile": False, "beam_beyond_force_limit": False,
-        "reference_converged_disp": True, "reason": reason, "excluded_from_average": excluded,
-    }
+    return ErrorRecord(
+        table=table, group=group, nodes="+".join(map(str, nodes)), case=case, column=j,
+        node=node, D_mm=D_mm, model=MODEL, model_short="m", model_description="dense, rigid joint zones, mu = 0.7",
+        method="exact", F_corot_N=0.1 * (j + 1), achieved_mm=D_mm,
+        u_ref_mm=D_mm * (1 + e / 100), error_pct=e, F_ref_N=0.11 * (j + 1),
+        force_error_pct=(0.1 - 0.11) / 0.11 * 100, tensile=False, beam_beyond_force_limit=False,
+        reference_converged_disp=True, reason=reason, excluded_from_average=excluded,
+    )
 
 
 @pytest.fixture
@@ -72,7 +74,7 @@ def _value(cell: str) -> float:
 
 
 def test_row_mean_and_population_sd_of_abs_error_match_numpy(records):
-    rows = _md_rows(writers.table_markdown(records, "II", MODEL))
+    rows = _md_rows(markdown.table_markdown(records, "II", MODEL))
     for node in (2, 3):
         a = np.abs(np.array(E_II[node]))
         a = a[np.isfinite(a)]  # the N.A. cell of node 2 is left out, not counted as 0
@@ -83,7 +85,7 @@ def test_row_mean_and_population_sd_of_abs_error_match_numpy(records):
 
 
 def test_excluded_rows_are_left_out_of_column_means_overall_and_summary(records):
-    rows = _md_rows(writers.table_markdown(records, "II", MODEL))
+    rows = _md_rows(markdown.table_markdown(records, "II", MODEL))
     footer = rows["column mean \\|e\\|"]
     included = np.array([E_II[n] for n in E_II if n not in EXCLUDED_II])  # (rows, columns)
     for j in range(5):
@@ -97,37 +99,37 @@ def test_excluded_rows_are_left_out_of_column_means_overall_and_summary(records)
     assert "1 †" in rows
     assert _value(rows["1 †"][-2]) == pytest.approx(np.mean(np.abs(E_II[1])), abs=0.005)
 
-    (s,) = [s for s in writers.summary_table(records) if s["table"] == "II"]
+    (s,) = [s for s in layout.summary_table(records) if s["table"] == "II"]
     assert s["mean_abs_error_pct"] == pytest.approx(a.mean(), rel=1e-12)
     assert s["sd_abs_error_pct"] == pytest.approx(a.std(), rel=1e-12)
     assert s["max_abs_error_pct"] == pytest.approx(a.max(), rel=1e-12)
     assert (s["n"], s["n_na"], s["n_excluded"]) == (a.size, 1, 5)
     assert s["paper_mean_abs_error_pct"] == 3.66  # the paper's Table II average, as published
-    assert "3.66" in writers.summary_markdown(writers.summary_table(records))
+    assert "3.66" in markdown.summary_markdown(layout.summary_table(records))
 
 
 def test_na_cell_prints_na_with_its_numbered_reason(records):
-    md = writers.table_markdown(records, "II", MODEL)
+    md = markdown.table_markdown(records, "II", MODEL)
     assert "N.A.[1]" in _md_rows(md)["2"][5]
     assert f"1. {REASON}" in md
     assert "† excluded from averages, as in the paper." in md
-    tex = writers.table_latex(records, "II", MODEL)
+    tex = latex.table_latex(records, "II", MODEL)
     assert r"N.A.$^{1}$" in tex and REASON in tex
 
 
 def test_paper_value_is_joined_for_a_known_case(records, tmp_path):
-    (rec,) = [r for r in records if r["table"] == "II" and r["node"] == 2 and r["case"] == "2"]
-    assert writers.paper_error(rec) == -2.0  # paper Table II, 2nd node, 2 mm
-    assert "-1.0 (-2)" in _md_rows(writers.table_markdown(records, "II", MODEL))["2"][1]
+    (rec,) = [r for r in records if r.table == "II" and r.node == 2 and r.case == "2"]
+    assert paper.paper_error(rec) == -2.0  # paper Table II, 2nd node, 2 mm
+    assert "-1.0 (-2)" in _md_rows(markdown.table_markdown(records, "II", MODEL))["2"][1]
     # a study reuses Table II's cases: no paper value unless mapped to Table II
-    assert np.isnan(writers.paper_error(dict(rec, table="mesh")))
-    assert writers.paper_error(dict(rec, table="mesh"), {"mesh": "II"}) == -2.0
+    assert np.isnan(paper.paper_error(dataclasses.replace(rec, table="mesh")))
+    assert paper.paper_error(dataclasses.replace(rec, table="mesh"), {"mesh": "II"}) == -2.0
 
-    path = writers.write_csv(records, tmp_path / "errors.csv")
+    path = rec_io.write_records_csv(records, tmp_path / "errors.csv")
     with open(path, newline="") as fh:
         rows = list(csv.DictReader(fh))
     assert len(rows) == len(records)
-    assert set(records[0]) | {"paper_error_pct"} == set(rows[0])
+    assert {f.name for f in dataclasses.fields(ErrorRecord)} | {"paper_error_pct"} == set(rows[0])
     hit = [r for r in rows if (r["table"], r["node"], r["case"]) == ("II", "2", "2")]
     assert float(hit[0]["paper_error_pct"]) == -2.0
     na = [r for r in rows if (r["table"], r["node"], r["case"]) == ("II", "2", "10")]
@@ -146,7 +148,7 @@ def _span(line: str) -> int:
 
 @pytest.mark.parametrize("table", ["II", "III"])
 def test_latex_is_structurally_sound(records, table):
-    tex = writers.table_latex(records, table, MODEL)
+    tex = latex.table_latex(records, table, MODEL)
     assert _unescaped(tex, "{") == _unescaped(tex, "}")
     assert _unescaped(tex, "$") % 2 == 0
     for env in ("table", "tabular"):
@@ -165,7 +167,7 @@ def test_latex_is_structurally_sound(records, table):
 
 
 def test_markdown_lines_have_equal_cell_counts(records):
-    md = writers.table_markdown(records, "III", MODEL)
+    md = markdown.table_markdown(records, "III", MODEL)
     lines = [ln for ln in md.splitlines() if ln.startswith("|")]
     counts = {len(re.split(r"(?<!\\)\|", ln)) for ln in lines}
     assert len(counts) == 1
@@ -175,7 +177,7 @@ def test_markdown_lines_have_equal_cell_counts(records):
 
 def test_unknown_selection_is_a_clear_error(records):
     with pytest.raises(ValueError, match="no records"):
-        writers.table_markdown(records, "II", "no-such-model")
+        markdown.table_markdown(records, "II", "no-such-model")
 
 
 def _is_png(path) -> bool:
@@ -185,7 +187,8 @@ def _is_png(path) -> bool:
 
 def test_figures_are_written(records, tmp_path):
     figures.plot_error_lines(records, tmp_path / "lines.png", table="II")
-    figures.plot_force_comparison(records, tmp_path / "forces.png", table="III")
+    two = records + [dataclasses.replace(r, model="other", model_short="o") for r in records]
+    figures.plot_error_lines(two, tmp_path / "panels.png", table="II")
 
     from corot import from_design
     from geometry import FinRayDesign
@@ -201,18 +204,45 @@ def test_figures_are_written(records, tmp_path):
     tris = np.concatenate([np.column_stack([a, b, d]), np.column_stack([a, d, c])])
     disp = np.column_stack([1e-3 * pts[:, 1] / pts[:, 1].max(), np.zeros(len(pts))])
     figures.plot_deformed_overlay(model, u, pts, tris, disp, tmp_path / "overlay.png", labels=[5], forces=[0.4])
-    for name in ("lines.png", "forces.png", "overlay.png"):
+    for name in ("lines.png", "panels.png", "overlay.png"):
         assert _is_png(tmp_path / name), name
 
 
 def test_report_links_every_table_and_figure(records, tmp_path):
     (tmp_path / "tables").mkdir()
-    (tmp_path / "tables" / "table_II.md").write_text(writers.table_markdown(records, "II", MODEL))
-    (tmp_path / "tables" / "table_II.tex").write_text(writers.table_latex(records, "II", MODEL))
+    (tmp_path / "tables" / "table_II.md").write_text(markdown.table_markdown(records, "II", MODEL))
+    (tmp_path / "tables" / "table_II.tex").write_text(latex.table_latex(records, "II", MODEL))
     figures.plot_error_lines(records, tmp_path / "error lines.png", table="II")
     sections = [("Design", "Paper Table I."), ("Reference", "P2 triangles, neo-Hookean, plane stress.")]
-    text = writers.write_report(tmp_path, sections).read_text()
+    text = report.write_report(tmp_path, sections).read_text()
     assert text.index("## Design") < text.index("## Reference")
     assert "(tables/table_II.md)" in text and "(tables/table_II.tex)" in text
     assert "![error lines.png](error%20lines.png)" in text
     assert str(tmp_path) not in text  # links are relative
+
+
+def test_records_round_trip_through_json_and_are_frozen(records, tmp_path):
+    path = rec_io.write_records_json(records, tmp_path / "errors.json")
+    back = rec_io.read_records_json(path)
+    assert len(back) == len(records)
+    for a, b in zip(records, back):
+        for f in dataclasses.fields(ErrorRecord):
+            va, vb = getattr(a, f.name), getattr(b, f.name)
+            assert (np.isnan(va) and np.isnan(vb)) if isinstance(va, float) and np.isnan(va) else va == vb, f.name
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        records[0].error_pct = 0.0
+
+
+def test_output_names_are_short_and_stable():
+    assert report.output_name("II", report.MAIN, "exact") == "table_II"
+    assert report.output_name("III", report.MAIN, "paper") == "table_III_paper_method"
+    assert report.output_name("II", "paper_mu", "exact") == "table_II_paper_mu"
+
+
+def test_outputs_are_written_and_listed_in_the_report(records, tmp_path):
+    main = [dataclasses.replace(r, model_short=report.MAIN) for r in records]
+    run = report.RunSummary(setup="- design: test", calibration="")
+    text = report.write_outputs(tmp_path, main, run).read_text()
+    for name in ("table_II.md", "table_II.tex", "table_III.md", "errors.csv", "errors.json", "summary.json"):
+        assert (tmp_path / name).exists(), name
+        assert f"`{name}`" in text or f"({name})" in text, name

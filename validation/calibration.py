@@ -125,7 +125,7 @@ def calibrate(design, rows, disp_results, candidates=CANDIDATES, fit_E: bool = F
     rows = [r for r in rows if len(r.nodes) == 1 and r.nodes[0] in set(fit_nodes)]
     nodes = [r.nodes[0] for r in rows]
     D_levels = np.array([c[0] for c in rows[0].columns])
-    F_ref = np.array([np.asarray(disp_results[(r.nodes, r.columns)]["forces_N"], float)[:, 0] for r in rows])
+    F_ref = np.array([disp_results[(r.nodes, r.columns)].forces_N[:, 0] for r in rows])
     ok = np.isfinite(F_ref)
     out = []
     for length_model, shear, *more in candidates:

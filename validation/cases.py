@@ -46,6 +46,8 @@ class Row:
 
 @dataclass(frozen=True)
 class Table:
+    """A table of the paper (or of a case file): rows of node groups over displacement columns."""
+
     id: str
     title: str
     rows: tuple[Row, ...]
@@ -53,6 +55,8 @@ class Table:
 
 @dataclass(frozen=True)
 class Study:
+    """A parameter study: the rows of table ``rows_from`` with each of ``variants`` (beam-model dicts)."""
+
     id: str
     title: str
     rows_from: str
@@ -61,6 +65,8 @@ class Study:
 
 @dataclass(frozen=True)
 class CaseSet:
+    """The tables and studies of a case file."""
+
     tables: tuple[Table, ...]
     studies: tuple[Study, ...]
 
@@ -69,6 +75,17 @@ class CaseSet:
             if t.id == id:
                 return t
         raise CaseError(f"no table {id!r}; tables are {[t.id for t in self.tables]}")
+
+    def study(self, id: str) -> Study:
+        for s in self.studies:
+            if s.id == id:
+                return s
+        raise CaseError(f"no study {id!r}; studies are {[s.id for s in self.studies]}")
+
+    def study_table(self, id: str) -> Table:
+        """Study ``id`` as a table of its own id over the rows it takes from another table."""
+        s = self.study(id)
+        return Table(id=s.id, title=s.title, rows=self.table(s.rows_from).rows)
 
 
 def _parse(data: dict, n_nodes: int, source: str) -> CaseSet:

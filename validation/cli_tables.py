@@ -3,20 +3,22 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import logging
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["register", "run_tables", "run_calibrate", "regenerate"]
+from .report import MAIN, RunSummary, write_outputs
+
+__all__ = ["register", "run_tables", "run_calibrate", "regenerate", "model_runs", "TablesResult"]
 
 log = logging.getLogger(__name__)
 
 TABLE_IDS = ("II", "III", "IV")
-PAPER_VARIANT = dict(name="paper mu = 0.7 (joint-only Eq. 6)", mesh="dense", length_model="joint", mu=0.7,
-                     shear=False)
 
 
 def _run_options(p: argparse.ArgumentParser) -> None:
@@ -36,7 +38,8 @@ def _run_options(p: argparse.ArgumentParser) -> None:
 def register(sub) -> None:
     t = sub.add_parser("tables", help="regenerate Tables II-IV and the mesh/radius studies against the reference")
     t.add_argument("--out", required=True, metavar="DIR", help="output folder")
-    t.add_argument("--only", default="II,III,IV,mesh,radius", help="comma list of II, III, IV, mesh, radius")
+    t.add_argument("--only", default=None, help="comma list of table and study ids (default every one of the case "
+                                                 "file: II, III, IV, mesh, radius)")
     t.add_argument("--cases", metavar="FILE", help="a case file of your own (same format as validation/data/cases.json)")
     t.add_argument("--all-models", action="store_true",
                    help="run the held-out tables with every calibrated model, not only the best")
@@ -70,27 +73,21 @@ def _config(args):
                      cache_dir=cache, progress=not args.no_progress, contact=args.contact)
 
 
-def _calibrations(config, cases, disp):
-    from .calibration import calibrate
-
-    return calibrate(config.design, cases.table("II").rows, disp)
-
-
 def run_calibrate(args) -> int:
     from .calibration import calibrate, save_calibration
     from .cases import load_cases
-    from .pipeline import reference_disp_rows
+    from .pipeline import reference_by_displacement
 
     config = _config(args)
     rows = load_cases().table("II").rows
-    disp = reference_disp_rows(config, rows)
+    disp = reference_by_displacement(config, rows)
     cals = calibrate(config.design, rows, disp, fit_E=args.fit_E)
     if args.write:
         save_calibration(cals, args.write, {"reference": f"{config.mesh_label()}, {config.contact} contact",
                                             "fit_E": args.fit_E,
                                             "cases": "Table II, nodes 2-8, 2-10 mm (force error)"})
     if args.json:
-        print(json.dumps([c.__dict__ for c in cals], indent=2))
+        print(json.dumps([dataclasses.asdict(c) for c in cals], indent=2))
     else:
         print(f"calibration against the {config.mesh_label()} (single-node cases, relative force error)")
         w = max(len(c.name) for c in cals)
@@ -102,155 +99,169 @@ def run_calibrate(args) -> int:
     return 0
 
 
-def regenerate(config, out: Path, only=("II", "III", "IV", "mesh", "radius"), cases=None, all_models=False):
-    """Compute every requested table and study; write CSV/Markdown/LaTeX, figures and report.md.
+@dataclass(frozen=True)
+class TablesResult:
+    """What ``regenerate`` made: the records, the calibrations (best first), the main model's name, timings [s]."""
 
-    Returns (records, calibrations, best variant name, timings).
+    records: list
+    calibrations: list
+    main_model: str
+    timings: dict
+
+
+def model_runs(cases, only, calibrations, all_models=False) -> tuple[list, list]:
+    """The tables to evaluate and the model runs of ``finray tables``: ``(tables, runs)``.
+
+    The best calibrated model runs on the selected tables with both control
+    methods, the paper's μ with the exact one (and, with ``all_models``,
+    every other calibration); each selected study runs its own variants on
+    the rows it takes.
     """
+    from .paper import PAPER_MODEL
+    from .pipeline import ModelRun, ModelVariant, short_name
+
+    tables = [t for t in cases.tables if t.id in only]
+    main = tuple(t.id for t in tables)
+    runs = []
+    if calibrations:
+        runs.append(ModelRun(calibrations[0].variant(), ("exact", "paper"), main, short=MAIN))
+    runs.append(ModelRun(ModelVariant(**PAPER_MODEL), ("exact",), main, short="paper_mu"))
+    if all_models:
+        runs += [ModelRun(c.variant(), ("exact",), main, short=short_name(c.variant())) for c in calibrations[1:]]
+    for study in cases.studies:
+        if study.id in only:
+            tables.append(cases.study_table(study.id))
+            runs += [ModelRun(v, ("exact",), (study.id,)) for v in map(ModelVariant.from_dict, study.variants)]
+    return tables, runs
+
+
+def regenerate(config, out: Path, only=None, cases=None, all_models=False) -> TablesResult:
+    """Compute the selected tables and studies (default all of ``cases``); write tables, figures and report.md.
+
+    The steps: the reference by displacement of every row, the calibration
+    on Table II (if the cases have one), :func:`validation.pipeline.evaluate`
+    of the model runs (:func:`model_runs`), the figures, the outputs
+    (:func:`validation.report.write_outputs`).
+    """
+    from .calibration import calibrate
     from .cases import load_cases
-    from .pipeline import ModelVariant, offset_plans, plan_rows, records_from_plans, reference_disp_rows
-    from .runner import run_jobs
+    from .pipeline import evaluate, reference_by_displacement
 
     t0 = time.perf_counter()
     cases = cases or load_cases()
-    out.mkdir(parents=True, exist_ok=True)
-    tables = [t for t in cases.tables if t.id in only or (t.id == "II" and ("mesh" in only or "radius" in only))]
-    rows = [r for t in tables for r in t.rows]
-    disp = reference_disp_rows(config, rows)
+    only = tuple(only) if only is not None else tuple(t.id for t in cases.tables) + tuple(s.id for s in cases.studies)
+    runner = config.runner()
+    has_II = any(t.id == "II" for t in cases.tables)
+    tables, _ = model_runs(cases, only, [], all_models)
+    rows = [r for t in tables for r in t.rows] + (list(cases.table("II").rows) if has_II else [])
+    disp = reference_by_displacement(config, rows, runner)
     t_disp = time.perf_counter() - t0
-    cals = _calibrations(config, cases, disp) if any(t.id == "II" for t in cases.tables) else []
+    cals = calibrate(config.design, cases.table("II").rows, disp) if has_II else []
     t_cal = time.perf_counter() - t0 - t_disp
-    best = cals[0].variant() if cals else None
-    paper = ModelVariant(**PAPER_VARIANT)
-    records = []
-    main_rows = [r for t in tables if t.id in only for r in t.rows]
-    variants = [v for v in (best, paper) if v is not None]
-    if all_models:
-        variants += [c.variant() for c in cals[1:]]
-    groups = [(main_rows, variants[:1], ("exact", "paper"), None), (main_rows, variants[1:], ("exact",), None)]
-    for study in cases.studies:
-        if study.id in only:
-            groups.append((cases.table(study.rows_from).rows, [ModelVariant.from_dict(v) for v in study.variants],
-                           ("exact",), study.id))
-    # every beam row first, then one pool for every force job (they overlap; equal jobs run once)
-    planned, jobs = [], []
-    for g_rows, g_variants, methods, tag in groups:
-        plans, g_jobs = plan_rows(config, g_rows, g_variants, methods)
-        planned.append((offset_plans(plans, len(jobs)), tag))
-        jobs += g_jobs
-    t_beam = time.perf_counter() - t0 - t_disp - t_cal
-    results = run_jobs(jobs, n_jobs=config.n_jobs, scheduler=config.scheduler, cache_dir=config.cache_dir,
-                       progress=config.progress, desc="reference by force") if jobs else []
-    for plans, tag in planned:
-        recs = records_from_plans(plans, results, disp)
-        for r in recs:
-            if tag is not None:
-                r["table"] = tag
-        records += recs
-    t_all = time.perf_counter() - t0
-    timings = {"reference_by_displacement_s": t_disp, "calibration_s": t_cal, "beam_models_s": t_beam,
-               "reference_by_force_s": t_all - t_disp - t_cal - t_beam, "total_s": t_all}
-    _write_outputs(config, out, cases, records, cals, best, paper, timings)
-    return records, cals, (best.name if best else paper.name), timings
+    tables, runs = model_runs(cases, only, cals, all_models)
+    records = evaluate(config, tables, runs, disp_results=disp, runner=runner)
+    t_eval = time.perf_counter() - t0 - t_disp - t_cal
+    figs = _figures(config, out, records, runs[0] if runs[0].short == MAIN else None, cases, runner)
+    timings = {"reference_by_displacement_s": t_disp, "calibration_s": t_cal,
+               "beam_models_and_reference_by_force_s": t_eval, "total_s": time.perf_counter() - t0}
+    write_outputs(out, records, RunSummary(_setup(config, runs, timings), _calibration_table(cals)), figs)
+    return TablesResult(records, cals, runs[0].variant.name, timings)
 
 
-def _write_outputs(config, out, cases, records, cals, best, paper, timings):
-    from . import figures, writers
-
-    writers.write_csv(records, out / "errors_long.csv")
-    sections = []
+def _setup(config, runs, timings) -> str:
     ref = (f"{config.mesh_label()}: P2 triangles, total-Lagrangian {config.material}, "
            f"plane {config.plane} (thickness b = {config.design.b * 1e3:g} mm), {config.contact} contact "
            "(frictionless pads that translate and tilt)")
     design = ", ".join(f"{k} = {v:g}" for k, v in config.design.to_dict().items())
-    sections.append(("Setup", f"- design (SI): {design}\n- reference: {ref}\n"
-                              f"- beam models: {best.describe() if best else '-'} (best calibrated); "
-                              f"{paper.describe()} (the paper's mu; its per-element Eq. 6 is invalid on the dense "
-                              "mesh at mu = 0.7, so the joint-only form)\n"
-                              f"- timings [s]: " + ", ".join(f"{k} {v:.1f}" for k, v in timings.items())))
-    if cals:
-        lines = ["| model | mu | rms force error [%] | max [%] |", "|---|---:|---:|---:|"]
-        lines += [f"| {c.name} | {c.mu:.4f} | {c.rms_force_error_pct:.3f} | {c.max_force_error_pct:.3f} |" for c in cals]
-        sections.append(("Calibration (Table II single-node cases, force error)", "\n".join(lines)))
-    summary = writers.summary_table(records)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
-    sections.append(("Summary (mean |e| beside the paper's)", writers.summary_markdown(summary)))
-    models = sorted({(r["table"], r["model"], r["method"]) for r in records})
-    for table, model, method in models:
-        slug = f"table_{table}_{_slug(model)}_{method}"
-        md = writers.table_markdown(records, table, model, method=method)
-        (out / f"{slug}.md").write_text(md)
-        (out / f"{slug}.tex").write_text(writers.table_latex(records, table, model, method=method))
-        sections.append((f"Table {table}: {model}, {method} method", f"[{slug}.md]({slug}.md), "
-                                                                      f"[{slug}.tex]({slug}.tex)\n\n{md}"))
-    figs = []
-    for table in sorted({r["table"] for r in records}):
-        mods = sorted({r["model"] for r in records if r["table"] == table})
-        path = out / f"error_lines_{table}.png"
-        figures.plot_error_lines(records, path, table=table, models=mods, title=f"Error ratio per node, {table}")
-        figs.append(path.name)
-    if best is not None:
-        figs += _deformed_figures(config, out, best)
-    sections.append(("Figures", "\n".join(f"![{f}]({f})" for f in figs)))
-    writers.write_report(out, sections)
+    models = "; ".join(f"{r.label}: {r.variant.name} ({r.variant.describe()})" for r in runs
+                       if r.short in (MAIN, "paper_mu"))
+    return (f"- design (SI): {design}\n- reference: {ref}\n"
+            f"- beam models: {models} (the paper's mu: its per-element Eq. 6 is invalid on the dense mesh at "
+            "mu = 0.7, so the joint-only form)\n"
+            "- timings [s]: " + ", ".join(f"{k} {v:.1f}" for k, v in timings.items()))
 
 
+def _calibration_table(cals) -> str:
+    if not cals:
+        return ""
+    lines = ["| model | mu | rms force error [%] | max [%] |", "|---|---:|---:|---:|"]
+    return "\n".join(lines + [f"| {c.name} | {c.mu:.4f} | {c.rms_force_error_pct:.3f} | {c.max_force_error_pct:.3f} |"
+                              for c in cals])
+
+
+#: The cells drawn as deformed shapes (paper Figs. 6, 11-15): (nodes, push of each [m]).
 DEFORMED_CASES = (((5,), (10e-3,)), ((4, 5), (10e-3, 10e-3)), ((2, 5, 8), (6e-3, 6e-3, 6e-3)))
 
 
-def _deformed_figures(config, out, variant) -> list:
-    """The beam model's deformed line over the reference mesh, loaded by the beam forces (Figs. 6, 11-15)."""
-    from corot import sense
-    from reference_fem import build_mesh, solve_reference
+def _figure_cell(cases, nodes, D):
+    """The row and column of ``cases`` that hold the push ``D`` of ``nodes`` (a one-column row if none)."""
+    from .cases import Row
 
+    for t in cases.tables:
+        for row in t.rows:
+            for j, col in enumerate(row.columns):
+                if row.nodes == nodes and np.allclose(col, D):
+                    return row, j
+    return Row(table="figure", group="figure", nodes=nodes, columns=(tuple(D),), excluded_from_average=False), 0
+
+
+def _figures(config, out, records, main_run, cases, runner) -> list[str]:
+    """The error-line figure of every table and the main model's deformed shapes (none without a main
+    model); their file names."""
     from . import figures
+    from .pipeline import reference_fields
 
-    model = variant.build(config.design)
-    mesh = build_mesh(config.design, mesh_size=config.mesh_size, quick=config.quick, contact=config.contact)
+    out.mkdir(parents=True, exist_ok=True)
     names = []
-    for nodes, D in DEFORMED_CASES:
-        s = sense(model, nodes, D, tol=1e-9)
-        if not s.converged:
-            log.warning("deformed-shape figure %s skipped: %s", nodes, s.message)
+    for table in dict.fromkeys(r.table for r in records):
+        path = out / f"error_lines_{table}.png"
+        figures.plot_error_lines(records, path, table=table, title=f"Error ratio per node, {table}")
+        names.append(path.name)
+    if main_run is None:
+        return names
+    model = main_run.variant.build(config.design)
+    cells = [_figure_cell(cases, nodes, D) for nodes, D in DEFORMED_CASES]
+    for row, j, s, res in reference_fields(config, main_run.variant, [c[0] for c in cells], [c[1] for c in cells],
+                                           runner):
+        if not res.converged or res.field is None:
+            log.warning("deformed-shape figure %s skipped: %s", row.name, res.message)
             continue
-        res = solve_reference(mesh, list(nodes), force=s.forces_N, guide_disp=D, contact=config.contact,
-                              rtol=config.rtol, keep_field=True)
-        if not res.converged:
-            log.warning("deformed-shape figure %s skipped: %s", nodes, res.message)
-            continue
-        name = "deformed_" + "_".join(map(str, nodes)) + ".png"
-        e = (res.displacements_m[-1] - np.asarray(D)) / np.asarray(D) * 100
+        D = np.asarray(row.columns[j])
+        name = "deformed_" + "_".join(map(str, row.nodes)) + ".png"
+        e = (res.displacements_m[-1] - D) / D * 100
         figures.plot_deformed_overlay(
-            model, s.solve.u, res.points, res.triangles, res.vertex_displacements, out / name, labels=list(nodes),
-            forces=s.forces_N, title=f"nodes {'+'.join(map(str, nodes))} at {'/'.join(f'{d * 1e3:g}' for d in D)} mm: "
-                                     f"e = {', '.join(f'{v:+.2f}' for v in e)} %")
+            model, s.solve.u,
+            res.field["points"], res.field["triangles"], res.field["vertex_displacements"], out / name,
+            labels=list(row.nodes), forces=s.forces_N,
+            title=f"nodes {row.name} at {'/'.join(f'{d * 1e3:g}' for d in D)} mm: "
+                  f"e = {', '.join(f'{v:+.2f}' for v in e)} %")
         names.append(name)
     return names
 
 
-def _slug(text: str) -> str:
-    return "".join(ch if ch.isalnum() else "_" for ch in text).strip("_").lower()[:48]
-
-
 def run_tables(args) -> int:
+    from . import markdown
     from .cases import load_cases
     from .gates import check_gates
+    from .layout import summary_table
 
     config = _config(args)
-    only = tuple(s.strip() for s in args.only.split(",") if s.strip())
-    unknown = set(only) - {"II", "III", "IV", "mesh", "radius"}
+    cases = load_cases(args.cases) if args.cases else load_cases()
+    known = [t.id for t in cases.tables] + [s.id for s in cases.studies]
+    only = None if args.only is None else tuple(s.strip() for s in args.only.split(",") if s.strip())
+    unknown = set(only or ()) - set(known)
     if unknown:
-        raise ValueError(f"--only takes II, III, IV, mesh, radius; unknown {sorted(unknown)}")
-    cases = load_cases(args.cases) if args.cases else None
+        raise ValueError(f"--only takes ids of the case file's tables and studies, {', '.join(known)}; "
+                         f"unknown {sorted(unknown)}")
     out = Path(args.out)
-    records, cals, best, timings = regenerate(config, out, only=only, cases=cases, all_models=args.all_models)
-    from . import writers
-
-    print(writers.summary_markdown(writers.summary_table(records)))
-    print(f"\nwritten to {out}/report.md in {timings['total_s']:.1f} s")
+    result = regenerate(config, out, only=only, cases=cases, all_models=args.all_models)
+    print(markdown.summary_markdown(summary_table(result.records)))
+    print(f"\nwritten to {out}/report.md in {result.timings['total_s']:.1f} s")
     if args.gates:
-        present = {r["table"] for r in records}
-        gates = check_gates(records, best, tables=tuple(t for t in TABLE_IDS if t in only and t in present))
+        present = {r.table for r in result.records}
+        selected = only or known
+        gates = check_gates(result.records, result.main_model,
+                            tables=tuple(t for t in TABLE_IDS if t in selected and t in present))
         for g in gates:
             print(g.line())
         return 0 if all(g.passed for g in gates) else 1

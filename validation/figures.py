@@ -5,9 +5,11 @@ matplotlib is imported inside each function (Agg backend), never at module impor
 
 from __future__ import annotations
 
+import textwrap
+
 import numpy as np
 
-__all__ = ["draw_frame", "plot_finger", "plot_error_lines", "plot_deformed_overlay", "plot_force_comparison"]
+__all__ = ["draw_frame", "plot_finger", "plot_error_lines", "plot_deformed_overlay"]
 
 
 def _pyplot():
@@ -66,8 +68,8 @@ def plot_finger(model, u, labels, forces, path, title: str = "") -> None:
 
 def _select(records, table, models, method):
     """Records of ``table`` and ``method`` for ``models`` (all, in order of appearance, if None)."""
-    sel = [r for r in records if str(r["table"]) == str(table) and r["method"] == method]
-    names = list(dict.fromkeys(r["model"] for r in sel))
+    sel = [r for r in records if r.table == str(table) and r.method == method]
+    names = list(dict.fromkeys(r.model for r in sel))
     if models is not None:
         missing = [m for m in models if m not in names]
         if missing:
@@ -75,24 +77,34 @@ def _select(records, table, models, method):
         names = list(models)
     if not names:
         raise ValueError(f"no records of table {table!r}, method {method!r}")
-    return [r for r in sel if r["model"] in names], names
+    return [r for r in sel if r.model in names], names
+
+
+def _case_label(recs) -> str:
+    """The displacement of a column for a legend: "10 mm" (or "4/4 mm" for a multi-node row)."""
+    cases = sorted({r.case for r in recs})
+    if len(cases) == 1:
+        return f"{cases[0]} mm"
+    levels = sorted({f"{r.D_mm:g}" for r in recs})
+    return f"{levels[0]} mm" if len(levels) == 1 else f"column {recs[0].column + 1}"
 
 
 def plot_error_lines(records, path, table: str = "II", models=None, method: str = "exact", title: str = "",
-                     paper_table: str | None = None) -> None:
-    """Error ratio per contact node, one line per model and displacement level (paper Figs. 9 and 10).
+                     paper_table: str | None = None, max_per_panel: int = 1) -> None:
+    """Error ratio per contact node, one line per displacement level (paper Figs. 9 and 10).
 
     x is the contact label 1..n, y the error ratio e = (u_ref − D)/D [%];
-    colour encodes the displacement column, line style and marker the
-    model. Unavailable values (NaN) leave a gap. The paper's published
-    error ratios are drawn as grey crosses where it has them. Meant for
-    single-node tables (II and the studies); for multi-node rows every
-    loaded node is a point of its column's line.
+    colour encodes the displacement column. Each model gets its own panel
+    (titled by its short name, ``ErrorRecord.model_short``) when there are
+    more than ``max_per_panel`` models; in a shared panel the line style
+    tells the models apart. One legend for the figure, below the panels.
+    Unavailable values (NaN) leave a gap. The paper's published error
+    ratios are drawn as grey crosses where it has them. For multi-node rows
+    every loaded node is a point of its column's line.
 
     Parameters
     ----------
-    records : list of dict
-        Error records (validation.pipeline.evaluate_rows).
+    records : list of ErrorRecord
     path : str or Path
         Output PNG.
     table : str
@@ -106,44 +118,58 @@ def plot_error_lines(records, path, table: str = "II", models=None, method: str 
     paper_table : str, optional
         Paper table whose published values to draw; default ``table``
         (pass "II" for the studies, which reuse Table II's cases).
+    max_per_panel : int
+        Models drawn in one panel before each gets its own.
     """
-    from .writers import paper_errors
+    from .paper import paper_errors
 
     plt = _pyplot()
     sel, names = _select(records, table, models, method)
-    columns = sorted({int(r["column"]) for r in sel})
+    columns = sorted({r.column for r in sel})
     cmap = plt.get_cmap("viridis")
     colours = {j: cmap(0.9 * k / max(len(columns) - 1, 1)) for k, j in enumerate(columns)}
-    styles = ["-", "--", "-.", ":"]
-    markers = ["o", "s", "^", "D", "v", "P"]
-    fig, ax = plt.subplots(figsize=(7, 4.5))
-    ax.axhline(0.0, color="0.4", ls="--", lw=0.8)
-    for m_i, name in enumerate(names):
-        for j in columns:
-            pts = sorted((int(r["node"]), float(r["error_pct"])) for r in sel if r["model"] == name
-                         and int(r["column"]) == j)
-            if not pts:
-                continue
-            labels = sorted({str(r["case"]) for r in sel if r["model"] == name and int(r["column"]) == j})
-            x, y = np.array(pts).T
-            lab = f"{name}, {labels[0] if len(labels) == 1 else f'column {j + 1}'} mm"
-            ax.plot(x, y, ls=styles[m_i % len(styles)], marker=markers[m_i % len(markers)], ms=4, lw=1.2,
-                    color=colours[j], label=lab)
+    panels = [[n] for n in names] if len(names) > max_per_panel else [names]
+    n_cols = min(len(panels), 3)
+    n_rows = -(-len(panels) // n_cols)
+    fig, axes = plt.subplots(n_rows, n_cols, figsize=(4.2 * n_cols + 0.6, 3.4 * n_rows + 1.0), squeeze=False,
+                             sharex=True, layout="constrained")
     ptab = table if paper_table is None else paper_table
-    wanted = {(str(r["nodes"]), str(r["case"]), int(r["node"])) for r in sel}
-    paper = [(key[3], v) for key, (v, _) in paper_errors().items()
-             if key[0] == ptab and key[1:] in wanted and np.isfinite(v)]
-    if paper:
-        px, py = np.array(paper).T
-        ax.plot(px, py, ls="none", marker="x", ms=6, color="0.55", label=f"paper, Table {ptab} (published)")
-    ax.set_xlabel("contact node")
-    ax.set_ylabel("error ratio $(u_{ref} - D)/D$ [%]")
-    nodes = sorted({int(r["node"]) for r in sel})
-    ax.set_xticks(nodes)
-    ax.set_title(title or f"Error ratio per node: table {table}, method {method}")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, ncol=2 if len(names) * len(columns) > 6 else 1, loc="best")
-    fig.tight_layout()
+    wanted = {(r.nodes, r.case, r.node) for r in sel}
+    paper = np.array([(key[3], v) for key, (v, _) in paper_errors().items()
+                      if key[0] == ptab and key[1:] in wanted and np.isfinite(v)]).reshape(-1, 2)
+    short = {r.model: r.model_short for r in sel}
+    describe = {r.model: r.model_description for r in sel}
+    handles = {}
+    for ax, panel in zip(axes.ravel(), panels):
+        ax.axhline(0.0, color="0.4", ls="--", lw=0.8)
+        for m_i, name in enumerate(panel):
+            for j in columns:
+                recs = [r for r in sel if r.model == name and r.column == j]
+                if not recs:
+                    continue
+                x, y = np.array(sorted((r.node, r.error_pct) for r in recs)).T
+                label = _case_label(recs) + (f", {short[name]}" if len(panel) > 1 else "")
+                (h,) = ax.plot(x, y, ls=("-", "--", "-.", ":")[m_i % 4], marker="o", ms=3.5, lw=1.2,
+                               color=colours[j], label=label)
+                handles.setdefault(label, h)
+        if len(paper):
+            (h,) = ax.plot(paper[:, 0], paper[:, 1], ls="none", marker="x", ms=5, color="0.55",
+                           label=f"paper, Table {ptab}")
+            handles.setdefault(h.get_label(), h)
+        if len(panel) == 1:
+            ax.set_title(f"{short[panel[0]]}\n" + textwrap.shorten(describe[panel[0]], 70, placeholder=" …"),
+                         fontsize=8)
+        ax.set_xticks(sorted({r.node for r in sel}))
+        ax.grid(alpha=0.3)
+    for ax in axes[-1]:
+        ax.set_xlabel("contact node")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("error ratio e [%]")
+    for ax in axes.ravel()[len(panels):]:
+        ax.set_visible(False)
+    fig.suptitle(title or f"Error ratio (u_ref − D)/D per node: table {table}, method {method}", fontsize=10)
+    fig.legend(list(handles.values()), list(handles), loc="outside lower center", fontsize=8,
+               ncol=min(len(handles), 6), frameon=False)
     fig.savefig(path, dpi=130)
     plt.close(fig)
 
@@ -209,50 +235,6 @@ def plot_deformed_overlay(model, u_beam, ref_points, ref_triangles, ref_vertex_d
     ax.set_ylabel("y [mm]")
     ax.set_title(title or "Beam model over the reference (deformed)")
     ax.legend(loc="upper right", fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-
-
-def plot_force_comparison(records, path, table: str, models=None, method: str = "exact", title: str = "") -> None:
-    """Beam-model force F_corot against the reference's F_ref(D) for the same D, with the 1:1 line.
-
-    Parameters
-    ----------
-    records : list of dict
-        Error records.
-    path : str or Path
-        Output PNG.
-    table : str
-        Table id of the records.
-    models : list of str, optional
-        Model names; default all.
-    method : str
-        "exact" or "paper".
-    title : str
-        Figure title.
-    """
-    plt = _pyplot()
-    sel, names = _select(records, table, models, method)
-    fig, ax = plt.subplots(figsize=(5, 5))
-    lo, hi = np.inf, -np.inf
-    markers = ["o", "s", "^", "D", "v", "P"]
-    for m_i, name in enumerate(names):
-        F = np.array([(r["F_ref_N"], r["F_corot_N"]) for r in sel if r["model"] == name], float).reshape(-1, 2)
-        F = F[np.isfinite(F).all(axis=1)]
-        if not len(F):
-            continue
-        lo, hi = min(lo, F.min()), max(hi, F.max())
-        ax.plot(F[:, 0], F[:, 1], ls="none", marker=markers[m_i % len(markers)], ms=4, alpha=0.8, label=name)
-    if np.isfinite(lo):
-        pad = 0.05 * (hi - lo if hi > lo else 1.0)
-        ax.plot([lo - pad, hi + pad], [lo - pad, hi + pad], color="0.4", ls="--", lw=0.8, label="1:1")
-    ax.set_xlabel("reference force $F_{ref}(D)$ [N]")
-    ax.set_ylabel("beam-model force $F_{corot}$ [N]")
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.grid(alpha=0.3)
-    ax.set_title(title or f"Contact forces: table {table}, method {method}")
-    ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=130)
     plt.close(fig)

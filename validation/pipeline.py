@@ -1,66 +1,49 @@
-"""The validation pipeline: beam-model forces, reference solves, error records.
+"""The validation pipeline: from case tables and beam models to error records, one function per step.
 
-For every row of a table (a node group over its displacement columns) and
-every beam-model variant:
+:func:`evaluate` is the one orchestration (``finray tables``, the
+benchmark and the tests call it). For every table, every row (a node group
+over its displacement columns) and every beam model:
 
-1. the co-rotational model turns each column's prescribed displacements D
-   into contact forces F (Algorithm 4, exact or paper method);
-2. the reference is loaded by those forces (one path through the columns)
-   and gives the pad displacements u_ref: error ratio e = (u_ref − D)/D;
-3. the reference is also loaded by the displacements D themselves (one path
-   per row, shared by all variants) and gives F_ref(D): force error.
+1. :func:`reference_by_displacement` loads the reference by the row's
+   displacements D (one path per row, shared by all models): F_ref(D);
+2. :func:`beam_row` turns each column's D into contact forces F with the
+   co-rotational model (paper Algorithm 4, exact or paper method);
+3. :func:`plan_rows` makes one reference force job per row and model, which
+   starts each column from the reference's own equilibrium at D (the
+   states of step 1's path) and gives the pad displacements u_ref;
+4. :func:`error_records` makes the frozen
+   :class:`~validation.records.ErrorRecord` of every cell: the paper's
+   error ratio e = (u_ref − D)/D and the force error against F_ref(D), or
+   the reason why a cell is not available.
 
-The reference is loaded at the contact nodes by frictionless rigid pads
-(2·R_node long on the front face, free to slide in y and to tilt) by
-default. A point load (``RunConfig(contact="point")``, a single vertex of
-the front face, exactly the face-contact beam model's) is singular in a 2D
-continuum: its local indentation grows as the mesh is refined. At the
-soft nodes this is invisible (node 5: pad and point differ by 0.3 %), but
-at node 1, 10 mm (60-70 N) the point gives 58 N on the quick mesh and
-stops at 8.49 mm on the default mesh, where the pad gives 69.9 N (quick)
-and 69.1 N (default), and with point contact on the quick mesh nodes
-1+2+3 pushed 10 mm fold at 8.47 mm. So the tables and the CI gates use
-pads. On every mesh the tip's path (node 9 alone) folds at 9.02-9.04 mm
-with pads (9.08 mm with a point on the quick mesh), where the calibrated
-beam model finds its bifurcation (9.07 mm): that case is N.A. with the
-reason in both models (``tests/test_accuracy_gates.py``).
-Newton's relative tolerance is 1e-6 (40 iterations a substep): near the
-buckling loads the residual stalls at 1e-9 to 1e-7 of the pad forces,
-which is converged for a metric read to 0.01 %.
-
-Force loading of the reference starts from its displacement path: each
-column's beam forces are solved by Newton (force substeps with cut-back)
-from the reference's own equilibrium at that column's displacements D,
-taken from step 3's path (``ReferenceJob.start_disp``). Near 10 mm at the
-base and the tip the finger passes a force limit point (a crossbeam
-buckles), where plain force loading from the unloaded finger has no nearby
-equilibrium on its path; starting next to D finds the equilibrium under F
-next to D, which is what the metric asks. It is the same state as guiding
-the pads to D first and then releasing them (tested), with the guide path
-computed once per row instead of once per variant: every variant's force
-job of a row reuses the states of one displacement path.
+Why force loading starts next to D, and why the reference is loaded by
+pads, is in ``docs/metric.md``; the data flow in ``docs/architecture.md``.
+:func:`reference_fields` gives the deformed-shape figures their reference
+states from the same cached displacement paths.
 """
 
 from __future__ import annotations
 
 import logging
+import time
 from dataclasses import dataclass
 
 import numpy as np
 
-from .cases import Row
+from .cases import Row, Table
 from .metric import error_ratio, force_error
-from .runner import ReferenceJob, run_jobs
+from .records import BeamRow, ErrorRecord, ReferenceOutcome
+from .runner import ReferenceJob, Runner
 
-__all__ = ["ModelVariant", "RunConfig", "beam_row", "evaluate_rows", "plan_rows", "offset_plans", "records_from_plans",
-           "reference_disp_rows"]
+__all__ = ["ModelVariant", "ModelRun", "RunConfig", "beam_row", "reference_by_displacement", "plan_rows",
+           "error_records", "evaluate", "reference_fields", "short_name"]
 
 log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
 class ModelVariant:
-    """A co-rotational model choice; ``E_scale`` multiplies the design's E."""
+    """A co-rotational model choice; ``E_scale`` multiplies the design's E, ``mu`` is the node-radius factor."""
 
     name: str
     mesh: str | int = "dense"
@@ -96,11 +79,38 @@ class ModelVariant:
         return s + (f", E x {self.E_scale:.4g}" if self.E_scale != 1.0 else "")
 
 
+def short_name(variant: ModelVariant) -> str:
+    """A short, stable label of a model for file names and legends: ``dense_joint_mu0.7``."""
+    s = f"{variant.mesh}_{variant.length_model}_mu{variant.mu:.3g}"
+    s += "_shear" if variant.shear else ""
+    s += "_nh" if variant.axial != "linear" else ""
+    s += "_face" if variant.contact_point == "face" else ""
+    return s + (f"_E{variant.E_scale:.3g}" if variant.E_scale != 1.0 else "")
+
+
+@dataclass(frozen=True)
+class ModelRun:
+    """A beam model to evaluate, with its control methods, on the tables named (None: every table).
+
+    ``short`` labels its outputs (default :func:`short_name`). The "paper"
+    method runs on multi-node rows only: for one node it is the exact one.
+    """
+
+    variant: ModelVariant
+    methods: tuple = ("exact",)
+    tables: tuple | None = None
+    short: str = ""
+
+    @property
+    def label(self) -> str:
+        return self.short or short_name(self.variant)
+
+
 @dataclass(frozen=True)
 class RunConfig:
-    """Where and how the reference runs."""
+    """Where and how the reference runs (``design`` default: the paper's Table I finger)."""
 
-    design: object = None  # geometry.FinRayDesign; default the paper's
+    design: object = None
     quick: bool = False
     mesh_size: float | None = None
     material: str = "neo-hookean"
@@ -119,15 +129,21 @@ class RunConfig:
 
             object.__setattr__(self, "design", FinRayDesign())
 
-    def job(self, nodes, loading, path, guide=None, start_disp=None) -> ReferenceJob:
+    def job(self, nodes, loading, path, start_disp=None, waypoints=None, keep_field=False) -> ReferenceJob:
+        """The reference job of this configuration for a path ([N] or [m], (n_way, n_pad))."""
         def tup(a):
             return None if a is None else tuple(map(tuple, np.asarray(a, float).tolist()))
 
         return ReferenceJob(
             design=self.design.to_dict(), quick=self.quick, mesh_size=self.mesh_size, nodes=tuple(nodes),
             loading=loading, path=tup(path), material=self.material, plane=self.plane, contact=self.contact,
-            rtol=self.rtol, guide_disp=tup(guide), start_disp=tup(start_disp),
+            rtol=self.rtol, start_disp=tup(start_disp), waypoints=None if waypoints is None else tuple(waypoints),
+            keep_field=keep_field,
         )
+
+    def runner(self) -> Runner:
+        """A runner with this configuration's workers, scheduler and cache."""
+        return Runner(self.n_jobs, self.scheduler, self.cache_dir, self.progress)
 
     def mesh_label(self) -> str:
         if self.mesh_size is not None:
@@ -135,20 +151,8 @@ class RunConfig:
         return "quick mesh" if self.quick else "default reference mesh"
 
 
-@dataclass(frozen=True)
-class BeamRow:
-    forces: np.ndarray  # (n_col, k) [N]
-    achieved: np.ndarray  # (n_col, k) [m]
-    converged: np.ndarray  # (n_col,) bool
-    messages: tuple
-    beyond_limit: np.ndarray  # (n_col,) bool
-    wall_time_s: float = 0.0
-
-
 def beam_row(model, row: Row, method: str = "exact", n_inc: int = 10) -> BeamRow:
-    """Co-rotational forces for every column of ``row``."""
-    import time
-
+    """Co-rotational forces for every column of ``row`` (each column one displacement-controlled path)."""
     from corot import sense
 
     n_col, k = len(row.columns), len(row.nodes)
@@ -168,122 +172,184 @@ def beam_row(model, row: Row, method: str = "exact", n_inc: int = 10) -> BeamRow
     return BeamRow(F, A, conv, tuple(msgs), lim, time.perf_counter() - t0)
 
 
-def _leading(mask: np.ndarray) -> int:
-    """Number of leading True values."""
-    bad = np.flatnonzero(~mask)
-    return int(bad[0]) if len(bad) else len(mask)
+def _row_key(row: Row) -> tuple:
+    return (row.nodes, row.columns)
 
 
-def reference_disp_rows(config: RunConfig, rows) -> dict:
-    """F_ref(D) for each distinct row: {row key: result dict}."""
+def reference_by_displacement(config: RunConfig, rows, runner: Runner | None = None) -> dict:
+    """F_ref(D) for each distinct row: ``{(nodes, columns): ReferenceOutcome}``."""
     keys, jobs = [], []
     for row in rows:
-        key = (row.nodes, row.columns)
-        if key not in keys:
-            keys.append(key)
+        if _row_key(row) not in keys:
+            keys.append(_row_key(row))
             jobs.append(config.job(row.nodes, "disp", row.columns))
-    out = run_jobs(jobs, n_jobs=config.n_jobs, scheduler=config.scheduler, cache_dir=config.cache_dir,
-                   progress=config.progress, desc="reference by displacement")
+    out = (runner or config.runner()).run(jobs, desc="reference by displacement")
     return dict(zip(keys, out))
 
 
-def evaluate_rows(config: RunConfig, rows, variants, methods=("exact",), disp_results=None) -> list[dict]:
-    """Error records (one per loaded node and column) for ``rows`` × ``variants`` × ``methods``.
+@dataclass(frozen=True)
+class _Plan:
+    """One (table, row, model, method): the beam forces and the index of its reference force job."""
 
-    ``methods`` may include "paper"; it is run for multi-node rows only (for
-    one node the two methods coincide).
-    """
-    rows = list(rows)
-    if disp_results is None:
-        disp_results = reference_disp_rows(config, rows)
-    plans, jobs = plan_rows(config, rows, variants, methods)
-    force_results = run_jobs(jobs, n_jobs=config.n_jobs, scheduler=config.scheduler, cache_dir=config.cache_dir,
-                             progress=config.progress, desc="reference by force") if jobs else []
-    return records_from_plans(plans, force_results, disp_results)
+    table: Table
+    row: Row
+    run: ModelRun
+    method: str
+    beam: BeamRow | None
+    model_error: str | None
+    job_index: int | None
 
 
-def plan_rows(config: RunConfig, rows, variants, methods=("exact",)):
-    """Beam-model forces for ``rows`` × ``variants`` × ``methods``: (plans, force jobs).
+def plan_rows(config: RunConfig, cases, models) -> tuple[list, list]:
+    """Beam-model forces for every table × row × model × method: ``(plans, force jobs)``.
 
     A plan's job index points into the returned job list (None: nothing to
-    run, the beam model failed at the first column or is invalid). Plans of
-    several calls can share one ``run_jobs`` call (``offset_plans``).
+    run, the beam model is invalid or failed at the first column).
     """
     plans, jobs = [], []
-    for variant in variants:
+    for run in models:
         try:
-            model = variant.build(config.design)
-            model_error = None
+            model, model_error = run.variant.build(config.design), None
         except ValueError as exc:
             model, model_error = None, str(exc)
-        for row in rows:
-            for method in methods:
-                if method == "paper" and len(row.nodes) == 1:
-                    continue
-                if model is None:
-                    plans.append((variant, row, method, None, model_error, None))
-                    continue
-                beam = beam_row(model, row, method, config.n_inc)
-                n_ok = _leading(beam.converged)
-                job_index = None
-                if n_ok:
-                    jobs.append(config.job(row.nodes, "force", beam.forces[:n_ok], start_disp=row.columns))
-                    job_index = len(jobs) - 1
-                plans.append((variant, row, method, beam, None, job_index))
+        for table in cases:
+            if run.tables is not None and table.id not in run.tables:
+                continue
+            for row in table.rows:
+                for method in run.methods:
+                    if method == "paper" and len(row.nodes) == 1:
+                        continue
+                    if model is None:
+                        plans.append(_Plan(table, row, run, method, None, model_error, None))
+                        continue
+                    beam = beam_row(model, row, method, config.n_inc)
+                    n_ok, job_index = beam.n_leading_converged(), None
+                    if n_ok:
+                        jobs.append(config.job(row.nodes, "force", beam.forces[:n_ok], start_disp=row.columns))
+                        job_index = len(jobs) - 1
+                    plans.append(_Plan(table, row, run, method, beam, None, job_index))
     return plans, jobs
 
 
-def offset_plans(plans, offset: int):
-    """``plans`` with their job indices shifted by ``offset`` (for a concatenated job list)."""
-    return [(v, r, m, b, e, None if j is None else j + offset) for v, r, m, b, e, j in plans]
+def _reason(plan: _Plan, fres: ReferenceOutcome | None, dres: ReferenceOutcome, u_ref, j: int,
+            i: int) -> tuple[str, str]:
+    """Why cell (column j, node i) of a plan has no error ratio ("" if it has one), and the full reason.
+
+    The full reason adds that the row's displacement path did not reach the
+    column, which leaves F_ref(D) (the force error) unavailable but not e.
+    """
+    beam, F_ref = plan.beam, dres.forces_N
+    reason = ""
+    if plan.model_error:
+        reason = f"beam model invalid: {plan.model_error}"
+    elif not beam.converged[j]:
+        reason = f"beam model did not converge: {beam.messages[j]}"
+    elif not np.isfinite(u_ref[j, i]):
+        reason = f"reference (force) did not converge: {fres.waypoint_message(j) if fres else 'not run'}"
+        if len(plan.row.nodes) == 1 and np.isfinite(F_ref[:, i]).any() and beam.forces[j, i] > np.nanmax(F_ref[:, i]):
+            reason += (f" (the beam force {beam.forces[j, i]:.4g} N is larger than the reference's "
+                       f"force at every displacement of this row, at most {np.nanmax(F_ref[:, i]):.4g} N)")
+    F_ref_ji = F_ref[j, i] if j < len(F_ref) else np.nan
+    if not dres.converged and not np.isfinite(F_ref_ji):
+        return reason, (reason + "; " if reason else "") + f"reference (displacement) did not converge: {dres.message}"
+    return reason, reason
 
 
-def records_from_plans(plans, force_results, disp_results) -> list[dict]:
-    """Error records from plans, the force jobs' results and the displacement rows' results."""
-    records = []
-    for variant, row, method, beam, model_error, job_index in plans:
-        dres = disp_results[(row.nodes, row.columns)]
-        F_ref = np.asarray(dres["forces_N"], float)
-        fres = force_results[job_index] if job_index is not None else None
-        u_ref = np.full((len(row.columns), len(row.nodes)), np.nan)
-        if fres is not None:
-            got = np.asarray(fres["displacements_m"], float)
-            u_ref[: len(got)] = got
-        for j, D in enumerate(row.columns):
-            for i, (node, d) in enumerate(zip(row.nodes, D)):
-                reason = ""
-                if model_error:
-                    reason = f"beam model invalid: {model_error}"
-                elif not beam.converged[j]:
-                    reason = f"beam model did not converge: {beam.messages[j]}"
-                elif not np.isfinite(u_ref[j, i]):
-                    msg = fres["message"] if fres else "not run"
-                    if fres and j < len(fres.get("waypoint_messages", ())) and fres["waypoint_messages"][j]:
-                        msg = fres["waypoint_messages"][j]
-                    reason = f"reference (force) did not converge: {msg}"
-                    if len(row.nodes) == 1 and np.isfinite(F_ref[:, i]).any() and \
-                            beam.forces[j, i] > np.nanmax(F_ref[:, i]):
-                        reason += (f" (the beam force {beam.forces[j, i]:.4g} N is larger than the reference's "
-                                   f"force at every displacement of this row, at most {np.nanmax(F_ref[:, i]):.4g} N)")
-                F_c = beam.forces[j, i] if beam is not None else np.nan
-                rec = {
-                    "table": row.table, "group": row.group, "nodes": row.name, "case": row.column_label(j),
-                    "column": j, "node": int(node), "D_mm": d * 1e3,
-                    "model": variant.name, "model_description": variant.describe(), "method": method,
-                    "F_corot_N": F_c,
-                    "achieved_mm": beam.achieved[j, i] * 1e3 if beam is not None else np.nan,
-                    "u_ref_mm": u_ref[j, i] * 1e3,
-                    "error_pct": float(error_ratio(u_ref[j, i], d)) if not reason else np.nan,
-                    "F_ref_N": F_ref[j, i] if j < len(F_ref) else np.nan,
-                    "force_error_pct": float(force_error(F_c, F_ref[j, i])) if j < len(F_ref) else np.nan,
-                    "tensile": bool(np.isfinite(F_c) and F_c < 0),
-                    "beam_beyond_force_limit": bool(beam.beyond_limit[j]) if beam is not None else False,
-                    "reference_converged_disp": bool(dres["converged"]),
-                    "reason": reason,
-                    "excluded_from_average": row.excluded_from_average,
-                }
-                if not dres["converged"] and not np.isfinite(rec["F_ref_N"]):
-                    rec["reason"] = (rec["reason"] + "; " if rec["reason"] else "") + \
-                        f"reference (displacement) did not converge: {dres['message']}"
-                records.append(rec)
-    return records
+def error_records(plan: _Plan, fres: ReferenceOutcome | None, dres: ReferenceOutcome) -> list[ErrorRecord]:
+    """The records of one plan from its force job's outcome ``fres`` and its row's displacement outcome."""
+    row, beam, variant = plan.row, plan.beam, plan.run.variant
+    F_ref = dres.forces_N
+    u_ref = np.full((len(row.columns), len(row.nodes)), np.nan)
+    if fres is not None:
+        u_ref[: len(fres.displacements_m)] = fres.displacements_m
+    out = []
+    for j, D in enumerate(row.columns):
+        for i, (node, d) in enumerate(zip(row.nodes, D)):
+            cell_reason, reason = _reason(plan, fres, dres, u_ref, j, i)
+            F_c = float(beam.forces[j, i]) if beam is not None else np.nan
+            F_r = float(F_ref[j, i]) if j < len(F_ref) else np.nan
+            out.append(ErrorRecord(
+                table=plan.table.id, group=row.group, nodes=row.name, case=row.column_label(j), column=j,
+                node=int(node), D_mm=d * 1e3, model=variant.name, model_short=plan.run.label,
+                model_description=variant.describe(), method=plan.method, F_corot_N=F_c,
+                achieved_mm=float(beam.achieved[j, i]) * 1e3 if beam is not None else np.nan,
+                u_ref_mm=float(u_ref[j, i]) * 1e3,
+                error_pct=float(error_ratio(u_ref[j, i], d)) if not cell_reason else np.nan,
+                F_ref_N=F_r, force_error_pct=float(force_error(F_c, F_r)),
+                tensile=bool(np.isfinite(F_c) and F_c < 0),
+                beam_beyond_force_limit=bool(beam.beyond_limit[j]) if beam is not None else False,
+                reference_converged_disp=bool(dres.converged), reason=reason,
+                excluded_from_average=row.excluded_from_average))
+    return out
+
+
+def evaluate(config: RunConfig, cases, models, disp_results: dict | None = None,
+             runner: Runner | None = None) -> list[ErrorRecord]:
+    """Error records of every table of ``cases`` × model run of ``models``.
+
+    Parameters
+    ----------
+    config : RunConfig
+        The design and the reference's mesh, material and contact.
+    cases : iterable of validation.cases.Table
+        The tables (a study's via ``CaseSet.study_table``).
+    models : iterable of ModelRun
+        Beam models with their methods and the tables they run on.
+    disp_results : dict, optional
+        :func:`reference_by_displacement` of these rows, if already made.
+    runner : Runner, optional
+        Default ``config.runner()``; pass one to share its memory of states.
+
+    Returns
+    -------
+    list of ErrorRecord
+        One per table, row, column, loaded node, model and method, in that
+        nesting (model outermost).
+    """
+    cases, models = list(cases), list(models)
+    runner = runner or config.runner()
+    rows = [r for t in cases for r in t.rows]
+    if disp_results is None:
+        disp_results = reference_by_displacement(config, rows, runner)
+    t0 = time.perf_counter()
+    plans, jobs = plan_rows(config, cases, models)
+    log.info("beam models: %d rows in %.1f s", len(plans), time.perf_counter() - t0)
+    force = runner.run(jobs, desc="reference by force") if jobs else []
+    out = []
+    for plan in plans:
+        fres = force[plan.job_index] if plan.job_index is not None else None
+        out += error_records(plan, fres, disp_results[_row_key(plan.row)])
+    return out
+
+
+def reference_fields(config: RunConfig, variant: ModelVariant, rows, cases_at, runner: Runner | None = None):
+    """The reference's deformed field under the beam forces of chosen cells, for figures.
+
+    Parameters
+    ----------
+    rows : list of Row
+        The rows of the chosen cells.
+    cases_at : list of int
+        Per row, the column whose field to give.
+
+    Returns
+    -------
+    list of (Row, int, corot.SenseResult, ReferenceOutcome)
+        Per cell the beam solve and the reference outcome with ``field``;
+        the force job starts from the row's cached displacement path, as the
+        tables' jobs do, so the states are the tables' own.
+    """
+    from corot import sense
+
+    model = variant.build(config.design)
+    picks, jobs = [], []
+    for row, j in zip(rows, cases_at):
+        s = sense(model, row.nodes, row.columns[j], n_inc=config.n_inc, tol=1e-9)
+        if not s.converged:
+            log.warning("deformed-shape figure %s skipped: %s", row.name, s.message)
+            continue
+        picks.append((row, j, s))
+        jobs.append(config.job(row.nodes, "force", [s.forces_N], start_disp=row.columns, waypoints=[j],
+                               keep_field=True))
+    outcomes = (runner or config.runner()).run(jobs, desc="reference fields") if jobs else []
+    return [(row, j, s, o) for (row, j, s), o in zip(picks, outcomes)]

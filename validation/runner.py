@@ -1,61 +1,91 @@
 """Reference solves as cached, parallel jobs (local processes or a Dask cluster).
 
-A *job* is one reference path: a design, a mesh, loaded pads and a path of
-force or displacement waypoints. Its result is cached on disk under a key
-made from all of these and the reference code version, written atomically
-(temporary file, then ``os.replace``), so an interrupted run resumes and no
-job is computed twice.
+A *job* (:class:`ReferenceJob`) is one reference path: a design, a mesh,
+loaded pads and a path of force or displacement waypoints. Its result (a
+:class:`validation.records.ReferenceOutcome`) is cached on disk under a key
+made from every field of the job and :func:`code_version` (the source of
+``geometry/`` and ``reference_fem/`` and the result format), written
+atomically (temporary file, then ``os.replace``), so an interrupted run
+resumes and no job is computed twice.
 
 A force job with ``start_disp`` (what the validation pipeline makes) solves
 each force waypoint by Newton from the reference's equilibrium at the
 displacements ``start_disp[j]``, reached along the displacement path of the
 same row. That path is its *parent*, a displacement job whose states (the
-reduced unknowns at each waypoint) are kept in memory and cached on disk
-beside its result, so one displacement path serves every beam-model
-variant of a row: ``run_jobs`` runs the parents first and hands their
-states to the force jobs (also to Dask workers, which need no shared disk).
+reduced unknowns at each waypoint) are cached on disk beside its result and
+kept in memory by the :class:`Runner` (bounded), so one displacement path
+serves every beam-model variant of a row: a run solves the parents first
+and hands their states to the force jobs (also to Dask workers, which need
+no shared disk). The data flow is drawn in ``docs/architecture.md``.
 """
 
 from __future__ import annotations
 
+import ctypes
 import dataclasses
 import hashlib
 import json
 import logging
 import os
 import tempfile
+from collections import OrderedDict
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["ReferenceJob", "DiskCache", "run_reference_job", "run_jobs", "code_version", "default_cache_dir"]
+from .records import ReferenceOutcome
+
+__all__ = ["ReferenceJob", "DiskCache", "Runner", "run_reference_job", "run_jobs", "code_version",
+           "default_cache_dir", "init_worker", "RESULT_FORMAT"]
 
 log = logging.getLogger(__name__)
 
+#: Version of the cached result format (``ReferenceOutcome.to_json``); part of every cache key.
+RESULT_FORMAT = 2
 
-def code_version() -> str:
-    """Hash of the reference solver's source: results of older code are not reused."""
-    import reference_fem
+#: Packages whose source determines a reference result (their ``cli.py`` does not).
+CODE_PACKAGES = ("geometry", "reference_fem")
 
-    h = hashlib.sha256()
-    root = Path(reference_fem.__file__).parent
-    for p in sorted(root.glob("*.py")):
-        if p.name == "cli.py":  # the command line does not change results
-            continue
-        h.update(p.name.encode())
-        h.update(p.read_bytes())
+
+def code_version(roots=None) -> str:
+    """Hash of the code that determines a reference result, and of :data:`RESULT_FORMAT`.
+
+    ``roots`` are package directories (default: those of
+    :data:`CODE_PACKAGES`); every ``*.py`` in them but ``cli.py`` is hashed.
+    Results of other code or another format are never reused.
+    """
+    if roots is None:
+        import importlib
+
+        roots = [Path(importlib.import_module(p).__file__).parent for p in CODE_PACKAGES]
+    h = hashlib.sha256(f"format {RESULT_FORMAT}".encode())
+    for root in map(Path, roots):
+        for p in sorted(root.glob("*.py")):
+            if p.name == "cli.py":
+                continue
+            h.update(f"{root.name}/{p.name}".encode())
+            h.update(p.read_bytes())
     return h.hexdigest()[:16]
 
 
 def default_cache_dir() -> Path:
+    """``$FINRAY_CACHE`` if set, else ``~/.cache/finray``."""
     return Path(os.environ.get("FINRAY_CACHE", Path.home() / ".cache" / "finray"))
 
 
 @dataclass(frozen=True)
 class ReferenceJob:
-    """One reference path. ``path`` is (n_way, n_pad) in N (force) or m (disp)."""
+    """One reference path.
+
+    ``path`` is (n_way, n_pad) in N (``loading="force"``) or m (``"disp"``).
+    A force job with ``start_disp`` (the displacement rows of its parent)
+    starts waypoint j from the parent's state at row ``waypoints[j]``
+    (default j). ``keep_field`` keeps the displacement field of the last
+    reached waypoint in the outcome (for figures).
+    """
 
     design: dict
     quick: bool
@@ -70,47 +100,51 @@ class ReferenceJob:
     max_iter: int = 40
     max_cutbacks: int = 6
     max_substeps: int = 60
-    guide_disp: tuple | None = None  # force jobs: pad displacements approached before each force waypoint
-    start_disp: tuple | None = None  # force jobs: the displacement row whose states start the waypoints
+    start_disp: tuple | None = None
+    waypoints: tuple | None = None
+    keep_field: bool = False
 
     def key(self, version: str) -> str:
-        d = {k: v for k, v in self.__dict__.items() if not (k == "start_disp" and v is None)}
-        blob = json.dumps({**d, "version": version}, sort_keys=True, default=float)
+        """Cache key of this job's result under code ``version``."""
+        blob = json.dumps({**dataclasses.asdict(self), "version": version}, sort_keys=True, default=float)
         return hashlib.sha256(blob.encode()).hexdigest()[:32]
 
     def parent(self) -> "ReferenceJob | None":
         """The displacement job whose states start this force job (None if it has none)."""
         if self.loading != "force" or self.start_disp is None:
             return None
-        return dataclasses.replace(self, loading="disp", path=self.start_disp, guide_disp=None, start_disp=None)
+        return dataclasses.replace(self, loading="disp", path=self.start_disp, start_disp=None, waypoints=None,
+                                   keep_field=False)
+
+    def start_rows(self) -> list[int]:
+        """Rows of the parent's states that start the waypoints."""
+        return list(self.waypoints) if self.waypoints is not None else list(range(len(self.path)))
 
 
 class DiskCache:
-    """JSON results keyed by job, one file each, written atomically."""
+    """Outcomes keyed by job, one JSON file each (states beside as ``.npy``), written atomically.
+
+    ``directory=None`` caches nothing.
+    """
 
     def __init__(self, directory: str | Path | None):
         self.dir = None if directory is None else Path(directory)
         if self.dir is not None:
             self.dir.mkdir(parents=True, exist_ok=True)
 
-    def get(self, key: str):
+    def get(self, key: str) -> ReferenceOutcome | None:
         if self.dir is None:
             return None
-        f = self.dir / f"{key}.json"
         try:
-            return json.loads(f.read_text())
-        except (FileNotFoundError, json.JSONDecodeError):
+            return ReferenceOutcome.from_json(json.loads((self.dir / f"{key}.json").read_text()))
+        except (FileNotFoundError, json.JSONDecodeError, TypeError):
             return None
 
-    def put(self, key: str, value: dict) -> None:
-        if self.dir is None:
-            return
-        fd, tmp = tempfile.mkstemp(dir=self.dir, suffix=".tmp")
-        with os.fdopen(fd, "w") as fh:
-            json.dump(value, fh)
-        os.replace(tmp, self.dir / f"{key}.json")
+    def put(self, key: str, value: ReferenceOutcome) -> None:
+        if self.dir is not None:
+            self._write(f"{key}.json", lambda fh: fh.write(json.dumps(value.to_json()).encode()))
 
-    def get_states(self, key: str):
+    def get_states(self, key: str) -> np.ndarray | None:
         """The states array of a displacement job, or None."""
         if self.dir is None:
             return None
@@ -120,104 +154,281 @@ class DiskCache:
             return None
 
     def put_states(self, key: str, states: np.ndarray) -> None:
-        if self.dir is None:
-            return
+        if self.dir is not None:
+            self._write(f"{key}.states.npy", lambda fh: np.save(fh, np.asarray(states, float), allow_pickle=False))
+
+    def _write(self, name: str, write) -> None:
         fd, tmp = tempfile.mkstemp(dir=self.dir, suffix=".tmp")
         with os.fdopen(fd, "wb") as fh:
-            np.save(fh, np.asarray(states, float), allow_pickle=False)
-        os.replace(tmp, self.dir / f"{key}.states.npy")
+            write(fh)
+        os.replace(tmp, self.dir / name)
 
 
-_MESHES: dict = {}  # per-process memo of built meshes (pure function of its key)
-
-
-def _mesh(design_dict, quick, mesh_size, contact):
+@lru_cache(maxsize=2)  # a worker process holds the meshes of at most two configurations
+def _mesh(design_json: str, quick: bool, mesh_size, contact: str):
     from geometry import FinRayDesign
     from reference_fem import build_mesh
 
-    key = (json.dumps(design_dict, sort_keys=True), quick, mesh_size, contact)
-    if key not in _MESHES:
-        _MESHES.clear()
-        _MESHES[key] = build_mesh(FinRayDesign.from_dict(design_dict), mesh_size=mesh_size, quick=quick,
-                                  contact=contact)
-    return _MESHES[key]
+    return build_mesh(FinRayDesign.from_dict(json.loads(design_json)), mesh_size=mesh_size, quick=quick,
+                      contact=contact)
 
 
-_STATES: dict = {}  # per-process memo of displacement-job states, by job key
+def _mesh_of(job: ReferenceJob):
+    return _mesh(json.dumps(job.design, sort_keys=True), job.quick, job.mesh_size, job.contact)
 
 
-def _run_group(jobs, states=None) -> list[dict]:
-    """Jobs of one group: force jobs of one parent, or one job without a parent."""
-    if jobs[0].parent() is None:
-        return [run_reference_job(job) for job in jobs]
-    return run_release_group(jobs, states)
+def _outcome(res, keep_field: bool) -> ReferenceOutcome:
+    field = None
+    if keep_field:
+        field = {"points": res.points, "triangles": res.triangles, "vertex_displacements": res.vertex_displacements}
+    return ReferenceOutcome(
+        forces_N=res.forces_N, displacements_m=res.displacements_m, converged=bool(res.converged),
+        message=res.message, waypoint_messages=tuple(res.waypoint_messages), n_reached=int(res.n_reached),
+        farthest_abs_load=(np.abs(res.substep_loads).max(axis=0).tolist() if len(res.substep_loads) else None),
+        n_dof=int(res.n_dof), n_elem=int(res.n_elem), wall_time_s=float(res.wall_time_s),
+        mesh_size_m=float(res.mesh_size), field=field)
 
 
-def run_release_group(jobs, states=None) -> list[dict]:
-    """Force jobs that share one parent (a row's displacement path), in one process.
+def run_reference_job(job: ReferenceJob, states=None, start_cache: dict | None = None):
+    """Solve one job: ``(outcome, states)``.
 
-    The parent's path is computed once if its ``states`` are not given, and
-    each start state's tangent is factorised once for all the jobs
+    ``states`` returned are the reduced states of a displacement job (None
+    for a force job). A force job with ``start_disp`` starts from
+    ``states`` (its parent's), computing the parent's path itself when they
+    are not given; ``start_cache`` is shared by force jobs of one parent
     (``solve_reference(start_cache=...)``).
-    """
-    jobs = list(jobs)
-    if states is None or not _states_fit(jobs[0], states, max(len(j.path) for j in jobs)):
-        states = run_reference_job(jobs[0].parent())["_states"]
-    cache: dict = {}
-    return [run_reference_job(job, states, start_cache=cache) for job in jobs]
-
-
-def _states_fit(job: ReferenceJob, states, n_way: int) -> bool:
-    from reference_fem.solver import pad_system
-
-    mesh = _mesh(job.design, job.quick, job.mesh_size, job.contact)
-    n_red = pad_system(mesh, list(job.nodes), job.contact).n_red
-    states = np.asarray(states, float)
-    return states.ndim == 2 and states.shape[1] == n_red and len(states) >= n_way
-
-
-def run_reference_job(job: ReferenceJob, states=None, start_cache: dict | None = None) -> dict:
-    """Solve one job; a plain dict (JSON-able) with NaN for anything not reached.
-
-    A displacement job's dict also carries ``"_states"`` (its reduced states,
-    a numpy array; not JSON). A force job with ``start_disp`` starts from
-    ``states`` (the parent's), computing the parent's path itself when they
-    are not given or do not fit the pads.
     """
     from reference_fem import solve_reference
 
-    mesh = _mesh(job.design, job.quick, job.mesh_size, job.contact)
+    mesh = _mesh_of(job)
     kw = dict(material=job.material, plane=job.plane, contact=job.contact, rtol=job.rtol, max_iter=job.max_iter,
-              max_cutbacks=job.max_cutbacks, max_substeps=job.max_substeps, keep_field=False)
+              max_cutbacks=job.max_cutbacks, max_substeps=job.max_substeps, keep_field=job.keep_field)
     path = np.asarray(job.path, float)
-    extra = {}
-    if job.loading == "force" and job.start_disp is not None:
-        if states is None or not _states_fit(job, states, len(path)):
-            states, start_cache = run_reference_job(job.parent())["_states"], None
-        res = solve_reference(mesh, list(job.nodes), force=path, start_states=np.asarray(states, float)[: len(path)],
-                              start_cache=start_cache, **kw)
-    elif job.loading == "force":
-        if job.guide_disp is not None:
-            kw["guide_disp"] = np.asarray(job.guide_disp, float)
-        res = solve_reference(mesh, list(job.nodes), force=path, **kw)
-    else:
+    if job.loading == "disp":
         res = solve_reference(mesh, list(job.nodes), disp=path, return_states=True, **kw)
-        extra["_states"] = res.states
-    return {
-        "forces_N": np.asarray(res.forces_N, float).tolist(),
-        "displacements_m": np.asarray(res.displacements_m, float).tolist(),
-        "converged": bool(res.converged),
-        "message": res.message,
-        "waypoint_messages": list(res.waypoint_messages),
-        "n_reached": int(res.n_reached),
-        # the largest |load| of any accepted substep, per pad: how far a path that stopped got
-        "farthest_abs_load": (np.abs(res.substep_loads).max(axis=0).tolist() if len(res.substep_loads) else None),
-        "n_dof": int(res.n_dof),
-        "n_elem": int(res.n_elem),
-        "wall_time_s": float(res.wall_time_s),
-        "mesh_size_m": float(res.mesh_size),
-        **extra,
-    }
+        return _outcome(res, job.keep_field), np.asarray(res.states, float)
+    if job.start_disp is None:
+        res = solve_reference(mesh, list(job.nodes), force=path, **kw)
+        return _outcome(res, job.keep_field), None
+    rows = job.start_rows()
+    if states is None or len(states) <= max(rows):
+        states, start_cache = run_reference_job(job.parent())[1], None
+    res = solve_reference(mesh, list(job.nodes), force=path, start_states=np.asarray(states, float)[rows],
+                          start_cache=start_cache, **kw)
+    return _outcome(res, job.keep_field), None
+
+
+def run_release_group(jobs, states=None) -> list[ReferenceOutcome]:
+    """Force jobs that share one parent (a row's displacement path), in one process.
+
+    The parent's path is computed once if its ``states`` are not given, and
+    each start state's tangent is factorised once for all the jobs.
+    """
+    jobs = list(jobs)
+    if jobs[0].parent() is None:
+        return [run_reference_job(job)[0] for job in jobs]
+    if states is None:
+        states = run_reference_job(jobs[0].parent())[1]
+    cache: dict = {}
+    return [run_reference_job(job, states, start_cache=cache)[0] for job in jobs]
+
+
+def _limit_blas_threads(n: int) -> None:
+    """Limit the OpenBLAS libraries already loaded in this process to ``n`` threads (Linux)."""
+    try:
+        with open("/proc/self/maps") as fh:
+            libs = {ln.split()[-1] for ln in fh if "openblas" in ln.lower() and ln.rstrip().endswith(".so")}
+    except OSError:
+        return
+    for path in libs:
+        try:
+            lib = ctypes.CDLL(path)
+        except OSError:
+            continue
+        for name in ("openblas_set_num_threads", "scipy_openblas_set_num_threads",
+                     "openblas_set_num_threads64_", "scipy_openblas_set_num_threads64_"):
+            if hasattr(lib, name):
+                getattr(lib, name)(int(n))
+
+
+def init_worker() -> None:
+    """Initializer of a local worker process.
+
+    One BLAS thread per worker (the workers already use every core), and,
+    on Linux, the worker ends when its parent dies: a killed run leaves no
+    workers computing in the background.
+    """
+    import signal
+    import sys
+
+    _limit_blas_threads(1)
+    if sys.platform.startswith("linux"):
+        try:
+            ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, int(signal.SIGTERM))  # PR_SET_PDEATHSIG
+        except OSError:
+            pass
+
+
+class _Bounded(OrderedDict):
+    """A dict that keeps its ``maxsize`` most recently used entries."""
+
+    def __init__(self, maxsize: int):
+        super().__init__()
+        self.maxsize = maxsize
+
+    def get_recent(self, key):
+        if key in self:
+            self.move_to_end(key)
+            return self[key]
+        return None
+
+    def put(self, key, value) -> None:
+        self[key] = value
+        self.move_to_end(key)
+        while len(self) > self.maxsize:
+            self.popitem(last=False)
+
+
+class Runner:
+    """Runs reference jobs with a disk cache and a bounded memory of displacement paths' states.
+
+    Parameters
+    ----------
+    n_jobs : int
+        Local worker processes (1: in this process).
+    scheduler : str, optional
+        Address of a Dask distributed scheduler (``tcp://host:8786``) to
+        submit uncached jobs to instead.
+    cache_dir : str or Path, optional
+        Result cache (None: no disk cache).
+    progress : bool
+        Show a progress bar.
+    max_states : int
+        Displacement paths whose states stay in memory (least recently used
+        are dropped; they remain on disk when there is a cache).
+    """
+
+    def __init__(self, n_jobs: int = 1, scheduler: str | None = None, cache_dir=None, progress: bool = True,
+                 max_states: int = 64):
+        self.n_jobs, self.scheduler, self.progress = n_jobs, scheduler, progress
+        self.cache = DiskCache(cache_dir)
+        self.states = _Bounded(max_states)
+
+    def states_of(self, job: ReferenceJob, version: str):
+        """The states of displacement job ``job`` from memory or disk, or None."""
+        k = job.key(version)
+        st = self.states.get_recent(k)
+        if st is None:
+            st = self.cache.get_states(k)
+            if st is not None:
+                self.states.put(k, st)
+        return st
+
+    def run(self, jobs, desc: str = "reference") -> list[ReferenceOutcome]:
+        """Outcomes of ``jobs`` in input order; cached ones are read, equal ones run once.
+
+        Displacement jobs run first (with the parents of force jobs whose
+        states are neither in memory nor on disk), then the force jobs, those
+        of one parent together in one process.
+        """
+        version = code_version()
+        results: list = [None] * len(jobs)
+        todo, twins = [], {}  # twins: key -> indices of equal jobs (run once)
+        for i, job in enumerate(jobs):
+            k = job.key(version)
+            hit = self.cache.get(k)
+            if hit is not None:
+                results[i] = hit
+            elif k in twins:
+                twins[k].append(i)
+            else:
+                twins[k] = [i]
+                todo.append(i)
+        log.info("%d jobs: %d cached, %d to run", len(jobs), len(jobs) - sum(map(len, twins.values())), len(todo))
+        if todo:
+            first = self._first_phase(jobs, todo, version)
+            second = [i for i in todo if jobs[i].loading != "disp"]
+            bar = _progress(len(first) + len(second), desc, self.progress)
+            try:
+                self._run_paths(first, results, version, bar)
+                self._run_forces(jobs, second, results, version, bar)
+            finally:
+                bar.close()
+        for idx in twins.values():
+            for i in idx[1:]:
+                results[i] = results[idx[0]]
+        return results
+
+    def _first_phase(self, jobs, todo, version) -> list:
+        """Displacement jobs to run first: (job, index into the results or None for a parent)."""
+        first, seen = [], set()
+        for i in todo:
+            if jobs[i].loading == "disp":
+                first.append((jobs[i], i))
+                seen.add(jobs[i].key(version))
+        for i in todo:
+            par = jobs[i].parent()
+            if par is not None and par.key(version) not in seen and self.states_of(par, version) is None:
+                seen.add(par.key(version))
+                first.append((par, None))
+        return first
+
+    def _run_paths(self, first, results, version, bar) -> None:
+        def done(n, value):
+            job, i = first[n]
+            outcome, states = value
+            k = job.key(version)
+            if states is not None:
+                self.states.put(k, states)
+                self.cache.put_states(k, states)
+            self.cache.put(k, outcome)
+            if i is not None:
+                results[i] = outcome
+            bar.update(1)
+
+        self._execute([(n, (job,)) for n, (job, _) in enumerate(first)], done, run_reference_job)
+
+    def _run_forces(self, jobs, second, results, version, bar) -> None:
+        groups: dict = {}
+        for i in second:
+            par = jobs[i].parent()
+            groups.setdefault(par.key(version) if par is not None else f"alone {i}", []).append(i)
+        group_list = list(groups.values())
+
+        def done(g, outcomes):
+            for i, outcome in zip(group_list[g], outcomes):
+                results[i] = outcome
+                self.cache.put(jobs[i].key(version), outcome)
+                bar.update(1)
+
+        calls = []
+        for g, idx in enumerate(group_list):
+            par = jobs[idx[0]].parent()
+            calls.append((g, ([jobs[i] for i in idx], None if par is None else self.states_of(par, version))))
+        self._execute(calls, done, run_release_group)
+
+    def _execute(self, calls, done, fn) -> None:
+        """Run ``calls`` [(index, args)] of ``fn``; ``done(index, value)`` as each finishes."""
+        if not calls:
+            return
+        if self.scheduler:
+            from distributed import Client, as_completed as dask_completed
+
+            with Client(self.scheduler) as client:
+                futures = {client.submit(fn, *args, pure=False): i for i, args in calls}
+                for fut in dask_completed(futures):
+                    done(futures[fut], fut.result())
+        elif self.n_jobs <= 1 or len(calls) == 1:
+            for i, args in calls:
+                done(i, fn(*args))
+        else:
+            import multiprocessing as mp
+
+            with ProcessPoolExecutor(max_workers=self.n_jobs, mp_context=mp.get_context("spawn"),
+                                     initializer=init_worker) as pool:
+                futures = {pool.submit(fn, *args): i for i, args in calls}
+                for fut in as_completed(futures):
+                    done(futures[fut], fut.result())
 
 
 def _progress(total, desc, enabled):
@@ -226,147 +437,7 @@ def _progress(total, desc, enabled):
     return tqdm(total=total, desc=desc, disable=not enabled, unit="job", leave=False)
 
 
-def _die_with_parent() -> None:
-    """Worker initializer: on Linux, end this worker when the parent process dies (a killed run
-    must not leave workers computing in the background)."""
-    import ctypes
-    import signal
-    import sys
-
-    if sys.platform.startswith("linux"):
-        try:
-            ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, int(signal.SIGTERM))  # PR_SET_PDEATHSIG
-        except OSError:
-            pass
-
-
-def _execute(calls, n_jobs, scheduler, done, fn=None):
-    """Run ``calls`` [(index, args)] of ``fn`` (default ``run_reference_job``); ``done(index, value)`` as each
-    finishes."""
-    if not calls:
-        return
-    fn = fn or run_reference_job
-    if scheduler:
-        from distributed import Client, as_completed as dask_completed
-
-        with Client(scheduler) as client:
-            futures = {client.submit(fn, *args, pure=False): i for i, args in calls}
-            for fut in dask_completed(futures):
-                done(futures[fut], fut.result())
-    elif n_jobs <= 1 or len(calls) == 1:
-        for i, args in calls:
-            done(i, fn(*args))
-    else:
-        import multiprocessing as mp
-
-        old = {k: os.environ.get(k) for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS")}
-        os.environ.update(OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
-        try:
-            with ProcessPoolExecutor(max_workers=n_jobs, mp_context=mp.get_context("spawn"),
-                                     initializer=_die_with_parent) as pool:
-                futures = {pool.submit(fn, *args): i for i, args in calls}
-                for fut in as_completed(futures):
-                    done(futures[fut], fut.result())
-        finally:
-            for k, v in old.items():
-                if v is None:
-                    os.environ.pop(k, None)
-                else:
-                    os.environ[k] = v
-
-
 def run_jobs(jobs, n_jobs: int = 1, scheduler: str | None = None, cache_dir=None, progress: bool = True,
-             desc: str = "reference") -> list[dict]:
-    """Run ``jobs`` (cached), in order of the input; returns one result dict per job.
-
-    ``scheduler``: address of a Dask distributed scheduler (``tcp://host:8786``)
-    to submit the uncached jobs to; otherwise ``n_jobs`` local processes.
-    Displacement jobs run first (with the parents of force jobs whose states
-    are neither in memory nor on disk), then the force jobs.
-    """
-    version = code_version()
-    cache = DiskCache(cache_dir)
-    results: list = [None] * len(jobs)
-    todo, twins = [], {}  # twins: key -> indices of equal jobs (run once)
-    for i, job in enumerate(jobs):
-        k = job.key(version)
-        hit = cache.get(k)
-        if hit is not None:
-            results[i] = hit
-        elif k in twins:
-            twins[k].append(i)
-        else:
-            twins[k] = [i]
-            todo.append(i)
-    log.info("%d jobs: %d cached, %d to run", len(jobs), len(jobs) - sum(map(len, twins.values())), len(todo))
-    if not todo:
-        return results
-
-    def states_of(job):
-        k = job.key(version)
-        if k not in _STATES:
-            st = cache.get_states(k)
-            if st is not None:
-                _STATES[k] = st
-        return _STATES.get(k)
-
-    # phase 1: displacement paths (requested ones, and parents without states)
-    first: list = []  # (job, index into results or None)
-    seen = set()
-    for i in todo:
-        if jobs[i].loading == "disp":
-            first.append((jobs[i], i))
-            seen.add(jobs[i].key(version))
-    for i in todo:
-        par = jobs[i].parent()
-        if par is not None and par.key(version) not in seen and states_of(par) is None:
-            seen.add(par.key(version))
-            first.append((par, None))
-    second = [i for i in todo if jobs[i].loading != "disp"]
-    bar = _progress(len(first) + len(second), desc, progress)
-
-    def done_first(n, value):
-        job, i = first[n]
-        k = job.key(version)
-        st = value.pop("_states", None)
-        if st is not None:
-            _STATES[k] = np.asarray(st, float)
-            cache.put_states(k, st)
-        cache.put(k, value)
-        if i is not None:
-            results[i] = value
-        bar.update(1)
-
-    def done_second(i, value):
-        value.pop("_states", None)
-        results[i] = value
-        cache.put(jobs[i].key(version), value)
-        bar.update(1)
-
-    # force jobs of one parent run together (each start state factorised once for all of them)
-    groups: dict = {}
-    for i in second:
-        par = jobs[i].parent()
-        groups.setdefault(par.key(version) if par is not None else f"alone {i}", []).append(i)
-
-    def done_group(g, values):
-        for i, value in zip(group_list[g], values):
-            done_second(i, value)
-
-    try:
-        _execute([(n, (job,)) for n, (job, _) in enumerate(first)], n_jobs, scheduler, done_first)
-        group_list = list(groups.values())
-        calls = []
-        for g, idx in enumerate(group_list):
-            par = jobs[idx[0]].parent()
-            if par is None:
-                calls.append((g, ([jobs[i] for i in idx], None)))
-            else:
-                calls.append((g, ([jobs[i] for i in idx], states_of(par))))
-        _execute(calls, n_jobs, scheduler, done_group, fn=_run_group)
-    finally:
-        bar.close()
-    for idx in twins.values():
-        for i in idx[1:]:
-            results[i] = results[idx[0]]
-    return results
+             desc: str = "reference") -> list[ReferenceOutcome]:
+    """Run ``jobs`` with a new :class:`Runner` (no states kept between calls but on disk)."""
+    return Runner(n_jobs, scheduler, cache_dir, progress).run(jobs, desc)
