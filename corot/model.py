@@ -211,11 +211,6 @@ class FrameModel:
         perm = reverse_cuthill_mckee(A.tocsr(), symmetric_mode=True)
         return (3 * perm[:, None] + np.arange(3)).ravel()
 
-    def with_options(self, **changes) -> "FrameModel":
-        import dataclasses
-
-        return dataclasses.replace(self, **changes)
-
 
 def from_design(
     design,

@@ -53,16 +53,6 @@ class SolveResult:
     snaps: tuple = ()
 
     @property
-    def reactions(self) -> np.ndarray:
-        """Alias of ``F_ext``: the force every DOF receives from outside [N, N·m]."""
-        return self.F_ext
-
-    @property
     def achieved(self) -> np.ndarray:
         """Displacements reached at the controlled DOFs [m or rad]."""
         return self.u[self.controlled]
-
-    @property
-    def control_forces(self) -> np.ndarray:
-        """External force at each controlled DOF [N or N·m]."""
-        return self.F_ext[self.controlled]

@@ -210,7 +210,3 @@ class FinRayDesign:
         if not isinstance(data, dict):
             raise DesignError(f"design file {path} must hold a JSON object of field: value pairs")
         return cls.from_dict(data)
-
-    def key(self) -> str:
-        """A stable text key of the design (for caches)."""
-        return json.dumps(self.to_dict(), sort_keys=True)

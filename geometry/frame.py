@@ -82,13 +82,6 @@ class BeamFrame:
     def n_dof(self) -> int:
         return 3 * self.n_node
 
-    def node_of_label(self, label: int) -> int:
-        """Node index of contact label ``label`` (1..n)."""
-        n = len(self.contact_nodes)
-        if isinstance(label, bool) or not isinstance(label, (int, np.integer)) or not 1 <= label <= n:
-            raise DesignError(f"node label {label!r} does not exist: contact nodes are labelled 1..{n}")
-        return int(self.contact_nodes[label - 1])
-
 
 def beam_frame(design: FinRayDesign, mesh: str | int = "dense") -> BeamFrame:
     """Discretise ``design`` into a beam frame (see module docstring)."""

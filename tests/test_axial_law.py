@@ -6,6 +6,8 @@ F = diag(λ₁, t) whose lateral stretch t is found by root-finding so that the
 lateral stress vanishes, i.e. uniaxial stress, from which P₁₁(λ₁) is read.
 """
 
+import dataclasses
+
 import numpy as np
 import pytest
 from scipy.optimize import brentq
@@ -50,7 +52,7 @@ def test_bar_under_axial_force_stretches_as_the_continuum():
     # a cantilever bar pulled along its axis: uniform uniaxial stress, N = A·P11(λ)
     A, L = 2e-5, 0.01
     bar = cantilever(n_elem=4, L=L, EA=E * A, EI=E * 0.02 * 1e-9 / 12)
-    bar = bar.with_options(axial_nu=NU)
+    bar = dataclasses.replace(bar, axial_nu=NU)
     for F in (10.0, 60.0, 150.0):
         loads = np.zeros(bar.n_dof)
         loads[-3] = F
@@ -75,6 +77,6 @@ def test_the_law_changes_only_the_large_stretch_states():
 
 def test_invalid_poisson_ratio_is_named():
     with pytest.raises(ModelError, match="axial_nu.*Poisson"):
-        cantilever().with_options(axial_nu=0.5)
+        dataclasses.replace(cantilever(), axial_nu=0.5)
     with pytest.raises(ModelError, match="axial must be one of"):
         from_design(FinRayDesign(), axial="mooney")

@@ -5,6 +5,8 @@ scipy's solve_bvp: a cantilever loaded through a rigid arm at its tip by a
 dead force, whose moment about the tip grows with the tip's rotation.
 """
 
+import dataclasses
+
 import numpy as np
 import pytest
 from scipy.integrate import solve_bvp
@@ -37,7 +39,7 @@ def arm_elastica(F, a, L=1.0, EI=1.0):
 
 def arm_cantilever(a, n_elem=40):
     model = cantilever(n_elem=n_elem, L=1.0, EA=1e7, EI=1.0, angle=np.pi / 2)
-    model = model.with_options(contact_nodes=np.array([n_elem]))
+    model = dataclasses.replace(model, contact_nodes=np.array([n_elem]))
     return add_contact_links(model, [[-a, 0.0]])
 
 

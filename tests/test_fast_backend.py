@@ -13,12 +13,19 @@ pytest.importorskip("numba")
 
 from conftest import cantilever  # noqa: E402
 from corot import ModelError, from_design, sense, solve_path  # noqa: E402
-from corot.control import _noise_floor  # noqa: E402
 from geometry import FinRayDesign  # noqa: E402
 
 # both backends run the same Newton iterations; they differ only by the
 # round-off of the linear solves, amplified by the condition of the tangent
 RTOL = 1e-10
+
+
+def _noise_floor(model) -> float:
+    """Round-off of a force [N]: about ε·EA (axial) or ε·4EI/L0² (bending) per element, summed in
+    quadrature over the elements, with a factor 16 of headroom (corot.control module docstring)."""
+    L0 = np.hypot(*(model.X[model.conn[:, 1]] - model.X[model.conn[:, 0]]).T)
+    stiffness = max(float(np.max(model.EA)), float(np.max(4.0 * model.EI / L0**2)))
+    return 16.0 * np.finfo(float).eps * np.sqrt(model.n_elem) * stiffness
 
 
 @pytest.fixture(scope="module")
