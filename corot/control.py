@@ -6,7 +6,7 @@ Both are incremental Newton–Raphson paths on a :class:`corot.model.FrameModel`
   from a start state to their targets over ``n_inc`` increments. With no
   prescribed DOFs it is force control; with prescribed DOFs it is the exact
   displacement control: the prescribed values are Dirichlet data, the
-  predictor is K_ff·Δu_f = R_f − K_fc·Δu_c (consistent, DESIGN.md §5) and
+  predictor is K_ff·Δu_f = R_f − K_fc·Δu_c (consistent, docs/formulas.md) and
   the forces at the prescribed DOFs are F_int there at equilibrium.
 * :func:`solve_paper_displacement_control` is the paper's Eqs. (29)–(42)
   taken literally: a reference load F_ref along D_total, a load-ratio vector

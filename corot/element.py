@@ -193,7 +193,7 @@ _K_SIGN = np.array([[e[1] for e in row] for row in _K_PATTERN], dtype=float).rav
 def element_state(ec: ElementConstants, p: np.ndarray, tangent: bool = True) -> ElementState:
     """Evaluate every element at element displacements ``p`` (n_elem, 6).
 
-    p = [u1, w1, θ1, u2, w2, θ2] per element (DESIGN.md §4). With
+    p = [u1, w1, θ1, u2, w2, θ2] per element (docs/formulas.md). With
     r = [-c, -s, 0, c, s, 0], z = [s, -c, 0, -s, c, 0] and B's rows
     r, e3 - z/L, e6 - z/L, the tangent Bᵀ·D·B + (N/L)·z zᵀ
     + ((M1 + M2)/L²)·(r zᵀ + z rᵀ) is written out in closed form: its

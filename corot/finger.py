@@ -99,9 +99,9 @@ class SenseResult:
         free = ~model.fixed
         free[controlled] = False
         K_e = evaluate(model, self.solve.u).K_t
-        E = np.zeros((model.n_dof, len(c)))
-        E[c, np.arange(len(c))] = 1.0
-        KE = np.column_stack([matvec_elements(model, K_e, E[:, j]) for j in range(len(c))])
+        unit = np.zeros((model.n_dof, len(c)))  # unit vectors of the contact DOFs
+        unit[c, np.arange(len(c))] = 1.0
+        KE = np.column_stack([matvec_elements(model, K_e, unit[:, j]) for j in range(len(c))])
         X = _system(model, free).solve(K_e, KE)
         KX = np.column_stack([matvec_elements(model, K_e, X[:, j]) for j in range(len(c))])
         S = KE[c] - KX[c]

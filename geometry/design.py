@@ -1,6 +1,6 @@
 """The Fin-Ray finger design: one frozen description in SI units.
 
-Layout (DESIGN.md §3): x to the right, y up. The front (contact) beam runs
+Layout (docs/conventions.md): x to the right, y up. The front (contact) beam runs
 along x = 0 from the base (0, 0) to the tip (0, H); the back beam from (W, 0)
 to the tip. Crossbeam k (k = 1..n) leaves the front beam at y_k = k·H/(n+1)
 and rises at the inclination angle ``alpha`` (0 = horizontal) until it meets

@@ -31,7 +31,7 @@ Plane treatment
 In the linear limit both materials and both plane treatments reduce to
 Hooke's law with E, ν (plane stress: E/(1 − ν²) in the plane-stress
 constitutive matrix; plane strain: 1/(1 − ν²) stiffer in bending at ν = 0.4,
-DESIGN.md §6).
+docs/formulas.md).
 """
 
 from __future__ import annotations

@@ -13,7 +13,7 @@ is a union of boundary curves, a named boundary group ``pad_k`` of length
 
 The mesh is linear (P1) triangles; the solver uses quadratic P2 elements on
 it (after gmsh ``setOrder(2)`` skfem's loader drops named boundaries,
-DESIGN.md §6). ``ReferenceMesh`` holds plain arrays only, so it pickles for
+docs/formulas.md). ``ReferenceMesh`` holds plain arrays only, so it pickles for
 multiprocessing; ``skfem_mesh()`` rebuilds the skfem mesh on demand.
 """
 

@@ -1,7 +1,7 @@
 """Pad loading, Newton with load steps, and the public ``solve_reference``.
 
-Pads (DESIGN.md §6)
--------------------
+Pads (docs/formulas.md)
+-----------------------
 A frictionless pad that translates and tilts: every x-DOF on pad k is
 u_x = u0_k + φ_k (Y − y0_k) with u0_k and φ_k new unknowns and Y the
 reference height of the DOF; the y-DOFs stay free (no friction). This is a
@@ -29,7 +29,7 @@ quadrature point) or Newton stalls, and grown again after easy steps.
 Each substep starts with the consistent predictor: the prescribed increment
 Δc enters through the tangent, K_ff Δq_f = −(r_f + K_fc Δc), rather than by
 writing values into the constrained DOFs (that took ~160 iterations for one
-2 mm step, DESIGN.md §6). Convergence: ‖r_free‖ <= atol + rtol·‖Tᵀ f_int‖.
+2 mm step, docs/formulas.md). Convergence: ‖r_free‖ <= atol + rtol·‖Tᵀ f_int‖.
 """
 
 from __future__ import annotations

@@ -56,7 +56,7 @@ def test_base_reaction_balances_pad_forces(node5_path):
 
 
 def test_point_contact_is_softer_than_a_pad_at_the_base(quick_mesh):
-    # DESIGN.md §6: a flat pad that cannot tilt clamps the front beam's rotation;
+    # docs/formulas.md (choices in the reference): a flat pad that cannot tilt clamps the front beam's rotation;
     # a tilting pad and a point contact are both rotation-free, so they agree far
     # better with each other than either does with a clamped pad
     point = solve_reference(quick_mesh, [5], disp=[2e-3], contact="point")

@@ -31,11 +31,11 @@ __all__ = ["CANDIDATES", "Calibration", "calibrate", "default_beam_options", "si
 
 log = logging.getLogger(__name__)
 
-# (length model, shear, axial law, contact point, beam mesh): the six effective-length forms of the issue
-# on the paper's dense mesh; the best-placed form (rigid zones + shear) with the neo-Hookean axial law,
-# which differs only at large member stretch; and that form pushed at the front face (where the
-# reference's pads are) on the dense mesh and on 6 elements per segment, where the beam model is
-# mesh-converged within 0.1 % at nodes 2-8 and 2 % at node 1 (README, "Beam models")
+# (length model, shear, axial law, contact point, beam mesh): the three effective-length models with and
+# without shear on the paper's dense mesh; rigid zones + shear with the neo-Hookean axial law, which
+# differs only at large member stretch; and that form pushed at the front face (where the reference's
+# pads are) on the dense mesh and on 6 elements per segment, where the beam model is mesh-converged
+# (README, "Beam models")
 CANDIDATES = tuple((lm, sh, "linear", "centre", "dense") for lm in ("paper", "joint", "rigid") for sh in (False, True)) + (
     ("rigid", True, "neo-hookean", "centre", "dense"),
     ("rigid", True, "neo-hookean", "face", "dense"),

@@ -1,4 +1,4 @@
-"""The paper's error metric and its summaries (DESIGN.md §3).
+"""The paper's error metric and its summaries (docs/metric.md).
 
 Error ratio e = (u_ref − D)/D × 100 %: D is the prescribed displacement of a
 node, the co-rotational model turns D into a force F, F is applied to the
