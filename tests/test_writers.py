@@ -246,3 +246,17 @@ def test_outputs_are_written_and_listed_in_the_report(records, tmp_path):
     for name in ("table_II.md", "table_II.tex", "table_III.md", "errors.csv", "errors.json", "summary.json"):
         assert (tmp_path / name).exists(), name
         assert f"`{name}`" in text or f"({name})" in text, name
+
+
+def test_gates_read_the_records(records):
+    from validation.gates import check_gates
+
+    th = {"table_mean_abs_error_max_pct": {"II": 5.0}, "require_all_converged": True, "exact_reach_max_m": 1e-9}
+    gates = {g.name: g for g in check_gates(records, MODEL, thresholds=th, tables=("II",))}
+    # node 2 at 10 mm is N.A. with a reason: one case that did not converge, named in the detail
+    conv = gates["cases that did not converge"]
+    assert conv.value == 1 and not conv.passed and "II 2 @ 10 mm" in conv.detail
+    included = np.abs(np.array([E_II[n] for n in E_II if n not in EXCLUDED_II]).ravel())
+    mean = gates["Table II mean |e| [%]"]
+    assert mean.value == pytest.approx(np.nanmean(included), rel=1e-12)
+    assert not mean.passed  # 9 of 10 entries: the gate asks for all of them

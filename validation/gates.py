@@ -53,7 +53,7 @@ def check_gates(records, model: str, thresholds: dict | None = None, tables=("II
         failed = [r for r in recs if r.reason]
         bad = [r for r in failed if (r.table, r.nodes, r.case) not in documented]
         known = sorted({(r.table, r.nodes, r.case) for r in failed} - {(r.table, r.nodes, r.case) for r in bad})
-        detail = "; ".join(sorted({f"{r['table']} {r['nodes']} @ {r['case']} mm: {r['reason']}" for r in bad})[:3])
+        detail = "; ".join(sorted({f"{r.table} {r.nodes} @ {r.case} mm: {r.reason}" for r in bad})[:3])
         if known:
             detail += f" [{len(known)} documented instabilities not counted: " + ", ".join(
                 f"{t} {n} @ {c} mm" for t, n, c in known) + "]"
