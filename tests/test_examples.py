@@ -1,9 +1,11 @@
 """Examples are executable and pinned: each is run and checked against an independent fact."""
 
 import importlib.util
+import os
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -21,3 +23,55 @@ def test_sense_two_nodes_example_round_trips(capsys):
     # the forces it prints push the finger back to the displacements it started from
     assert np.allclose(back.displacements_m[:, 0], [4e-3, 8e-3], rtol=1e-3)
     assert "node 3" in capsys.readouterr().out
+
+
+def test_sense_reciprocity_example_gives_a_symmetric_contact_stiffness():
+    K = load("sense_reciprocity").main()
+    # Maxwell-Betti: the finger is elastic (a strain energy exists), so its contact stiffness is
+    # symmetric; the central differences leave an O(δ²) remainder and the force round-off over δ,
+    # both far below 1e-5 relative
+    assert K[0, 1] == pytest.approx(K[1, 0], rel=1e-5)
+    assert K[0, 1] < 0 < min(K[0, 0], K[1, 1])  # pushing one node pulls the other held one
+
+
+def test_push_example_is_inverted_by_sense():
+    pushed, back = load("push_and_sense_back").main()
+    assert pushed.solve.converged and back.converged
+    # force control and displacement control solve the same equilibrium: sensing the displacement
+    # the push produced gives the push's force back (both Newton paths to 1e-10 relative)
+    assert back.forces_N[0] == pytest.approx(0.8, rel=1e-7)
+
+
+def test_push_example_draws_the_finger(tmp_path):
+    load("push_and_sense_back").main(tmp_path / "finger.png")
+    assert (tmp_path / "finger.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_frame_file_example_matches_the_cantilever_formula():
+    tip = load("solve_frame_file").main()
+    P, L, E, I = 1.0, 1.0, 2e11, 1e-8  # examples/cantilever.json
+    # Euler-Bernoulli: tip deflection PL³/(3EI) and rotation PL²/(2EI); at a deflection of L/6000 the
+    # geometric nonlinearity is of order (δ/L)² and the cubic beam elements are exact for a point load
+    assert -tip[1] == pytest.approx(P * L**3 / (3 * E * I), rel=1e-6)
+    assert -tip[2] == pytest.approx(P * L**2 / (2 * E * I), rel=1e-6)
+
+
+def test_design_file_example_forces_scale_with_the_modulus():
+    forces = load("design_file").main()
+    # the file's design differs from the paper's only by E = 40 MPa instead of 20 MPa, and the beam
+    # model's internal forces are proportional to E at a given displacement (linear and neo-Hookean
+    # axial laws alike): the forces double, to the Newton tolerance
+    np.testing.assert_allclose(forces["stiff"], 2.0 * forces["paper"], rtol=1e-8)
+
+
+def test_user_case_file_example_gives_consistent_metrics(tmp_path):
+    cache = os.environ.get("FINRAY_TEST_CACHE") or tmp_path
+    records = load("user_cases").main(cache_dir=cache)
+    assert [(r.table, r.node, r.case) for r in records] == [("small", 5, "0.5"), ("small", 5, "1")]
+    for r in records:
+        assert np.isfinite(r.error_pct), r.reason
+        # two independent reference solves agree: at pushes this small the reference is nearly linear,
+        # u_ref = F/k and D = F_ref(D)/k, so e equals the force error up to the product of the
+        # reference's nonlinearity (a few % at 1 mm) and the error itself (< 1 %): well under 0.05
+        # percentage points
+        assert r.error_pct == pytest.approx(r.force_error_pct, abs=0.05)
