@@ -47,6 +47,8 @@ FALLBACK = {"length_model": "rigid", "mu": 0.3, "shear": True, "axial": "linear"
 
 @dataclass(frozen=True)
 class Calibration:
+    """One fitted beam model: its options, μ and E scale, and its force errors over the fitted cases [%]."""
+
     length_model: str
     shear: bool
     mu: float
@@ -123,50 +125,68 @@ def calibrate(design, rows, disp_results, candidates=CANDIDATES, fit_E: bool = F
     part vanishes (2 % margin, ``mu_bound``).
     """
     rows = [r for r in rows if len(r.nodes) == 1 and r.nodes[0] in set(fit_nodes)]
-    nodes = [r.nodes[0] for r in rows]
-    D_levels = np.array([c[0] for c in rows[0].columns])
-    F_ref = np.array([disp_results[(r.nodes, r.columns)].forces_N[:, 0] for r in rows])
-    ok = np.isfinite(F_ref)
+    target = _Target(nodes=[r.nodes[0] for r in rows], D_levels=np.array([c[0] for c in rows[0].columns]),
+                     F_ref=np.array([disp_results[(r.nodes, r.columns)].forces_N[:, 0] for r in rows]))
     out = []
     for length_model, shear, *more in candidates:
         axial, contact_point, c_mesh = (*more, *("linear", "centre", "dense")[len(more):])
         c_mesh = c_mesh if mesh is None else mesh
-        if length_model == "rigid":
-            bound = mu_bound(design, "joint", c_mesh)
-        else:
-            bound = 0.75 * mu_bound(design, length_model, c_mesh)
-
-        def fit(mu):
-            model = ModelVariant("fit", c_mesh, length_model, mu, shear, axial=axial,
-                                 contact_point=contact_point).build(design)
-            F = single_node_forces(model, nodes, D_levels)
-            r = (F / F_ref)[ok]
-            s = float(np.sum(r) / np.sum(r * r)) if fit_E else 1.0
-            e = (s * r - 1.0) * 100.0
-            return e, s
-
-        def objective(mu):
-            e, _ = fit(mu)
-            return float(np.sqrt(np.mean(e**2))) if np.all(np.isfinite(e)) else 1e6
-
-        opt = minimize_scalar(objective, bounds=(0.0, bound), method="bounded", options={"xatol": 1e-4})
-        e, s = fit(opt.x)
-        cal = Calibration(length_model=length_model, shear=shear, mu=float(opt.x), E_scale=s,
-                          rms_force_error_pct=float(np.sqrt(np.mean(e**2))),
-                          max_force_error_pct=float(np.max(np.abs(e))), n_cases=int(ok.sum()), mu_bound=bound,
-                          axial=axial, contact_point=contact_point, mesh=c_mesh)
+        cal = _fit_candidate(design, target, length_model, shear, axial, contact_point, c_mesh, fit_E)
         log.info("calibrated %s: mu = %.4f, E x %.4f, rms %.3f %%", cal.name, cal.mu, cal.E_scale,
                  cal.rms_force_error_pct)
         out.append(cal)
     return sorted(out, key=lambda c: c.rms_force_error_pct)
 
 
+@dataclass(frozen=True)
+class _Target:
+    """The reference forces a calibration fits: F_ref (n_node, n_level) [N] at nodes × D_levels [m]."""
+
+    nodes: list
+    D_levels: np.ndarray
+    F_ref: np.ndarray
+
+
+def _force_errors(design, target: _Target, variant: ModelVariant, fit_E: bool) -> tuple[np.ndarray, float]:
+    """Relative force errors [%] of ``variant`` over the finite reference forces, and the E scale
+    (the closed-form best with ``fit_E``, else 1)."""
+    F = single_node_forces(variant.build(design), target.nodes, target.D_levels)
+    r = (F / target.F_ref)[np.isfinite(target.F_ref)]
+    s = float(np.sum(r) / np.sum(r * r)) if fit_E else 1.0
+    return (s * r - 1.0) * 100.0, s
+
+
+def _fit_candidate(design, target: _Target, length_model, shear, axial, contact_point, mesh,
+                   fit_E: bool) -> Calibration:
+    """μ (and E) of one candidate by a bounded scalar search of the rms force error."""
+    if length_model == "rigid":
+        bound = mu_bound(design, "joint", mesh)
+    else:
+        bound = 0.75 * mu_bound(design, length_model, mesh)
+
+    def variant(mu):
+        return ModelVariant("fit", mesh, length_model, mu, shear, axial=axial, contact_point=contact_point)
+
+    def objective(mu):
+        e, _ = _force_errors(design, target, variant(mu), fit_E)
+        return float(np.sqrt(np.mean(e**2))) if np.all(np.isfinite(e)) else 1e6
+
+    opt = minimize_scalar(objective, bounds=(0.0, bound), method="bounded", options={"xatol": 1e-4})
+    e, s = _force_errors(design, target, variant(opt.x), fit_E)
+    return Calibration(length_model=length_model, shear=shear, mu=float(opt.x), E_scale=s,
+                       rms_force_error_pct=float(np.sqrt(np.mean(e**2))),
+                       max_force_error_pct=float(np.max(np.abs(e))), n_cases=int(np.isfinite(target.F_ref).sum()),
+                       mu_bound=bound, axial=axial, contact_point=contact_point, mesh=mesh)
+
+
 def save_calibration(cals, path, meta: dict) -> None:
+    """Write calibrations (best first) and ``meta`` as JSON (the format of ``validation/data/calibration.json``)."""
     data = {"best": asdict(cals[0]), "all": [asdict(c) for c in cals], **meta}
     Path(path).write_text(json.dumps(data, indent=2) + "\n")
 
 
 def load_calibration(path=None) -> dict | None:
+    """The calibration JSON of ``path`` (default the committed one), or None if there is none."""
     try:
         text = Path(path).read_text() if path else \
             resources.files("validation").joinpath("data/calibration.json").read_text()

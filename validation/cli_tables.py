@@ -213,9 +213,11 @@ def _figures(config, out, records, main_run, cases, runner) -> list[str]:
 
     out.mkdir(parents=True, exist_ok=True)
     names = []
+    studies = {s.id: s.rows_from for s in cases.studies}
     for table in dict.fromkeys(r.table for r in records):
         path = out / f"error_lines_{table}.png"
-        figures.plot_error_lines(records, path, table=table, title=f"Error ratio per node, {table}")
+        figures.plot_error_lines(records, path, table=table, title=f"Error ratio per node, {table}",
+                                 paper_table=studies.get(table))
         names.append(path.name)
     if main_run is None:
         return names

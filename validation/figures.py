@@ -99,8 +99,8 @@ def plot_error_lines(records, path, table: str = "II", models=None, method: str 
     more than ``max_per_panel`` models; in a shared panel the line style
     tells the models apart. One legend for the figure, below the panels.
     Unavailable values (NaN) leave a gap. The paper's published error
-    ratios are drawn as grey crosses where it has them. For multi-node rows
-    every loaded node is a point of its column's line.
+    ratios are drawn as grey crosses where it has them. A table of multi-node
+    rows (where one node belongs to several rows) gets markers without lines.
 
     Parameters
     ----------
@@ -139,6 +139,7 @@ def plot_error_lines(records, path, table: str = "II", models=None, method: str 
                       if key[0] == ptab and key[1:] in wanted and np.isfinite(v)]).reshape(-1, 2)
     short = {r.model: r.model_short for r in sel}
     describe = {r.model: r.model_description for r in sel}
+    multi = any("+" in r.nodes for r in sel)
     handles = {}
     for ax, panel in zip(axes.ravel(), panels):
         ax.axhline(0.0, color="0.4", ls="--", lw=0.8)
@@ -149,8 +150,8 @@ def plot_error_lines(records, path, table: str = "II", models=None, method: str 
                     continue
                 x, y = np.array(sorted((r.node, r.error_pct) for r in recs)).T
                 label = _case_label(recs) + (f", {short[name]}" if len(panel) > 1 else "")
-                (h,) = ax.plot(x, y, ls=("-", "--", "-.", ":")[m_i % 4], marker="o", ms=3.5, lw=1.2,
-                               color=colours[j], label=label)
+                style = "none" if multi else ("-", "--", "-.", ":")[m_i % 4]
+                (h,) = ax.plot(x, y, ls=style, marker="o", ms=3.5, lw=1.2, color=colours[j], label=label)
                 handles.setdefault(label, h)
         if len(paper):
             (h,) = ax.plot(paper[:, 0], paper[:, 1], ls="none", marker="x", ms=5, color="0.55",
