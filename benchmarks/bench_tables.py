@@ -1,7 +1,7 @@
 """Time the full regeneration of Tables II-IV and both studies (prints figures; not a test).
 
 Run: python benchmarks/bench_tables.py [--quick] [--jobs 2] [--out DIR] [--contact point|pad] [--cache DIR]
-Target (issue): <= 10 minutes on the default reference mesh on a 2-core machine.
+Target: <= 10 minutes on the default reference mesh on a 2-core machine.
 Uses a fresh cache so that every reference solve is timed (``--cache DIR`` keeps
 it; a non-empty one times only what it lacks). Prints the slowest solves.
 """
