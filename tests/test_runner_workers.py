@@ -1,5 +1,6 @@
 """A killed run leaves no reference workers computing in the background (Linux)."""
 
+import json
 import os
 import signal
 import subprocess
@@ -51,3 +52,38 @@ def test_workers_end_when_the_parent_is_killed(tmp_path):
     while time.time() < deadline and any(_alive(p) for p in pids):
         time.sleep(0.2)
     assert not any(_alive(p) for p in pids)
+
+
+BLAS_CHILD = textwrap.dedent("""
+    import ctypes, json, numpy
+    from validation.runner import init_worker
+
+    def threads():
+        libs = {ln.split()[-1] for ln in open("/proc/self/maps") if "openblas" in ln and ln.rstrip().endswith(".so")}
+        counts = []
+        for path in libs:
+            lib = ctypes.CDLL(path)
+            for name in ("openblas_get_num_threads", "scipy_openblas_get_num_threads",
+                         "openblas_get_num_threads64_", "scipy_openblas_get_num_threads64_"):
+                if hasattr(lib, name):
+                    counts.append(getattr(lib, name)())
+        return counts
+
+    before = threads()
+    init_worker()
+    print(json.dumps([before, threads()]))
+""")
+
+
+def test_a_worker_limits_its_blas_to_one_thread_without_the_environment(tmp_path):
+    # the pool no longer needs OMP_NUM_THREADS in os.environ: each worker limits the BLAS it has loaded
+    script = tmp_path / "blas.py"
+    script.write_text(BLAS_CHILD)
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    env = {k: v for k, v in os.environ.items() if k not in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS")}
+    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, cwd=root,
+                         env={**env, "PYTHONPATH": root}, check=True).stdout
+    before, after = json.loads(out)
+    if not before or max(before) <= 1:
+        pytest.skip("one core, or no OpenBLAS: nothing to limit")
+    assert after and max(after) == 1
