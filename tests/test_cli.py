@@ -85,6 +85,8 @@ def test_solve_frame_with_a_prescribed_rotation(capsys, tmp_path):
     (["sense", "--node", "3", "--disp", "2mm", "--axial", "hooke"], "argument --axial: invalid choice: 'hooke'"),
     (["tables", "--out", "x", "--contact", "glue"], "argument --contact: invalid choice: 'glue'"),
     (["sense", "--disp", "2mm"], "the following arguments are required: --node"),
+    (["tables", "--out", "x", "--only", "II,XI"], "unknown ['XI']"),
+    (["tables", "--out", "x", "--cases", "/nonexistent.json"], "case file /nonexistent.json does not exist"),
 ])
 def test_bad_input_is_one_line_on_stderr_and_exit_code_2(capsys, argv, fragment):
     code, out, err = run(capsys, argv)

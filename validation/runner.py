@@ -133,6 +133,7 @@ class DiskCache:
             self.dir.mkdir(parents=True, exist_ok=True)
 
     def get(self, key: str) -> ReferenceOutcome | None:
+        """The cached outcome of ``key``, or None (also for an unreadable or older file)."""
         if self.dir is None:
             return None
         try:
@@ -141,6 +142,7 @@ class DiskCache:
             return None
 
     def put(self, key: str, value: ReferenceOutcome) -> None:
+        """Cache ``value`` under ``key`` (atomically)."""
         if self.dir is not None:
             self._write(f"{key}.json", lambda fh: fh.write(json.dumps(value.to_json()).encode()))
 
@@ -154,6 +156,7 @@ class DiskCache:
             return None
 
     def put_states(self, key: str, states: np.ndarray) -> None:
+        """Cache a displacement job's states (n_way, n_red) under ``key`` (atomically)."""
         if self.dir is not None:
             self._write(f"{key}.states.npy", lambda fh: np.save(fh, np.asarray(states, float), allow_pickle=False))
 
