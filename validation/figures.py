@@ -81,12 +81,9 @@ def _select(records, table, models, method):
 
 
 def _case_label(recs) -> str:
-    """The displacement of a column for a legend: "10 mm" (or "4/4 mm" for a multi-node row)."""
-    cases = sorted({r.case for r in recs})
-    if len(cases) == 1:
-        return f"{cases[0]} mm"
-    levels = sorted({f"{r.D_mm:g}" for r in recs})
-    return f"{levels[0]} mm" if len(levels) == 1 else f"column {recs[0].column + 1}"
+    """The displacements of a column for a legend: "10 mm", "4/4 mm" or "2/2, 2/10 mm" (rows differ)."""
+    cases = list(dict.fromkeys(r.case for r in recs))
+    return f"{', '.join(cases)} mm" if len(cases) <= 3 else f"column {recs[0].column + 1}"
 
 
 def plot_error_lines(records, path, table: str = "II", models=None, method: str = "exact", title: str = "",
