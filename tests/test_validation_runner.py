@@ -187,3 +187,33 @@ def test_the_runner_keeps_a_bounded_number_of_paths_in_memory(tmp_path, monkeypa
     assert len(r.states) == 2  # the least recently used path was dropped
     version = runner.code_version()
     assert r.states_of(jobs[0], version) is None and r.states_of(jobs[2], version) is not None
+
+
+def test_a_figures_reference_field_is_the_state_of_its_table_cell(tmp_path, monkeypatch):
+    # the deformed-shape figures start from the row's cached displacement path, as the table's force
+    # job does: the same equilibrium (to Newton's tolerance), and no displacement path is solved again
+    from validation.cases import Row, Table
+    from validation.pipeline import reference_fields
+
+    row = Row(table="T", group="single", nodes=(5,), columns=((1e-3,), (2e-3,)), excluded_from_average=False)
+    config = RunConfig(quick=True, progress=False, cache_dir=tmp_path)
+    model = ModelVariant("m", length_model="rigid", mu=0.37)
+    r = config.runner()
+    records = evaluate(config, [Table("T", "", (row,))], [ModelRun(model)], runner=r)
+    calls = []
+    real = runner.run_reference_job
+
+    def counting(job, *args, **kw):
+        calls.append(job.loading)
+        return real(job, *args, **kw)
+
+    monkeypatch.setattr(runner, "run_reference_job", counting)
+    ((_, j, beam, outcome),) = reference_fields(config, model, [row], [1], runner=r)
+    assert calls == ["force"]
+    assert outcome.converged and outcome.field is not None
+    cell = records[1]
+    assert (cell.case, j) == ("2", 1)
+    assert beam.forces_N[0] == pytest.approx(cell.F_corot_N, rel=1e-12)  # the same beam solve
+    assert outcome.displacements_m[0, 0] * 1e3 == pytest.approx(cell.u_ref_mm, rel=1e-6)
+    n_pt = len(outcome.field["points"])
+    assert outcome.field["vertex_displacements"].shape == (n_pt, 2)
