@@ -7,8 +7,8 @@ Table II gate, the held-out Table III gate and the exact multi-node reach
 run in the default suite, and so does Table IV's mean over the cells that
 converge (its gate also asks for all of them); the Table II gate must fail
 for a model whose modulus is off by 10 %. The full gates over Tables II-IV
-take about five minutes and run with ``--runslow``; they do not all hold yet
-(see the note in ``test_all_gates_on_tables_II_to_IV``).
+run with ``--runslow``; they do not all hold yet (see the note in
+``test_all_gates_on_tables_II_to_IV``).
 """
 
 import dataclasses
@@ -135,13 +135,9 @@ def test_table_IV_mean_over_its_converged_cells_holds_for_the_calibrated_model(t
 
 @pytest.mark.slow
 def test_all_gates_on_tables_II_to_IV(tmp_path_factory):
-    # Measured on the quick mesh with pads and the calibrated model (face contact, 6 elements per
-    # segment): Table II 0.08 %, Table III 0.20 %, Table IV 0.33 % over 72 of its 75 cells. Three cases
-    # past the tip's buckling do not converge in the beam model: 9, 8+9 and 7+8+9 @ 10 mm, whose
-    # connected paths end at a bifurcation at 9.04, 8.1 and 8.2 mm (crossbeam 1 and the back beam's
-    # base segment buckle; the reference's path at node 9 folds at 9.02 mm here, 9.04 mm on the
-    # default mesh). So the convergence gate and Table IV's completeness fail. This test states the
-    # target.
+    # The means hold, but three cases past the tip's buckling do not converge in the beam model
+    # (9, 8+9 and 7+8+9 @ 10 mm: their connected paths end at a bifurcation; README, Known limits),
+    # so the convergence gate and Table IV's completeness fail. This test states the target.
     config = _config(tmp_path_factory)
     cases = load_cases()
     rows = [r for t in cases.tables for r in t.rows]
