@@ -217,3 +217,23 @@ def test_a_figures_reference_field_is_the_state_of_its_table_cell(tmp_path, monk
     assert outcome.displacements_m[0, 0] * 1e3 == pytest.approx(cell.u_ref_mm, rel=1e-6)
     n_pt = len(outcome.field["points"])
     assert outcome.field["vertex_displacements"].shape == (n_pt, 2)
+
+
+def test_finray_tables_runs_the_calibrated_model_the_papers_mu_and_each_studys_variants():
+    from validation.calibration import Calibration
+    from validation.cli_tables import model_runs
+
+    cases = load_cases()
+    cal = Calibration(length_model="rigid", shear=True, mu=0.4, E_scale=1.0, rms_force_error_pct=0.1,
+                      max_force_error_pct=0.3, n_cases=35, mu_bound=1.0)
+    tables, runs = model_runs(cases, ("II", "mesh"), [cal])
+    assert [t.id for t in tables] == ["II", "mesh"]
+    assert tables[1].rows == cases.table("II").rows  # the study reuses Table II's rows under its own id
+    main, paper_mu, *study = runs
+    assert (main.short, main.methods, main.tables, main.variant.mu) == ("calibrated", ("exact", "paper"), ("II",), 0.4)
+    assert (paper_mu.short, paper_mu.tables, paper_mu.variant.mu) == ("paper_mu", ("II",), 0.7)
+    assert [r.label for r in study] == ["sparse_paper_mu1", "dense_paper_mu0.5"]
+    assert all(r.tables == ("mesh",) for r in study)
+    # without a calibration (a case file without Table II) the paper's mu is the main model
+    _, runs = model_runs(cases, ("III",), [])
+    assert [r.short for r in runs] == ["paper_mu"]
