@@ -38,9 +38,11 @@ class Row:
 
     @property
     def name(self) -> str:
+        """The node group as the records and tables spell it: ``"2+3"``."""
         return "+".join(str(k) for k in self.nodes)
 
     def column_label(self, j: int) -> str:
+        """Column ``j``'s pushes in mm as the records spell them: ``"2/10"``."""
         return "/".join(f"{d * 1e3:g}" for d in self.columns[j])
 
 

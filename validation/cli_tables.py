@@ -36,6 +36,7 @@ def _run_options(p: argparse.ArgumentParser) -> None:
 
 
 def register(sub) -> None:
+    """Add the ``tables`` and ``calibrate`` subcommands to the CLI's subparsers ``sub``."""
     t = sub.add_parser("tables", help="regenerate Tables II-IV and the mesh/radius studies against the reference")
     t.add_argument("--out", required=True, metavar="DIR", help="output folder")
     t.add_argument("--only", default=None, help="comma list of table and study ids (default every one of the case "
@@ -57,6 +58,7 @@ def register(sub) -> None:
 
 
 def _config(args):
+    """The RunConfig of the common options; ValueError naming the option when one is invalid."""
     from geometry import FinRayDesign, parse_quantity
 
     from .pipeline import RunConfig
@@ -74,6 +76,7 @@ def _config(args):
 
 
 def run_calibrate(args) -> int:
+    """``finray calibrate``: fit every candidate on Table II, print them (best first), optionally save."""
     from .calibration import calibrate, save_calibration
     from .cases import load_cases
     from .pipeline import reference_by_displacement
@@ -242,6 +245,7 @@ def _figures(config, out, records, main_run, cases, runner) -> list[str]:
 
 
 def run_tables(args) -> int:
+    """``finray tables``: regenerate, print the summary; with ``--gates`` exit 1 if a gate fails."""
     from . import markdown
     from .cases import load_cases
     from .gates import check_gates

@@ -56,10 +56,12 @@ class ModelVariant:
 
     @classmethod
     def from_dict(cls, d: dict) -> "ModelVariant":
+        """A variant from a case file's study entry (unknown keys are ignored)."""
         keys = ("name", "mesh", "length_model", "mu", "shear", "E_scale", "axial", "contact_point")
         return cls(**{k: d[k] for k in keys if k in d})
 
     def build(self, design):
+        """The ``corot.FrameModel`` of ``design``; raises ``corot.ModelError`` (a ValueError) if invalid."""
         from corot import from_design
 
         if self.E_scale != 1.0:
@@ -68,6 +70,7 @@ class ModelVariant:
                            axial=self.axial, contact_point=self.contact_point)
 
     def describe(self) -> str:
+        """A one-line description of the options, for captions and the report."""
         form = {"paper": "per-element Eq. 6", "joint": "joint-only Eq. 6", "rigid": "rigid joint zones",
                 "none": "plain"}[self.length_model]
         mesh = self.mesh if isinstance(self.mesh, str) else f"{self.mesh} elements per segment"
@@ -103,6 +106,7 @@ class ModelRun:
 
     @property
     def label(self) -> str:
+        """``short`` if given, else :func:`short_name` of the variant."""
         return self.short or short_name(self.variant)
 
 
@@ -146,6 +150,7 @@ class RunConfig:
         return Runner(self.n_jobs, self.scheduler, self.cache_dir, self.progress)
 
     def mesh_label(self) -> str:
+        """The reference mesh in words: "quick mesh", "mesh size 0.25 mm", ..."""
         if self.mesh_size is not None:
             return f"mesh size {self.mesh_size * 1e3:g} mm"
         return "quick mesh" if self.quick else "default reference mesh"

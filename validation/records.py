@@ -223,6 +223,7 @@ class ErrorRecord:
 
     @property
     def available(self) -> bool:
+        """The error ratio exists (else ``reason`` says why not)."""
         return math.isfinite(self.error_pct)
 
     @property
