@@ -1,7 +1,7 @@
 """The pad problem: mesh, pads, material and their caches, and its residual and tangent.
 
-Pads
-----
+Pads (docs/formulas.md)
+-----------------------
 A frictionless pad that translates and tilts: every x-DOF on pad k is
 u_x = u0_k + φ_k (Y − y0_k) with u0_k and φ_k new unknowns and Y the
 reference height of the DOF; the y-DOFs stay free (no friction). This is a
