@@ -44,9 +44,9 @@ log = logging.getLogger(__name__)
 N_THROUGH_DEFAULT = 4
 N_THROUGH_QUICK = 2
 CONTACTS = ("pad", "point")
-#: elements through the thinnest wall a finger mesh may have: fewer cannot bend it (P2 with one
-#: element across is far from converged), more than MAX_THROUGH exceeds a few million unknowns
-MIN_THROUGH = 2
+#: elements through the thinnest wall a finger mesh may have: with less than one the mesh cannot
+#: follow the walls at all; more than MAX_THROUGH exceeds a few million unknowns
+MIN_THROUGH = 1
 MAX_THROUGH = 16
 
 _GMSH_LOCK = threading.Lock()

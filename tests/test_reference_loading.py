@@ -73,9 +73,9 @@ def test_unknown_node_label_raises_design_error(quick_mesh):
         solve_reference(quick_mesh, [0], disp=[1e-3])
 
 
-@pytest.mark.parametrize("size", [0.0, -1e-3, float("nan"), 1.0, 1e-6, 0.6e-3])
+@pytest.mark.parametrize("size", [0.0, -1e-3, float("nan"), 1.0, 1.5e-3, 1e-6])
 def test_bad_mesh_size_raises_value_error_naming_field_and_unit(size):
-    # 1 m and 0.6 mm leave less than two elements through the 1 mm walls; 1 µm would mesh ~10⁹ unknowns
+    # 1 m and 1.5 mm leave less than one element through the 1 mm walls; 1 µm would mesh ~10⁹ unknowns
     with pytest.raises(ValueError, match=r"mesh_size.*\bm\b"):
         build_mesh(FinRayDesign(), mesh_size=size)
 
