@@ -2,8 +2,12 @@
 
 The free-DOF tangent is assembled straight into LAPACK band storage with a
 precomputed scatter index (one ``np.bincount``), in a reverse Cuthill–McKee
-ordering, and solved by LAPACK gbsv. On the dense finger (198 free DOFs,
-bandwidth 17) one assemble-and-solve took 210 µs through
+ordering, and factored by LAPACK's banded Cholesky (pbtrf/pbtrs), with the
+banded LU (gbsv) where the matrix is not positive definite or not symmetric
+(the central-difference tangent of literal Eq. 6 cuts). A failed Cholesky
+is a free stability signal: at an equilibrium, K_ff not positive definite
+means the state is unstable under the given control. On the dense finger
+(198 free DOFs, bandwidth 17) one assemble-and-solve took 210 µs through
 ``scipy.linalg.solve_banded`` and about 90 µs calling gbsv directly.
 """
 
@@ -96,6 +100,12 @@ class BandedSystem:
         self._index = (self.kl + self.ku + I - J) * nf + J
         self._keep = np.flatnonzero(keep)
         self._size = self._shape[0] * nf
+        # the lower band for pbtrf: AB[i - j, j] = K[i, j], i >= j
+        low = I >= J
+        self._lkeep = self._keep[low]
+        self._lindex = (I[low] - J[low]) * nf + J[low]
+        self._lshape = (self.kl + 1, nf)
+        self.symmetric = not model.fd_tangent  # the closed-form element tangent is symmetric
 
     def band(self, K_e: np.ndarray) -> np.ndarray:
         data = K_e.reshape(-1)[self._keep]
@@ -103,12 +113,36 @@ class BandedSystem:
 
     def solve(self, K_e: np.ndarray, rhs: np.ndarray) -> np.ndarray:
         """Solve K_ff x = rhs; ``rhs`` is (n_dof,) or (n_dof, k) in global numbering, result likewise."""
-        ab = self.band(K_e)
+        return self.solve_info(K_e, rhs)[0]
+
+    def solve_info(self, K_e: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """:meth:`solve`, and the Cholesky factor (pbtrf storage) of K_ff, None if it was not positive definite."""
         b = rhs[self.free_dofs]
-        _, _, x, info = lapack.dgbsv(self.kl, self.ku, ab, b, overwrite_ab=1, overwrite_b=1)
+        spd = None
+        x = None
+        if self.symmetric:
+            data = K_e.reshape(-1)[self._lkeep]
+            ab = np.bincount(self._lindex, weights=data, minlength=self._lshape[0] * self.n).reshape(self._lshape)
+            diag = ab[0].copy()
+            c, info = lapack.dpbtrf(ab, lower=1, overwrite_ab=1)
+            # a pivot L_kk² below 1e-12 of its diagonal entry counts as zero (as in corot.fast)
+            if info == 0 and np.all(c[0] ** 2 > 1e-12 * np.abs(diag)):
+                spd = c
+                x, info = lapack.dpbtrs(c, b, lower=1)
+        if x is None:
+            _, _, x, info = lapack.dgbsv(self.kl, self.ku, self.band(K_e), b, overwrite_ab=1, overwrite_b=1)
         if info != 0:
             raise SingularTangent(f"the tangent stiffness is singular (LAPACK gbsv info = {info})")
         if not np.all(np.isfinite(x)):
+            raise SingularTangent("the tangent stiffness is singular (non-finite solution)")
+        out = np.zeros(rhs.shape)
+        out[self.free_dofs] = x
+        return out, spd
+
+    def solve_factor(self, factor: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+        """Solve K_ff x = rhs with a Cholesky ``factor`` of :meth:`solve_info`."""
+        x, info = lapack.dpbtrs(factor, rhs[self.free_dofs], lower=1)
+        if info != 0 or not np.all(np.isfinite(x)):
             raise SingularTangent("the tangent stiffness is singular (non-finite solution)")
         out = np.zeros(rhs.shape)
         out[self.free_dofs] = x

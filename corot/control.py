@@ -16,19 +16,25 @@ Both are incremental Newton–Raphson paths on a :class:`corot.model.FrameModel`
 
 Convergence: ||R_f|| <= max(tol·scale, atol), with ``scale`` the norm of the
 external forces (applied loads, forces at prescribed DOFs and reactions), so
-the criterion is relative and works in any unit scale. The paper's values
-tol = 1e-3 and max_iter = 100 are the defaults. A purely relative criterion
-cannot be met near zero load, where the residual is round-off: ``atol=None``
-sets the floor to the round-off level of the element forces,
-16·ε·sqrt(n_elem)·max(EA, K_b/L0) (measured noise: about 4·ε·EA).
+the criterion is relative and works in any unit scale. By default the
+answers are converged to round-off: tol = 1e-12 (``DEFAULT_TOL``), and
+``atol=None`` sets the floor to the round-off level of the element forces,
+16·ε·sqrt(n_elem)·max(EA, K_b/L0) (measured noise: about 4·ε·EA), below
+which no residual can be driven. An ``atol`` below that floor is clamped to
+it with a :class:`ToleranceWarning` (asking for less than round-off would
+only cost cut-backs and then fail). The paper's tol = 1e-3 is a loose
+choice: on the calibrated finger it leaves forces 2e-4 off and displacements
+1.5 µm short; pass it explicitly to reproduce the paper.
 
 Backends: with numba installed (``pip install finray[fast]``), :func:`solve_path`
-runs the whole path in one compiled call (:mod:`corot.fast`), about ten
-times faster on the dense finger. ``backend="numpy"`` (or the environment
-variable ``FINRAY_BACKEND=numpy`` under the default ``backend="auto"``)
-keeps the numpy code. A path the compiled kernel cannot finish at the
-requested step (cut-back, non-convergence) is rerun with the numpy code, so
-messages and cut-back behaviour do not depend on the backend.
+runs the whole path in one compiled call (:mod:`corot.fast`), cut-backs
+included. ``backend="numpy"`` (or the environment variable
+``FINRAY_BACKEND=numpy`` under the default ``backend="auto"``) keeps the
+numpy code. A path the compiled kernel cannot finish (an increment that
+fails after ``max_cutbacks`` halvings) is rerun with the numpy code, so the
+messages (singular points, snaps) do not depend on the backend. Both factor
+K_ff by banded Cholesky and fall back to LU where it is not positive
+definite; ``SolveResult.n_indefinite`` counts those factorisations.
 """
 
 from __future__ import annotations
@@ -36,6 +42,8 @@ from __future__ import annotations
 import functools
 import logging
 import os
+import warnings
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -43,9 +51,32 @@ from .assembly import BandedSystem, SingularTangent, assemble_vector, evaluate, 
 from .model import FrameModel, ModelError
 from .results import SolveResult
 
-__all__ = ["solve_path", "solve_force_control", "solve_displacement_control", "solve_paper_displacement_control"]
+__all__ = ["solve_path", "solve_force_control", "solve_displacement_control", "solve_paper_displacement_control",
+           "DEFAULT_TOL", "ToleranceWarning", "WarmFactor"]
 
 log = logging.getLogger(__name__)
+
+DEFAULT_TOL = 1e-12  # relative residual: round-off level (the floor atol takes over below it)
+
+
+class ToleranceWarning(UserWarning):
+    """A requested tolerance lies below the round-off floor of the residual and was clamped to it."""
+
+
+@dataclass(frozen=True, eq=False)
+class WarmFactor:
+    """The last Cholesky factor of a compiled path (:func:`corot.fast.path_kernel` storage).
+
+    Valid only for the free-DOF set (``system``) it was made on; a warm start
+    uses it for its first predictor instead of factoring again.
+    """
+
+    system: BandedSystem
+    C: np.ndarray
+    kind: str = "numba"  # "numba": corot.fast row storage; "lapack": pbtrf storage of the numpy path
+
+    def __repr__(self) -> str:
+        return f"WarmFactor({self.system.n} unknowns, bandwidth {self.system.kl})"
 
 
 def _system(model: FrameModel, free: np.ndarray) -> BandedSystem:
@@ -87,39 +118,36 @@ def _use_fast(backend: str) -> bool:
     return True
 
 
-def _solve_path_fast(model, system, u, c, v, F0, F1, n_inc, tol, atol, max_iter, max_correction) -> SolveResult | None:
+def _solve_path_fast(model, system, u, c, v, F0, F1, n_inc, tol, atol, max_iter, max_correction, max_cutbacks,
+                     factor) -> SolveResult | None:
     """The path through :mod:`corot.fast`; None if an increment fails there (then the numpy code reruns it)."""
     fast = _fast_module()
-    ok, path_lam, path_u, path_F, n_iter, hist = fast.solve(
-        fast.prepare(model, system),
-        np.ascontiguousarray(u, dtype=float),
-        np.ascontiguousarray(c, dtype=np.int64),
-        np.ascontiguousarray(v, dtype=float),
-        np.ascontiguousarray(F0, dtype=float),
-        np.ascontiguousarray(F1, dtype=float),
-        n_inc,
-        tol,
-        atol,
-        max_iter,
-        max_correction,
-    )
+    fac0 = factor.C if factor is not None and factor.system is system and factor.kind == "numba" else None
+    ok, n_done, path_lam, path_u, path_F, n_iter, hist, C, fac_ok, n_indef = fast.solve(
+        fast.prepare(model, system), u, c, v, F0, F1, n_inc, tol, atol, max_iter, max_correction, max_cutbacks, fac0)
     if not ok:
         return None
+    n_iter = n_iter[:n_done]
+    message = "converged"
+    if n_done > n_inc:
+        message = f"converged ({n_done - n_inc} extra increments from automatic cut-back)"
     return SolveResult(
         converged=True,
-        message="converged",
-        u=path_u[-1].copy(),
-        F_ext=path_F[-1].copy(),
-        lam=float(path_lam[-1]),
-        n_inc=len(n_iter),
+        message=message,
+        u=path_u[n_done].copy(),
+        F_ext=path_F[n_done].copy(),
+        lam=float(path_lam[n_done]),
+        n_inc=n_done,
         n_iter=n_iter,
-        residual_norms=tuple(hist[i, : n_iter[i] + 1].copy() for i in range(len(n_iter))),
-        path_lam=path_lam,
-        path_u=path_u,
-        path_F=path_F,
+        residual_norms=tuple(hist[i, : n_iter[i] + 1] for i in range(n_done)),
+        path_lam=path_lam[: n_done + 1],
+        path_u=path_u[: n_done + 1],
+        path_F=path_F[: n_done + 1],
         controlled=c,
         prescribed=v,
         method="exact" if len(c) else "force",
+        n_indefinite=int(n_indef),
+        factor=WarmFactor(system, C) if fac_ok else None,
     )
 
 
@@ -164,6 +192,21 @@ def _check_vector(model: FrameModel, name: str, F) -> np.ndarray:
     return F
 
 
+def _tolerances(model: FrameModel, tol, atol) -> float:
+    """The absolute floor of the convergence test: ``atol``, or the round-off floor, whichever is larger."""
+    floor = _noise_floor(model)
+    if atol is None:
+        return floor
+    atol = float(atol)
+    if not (np.isfinite(atol) and atol >= 0):
+        raise ModelError(f"atol (absolute residual tolerance, N) must be >= 0, got {atol!r}")
+    if atol < floor:
+        warnings.warn(f"atol = {atol:.3g} N lies below the round-off floor of this model's residual "
+                      f"({floor:.3g} N) and was clamped to it", ToleranceWarning, stacklevel=3)
+        return floor
+    return atol
+
+
 def _check_controls(n_inc, tol, max_iter):
     if isinstance(n_inc, bool) or not isinstance(n_inc, (int, np.integer)) or n_inc < 1:
         raise ModelError(f"n_inc (number of increments) must be a positive integer, got {n_inc!r}")
@@ -179,14 +222,15 @@ def solve_path(
     controlled=None,
     values=None,
     n_inc: int = 10,
-    tol: float = 1e-3,
+    tol: float = DEFAULT_TOL,
     max_iter: int = 100,
     atol: float | None = None,
     u0=None,
     loads0=None,
     max_cutbacks: int = 8,
     backend: str = "auto",
-    max_correction: float = 1.0,
+    max_correction: float = 0.5,
+    factor: WarmFactor | None = None,
 ) -> SolveResult:
     """Follow applied loads and prescribed DOF values to their targets.
 
@@ -198,16 +242,23 @@ def solve_path(
     values : (m,) prescribed values at the end of the path [m or rad]
     n_inc : number of equal increments (paper Eq. 29); an increment that
         fails is cut back by halves, at most ``max_cutbacks`` times in a row
-    tol, max_iter, atol : Newton controls (module docstring)
+    tol, max_iter, atol : Newton controls (module docstring); an ``atol``
+        below the round-off floor is clamped to it (:class:`ToleranceWarning`)
     u0 : (n_dof,) start displacements (a previous equilibrium, for warm starts)
+    factor : the ``SolveResult.factor`` of the path that ended at ``u0``: the
+        first predictor solves with it instead of factoring (compiled backend)
     loads0 : (n_dof,) applied loads at the start state (default zero)
     backend : "auto" (compiled when numba is installed, unless
         ``FINRAY_BACKEND=numpy``), "numpy" or "numba" (module docstring)
     max_correction : an increment whose Newton corrections move the state
-        further than its predictor step (norm ratio above this) is rejected
-        and cut back: Newton has left the connected equilibrium path, as it
-        can past a crossbeam's buckling point, and would otherwise land on
-        another branch without saying so
+        further than this fraction of its predictor step (norm ratio) is
+        rejected and cut back: Newton has left the connected equilibrium
+        path, as it can past a crossbeam's buckling point, and would
+        otherwise land on another branch without saying so. At 1.0, nodes
+        7+8+9 of the calibrated finger pushed 10 mm in 1, 2, 5 or 10
+        increments (residuals converged to round-off) reached a state past
+        the bifurcation at 8.28 mm that 50 increments do not; at 0.5 the
+        jump is caught in 1, 2, 3 and 10 increments (not in 5)
 
     Returns
     -------
@@ -217,7 +268,7 @@ def solve_path(
         equilibrium.
     """
     _check_controls(n_inc, tol, max_iter)
-    atol = _noise_floor(model) if atol is None else float(atol)
+    atol = _tolerances(model, tol, atol)
     F1 = _check_vector(model, "loads", loads)
     F0 = _check_vector(model, "loads0", loads0)
     c, v = _check_controlled(model, controlled, values)
@@ -227,7 +278,8 @@ def solve_path(
     free[c] = False
     system = _system(model, free)
     if _use_fast(backend) and not model.fd_tangent:
-        res = _solve_path_fast(model, system, u, c, v, F0, F1, n_inc, tol, atol, max_iter, max_correction)
+        res = _solve_path_fast(model, system, u, c, v, F0, F1, n_inc, tol, atol, max_iter, max_correction,
+                               max_cutbacks, factor)
         if res is not None:
             return res
         log.debug("the compiled path stopped at a failing increment; rerunning with numpy")
@@ -240,12 +292,13 @@ def solve_path(
     path_lam, path_u, path_F = [0.0], [u.copy()], [assemble_vector(model, state.F_int)]
     message = "converged"
     snaps = []
+    chol = [factor.C if factor is not None and factor.system is system and factor.kind == "lapack" else None, 0, None]
     while lam < 1.0 - 1e-12:
         lam_new = min(1.0, lam + dlam)
         F_target = F0 + lam_new * (F1 - F0)
         du_c = uc0 + lam_new * (v - uc0) - u[c]
         ok, reason, trial, st, hist = _newton_increment(
-            model, system, state, u, c, du_c, F_target, cmask, free, tol, atol, max_iter, max_correction
+            model, system, state, u, c, du_c, F_target, cmask, free, tol, atol, max_iter, max_correction, chol
         )
         if ok == "jump" and cutbacks >= max_cutbacks and _stable(model, system, st):
             # the connected path ends at a singular point (a member buckles) even for a tiny
@@ -263,6 +316,7 @@ def solve_path(
             dlam = 1.0 / n_inc
         if ok is True:
             u, state, lam = trial, st, lam_new
+            chol[0] = chol[2]
             n_iter.append(len(hist) - 1)
             norms.append(np.array(hist))
             path_lam.append(lam)
@@ -307,6 +361,8 @@ def solve_path(
         prescribed=v,
         method="exact" if len(c) else "force",
         snaps=tuple(snaps),
+        n_indefinite=chol[1],
+        factor=None if chol[0] is None else WarmFactor(system, chol[0], "lapack"),
     )
 
 
@@ -376,8 +432,23 @@ def _stable(model: FrameModel, system: BandedSystem, state) -> bool:
 
 
 def _newton_increment(model, system, state, u, c, du_c, F_target, cmask, free, tol, atol, max_iter,
-                      max_correction=np.inf):
-    """One increment: consistent predictor, then Newton on the free DOFs."""
+                      max_correction=np.inf, chol=None):
+    """One increment: consistent predictor, then Newton on the free DOFs.
+
+    ``chol`` = [factor, n_indefinite, last]: the predictor solves with
+    ``factor`` (the Cholesky factor of the previous increment's last
+    corrector) when there is one, as :func:`corot.fast.path_kernel` does;
+    ``n_indefinite`` counts factorisations whose K_ff was not positive
+    definite; ``last`` receives the factor of the last solve (None after an LU).
+    """
+    chol = [None, 0, None] if chol is None else chol
+
+    def solve(K_t, rhs):
+        x, fac = system.solve_info(K_t, rhs)
+        chol[1] += fac is None
+        chol[2] = fac
+        return x
+
     F_int = assemble_vector(model, state.F_int)
     rhs = F_target - F_int
     if len(c):
@@ -385,7 +456,12 @@ def _newton_increment(model, system, state, u, c, du_c, F_target, cmask, free, t
         cmask[c] = du_c
         rhs = rhs - matvec_elements(model, state.K_t, cmask)
     try:
-        du = system.solve(state.K_t, rhs)
+        if chol[0] is not None:
+            du = system.solve_factor(chol[0], rhs)
+            chol[2] = chol[0]
+        else:
+            du = solve(state.K_t, rhs)
+            chol[0] = chol[2]  # the equilibrium's own factor, for a retry after a cut-back
     except SingularTangent as exc:
         return False, str(exc), None, None, []
     trial = u + du
@@ -420,7 +496,7 @@ def _newton_increment(model, system, state, u, c, du_c, F_target, cmask, free, t
         if k == max_iter:
             break
         try:
-            trial = trial + system.solve(st.K_t, R)
+            trial = trial + solve(st.K_t, R)
         except SingularTangent as exc:
             return False, f"{exc} at iteration {k}", None, None, hist
     return False, f"no convergence in {max_iter} iterations (residual {hist[-1]:.3e} N, scale {scale:.3e} N)", None, None, hist
@@ -446,6 +522,8 @@ def solve_displacement_control(
         kw.pop("max_cutbacks", None)
         kw.pop("loads0", None)
         kw.pop("backend", None)
+        kw.pop("factor", None)
+        kw.pop("max_correction", None)
         return solve_paper_displacement_control(model, controlled, values, n_inc=n_inc, **kw)
     raise ModelError(f"method must be 'exact' or 'paper', got {method!r}")
 
@@ -474,7 +552,7 @@ def solve_paper_displacement_control(
     if loads is not None:
         raise ModelError("method='paper' takes no other applied loads; use method='exact'")
     _check_controls(n_inc, tol, max_iter)
-    atol = _noise_floor(model) if atol is None else float(atol)
+    atol = _tolerances(model, tol, atol)
     c, v = _check_controlled(model, controlled, values)
     if not len(c):
         raise ModelError("displacement control needs at least one prescribed DOF")

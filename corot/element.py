@@ -17,6 +17,14 @@ Two options beyond the paper, both exact in the co-rotated frame:
   Bending stays linear. The two agree to first order; at 25 % stretch
   (ν = 0.4) the neo-Hookean force is 17 % lower.
 
+* rigid offsets ``offset`` (n_elem, 2, 2): element end k is joined to its
+  node by a rigid arm e_k (global axes at the start) that turns with the
+  node, so the beam's end sits at x_node + R(θ)·e_k. This is the exact
+  kinematic constraint of a rigid link (no stiff element): the node's
+  forces are Tᵀ·f of the beam end's forces f with T = ∂(end)/∂(node), i.e.
+  the moment gains r × f, r = R(θ)·e; the tangent is Tᵀ·K·T plus −r·f on the
+  node's rotation (the derivative of T itself).
+
 The paper's effective length (Eq. 6) substitutes L0 - Σcut for L0 and
 L - Σcut for L everywhere (``cut`` per element end). That substitution is
 kept literally, so its tangent is the paper's Algorithm 2 and is not the
@@ -56,6 +64,8 @@ class ElementConstants:
     Kb: np.ndarray  # (n_elem, 2, 2) bending stiffness on the local rotations [N·m]
     l: np.ndarray | None = None  # (n_elem,) flexible length [m]
     lame: tuple | None = None  # (λ/E, μ/E) of the neo-Hookean axial law, None for Hooke's law
+    offset: np.ndarray | None = None  # (n_off, 2, 2) rigid offsets e_k of the elements ``offset_elems`` [m]
+    offset_elems: np.ndarray | None = None  # (n_off,) elements with a rigid offset at an end
 
 
 def neo_hookean_uniaxial(stretch, nu: float):
@@ -128,7 +138,7 @@ def bending_matrix(EI, l, arm_i, arm_j, kGA=None) -> np.ndarray:
     return np.einsum("eki,ekl,elj->eij", T, Db, T)
 
 
-def element_constants(X, conn, EA, EI, kGA=None, arm=None, cut=None, axial_nu=None) -> ElementConstants:
+def element_constants(X, conn, EA, EI, kGA=None, arm=None, cut=None, axial_nu=None, offset=None) -> ElementConstants:
     """Precompute the per-element constants.
 
     Parameters
@@ -140,9 +150,17 @@ def element_constants(X, conn, EA, EI, kGA=None, arm=None, cut=None, axial_nu=No
     arm : (n_elem, 2) rigid end-zone lengths [m], or None
     cut : (n_elem, 2) literal shortening at each end (paper Eq. 6) [m], or None
     axial_nu : Poisson's ratio of the neo-Hookean axial law, or None (Hooke's law)
+    offset : (n_elem, 2, 2) rigid offset from each end's node to the beam's end [m], or None
     """
     n = len(conn)
     dX = X[conn[:, 1]] - X[conn[:, 0]]
+    off_e = None
+    if offset is not None:
+        offset = np.asarray(offset, float)
+        dX = dX + offset[:, 1] - offset[:, 0]  # chord between the beam's ends, not the nodes
+        off_e = np.flatnonzero(np.any(offset != 0, axis=(1, 2)))
+        offset = offset[off_e] if len(off_e) else None
+        off_e = off_e if len(off_e) else None
     L0 = np.hypot(dX[:, 0], dX[:, 1])
     beta0 = np.arctan2(dX[:, 1], dX[:, 0])
     arm = np.zeros((n, 2)) if arm is None else np.asarray(arm, float)
@@ -158,6 +176,8 @@ def element_constants(X, conn, EA, EI, kGA=None, arm=None, cut=None, axial_nu=No
         Kb=bending_matrix(EI, l, arm[:, 0], arm[:, 1], kGA),
         l=l,
         lame=None if axial_nu is None else _lame_over_E(float(axial_nu)),
+        offset=offset,
+        offset_elems=off_e,
     )
 
 
@@ -191,7 +211,40 @@ _K_SIGN = np.array([[e[1] for e in row] for row in _K_PATTERN], dtype=float).rav
 
 
 def element_state(ec: ElementConstants, p: np.ndarray, tangent: bool = True) -> ElementState:
-    """Evaluate every element at element displacements ``p`` (n_elem, 6).
+    """Evaluate every element at element displacements ``p`` (n_elem, 6) of its nodes.
+
+    With rigid offsets (module docstring) the beam is evaluated at its ends'
+    displacements and its forces and tangent are carried to the nodes; the
+    other fields (L, c, s, θ_l, q_l) are those of the beam.
+    """
+    if ec.offset is None:
+        return _beam_state(ec, p, tangent)
+    e, off = ec.offset_elems, ec.offset
+    th = p[e][:, 2::3]  # (n_off, 2) node rotations
+    cs, sn = np.cos(th), np.sin(th)
+    r = np.empty_like(off)  # r = R(θ)·e, the offsets turned with their nodes
+    r[..., 0] = cs * off[..., 0] - sn * off[..., 1]
+    r[..., 1] = sn * off[..., 0] + cs * off[..., 1]
+    pb = p.copy()
+    pb[e[:, None], [0, 3]] += r[..., 0] - off[..., 0]
+    pb[e[:, None], [1, 4]] += r[..., 1] - off[..., 1]
+    st = _beam_state(ec, pb, tangent)
+    F, K = st.F_int, st.K_t
+    f = F[e]
+    # node moment: M + r × f at each end
+    F[e[:, None], [2, 5]] += r[..., 0] * f[:, [1, 4]] - r[..., 1] * f[:, [0, 3]]
+    if K is not None:
+        T = np.broadcast_to(np.eye(6), (len(e), 6, 6)).copy()
+        T[:, 0, 2], T[:, 1, 2], T[:, 3, 5], T[:, 4, 5] = -r[:, 0, 1], r[:, 0, 0], -r[:, 1, 1], r[:, 1, 0]
+        Kn = np.einsum("eki,ekl,elj->eij", T, K[e], T)
+        Kn[:, 2, 2] -= r[:, 0, 0] * f[:, 0] + r[:, 0, 1] * f[:, 1]
+        Kn[:, 5, 5] -= r[:, 1, 0] * f[:, 3] + r[:, 1, 1] * f[:, 4]
+        K[e] = Kn
+    return st
+
+
+def _beam_state(ec: ElementConstants, p: np.ndarray, tangent: bool = True) -> ElementState:
+    """:func:`element_state` of the beams themselves: ``p`` are the beam ends' displacements.
 
     p = [u1, w1, θ1, u2, w2, θ2] per element (DESIGN.md §4). With
     r = [-c, -s, 0, c, s, 0], z = [s, -c, 0, -s, c, 0] and B's rows

@@ -63,6 +63,11 @@ class FastSystem:
         # neo-Hookean axial law: flexible lengths and (λ/E, μ/E); μ/E = 0 selects Hooke's law
         self.l = np.ascontiguousarray(ec.l if ec.l is not None else ec.L0, dtype=float)
         self.nh = np.array(ec.lame if ec.lame is not None else (0.0, 0.0), dtype=float)
+        # rigid offsets [e1x, e1y, e2x, e2y] per element (zero: none)
+        self.ecc = np.zeros((model.n_elem, 4))
+        if ec.offset is not None:
+            self.ecc[ec.offset_elems] = ec.offset.reshape(-1, 4)
+        self.has_ecc = np.ascontiguousarray(np.any(self.ecc != 0, axis=1))
 
 
 def prepare(model, system) -> FastSystem:
@@ -76,6 +81,10 @@ def prepare(model, system) -> FastSystem:
         fs = cache[key] = (system, FastSystem(model, system))
     return fs[1]
 
+
+# a Cholesky pivot below this fraction of its diagonal entry counts as zero: K_ff is (numerically)
+# singular or indefinite, and the pivoting LU decides (4500·ε: a condition beyond 1e12 leaves no digits)
+SINGULAR_PIVOT = 1e-12
 
 _KI = np.ascontiguousarray(_K_INDEX, dtype=np.int64)
 _KS = np.ascontiguousarray(_K_SIGN, dtype=float)
@@ -103,12 +112,13 @@ def _nh_axial(u_l, l, EA_l, lam, mu):
 
 
 @numba.njit(cache=True)
-def _elements(dX, L0, beta0, cut, EA_l, Kb, ll, nh, dofs, u, KI, KS, F_int, K_e):
+def _elements(dX, L0, beta0, cut, EA_l, Kb, ll, nh, ecc, has_ecc, dofs, u, KI, KS, F_int, K_e):
     """Paper Algorithms 1 and 2 on every element; F_int (n_dof,) assembled, K_e (n_elem, 6, 6) per element.
 
     Element by element the same arithmetic as :func:`corot.element.element_state`;
     ``ll`` the flexible lengths and ``nh`` = (λ/E, μ/E) of the neo-Hookean
-    axial law (μ/E = 0: Hooke's law).
+    axial law (μ/E = 0: Hooke's law); ``ecc`` (n_elem, 4) the rigid offsets
+    e1, e2 of the elements flagged in ``has_ecc``.
     """
     F_int[:] = 0.0
     vals = np.empty(10)
@@ -116,6 +126,14 @@ def _elements(dX, L0, beta0, cut, EA_l, Kb, ll, nh, dofs, u, KI, KS, F_int, K_e)
         d = dofs[e]
         dx = dX[e, 0] + u[d[3]] - u[d[0]]
         dy = dX[e, 1] + u[d[4]] - u[d[1]]
+        r1x = r1y = r2x = r2y = 0.0
+        if has_ecc[e]:  # the beam's ends: the nodes plus their turned offsets R(θ)·e
+            c1, s1 = math.cos(u[d[2]]), math.sin(u[d[2]])
+            c2, s2 = math.cos(u[d[5]]), math.sin(u[d[5]])
+            r1x, r1y = c1 * ecc[e, 0] - s1 * ecc[e, 1], s1 * ecc[e, 0] + c1 * ecc[e, 1]
+            r2x, r2y = c2 * ecc[e, 2] - s2 * ecc[e, 3], s2 * ecc[e, 2] + c2 * ecc[e, 3]
+            dx += r2x - ecc[e, 2] - r1x + ecc[e, 0]
+            dy += r2y - ecc[e, 3] - r1y + ecc[e, 1]
         L = math.hypot(dx, dy)
         c = dx / L
         s = dy / L
@@ -139,10 +157,10 @@ def _elements(dX, L0, beta0, cut, EA_l, Kb, ll, nh, dofs, u, KI, KS, F_int, K_e)
         fy = -N * s + t * c
         F_int[d[0]] += fx
         F_int[d[1]] += fy
-        F_int[d[2]] += M1
+        F_int[d[2]] += M1 + r1x * fy - r1y * fx
         F_int[d[3]] += -fx
         F_int[d[4]] += -fy
-        F_int[d[5]] += M2
+        F_int[d[5]] += M2 - r2x * fy + r2y * fx
         b = (k11 + 2 * k12 + k22) / (Lm * Lm) + N / Lm
         g = t / Lm
         cc, ss, cs = c * c, s * s, c * s
@@ -153,13 +171,100 @@ def _elements(dX, L0, beta0, cut, EA_l, Kb, ll, nh, dofs, u, KI, KS, F_int, K_e)
         vals[2] = a * cs - b * cs + g * (cc - ss)
         vals[3], vals[4], vals[5], vals[6] = s * h1, c * h1, s * h2, c * h2
         vals[7], vals[8], vals[9] = k11, k22, k12
+        Ke = K_e[e]
         for m in range(36):
-            K_e[e, m // 6, m % 6] = vals[KI[m]] * KS[m]
+            Ke[m // 6, m % 6] = vals[KI[m]] * KS[m]
+        if has_ecc[e]:  # Tᵀ·K·T with T = ∂(beam ends)/∂(nodes), plus −r·f from ∂T/∂θ
+            for i in range(6):
+                Ke[i, 2] += -r1y * Ke[i, 0] + r1x * Ke[i, 1]
+                Ke[i, 5] += -r2y * Ke[i, 3] + r2x * Ke[i, 4]
+            for j in range(6):
+                Ke[2, j] += -r1y * Ke[0, j] + r1x * Ke[1, j]
+                Ke[5, j] += -r2y * Ke[3, j] + r2x * Ke[4, j]
+            Ke[2, 2] -= r1x * fx + r1y * fy
+            Ke[5, 5] += r2x * fx + r2y * fy
+
+
+@numba.njit(cache=True)
+def _chol(K_e, dofs, pos, n, kd, C, col, diag):
+    """Assemble the free-DOF tangent's lower band and factor it in place: K_ff = L·Lᵀ (banded Cholesky).
+
+    Row storage: row i of ``C`` (n·(kd + 1),) holds L[i, i - kd .. i].
+    Right-looking: column k of L is copied to ``col`` (kd + 1,) and each
+    trailing row is updated by a contiguous axpy, which vectorises (43 µs
+    against 94 µs for the inner-product form on the calibrated finger,
+    654 unknowns, bandwidth 17; LAPACK pbtrf through scipy 62 µs).
+    Returns False when a pivot is not positive or not finite: K_ff is not
+    positive definite (the caller falls back to LU; at an equilibrium the
+    state is unstable under this control); also when a pivot is below
+    ``SINGULAR_PIVOT`` times its diagonal entry, so that the LU decides
+    whether the matrix is singular.
+    """
+    W = kd + 1
+    C[:] = 0.0
+    for e in range(len(dofs)):
+        for i_ in range(6):
+            i = pos[dofs[e, i_]]
+            if i < 0:
+                continue
+            for j_ in range(6):
+                j = pos[dofs[e, j_]]
+                if 0 <= j <= i:
+                    C[i * W + kd + j - i] += K_e[e, i_, j_]
+    for k in range(n):
+        diag[k] = abs(C[k * W + kd])
+    for k in range(n):
+        rk = k * W + kd - k  # C[rk + j] = L[k, j]
+        a = C[rk + k]
+        if not (a > 0.0 and math.isfinite(a)):
+            return False
+        if a <= SINGULAR_PIVOT * diag[k]:
+            return False
+        p = math.sqrt(a)
+        C[rk + k] = p
+        inv = 1.0 / p
+        m = min(n - 1, k + kd) - k
+        for t in range(m):
+            at = (k + 1 + t) * (W - 1) + kd + k  # (k + 1 + t, k)
+            C[at] *= inv
+            col[t] = C[at]
+        for t in range(m):
+            i = k + 1 + t
+            ri = i * W + kd - i
+            lik = col[t]
+            seg = C[ri + k + 1 : ri + i + 1]
+            for q in range(t + 1):
+                seg[q] -= lik * col[q]
+    return True
+
+
+@numba.njit(cache=True)
+def _chol_solve(C, n, kd, b):
+    """Solve L·Lᵀ·x = b in place with the factor of :func:`_chol`; False if x is not finite."""
+    W = kd + 1
+    for i in range(n):
+        ri = i * W + kd - i
+        acc = b[i]
+        for k in range(max(0, i - kd), i):
+            acc -= C[ri + k] * b[k]
+        b[i] = acc / C[ri + i]
+    for i in range(n - 1, -1, -1):
+        ri = i * W + kd - i
+        xi = b[i] / C[ri + i]
+        b[i] = xi
+        seg = C[ri + max(0, i - kd) : ri + i]
+        off = max(0, i - kd)
+        for q in range(len(seg)):
+            b[off + q] -= seg[q] * xi
+    for i in range(n):
+        if not math.isfinite(b[i]):
+            return False
+    return True
 
 
 @numba.njit(cache=True)
 def _band_solve(K_e, dofs, pos, n, kl, B, piv, d, urow, b):
-    """Assemble the free-DOF tangent into band storage and solve K_ff·x = b in place.
+    """Assemble the free-DOF tangent into band storage and solve K_ff·x = b in place (the LU fallback).
 
     Banded LU with partial pivoting (the algorithm of LAPACK gbtf2/gbtrs) in
     row storage: ``B`` (n·(3·kl + 1),) holds in row i the columns
@@ -250,77 +355,111 @@ def _band_solve(K_e, dofs, pos, n, kl, B, piv, d, urow, b):
 
 
 @numba.njit(cache=True)
+def _factor_solve(K_e, dofs, pos, n, kl, C, B, piv, dscale, urow, x, flags):
+    """Solve K_ff·x = x in place: banded Cholesky, LU where K_ff is not positive definite.
+
+    ``flags``: [0] True while ``C`` holds the Cholesky factor of the last
+    matrix, [1] the count of factorisations that were not positive definite
+    (the stability signal of :class:`corot.results.SolveResult`).
+    """
+    if _chol(K_e, dofs, pos, n, kl, C, urow, dscale):
+        flags[0] = 1
+        return _chol_solve(C, n, kl, x)
+    flags[0] = 0
+    flags[1] += 1
+    return _band_solve(K_e, dofs, pos, n, kl, B, piv, dscale, urow, x)
+
+
+@numba.njit(cache=True)
 def path_kernel(
-    dX, L0, beta0, cut, EA_l, Kb, ll, nh, dofs, KI, KS, pos, free_dofs, kl,
-    u0, c, v, F0, F1, n_inc, tol, atol, max_iter, max_correction,
+    dX, L0, beta0, cut, EA_l, Kb, ll, nh, ecc, has_ecc, dofs, KI, KS, pos, free_dofs, kl,
+    u0, c, v, F0, F1, n_inc, tol, atol, max_iter, max_correction, max_cutbacks, fac0,
 ):  # fmt: skip
-    """The increments of :func:`corot.control.solve_path` at the requested step, in one call.
+    """The increments of :func:`corot.control.solve_path`, cut-backs included, in one call.
 
     Parameters
     ----------
     dX .. Kb : element constants (:class:`corot.element.ElementConstants`)
     ll, nh : flexible lengths and (λ/E, μ/E) of the neo-Hookean axial law (μ/E = 0: Hooke)
+    ecc, has_ecc : rigid offsets (:class:`FastSystem`)
     dofs : (n_elem, 6) global DOFs of each element
     KI, KS : closed-form tangent pattern of :mod:`corot.element`
     pos, free_dofs, kl : band numbering (:class:`FastSystem`)
     u0 : (n_dof,) start displacements, zero at the supports
     c, v : (m,) controlled DOFs and their target values
     F0, F1 : (n_dof,) applied loads at the start and at the end of the path
-    n_inc, tol, atol, max_iter, max_correction : as in ``solve_path``
+    n_inc, tol, atol, max_iter, max_correction, max_cutbacks : as in ``solve_path``
+    fac0 : a Cholesky factor (:func:`_chol` storage) of K_ff near ``u0`` for
+        the first predictor (a warm start), or an empty array
 
     Returns
     -------
-    ok : every increment converged at the requested step
-    path_lam (n_inc + 1,), path_u, path_F (n_inc + 1, n_dof) : the equilibria
-    n_iter (n_inc,) : corrector iterations of each increment
-    hist (n_inc, max_iter + 1) : residual norms [N] of each increment, the
+    ok : every increment converged (after cut-backs of at most ``max_cutbacks``
+        halvings in a row); False: the numpy code reruns the path for its messages
+    n_done : number of converged increments
+    path_lam (cap,), path_u, path_F (cap, n_dof) : the equilibria, the first ``n_done + 1`` rows
+    n_iter (cap,) : corrector iterations of each increment
+    hist (cap, max_iter + 1) : residual norms [N] of each increment, the
         first ``n_iter[i] + 1`` entries of row i
+    fac : the last Cholesky factor (of the last corrector's tangent), for a warm start
+    fac_ok : ``fac`` is valid
+    n_indefinite : factorisations of K_ff that were not positive definite
 
-    On the dense finger (76 elements, 198 free DOFs, bandwidth 17, 2-core
-    test machine, ``benchmarks/bench_corot.py``, ``sense`` included): a full
-    solve of 10 mm in 10 increments 7.8 ms → 2.1 ms (one node) and
-    7.5 ms → 2.0 ms (three nodes); a warm-started 1-increment update
-    1.06 ms → 0.40 ms. One element evaluation 140 µs → 12 µs, one banded
-    assemble-and-solve 130 µs (LAPACK gbsv) → 80 µs; the first call of a
-    process compiles for 9 s, or loads the on-disk cache in 0.5 s.
+    The predictor of each increment solves with the factor of the previous
+    increment's last corrector (its tangent is that of the equilibrium up
+    to the last correction), so an increment costs one factorisation per
+    corrector iteration.
     """
     n_dof = len(u0)
     n_e = len(L0)
     n = len(free_dofs)
+    cap = n_inc + 64
     K_e = np.empty((n_e, 6, 6))
+    K_eq = np.empty((n_e, 6, 6))
     F_int = np.empty(n_dof)
+    F_eq = np.empty(n_dof)
+    W = kl + 1
+    C = np.empty(n * W)
+    C_eq = np.empty(n * W)
     B = np.empty(n * (3 * kl + 1))
     piv = np.empty(n, dtype=np.int64)
     x = np.empty(n)
     dscale = np.empty(n)
     urow = np.empty(2 * kl + 1)
+    flags = np.zeros(2, dtype=np.int64)
     R = np.empty(n_dof)
     cmask = np.zeros(n_dof)
-    path_lam = np.zeros(n_inc + 1)
-    path_u = np.zeros((n_inc + 1, n_dof))
-    path_F = np.zeros((n_inc + 1, n_dof))
-    n_iter = np.zeros(n_inc, dtype=np.int64)
-    hist = np.zeros((n_inc, max_iter + 1))
+    path_lam = np.zeros(cap + 1)
+    path_u = np.zeros((cap + 1, n_dof))
+    path_F = np.zeros((cap + 1, n_dof))
+    n_iter = np.zeros(cap, dtype=np.int64)
+    hist = np.zeros((cap, max_iter + 1))
 
     u = u0.copy()
     uc0 = u0[c].copy()
-    _elements(dX, L0, beta0, cut, EA_l, Kb, ll, nh, dofs, u, KI, KS, F_int, K_e)
+    _elements(dX, L0, beta0, cut, EA_l, Kb, ll, nh, ecc, has_ecc, dofs, u, KI, KS, F_eq, K_eq)
+    eq_fac = len(fac0) == n * W
+    if eq_fac:
+        C_eq[:] = fac0
     path_u[0] = u
-    path_F[0] = F_int
+    path_F[0] = F_eq
     lam = 0.0
     dlam = 1.0 / n_inc
     inc = 0
+    streak = 0
+    cutbacks = 0
     trial = u.copy()
+    pred = u.copy()
     F_target = np.empty(n_dof)
     while lam < 1.0 - 1e-12:
-        if inc == n_inc:  # round-off in λ: the numpy path would add an increment
-            return False, path_lam, path_u, path_F, n_iter, hist
+        if inc == cap:
+            return False, inc, path_lam, path_u, path_F, n_iter, hist, C_eq, False, flags[1]
         lam_new = min(1.0, lam + dlam)
         for i in range(n_dof):
             F_target[i] = F0[i] + lam_new * (F1[i] - F0[i])
-        # consistent predictor K_ff·Δu_f = R_f − K_fc·Δu_c (F_int, K_e hold the last equilibrium)
+        # consistent predictor K_ff·Δu_f = R_f − K_fc·Δu_c at the last equilibrium
         for i in range(n_dof):
-            R[i] = F_target[i] - F_int[i]
+            R[i] = F_target[i] - F_eq[i]
         if len(c):
             cmask[:] = 0.0
             for a in range(len(c)):
@@ -329,76 +468,125 @@ def path_kernel(
                 for i_ in range(6):
                     acc = 0.0
                     for j_ in range(6):
-                        acc += K_e[e, i_, j_] * cmask[dofs[e, j_]]
+                        acc += K_eq[e, i_, j_] * cmask[dofs[e, j_]]
                     R[dofs[e, i_]] -= acc
         for a in range(n):
             x[a] = R[free_dofs[a]]
-        if not _band_solve(K_e, dofs, pos, n, kl, B, piv, dscale, urow, x):
-            return False, path_lam, path_u, path_F, n_iter, hist
-        trial[:] = u
-        for a in range(n):
-            trial[free_dofs[a]] += x[a]
-        for a in range(len(c)):
-            trial[c[a]] += cmask[c[a]]
-        pred = trial.copy()
+        if eq_fac:
+            C[:] = C_eq
+            flags[0] = 1
+            solved = _chol_solve(C, n, kl, x)
+        else:
+            solved = _factor_solve(K_eq, dofs, pos, n, kl, C, B, piv, dscale, urow, x, flags)
+            if solved and flags[0] == 1:
+                C_eq[:] = C
+                eq_fac = True
         ok = False
-        first = -1.0
-        for k in range(max_iter + 1):
-            _elements(dX, L0, beta0, cut, EA_l, Kb, ll, nh, dofs, trial, KI, KS, F_int, K_e)
-            sq = 0.0
-            sq_t = 0.0
-            sq_r = 0.0
-            for i in range(n_dof):
-                R[i] = F_target[i] - F_int[i]
-                if pos[i] >= 0:
-                    sq += R[i] * R[i]
-                    sq_t += F_target[i] * F_target[i]
-                else:
-                    sq_r += F_int[i] * F_int[i]
-            norm = math.sqrt(sq)
-            scale = max(math.sqrt(sq_t), math.sqrt(sq_r))
-            hist[inc, k] = norm
-            if not math.isfinite(norm):
-                break
-            if norm <= max(tol * scale, atol):
-                ok = True
-                n_iter[inc] = k
-                break
-            if first < 0.0:
-                first = norm
-            elif norm > 1e8 * max(first, 1e-300):
-                break
-            if k >= 8 and norm > 0.5 * hist[inc, k - 4]:
-                break  # stalling (control.py's rule): the numpy path cuts the increment back
-            if k == max_iter:
-                break
-            for a in range(n):
-                x[a] = R[free_dofs[a]]
-            if not _band_solve(K_e, dofs, pos, n, kl, B, piv, dscale, urow, x):
-                break
+        if solved:
+            trial[:] = u
             for a in range(n):
                 trial[free_dofs[a]] += x[a]
+            for a in range(len(c)):
+                trial[c[a]] += cmask[c[a]]
+            pred[:] = trial
+            ok = _newton(dX, L0, beta0, cut, EA_l, Kb, ll, nh, ecc, has_ecc, dofs, KI, KS, pos, free_dofs, kl,
+                         trial, F_target, F_int, K_e, R, C, B, piv, dscale, urow, x, flags, hist[inc], n_iter[inc:],
+                         tol, atol, max_iter)  # fmt: skip
+        if ok:
+            corr = 0.0
+            step = 0.0
+            for i in range(n_dof):
+                corr += (trial[i] - pred[i]) ** 2
+                step += (pred[i] - u[i]) ** 2
+            # a branch jump (corrections larger than the predictor) is cut back like a failure
+            ok = not (step > 0.0 and math.sqrt(corr) > max_correction * math.sqrt(step))
         if not ok:
-            return False, path_lam, path_u, path_F, n_iter, hist
-        corr = 0.0
-        step = 0.0
-        for i in range(n_dof):
-            corr += (trial[i] - pred[i]) ** 2
-            step += (pred[i] - u[i]) ** 2
-        if step > 0.0 and math.sqrt(corr) > max_correction * math.sqrt(step):
-            return False, path_lam, path_u, path_F, n_iter, hist  # a branch jump: numpy cuts back
+            cutbacks += 1
+            streak = 0
+            if cutbacks > max_cutbacks:
+                return False, inc, path_lam, path_u, path_F, n_iter, hist, C_eq, False, flags[1]
+            dlam /= 2.0
+            continue
         u[:] = trial
+        F_eq[:] = F_int
+        K_eq[:] = K_e
+        eq_fac = flags[0] == 1  # C holds the last factor used (or an LU: factor again next time)
+        if eq_fac:
+            C_eq[:] = C
         lam = lam_new
         inc += 1
         path_lam[inc] = lam
         path_u[inc] = u
         path_F[inc] = F_int
-    return inc == n_inc, path_lam, path_u, path_F, n_iter, hist
+        cutbacks = 0
+        streak += 1
+        if streak >= 2 and dlam < 1.0 / n_inc:
+            dlam = min(2 * dlam, 1.0 / n_inc)
+            streak = 0
+    return True, inc, path_lam, path_u, path_F, n_iter, hist, C_eq, eq_fac, flags[1]
 
 
-def solve(fs: FastSystem, u0, c, v, F0, F1, n_inc, tol, atol, max_iter, max_correction):
+@numba.njit(cache=True)
+def _newton(dX, L0, beta0, cut, EA_l, Kb, ll, nh, ecc, has_ecc, dofs, KI, KS, pos, free_dofs, kl,
+            trial, F_target, F_int, K_e, R, C, B, piv, dscale, urow, x, flags, hist, n_iter, tol, atol, max_iter):
+    """Newton correctors from the predictor ``trial`` (updated in place); True once the residual is converged.
+
+    The convergence test and the divergence and stall rules of
+    :func:`corot.control._newton_increment`; ``hist`` receives the residual
+    norms, ``n_iter[0]`` the number of correctors. Every corrector factors
+    the tangent at its iterate (full Newton): reusing the previous factor
+    (modified Newton) was measured slower on the calibrated finger, whose
+    geometric stiffness changes fast (a 0.1 mm warm update: residual
+    5e-2 -> 1e-4 -> 1e-4 N, against 5e-2 -> 3e-6 -> 9e-12 N).
+    """
+    n_dof = len(trial)
+    n = len(free_dofs)
+    first = -1.0
+    for k in range(max_iter + 1):
+        _elements(dX, L0, beta0, cut, EA_l, Kb, ll, nh, ecc, has_ecc, dofs, trial, KI, KS, F_int, K_e)
+        sq = 0.0
+        sq_t = 0.0
+        sq_r = 0.0
+        for i in range(n_dof):
+            R[i] = F_target[i] - F_int[i]
+            if pos[i] >= 0:
+                sq += R[i] * R[i]
+                sq_t += F_target[i] * F_target[i]
+            else:
+                sq_r += F_int[i] * F_int[i]
+        norm = math.sqrt(sq)
+        scale = max(math.sqrt(sq_t), math.sqrt(sq_r))
+        hist[k] = norm
+        if not math.isfinite(norm):
+            return False
+        if norm <= max(tol * scale, atol):
+            n_iter[0] = k
+            return True
+        if first < 0.0:
+            first = norm
+        elif norm > 1e8 * max(first, 1e-300):
+            return False
+        if k >= 8 and norm > 0.5 * hist[k - 4]:
+            return False  # stalling (control.py's rule): cut the increment back
+        if k == max_iter:
+            return False
+        for a in range(n):
+            x[a] = R[free_dofs[a]]
+        if not _factor_solve(K_e, dofs, pos, n, kl, C, B, piv, dscale, urow, x, flags):
+            return False
+        for a in range(n):
+            trial[free_dofs[a]] += x[a]
+    return False
+
+
+def solve(fs: FastSystem, u0, c, v, F0, F1, n_inc, tol, atol, max_iter, max_correction, max_cutbacks, fac0=None):
     """Run :func:`path_kernel` on a :class:`FastSystem`; the arguments are those of ``path_kernel``."""
     return path_kernel(
-        fs.dX, fs.L0, fs.beta0, fs.cut, fs.EA_l, fs.Kb, fs.l, fs.nh, fs.dofs, _KI, _KS, fs.pos, fs.free_dofs, fs.kl,
-        u0, c, v, F0, F1, int(n_inc), float(tol), float(atol), int(max_iter), float(max_correction),
+        fs.dX, fs.L0, fs.beta0, fs.cut, fs.EA_l, fs.Kb, fs.l, fs.nh, fs.ecc, fs.has_ecc, fs.dofs, _KI, _KS,
+        fs.pos, fs.free_dofs, fs.kl, u0, np.ascontiguousarray(c, dtype=np.int64), np.ascontiguousarray(v, dtype=float),
+        np.ascontiguousarray(F0, dtype=float), np.ascontiguousarray(F1, dtype=float), int(n_inc), float(tol), float(atol), int(max_iter),
+        float(max_correction), int(max_cutbacks), _EMPTY if fac0 is None else fac0,
     )  # fmt: skip
+
+
+_EMPTY = np.zeros(0)

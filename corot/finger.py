@@ -139,7 +139,7 @@ def sense(
     disp,
     contact: str = "sliding",
     method: str = "exact",
-    n_inc: int = 10,
+    n_inc: int = 2,
     start: SenseResult | None = None,
     **kw,
 ) -> SenseResult:
@@ -163,6 +163,7 @@ def sense(
         if not np.array_equal(start.labels, labels) or start.contact != contact:
             raise ModelError("a warm start must come from a result on the same nodes and contact")
         u0 = start.solve.u
+        kw.setdefault("factor", start.solve.factor)
     if contact == "sliding":
         controlled, values = dofs[:, 0], disp
     else:

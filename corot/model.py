@@ -18,7 +18,9 @@ Effective-length models (``length_model``), with R_m = mu·R_node:
 Contact points (``contact_point``): ``"centre"`` (the paper's: an object
 pushes the front beam's centre-line node) or ``"face"``: it pushes the
 material point of the front beam's outer face at the node's height, joined
-to the node by a rigid link of length h_front/2 (:func:`add_contact_links`).
+to the node by a rigid link of length h_front/2 (:func:`add_contact_links`:
+the contact node moves to the face and the elements meeting there reach
+the centre line through exact rigid offsets, no stiff link element).
 Where the front beam turns by θ, a push at the face moves the centre line by
 (h/2)(1 − cos θ) less and adds a moment (h/2)·sin θ·F about the node: small
 at the soft nodes, but it carries the base segment's large rotation at
@@ -44,15 +46,12 @@ import numpy as np
 from .element import ElementConstants, element_constants
 
 __all__ = ["ModelError", "FrameModel", "from_design", "add_contact_links", "LENGTH_MODELS", "AXIAL_LAWS",
-           "CONTACT_POINTS", "KAPPA", "LINK_STIFFNESS"]
+           "CONTACT_POINTS", "KAPPA"]
 
 LENGTH_MODELS = ("paper", "joint", "rigid", "none")
 AXIAL_LAWS = ("linear", "neo-hookean")
 CONTACT_POINTS = ("centre", "face")
 KAPPA = 5.0 / 6.0  # shear coefficient of a rectangular section
-# a rigid link is a beam this many times stiffer (EA, EI, κGA) than the member it leaves: under node 1's
-# 70 N at 10 mm its end stays within 1e-3 of its length of the rigid position (tests/test_contact_links.py)
-LINK_STIFFNESS = 1e3
 
 
 class ModelError(ValueError):
@@ -103,6 +102,9 @@ class FrameModel:
         differences of the internal force instead (the equilibria are the
         same; Newton converges in a few iterations); "paper" keeps
         Algorithm 2 literally. Without ``cut`` both are the closed form.
+    offset : (n_elem, 2, 2) rigid offset from each element end's node to
+        the beam's end point at the start [m] (it turns with the node), or
+        None: an exact rigid link (:func:`add_contact_links`)
     """
 
     X: np.ndarray
@@ -118,6 +120,7 @@ class FrameModel:
     axial_nu: float | None = None
     member: tuple = ()
     cut_tangent: str = "exact"
+    offset: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         X = np.asarray(self.X, dtype=float)
@@ -129,7 +132,15 @@ class FrameModel:
         if conn.min() < 0 or conn.max() >= len(X):
             raise ModelError(f"element node indices must lie in 0..{len(X) - 1} (0-based)")
         n = len(conn)
-        L0 = np.hypot(*(X[conn[:, 1]] - X[conn[:, 0]]).T)
+        if self.offset is not None:
+            off = np.asarray(self.offset, dtype=float)
+            if off.shape != (n, 2, 2) or not np.all(np.isfinite(off)):
+                raise ModelError(f"offset must be finite [dx, dy] pairs in m of shape ({n}, 2, 2), got {off.shape}")
+            object.__setattr__(self, "offset", off if np.any(off != 0) else None)
+        ends = X[conn]  # (n_elem, 2, 2) the beams' end points
+        if self.offset is not None:
+            ends = ends + self.offset
+        L0 = np.hypot(*(ends[:, 1] - ends[:, 0]).T)
         if np.any(L0 <= 0):
             e = int(np.flatnonzero(L0 <= 0)[0])
             raise ModelError(f"element {e} joins node {conn[e, 0]} to itself or to a coincident node (zero length, m)")
@@ -193,7 +204,8 @@ class FrameModel:
 
     @cached_property
     def constants(self) -> ElementConstants:
-        return element_constants(self.X, self.conn, self.EA, self.EI, self.kGA, self.arm, self.cut, self.axial_nu)
+        return element_constants(self.X, self.conn, self.EA, self.EI, self.kGA, self.arm, self.cut, self.axial_nu,
+                                 self.offset)
 
     @cached_property
     def dofs(self) -> np.ndarray:
@@ -295,11 +307,11 @@ def from_design(
 def add_contact_links(model: FrameModel, offsets) -> FrameModel:
     """``model`` with its contact points moved by ``offsets`` (n_contact, 2) [m] on rigid links.
 
-    Each contact node gets a new node at X + offset, joined to it by a link
-    element ``LINK_STIFFNESS`` times as stiff (EA, EI, κGA) as the stiffest
-    element at that node, and the new node becomes the contact point of its
-    label: a push there acts on the node through a rigid arm (its offset
-    turns with the node).
+    Each contact node moves to X + offset, and every element end at that
+    node reaches the old position through the rigid offset −offset, which
+    turns with the node (:mod:`corot.element`): the exact kinematics of a
+    rigid link, without a stiff element or an extra node. A push at the
+    contact point then acts on the beams through a rigid arm.
     """
     offsets = np.asarray(offsets, dtype=float)
     n = len(model.contact_nodes)
@@ -308,27 +320,14 @@ def add_contact_links(model: FrameModel, offsets) -> FrameModel:
     if np.any(np.hypot(*offsets.T) <= 0):
         raise ModelError("a contact offset has zero length (m): leave that contact point on its node")
     base = model.contact_nodes
-    X = np.vstack([model.X, model.X[base] + offsets])
-    new = np.arange(model.n_node, model.n_node + n)
-    conn = np.vstack([model.conn, np.column_stack([base, new])])
-
-    def stiffest(values):
-        at = [values[np.any(model.conn == node, axis=1)].max() for node in base]
-        return np.concatenate([values, LINK_STIFFNESS * np.asarray(at)])
-
-    names = tuple(model.member) + tuple(f"contact link at contact node {k}" for k in range(1, n + 1)) \
-        if model.member else ()
+    X = model.X.copy()
+    X[base] += offsets
+    shift = np.zeros((model.n_node, 2))
+    shift[base] = offsets
+    offset = (np.zeros((model.n_elem, 2, 2)) if model.offset is None else model.offset) - shift[model.conn]
     return dataclasses.replace(
         model,
         X=X,
-        conn=conn,
-        EA=stiffest(model.EA),
-        EI=stiffest(model.EI),
-        kGA=None if model.kGA is None else stiffest(model.kGA),
-        arm=np.vstack([model.arm, np.zeros((n, 2))]),
-        cut=np.vstack([model.cut, np.zeros((n, 2))]),
-        fixed=np.concatenate([model.fixed, np.zeros(3 * n, dtype=bool)]),
-        contact_nodes=new,
-        member=names,
+        offset=offset,
         description=model.description + f", contact points on rigid links ({np.hypot(*offsets.T).max() * 1e3:.3g} mm)",
     )

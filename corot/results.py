@@ -34,6 +34,11 @@ class SolveResult:
     snaps : where the connected path ended at a singular point (a member
         buckled) and the structure snapped to a stable equilibrium; empty
         when the path was followed continuously
+    n_indefinite : factorisations of the free tangent K_ff that were not
+        positive definite (Cholesky failed, LU used): zero along a path
+        that stayed stable under its control
+    factor : the last Cholesky factor of the compiled path
+        (:class:`corot.control.WarmFactor`) for a warm start, or None
     """
 
     converged: bool
@@ -51,6 +56,8 @@ class SolveResult:
     prescribed: np.ndarray = field(default_factory=lambda: np.zeros(0))
     method: str = "force"
     snaps: tuple = ()
+    n_indefinite: int = 0
+    factor: object = field(default=None, repr=False, compare=False)
 
     @property
     def reactions(self) -> np.ndarray:

@@ -1,8 +1,8 @@
 """The compiled (numba) path of corot.solve_path agrees with the numpy path.
 
-The numpy path (corot/element.py, LAPACK gbsv) is the independent solution
-here: the compiled kernel re-implements the element formulas and the banded
-LU, so agreement on forces, displacements and iteration counts checks both
+The numpy path (corot/element.py, LAPACK pbtrf and gbsv) is the independent
+solution here: the compiled kernel re-implements the element formulas, the
+banded Cholesky and the banded LU, so agreement on forces, displacements and iteration counts checks both
 the transcription and the reporting around it.
 """
 
@@ -44,9 +44,12 @@ def _agree(a, b, model):
         assert len(ra) == len(rb)
         # a residual F - F_int cancels element forces of order EA·|u| (132859 N after
         # the predictor of a cantilever with EA = 1e7 N), so it carries their round-off
-        # relative to its own size: 1e-7 relative on the first norm of each increment,
-        # and the later ones only below the convergence threshold they passed
-        np.testing.assert_allclose(ra[0], rb[0], rtol=1e-7)
+        # relative to its own size. Each predictor solves with the Cholesky factor of the
+        # previous increment's last corrector, factored by two implementations (corot.fast's
+        # and LAPACK pbtrf) whose round-off differs: measured 2.7e-7 relative on the first
+        # norm of an increment (it was 1e-7 with LU in both and the equilibrium's tangent);
+        # the later norms only below the convergence threshold they passed
+        np.testing.assert_allclose(ra[0], rb[0], rtol=1e-6)
     np.testing.assert_array_equal(a.controlled, b.controlled)
     assert a.method == b.method
 
