@@ -20,6 +20,7 @@ from .finger import PushResult, SenseResult, contact_dofs, push, sense
 from .frame_io import FrameSpec, load_frame, solve_frame
 from .model import AXIAL_LAWS, CONTACT_POINTS, KAPPA, LENGTH_MODELS, FrameModel, ModelError, add_contact_links, from_design
 from .results import SolveResult
+from .sensor import Reading, Sensor
 
 __all__ = [
     "BandedSystem",
@@ -50,4 +51,6 @@ __all__ = [
     "KAPPA",
     "LENGTH_MODELS",
     "SolveResult",
+    "Sensor",
+    "Reading",
 ]

@@ -16,8 +16,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from scipy.linalg import lapack
-from scipy.sparse import coo_matrix
+from ._lapack import flapack
 
 from .element import ElementState, element_state
 from .model import FrameModel
@@ -61,6 +60,8 @@ def assemble_vector(model: FrameModel, F_e: np.ndarray) -> np.ndarray:
 
 def assemble_sparse(model: FrameModel, K_e: np.ndarray):
     """Global sparse (CSR) matrix from element matrices (n_elem, 6, 6)."""
+    from scipy.sparse import coo_matrix  # only here: scipy.sparse costs a one-shot call 0.1-0.4 s to import
+
     d = model.dofs
     rows = np.broadcast_to(d[:, :, None], K_e.shape).ravel()
     cols = np.broadcast_to(d[:, None, :], K_e.shape).ravel()
@@ -124,13 +125,13 @@ class BandedSystem:
             data = K_e.reshape(-1)[self._lkeep]
             ab = np.bincount(self._lindex, weights=data, minlength=self._lshape[0] * self.n).reshape(self._lshape)
             diag = ab[0].copy()
-            c, info = lapack.dpbtrf(ab, lower=1, overwrite_ab=1)
+            c, info = flapack().dpbtrf(ab, lower=1, overwrite_ab=1)
             # a pivot L_kk² below 1e-12 of its diagonal entry counts as zero (as in corot.fast)
             if info == 0 and np.all(c[0] ** 2 > 1e-12 * np.abs(diag)):
                 spd = c
-                x, info = lapack.dpbtrs(c, b, lower=1)
+                x, info = flapack().dpbtrs(c, b, lower=1)
         if x is None:
-            _, _, x, info = lapack.dgbsv(self.kl, self.ku, self.band(K_e), b, overwrite_ab=1, overwrite_b=1)
+            _, _, x, info = flapack().dgbsv(self.kl, self.ku, self.band(K_e), b, overwrite_ab=1, overwrite_b=1)
         if info != 0:
             raise SingularTangent(f"the tangent stiffness is singular (LAPACK gbsv info = {info})")
         if not np.all(np.isfinite(x)):
@@ -141,7 +142,7 @@ class BandedSystem:
 
     def solve_factor(self, factor: np.ndarray, rhs: np.ndarray) -> np.ndarray:
         """Solve K_ff x = rhs with a Cholesky ``factor`` of :meth:`solve_info`."""
-        x, info = lapack.dpbtrs(factor, rhs[self.free_dofs], lower=1)
+        x, info = flapack().dpbtrs(factor, rhs[self.free_dofs], lower=1)
         if info != 0 or not np.all(np.isfinite(x)):
             raise SingularTangent("the tangent stiffness is singular (non-finite solution)")
         out = np.zeros(rhs.shape)

@@ -98,13 +98,14 @@ def _nh_axial(u_l, l, EA_l, lam, mu):
         return math.nan, math.nan
     ln1 = math.log(l1)
     y = -lam / (2 * (lam + mu)) * ln1
+    t2 = math.exp(2 * y)
     for _ in range(30):
-        t2 = math.exp(2 * y)
         dy = (mu * (t2 - 1) + lam * (ln1 + 2 * y)) / (2 * mu * t2 + 2 * lam)
         y -= dy
         if abs(dy) < 1e-15:
+            t2 *= 1.0 - 2.0 * dy  # exp(2y) after the last step, to round-off: |dy| < 1e-15
             break
-    t2 = math.exp(2 * y)
+        t2 = math.exp(2 * y)
     P = mu * (l1 * l1 - t2) / l1
     dy_dl = -lam / (l1 * (2 * mu * t2 + 2 * lam))
     dP = mu * (1 + t2 / (l1 * l1)) - 2 * mu * t2 * dy_dl / l1
@@ -429,11 +430,13 @@ def path_kernel(
     flags = np.zeros(2, dtype=np.int64)
     R = np.empty(n_dof)
     cmask = np.zeros(n_dof)
+    # np.empty: only the rows of converged increments are written and read (zeroing 2 x 65 rows of
+    # 660 DOFs cost about 30 µs of a warm update)
     path_lam = np.zeros(cap + 1)
-    path_u = np.zeros((cap + 1, n_dof))
-    path_F = np.zeros((cap + 1, n_dof))
+    path_u = np.empty((cap + 1, n_dof))
+    path_F = np.empty((cap + 1, n_dof))
     n_iter = np.zeros(cap, dtype=np.int64)
-    hist = np.zeros((cap, max_iter + 1))
+    hist = np.empty((cap, max_iter + 1))
 
     u = u0.copy()
     uc0 = u0[c].copy()

@@ -105,6 +105,7 @@ class FrameModel:
     offset : (n_elem, 2, 2) rigid offset from each element end's node to
         the beam's end point at the start [m] (it turns with the node), or
         None: an exact rigid link (:func:`add_contact_links`)
+    spec : the :class:`corot.spec.BeamSpec` the model was built from, or None
     """
 
     X: np.ndarray
@@ -121,6 +122,13 @@ class FrameModel:
     member: tuple = ()
     cut_tangent: str = "exact"
     offset: np.ndarray | None = None
+    spec: object = None
+
+    def __repr__(self) -> str:
+        n_c = len(self.contact_nodes)
+        return (f"FrameModel({self.n_node} nodes, {self.n_elem} elements, {self.n_dof} DOFs"
+                + (f", {n_c} contact points" if n_c else "") + (f": {self.description}" if self.description else "")
+                + ")")
 
     def __post_init__(self) -> None:
         X = np.asarray(self.X, dtype=float)
@@ -214,14 +222,8 @@ class FrameModel:
 
     @cached_property
     def dof_order(self) -> np.ndarray:
-        """A bandwidth-reducing DOF ordering (reverse Cuthill–McKee on the nodes)."""
-        from scipy.sparse import coo_matrix
-        from scipy.sparse.csgraph import reverse_cuthill_mckee
-
-        n = self.n_node
-        A = coo_matrix((np.ones(2 * self.n_elem), (self.conn.ravel(), self.conn[:, ::-1].ravel())), shape=(n, n))
-        perm = reverse_cuthill_mckee(A.tocsr(), symmetric_mode=True)
-        return (3 * perm[:, None] + np.arange(3)).ravel()
+        """A bandwidth-reducing DOF ordering (reverse Cuthill–McKee on the nodes, :func:`node_order`)."""
+        return (3 * node_order(self.n_node, self.conn)[:, None] + np.arange(3)).ravel()
 
     def with_options(self, **changes) -> "FrameModel":
         import dataclasses
@@ -229,76 +231,115 @@ class FrameModel:
         return dataclasses.replace(self, **changes)
 
 
+def node_order(n_node: int, conn: np.ndarray) -> np.ndarray:
+    """Reverse Cuthill–McKee order of the nodes of a frame (n_node,) from its elements ``conn`` (n_elem, 2).
+
+    Breadth-first from a node of lowest degree in each connected part,
+    neighbours visited by increasing degree, the order reversed (Cuthill and
+    McKee 1969, George 1971). Written out rather than taken from
+    ``scipy.sparse.csgraph``, whose import alone (about 0.4 s) outweighed a
+    one-shot ``finray sense``; on the calibrated finger both give bandwidth 17.
+    """
+    nbrs = [[] for _ in range(n_node)]
+    for i, j in np.asarray(conn).tolist():
+        if i != j:
+            nbrs[i].append(j)
+            nbrs[j].append(i)
+    degree = [len(set(x)) for x in nbrs]
+    nbrs = [sorted(set(x), key=lambda k: (degree[k], k)) for x in nbrs]
+    seen = [False] * n_node
+    order = []
+    for start in sorted(range(n_node), key=lambda k: (degree[k], k)):
+        if seen[start]:
+            continue
+        seen[start] = True
+        queue = [start]
+        head = 0
+        while head < len(queue):
+            node = queue[head]
+            head += 1
+            for k in nbrs[node]:
+                if not seen[k]:
+                    seen[k] = True
+                    queue.append(k)
+        order.extend(queue)
+    return np.asarray(order[::-1], dtype=np.int64)
+
+
 def from_design(
     design,
-    mesh: str | int = "dense",
-    length_model: str = "rigid",
+    mesh: str | int | None = None,
+    length_model: str | None = None,
     mu: float | None = None,
-    shear: bool = True,
-    axial: str = "linear",
-    cut_tangent: str = "exact",
-    contact_point: str = "centre",
+    shear: bool | None = None,
+    axial: str | None = None,
+    cut_tangent: str | None = None,
+    contact_point: str | None = None,
+    spec=None,
 ) -> FrameModel:
     """Build the beam model of a :class:`geometry.FinRayDesign`.
+
+    Every option not given is taken from ``spec`` (a :class:`corot.spec.BeamSpec`),
+    by default the packaged calibrated model ``corot.spec.DEFAULT`` (6
+    elements per segment, rigid zones with μ = 0.397, shear, the neo-Hookean
+    axial law, face contact): ``from_design(design)`` is the finger of
+    ``finray sense``. The model's ``spec`` and ``description`` say which it is.
 
     Parameters
     ----------
     design : geometry.FinRayDesign
     mesh : "sparse" (30 nodes / 38 elements), "dense" (68 / 76) or elements per segment
     length_model : "paper", "joint", "rigid" or "none" (module docstring)
-    mu : node-radius modification factor; ``design.mu`` when None
+    mu : node-radius modification factor; ``design.mu`` when the spec's is None
     shear : Timoshenko shear flexibility
     axial : "linear" (Hooke) or "neo-hookean" axial law (module docstring)
     cut_tangent : "exact" or "paper" (see :class:`FrameModel`)
     contact_point : "centre" (the front beam's node) or "face" (its outer face, module docstring)
+    spec : the BeamSpec the other options change
     """
     from geometry import beam_frame
 
-    if length_model not in LENGTH_MODELS:
-        raise ModelError(f"length_model must be one of {LENGTH_MODELS}, got {length_model!r}")
-    if axial not in AXIAL_LAWS:
-        raise ModelError(f"axial must be one of {AXIAL_LAWS}, got {axial!r}")
-    if contact_point not in CONTACT_POINTS:
-        raise ModelError(f"contact_point must be one of {CONTACT_POINTS}, got {contact_point!r}")
-    mu = design.mu if mu is None else float(mu)
-    if not np.isfinite(mu) or mu < 0:
-        raise ModelError(f"mu (node-radius modification factor, -) must be >= 0, got {mu!r}")
-    frame = beam_frame(design, mesh)
+    from .spec import DEFAULT
+
+    changes = {k: v for k, v in dict(mesh=mesh, length_model=length_model, mu=mu, shear=shear, axial=axial,
+                                     cut_tangent=cut_tangent, contact_point=contact_point).items() if v is not None}
+    spec = DEFAULT if spec is None else spec
+    spec = spec.replace(**changes) if changes else spec
+    mu = design.mu if spec.mu is None else spec.mu
+    frame = beam_frame(design, spec.mesh)
     R_m = mu * design.R_node
     A = design.b * frame.h
     I = design.b * frame.h**3 / 12.0
     G = design.E / (2.0 * (1.0 + design.nu))
     zeros = np.zeros((frame.n_elem, 2))
     arm, cut = zeros, zeros
-    if length_model == "paper":
+    if spec.length_model == "paper":
         cut = np.full((frame.n_elem, 2), R_m)
-    elif length_model == "joint":
+    elif spec.length_model == "joint":
         cut = R_m * frame.joint_end
-    elif length_model == "rigid":
+    elif spec.length_model == "rigid":
         arm = R_m * frame.joint_end
     fixed = np.zeros(frame.n_dof, dtype=bool)
     for node in frame.clamped:
         fixed[3 * node : 3 * node + 3] = True
+    neo = spec.axial == "neo-hookean"
     model = FrameModel(
         X=frame.X,
         conn=frame.conn,
         EA=design.E * A,
         EI=design.E * I,
-        kGA=KAPPA * G * A if shear else None,
+        kGA=KAPPA * G * A if spec.shear else None,
         arm=arm,
         cut=cut,
         fixed=fixed,
         contact_nodes=frame.contact_nodes,
-        description=(
-            f"{mesh} mesh ({frame.n_node} nodes, {frame.n_elem} elements), length model '{length_model}', "
-            f"mu = {mu:g} (R_m = {R_m * 1e3:.4g} mm), {'Timoshenko' if shear else 'Euler-Bernoulli'}"
-            + (f", neo-Hookean axial law (nu = {design.nu:g})" if axial == "neo-hookean" else "")
-        ),
-        axial_nu=design.nu if axial == "neo-hookean" else None,
+        description=spec.replace(mu=mu, name=spec.name).describe() + (f" (nu = {design.nu:g})" if neo else ""),
+        axial_nu=design.nu if neo else None,
         member=frame.member,
-        cut_tangent=cut_tangent,
+        cut_tangent=spec.cut_tangent,
+        spec=spec,
     )
-    if contact_point == "face":
+    if spec.contact_point == "face":
         # the outer face of the front beam is at x = -h_front/2 (the finger lies at x > 0)
         model = add_contact_links(model, np.tile([-design.h_front / 2, 0.0], (len(frame.contact_nodes), 1)))
     return model
@@ -329,5 +370,5 @@ def add_contact_links(model: FrameModel, offsets) -> FrameModel:
         model,
         X=X,
         offset=offset,
-        description=model.description + f", contact points on rigid links ({np.hypot(*offsets.T).max() * 1e3:.3g} mm)",
+        description=model.description + f" on rigid links of {np.hypot(*offsets.T).max() * 1e3:.3g} mm",
     )

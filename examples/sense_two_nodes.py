@@ -9,7 +9,8 @@ from geometry import FinRayDesign
 
 def main():
     design = FinRayDesign()  # the paper's Table I finger
-    model = from_design(design, mesh="dense", length_model="rigid", mu=0.387, shear=True)
+    model = from_design(design, mesh="dense", length_model="rigid", mu=0.387, shear=True, axial="linear",
+                        contact_point="centre")
     result = sense(model, labels=[3, 7], disp=[4e-3, 8e-3])
     for k, f in zip(result.labels, result.forces_N):
         print(f"node {k}: {f:.4f} N")

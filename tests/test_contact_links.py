@@ -58,33 +58,40 @@ def test_push_through_a_rigid_arm_matches_the_elastica(F):
     assert np.abs(plain - want).max() > 20 * 2e-4 * np.abs(want).max()
 
 
-def _rotate(v, th):
-    c, s = np.cos(th), np.sin(th)
-    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
+@pytest.mark.parametrize("F", [2.0])
+def test_the_rigid_arm_is_exact_its_error_is_the_beams_discretisation(F):
+    # a stiff link element would leave an error floor of order 1/stiffness; the exact offset leaves
+    # only the beam's own discretisation error, which falls as h² (ratio 4 per halving)
+    a = 0.1
+    want = arm_elastica(F, a)
+    err = []
+    for n in (10, 20, 40):
+        model = arm_cantilever(a, n_elem=n)
+        end = model.contact_nodes[0]
+        loads = np.zeros(model.n_dof)
+        loads[3 * end] = F
+        res = solve_force_control(model, loads, n_inc=10)
+        assert res.converged, res.message
+        err.append(np.abs(res.u[3 * end: 3 * end + 2] - want).max())
+    rate = np.polyfit(np.log([10, 20, 40]), np.log(err), 1)[0]
+    assert rate < -1.9  # second order: h² (a floor from a finite link stiffness would flatten it)
 
 
-def test_the_face_link_stays_rigid_under_the_largest_force():
-    # node 1 pushed 10 mm carries about 70 N, twenty times the other nodes' forces
+def test_face_contact_adds_no_unknowns():
+    # the contact point is the node itself (moved to the face), not an extra node on a link
     design = FinRayDesign()
-    model = from_design(design, 6, "rigid", 0.4, True, "neo-hookean", contact_point="face")
-    r = sense(model, [1], [10e-3])
-    assert r.converged, r.message
-    assert r.forces_N[0] > 50.0
-    face, node = model.contact_nodes[0], 1
-    u = r.solve.u.reshape(-1, 3)
-    x_face = model.X[face] + u[face, :2]
-    x_node = model.X[node] + u[node, :2]
-    arm = _rotate(model.X[face] - model.X[node], u[node, 2])
-    assert np.linalg.norm(x_face - (x_node + arm)) < 1e-3 * design.h_front / 2
-    assert abs(u[node, 2]) > 0.5  # the base segment turns by more than 30 degrees: the offset is exercised
+    centre = from_design(design, contact_point="centre")
+    face = from_design(design, contact_point="face")
+    assert face.n_dof == centre.n_dof and face.n_elem == centre.n_elem
+    assert np.allclose(face.X[face.contact_nodes] - centre.X[centre.contact_nodes], [-design.h_front / 2, 0.0])
 
 
 def test_face_and_centre_contact_agree_to_first_order():
     # a horizontal push at the face has the centre-line push's line of action: the two differ only
     # through the front beam's rotation, at second order in the push
     design = FinRayDesign()
-    kw = dict(mesh="dense", length_model="rigid", mu=0.4, shear=True)
-    centre = from_design(design, **kw)
+    kw = dict(mesh="dense", length_model="rigid", mu=0.4, shear=True, axial="linear")
+    centre = from_design(design, contact_point="centre", **kw)
     face = from_design(design, contact_point="face", **kw)
 
     def rel(D):
@@ -101,7 +108,7 @@ def test_bad_contact_point_options_name_the_field():
     design = FinRayDesign()
     with pytest.raises(ModelError, match="contact_point"):
         from_design(design, contact_point="surface")
-    model = from_design(design)
+    model = from_design(design, contact_point="centre")
     with pytest.raises(ModelError, match="contact offsets"):
         add_contact_links(model, [[0.0, 1e-3]])
     with pytest.raises(ModelError, match="zero length"):

@@ -13,7 +13,8 @@ TIGHT = dict(tol=1e-12)
 
 @pytest.fixture(scope="module")
 def model():
-    return from_design(DESIGN, mesh="dense", length_model="rigid", mu=0.3, shear=True)
+    return from_design(DESIGN, mesh="dense", length_model="rigid", mu=0.3, shear=True, axial="linear",
+                       contact_point="centre")
 
 
 def test_node_and_element_counts_of_the_paper_meshes():

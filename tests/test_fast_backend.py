@@ -23,7 +23,8 @@ RTOL = 1e-10
 
 @pytest.fixture(scope="module")
 def finger():
-    return from_design(FinRayDesign(), mesh="dense", length_model="rigid", mu=0.387, shear=True)
+    return from_design(FinRayDesign(), mesh="dense", length_model="rigid", mu=0.387, shear=True, axial="linear",
+                       contact_point="centre")
 
 
 def _agree(a, b, model):

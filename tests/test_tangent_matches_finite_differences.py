@@ -18,12 +18,14 @@ def fd_tangent(model, u, h=1e-7):
 
 
 @pytest.mark.parametrize(
-    "length_model, shear, axial",
-    [("none", False, "linear"), ("rigid", False, "linear"), ("rigid", True, "linear"), ("none", True, "linear"),
-     ("rigid", True, "neo-hookean")],
+    "length_model, shear, axial, contact_point",
+    [("none", False, "linear", "centre"), ("rigid", False, "linear", "centre"), ("rigid", True, "linear", "centre"),
+     ("none", True, "linear", "centre"), ("rigid", True, "neo-hookean", "centre"),
+     ("rigid", True, "neo-hookean", "face")],  # face: rigid offsets at the contact nodes (Tᵀ·K·T − r·f)
 )
-def test_finger_tangent_matches_central_differences(length_model, shear, axial):
-    model = from_design(FinRayDesign(), mesh="sparse", length_model=length_model, mu=0.7, shear=shear, axial=axial)
+def test_finger_tangent_matches_central_differences(length_model, shear, axial, contact_point):
+    model = from_design(FinRayDesign(), mesh="sparse", length_model=length_model, mu=0.7, shear=shear, axial=axial,
+                        contact_point=contact_point)
     rng = np.random.default_rng(3)
     # a large, smooth deformation: a few mm and ~0.3 rad
     u = np.zeros(model.n_dof)
@@ -44,7 +46,7 @@ def test_paper_substitution_tangent_is_the_papers_not_the_exact_derivative():
     # Eq. (6) substitutes L - 2R_m into B; the paper's Algorithm 2 is then only
     # an approximation of dF_int/du. The deviation is of order R_m/L, which we
     # state rather than hide.
-    model = from_design(FinRayDesign(), mesh="sparse", length_model="paper", mu=1.0, shear=False,
+    model = from_design(FinRayDesign(), mesh="sparse", length_model="paper", mu=1.0, shear=False, axial="linear", contact_point="centre",
                         cut_tangent="paper")
     u = np.zeros(model.n_dof)
     u[0::3] = 3e-3 * np.sin(model.X[:, 1] * 40)
@@ -59,8 +61,10 @@ def test_paper_substitution_tangent_is_the_papers_not_the_exact_derivative():
 def test_cut_models_take_the_exact_tangent_and_reach_the_same_equilibrium_quadratically(length_model):
     from corot import sense
 
-    exact = from_design(FinRayDesign(), mesh="dense", length_model=length_model, mu=0.5, shear=False)
+    exact = from_design(FinRayDesign(), mesh="dense", length_model=length_model, mu=0.5, shear=False,
+                        axial="linear", contact_point="centre")
     literal = from_design(FinRayDesign(), mesh="dense", length_model=length_model, mu=0.5, shear=False,
+                          axial="linear", contact_point="centre",
                           cut_tangent="paper")
     assert exact.fd_tangent and not literal.fd_tangent
     u = np.zeros(exact.n_dof)

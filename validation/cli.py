@@ -1,6 +1,7 @@
 """The ``finray`` command line.
 
     finray sense --node 5 --disp 10mm [--node 7 --disp 4mm] [--json] [--plot out.png]
+    finray sense --node 5 --node 7 --stream   (one JSON list of displacements [m] per stdin line)
     finray push  --node 5 --force 0.5N [--json]
     finray solve frame.json [--json]
     finray reference --node 5 --disp 10mm [--quick] [--json]
@@ -10,6 +11,13 @@
 
 Values take plain SI numbers or a unit suffix (10mm, 0.5N). Bad input: one
 line on stderr, exit code 2. Non-convergence: the message, exit code 1.
+
+Imports are lazy per subcommand: ``sense``, ``push`` and ``solve`` load
+neither the continuum reference nor the validation pipeline (nor scipy's
+optimisers), and a one-shot ``sense``/``push`` runs the numpy backend,
+since loading numba's compiled cache costs more (about 0.35 s) than the
+solve it speeds up; ``--stream`` runs the compiled backend when numba is
+installed. ``--backend`` (or ``FINRAY_BACKEND``) overrides either choice.
 """
 
 from __future__ import annotations
@@ -43,7 +51,10 @@ def _model_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--contact-point", default=None, choices=["centre", "face"],
                    help="where the object pushes: the front beam's centre line (the paper's) or its outer face, "
                         "on a rigid link of h_front/2 (default: the calibrated model's)")
-    g.add_argument("--steps", type=int, default=10, help="load increments (default 10)")
+    g.add_argument("--steps", type=int, default=None,
+                   help="load increments (default: 2 for sense, 10 for push; cut back where the path needs it)")
+    g.add_argument("--backend", default=None, choices=["auto", "numpy", "numba"],
+                   help="solver backend (default: numpy for one call, the compiled one for --stream)")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -53,14 +64,18 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(light: bool = False) -> argparse.ArgumentParser:
+    """The ``finray`` parser; ``light``: only the beam-model subcommands (no reference or validation imports)."""
     parser = _Parser(prog="finray", description="Fin-Ray finger deformation <-> contact force")
     parser.add_argument("-v", "--verbose", action="store_true", help="log progress to stderr")
     sub = parser.add_subparsers(dest="command", required=True)
 
     s = sub.add_parser("sense", help="contact forces from contact-node displacements (displacement control)")
     s.add_argument("--node", type=int, action="append", required=True, help="contact node label 1..n (repeat)")
-    s.add_argument("--disp", action="append", required=True, help="push of that node in +x, e.g. 10mm (repeat)")
+    s.add_argument("--disp", action="append", help="push of that node in +x, e.g. 10mm (repeat; not with --stream)")
+    s.add_argument("--stream", action="store_true",
+                   help="read one JSON list of displacements [m] (one per --node) per stdin line, write one JSON "
+                        "line of forces and flags per sample, each warm-started from the previous equilibrium")
     s.add_argument("--method", default="exact", choices=["exact", "paper"])
     s.add_argument("--contact", default="sliding", choices=["sliding", "sticking"])
     s.add_argument("--plot", metavar="FILE.png")
@@ -81,6 +96,8 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--json", action="store_true")
     f.set_defaults(func=_run_solve)
 
+    if light:
+        return parser
     try:
         from reference_fem.cli import register
     except ImportError:  # pragma: no cover - the reference package is part of the distribution
@@ -94,35 +111,56 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+LIGHT_COMMANDS = ("sense", "push", "solve")
+
+
 def _design(path):
     from geometry import FinRayDesign
 
     return FinRayDesign.load(path) if path else FinRayDesign()
 
 
-def beam_model(args, design=None):
-    """The co-rotational model selected by the CLI options (calibrated defaults)."""
-    from corot import from_design
+def beam_spec(args):
+    """The :class:`corot.spec.BeamSpec` selected by the CLI options: the packaged default, changed by the flags."""
+    from corot.spec import DEFAULT
 
-    from .calibration import default_beam_options
-
-    design = design or _design(args.design)
-    opts = default_beam_options()
-    mesh = args.mesh or opts.get("mesh", "dense")
-    if isinstance(mesh, str) and mesh.isdigit():
-        mesh = int(mesh)
-    length_model = args.length_model or opts["length_model"]
+    changes = {}
+    if args.mesh is not None:
+        changes["mesh"] = int(args.mesh) if args.mesh.isdigit() else args.mesh
+    if args.length_model is not None and args.length_model != DEFAULT.length_model:
+        changes["length_model"] = args.length_model
+        changes["mu"] = None  # another length model: the design's own mu, unless --mu
     if args.mu is not None:
-        mu = args.mu
-    elif args.length_model is None or args.length_model == opts["length_model"]:
-        mu = opts["mu"]
-    else:
-        mu = None  # the design's own mu
-    shear = opts["shear"] and not args.no_shear if args.length_model is None else not args.no_shear
-    axial = args.axial or opts.get("axial", "linear")
-    contact_point = args.contact_point or opts.get("contact_point", "centre")
-    return from_design(design, mesh=mesh, length_model=length_model, mu=mu, shear=shear, axial=axial,
-                       contact_point=contact_point)
+        changes["mu"] = args.mu
+    if args.no_shear:
+        changes["shear"] = False
+    if args.axial is not None:
+        changes["axial"] = args.axial
+    if args.contact_point is not None:
+        changes["contact_point"] = args.contact_point
+    changes = {k: v for k, v in changes.items() if getattr(DEFAULT, k) != v or k == "mu"}
+    if changes.keys() == {"mu"} and changes["mu"] == DEFAULT.mu:
+        changes = {}
+    return DEFAULT.replace(**changes) if changes else DEFAULT
+
+
+def beam_model(args, design=None):
+    """The co-rotational model selected by the CLI options (the packaged calibrated default)."""
+    return beam_spec(args).build(design or _design(args.design))
+
+
+def _backend(args, stream: bool = False) -> str:
+    import os
+
+    if args.backend is not None:
+        return args.backend
+    if os.environ.get("FINRAY_BACKEND", "").strip():
+        return "auto"  # corot reads it
+    return "auto" if stream else "numpy"
+
+
+def _model_json(model) -> dict:
+    return {"model": model.description, "model_spec": None if model.spec is None else model.spec.to_dict()}
 
 
 def _pairs(args, values, unit, name):
@@ -136,9 +174,14 @@ def _pairs(args, values, unit, name):
 def _run_sense(args) -> int:
     from corot import sense
 
+    if args.stream:
+        return _run_stream(args)
+    if not args.disp:
+        raise CliError("give one --disp per --node (or --stream)")
     model = beam_model(args)
     disp = _pairs(args, args.disp, "m", "disp")
-    res = sense(model, args.node, disp, contact=args.contact, method=args.method, n_inc=args.steps)
+    kw = {} if args.steps is None else {"n_inc": args.steps}
+    res = sense(model, args.node, disp, contact=args.contact, method=args.method, backend=_backend(args), **kw)
     if args.plot:
         from .figures import plot_finger
 
@@ -146,7 +189,7 @@ def _run_sense(args) -> int:
                     title=f"sense: {model.description}")
     if args.json:
         out = res.to_json()
-        out["model"] = model.description
+        out.update(_model_json(model))
         print(json.dumps(out, indent=2))
     else:
         print(f"model: {model.description}; contact {res.contact}, method {res.method}")
@@ -163,14 +206,15 @@ def _run_push(args) -> int:
 
     model = beam_model(args)
     forces = _pairs(args, args.force, "N", "force")
-    res = push(model, args.node, forces, n_inc=args.steps)
+    kw = {} if args.steps is None else {"n_inc": args.steps}
+    res = push(model, args.node, forces, backend=_backend(args), **kw)
     if args.plot:
         from .figures import plot_finger
 
         plot_finger(model, res.solve.u, res.labels, res.forces_N, args.plot, title=f"push: {model.description}")
     if args.json:
         out = res.to_json()
-        out["model"] = model.description
+        out.update(_model_json(model))
         print(json.dumps(out, indent=2))
     else:
         print(f"model: {model.description}")
@@ -181,6 +225,46 @@ def _run_push(args) -> int:
         print(f" tip {'':>10} {tx * 1e3:>10.4f} {ty * 1e3:>10.4f}")
         print(f"{'converged' if res.converged else 'NOT CONVERGED'}: {res.message}")
     return 0 if res.converged else 1
+
+
+def _stream_sample(line: str, n: int) -> list:
+    """The displacements [m] of one stream line: a JSON list of n numbers, or an object with ``disp_m``."""
+    try:
+        d = json.loads(line)
+    except json.JSONDecodeError as exc:
+        raise CliError(f"not a JSON line ({exc.msg}): give a list of {n} displacements in m") from None
+    if isinstance(d, dict):
+        d = d.get("disp_m")
+    if not (isinstance(d, list) and len(d) == n and all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                                                         for x in d)):
+        raise CliError(f"a sample must be a JSON list of {n} displacements in m (one per --node), got {line[:60]!r}")
+    return d
+
+
+def _run_stream(args) -> int:
+    """``sense --stream``: one JSON line of forces and flags per stdin line; exit 2 if a line was bad, 1 if a
+    sample did not converge."""
+    from corot import ModelError, Sensor
+
+    if args.disp:
+        raise CliError("--stream reads the displacements from stdin: leave out --disp")
+    model = beam_model(args)
+    kw = {} if args.steps is None else {"n_inc": args.steps}
+    sensor = Sensor(model, args.node, contact=args.contact, backend=_backend(args, stream=True), **kw)
+    code = 0
+    for k, line in enumerate(sys.stdin, start=1):
+        if not line.strip():
+            continue
+        try:
+            out = sensor.update(_stream_sample(line, len(sensor.labels))).to_json()
+            code = max(code, 0 if out["converged"] else 1)
+        except (CliError, ModelError) as exc:
+            out = {"sample": k, "error": str(exc), "converged": False}
+            code = 2
+        out["sample"] = k
+        sys.stdout.write(json.dumps(out) + "\n")
+        sys.stdout.flush()
+    return code
 
 
 def _run_solve(args) -> int:
@@ -208,7 +292,9 @@ def _run_solve(args) -> int:
 
 def main(argv=None) -> int:
     """Entry point; returns the exit code (0 ok, 1 not converged, 2 bad input)."""
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    command = next((a for a in argv if not a.startswith("-")), None)
+    parser = build_parser(light=command in LIGHT_COMMANDS)
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help (0) or a one-line usage error (2), already printed

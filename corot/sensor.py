@@ -1,0 +1,167 @@
+"""A streaming contact-force sensor: one warm-started displacement-control update per sample.
+
+:class:`Sensor` keeps the last equilibrium of the finger and the Cholesky
+factor of its tangent; :meth:`Sensor.update` takes the measured
+displacements of the contact points and returns the contact forces as a
+:class:`Reading`, solved from the previous equilibrium in ``n_inc``
+increments (one by default: samples of a control loop are close). With the
+compiled backend an update is one call of :func:`corot.fast.path_kernel`,
+cut-backs included; an update it cannot finish is rerun through
+:func:`corot.control.solve_path`, which says where and why the path ends
+(a singular point, a snap). A failed update leaves the state at the last
+equilibrium, so the next sample continues from there.
+
+Units: displacements [m] of the contact points in +x (into the finger),
+forces [N] the object exerts on the finger, +x positive.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .control import DEFAULT_TOL, WarmFactor, _fast_module, _system, _tolerances, _use_fast, solve_path
+from .finger import CONTACTS, _dofs, _labels
+from .model import FrameModel, ModelError
+
+__all__ = ["Sensor", "Reading"]
+
+
+@dataclass(frozen=True)
+class Reading:
+    """The outcome of one :meth:`Sensor.update`.
+
+    Attributes
+    ----------
+    labels : (k,) contact labels
+    displacements_m : (k,) the sample's prescribed ux [m]
+    forces_N : (k,) x-forces at equilibrium [N], or None when not converged
+    tangential_N : (k,) y-forces [N] (zeros for sliding contact), or None
+    converged : the sample's displacements were reached on the connected path
+    snapped : the path passed a singular point and the finger snapped (``message`` says where)
+    stable : every factorisation of the update was positive definite (Cholesky):
+        False means the state lies past a stability limit under displacement control
+    message : "converged", or where and why the update failed
+    n_iter : corrector iterations of the update (all increments)
+    """
+
+    labels: np.ndarray
+    displacements_m: np.ndarray
+    forces_N: np.ndarray | None
+    tangential_N: np.ndarray | None
+    converged: bool
+    snapped: bool
+    stable: bool
+    message: str
+    n_iter: int
+
+    def __repr__(self) -> str:
+        f = "None" if self.forces_N is None else np.array2string(self.forces_N, precision=5)
+        return (f"Reading(nodes {self.labels.tolist()}, D = {np.round(self.displacements_m * 1e3, 4).tolist()} mm, "
+                f"F = {f} N, {'converged' if self.converged else 'NOT CONVERGED'}"
+                f"{', snapped' if self.snapped else ''}{'' if self.stable else ', unstable'})")
+
+    def to_json(self) -> dict:
+        return {
+            "nodes": self.labels.tolist(),
+            "disp_m": self.displacements_m.tolist(),
+            "forces_N": None if self.forces_N is None else self.forces_N.tolist(),
+            "tangential_forces_N": None if self.tangential_N is None else self.tangential_N.tolist(),
+            "converged": self.converged,
+            "snapped": self.snapped,
+            "stable": self.stable,
+            "message": self.message,
+            "iterations": self.n_iter,
+        }
+
+
+class Sensor:
+    """Contact forces at the contact points ``labels`` of ``model``, updated sample by sample.
+
+    Parameters
+    ----------
+    model : FrameModel with labelled contact points
+    labels : contact labels 1..n, in the order of the displacements given to :meth:`update`
+    contact : "sliding" (only ux prescribed) or "sticking" (uy held at its start value, 0)
+    n_inc : increments per update (cut back automatically where the path needs it)
+    tol, atol, max_iter, max_correction, max_cutbacks, backend : as in :func:`corot.solve_path`
+
+    The sensor is stateful by design (it holds the last equilibrium ``u``
+    and its factor); :meth:`reset` returns it to the unloaded finger.
+    """
+
+    def __init__(self, model: FrameModel, labels, contact: str = "sliding", n_inc: int = 1,
+                 tol: float = DEFAULT_TOL, atol: float | None = None, max_iter: int = 100,
+                 max_correction: float = 0.5, max_cutbacks: int = 8, backend: str = "auto"):
+        if contact not in CONTACTS:
+            raise ModelError(f"contact must be one of {CONTACTS}, got {contact!r}")
+        if isinstance(n_inc, bool) or not isinstance(n_inc, (int, np.integer)) or n_inc < 1:
+            raise ModelError(f"n_inc (increments per update) must be a positive integer, got {n_inc!r}")
+        self.model = model
+        self.labels = _labels(model, labels)
+        self.contact = contact
+        dofs = _dofs(model, self.labels)
+        self._x = dofs[:, 0]
+        self._y = dofs[:, 1]
+        self._c = np.ascontiguousarray(dofs[:, 0] if contact == "sliding" else dofs.ravel(), dtype=np.int64)
+        self._opts = dict(n_inc=int(n_inc), tol=float(tol), max_iter=int(max_iter),
+                          max_correction=float(max_correction), max_cutbacks=int(max_cutbacks))
+        self._atol = _tolerances(model, tol, atol)
+        self._backend = backend
+        self._fast = _use_fast(backend) and not model.fd_tangent
+        free = ~model.fixed
+        free[self._c] = False
+        self._system = _system(model, free)
+        self._fs = _fast_module().prepare(model, self._system) if self._fast else None
+        self._zero = np.zeros(model.n_dof)
+        self.reset()
+
+    def reset(self) -> None:
+        """Back to the unloaded finger (zero displacements, no factor)."""
+        self.u = np.zeros(self.model.n_dof)
+        self._factor = None
+        self._values = np.zeros(len(self._c))
+
+    def __repr__(self) -> str:
+        return (f"Sensor(nodes {self.labels.tolist()}, {self.contact} contact, "
+                f"{'numba' if self._fast else 'numpy'} backend, {self.model.n_dof} DOFs)")
+
+    def update(self, displacements) -> Reading:
+        """Forces at the sample's contact displacements ``displacements`` (k,) [m], from the last equilibrium."""
+        d = np.asarray(displacements, dtype=float).ravel()
+        if d.shape != self.labels.shape:
+            raise ModelError(f"{len(self.labels)} contact points but {d.size} displacements (m)")
+        if not np.all(np.isfinite(d)):
+            raise ModelError("contact displacements must be finite numbers (m)")
+        v = d if self.contact == "sliding" else np.column_stack([d, self.u[self._y]]).ravel()
+        o = self._opts
+        if self._fast:
+            fac0 = self._factor.C if self._factor is not None else None
+            ok, n_done, _, path_u, path_F, n_iter, _, C, fac_ok, n_indef = self._fs_solve(v, fac0)
+            if ok:
+                self.u = path_u[n_done].copy()
+                self._factor = WarmFactor(self._system, C) if fac_ok else None
+                return self._reading(d, path_F[n_done], True, False, n_indef == 0, "converged",
+                                     int(n_iter[:n_done].sum()))
+        res = solve_path(self.model, controlled=self._c, values=v, u0=self.u, atol=self._atol,
+                         backend=self._backend, factor=self._factor, **o)
+        if not res.converged:
+            # the state stays at the last equilibrium of the sample before (the next one continues from there)
+            return self._reading(d, None, False, bool(res.snaps), res.n_indefinite == 0, res.message,
+                                 int(res.n_iter.sum()))
+        self.u = res.u.copy()
+        self._factor = res.factor
+        return self._reading(d, res.F_ext, True, bool(res.snaps), res.n_indefinite == 0, res.message,
+                             int(res.n_iter.sum()))
+
+    def _fs_solve(self, v, fac0):
+        o = self._opts
+        return _fast_module().solve(self._fs, self.u, self._c, v, self._zero, self._zero, o["n_inc"], o["tol"],
+                                    self._atol, o["max_iter"], o["max_correction"], o["max_cutbacks"], fac0)
+
+    def _reading(self, d, F, converged, snapped, stable, message, n_iter) -> Reading:
+        forces = None if F is None else F[self._x].copy()
+        tang = None if F is None else (F[self._y].copy() if self.contact == "sticking" else np.zeros(len(d)))
+        return Reading(labels=self.labels, displacements_m=d, forces_N=forces, tangential_N=tang,
+                       converged=converged, snapped=snapped, stable=stable, message=message, n_iter=n_iter)

@@ -1,0 +1,131 @@
+"""One specification of a finger's beam model: :class:`BeamSpec`.
+
+A frozen record of every option that turns a :class:`geometry.FinRayDesign`
+into a :class:`corot.model.FrameModel` (beam mesh, effective-length model
+and μ, shear, axial law, contact point, tangent of Eq. 6 cuts). It builds
+the model (:meth:`BeamSpec.build`), describes it in one line
+(:meth:`BeamSpec.describe`), and serialises to and from JSON
+(:meth:`BeamSpec.to_dict`, :meth:`BeamSpec.from_dict`). ``DEFAULT`` is the
+packaged calibrated model (``corot/data/default_model.json``, the best of
+``finray calibrate``: validation/data/calibration.json), used by
+:func:`corot.from_design` and by ``finray sense``/``push`` for every option
+not given.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from dataclasses import dataclass
+from importlib import resources
+
+import numpy as np
+
+from .model import AXIAL_LAWS, CONTACT_POINTS, LENGTH_MODELS, ModelError
+
+__all__ = ["BeamSpec", "DEFAULT", "default_spec"]
+
+_MESHES = ("sparse", "dense")
+
+
+@dataclass(frozen=True)
+class BeamSpec:
+    """The options of a finger's beam model (see :func:`corot.model.from_design` for their meaning).
+
+    Attributes
+    ----------
+    mesh : "sparse", "dense" or elements per segment (int >= 1)
+    length_model : "paper", "joint", "rigid" or "none"
+    mu : node-radius modification factor [-], or None for the design's own ``mu``
+    shear : Timoshenko shear flexibility
+    axial : "linear" or "neo-hookean"
+    contact_point : "centre" or "face"
+    cut_tangent : "exact" or "paper"
+    name : a short name for reports ("" for an unnamed variant)
+    """
+
+    mesh: str | int = "dense"
+    length_model: str = "rigid"
+    mu: float | None = None
+    shear: bool = True
+    axial: str = "linear"
+    contact_point: str = "centre"
+    cut_tangent: str = "exact"
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        mesh = self.mesh
+        if isinstance(mesh, str) and mesh.isdigit():
+            mesh = int(mesh)
+        if isinstance(mesh, (bool, float)) or not (mesh in _MESHES or (isinstance(mesh, (int, np.integer))
+                                                                         and mesh >= 1)):
+            raise ModelError(f"mesh must be 'sparse', 'dense' or elements per segment (an integer >= 1), "
+                             f"got {self.mesh!r}")
+        object.__setattr__(self, "mesh", mesh if isinstance(mesh, str) else int(mesh))
+        for field, allowed in (("length_model", LENGTH_MODELS), ("axial", AXIAL_LAWS),
+                               ("contact_point", CONTACT_POINTS), ("cut_tangent", ("exact", "paper"))):
+            if getattr(self, field) not in allowed:
+                raise ModelError(f"{field} must be one of {allowed}, got {getattr(self, field)!r}")
+        if self.mu is not None:
+            mu = float(self.mu)
+            if not (np.isfinite(mu) and mu >= 0):
+                raise ModelError(f"mu (node-radius modification factor, -) must be >= 0, got {self.mu!r}")
+            object.__setattr__(self, "mu", mu)
+        object.__setattr__(self, "shear", bool(self.shear))
+
+    def replace(self, **changes) -> "BeamSpec":
+        """A copy with ``changes``; a changed spec loses its name unless one is given."""
+        changes.setdefault("name", "")
+        return dataclasses.replace(self, **changes)
+
+    def build(self, design):
+        """The :class:`corot.model.FrameModel` of ``design`` (a :class:`geometry.FinRayDesign`)."""
+        from .model import from_design
+
+        return from_design(design, spec=self)
+
+    def describe(self) -> str:
+        """One line naming every option (μ as given; None: the design's)."""
+        form = {"paper": "per-element Eq. 6", "joint": "joint-only Eq. 6", "rigid": "rigid joint zones",
+                "none": "plain elements"}[self.length_model]
+        mesh = self.mesh if isinstance(self.mesh, str) else f"{self.mesh} elements per segment"
+        mu = "the design's mu" if self.mu is None else f"mu = {self.mu:.4g}"
+        s = f"{mesh}, {form}, {mu}, {'Timoshenko' if self.shear else 'Euler-Bernoulli'}"
+        s += f", {self.axial} axial law, contact at the {'front face' if self.contact_point == 'face' else 'centre line'}"
+        if self.cut_tangent != "exact" and self.length_model in ("paper", "joint"):
+            s += ", the paper's Algorithm 2 tangent"
+        return (f"{self.name}: " if self.name else "") + s
+
+    def __repr__(self) -> str:
+        return f"BeamSpec({self.describe()})"
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "BeamSpec":
+        """From a dict with the fields of :class:`BeamSpec` (unknown keys, such as a calibration's scores, ignored)."""
+        names = {f.name for f in dataclasses.fields(cls)}
+        return cls(**{k: v for k, v in d.items() if k in names})
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict())
+
+    @classmethod
+    def from_json(cls, text: str) -> "BeamSpec":
+        try:
+            d = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise ModelError(f"a beam model specification must be a JSON object: {exc}") from None
+        if not isinstance(d, dict):
+            raise ModelError("a beam model specification must be a JSON object")
+        return cls.from_dict(d)
+
+
+def default_spec() -> BeamSpec:
+    """The packaged calibrated beam model (``corot/data/default_model.json``)."""
+    text = resources.files("corot").joinpath("data/default_model.json").read_text()
+    return BeamSpec.from_json(text)
+
+
+DEFAULT = default_spec()
