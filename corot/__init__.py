@@ -10,6 +10,8 @@ modification [m] (paper Eq. 6).
 
 from .assembly import BandedSystem, SingularTangent, assemble_sparse, assemble_vector, evaluate
 from .control import (
+    DEFAULT_TOL,
+    ToleranceWarning,
     solve_displacement_control,
     solve_force_control,
     solve_paper_displacement_control,
@@ -21,6 +23,8 @@ from .frame_io import FrameSpec, load_frame, solve_frame
 from .model import AXIAL_LAWS, CONTACT_POINTS, KAPPA, LENGTH_MODELS, FrameModel, ModelError, add_contact_links, from_design
 from .results import SolveResult
 from .sensor import Reading, Sensor
+from .spec import DEFAULT as DEFAULT_SPEC
+from .spec import BeamSpec
 
 __all__ = [
     "BandedSystem",
@@ -29,6 +33,8 @@ __all__ = [
     "assemble_vector",
     "evaluate",
     "solve_path",
+    "DEFAULT_TOL",
+    "ToleranceWarning",
     "solve_force_control",
     "solve_displacement_control",
     "solve_paper_displacement_control",
@@ -53,4 +59,6 @@ __all__ = [
     "SolveResult",
     "Sensor",
     "Reading",
+    "BeamSpec",
+    "DEFAULT_SPEC",
 ]

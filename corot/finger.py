@@ -79,6 +79,11 @@ class SenseResult:
     def converged(self) -> bool:
         return self.solve.converged
 
+    def __repr__(self) -> str:
+        return (f"SenseResult(nodes {self.labels.tolist()}, D = {np.round(self.prescribed_m * 1e3, 4).tolist()} mm, "
+                f"F = {np.array2string(self.forces_N, precision=5)} N, {self.contact}, "
+                f"{'converged' if self.converged else 'NOT CONVERGED'} in {self.solve.n_inc} increments)")
+
     def contact_stiffness(self) -> np.ndarray:
         """Tangent contact stiffness dF/dD (k, k) [N/m] at the final state.
 
@@ -209,6 +214,11 @@ class PushResult:
     def converged(self) -> bool:
         return self.solve.converged
 
+    def __repr__(self) -> str:
+        return (f"PushResult(nodes {self.labels.tolist()}, F = {np.array2string(self.forces_N, precision=5)} N, "
+                f"ux = {np.round(self.displacements_m[:, 0] * 1e3, 4).tolist()} mm, "
+                f"{'converged' if self.converged else 'NOT CONVERGED'})")
+
     @property
     def message(self) -> str:
         return self.solve.message
@@ -226,17 +236,25 @@ class PushResult:
         }
 
 
-def push(model: FrameModel, labels, forces, n_inc: int = 10, **kw) -> PushResult:
-    """Deformed finger under x-forces ``forces`` [N] at contact nodes ``labels``."""
+def push(model: FrameModel, labels, forces, n_inc: int = 10, tangential=None, **kw) -> PushResult:
+    """Deformed finger under x-forces ``forces`` [N] at contact points ``labels``.
+
+    ``tangential``: y-forces [N] at the same points (for instance the
+    ``tangential_N`` of a sticking-contact :func:`sense`), zero by default.
+    """
     labels = _labels(model, labels)
     forces = np.atleast_1d(np.asarray(forces, dtype=float))
     if forces.shape != labels.shape:
         raise ModelError(f"{len(labels)} node labels but {forces.size} forces (N)")
     if not np.all(np.isfinite(forces)):
         raise ModelError("contact forces must be finite numbers (N)")
+    tang = np.zeros(len(labels)) if tangential is None else np.atleast_1d(np.asarray(tangential, dtype=float))
+    if tang.shape != labels.shape or not np.all(np.isfinite(tang)):
+        raise ModelError(f"tangential forces must be {len(labels)} finite numbers (N), one per node label")
     dofs = _dofs(model, labels)
     F = np.zeros(model.n_dof)
     F[dofs[:, 0]] = forces
+    F[dofs[:, 1]] = tang
     res = solve_force_control(model, F, n_inc=n_inc, **kw)
     tip = int(len(model.contact_nodes) + 1)  # geometry numbering: the tip follows the last junction
     return PushResult(

@@ -59,6 +59,11 @@ class SolveResult:
     n_indefinite: int = 0
     factor: object = field(default=None, repr=False, compare=False)
 
+    def __repr__(self) -> str:
+        return (f"SolveResult({'converged' if self.converged else 'NOT CONVERGED'}: {self.message[:120]}; "
+                f"{self.method}, {self.n_inc} increments, {int(self.n_iter.sum())} corrector iterations, "
+                f"lam = {self.lam:.6g}, {len(self.u)} DOFs)")
+
     @property
     def reactions(self) -> np.ndarray:
         """Alias of ``F_ext``: the force every DOF receives from outside [N, N·m]."""

@@ -36,7 +36,8 @@ def test_push_inverts_sense_through_the_cli(capsys):
     assert code == 0
     for key in ("nodes", "forces_N", "displacements_m", "tip_displacement_m", "converged", "message"):
         assert key in d
-    assert d["displacements_m"][0][0] == pytest.approx(5e-3, rel=2e-3)  # default tol 1e-3 on both sides
+    # converged to round-off on both sides; the force printed by repr() carries 17 digits
+    assert abs(d["displacements_m"][0][0] - 5e-3) < 1e-9
 
 
 def test_readable_table_and_plot(capsys, tmp_path):
@@ -112,3 +113,37 @@ def test_design_file_is_used(capsys, tmp_path):
     _, out2, _ = run(capsys, ["sense", "--node", "5", "--disp", "2mm", "--json", "--design", str(tmp_path / "d.json"), *ARGS])
     f1, f2 = json.loads(out1)["forces_N"][0], json.loads(out2)["forces_N"][0]
     assert f2 == pytest.approx(2 * f1, rel=1e-6)  # forces scale with E at a given displacement
+
+
+def test_stream_writes_one_line_per_sample_with_the_sensors_forces(capsys, monkeypatch):
+    import io
+
+    from corot import Sensor, from_design
+    from geometry import FinRayDesign
+
+    samples = [[1e-3, 2e-3], [2e-3, 3e-3], [3e-3, 3e-3]]
+    lines = "\n".join(json.dumps(x) for x in samples[:2]) + "\n" + json.dumps({"disp_m": samples[2]}) + "\n"
+    monkeypatch.setattr("sys.stdin", io.StringIO(lines))
+    code, out, _ = run(capsys, ["sense", "--node", "3", "--node", "6", "--stream"])
+    assert code == 0
+    rows = [json.loads(x) for x in out.splitlines()]
+    assert [r["sample"] for r in rows] == [1, 2, 3] and all(r["converged"] and not r["snapped"] for r in rows)
+    sensor = Sensor(from_design(FinRayDesign()), [3, 6])
+    for r, d in zip(rows, samples):
+        assert np.allclose(r["forces_N"], sensor.update(d).forces_N, rtol=1e-12, atol=0)
+
+
+def test_stream_reports_a_bad_line_and_goes_on_exit_2(capsys, monkeypatch):
+    import io
+
+    monkeypatch.setattr("sys.stdin", io.StringIO("[0.001]\nnot json\n[0.002]\n"))
+    code, out, _ = run(capsys, ["sense", "--node", "5", "--stream"])
+    rows = [json.loads(x) for x in out.splitlines()]
+    assert code == 2 and len(rows) == 3
+    assert rows[0]["converged"] and rows[2]["converged"]
+    assert "error" in rows[1] and "displacements in m" in rows[1]["error"]
+
+
+def test_stream_and_disp_together_is_a_usage_error(capsys):
+    code, _, err = run(capsys, ["sense", "--node", "5", "--disp", "1mm", "--stream"])
+    assert code == 2 and "--stream" in err and len(err.strip().splitlines()) == 1

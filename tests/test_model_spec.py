@@ -1,0 +1,71 @@
+"""One beam-model specification: the API, the CLI and the calibration give the same finger."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from corot import BeamSpec, ModelError, from_design, sense
+from corot.spec import DEFAULT
+from geometry import FinRayDesign
+from validation.calibration import load_calibration
+from validation.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_the_packaged_default_is_the_calibrations_best():
+    best = load_calibration()["best"]
+    fields = ("mesh", "length_model", "mu", "shear", "axial", "contact_point")
+    assert {k: getattr(DEFAULT, k) for k in fields} == {k: best[k] for k in fields}
+
+
+def test_from_design_and_the_cli_give_the_same_finger(capsys):
+    # the README's example, in Python and on the command line
+    model = from_design(FinRayDesign())
+    assert model.spec == DEFAULT
+    f_py = sense(model, [5], [6e-3]).forces_N[0]
+    assert main(["sense", "--node", "5", "--disp", "6mm", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["model_spec"] == DEFAULT.to_dict() and d["model"] == model.description
+    # one-shot CLI (numpy backend) against the API's default backend: both converged to round-off
+    assert d["forces_N"][0] == pytest.approx(f_py, rel=1e-10)
+
+
+def test_a_spec_round_trips_through_json_and_builds_what_the_keywords_build():
+    spec = BeamSpec(mesh="dense", length_model="joint", mu=0.3, shear=False, axial="linear", contact_point="centre")
+    assert BeamSpec.from_json(spec.to_json()) == spec
+    a = spec.build(FinRayDesign())
+    b = from_design(FinRayDesign(), mesh="dense", length_model="joint", mu=0.3, shear=False, axial="linear",
+                    contact_point="centre")
+    assert np.array_equal(a.X, b.X) and np.array_equal(a.cut, b.cut) and b.kGA is None
+    assert a.description == b.description
+
+
+@pytest.mark.parametrize("field, value", [("mesh", "fine"), ("mesh", 0), ("length_model", "cut"), ("mu", -1.0),
+                                          ("axial", "mooney"), ("contact_point", "edge")])
+def test_bad_spec_fields_are_named(field, value):
+    with pytest.raises(ModelError, match=field):
+        BeamSpec(**{field: value})
+
+
+def test_models_and_results_print_short_summaries():
+    model = from_design(FinRayDesign())
+    r = sense(model, [5], [6e-3])
+    for text in (repr(model), repr(r), repr(r.solve), repr(DEFAULT)):
+        assert len(text) < 400, text  # not the arrays
+    assert "calibrated default" in repr(model) and "660 DOFs" in repr(model)
+
+
+def test_sense_imports_neither_the_reference_nor_the_optimisers():
+    code = ("import sys, io, contextlib; from validation.cli import main\n"
+            "with contextlib.redirect_stdout(io.StringIO()): main(['sense', '--node', '5', '--disp', '10mm', '--json'])\n"
+            "print([m for m in ('reference_fem', 'scipy.optimize', 'numba', 'scipy.sparse', 'validation.pipeline',"
+            " 'matplotlib') if m in sys.modules])")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT,
+                         env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"})
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[]"
