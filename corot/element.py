@@ -98,13 +98,15 @@ def _lame_over_E(nu: float) -> tuple[float, float]:
 def _nh_uniaxial(l1, lam, mu):
     # a non-positive stretch (an inverted element) gives NaN: Newton reports it as divergence
     ln1 = np.log(np.where(l1 > 0, l1, np.nan))
-    y = -lam / (2 * (lam + mu)) * ln1  # ln t, exact to first order (t = λ₁^-ν)
+    a1 = -lam / (2 * (lam + mu))
+    y = ln1 * (a1 - mu * a1 * a1 / (lam + mu) * ln1)  # ln t to second order in ln λ₁ (t = λ₁^-ν to first)
     for _ in range(30):
         t2 = np.exp(2 * y)
         g = mu * (t2 - 1) + lam * (ln1 + 2 * y)
         dy = g / (2 * mu * t2 + 2 * lam)
         y = y - dy
-        if np.all(np.abs(dy) < 1e-15):
+        # Newton's error after a step is below dy²·μ/(μ + λ) <= dy²: |dy| < 1e-8 leaves 1e-16
+        if not np.any(np.abs(dy) >= 1e-8):
             break
     t = np.exp(y)
     t2 = t * t

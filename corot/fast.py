@@ -97,13 +97,15 @@ def _nh_axial(u_l, l, EA_l, lam, mu):
     if not l1 > 0.0:
         return math.nan, math.nan
     ln1 = math.log(l1)
-    y = -lam / (2 * (lam + mu)) * ln1
+    a1 = -lam / (2 * (lam + mu))
+    y = ln1 * (a1 - mu * a1 * a1 / (lam + mu) * ln1)  # ln t to second order in ln λ₁
     t2 = math.exp(2 * y)
     for _ in range(30):
         dy = (mu * (t2 - 1) + lam * (ln1 + 2 * y)) / (2 * mu * t2 + 2 * lam)
         y -= dy
-        if abs(dy) < 1e-15:
-            t2 *= 1.0 - 2.0 * dy  # exp(2y) after the last step, to round-off: |dy| < 1e-15
+        # Newton's error after a step is below dy²·μ/(μ + λ) <= dy²: |dy| < 1e-8 leaves 1e-16
+        t2 *= 1.0 - 2.0 * dy * (1.0 - dy)  # exp(−2dy) to O(dy³)
+        if abs(dy) < 1e-8:
             break
         t2 = math.exp(2 * y)
     P = mu * (l1 * l1 - t2) / l1

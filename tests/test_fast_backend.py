@@ -72,7 +72,8 @@ def test_sense_backends_agree(finger, labels, disp, contact):
 
 def test_neo_hookean_axial_law_backends_agree():
     # node 1 at 10 mm stretches the base segment by a quarter, where the two axial laws differ
-    nh = from_design(FinRayDesign(), mesh="dense", length_model="rigid", mu=0.387, shear=True, axial="neo-hookean")
+    nh = from_design(FinRayDesign(), mesh="dense", length_model="rigid", mu=0.387, shear=True, axial="neo-hookean",
+                     contact_point="centre")
     a, b = (sense(nh, (1, 2), (0.01, 0.006), backend=be) for be in ("numba", "numpy"))
     _agree(a.solve, b.solve, nh)
 

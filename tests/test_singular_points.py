@@ -56,7 +56,8 @@ def test_an_euler_column_is_a_bifurcation_at_the_euler_load():
 def test_the_finger_names_the_member_that_buckles():
     # node 9 pushed to 10 mm on the dense mesh: the connected path ends at a singular point
     # before 10 mm; the message says it is a bifurcation and which members carry the mode
-    m = from_design(FinRayDesign(), mesh="dense", length_model="rigid", mu=0.376, shear=True, axial="neo-hookean")
+    m = from_design(FinRayDesign(), mesh="dense", length_model="rigid", mu=0.376, shear=True, axial="neo-hookean",
+                    contact_point="centre")
     s = sense(m, (9,), (10e-3,), tol=1e-9)
     assert not s.converged
     assert "a bifurcation" in s.message
