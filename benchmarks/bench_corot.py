@@ -1,9 +1,10 @@
-"""Speed of the sensing path (displacement -> force): the dense finger, and the calibrated default.
+"""Speed of the sensing path (displacement -> force): the calibrated default, and the dense centre-line finger.
 
 Prints figures for the numpy backend and, when numba is installed, the compiled
 one (corot.fast); not a test. Run: python benchmarks/bench_corot.py
-Targets (issue): <= 2 ms per full solve (10 mm in 10 increments), <= 0.3 ms
-per warm-started update from the previous equilibrium (a control loop).
+Targets (issue 13): the default model cold (0 -> 10 mm) <= 3 ms, a warm
+update <= 0.25 ms; ``finray sense --node 5 --disp 10mm --json`` <= 0.5 s as a
+whole process. The machine is shared: figures are the best of repeated runs.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
-from corot import evaluate, from_design, sense  # noqa: E402
+from corot import Sensor, evaluate, from_design, sense  # noqa: E402
 from corot.control import _system  # noqa: E402
 from geometry import FinRayDesign  # noqa: E402
 
@@ -32,16 +33,32 @@ def best_of(fn, repeat=7, number=20):
 
 
 def main():
-    from validation.calibration import default_beam_options
-
-    dense = from_design(FinRayDesign(), mesh="dense", length_model="rigid", mu=0.387, shear=True)
-    default = from_design(FinRayDesign(), **default_beam_options())
-    for model in (dense, default):
+    default = from_design(FinRayDesign())
+    dense = from_design(FinRayDesign(), mesh="dense", length_model="rigid", mu=0.387, shear=True, axial="linear",
+                        contact_point="centre")
+    cli_process()
+    for model in (default, dense):
         bench(model)
 
 
+def cli_process():
+    """Whole-process time of a one-shot ``finray sense`` (best of 5)."""
+    import subprocess
+
+    root = os.path.join(os.path.dirname(__file__), "..")
+    env = dict(os.environ, PYTHONPATH=root)
+    times = []
+    for _ in range(5):
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "validation", "sense", "--node", "5", "--disp", "10mm", "--json"],
+                       capture_output=True, check=True, cwd=root, env=env)
+        times.append(time.perf_counter() - t0)
+    print(f"finray sense --node 5 --disp 10mm --json, whole process: best {min(times):.3f} s, "
+          f"median {float(np.median(times)):.3f} s")
+
+
 def bench(model):
-    print(f"=== model: {model.description}; {model.n_dof} DOFs")
+    print(f"=== {model!r}")
     u = np.zeros(model.n_dof)
     u[model.fixed] = 0
     t_eval, _ = best_of(lambda: evaluate(model, u), number=200)
@@ -56,7 +73,8 @@ def bench(model):
     # first call in a fresh process: JIT compile (empty cache) or load from the on-disk cache
     code = ("import time, sys; sys.path.insert(0, %r); from corot import from_design, sense; "
             "from geometry import FinRayDesign; m = from_design(FinRayDesign(), mesh='dense', length_model='rigid', "
-            "mu=0.387, shear=True); t0 = time.perf_counter(); sense(m, [5], [1e-3], n_inc=1, backend='numba'); "
+            "mu=0.387, shear=True, axial='linear', contact_point='centre'); t0 = time.perf_counter(); "
+            "sense(m, [5], [1e-3], n_inc=1, backend='numba'); "
             "print(time.perf_counter() - t0)" % os.path.join(os.path.dirname(__file__), ".."))
     try:
         import numba  # noqa: F401
@@ -71,22 +89,38 @@ def bench(model):
     for backend in backends:
         print(f"--- backend {backend}")
         for name, labels, D in cases:
-            r = sense(model, labels, D, n_inc=10, backend=backend)
-            best, med = best_of(lambda: sense(model, labels, D, n_inc=10, backend=backend))
-            print(f"full solve, {name}, 10 increments: best {best * 1e3:6.2f} ms, median {med * 1e3:6.2f} ms "
-                  f"({int(r.solve.n_iter.sum())} corrector iterations)")
+            for n_inc in (None, 10):
+                kw = {} if n_inc is None else {"n_inc": n_inc}
+                r = sense(model, labels, D, backend=backend, **kw)
+                best, med = best_of(lambda: sense(model, labels, D, backend=backend, **kw))
+                print(f"full solve, {name}, {r.solve.n_inc} increments{' (the default)' if n_inc is None else ''}: "
+                      f"best {best * 1e3:6.2f} ms, median {med * 1e3:6.2f} ms "
+                      f"({int(r.solve.n_iter.sum())} corrector iterations)")
 
         # a control loop: the measured displacement moves by 0.1 mm per frame
         prev = sense(model, [5], [6e-3], backend=backend)
-        targets = 6e-3 + 1e-4 * np.arange(1, 41)
-        t0 = time.perf_counter()
-        iters = 0
-        for d in targets:
-            prev = sense(model, [5], [d], n_inc=1, start=prev, backend=backend)
-            iters += int(prev.solve.n_iter.sum())
-        dt = (time.perf_counter() - t0) / len(targets)
-        print(f"warm update, one node, 0.1 mm per frame: {dt * 1e3:6.3f} ms per update ({iters / len(targets):.1f} "
-              "corrector iterations each)")
+        start = prev
+        best = np.inf
+        for _ in range(5):
+            prev = start
+            t0 = time.perf_counter()
+            iters = 0
+            for d in 6e-3 + 1e-4 * np.arange(1, 41):
+                prev = sense(model, [5], [d], n_inc=1, start=prev, backend=backend)
+                iters += int(prev.solve.n_iter.sum())
+            best = min(best, (time.perf_counter() - t0) / 40)
+        print(f"warm update (sense, start=previous), one node, 0.1 mm per frame: {best * 1e3:6.3f} ms per update "
+              f"({iters / 40:.1f} corrector iterations each)")
+        sensor = Sensor(model, [5], backend=backend)
+        best = np.inf
+        for _ in range(5):
+            sensor.reset()
+            sensor.update([6e-3])
+            t0 = time.perf_counter()
+            for d in 6e-3 + 1e-4 * np.arange(1, 41):
+                sensor.update([d])
+            best = min(best, (time.perf_counter() - t0) / 40)
+        print(f"warm update (corot.Sensor), one node, 0.1 mm per frame: {best * 1e3:6.3f} ms per update")
         prev = sense(model, [2, 5, 8], [2e-3, 4e-3, 6e-3], backend=backend)
         t0 = time.perf_counter()
         for k in range(1, 41):
@@ -94,6 +128,7 @@ def bench(model):
                          backend=backend)
         dt = (time.perf_counter() - t0) / 40
         print(f"warm update, three nodes, 0.1 mm per frame: {dt * 1e3:6.3f} ms per update")
+
 
 if __name__ == "__main__":
     main()

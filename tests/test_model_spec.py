@@ -69,3 +69,11 @@ def test_sense_imports_neither_the_reference_nor_the_optimisers():
                          env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"})
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "[]"
+
+
+def test_a_calibration_is_a_spec():
+    from validation.calibration import Calibration
+
+    best = load_calibration()["best"]
+    spec = Calibration(**best).spec()
+    assert spec.replace(name="") == DEFAULT.replace(name="")

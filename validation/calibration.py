@@ -67,6 +67,13 @@ class Calibration:
         mesh = "" if self.mesh == "dense" else f", {self.mesh}" + ("" if isinstance(self.mesh, str) else " per segment")
         return f"{lm}{' + shear' if self.shear else ''}{ax}{face}{mesh} (calibrated)"
 
+    def spec(self):
+        """This calibration as a :class:`corot.BeamSpec` (E_scale, if not 1, stays with the design)."""
+        from corot import BeamSpec
+
+        return BeamSpec(mesh=self.mesh, length_model=self.length_model, mu=self.mu, shear=self.shear,
+                        axial=self.axial, contact_point=self.contact_point, name=self.name)
+
     def variant(self, mesh=None) -> ModelVariant:
         return ModelVariant(name=self.name, mesh=self.mesh if mesh is None else mesh, length_model=self.length_model,
                             mu=self.mu, shear=self.shear, E_scale=self.E_scale, axial=self.axial,
