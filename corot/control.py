@@ -171,7 +171,7 @@ def _check_controlled(model: FrameModel, controlled, values):
     if len(c):
         if c.min() < 0 or c.max() >= model.n_dof:
             raise ModelError(f"controlled DOF indices must lie in 0..{model.n_dof - 1} (3·node + dof)")
-        if len(np.unique(c)) != len(c):
+        if len(set(c.tolist())) != len(c):
             raise ModelError("a DOF is prescribed twice")
         if np.any(model.fixed[c]):
             d = int(c[np.flatnonzero(model.fixed[c])[0]])

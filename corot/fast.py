@@ -56,7 +56,8 @@ class FastSystem:
         self.dofs = np.ascontiguousarray(model.dofs, dtype=np.int64)
         self.dX = np.ascontiguousarray(ec.dX, dtype=float)
         self.L0 = np.ascontiguousarray(ec.L0, dtype=float)
-        self.beta0 = np.ascontiguousarray(ec.beta0, dtype=float)
+        # (cos β0, sin β0) per element: the kernel turns them by the node rotations
+        self.beta0 = np.ascontiguousarray(np.column_stack([np.cos(ec.beta0), np.sin(ec.beta0)]))
         self.cut = np.ascontiguousarray(ec.cut, dtype=float)
         self.EA_l = np.ascontiguousarray(ec.EA_l, dtype=float)
         self.Kb = np.ascontiguousarray(ec.Kb, dtype=float)
@@ -121,18 +122,27 @@ def _elements(dX, L0, beta0, cut, EA_l, Kb, ll, nh, ecc, has_ecc, dofs, u, KI, K
     Element by element the same arithmetic as :func:`corot.element.element_state`;
     ``ll`` the flexible lengths and ``nh`` = (λ/E, μ/E) of the neo-Hookean
     axial law (μ/E = 0: Hooke's law); ``ecc`` (n_elem, 4) the rigid offsets
-    e1, e2 of the elements flagged in ``has_ecc``.
+    e1, e2 of the elements flagged in ``has_ecc``; ``beta0`` (n_elem, 2) holds
+    cos β0 and sin β0 (the node triads' sines and cosines then come from one
+    sin and cos per node instead of four per element).
     """
     F_int[:] = 0.0
     vals = np.empty(10)
+    n_node = len(u) // 3
+    # the nodes' rotations' cosines and sines, once per node (a node joins two or three elements)
+    cn = np.empty(n_node)
+    sn = np.empty(n_node)
+    for i in range(n_node):
+        cn[i] = math.cos(u[3 * i + 2])
+        sn[i] = math.sin(u[3 * i + 2])
     for e in range(len(L0)):
         d = dofs[e]
+        n1, n2 = d[2] // 3, d[5] // 3
         dx = dX[e, 0] + u[d[3]] - u[d[0]]
         dy = dX[e, 1] + u[d[4]] - u[d[1]]
+        c1, s1, c2, s2 = cn[n1], sn[n1], cn[n2], sn[n2]
         r1x = r1y = r2x = r2y = 0.0
         if has_ecc[e]:  # the beam's ends: the nodes plus their turned offsets R(θ)·e
-            c1, s1 = math.cos(u[d[2]]), math.sin(u[d[2]])
-            c2, s2 = math.cos(u[d[5]]), math.sin(u[d[5]])
             r1x, r1y = c1 * ecc[e, 0] - s1 * ecc[e, 1], s1 * ecc[e, 0] + c1 * ecc[e, 1]
             r2x, r2y = c2 * ecc[e, 2] - s2 * ecc[e, 3], s2 * ecc[e, 2] + c2 * ecc[e, 3]
             dx += r2x - ecc[e, 2] - r1x + ecc[e, 0]
@@ -140,10 +150,9 @@ def _elements(dX, L0, beta0, cut, EA_l, Kb, ll, nh, ecc, has_ecc, dofs, u, KI, K
         L = math.hypot(dx, dy)
         c = dx / L
         s = dy / L
-        b1 = u[d[2]] + beta0[e]
-        b2 = u[d[5]] + beta0[e]
-        sb1, cb1 = math.sin(b1), math.cos(b1)
-        sb2, cb2 = math.sin(b2), math.cos(b2)
+        cb0, sb0 = beta0[e, 0], beta0[e, 1]  # cos β0, sin β0: the node triads at θ + β0
+        sb1, cb1 = s1 * cb0 + c1 * sb0, c1 * cb0 - s1 * sb0
+        sb2, cb2 = s2 * cb0 + c2 * sb0, c2 * cb0 - s2 * sb0
         th1 = math.atan2(c * sb1 - s * cb1, c * cb1 + s * sb1)
         th2 = math.atan2(c * sb2 - s * cb2, c * cb2 + s * sb2)
         u_l = (L * L - L0[e] * L0[e]) / (L + L0[e])  # = L - L0, better conditioned
@@ -374,6 +383,14 @@ def _factor_solve(K_e, dofs, pos, n, kl, C, B, piv, dscale, urow, x, flags):
 
 
 @numba.njit(cache=True)
+def _grow(a, rows):
+    """``a`` with ``rows`` rows, the old ones copied (the new ones zero)."""
+    b = np.zeros((rows,) + a.shape[1:], dtype=a.dtype)
+    b[: len(a)] = a
+    return b
+
+
+@numba.njit(cache=True)
 def path_kernel(
     dX, L0, beta0, cut, EA_l, Kb, ll, nh, ecc, has_ecc, dofs, KI, KS, pos, free_dofs, kl,
     u0, c, v, F0, F1, n_inc, tol, atol, max_iter, max_correction, max_cutbacks, fac0,
@@ -412,11 +429,22 @@ def path_kernel(
     increment's last corrector (its tangent is that of the equilibrium up
     to the last correction), so an increment costs one factorisation per
     corrector iteration.
+
+    Measured on the calibrated finger (660 DOFs, node 5, the shared 2-core
+    machine under a load of 5-8, so inflated): banded LU with stiff face
+    links 19 ms cold (10 increments, 30 correctors) and 1.05-1.2 ms warm,
+    against 2.5 ms (2 increments, 10 correctors) and 0.5-0.7 ms with exact
+    offsets, Cholesky and the kept factor; one sin and cos per node instead
+    of four per element and a path grown on demand took a streamed update
+    (three nodes) from 0.58 to 0.46 ms.
     """
     n_dof = len(u0)
     n_e = len(L0)
     n = len(free_dofs)
-    cap = n_inc + 64
+    # the path's rows grow by doubling up to n_inc + 64 increments (cut-backs): fresh arrays of 65 rows
+    # cost a warm one-increment update about 10 % in page faults
+    cap = n_inc
+    max_cap = n_inc + 64
     K_e = np.empty((n_e, 6, 6))
     K_eq = np.empty((n_e, 6, 6))
     F_int = np.empty(n_dof)
@@ -458,7 +486,14 @@ def path_kernel(
     F_target = np.empty(n_dof)
     while lam < 1.0 - 1e-12:
         if inc == cap:
-            return False, inc, path_lam, path_u, path_F, n_iter, hist, C_eq, False, flags[1]
+            if cap == max_cap:
+                return False, inc, path_lam, path_u, path_F, n_iter, hist, C_eq, False, flags[1]
+            cap = min(2 * cap, max_cap)
+            path_lam = _grow(path_lam, cap + 1)
+            path_u = _grow(path_u, cap + 1)
+            path_F = _grow(path_F, cap + 1)
+            n_iter = _grow(n_iter, cap)
+            hist = _grow(hist, cap)
         lam_new = min(1.0, lam + dlam)
         for i in range(n_dof):
             F_target[i] = F0[i] + lam_new * (F1[i] - F0[i])

@@ -34,7 +34,7 @@ def _labels(model: FrameModel, labels) -> np.ndarray:
     for k in labels:
         if not float(k).is_integer() or not 1 <= int(k) <= n:
             raise ModelError(f"node label {k} does not exist: contact nodes are labelled 1..{n}")
-    if len(np.unique(labels)) != len(labels):
+    if len(set(labels.tolist())) != len(labels):
         raise ModelError(f"a contact node label is repeated: {labels.tolist()}")
     return labels.astype(np.int64)
 
