@@ -229,7 +229,7 @@ def solve_path(
     loads0=None,
     max_cutbacks: int = 8,
     backend: str = "auto",
-    max_correction: float = 0.5,
+    max_correction: float = 1.0,
     factor: WarmFactor | None = None,
 ) -> SolveResult:
     """Follow applied loads and prescribed DOF values to their targets.
@@ -251,14 +251,18 @@ def solve_path(
     backend : "auto" (compiled when numba is installed, unless
         ``FINRAY_BACKEND=numpy``), "numpy" or "numba" (module docstring)
     max_correction : an increment whose Newton corrections move the state
-        further than this fraction of its predictor step (norm ratio) is
-        rejected and cut back: Newton has left the connected equilibrium
-        path, as it can past a crossbeam's buckling point, and would
-        otherwise land on another branch without saying so. At 1.0, nodes
+        further than its predictor step (norm ratio above this) is rejected
+        and cut back: Newton has left the connected equilibrium path, as it
+        can past a crossbeam's buckling point, and would otherwise land on
+        another branch without saying so. Under displacement control, from a
+        stable start, an increment with an indefinite tangent at one of its
+        correctors (Cholesky failed) is rejected too: it spans a stability
+        limit. The ratio
+        alone was not enough with residuals converged to round-off: nodes
         7+8+9 of the calibrated finger pushed 10 mm in 1, 2, 5 or 10
-        increments (residuals converged to round-off) reached a state past
-        the bifurcation at 8.28 mm that 50 increments do not; at 0.5 the
-        jump is caught in 1, 2, 3 and 10 increments (not in 5)
+        increments reached a state past their bifurcation at 8.28 mm (at a
+        ratio of 0.5 still in 5); with the stability test every case of
+        ``tests/test_branch_guard.py`` agrees with 50 increments in 1 to 10
 
     Returns
     -------
@@ -440,6 +444,12 @@ def _newton_increment(model, system, state, u, c, du_c, F_target, cmask, free, t
     corrector) when there is one, as :func:`corot.fast.path_kernel` does;
     ``n_indefinite`` counts factorisations whose K_ff was not positive
     definite; ``last`` receives the factor of the last solve (None after an LU).
+    Under displacement control, from a positive definite start, an
+    increment in which a corrector's tangent is indefinite is rejected (cut
+    back): it spans a stability limit. Not under force control, where
+    Newton's iterates of a long load step are often indefinite on the way
+    to a stable equilibrium (a cantilever under a large tip load) and the
+    path's own limit point is found by the stall of its increments.
     """
     chol = [None, 0, None] if chol is None else chol
 
@@ -464,6 +474,7 @@ def _newton_increment(model, system, state, u, c, du_c, F_target, cmask, free, t
             chol[0] = chol[2]  # the equilibrium's own factor, for a retry after a cut-back
     except SingularTangent as exc:
         return False, str(exc), None, None, []
+    start_pd, n_indef0 = chol[0] is not None and len(c) > 0, chol[1]
     trial = u + du
     trial[c] += du_c
     pred = trial.copy()
@@ -483,6 +494,11 @@ def _newton_increment(model, system, state, u, c, du_c, F_target, cmask, free, t
             if step > 0 and corr > max_correction * step:
                 return "jump", (f"Newton left the connected path (corrections {corr / step:.3g} times the "
                                 "predictor step: a branch jump past a buckling point)"), trial, st, hist
+            if start_pd and chol[1] > n_indef0:
+                # from a stable start, an indefinite tangent within the increment means it spans a stability
+                # limit (or strays far from the path): the step is too long to be trusted
+                return False, ("the tangent became indefinite within the increment (a stability limit lies "
+                               "within it)"), None, None, hist
             return True, "", trial, st, hist
         if first is None:
             first = norm

@@ -521,6 +521,8 @@ def path_kernel(
             if solved and flags[0] == 1:
                 C_eq[:] = C
                 eq_fac = True
+        start_pd = eq_fac and len(c) > 0  # the stability test of control._newton_increment
+        n_indef0 = flags[1]
         ok = False
         if solved:
             trial[:] = u
@@ -538,8 +540,10 @@ def path_kernel(
             for i in range(n_dof):
                 corr += (trial[i] - pred[i]) ** 2
                 step += (pred[i] - u[i]) ** 2
-            # a branch jump (corrections larger than the predictor) is cut back like a failure
+            # a branch jump (corrections larger than the predictor) is cut back like a failure, and so is,
+            # from a stable start, an increment with an indefinite tangent in it (it spans a stability limit)
             ok = not (step > 0.0 and math.sqrt(corr) > max_correction * math.sqrt(step))
+            ok = ok and not (start_pd and flags[1] > n_indef0)
         if not ok:
             cutbacks += 1
             streak = 0

@@ -93,7 +93,7 @@ class Sensor:
 
     def __init__(self, model: FrameModel, labels, contact: str = "sliding", n_inc: int = 1,
                  tol: float = DEFAULT_TOL, atol: float | None = None, max_iter: int = 100,
-                 max_correction: float = 0.5, max_cutbacks: int = 8, backend: str = "auto"):
+                 max_correction: float = 1.0, max_cutbacks: int = 8, backend: str = "auto"):
         if contact not in CONTACTS:
             raise ModelError(f"contact must be one of {CONTACTS}, got {contact!r}")
         if isinstance(n_inc, bool) or not isinstance(n_inc, (int, np.integer)) or n_inc < 1:
