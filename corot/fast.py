@@ -383,6 +383,29 @@ def _factor_solve(K_e, dofs, pos, n, kl, C, B, piv, dscale, urow, x, flags):
 
 
 @numba.njit(cache=True)
+def _predictor_rhs(F_target, F_eq, K_eq, dofs, free_dofs, u, c, v, uc0, lam_new, R, cmask, x):
+    """Right-hand side R_f − K_fc·Δu_c of the consistent predictor K_ff·Δu_f at the last equilibrium.
+
+    ``cmask`` receives Δu_c at the controlled DOFs (zero elsewhere), ``x``
+    the reduced right-hand side; K_fc·Δu_c is taken element by element.
+    """
+    for i in range(len(R)):
+        R[i] = F_target[i] - F_eq[i]
+    if len(c):
+        cmask[:] = 0.0
+        for a in range(len(c)):
+            cmask[c[a]] = uc0[a] + lam_new * (v[a] - uc0[a]) - u[c[a]]
+        for e in range(len(dofs)):
+            for i_ in range(6):
+                acc = 0.0
+                for j_ in range(6):
+                    acc += K_eq[e, i_, j_] * cmask[dofs[e, j_]]
+                R[dofs[e, i_]] -= acc
+    for a in range(len(free_dofs)):
+        x[a] = R[free_dofs[a]]
+
+
+@numba.njit(cache=True)
 def _grow(a, rows):
     """``a`` with ``rows`` rows, the old ones copied (the new ones zero)."""
     b = np.zeros((rows,) + a.shape[1:], dtype=a.dtype)
@@ -497,21 +520,7 @@ def path_kernel(
         lam_new = min(1.0, lam + dlam)
         for i in range(n_dof):
             F_target[i] = F0[i] + lam_new * (F1[i] - F0[i])
-        # consistent predictor K_ff·Δu_f = R_f − K_fc·Δu_c at the last equilibrium
-        for i in range(n_dof):
-            R[i] = F_target[i] - F_eq[i]
-        if len(c):
-            cmask[:] = 0.0
-            for a in range(len(c)):
-                cmask[c[a]] = uc0[a] + lam_new * (v[a] - uc0[a]) - u[c[a]]
-            for e in range(n_e):
-                for i_ in range(6):
-                    acc = 0.0
-                    for j_ in range(6):
-                        acc += K_eq[e, i_, j_] * cmask[dofs[e, j_]]
-                    R[dofs[e, i_]] -= acc
-        for a in range(n):
-            x[a] = R[free_dofs[a]]
+        _predictor_rhs(F_target, F_eq, K_eq, dofs, free_dofs, u, c, v, uc0, lam_new, R, cmask, x)
         if eq_fac:
             C[:] = C_eq
             flags[0] = 1
