@@ -15,8 +15,8 @@ its compiled backend. Both converge to round-off (OpenSees: NormUnbalance
 * warm: one increment of 0.1 mm from the equilibrium at 6 mm (OpenSees:
   ``analyze(1)``; corot: ``sense(..., n_inc=1, start=previous)``)
 
-Times are the minimum of repeated runs in one process (the machine is
-shared; the ratio is the figure). Run: python benchmarks/bench_opensees.py
+Times are the minimum of 40 runs in one process, corot and OpenSees
+alternately (the machine is shared; the ratio is the figure). Run: python benchmarks/bench_opensees.py
 (needs ``pip install -e ".[opensees]"``; skipped with a message otherwise).
 """
 
@@ -48,15 +48,19 @@ def best_of(fn, repeat=7, number=5):
     return min(times)
 
 
-def timed(setup, fn, repeat=7, number=5):
-    """Minimum time of ``fn`` [s], each run after an untimed ``setup``."""
-    best = np.inf
-    for _ in range(repeat * number):
-        setup()
+def race(setup_a, fn_a, setup_b, fn_b, repeat=40):
+    """Minimum times [s] of ``fn_a`` and ``fn_b``, run alternately, each after its untimed setup."""
+    best_a = best_b = np.inf
+    for _ in range(repeat):
+        setup_a()
         t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
+        fn_a()
+        best_a = min(best_a, time.perf_counter() - t0)
+        setup_b()
+        t0 = time.perf_counter()
+        fn_b()
+        best_b = min(best_b, time.perf_counter() - t0)
+    return best_a, best_b
 
 
 class OpenSeesFrame:
@@ -119,21 +123,25 @@ def compare(ops, mesh):
     f_os = osf.path(D_COLD, N_COLD)
     r = sense(model, [LABEL], [D_COLD], n_inc=N_COLD, backend="numba")
     f_co = r.forces_N[0]
-    t_os_cold = timed(lambda: osf.start(D_COLD / N_COLD), lambda: osf.run(N_COLD))
-    t_co_cold = best_of(lambda: sense(model, [LABEL], [D_COLD], n_inc=N_COLD, backend="numba"))
-    t_co_auto = best_of(lambda: sense(model, [LABEL], [D_COLD], backend="numba"))
+    # interleaved: each repeat times corot and OpenSees back to back, so a burst of load on the shared
+    # machine hits both; the minimum over the repeats is kept for each. Each timed call follows an untimed
+    # one of its own kind (corot: the same call; OpenSees: its reset and set-up), so both find their
+    # data in the caches
+    cold = lambda: sense(model, [LABEL], [D_COLD], n_inc=N_COLD, backend="numba")  # noqa: E731
+    t_co_cold, t_os_cold = race(cold, cold, lambda: osf.start(D_COLD / N_COLD), lambda: osf.run(N_COLD))
+    auto = lambda: sense(model, [LABEL], [D_COLD], backend="numba")  # noqa: E731
+    t_co_auto, _ = race(auto, auto, lambda: None, lambda: None)
 
     # warm: one increment from the equilibrium at 6 mm (OpenSees: back to it, untimed, before every step)
     def os_to_warm_start():
         osf.path(D_WARM0, 6)
         osf.analysis(DD_WARM)
 
-    t_os_warm = timed(os_to_warm_start, lambda: osf.run(1))
-    f_os_w = ops.getLoadFactor(1)
     prev = sense(model, [LABEL], [D_WARM0], backend="numba")
+    warm = lambda: sense(model, [LABEL], [D_WARM0 + DD_WARM], n_inc=1, start=prev, backend="numba")  # noqa: E731
+    t_co_warm, t_os_warm = race(warm, warm, os_to_warm_start, lambda: osf.run(1))
+    f_os_w = ops.getLoadFactor(1)
     w = sense(model, [LABEL], [D_WARM0 + DD_WARM], n_inc=1, start=prev, backend="numba")
-    t_co_warm = best_of(lambda: sense(model, [LABEL], [D_WARM0 + DD_WARM], n_inc=1, start=prev, backend="numba"),
-                        number=20)
     rel = abs(f_co - f_os) / abs(f_os)
     rel_w = abs(w.forces_N[0] - f_os_w) / abs(f_os_w)
     print(f"{model.n_dof:>5} DOFs | F = {f_co:.9f} N, OpenSees {f_os:.9f} N (rel. diff. {rel:.1e}; warm {rel_w:.1e}) | "

@@ -74,6 +74,15 @@ class WarmFactor:
     system: BandedSystem
     C: np.ndarray
     kind: str = "numba"  # "numba": corot.fast row storage; "lapack": pbtrf storage of the numpy path
+    u: np.ndarray | None = None  # (n_dof,) the equilibrium the path ended at
+    K_e: np.ndarray | None = None  # (n_elem, 6, 6) element tangents there (compiled path)
+    F_int: np.ndarray | None = None  # (n_dof,) internal forces there (compiled path)
+
+    def state_at(self, u: np.ndarray):
+        """(K_e, F_int) if ``u`` is this factor's equilibrium (a warm start saves their evaluation), else (None, None)."""
+        if self.K_e is not None and self.u is not None and np.array_equal(self.u, u):
+            return self.K_e, self.F_int
+        return None, None
 
     def __repr__(self) -> str:
         return f"WarmFactor({self.system.n} unknowns, bandwidth {self.system.kl})"
@@ -122,9 +131,13 @@ def _solve_path_fast(model, system, u, c, v, F0, F1, n_inc, tol, atol, max_iter,
                      factor) -> SolveResult | None:
     """The path through :mod:`corot.fast`; None if an increment fails there (then the numpy code reruns it)."""
     fast = _fast_module()
-    fac0 = factor.C if factor is not None and factor.system is system and factor.kind == "numba" else None
-    ok, n_done, path_lam, path_u, path_F, n_iter, hist, C, fac_ok, n_indef = fast.solve(
-        fast.prepare(model, system), u, c, v, F0, F1, n_inc, tol, atol, max_iter, max_correction, max_cutbacks, fac0)
+    fac0 = K0 = Fint0 = None
+    if factor is not None and factor.system is system and factor.kind == "numba":
+        fac0 = factor.C
+        K0, Fint0 = factor.state_at(u)
+    ok, n_done, path_lam, path_u, path_F, n_iter, hist, C, fac_ok, n_indef, K_eq = fast.solve(
+        fast.prepare(model, system), u, c, v, F0, F1, n_inc, tol, atol, max_iter, max_correction, max_cutbacks, fac0,
+        K0, Fint0)
     if not ok:
         return None
     n_iter = n_iter[:n_done]
@@ -147,7 +160,7 @@ def _solve_path_fast(model, system, u, c, v, F0, F1, n_inc, tol, atol, max_iter,
         prescribed=v,
         method="exact" if len(c) else "force",
         n_indefinite=int(n_indef),
-        factor=WarmFactor(system, C) if fac_ok else None,
+        factor=WarmFactor(system, C, "numba", path_u[n_done], K_eq, path_F[n_done]) if fac_ok else None,
     )
 
 

@@ -416,7 +416,7 @@ def _grow(a, rows):
 @numba.njit(cache=True)
 def path_kernel(
     dX, L0, beta0, cut, EA_l, Kb, ll, nh, ecc, has_ecc, dofs, KI, KS, pos, free_dofs, kl,
-    u0, c, v, F0, F1, n_inc, tol, atol, max_iter, max_correction, max_cutbacks, fac0,
+    u0, c, v, F0, F1, n_inc, tol, atol, max_iter, max_correction, max_cutbacks, fac0, K0, Fint0,
 ):  # fmt: skip
     """The increments of :func:`corot.control.solve_path`, cut-backs included, in one call.
 
@@ -434,6 +434,9 @@ def path_kernel(
     n_inc, tol, atol, max_iter, max_correction, max_cutbacks : as in ``solve_path``
     fac0 : a Cholesky factor (:func:`_chol` storage) of K_ff near ``u0`` for
         the first predictor (a warm start), or an empty array
+    K0, Fint0 : the element tangents (n_elem, 6, 6) and internal forces
+        (n_dof,) at ``u0`` (a warm start from the equilibrium a path ended
+        at: one element evaluation saved), or empty arrays
 
     Returns
     -------
@@ -447,6 +450,7 @@ def path_kernel(
     fac : the last Cholesky factor (of the last corrector's tangent), for a warm start
     fac_ok : ``fac`` is valid
     n_indefinite : factorisations of K_ff that were not positive definite
+    K_eq : (n_elem, 6, 6) element tangents at the last equilibrium
 
     The predictor of each increment solves with the factor of the previous
     increment's last corrector (its tangent is that of the equilibrium up
@@ -493,7 +497,11 @@ def path_kernel(
 
     u = u0.copy()
     uc0 = u0[c].copy()
-    _elements(dX, L0, beta0, cut, EA_l, Kb, ll, nh, ecc, has_ecc, dofs, u, KI, KS, F_eq, K_eq)
+    if len(K0) == n_e and len(Fint0) == n_dof:
+        K_eq[:] = K0
+        F_eq[:] = Fint0
+    else:
+        _elements(dX, L0, beta0, cut, EA_l, Kb, ll, nh, ecc, has_ecc, dofs, u, KI, KS, F_eq, K_eq)
     eq_fac = len(fac0) == n * W
     if eq_fac:
         C_eq[:] = fac0
@@ -510,7 +518,7 @@ def path_kernel(
     while lam < 1.0 - 1e-12:
         if inc == cap:
             if cap == max_cap:
-                return False, inc, path_lam, path_u, path_F, n_iter, hist, C_eq, False, flags[1]
+                return False, inc, path_lam, path_u, path_F, n_iter, hist, C_eq, False, flags[1], K_eq
             cap = min(2 * cap, max_cap)
             path_lam = _grow(path_lam, cap + 1)
             path_u = _grow(path_u, cap + 1)
@@ -557,7 +565,7 @@ def path_kernel(
             cutbacks += 1
             streak = 0
             if cutbacks > max_cutbacks:
-                return False, inc, path_lam, path_u, path_F, n_iter, hist, C_eq, False, flags[1]
+                return False, inc, path_lam, path_u, path_F, n_iter, hist, C_eq, False, flags[1], K_eq
             dlam /= 2.0
             continue
         u[:] = trial
@@ -576,7 +584,7 @@ def path_kernel(
         if streak >= 2 and dlam < 1.0 / n_inc:
             dlam = min(2 * dlam, 1.0 / n_inc)
             streak = 0
-    return True, inc, path_lam, path_u, path_F, n_iter, hist, C_eq, eq_fac, flags[1]
+    return True, inc, path_lam, path_u, path_F, n_iter, hist, C_eq, eq_fac, flags[1], K_eq
 
 
 @numba.njit(cache=True)
@@ -632,14 +640,17 @@ def _newton(dX, L0, beta0, cut, EA_l, Kb, ll, nh, ecc, has_ecc, dofs, KI, KS, po
     return False
 
 
-def solve(fs: FastSystem, u0, c, v, F0, F1, n_inc, tol, atol, max_iter, max_correction, max_cutbacks, fac0=None):
+def solve(fs: FastSystem, u0, c, v, F0, F1, n_inc, tol, atol, max_iter, max_correction, max_cutbacks, fac0=None,
+          K0=None, Fint0=None):
     """Run :func:`path_kernel` on a :class:`FastSystem`; the arguments are those of ``path_kernel``."""
     return path_kernel(
         fs.dX, fs.L0, fs.beta0, fs.cut, fs.EA_l, fs.Kb, fs.l, fs.nh, fs.ecc, fs.has_ecc, fs.dofs, _KI, _KS,
         fs.pos, fs.free_dofs, fs.kl, u0, np.ascontiguousarray(c, dtype=np.int64), np.ascontiguousarray(v, dtype=float),
         np.ascontiguousarray(F0, dtype=float), np.ascontiguousarray(F1, dtype=float), int(n_inc), float(tol), float(atol), int(max_iter),
         float(max_correction), int(max_cutbacks), _EMPTY if fac0 is None else fac0,
+        _EMPTY3 if K0 is None else K0, _EMPTY if Fint0 is None else Fint0,
     )  # fmt: skip
 
 
 _EMPTY = np.zeros(0)
+_EMPTY3 = np.zeros((0, 6, 6))

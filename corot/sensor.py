@@ -137,11 +137,13 @@ class Sensor:
         v = d if self.contact == "sliding" else np.column_stack([d, self.u[self._y]]).ravel()
         o = self._opts
         if self._fast:
-            fac0 = self._factor.C if self._factor is not None else None
-            ok, n_done, _, path_u, path_F, n_iter, _, C, fac_ok, n_indef = self._fs_solve(v, fac0)
+            f = self._factor if self._factor is not None and self._factor.kind == "numba" else None
+            K0, F0 = (None, None) if f is None else f.state_at(self.u)
+            ok, n_done, _, path_u, path_F, n_iter, _, C, fac_ok, n_indef, K_eq = self._fs_solve(
+                v, None if f is None else f.C, K0, F0)
             if ok:
                 self.u = path_u[n_done].copy()
-                self._factor = WarmFactor(self._system, C) if fac_ok else None
+                self._factor = WarmFactor(self._system, C, "numba", self.u, K_eq, path_F[n_done]) if fac_ok else None
                 return self._reading(d, path_F[n_done], True, False, n_indef == 0, "converged",
                                      int(n_iter[:n_done].sum()))
         res = solve_path(self.model, controlled=self._c, values=v, u0=self.u, atol=self._atol,
@@ -155,10 +157,10 @@ class Sensor:
         return self._reading(d, res.F_ext, True, bool(res.snaps), res.n_indefinite == 0, res.message,
                              int(res.n_iter.sum()))
 
-    def _fs_solve(self, v, fac0):
+    def _fs_solve(self, v, fac0, K0, F0):
         o = self._opts
         return _fast_module().solve(self._fs, self.u, self._c, v, self._zero, self._zero, o["n_inc"], o["tol"],
-                                    self._atol, o["max_iter"], o["max_correction"], o["max_cutbacks"], fac0)
+                                    self._atol, o["max_iter"], o["max_correction"], o["max_cutbacks"], fac0, K0, F0)
 
     def _reading(self, d, F, converged, snapped, stable, message, n_iter) -> Reading:
         forces = None if F is None else F[self._x].copy()
