@@ -457,13 +457,14 @@ def path_kernel(
     to the last correction), so an increment costs one factorisation per
     corrector iteration.
 
-    Measured on the calibrated finger (660 DOFs, node 5, the shared 2-core
-    machine under a load of 5-8, so inflated): banded LU with stiff face
-    links 19 ms cold (10 increments, 30 correctors) and 1.05-1.2 ms warm,
-    against 2.5 ms (2 increments, 10 correctors) and 0.5-0.7 ms with exact
-    offsets, Cholesky and the kept factor; one sin and cos per node instead
-    of four per element and a path grown on demand took a streamed update
-    (three nodes) from 0.58 to 0.46 ms.
+    Measured on the calibrated finger (node 5, the shared 2-core machine
+    under a load of 4-6, so inflated, before and after in alternation):
+    banded LU with stiff face links (687 DOFs) 13.7-14.4 ms cold (10
+    increments, 30 correctors) and 0.79-1.15 ms warm, against 1.6-1.7 ms
+    (2 increments, 10 correctors) and 0.44 ms with exact offsets (660
+    DOFs), Cholesky, the kept factor and the kept element state; one sin
+    and cos per node instead of four per element and a path grown on
+    demand took a streamed update (three nodes) from 0.58 to 0.46 ms.
     """
     n_dof = len(u0)
     n_e = len(L0)
