@@ -30,7 +30,7 @@ __all__ = ["solve_reference", "solve_strip", "PadSystem", "pad_system"]
 
 log = logging.getLogger(__name__)
 
-DEFAULT_MAX_STEP = 5e-3  # [m] largest pad displacement change per substep
+DEFAULT_MAX_STEP = 2e-3  # [m] largest pad displacement change per substep (see solve_reference)
 DEFAULT_RTOL = 1e-9
 DEFAULT_MAX_ITER = 25
 
@@ -274,7 +274,13 @@ def solve_reference(
     contact : {"pad", "point"}, optional
         Default: ``mesh.contact``.
     max_step : float
-        Largest change of any pad displacement per substep [m].
+        Largest change of any pad displacement per substep [m]. The
+        stability guard sees a critical point that an iterate or the end of a
+        substep passes, but a substep wider than an S-shaped pair of folds
+        can converge on the far branch with every iterate stable (node 1 of
+        the default finger folds at 9.26 mm and a 7 → 10 mm substep lands
+        beyond it): the default 2 mm keeps substeps below the folds' width
+        on the finger's paths.
     max_force_step : float, optional
         Largest change of any pad force in the first substep [N]; default
         max_step divided by the initial compliance (infinity norm). Later
