@@ -26,8 +26,10 @@ __all__ = ["Fold", "Substep", "MarchResult", "march", "fmt_load", "substep_of"]
 log = logging.getLogger(__name__)
 
 _END = 1.0 - 1e-12
-#: [m] a turn back of the pad displacements along the arc-length path larger than this is a fold
-FOLD_BACK = 1e-6
+#: [m] arc length follows a path whose pad displacements turn back by at most this much and then go
+#: forward again (a small snap-back, e.g. a local instability under a pad's edge), reporting the fold
+#: it passed; a path that turns back further folds: the case has no value on the connected path
+MAX_FOLD_BACK = 0.5e-3
 
 
 def fmt_load(load, mode: str) -> str:
@@ -61,7 +63,8 @@ class MarchResult:
 
     ``point`` and ``load`` are the last accepted state (the target if
     ``reached``); ``reason`` says why not, ``fold`` is set when arc length
-    established a fold of the path.
+    established a fold of the path; ``passed_folds`` are the pad loads of
+    the small folds it followed the path through.
     """
 
     point: Point
@@ -72,6 +75,7 @@ class MarchResult:
     substeps: tuple = field(default_factory=tuple)
     n_cutbacks: int = 0
     n_arc_steps: int = 0
+    passed_folds: tuple = ()
 
 
 def substep_of(point: Point, load, it: int, rn: float) -> Substep:
@@ -110,7 +114,8 @@ def march(start: Point, load0, target, mode: str, opts: NewtonOptions, cap: floa
                                  ds_len=0.5 * max(last_len or 0.0, 1e-6))
                 n_arc += arc.n_steps
                 if arc.point is not None:
-                    return MarchResult(arc.point, target.copy(), True, "", None, tuple(subs), n_cut, n_arc)
+                    return MarchResult(arc.point, target.copy(), True, "", None, tuple(subs), n_cut, n_arc,
+                                       arc.passed)
                 reason = f"{reason}; then {arc.reason} at {fmt_load(load0 + arc.lam * delta, mode)}"
                 if arc.fold is not None:
                     return MarchResult(point, current, False, reason, arc.fold, tuple(subs), n_cut, n_arc)
@@ -142,6 +147,7 @@ class _Arc:
     n_steps: int
     reason: str = ""
     fold: Fold | None = None
+    passed: tuple = ()
 
 
 def arc_length(start: Point, load0, delta, s0: float, opts: NewtonOptions, subs: list, n_steps_max: int = 40,
@@ -151,16 +157,20 @@ def arc_length(start: Point, load0, delta, s0: float, opts: NewtonOptions, subs:
     λ is an unknown and each step has length ``ds_len`` along the path in the
     space of the free unknowns and λ (Riks–Ramm normal plane). Accepted
     steps are appended to ``subs``. Ends at the first converged point with
-    λ >= 1 after landing exactly on λ = 1 by displacement control, or with a
-    ``Fold`` as soon as the pad displacements have turned back by more than
-    ``FOLD_BACK`` from the farthest point reached: the path folds there, and
-    whatever lies beyond is reached only by a snap, whichever waypoints the
-    path was split into.
+    λ >= 1 after landing exactly on λ = 1 by displacement control (on a
+    stable state: its free tangent positive definite), or with a ``Fold`` as
+    soon as the pad displacements have turned back by more than
+    ``MAX_FOLD_BACK`` from the farthest point reached: the path folds there,
+    and whatever lies beyond is reached only by a snap, whichever waypoints
+    the path was split into (the bound is a displacement, not a fraction of
+    the segment). Folds passed on the way (the path turned back by less and
+    came forward again) are returned in ``passed``.
     """
     pb = start.problem
     nf = pb.n_free("disp")
     span = float(np.abs(delta).max())
     point, lam, lam_max, t_prev = start, s0, s0, None
+    passed, turned = [], False
     ds_len = 1e-6 if ds_len is None else ds_len
     for n_steps in range(n_steps_max):
         Kfc_d = point.K[:nf, nf:] @ delta
@@ -182,11 +192,17 @@ def arc_length(start: Point, load0, delta, s0: float, opts: NewtonOptions, subs:
             # land on λ = 1 by displacement control from the nearer end
             for p, lp in ((new, lam_new), (point, lam)):
                 res = newton(p, load0 + delta, load0 + lp * delta, "disp", _unguarded(opts))
-                if res.converged:
+                if res.converged and res.point.n_negative("disp") in (0, None):
                     subs.append(substep_of(res.point, load0 + delta, res.iterations, res.residual))
-                    return _Arc(res.point, 1.0, n_steps + 1)
-            return _Arc(None, lam, n_steps + 1, "could not land on the waypoint after the arc-length step")
-        if (lam_max - lam_new) * span > FOLD_BACK:
+                    return _Arc(res.point, 1.0, n_steps + 1, passed=tuple(passed))
+            return _Arc(None, lam, n_steps + 1, "could not land on a stable state at the waypoint after the "
+                        "arc-length steps")
+        if lam_new < lam_max and not turned:
+            turned = True
+            passed.append(tuple(float(v) for v in load0 + lam_max * delta))
+        elif lam_new > lam_max:
+            turned = False
+        if (lam_max - lam_new) * span > MAX_FOLD_BACK:
             at = load0 + lam_max * delta
             msg = (f"the displacement-controlled path folds back (snap-back) near {fmt_load(at, 'disp')}: "
                    "no nearby equilibrium beyond it")

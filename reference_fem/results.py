@@ -83,7 +83,11 @@ class ReferenceResult:
         the path, also between waypoints).
     fold_m : tuple of float
         Pad displacements [m] near which the displacement-controlled path
-        was found to fold back (empty if it did not).
+        was found to fold back, ending the solve (empty if it did not).
+    passed_folds_m : tuple of tuples of float
+        Pad displacements [m] of small folds the path was followed through
+        (``continuation.MAX_FOLD_BACK``): the states beyond them are reached
+        by a small snap under displacement control.
     """
 
     nodes: tuple
@@ -116,6 +120,7 @@ class ReferenceResult:
     waypoint_messages: tuple = ()
     substep_forces_N: np.ndarray = field(default_factory=lambda: np.empty((0, 0)), repr=False)
     fold_m: tuple = ()
+    passed_folds_m: tuple = ()
 
     @property
     def n_way(self) -> int:
@@ -148,6 +153,7 @@ class ReferenceResult:
             "residual_norms": [float(r) for r in self.residual_norms],
             "n_cutbacks": int(self.n_cutbacks),
             "fold_m": [float(v) for v in self.fold_m],
+            "passed_folds_m": [[float(v) for v in p] for p in self.passed_folds_m],
             "wall_time_s": float(self.wall_time_s),
         }
 

@@ -19,7 +19,7 @@ import time
 
 import numpy as np
 
-from .continuation import MarchResult, fmt_load, march, substep_of
+from .continuation import MAX_FOLD_BACK, MarchResult, fmt_load, march, substep_of
 from .material import cauchy_von_mises
 from .mesh import ReferenceMesh, build_strip_mesh
 from .newton import NewtonOptions, Point, newton, start_point
@@ -68,6 +68,7 @@ class _Record:
         self.n_cut = self.n_arc = 0
         self.last: Point | None = None
         self.fold = None
+        self.passed: list = []
 
     def waypoint(self, j: int, point: Point) -> None:
         pb, ev = self.problem, point.ev
@@ -86,6 +87,7 @@ class _Record:
         self.n_arc += res.n_arc_steps
         if res.fold is not None:
             self.fold = res.fold
+        self.passed.extend(res.passed_folds)
         if res.substeps:
             self.last = res.point
 
@@ -428,10 +430,14 @@ def _result(problem, rec, path, loading, message, keep_field, wall, sequential) 
             rec.messages = ["" if j < n_reached else message for j in range(len(path))]
     else:
         iters = sum(s.iterations for s in rec.substeps)
-        arcs = f", {rec.n_arc} arc-length steps through a fold" if rec.n_arc else ""
+        arcs = f", {rec.n_arc} arc-length steps" if rec.n_arc else ""
         message = (f"converged: {len(path)} waypoint(s) reached in {len(rec.substeps)} substeps ({iters} Newton "
                    f"iterations, {rec.n_cut} cut-backs{arcs}); {problem.material}, "
                    f"{'plane stress' if problem.plane == 'stress' else 'plane strain'}, {problem.contact} contact")
+        if rec.passed:
+            near = ", ".join(fmt_load(p, "disp") for p in rec.passed)
+            message += (f"; the path passed {len(rec.passed)} small fold(s) near {near}, turning back by less "
+                        f"than {MAX_FOLD_BACK * 1e3:g} mm (a small snap under displacement control)")
     if not sequential:
         n_reached = int(reached.sum())
     disc, mesh = problem.disc, problem.mesh
@@ -450,7 +456,7 @@ def _result(problem, rec, path, loading, message, keep_field, wall, sequential) 
         targets=path, iterations=tuple(s.iterations for s in subs), residual_norms=tuple(s.residual for s in subs),
         substep_loads=np.array([s.load for s in subs], float).reshape(-1, m),
         substep_forces_N=np.array([s.pad_forces for s in subs], float).reshape(-1, m),
-        fold_m=() if rec.fold is None else rec.fold.load,
+        fold_m=() if rec.fold is None else rec.fold.load, passed_folds_m=tuple(rec.passed),
         n_cutbacks=rec.n_cut, n_dof=disc.n_dof, n_elem=disc.n_elem, material=problem.material,
         plane=problem.plane, contact=problem.contact, mesh_size=mesh.mesh_size, points=mesh.points,
         triangles=mesh.triangles, vertex_displacements=vert_u if keep_field else np.empty((0, 2)),
