@@ -35,6 +35,10 @@ class DesignError(ValueError):
     """An invalid finger design; the message names the field and its unit."""
 
 
+#: More crossbeams than this would not leave room for joints of any realistic size (and would make
+#: meshes of millions of elements): a bound on input, not on the model.
+MAX_CROSSBEAMS = 100
+
 _UNITS = {
     "width": "m",
     "height": "m",
@@ -93,16 +97,20 @@ class FinRayDesign:
     alpha: float = 0.0
 
     def __post_init__(self) -> None:
+        for name, unit in _UNITS.items():
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+                raise DesignError(f"{name} must be a number in {unit}, got {value!r} (a {type(value).__name__})")
+            if not math.isfinite(value):
+                raise DesignError(f"{name} must be a finite number in {unit}, got {value!r}")
         for name in ("width", "height", "b", "h_front", "h_back", "h_cross", "E", "R_node"):
             value = getattr(self, name)
-            if not (isinstance(value, (int, float, np.floating, np.integer)) and math.isfinite(value)):
-                raise DesignError(f"{name} must be a finite number in {_UNITS[name]}, got {value!r}")
             if value <= 0:
                 raise DesignError(f"{name} must be positive (in {_UNITS[name]}), got {value!r}")
-        if not isinstance(self.n_crossbeams, (int, np.integer)) or isinstance(self.n_crossbeams, bool):
+        if not isinstance(self.n_crossbeams, (int, np.integer)):
             raise DesignError(f"n_crossbeams must be an integer (-), got {self.n_crossbeams!r}")
-        if self.n_crossbeams < 1:
-            raise DesignError(f"n_crossbeams must be at least 1 (-), got {self.n_crossbeams}")
+        if not 1 <= self.n_crossbeams <= MAX_CROSSBEAMS:
+            raise DesignError(f"n_crossbeams must lie in 1..{MAX_CROSSBEAMS} (-), got {self.n_crossbeams}")
         if not (math.isfinite(self.nu) and -1.0 < self.nu < 0.5):
             raise DesignError(f"nu (Poisson's ratio, -) must lie in (-1, 0.5), got {self.nu!r}")
         if not (math.isfinite(self.mu) and self.mu >= 0):
@@ -180,6 +188,10 @@ class FinRayDesign:
 
     @classmethod
     def from_dict(cls, data: dict) -> "FinRayDesign":
+        """A design from a dict of field: value pairs (SI); DesignError naming a field that is unknown or
+        whose value is not a number (strings, booleans, null, NaN are refused, not converted)."""
+        if not isinstance(data, dict):
+            raise DesignError(f"a design is an object of field: value pairs, got a {type(data).__name__}")
         known = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(data) - known)
         if unknown:
@@ -187,7 +199,7 @@ class FinRayDesign:
         kwargs = {}
         for key, value in data.items():
             if key == "n_crossbeams":
-                if isinstance(value, float) and value.is_integer():
+                if isinstance(value, float) and math.isfinite(value) and value.is_integer():
                     value = int(value)
             elif isinstance(value, (int, float)) and not isinstance(value, bool):
                 value = float(value)
@@ -205,8 +217,15 @@ class FinRayDesign:
             data = json.loads(Path(path).read_text())
         except FileNotFoundError:
             raise DesignError(f"design file {path} does not exist") from None
-        except json.JSONDecodeError as exc:
+        except IsADirectoryError:
+            raise DesignError(f"design file {path} is a directory, not a JSON file") from None
+        except OSError as exc:
+            raise DesignError(f"design file {path} cannot be read: {exc.strerror or exc}") from None
+        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
             raise DesignError(f"design file {path} is not valid JSON: {exc}") from None
         if not isinstance(data, dict):
             raise DesignError(f"design file {path} must hold a JSON object of field: value pairs")
-        return cls.from_dict(data)
+        try:
+            return cls.from_dict(data)
+        except DesignError as exc:
+            raise DesignError(f"design file {path}: {exc}") from None
