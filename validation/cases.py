@@ -12,6 +12,7 @@ the same structure (displacements in mm)::
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -21,6 +22,17 @@ __all__ = ["Row", "Table", "Study", "CaseSet", "load_cases", "CaseError"]
 
 class CaseError(ValueError):
     """An invalid case file; the message names the table, row and field."""
+
+
+#: The fields of a case file.
+FILE_FIELDS = {"description", "units", "tables", "studies"}
+
+#: The fields of a row of a case file.
+ROW_FIELDS = {"group", "nodes", "columns", "excluded_from_average"}
+
+#: Largest push [mm] a case may ask for: the default finger is 40 mm wide, and no push of the
+#: model's fingers comes near a metre (a case in m read as mm would).
+MAX_DISP_MM = 1000.0
 
 
 @dataclass(frozen=True)
@@ -90,41 +102,101 @@ class CaseSet:
         return Table(id=s.id, title=s.title, rows=self.table(s.rows_from).rows)
 
 
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _list(value, where: str, what: str) -> list:
+    if not isinstance(value, list):
+        raise CaseError(f"{where}: {what} must be a JSON list, got {type(value).__name__} {value!r:.60}")
+    return value
+
+
+def _row(r, tid: str, where: str, n_nodes: int) -> Row:
+    """One row of a case file; CaseError naming ``where`` and the field."""
+    if not isinstance(r, dict):
+        raise CaseError(f"{where}: a row is an object with 'nodes' and 'columns', got {r!r:.60}")
+    unknown = sorted(set(r) - ROW_FIELDS)
+    if unknown:
+        raise CaseError(f"{where}: unknown field(s) {unknown}; a row has {sorted(ROW_FIELDS)}")
+    nodes = _list(r.get("nodes", []), where, "'nodes'")
+    if not nodes or any(isinstance(k, bool) or not isinstance(k, int) or not 1 <= k <= n_nodes for k in nodes):
+        raise CaseError(f"{where}: 'nodes' must be contact labels 1..{n_nodes}, got {nodes}")
+    if len(set(nodes)) != len(nodes):
+        raise CaseError(f"{where}: 'nodes' must be distinct, got {nodes}")
+    cols = _list(r.get("columns", []), where, "'columns' (displacements in mm)")
+    if not cols:
+        raise CaseError(f"{where}: 'columns' (displacements in mm) is empty")
+    for c in cols:
+        if not isinstance(c, list) or len(c) != len(nodes) or not all(_is_number(d) and d > 0 for d in c):
+            raise CaseError(f"{where}: each column needs one positive displacement (mm) per node, got {c}")
+        if max(c) > MAX_DISP_MM:
+            raise CaseError(f"{where}: a displacement of {max(c):g} mm is beyond {MAX_DISP_MM:g} mm, more than "
+                            "any finger of the model deflects (a unit error? columns are in mm)")
+    excluded = r.get("excluded_from_average", False)
+    if not isinstance(excluded, bool):
+        raise CaseError(f"{where}: 'excluded_from_average' must be true or false, got {excluded!r}")
+    return Row(table=tid, group=str(r.get("group", "")), nodes=tuple(nodes),
+               columns=tuple(tuple(float(d) * 1e-3 for d in c) for c in cols), excluded_from_average=excluded)
+
+
+def _table(t, i: int, source: str, n_nodes: int) -> Table:
+    if not isinstance(t, dict):
+        raise CaseError(f"{source}: table {i + 1} must be an object with 'id' and 'rows', got {t!r:.60}")
+    tid = t.get("id")
+    if not isinstance(tid, str) or not tid.strip():
+        raise CaseError(f"{source}: table {i + 1} needs an 'id' (a non-empty string), got {tid!r}")
+    rows = _list(t.get("rows", []), f"{source}: table {tid}", "'rows'")
+    if not rows:
+        raise CaseError(f"{source}: table {tid} has no rows")
+    return Table(id=tid, title=str(t.get("title", tid)),
+                 rows=tuple(_row(r, tid, f"{source}: table {tid} row {k + 1}", n_nodes) for k, r in enumerate(rows)))
+
+
+def _study(s, i: int, source: str, ids: set) -> Study:
+    where = f"{source}: study {i + 1}"
+    if not isinstance(s, dict):
+        raise CaseError(f"{where} must be an object with 'id', 'rows_from' and 'variants', got {s!r:.60}")
+    for key in ("id", "rows_from"):
+        if not isinstance(s.get(key), str):
+            raise CaseError(f"{where}: '{key}' must be a string, got {s.get(key)!r}")
+    variants = _list(s.get("variants", []), f"{where} ({s['id']})", "'variants'")
+    if not variants or not all(isinstance(v, dict) for v in variants):
+        raise CaseError(f"{where} ({s['id']}): 'variants' must be a non-empty list of beam-model objects")
+    if s["rows_from"] not in ids:
+        raise CaseError(f"{source}: study {s['id']} takes rows from unknown table {s['rows_from']!r}; "
+                        f"tables are {sorted(ids)}")
+    return Study(id=s["id"], title=str(s.get("title", s["id"])), rows_from=s["rows_from"], variants=tuple(variants))
+
+
 def _parse(data: dict, n_nodes: int, source: str) -> CaseSet:
     if not isinstance(data, dict) or "tables" not in data:
         raise CaseError(f"{source}: a case file holds an object with a 'tables' list")
-    tables = []
-    for t in data["tables"]:
-        tid = t.get("id")
-        if not tid:
-            raise CaseError(f"{source}: every table needs an 'id'")
-        rows = []
-        for i, r in enumerate(t.get("rows", [])):
-            where = f"{source}: table {tid} row {i + 1}"
-            nodes = tuple(r.get("nodes", ()))
-            if not nodes or any(not isinstance(k, int) or not 1 <= k <= n_nodes for k in nodes):
-                raise CaseError(f"{where}: 'nodes' must be contact labels 1..{n_nodes}, got {list(nodes)}")
-            cols = r.get("columns", ())
-            if not cols:
-                raise CaseError(f"{where}: 'columns' (displacements in mm) is empty")
-            for c in cols:
-                if len(c) != len(nodes) or any(not isinstance(d, (int, float)) or d <= 0 for d in c):
-                    raise CaseError(f"{where}: each column needs one positive displacement (mm) per node, got {c}")
-            rows.append(Row(table=tid, group=str(r.get("group", "")), nodes=nodes,
-                            columns=tuple(tuple(float(d) * 1e-3 for d in c) for c in cols),
-                            excluded_from_average=bool(r.get("excluded_from_average", False))))
-        tables.append(Table(id=tid, title=t.get("title", tid), rows=tuple(rows)))
-    studies = tuple(Study(id=s["id"], title=s.get("title", s["id"]), rows_from=s["rows_from"],
-                          variants=tuple(s["variants"])) for s in data.get("studies", []))
-    ids = {t.id for t in tables}
-    for s in studies:
-        if s.rows_from not in ids:
-            raise CaseError(f"{source}: study {s.id} takes rows from unknown table {s.rows_from!r}")
+    unknown = sorted(set(data) - FILE_FIELDS)
+    if unknown:
+        raise CaseError(f"{source}: unknown field(s) {unknown}; a case file has {sorted(FILE_FIELDS)}")
+    if data.get("units", {"columns": "mm"}) != {"columns": "mm"}:
+        raise CaseError(f"{source}: 'units' must be {{\"columns\": \"mm\"}} (columns are in mm), got {data['units']!r}")
+    tables = [_table(t, i, source, n_nodes) for i, t in enumerate(_list(data["tables"], source, "'tables'"))]
+    if not tables:
+        raise CaseError(f"{source}: 'tables' is empty")
+    ids = [t.id for t in tables]
+    if len(set(ids)) != len(ids):
+        raise CaseError(f"{source}: table ids must be distinct, got {ids}")
+    studies = tuple(_study(s, i, source, set(ids))
+                    for i, s in enumerate(_list(data.get("studies", []), source, "'studies'")))
+    clash = {s.id for s in studies} & set(ids)
+    if clash:
+        raise CaseError(f"{source}: study id(s) {sorted(clash)} are also table ids")
     return CaseSet(tables=tuple(tables), studies=studies)
 
 
 def load_cases(path: str | Path | None = None, n_nodes: int = 9) -> CaseSet:
-    """The default cases (the paper's), or a user's case file."""
+    """The default cases (the paper's), or a user's case file.
+
+    Raises CaseError (one line naming the file, table, row and field) for a
+    file that is missing, unreadable, not JSON or not of the documented shape.
+    """
     if path is None:
         text = resources.files("validation").joinpath("data/cases.json").read_text()
         source = "cases.json"
@@ -133,6 +205,10 @@ def load_cases(path: str | Path | None = None, n_nodes: int = 9) -> CaseSet:
             text = Path(path).read_text()
         except FileNotFoundError:
             raise CaseError(f"case file {path} does not exist") from None
+        except IsADirectoryError:
+            raise CaseError(f"case file {path} is a directory, not a JSON file") from None
+        except (OSError, UnicodeDecodeError) as exc:
+            raise CaseError(f"case file {path} cannot be read: {exc}") from None
         source = str(path)
     try:
         data = json.loads(text)
