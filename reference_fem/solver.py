@@ -35,8 +35,35 @@ DEFAULT_RTOL = 1e-9
 DEFAULT_MAX_ITER = 25
 
 
-def _as_path(values, m: int, name: str, unit: str) -> np.ndarray:
-    a = np.asarray(values, dtype=float)
+#: The largest pad force the model represents, as a multiple of E·b·h (h the thinnest wall): under
+#: Hooke's law that force stretches the wall to twice its length, far beyond the strains the material
+#: laws were made for (the largest forces of the paper's cases are below 0.2·E·b·h).
+MAX_FORCE_EBH = 1.0
+
+
+def load_limits(mesh: ReferenceMesh) -> dict:
+    """The largest |pad displacement| [m] and |pad force| [N] a solve on ``mesh`` accepts.
+
+    Displacement: the finger's width W (a strip: its larger extent); a pad
+    pushed further would cross the back beam. Force: ``MAX_FORCE_EBH``·E·b·h
+    with h the thinnest wall (a strip: its thickness).
+    """
+    extent = np.ptp(mesh.points, axis=0)
+    design = getattr(mesh, "design", None)
+    if design is not None:
+        width, wall = float(design.width), float(min(design.h_front, design.h_back, design.h_cross))
+    else:
+        width, wall = float(extent.max()), float(extent.min())
+    return {"m": width, "N": MAX_FORCE_EBH * float(mesh.E) * float(mesh.b) * wall}
+
+
+def _as_path(values, m: int, name: str, unit: str, limit: float | None = None) -> np.ndarray:
+    """``values`` as a (n_way, m) path; ValueError naming ``name`` and ``unit`` for a wrong shape, a non-finite
+    value, or a magnitude beyond ``limit`` (see ``load_limits``)."""
+    try:
+        a = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be numbers (in {unit}), got {values!r:.80}") from None
     if a.ndim == 0:
         a = a.reshape(1, 1)
     elif a.ndim == 1:
@@ -49,6 +76,11 @@ def _as_path(values, m: int, name: str, unit: str) -> np.ndarray:
         raise ValueError(f"{name} must hold at least one waypoint")
     if not np.all(np.isfinite(a)):
         raise ValueError(f"{name} must be finite (in {unit}), got {values!r}")
+    if limit is not None and np.abs(a).max() > limit:
+        why = ("the finger's width: the pad would cross the back beam" if unit == "m" else
+               f"{MAX_FORCE_EBH:g}·E·b·h with h the thinnest wall, a force that would double the wall's length")
+        raise ValueError(f"{name} of {np.abs(a).max():.4g} {unit} is beyond what the model represents: "
+                         f"|{name}| must be at most {limit:.4g} {unit} ({why})")
     return a
 
 
@@ -360,7 +392,9 @@ def solve_reference(
         A node label that does not exist.
     ValueError
         Bad loading arguments (both or neither of force/disp, wrong shape,
-        non-finite values), unknown material/plane/contact, duplicate nodes.
+        non-finite values, magnitudes beyond ``load_limits(mesh)``: a pad
+        displacement beyond the finger's width, a force beyond
+        ``MAX_FORCE_EBH``·E·b·h), unknown material/plane/contact, duplicate nodes.
     """
     t_start = time.perf_counter()
     contact = mesh.contact if contact is None else contact
@@ -376,14 +410,16 @@ def solve_reference(
     problem = PadProblem(mesh, labels, contact, material, plane, backend=backend)
     m = len(labels)
     loading = "force" if force is not None else "disp"
-    path = _as_path(force, m, "force", "N") if loading == "force" else _as_path(disp, m, "disp", "m")
+    limits = load_limits(mesh)
+    path = (_as_path(force, m, "force", "N", limits["N"]) if loading == "force"
+            else _as_path(disp, m, "disp", "m", limits["m"]))
     if not (math.isfinite(max_step) and max_step > 0):
         raise ValueError(f"max_step must be a positive length in m, got {max_step!r}")
     guide = None
     if guide_disp is not None:
         if loading != "force":
             raise ValueError("guide_disp (m) applies to force loading only")
-        guide = _as_path(guide_disp, m, "guide_disp", "m")
+        guide = _as_path(guide_disp, m, "guide_disp", "m", limits["m"])
         if guide.shape != path.shape:
             raise ValueError(f"guide_disp must have the shape of force {path.shape}, got {guide.shape}")
     starts = None
