@@ -27,7 +27,9 @@ import hashlib
 import json
 import logging
 import os
+import socket
 import tempfile
+import time
 from collections import OrderedDict
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -38,13 +40,14 @@ import numpy as np
 
 from .records import ReferenceOutcome
 
-__all__ = ["ReferenceJob", "DiskCache", "Runner", "run_reference_job", "run_jobs", "code_version",
+__all__ = ["ReferenceJob", "DiskCache", "CacheDirError", "CacheEntryError", "RunInterrupted", "SchedulerError", "Runner", "run_reference_job", "run_jobs", "code_version",
            "default_cache_dir", "init_worker", "RESULT_FORMAT"]
 
 log = logging.getLogger(__name__)
 
-#: Version of the cached result format (``ReferenceOutcome.to_json``); part of every cache key.
-RESULT_FORMAT = 3
+#: Version of the cached result format (``ReferenceOutcome.to_json`` in a checked envelope,
+#: ``DiskCache``); part of every cache key.
+RESULT_FORMAT = 4
 
 #: Packages whose source determines a reference result (their ``cli.py`` does not).
 CODE_PACKAGES = ("geometry", "reference_fem")
@@ -74,6 +77,18 @@ def code_version(roots=None) -> str:
 def default_cache_dir() -> Path:
     """``$FINRAY_CACHE`` if set, else ``~/.cache/finray``."""
     return Path(os.environ.get("FINRAY_CACHE", Path.home() / ".cache" / "finray"))
+
+
+class RunInterrupted(KeyboardInterrupt):
+    """Ctrl-C during :meth:`Runner.run`; the message says what was saved to the cache."""
+
+
+class SchedulerError(ValueError):
+    """The Dask scheduler given cannot be used (unreachable, or dask.distributed missing)."""
+
+
+#: Seconds to wait for a Dask scheduler to answer before reporting it unreachable.
+SCHEDULER_TIMEOUT_S = 10.0
 
 
 @dataclass(frozen=True)
@@ -121,50 +136,222 @@ class ReferenceJob:
         return list(self.waypoints) if self.waypoints is not None else list(range(len(self.path)))
 
 
+class CacheDirError(ValueError):
+    """A cache directory that is a file or cannot be created."""
+
+
+class CacheEntryError(ValueError):
+    """A cache file that is damaged, truncated, foreign or of another layout (the message names the file)."""
+
+
+#: A claim older than this [s] whose owner cannot be checked (another host) is taken to be abandoned.
+CLAIM_STALE_S = 24 * 3600.0
+
+
+def _payload_digest(payload) -> str:
+    return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()
+
+
+def _check_outcome(out: ReferenceOutcome, shape) -> None:
+    """Schema check of a cached outcome; CacheEntryError saying what is wrong."""
+    f, d = out.forces_N, out.displacements_m
+    if f.ndim != 2 or f.shape != d.shape:
+        raise CacheEntryError(f"forces_N {f.shape} and displacements_m {d.shape} are not one (n_way, n_pad) shape")
+    if shape is not None and f.shape != tuple(shape):
+        raise CacheEntryError(f"holds {f.shape} waypoints x pads, the job has {tuple(shape)}")
+    if not isinstance(out.converged, bool) or not isinstance(out.message, str):
+        raise CacheEntryError("'converged' is not a boolean or 'message' not a string")
+    if isinstance(out.n_reached, bool) or not isinstance(out.n_reached, int) or not 0 <= out.n_reached <= len(f):
+        raise CacheEntryError(f"n_reached = {out.n_reached!r} is not a count of its {len(f)} waypoints")
+    if len(out.waypoint_messages) not in (0, len(f)) or not all(isinstance(m, str) for m in out.waypoint_messages):
+        raise CacheEntryError("waypoint_messages do not match its waypoints")
+    if out.converged and not (np.all(np.isfinite(f)) and np.all(np.isfinite(d))):
+        raise CacheEntryError("says converged but holds non-finite forces or displacements")
+
+
 class DiskCache:
     """Outcomes keyed by job, one JSON file each (states beside as ``.npy``), written atomically.
 
-    ``directory=None`` caches nothing.
+    Every entry carries its key, :data:`RESULT_FORMAT` and the sha256 of its
+    outcome (and of the states file beside it); a read checks all of them
+    and the outcome's schema. A damaged, truncated, foreign (another key's)
+    or older entry is logged as a warning naming the file and reads as a
+    miss, so the job is computed again and the entry rewritten.
+
+    ``claim``/``release`` make a claim file per key, so that concurrent runs
+    on one cache directory share the work instead of repeating it (see
+    :meth:`Runner.run`). ``directory=None`` caches nothing.
     """
 
     def __init__(self, directory: str | Path | None):
         self.dir = None if directory is None else Path(directory)
         if self.dir is not None:
-            self.dir.mkdir(parents=True, exist_ok=True)
+            if self.dir.exists() and not self.dir.is_dir():
+                raise CacheDirError(f"cache directory {self.dir} is a file, not a directory")
+            try:
+                self.dir.mkdir(parents=True, exist_ok=True)
+            except OSError as exc:
+                raise CacheDirError(f"cache directory {self.dir} cannot be created: {exc.strerror or exc}") from None
 
-    def get(self, key: str) -> ReferenceOutcome | None:
-        """The cached outcome of ``key``, or None (also for an unreadable or older file)."""
+    def _entry(self, key: str) -> dict | None:
+        """The checked envelope of ``key`` (None if absent); CacheEntryError if it is not a valid entry."""
+        path = self.dir / f"{key}.json"
+        try:
+            text = path.read_bytes().decode()
+        except FileNotFoundError:
+            return None
+        except (OSError, UnicodeDecodeError) as exc:
+            raise CacheEntryError(f"unreadable: {exc}") from None
+        try:
+            env = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise CacheEntryError(f"not JSON ({exc})") from None
+        if not isinstance(env, dict) or not {"key", "format", "sha256", "outcome"} <= set(env):
+            raise CacheEntryError("not a cache entry (no key, format, sha256 and outcome)")
+        if env["format"] != RESULT_FORMAT:
+            raise CacheEntryError(f"result format {env['format']!r}, this code reads {RESULT_FORMAT}")
+        if env["key"] != key:
+            raise CacheEntryError(f"holds the entry of key {env['key']!r:.40}")
+        if env["sha256"] != _payload_digest(env["outcome"]):
+            raise CacheEntryError("checksum mismatch (the file was changed or damaged)")
+        return env
+
+    def get(self, key: str, shape=None) -> ReferenceOutcome | None:
+        """The cached outcome of ``key``, or None (absent, or damaged: then a warning names the file).
+
+        ``shape`` (n_way, n_pad), when given, must be the outcome's.
+        """
         if self.dir is None:
             return None
         try:
-            return ReferenceOutcome.from_json(json.loads((self.dir / f"{key}.json").read_text()))
-        except (FileNotFoundError, json.JSONDecodeError, TypeError):
+            env = self._entry(key)
+            if env is None:
+                return None
+            try:
+                out = ReferenceOutcome.from_json(env["outcome"])
+            except (TypeError, ValueError, KeyError, AttributeError) as exc:
+                raise CacheEntryError(f"outcome of the wrong shape ({exc})") from None
+            _check_outcome(out, shape)
+            return out
+        except CacheEntryError as exc:
+            log.warning("cache entry %s ignored and recomputed: %s", self.dir / f"{key}.json", exc)
             return None
 
-    def put(self, key: str, value: ReferenceOutcome) -> None:
-        """Cache ``value`` under ``key`` (atomically)."""
-        if self.dir is not None:
-            self._write(f"{key}.json", lambda fh: fh.write(json.dumps(value.to_json()).encode()))
+    def put(self, key: str, value: ReferenceOutcome, states: np.ndarray | None = None) -> None:
+        """Cache ``value`` under ``key`` (atomically); with ``states``, write them first and record their checksum."""
+        if self.dir is None:
+            return
+        meta = None
+        if states is not None:
+            states = np.ascontiguousarray(states, float)
+            self._write(f"{key}.states.npy", lambda fh: np.save(fh, states, allow_pickle=False))
+            meta = {"shape": list(states.shape), "sha256": hashlib.sha256(states.tobytes()).hexdigest()}
+        payload = value.to_json()
+        env = {"key": key, "format": RESULT_FORMAT, "sha256": _payload_digest(payload), "states": meta,
+               "outcome": payload}
+        self._write(f"{key}.json", lambda fh: fh.write(json.dumps(env).encode()))
 
     def get_states(self, key: str) -> np.ndarray | None:
-        """The states array of a displacement job, or None."""
+        """The states array of a displacement job, or None (absent, or damaged: then a warning names the file).
+
+        The states are checked against the shape and checksum recorded in
+        the job's JSON entry, so a truncated or foreign ``.states.npy`` is
+        never used.
+        """
         if self.dir is None:
             return None
+        path = self.dir / f"{key}.states.npy"
         try:
-            return np.load(self.dir / f"{key}.states.npy", allow_pickle=False)
-        except (FileNotFoundError, ValueError, OSError):
+            env = self._entry(key)
+            if env is None or not path.exists():
+                return None
+            meta = env.get("states")
+            if not isinstance(meta, dict):
+                raise CacheEntryError(f"its entry {key}.json records no states")
+            try:
+                st = np.load(path, allow_pickle=False)
+            except (ValueError, OSError, EOFError) as exc:
+                raise CacheEntryError(f"not a readable .npy array ({exc})") from None
+            if st.dtype != np.float64 or list(st.shape) != meta.get("shape"):
+                raise CacheEntryError(f"{st.dtype} {st.shape}, its entry records float64 {meta.get('shape')}")
+            if hashlib.sha256(np.ascontiguousarray(st).tobytes()).hexdigest() != meta.get("sha256"):
+                raise CacheEntryError("checksum mismatch (the file was changed or damaged)")
+            return st
+        except CacheEntryError as exc:
+            log.warning("cache entry %s ignored and recomputed: %s", path, exc)
             return None
 
-    def put_states(self, key: str, states: np.ndarray) -> None:
-        """Cache a displacement job's states (n_way, n_red) under ``key`` (atomically)."""
-        if self.dir is not None:
-            self._write(f"{key}.states.npy", lambda fh: np.save(fh, np.asarray(states, float), allow_pickle=False))
+    # ------------------------------------------------------------- claims
+    def claim(self, key: str) -> bool:
+        """Claim ``key`` for this process (a ``.claim`` file); False if a live run holds it.
+
+        A claim whose process has ended (same host) or that is older than
+        :data:`CLAIM_STALE_S` (another host) is taken over. Always True
+        without a directory.
+        """
+        if self.dir is None:
+            return True
+        path = self.dir / f"{key}.claim"
+        for _ in range(2):
+            try:
+                fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+            except FileExistsError:
+                if self.claimed_by_other(key):
+                    return False
+                path.unlink(missing_ok=True)  # abandoned: take it over
+                continue
+            with os.fdopen(fd, "w") as fh:
+                json.dump({"pid": os.getpid(), "host": socket.gethostname()}, fh)
+            return True
+        return False
+
+    def claimed_by_other(self, key: str) -> bool:
+        """True while another live process holds the claim of ``key``."""
+        if self.dir is None:
+            return False
+        path = self.dir / f"{key}.claim"
+        try:
+            owner = json.loads(path.read_text())
+            age = time.time() - path.stat().st_mtime
+        except FileNotFoundError:
+            return False
+        except (OSError, ValueError):
+            return True  # being written this instant
+        if not isinstance(owner, dict):
+            return False
+        if owner.get("host") != socket.gethostname():
+            return age < CLAIM_STALE_S
+        pid = owner.get("pid")
+        if pid == os.getpid() or not isinstance(pid, int):
+            return False
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return False
+        except PermissionError:
+            return True
+        return True
+
+    def release(self, key: str) -> None:
+        """Remove this process's claim of ``key`` (if it holds it)."""
+        if self.dir is None:
+            return
+        path = self.dir / f"{key}.claim"
+        try:
+            if json.loads(path.read_text()).get("pid") == os.getpid():
+                path.unlink()
+        except (OSError, ValueError, AttributeError):
+            pass
 
     def _write(self, name: str, write) -> None:
         fd, tmp = tempfile.mkstemp(dir=self.dir, suffix=".tmp")
-        with os.fdopen(fd, "wb") as fh:
-            write(fh)
-        os.replace(tmp, self.dir / name)
+        try:
+            with os.fdopen(fd, "wb") as fh:
+                write(fh)
+            os.replace(tmp, self.dir / name)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
 
 
 @lru_cache(maxsize=2)  # a worker process holds the meshes of at most two configurations
@@ -361,14 +548,23 @@ class Runner:
 
         Displacement jobs run first (with the parents of force jobs whose
         states are neither in memory nor on disk), then the force jobs, those
-        of one parent together in one process.
+        of one parent together in one process. A job (or a missing parent)
+        that another live run on the same cache directory has claimed is not
+        run twice: this run does its own jobs, then waits for the other's
+        results (and runs those the other did not deliver).
+
+        Raises
+        ------
+        RunInterrupted
+            On Ctrl-C (a ``KeyboardInterrupt``): the workers are stopped at
+            once, and the message says how many jobs were saved to the cache.
         """
         version = code_version()
         results: list = [None] * len(jobs)
         todo, twins = [], {}  # twins: key -> indices of equal jobs (run once)
         for i, job in enumerate(jobs):
             k = job.key(version)
-            hit = self.cache.get(k)
+            hit = self.cache.get(k, shape=(len(job.path), len(job.nodes)))
             if hit is not None:
                 results[i] = hit
             elif k in twins:
@@ -377,19 +573,71 @@ class Runner:
                 twins[k] = [i]
                 todo.append(i)
         log.info("%d jobs: %d cached, %d to run", len(jobs), len(jobs) - sum(map(len, twins.values())), len(todo))
-        if todo:
-            first = self._first_phase(jobs, todo, version)
-            second = [i for i in todo if jobs[i].loading != "disp"]
-            bar = _progress(len(first) + len(second), desc, self.progress)
-            try:
-                self._run_paths(first, results, version, bar)
-                self._run_forces(jobs, second, results, version, bar)
-            finally:
-                bar.close()
+        mine, theirs, claimed = self._claim(jobs, todo, version)
+        saved = [0]
+        try:
+            self._run_todo(jobs, mine, results, version, desc, saved)
+        except KeyboardInterrupt:
+            where = f"saved to the cache {self.cache.dir}" if self.cache.dir is not None else "kept (no cache)"
+            n_left = len(mine) + len(theirs) - saved[0]
+            raise RunInterrupted(f"interrupted: {saved[0]} of {len(todo)} job(s) {where}, {n_left} not run; "
+                                 "run again to resume") from None
+        finally:
+            for k in claimed:
+                self.cache.release(k)
+        if theirs:
+            self._wait_for_others(jobs, theirs, results, version)
         for idx in twins.values():
             for i in idx[1:]:
                 results[i] = results[idx[0]]
         return results
+
+    def _claim(self, jobs, todo, version):
+        """Split ``todo`` into this run's jobs and those another run holds (the job or its missing parent)."""
+        mine, theirs, claimed = [], [], []
+        for i in todo:
+            k = jobs[i].key(version)
+            par = jobs[i].parent()
+            blocked = par is not None and self.cache.claimed_by_other(par.key(version)) \
+                and self.states_of(par, version) is None
+            if blocked or not self.cache.claim(k):
+                theirs.append(i)
+            else:
+                mine.append(i)
+                claimed.append(k)
+        if theirs:
+            log.warning("%d job(s) are being computed by another run on the cache %s: this run waits for them",
+                        len(theirs), self.cache.dir)
+        return mine, theirs, claimed
+
+    def _run_todo(self, jobs, todo, results, version, desc, saved) -> None:
+        if not todo:
+            return
+        first = self._first_phase(jobs, todo, version)
+        second = [i for i in todo if jobs[i].loading != "disp"]
+        bar = _progress(len(first) + len(second), desc, self.progress)
+        try:
+            self._run_paths(first, results, version, bar, saved)
+            self._run_forces(jobs, second, results, version, bar, saved)
+        finally:
+            bar.close()
+
+    def _wait_for_others(self, jobs, theirs, results, version, poll_s: float = 1.0) -> None:
+        """Wait until the claims of ``theirs`` (and of their parents) are released, then read or run them."""
+        keys = set()
+        for i in theirs:
+            keys.add(jobs[i].key(version))
+            if jobs[i].parent() is not None:
+                keys.add(jobs[i].parent().key(version))
+        try:
+            while any(self.cache.claimed_by_other(k) for k in keys):
+                time.sleep(poll_s)
+        except KeyboardInterrupt:
+            raise RunInterrupted(f"interrupted while waiting for {len(theirs)} job(s) of another run on the cache "
+                                 f"{self.cache.dir}; run again to resume") from None
+        again = self.run([jobs[i] for i in theirs])  # cached now, or computed here if the other run failed
+        for i, outcome in zip(theirs, again):
+            results[i] = outcome
 
     def _first_phase(self, jobs, todo, version) -> list:
         """Displacement jobs to run first: (job, index into the results or None for a parent)."""
@@ -405,23 +653,23 @@ class Runner:
                 first.append((par, None))
         return first
 
-    def _run_paths(self, first, results, version, bar) -> None:
+    def _run_paths(self, first, results, version, bar, saved) -> None:
         def done(n, value):
             job, i = first[n]
             outcome, states = value
             k = job.key(version)
             if states is not None:
                 self.states.put(k, states)
-                self.cache.put_states(k, states)
-            self.cache.put(k, outcome)
+            self.cache.put(k, outcome, states)
             self.limits.put(k, outcome.path_force_limit)
             if i is not None:
                 results[i] = outcome
+                saved[0] += 1
             bar.update(1)
 
         self._execute([(n, (job,)) for n, (job, _) in enumerate(first)], done, run_reference_job)
 
-    def _run_forces(self, jobs, second, results, version, bar) -> None:
+    def _run_forces(self, jobs, second, results, version, bar, saved) -> None:
         groups: dict = {}
         for i in second:
             par = jobs[i].parent()
@@ -432,6 +680,7 @@ class Runner:
             for i, outcome in zip(group_list[g], outcomes):
                 results[i] = outcome
                 self.cache.put(jobs[i].key(version), outcome)
+                saved[0] += 1
                 bar.update(1)
 
         calls = []
@@ -449,23 +698,53 @@ class Runner:
         if not calls:
             return
         if self.scheduler:
-            from distributed import Client, as_completed as dask_completed
-
-            with Client(self.scheduler) as client:
-                futures = {client.submit(fn, *args, pure=False): i for i, args in calls}
-                for fut in dask_completed(futures):
-                    done(futures[fut], fut.result())
+            self._execute_dask(calls, done, fn)
         elif self.n_jobs <= 1 or len(calls) == 1:
             for i, args in calls:
                 done(i, fn(*args))
         else:
             import multiprocessing as mp
 
-            with ProcessPoolExecutor(max_workers=self.n_jobs, mp_context=mp.get_context("spawn"),
-                                     initializer=init_worker) as pool:
+            pool = ProcessPoolExecutor(max_workers=self.n_jobs, mp_context=mp.get_context("spawn"),
+                                       initializer=init_worker)
+            try:
                 futures = {pool.submit(fn, *args): i for i, args in calls}
                 for fut in as_completed(futures):
                     done(futures[fut], fut.result())
+            except BaseException:
+                # Ctrl-C (or a failed job): stop the running workers now instead of waiting for their jobs
+                _terminate(pool)
+                raise
+            pool.shutdown(wait=True)
+
+    def _execute_dask(self, calls, done, fn) -> None:
+        try:
+            from distributed import Client, as_completed as dask_completed
+        except ImportError:
+            raise SchedulerError("--scheduler needs dask.distributed (pip install 'finray[dask]')") from None
+        try:
+            client = Client(self.scheduler, timeout=SCHEDULER_TIMEOUT_S)
+        except (OSError, TimeoutError, ValueError, TypeError) as exc:
+            raise SchedulerError(f"Dask scheduler {self.scheduler!r} is unreachable within "
+                                 f"{SCHEDULER_TIMEOUT_S:g} s: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}") from None
+        with client:
+            futures = {client.submit(fn, *args, pure=False): i for i, args in calls}
+            try:
+                for fut in dask_completed(futures):
+                    done(futures[fut], fut.result())
+            except BaseException:
+                client.cancel(list(futures))
+                raise
+
+
+def _terminate(pool: ProcessPoolExecutor) -> None:
+    """End the worker processes of ``pool`` at once and drop its queued calls."""
+    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+        try:
+            proc.terminate()
+        except (OSError, AttributeError):
+            pass
+    pool.shutdown(wait=False, cancel_futures=True)
 
 
 def _progress(total, desc, enabled):
