@@ -6,10 +6,13 @@ unit are accepted, so ``--disp 2N`` is an error, not a surprise.
 
 from __future__ import annotations
 
+import json
 import math
 import re
 
-__all__ = ["parse_quantity", "QuantityError"]
+import numpy as np
+
+__all__ = ["parse_quantity", "QuantityError", "finite_json", "dumps_json"]
 
 
 class QuantityError(ValueError):
@@ -22,7 +25,7 @@ _SCALE = {
     "Pa": {"Pa": 1.0, "kPa": 1e3, "MPa": 1e6, "GPa": 1e9},
     "rad": {"rad": 1.0, "deg": math.pi / 180},
 }
-_PATTERN = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([A-Za-zµ]*)\s*$")
+_PATTERN = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)([A-Za-zµ]*)\s*$")
 
 
 def parse_quantity(text: str | float, unit: str, name: str = "value") -> float:
@@ -36,7 +39,8 @@ def parse_quantity(text: str | float, unit: str, name: str = "value") -> float:
     else:
         match = _PATTERN.match(str(text))
         if not match:
-            raise QuantityError(f"{name}: {text!r} is not a number with an optional unit ({unit})")
+            raise QuantityError(f"{name}: {text!r} is not a number with an optional unit ({unit}) written "
+                                "without a space, e.g. 10mm")
         number, suffix = match.groups()
         scales = _SCALE[unit]
         if suffix and suffix not in scales:
@@ -47,3 +51,29 @@ def parse_quantity(text: str | float, unit: str, name: str = "value") -> float:
     if not math.isfinite(value):
         raise QuantityError(f"{name} must be finite ({unit}), got {text!r}")
     return value
+
+
+def finite_json(obj):
+    """``obj`` with every non-finite float (NaN, ±inf) replaced by None and numpy values made plain.
+
+    Dicts, lists, tuples and arrays are walked; the result is valid JSON
+    (RFC 8259 has no NaN) with ``json.dumps(..., allow_nan=False)``.
+    """
+    if isinstance(obj, dict):
+        return {k: finite_json(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [finite_json(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return finite_json(obj.tolist())
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if math.isfinite(obj) else None
+    return obj
+
+
+def dumps_json(obj, **kw) -> str:
+    """JSON text of ``obj`` with non-finite numbers as null (:func:`finite_json`): never ``NaN``."""
+    return json.dumps(finite_json(obj), allow_nan=False, **kw)

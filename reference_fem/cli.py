@@ -2,19 +2,62 @@
 
 The main CLI calls ``register(subparsers)``; ``run_reference`` and
 ``run_convergence`` return the exit code (0 converged, 1 not converged).
-Bad input raises ValueError / geometry.DesignError with a one-line message.
+Bad input raises ValueError / geometry.DesignError with a one-line message;
+Ctrl-C prints one line and returns 130. JSON output is always valid JSON
+(NaN as null).
 """
 
 from __future__ import annotations
 
 import argparse
-import json
+import functools
+import logging
+import sys
+from pathlib import Path
 
 import numpy as np
 
-from geometry.units import parse_quantity  # re-exported: one parser for every command
+from geometry.units import dumps_json, parse_quantity  # re-exported: one parser for every command
 
-__all__ = ["register", "run_reference", "run_convergence", "parse_quantity"]
+__all__ = ["register", "run_reference", "run_convergence", "parse_quantity", "one_line_errors",
+           "check_output_file"]
+
+log = logging.getLogger(__name__)
+
+#: Exit code of a command stopped by Ctrl-C (128 + SIGINT, as a shell reports it).
+EXIT_INTERRUPTED = 130
+
+
+def one_line_errors(command: str):
+    """Decorate a subcommand: an OSError becomes a ValueError naming the file (exit 2 in ``main``), and
+    Ctrl-C prints one line (with what was saved, if the exception says) and returns 130."""
+
+    def wrap(func):
+        @functools.wraps(func)
+        def run(args) -> int:
+            try:
+                return func(args)
+            except KeyboardInterrupt as exc:
+                print(f"finray {command}: {str(exc) or 'interrupted (nothing saved)'}", file=sys.stderr)
+                return EXIT_INTERRUPTED
+            except OSError as exc:
+                where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
+                raise ValueError(f"{where}{exc.strerror or exc}") from None
+
+        return run
+
+    return wrap
+
+
+def check_output_file(path, option: str) -> None:
+    """ValueError naming ``option`` if ``path`` cannot be written as a file (a directory, or no parent folder)."""
+    if path is None:
+        return
+    p = Path(path)
+    if p.is_dir():
+        raise ValueError(f"{option} {path} is a directory; give a file name")
+    if not p.parent.is_dir():
+        raise ValueError(f"{option} {path}: folder {p.parent} does not exist")
 
 def _add_common(p: argparse.ArgumentParser) -> None:
     size = p.add_mutually_exclusive_group()
@@ -74,10 +117,13 @@ def _design(args):
     return FinRayDesign.load(args.design) if getattr(args, "design", None) else FinRayDesign()
 
 
+@one_line_errors("reference")
 def run_reference(args) -> int:
     """Run ``finray reference``; print a table or JSON; 0 if converged else 1."""
     from . import build_mesh, plot_deformed, solve_reference, write_vtu
 
+    check_output_file(args.vtu, "--vtu")
+    check_output_file(args.plot, "--plot")
     design = _design(args)
     nodes = [design.check_label(k) for k in args.node]
     loads = args.loads or []
@@ -88,8 +134,10 @@ def run_reference(args) -> int:
         raise ValueError("load all nodes the same way: all --force or all --disp")
     kind = kinds.pop()
     unit = "N" if kind == "force" else "m"
-    values = np.array([parse_quantity(v, unit) for _, v in loads])
-    mesh_size = parse_quantity(args.mesh_size, "m") if args.mesh_size else None
+    values = np.array([parse_quantity(v, unit, f"--{kind}") for _, v in loads])
+    mesh_size = parse_quantity(args.mesh_size, "m", "--mesh-size") if args.mesh_size else None
+    if mesh_size is not None and mesh_size <= 0:
+        raise ValueError(f"--mesh-size must be a positive length (m), got {args.mesh_size}")
     mesh = build_mesh(design, mesh_size=mesh_size, quick=args.quick, contact=args.contact)
     res = solve_reference(
         mesh,
@@ -103,41 +151,47 @@ def run_reference(args) -> int:
     if args.plot:
         plot_deformed(res, args.plot)
     if args.json:
-        print(json.dumps(res.to_json(), indent=2))
+        print(dumps_json(res.to_json(), indent=2))
     else:
         print(
             f"continuum reference: {res.material}, {res.plane_label}, {res.contact} contact, "
             f"{res.n_dof} DOFs, {res.n_elem} elements"
         )
-        print(f"{'node':>5} {'disp [mm]':>11} {'force [N]':>11} {'tilt [rad]':>11}")
-        last = max(res.n_reached - 1, 0)
-        for j, k in enumerate(res.nodes):
-            print(
-                f"{k:5d} {res.displacements_m[last, j] * 1e3:11.4f} {res.forces_N[last, j]:11.5f} "
-                f"{res.tilts_rad[last, j]:11.4f}"
-            )
+        if res.n_reached == 0:
+            print(f"no waypoint reached at nodes {list(res.nodes)}")
+        else:
+            print(f"{'node':>5} {'disp [mm]':>11} {'force [N]':>11} {'tilt [rad]':>11}")
+            last = res.n_reached - 1
+            for j, k in enumerate(res.nodes):
+                print(
+                    f"{k:5d} {res.displacements_m[last, j] * 1e3:11.4f} {res.forces_N[last, j]:11.5f} "
+                    f"{res.tilts_rad[last, j]:11.4f}"
+                )
         print(res.message)
     return 0 if res.converged else 1
 
 
+@one_line_errors("convergence")
 def run_convergence(args) -> int:
     """Run ``finray convergence``; print the table or JSON; 0 if every size converged."""
     from . import mesh_convergence
 
     design = _design(args)
     design.check_label(args.node)
-    sizes = [parse_quantity(s, "m") for s in args.sizes.split(",")] if args.sizes else None
+    sizes = [parse_quantity(s, "m", "--sizes") for s in args.sizes.split(",")] if args.sizes else None
+    if sizes is not None and min(sizes) <= 0:
+        raise ValueError(f"--sizes must be positive lengths (m), got {args.sizes}")
     study = mesh_convergence(
         design,
         node=args.node,
-        disp=parse_quantity(args.disp, "m"),
+        disp=parse_quantity(args.disp, "m", "--disp"),
         sizes=sizes,
         material=args.material,
         plane="strain" if args.plane_strain else "stress",
         contact=args.contact,
     )
     if args.json:
-        print(json.dumps(study.to_json(), indent=2))
+        print(dumps_json(study.to_json(), indent=2))
     else:
         print(study.table())
     return 0 if np.all(np.isfinite(study.forces_N)) else 1

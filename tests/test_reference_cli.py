@@ -18,13 +18,14 @@ def _parser():
 
 @pytest.mark.parametrize(
     "text,unit,value",
-    [("10mm", "m", 10e-3), ("0.5N", "N", 0.5), ("2e-3", "m", 2e-3), ("250um", "m", 250e-6), ("-1.5 mN", "N", -1.5e-3)],
+    [("10mm", "m", 10e-3), ("0.5N", "N", 0.5), ("2e-3", "m", 2e-3), ("250um", "m", 250e-6), ("-1.5mN", "N", -1.5e-3)],
 )
 def test_parse_quantity(text, unit, value):
     assert parse_quantity(text, unit) == pytest.approx(value)
 
 
-@pytest.mark.parametrize("text", ["10kg", "abc", "1.0.0mm", "nan"])
+# "10 mm": the documented form has no space (a space between number and unit is refused, issue 15)
+@pytest.mark.parametrize("text", ["10kg", "abc", "1.0.0mm", "nan", "10 mm", "inf"])
 def test_parse_quantity_rejects(text):
     with pytest.raises(ValueError):
         parse_quantity(text, "m")
@@ -47,7 +48,7 @@ def test_reference_bad_input_raises_one_line_errors():
     with pytest.raises(DesignError, match="11"):
         args.func(args)
     args = p.parse_args(["reference", "--node", "5", "--disp", "2mm", "--mesh-size", "0mm"])
-    with pytest.raises(ValueError, match="mesh_size"):
+    with pytest.raises(ValueError, match="--mesh-size must be a positive length"):
         args.func(args)
     args = p.parse_args(["reference", "--node", "5", "--node", "6", "--disp", "2mm", "--quick"])
     with pytest.raises(ValueError, match="one --force or --disp per --node"):

@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import re
 import sys
 
 import numpy as np
@@ -47,7 +48,15 @@ def _model_options(p: argparse.ArgumentParser) -> None:
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse with one-line errors (no usage block): ``finray sense: error: ...``, exit code 2."""
+    """argparse with one-line errors (no usage block): ``finray sense: error: ...``, exit code 2.
+
+    A negative quantity with a unit (``--disp -2mm``) is a value, not an option: no option of
+    ``finray`` starts with a digit.
+    """
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = re.compile(r"^-(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?[A-Za-zµ]*$")
 
     def error(self, message):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")

@@ -4,13 +4,15 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import logging
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from geometry.units import dumps_json
+from reference_fem.cli import check_output_file, one_line_errors
 
 from .report import MAIN, RunSummary, write_outputs
 
@@ -57,8 +59,24 @@ def register(sub) -> None:
     c.set_defaults(func=run_calibrate)
 
 
+def _folder(path, option: str) -> Path:
+    """``path`` as a folder to write into (created if absent); ValueError naming ``option`` if it cannot be."""
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise ValueError(f"{option} {path} is a file, not a folder")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ValueError(f"{option} {path}: the folder cannot be created ({exc.strerror or exc})") from None
+    return p
+
+
 def _config(args):
-    """The RunConfig of the common options; ValueError naming the option when one is invalid."""
+    """The RunConfig of the common options; ValueError naming the option when one is invalid.
+
+    Checked before anything is computed: the design, ``--mesh-size``,
+    ``--jobs``, and that ``--cache`` is (or can be made) a folder.
+    """
     from geometry import FinRayDesign, parse_quantity
 
     from .pipeline import RunConfig
@@ -70,17 +88,23 @@ def _config(args):
         raise ValueError(f"--mesh-size must be a positive length (m), got {args.mesh_size}")
     if args.jobs < 1:
         raise ValueError(f"--jobs must be at least 1, got {args.jobs}")
+    if args.scheduler is not None and not args.scheduler.strip():
+        raise ValueError("--scheduler needs an address, e.g. tcp://host:8786")
     cache = None if args.no_cache else (args.cache or default_cache_dir())
+    if cache is not None:
+        _folder(cache, "--cache" if args.cache else "the cache folder ($FINRAY_CACHE or ~/.cache/finray)")
     return RunConfig(design=design, quick=args.quick, mesh_size=size, n_jobs=args.jobs, scheduler=args.scheduler,
                      cache_dir=cache, progress=not args.no_progress, contact=args.contact)
 
 
+@one_line_errors("calibrate")
 def run_calibrate(args) -> int:
     """``finray calibrate``: fit every candidate on Table II, print them (best first), optionally save."""
     from .calibration import calibrate, save_calibration
     from .cases import load_cases
     from .pipeline import reference_by_displacement
 
+    check_output_file(args.write, "--write")
     config = _config(args)
     rows = load_cases().table("II").rows
     disp = reference_by_displacement(config, rows)
@@ -90,7 +114,7 @@ def run_calibrate(args) -> int:
                                             "fit_E": args.fit_E,
                                             "cases": "Table II, nodes 2-8, 2-10 mm (force error)"})
     if args.json:
-        print(json.dumps([dataclasses.asdict(c) for c in cals], indent=2))
+        print(dumps_json([dataclasses.asdict(c) for c in cals], indent=2))
     else:
         print(f"calibration against the {config.mesh_label()} (single-node cases, relative force error)")
         w = max(len(c.name) for c in cals)
@@ -244,22 +268,33 @@ def _figures(config, out, records, main_run, cases, runner) -> list[str]:
     return names
 
 
+@one_line_errors("tables")
 def run_tables(args) -> int:
-    """``finray tables``: regenerate, print the summary; with ``--gates`` exit 1 if a gate fails."""
+    """``finray tables``: regenerate, print the summary; with ``--gates`` exit 1 if a gate fails.
+
+    Every option is checked before anything is computed (exit 2): the case
+    file, ``--only``, ``--gates`` without a table it gates, ``--out`` and
+    ``--cache`` that are files.
+    """
     from . import markdown
     from .cases import load_cases
     from .gates import check_gates
     from .layout import summary_table
 
-    config = _config(args)
     cases = load_cases(args.cases) if args.cases else load_cases()
     known = [t.id for t in cases.tables] + [s.id for s in cases.studies]
     only = None if args.only is None else tuple(s.strip() for s in args.only.split(",") if s.strip())
+    if only == ():
+        raise ValueError(f"--only needs at least one id of the case file's tables and studies, {', '.join(known)}")
     unknown = set(only or ()) - set(known)
     if unknown:
         raise ValueError(f"--only takes ids of the case file's tables and studies, {', '.join(known)}; "
                          f"unknown {sorted(unknown)}")
-    out = Path(args.out)
+    if args.gates and not set(only or known) & set(TABLE_IDS):
+        raise ValueError(f"--gates checks Tables {', '.join(TABLE_IDS)}, and none of them is selected "
+                         f"({', '.join(only or known)}): nothing would be checked")
+    config = _config(args)
+    out = _folder(args.out, "--out")
     result = regenerate(config, out, only=only, cases=cases, all_models=args.all_models)
     print(markdown.summary_markdown(summary_table(result.records)))
     print(f"\nwritten to {out}/report.md in {result.timings['total_s']:.1f} s")

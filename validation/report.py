@@ -11,11 +11,12 @@ them all with what each holds.
 
 from __future__ import annotations
 
-import json
 import logging
 from dataclasses import dataclass
 from pathlib import Path
 from urllib.parse import quote
+
+from geometry.units import dumps_json
 
 from . import latex, markdown
 from .layout import summary_table
@@ -132,7 +133,7 @@ def write_outputs(out, records, run: RunSummary, figures=()) -> Path:
     write_records_csv(records, out / "errors.csv")
     write_records_json(records, out / "errors.json")
     summary = summary_table(records)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
+    (out / "summary.json").write_text(dumps_json(summary, indent=2, default=float))  # NaN (N.A.) as null
     sections = [("Setup", run.setup)]
     if run.calibration:
         sections.append(("Calibration (Table II single-node cases, force error)", run.calibration))

@@ -520,6 +520,7 @@ class Runner:
                  max_states: int = 64):
         self.n_jobs, self.scheduler, self.progress = n_jobs, scheduler, progress
         self.cache = DiskCache(cache_dir)
+        self.n_saved = 0  # results this runner wrote to the cache
         self.states = _Bounded(max_states)
         self.limits = _Bounded(max_states)  # displacement job key -> its path_force_limit
 
@@ -578,10 +579,12 @@ class Runner:
         try:
             self._run_todo(jobs, mine, results, version, desc, saved)
         except KeyboardInterrupt:
-            where = f"saved to the cache {self.cache.dir}" if self.cache.dir is not None else "kept (no cache)"
-            n_left = len(mine) + len(theirs) - saved[0]
-            raise RunInterrupted(f"interrupted: {saved[0]} of {len(todo)} job(s) {where}, {n_left} not run; "
-                                 "run again to resume") from None
+            if self.cache.dir is None:
+                raise RunInterrupted(f"interrupted during {desc}: no cache, nothing saved") from None
+            raise RunInterrupted(
+                f"interrupted during {desc} ({len(todo) - saved[0]} of its {len(todo)} job(s) not finished): "
+                f"{self.n_saved} reference result(s) of this run saved to the cache {self.cache.dir}; "
+                "run again to resume") from None
         finally:
             for k in claimed:
                 self.cache.release(k)
@@ -661,6 +664,7 @@ class Runner:
             if states is not None:
                 self.states.put(k, states)
             self.cache.put(k, outcome, states)
+            self.n_saved += self.cache.dir is not None
             self.limits.put(k, outcome.path_force_limit)
             if i is not None:
                 results[i] = outcome
@@ -680,6 +684,7 @@ class Runner:
             for i, outcome in zip(group_list[g], outcomes):
                 results[i] = outcome
                 self.cache.put(jobs[i].key(version), outcome)
+                self.n_saved += self.cache.dir is not None
                 saved[0] += 1
                 bar.update(1)
 
