@@ -25,6 +25,8 @@ _SCALE = {
     "Pa": {"Pa": 1.0, "kPa": 1e3, "MPa": 1e6, "GPa": 1e9},
     "rad": {"rad": 1.0, "deg": math.pi / 180},
 }
+_EXAMPLE = {"m": "10mm", "N": "0.5N", "Pa": "20MPa", "rad": "5deg"}
+_SPACED = re.compile(r"^\s*[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?\s+[A-Za-zµ]+\s*$")
 _PATTERN = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)([A-Za-zµ]*)\s*$")
 
 
@@ -39,8 +41,10 @@ def parse_quantity(text: str | float, unit: str, name: str = "value") -> float:
     else:
         match = _PATTERN.match(str(text))
         if not match:
-            raise QuantityError(f"{name}: {text!r} is not a number with an optional unit ({unit}) written "
-                                "without a space, e.g. 10mm")
+            if _SPACED.match(str(text)):
+                raise QuantityError(f"{name}: {text!r}: write the unit ({unit}) without a space, e.g. {_EXAMPLE[unit]}")
+            raise QuantityError(f"{name}: {text!r} is not a number with an optional unit ({unit}), e.g. "
+                                f"{_EXAMPLE[unit]}")
         number, suffix = match.groups()
         scales = _SCALE[unit]
         if suffix and suffix not in scales:
