@@ -1,0 +1,132 @@
+"""Properties of the beam model over random valid designs, beam models and loads (Hypothesis).
+
+For every design Hypothesis draws (inside the ranges below, each checked by
+``FinRayDesign`` itself) and moderate pushes of one or two contact nodes:
+
+- a converged result holds no NaN or infinity (forces, displacements, path);
+- exact displacement control reaches its prescription to round-off;
+- the compiled (numba) and numpy backends agree;
+- ``push`` of the forces ``sense`` found puts the nodes back where ``sense`` pushed them.
+
+These are claims of internal consistency that hold whatever the design is:
+the exact method imposes the displacements as Dirichlet values, the two
+backends run the same Newton iterations, and force control and
+displacement control solve the same equilibrium equations. Pushes stay at
+most 4 mm (a tenth of the default finger's width), below the tip's
+buckling at 9 mm, so that every draw has a connected path; a draw that
+still does not converge must say why (a message, exit 1 on the CLI), which
+is asserted instead of the properties.
+
+The runs are derandomised (the same examples every run) so that CI is
+reproducible; ``--hypothesis-seed`` or removing ``derandomize`` explores
+further.
+"""
+
+import numpy as np
+import pytest
+
+hypothesis = pytest.importorskip("hypothesis")
+from hypothesis import HealthCheck, assume, event, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from corot import from_design, push, sense  # noqa: E402
+from geometry import DesignError, FinRayDesign  # noqa: E402
+
+# Newton's relative tolerance for the property runs (the default 1e-3 is a control-loop setting):
+# at 1e-10 the equilibrium error of a force is ~1e-10 of the largest internal force
+TOL = 1e-10
+
+SETTINGS = settings(max_examples=100, deadline=None, derandomize=True,
+                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+
+mm = 1e-3
+
+
+@st.composite
+def designs(draw):
+    kw = dict(
+        width=draw(st.floats(30 * mm, 50 * mm)),
+        height=draw(st.floats(60 * mm, 100 * mm)),
+        n_crossbeams=draw(st.integers(3, 9)),
+        b=draw(st.floats(10 * mm, 30 * mm)),
+        h_front=draw(st.floats(0.8 * mm, 1.5 * mm)),
+        h_back=draw(st.floats(0.8 * mm, 1.5 * mm)),
+        h_cross=draw(st.floats(0.8 * mm, 1.5 * mm)),
+        E=draw(st.floats(1e7, 5e7)),
+        nu=draw(st.floats(0.3, 0.45)),
+        R_node=draw(st.floats(0.4 * mm, 0.9 * mm)),
+        mu=draw(st.floats(0.2, 0.6)),
+        alpha=draw(st.floats(-0.2, 0.2)),
+    )
+    try:
+        return FinRayDesign(**kw)
+    except DesignError:  # e.g. joints that do not fit between crossbeams: not a valid design
+        assume(False)
+
+
+@st.composite
+def cases(draw):
+    design = draw(designs())
+    model = dict(mesh=draw(st.sampled_from(["sparse", 2, 3])),
+                 length_model=draw(st.sampled_from(["rigid", "none"])),
+                 shear=draw(st.booleans()),
+                 axial=draw(st.sampled_from(["linear", "neo-hookean"])),
+                 contact_point=draw(st.sampled_from(["centre", "face"])))
+    labels = draw(st.lists(st.integers(1, design.n_crossbeams), min_size=1, max_size=2, unique=True))
+    disp = [draw(st.floats(0.5 * mm, 4 * mm)) for _ in labels]
+    return design, model, sorted(labels), np.array(disp)
+
+
+def _noise_floor(model) -> float:
+    """Round-off of a force [N]: ε·EA (axial) or ε·4EI/L0² (bending) per element, in quadrature over the
+    elements, with a factor 16 of headroom (the same bound as tests/test_fast_backend.py)."""
+    L0 = np.hypot(*(model.X[model.conn[:, 1]] - model.X[model.conn[:, 0]]).T)
+    stiffness = max(float(np.max(model.EA)), float(np.max(4.0 * model.EI / L0**2)))
+    return 16.0 * np.finfo(float).eps * np.sqrt(model.n_elem) * stiffness
+
+
+def _finite(res) -> bool:
+    s = res.solve
+    return all(np.all(np.isfinite(a)) for a in (res.forces_N, s.u, s.F_ext, s.path_u, s.path_F))
+
+
+@SETTINGS
+@given(cases())
+def test_sense_is_finite_exact_and_closes_its_round_trip(case):
+    design, opts, labels, disp = case
+    model = from_design(design, **opts)
+    res = sense(model, labels, disp, tol=TOL, backend="numpy")
+    event("converged" if res.converged else "not converged")
+    if not res.converged:
+        assert res.message  # never a silent failure
+        return
+    assert _finite(res)
+    # exact control: the prescribed values are imposed as Dirichlet values, hit to round-off
+    np.testing.assert_allclose(res.achieved_m, disp, rtol=0, atol=1e-12 * float(np.abs(disp).max()))
+    beyond = res.beyond_force_limit()
+    event("beyond a force limit" if beyond else "round trip")
+    assume(not beyond)  # beyond a force limit force control snaps: no round trip there
+    back = push(model, labels, res.forces_N, tol=TOL, backend="numpy")
+    assert back.converged, back.message
+    assert np.all(np.isfinite(back.displacements_m))
+    # the same equilibrium from the other side: the displacements agree to the Newton tolerance
+    # amplified by the condition of the contact stiffness; 1e-6 relative leaves a factor 1e4 to TOL
+    np.testing.assert_allclose(back.displacements_m[:, 0], disp, rtol=1e-6)
+
+
+@SETTINGS
+@given(cases())
+def test_numba_and_numpy_backends_agree(case):
+    pytest.importorskip("numba")
+    design, opts, labels, disp = case
+    model = from_design(design, **opts)
+    a = sense(model, labels, disp, tol=TOL, backend="numba")
+    b = sense(model, labels, disp, tol=TOL, backend="numpy")
+    assert a.converged == b.converged and a.message == b.message
+    if not a.converged:
+        return
+    assert _finite(a) and _finite(b)
+    # the same Newton iterations; they differ by the round-off of the linear solves, amplified by the
+    # condition of the tangent (tests/test_fast_backend.py: 1e-10 relative plus the force noise floor)
+    np.testing.assert_allclose(a.forces_N, b.forces_N, rtol=1e-10, atol=_noise_floor(model))
+    np.testing.assert_allclose(a.solve.u, b.solve.u, rtol=0, atol=1e-10 * float(np.abs(b.solve.u).max()))
