@@ -211,6 +211,8 @@ CLI = [
     (f"{TAB} --scheduler ''", 2, "--scheduler needs an address"),
     (f"{TAB} --mesh-size 0mm", 2, "--mesh-size must be a positive length"),
     (f"{TAB} --mesh-size 1N", 2, "--mesh-size: unit 'N'"),
+    (f"{TAB} --mesh-size 1", 2, "--mesh-size 1 must give 2-16 elements"),
+    (f"{CAL} --mesh-size 1e-6", 2, "elements through the thinnest wall (1 mm)"),
     (f"{CAL} --mesh-size nan", 2, "--mesh-size"),
     (f"{TAB} --contact glue", 2, "invalid choice: 'glue'"),
     ("tables --no-progress", 2, "--out"),

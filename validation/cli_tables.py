@@ -86,6 +86,14 @@ def _config(args):
     size = parse_quantity(args.mesh_size, "m", "--mesh-size") if args.mesh_size else None
     if size is not None and size <= 0:
         raise ValueError(f"--mesh-size must be a positive length (m), got {args.mesh_size}")
+    if size is not None:
+        from reference_fem.mesh import MAX_THROUGH, MIN_THROUGH
+
+        h_min = min(design.h_front, design.h_back, design.h_cross)
+        if not MIN_THROUGH <= h_min / size <= MAX_THROUGH:  # build_mesh's bound, checked before any job runs
+            raise ValueError(f"--mesh-size {args.mesh_size} must give {MIN_THROUGH}-{MAX_THROUGH} elements through "
+                             f"the thinnest wall ({h_min * 1e3:g} mm): between {h_min / MAX_THROUGH * 1e3:.3g} and "
+                             f"{h_min / MIN_THROUGH * 1e3:.3g} mm")
     if args.jobs < 1:
         raise ValueError(f"--jobs must be at least 1, got {args.jobs}")
     if args.scheduler is not None and not args.scheduler.strip():
