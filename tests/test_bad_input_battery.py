@@ -261,6 +261,8 @@ CLI = [
     ("sense --node 3 --disp 2mm --mesh fine", 2, "mesh must be 'sparse', 'dense'"),
     ("sense --node 3 --disp 2mm --method magic", 2, "invalid choice: 'magic'"),
     ("sense --node 3 --disp 2mm --steps x", 2, "invalid int value"),
+    ("sense --node 3 --disp 2mm --steps 0", 2, "n_inc (number of increments) must be a positive integer"),
+    ("push --node 3 --force 0.1N --steps -1", 2, "n_inc (number of increments) must be a positive integer"),
     ("sense --disp 2mm", 2, "required: --node"),
     ("push --node 3 --force abc", 2, "is not a number"),
     ("push --node 3 --force 2mm", 2, "--force: unit 'mm' is not a unit of N"),
