@@ -6,7 +6,11 @@ loaded pads and a path of force or displacement waypoints. Its result (a
 made from every field of the job and :func:`code_version` (the source of
 ``geometry/`` and ``reference_fem/`` and the result format), written
 atomically (temporary file, then ``os.replace``), so an interrupted run
-resumes and no job is computed twice.
+resumes and no job is computed twice. Each entry carries its key, format
+and checksum, checked on every read: a damaged or foreign entry is
+recomputed with a warning naming the file (:class:`DiskCache`). Claim files
+let concurrent runs on one cache share the work; Ctrl-C stops the workers
+at once and raises :class:`RunInterrupted` saying what was saved.
 
 A force job with ``start_disp`` (what the validation pipeline makes) solves
 each force waypoint by Newton from the reference's equilibrium at the
@@ -40,7 +44,8 @@ import numpy as np
 
 from .records import ReferenceOutcome
 
-__all__ = ["ReferenceJob", "DiskCache", "CacheDirError", "CacheEntryError", "RunInterrupted", "SchedulerError", "Runner", "run_reference_job", "run_jobs", "code_version",
+__all__ = ["ReferenceJob", "DiskCache", "CacheDirError", "CacheEntryError", "RunInterrupted", "SchedulerError",
+           "Runner", "run_reference_job", "run_jobs", "code_version",
            "default_cache_dir", "init_worker", "RESULT_FORMAT"]
 
 log = logging.getLogger(__name__)
@@ -730,8 +735,9 @@ class Runner:
         try:
             client = Client(self.scheduler, timeout=SCHEDULER_TIMEOUT_S)
         except (OSError, TimeoutError, ValueError, TypeError) as exc:
+            why = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
             raise SchedulerError(f"Dask scheduler {self.scheduler!r} is unreachable within "
-                                 f"{SCHEDULER_TIMEOUT_S:g} s: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}") from None
+                                 f"{SCHEDULER_TIMEOUT_S:g} s: {why}") from None
         with client:
             futures = {client.submit(fn, *args, pure=False): i for i, args in calls}
             try:
