@@ -11,7 +11,6 @@ import os
 import shutil
 import subprocess
 import sys
-import threading
 
 import numpy as np
 import pytest
@@ -161,27 +160,29 @@ def test_damaged_path_states_are_recomputed_before_a_force_job_uses_them(tmp_pat
     assert np.array_equal(runner.DiskCache(tmp_path).get_states(DISP.key(runner.code_version())), STATES)
 
 
-def test_a_claim_held_by_a_live_run_is_waited_for_not_repeated(tmp_path, calls):
-    # another run (a live process of this host) holds the claim of the job; when it delivers the result and
-    # releases the claim, this run reads that result instead of computing it
+def test_a_claim_held_by_a_live_run_is_waited_for_not_repeated(tmp_path, calls, monkeypatch):
+    # another run (a live process of this host) holds the claim of the job; while this run waits (its first
+    # poll), the other delivers the result and ends: this run reads that result instead of computing it
     cache = runner.DiskCache(tmp_path)
     key = DISP.key(runner.code_version())
     other = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
-    try:
-        (tmp_path / f"{key}.claim").write_text(json.dumps({"pid": other.pid, "host": runner.socket.gethostname()}))
-        theirs = ReferenceOutcome([[0.3], [0.4]], [[1e-3], [2e-3]], True, "from the other run", n_reached=2)
+    theirs = ReferenceOutcome([[0.3], [0.4]], [[1e-3], [2e-3]], True, "from the other run", n_reached=2)
+    polls = []
 
-        def deliver():
+    def deliver(seconds):
+        polls.append(seconds)
+        if len(polls) == 1:
             cache.put(key, theirs, STATES)
             other.kill()
             other.wait()
 
-        timer = threading.Timer(0.5, deliver)
-        timer.start()
+    try:
+        (tmp_path / f"{key}.claim").write_text(json.dumps({"pid": other.pid, "host": runner.socket.gethostname()}))
+        monkeypatch.setattr(runner.time, "sleep", deliver)
         got = runner.Runner(cache_dir=tmp_path, progress=False).run([DISP])[0]
-        timer.join()
     finally:
         other.kill()
+    assert polls  # it waited for the claim
     assert calls == []  # nothing computed here
     assert got.message == "from the other run"
 
