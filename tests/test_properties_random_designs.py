@@ -6,7 +6,8 @@ For every design Hypothesis draws (inside the ranges below, each checked by
 - a converged result holds no NaN or infinity (forces, displacements, path);
 - exact displacement control reaches its prescription to round-off;
 - the compiled (numba) and numpy backends agree;
-- ``push`` of the forces ``sense`` found puts the nodes back where ``sense`` pushed them.
+- ``push`` of the forces ``sense`` found puts the nodes back where ``sense`` pushed them, where
+  the forces rose all along the sense path (see the test).
 
 These are claims of internal consistency that hold whatever the design is:
 the exact method imposes the displacements as Dirichlet values, the two
@@ -16,6 +17,12 @@ most 4 mm (a tenth of the default finger's width), below the tip's
 buckling at 9 mm, so that every draw has a connected path; a draw that
 still does not converge must say why (a message, exit 1 on the CLI), which
 is asserted instead of the properties.
+
+Found on the way (issue 15's notes, for the work on ``corot``): where a force limit lies on the
+path, ``push`` from the unloaded finger reaches another equilibrium under the same forces (node 1
+of a 62.5 mm, 9-crossbeam finger at 3.9 mm: 3.69 mm with 10 increments, 3.906 mm with 50), and on
+a finger with descending crossbeams (alpha = -0.125, h_cross = 0.8 mm) ``sense`` of node 1 at
+0.5 mm gives 0.568 N with 10 increments and 0.513 N with 50, both "converged".
 
 The runs are derandomised (the same examples every run) so that CI is
 reproducible; ``--hypothesis-seed`` or removing ``derandomize`` explores
@@ -29,7 +36,7 @@ hypothesis = pytest.importorskip("hypothesis")
 from hypothesis import HealthCheck, assume, event, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
-from corot import from_design, push, sense  # noqa: E402
+from corot import ModelError, contact_dofs, from_design, push, sense  # noqa: E402
 from geometry import DesignError, FinRayDesign  # noqa: E402
 
 # Newton's relative tolerance for the property runs (the default 1e-3 is a control-loop setting):
@@ -85,6 +92,19 @@ def _noise_floor(model) -> float:
     return 16.0 * np.finfo(float).eps * np.sqrt(model.n_elem) * stiffness
 
 
+def _model(design, opts):
+    try:
+        return from_design(design, **opts)
+    except ModelError:  # e.g. rigid end zones longer than the elements of a fine mesh: refused with the reason
+        assume(False)
+
+
+def _rises(model, res) -> bool:
+    """Every contact force rises strictly along the sense path (no force limit passed on the way)."""
+    F = res.solve.path_F[:, contact_dofs(model, res.labels)[:, 0]]
+    return bool(np.all(np.diff(F, axis=0) > 0))
+
+
 def _finite(res) -> bool:
     s = res.solve
     return all(np.all(np.isfinite(a)) for a in (res.forces_N, s.u, s.F_ext, s.path_u, s.path_F))
@@ -94,7 +114,7 @@ def _finite(res) -> bool:
 @given(cases())
 def test_sense_is_finite_exact_and_closes_its_round_trip(case):
     design, opts, labels, disp = case
-    model = from_design(design, **opts)
+    model = _model(design, opts)
     res = sense(model, labels, disp, tol=TOL, backend="numpy")
     event("converged" if res.converged else "not converged")
     if not res.converged:
@@ -103,9 +123,12 @@ def test_sense_is_finite_exact_and_closes_its_round_trip(case):
     assert _finite(res)
     # exact control: the prescribed values are imposed as Dirichlet values, hit to round-off
     np.testing.assert_allclose(res.achieved_m, disp, rtol=0, atol=1e-12 * float(np.abs(disp).max()))
-    beyond = res.beyond_force_limit()
-    event("beyond a force limit" if beyond else "round trip")
-    assume(not beyond)  # beyond a force limit force control snaps: no round trip there
+    # push starts from the unloaded finger: it returns to the state of sense only if that state is the
+    # one the force path reaches first, i.e. if the forces rose all along the sense path (no force limit
+    # passed, so no other equilibrium under the same forces lies on the connected path before it)
+    rises = _rises(model, res)
+    event("round trip" if rises else "a force limit on the path")
+    assume(rises)
     back = push(model, labels, res.forces_N, tol=TOL, backend="numpy")
     assert back.converged, back.message
     assert np.all(np.isfinite(back.displacements_m))
@@ -119,7 +142,7 @@ def test_sense_is_finite_exact_and_closes_its_round_trip(case):
 def test_numba_and_numpy_backends_agree(case):
     pytest.importorskip("numba")
     design, opts, labels, disp = case
-    model = from_design(design, **opts)
+    model = _model(design, opts)
     a = sense(model, labels, disp, tol=TOL, backend="numba")
     b = sense(model, labels, disp, tol=TOL, backend="numpy")
     assert a.converged == b.converged and a.message == b.message
