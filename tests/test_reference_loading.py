@@ -91,14 +91,17 @@ def test_bad_loading_arguments(quick_mesh):
 
 def test_excessive_force_returns_unconverged_result():
     # a strip (cheap) pulled far beyond what it can carry: the path stops, the
-    # result says where and why, unreached values are NaN (not zero)
-    res, _ = solve_strip(10e-3, 1e-3, 2e7, 0.4, 20e-3, force=[[0.01], [1e4]], mesh_size=0.5e-3, max_substeps=60)
+    # result says where and why, unreached values are NaN (not zero); 390 N is just inside the
+    # plausibility limit E·b·h = 400 N of this strip (a larger force is refused, see below)
+    res, _ = solve_strip(10e-3, 1e-3, 2e7, 0.4, 20e-3, force=[[0.01], [390]], mesh_size=0.5e-3, max_substeps=60)
     assert not res.converged
     assert res.n_reached == 1
-    assert "waypoint 2 of 2" in res.message and "1e+04 N" in res.message
+    assert "waypoint 2 of 2" in res.message and "390 N" in res.message
     assert np.isfinite(res.displacements_m[0, 0])
     assert np.isnan(res.displacements_m[1, 0]) and np.isnan(res.forces_N[1, 0])
     json.dumps(res.to_json())  # NaN → null, still valid JSON
+    with pytest.raises(ValueError, match=r"at most 400 N \(1·E·b·h"):
+        solve_strip(10e-3, 1e-3, 2e7, 0.4, 20e-3, force=[[0.01], [1e4]], mesh_size=0.5e-3)
 
 
 def test_json_vtu_and_plot(node5_path, tmp_path):
