@@ -276,6 +276,17 @@ def _figures(config, out, records, main_run, cases, runner) -> list[str]:
     return names
 
 
+def _check_reach(cases, design, source) -> None:
+    """ValueError naming the row if a case pushes a node further than the finger's width (the reference's
+    limit, ``reference_fem.solver.load_limits``), before any job runs."""
+    for t in cases.tables:
+        for i, row in enumerate(t.rows):
+            D = max(max(c) for c in row.columns)
+            if D > design.width:
+                raise ValueError(f"{source}: table {t.id} row {i + 1} pushes by {D * 1e3:g} mm, further than the "
+                                 f"finger's width ({design.width * 1e3:g} mm) that the reference can represent")
+
+
 @one_line_errors("tables")
 def run_tables(args) -> int:
     """``finray tables``: regenerate, print the summary; with ``--gates`` exit 1 if a gate fails.
@@ -302,6 +313,7 @@ def run_tables(args) -> int:
         raise ValueError(f"--gates checks Tables {', '.join(TABLE_IDS)}, and none of them is selected "
                          f"({', '.join(only or known)}): nothing would be checked")
     config = _config(args)
+    _check_reach(cases, config.design, args.cases or "cases.json")
     out = _folder(args.out, "--out")
     result = regenerate(config, out, only=only, cases=cases, all_models=args.all_models)
     print(markdown.summary_markdown(summary_table(result.records)))
