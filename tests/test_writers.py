@@ -7,6 +7,7 @@ validation.metric and validation.layout.
 
 import csv
 import dataclasses
+import json
 import re
 
 import numpy as np
@@ -260,3 +261,13 @@ def test_gates_read_the_records(records):
     mean = gates["Table II mean |e| [%]"]
     assert mean.value == pytest.approx(np.nanmean(included), rel=1e-12)
     assert not mean.passed  # 9 of 10 entries: the gate asks for all of them
+
+
+def test_summary_of_a_user_table_is_strict_json(records, tmp_path):
+    # a table of a user's case file has no published average: N.A. in the report, null in summary.json
+    # (RFC 8259 has no NaN; Python's json would write one and other readers reject the file)
+    user = [dataclasses.replace(r, table="user", model_short=report.MAIN) for r in records]
+    report.write_outputs(tmp_path, user, report.RunSummary(setup="- design: test", calibration=""))
+    for name in ("errors.json", "summary.json"):
+        data = json.loads((tmp_path / name).read_text(), parse_constant=lambda c: pytest.fail(f"{c} in {name}"))
+    assert data and all(row["paper_mean_abs_error_pct"] is None for row in data)
