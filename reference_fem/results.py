@@ -59,7 +59,8 @@ class ReferenceResult:
         Unknown count of the P2 field (2 per scalar DOF, before constraints)
         and number of triangles.
     material, plane, contact : str
-        ``"neo-hookean"``/``"svk"``, ``"stress"``/``"strain"``, ``"pad"``/``"point"``.
+        ``"neo-hookean"``/``"svk"``, ``"stress"``/``"strain"`` (``"3d"`` from
+        ``reference_fem.solid3d``), ``"pad"``/``"point"``.
     mesh_size : float
         Target element size [m].
     points : (n_vertex, 2), triangles : (n_elem, 3)
@@ -115,7 +116,7 @@ class ReferenceResult:
 
     @property
     def plane_label(self) -> str:
-        return "plane stress" if self.plane == "stress" else "plane strain"
+        return {"stress": "plane stress", "strain": "plane strain", "3d": "3D solid"}.get(self.plane, self.plane)
 
     def to_json(self) -> dict:
         """A JSON-ready dict (NaN → null). Keys: nodes, forces_N, displacements_m,

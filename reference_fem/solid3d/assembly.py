@@ -1,0 +1,132 @@
+"""Internal force and tangent of the extruded solid, batched over all wedges.
+
+Per evaluation the deformation gradient F = I + ∇u is formed at every
+quadrature point, the neo-Hookean law gives P and A there, and
+
+    f_int[a i]  = Σ_q dV_q P_iJ ∂N_a/∂X_J
+    K[a i, b k] = Σ_q dV_q ∂N_a/∂X_J A_iJkL ∂N_b/∂X_L
+
+for all elements at once (a loop over the 9 quadrature points, never over
+elements). The reduced tangent Tᵀ K T (u = T q, pads and supports, see
+``solver.py``) is scattered straight into the lower triangle of a CSC
+matrix with a precomputed pattern (CHOLMOD reads only the lower triangle).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from .material import Solid3DState, neo_hookean_3d
+from .mesh import ExtrudedMesh
+
+__all__ = ["Evaluation", "evaluate", "LowerPattern", "lower_pattern", "element_matvec"]
+
+
+@dataclass(frozen=True, eq=False)
+class Evaluation:
+    """State of the solid at one displacement field.
+
+    F : (n_elem, 9, 3, 3); state : Solid3DState; f : (n_dof,) internal force [N];
+    Ke : (n_elem, 54, 54) element tangents [N/m] or None.
+    """
+
+    F: np.ndarray
+    state: Solid3DState
+    f: np.ndarray
+    Ke: np.ndarray | None
+
+
+def evaluate(mesh: ExtrudedMesh, u: np.ndarray, tangent: bool = True) -> Evaluation:
+    """F, stress, internal force and (optionally) element tangents at the full displacement u [m]."""
+    ne, nq = mesh.dV.shape
+    ue = u[mesh.edofs].reshape(ne, 18, 3)
+    F = np.einsum("eai,eqaJ->eqiJ", ue, mesh.G)
+    F += np.eye(3)
+    state = neo_hookean_3d(F, mesh.base.E, mesh.base.nu, tangent=tangent)
+    Pw = state.P * mesh.dV[..., None, None]
+    fe = np.einsum("eqiJ,eqaJ->eai", Pw, mesh.G).reshape(ne, 54)
+    f = np.bincount(mesh.edofs.ravel(), weights=fe.ravel(), minlength=mesh.n_dof)
+    Ke = None
+    if tangent:
+        Ke = np.zeros((ne, 18, 3, 18, 3))
+        for q in range(nq):
+            Gq = mesh.G[:, q]  # (ne, 18, 3)
+            Aq = (state.A[:, q] * mesh.dV[:, q, None, None, None, None]).reshape(ne, 27, 3)
+            AG = np.matmul(Aq, np.swapaxes(Gq, 1, 2)).reshape(ne, 3, 3, 3, 18)  # [i, J, k, b]
+            Ke += np.matmul(Gq, AG.transpose(0, 2, 1, 3, 4).reshape(ne, 3, -1)).reshape(
+                ne, 18, 3, 3, 18).transpose(0, 1, 2, 4, 3)
+        Ke = Ke.reshape(ne, 54, 54)
+    return Evaluation(F=F, state=state, f=f, Ke=Ke)
+
+
+def element_matvec(mesh: ExtrudedMesh, Ke: np.ndarray, du: np.ndarray) -> np.ndarray:
+    """K du [N] for a full displacement increment du [m], element by element (no matrix)."""
+    fe = np.matmul(Ke, du[mesh.edofs][:, :, None])[:, :, 0]
+    return np.bincount(mesh.edofs.ravel(), weights=fe.ravel(), minlength=mesh.n_dof)
+
+
+@dataclass(frozen=True, eq=False)
+class LowerPattern:
+    """Lower triangle (row >= column) of Tᵀ K T in CSC, from the element tangents.
+
+    ``data = bincount(slot, weights=coef * Ke.ravel()[src])``; ``full(data)``
+    gives the symmetric matrix (for SuperLU), ``lower(data)`` the CSC lower triangle.
+    """
+
+    src: np.ndarray
+    coef: np.ndarray
+    slot: np.ndarray
+    indptr: np.ndarray
+    indices: np.ndarray
+    n_red: int
+
+    def data(self, Ke: np.ndarray) -> np.ndarray:
+        return np.bincount(self.slot, weights=self.coef * Ke.ravel()[self.src], minlength=len(self.indices))
+
+    def lower(self, data: np.ndarray) -> sp.csc_matrix:
+        return sp.csc_matrix((data, self.indices, self.indptr), shape=(self.n_red, self.n_red))
+
+    def full(self, data: np.ndarray) -> sp.csc_matrix:
+        Lw = self.lower(data)
+        return (Lw + Lw.T - sp.diags(Lw.diagonal())).tocsc()
+
+
+def lower_pattern(edofs: np.ndarray, T: sp.csr_matrix, chunk: int = 1500) -> LowerPattern:
+    """Precompute the lower-triangle pattern of Tᵀ K T for u = T q (T: n_dof × n_red).
+
+    Each full DOF maps to at most a few reduced unknowns (a pad x-DOF to u0 and ψ);
+    element entries are expanded through T in chunks of ``chunk`` elements to bound memory.
+    """
+    T = sp.csr_matrix(T)
+    T.sort_indices()
+    n_red = T.shape[1]
+    ne, nl = edofs.shape
+    deg = np.diff(T.indptr)
+    keys_all, src_all, coef_all = [], [], []
+    for e0 in range(0, ne, chunk):
+        ed = edofs[e0:e0 + chunk]
+        R = np.repeat(ed, nl, axis=1).ravel()
+        C = np.tile(ed, (1, nl)).ravel()
+        cnt = deg[R] * deg[C]
+        src = np.repeat(np.arange(len(R), dtype=np.int64), cnt)
+        start = np.cumsum(cnt) - cnt
+        o = np.arange(int(cnt.sum())) - np.repeat(start, cnt)
+        ncs = deg[C][src]
+        tr = T.indptr[R[src]] + o // ncs
+        tc = T.indptr[C[src]] + o % ncs
+        rows, cols = T.indices[tr], T.indices[tc]
+        keep = rows >= cols
+        keys_all.append(cols[keep].astype(np.int64) * n_red + rows[keep])  # column-major: CSC
+        src_all.append(src[keep] + e0 * nl * nl)
+        coef_all.append(T.data[tr[keep]] * T.data[tc[keep]])
+    keys = np.concatenate(keys_all)
+    ukeys, slot = np.unique(keys, return_inverse=True)
+    del keys
+    ucols = ukeys // n_red
+    indices = (ukeys % n_red).astype(np.int32)
+    indptr = np.concatenate([[0], np.cumsum(np.bincount(ucols, minlength=n_red))]).astype(np.int64)
+    return LowerPattern(src=np.concatenate(src_all), coef=np.concatenate(coef_all), slot=slot.ravel().astype(np.int64),
+                        indptr=indptr, indices=indices, n_red=n_red)

@@ -1,0 +1,362 @@
+"""Pads spanning the depth, supports, Newton with substeps, and ``solve_solid3d``.
+
+Unknowns (u = T q, as in the 2D reference's ``solver.py``)
+---------------------------------------------------------
+Every x-DOF on pad k, on every node plane through the depth, follows the
+rigid pad: u_x = u0_k + φ_k (Y − y0_k), ψ_k = φ_k·R_node; its y- and
+z-DOFs are free (frictionless). The pad tilts about the depth axis only:
+tilt about Y would be antisymmetric in Z and vanishes by the mid-plane
+symmetry. The base Y = 0 is clamped (all three components, over the whole
+depth), the mid-plane Z = 0 has u_z = 0 (symmetry), and so has Z = b/2 with
+``outer_face="slide"``. q = [regular DOFs | ψ_1..ψ_m | u0_1..u0_m].
+
+The half-depth model carries half of every pad force: the forces reported
+(and those prescribed) are the whole finger's, 2 × the half model's.
+
+Loading
+-------
+By displacement (u0 prescribed, the reactions are the pad forces) or by
+force, along waypoints, each reached in substeps of at most ``max_step`` of
+pad displacement (or its force equivalent from the initial compliance),
+halved when an element inverts, Newton stalls, or its corrections move the
+state further than its predictor did (Newton left the connected path, as
+near a fold); a substep starts from the consistent predictor
+K_ff Δq_f = −(r_f + K_fc Δc), with K_fc Δc formed element by element.
+Convergence: ‖r_free‖ <= atol + rtol·‖Tᵀ f_int‖.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..results import ReferenceResult
+from .assembly import Evaluation, element_matvec, evaluate, lower_pattern
+from .linalg import SymmetricSolver
+from .material import von_mises_3d
+from .mesh import ExtrudedMesh
+
+__all__ = ["PadProblem", "pad_problem", "solve_solid3d"]
+
+log = logging.getLogger(__name__)
+
+DEFAULT_MAX_STEP = 2e-3  # [m]
+DEFAULT_RTOL = 1e-8
+DEFAULT_MAX_ITER = 30
+_REFACTOR = 0.2  # refactorise when an iteration reduces the residual by less than 5×
+
+
+@dataclass(eq=False)
+class PadProblem:
+    """The reduced system of one extruded mesh with a set of loaded pads (owns its patterns and factors).
+
+    T : (n_dof, n_red) csr, u = T q; Tt its transpose; i_phi, i_u0 : (m,) indices of ψ and u0 in q;
+    base_x, base_y : clamped vector DOFs (for the base reaction).
+    """
+
+    mesh: ExtrudedMesh
+    labels: tuple
+    T: sp.csr_matrix
+    Tt: sp.csr_matrix
+    i_phi: np.ndarray
+    i_u0: np.ndarray
+    base_x: np.ndarray
+    base_y: np.ndarray
+    _solvers: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def m(self) -> int:
+        return len(self.labels)
+
+    @property
+    def n_red(self) -> int:
+        return self.T.shape[1]
+
+    def n_free(self, mode: str) -> int:
+        return self.n_red - self.m if mode == "disp" else self.n_red
+
+    def solver(self, mode: str) -> SymmetricSolver:
+        """The solver of the free block (disp: u0 excluded; force: all of q), pattern built once."""
+        if mode not in self._solvers:
+            t0 = time.perf_counter()
+            Tf = self.T[:, : self.n_free(mode)]
+            self._solvers[mode] = SymmetricSolver(lower_pattern(self.mesh.edofs, Tf))
+            log.info("3D %s pattern: %.1f s", mode, time.perf_counter() - t0)
+        return self._solvers[mode]
+
+    def factor(self, mode: str, Ke: np.ndarray):
+        s = self.solver(mode)
+        return s.factor(s.pattern.data(Ke))
+
+
+def pad_problem(mesh: ExtrudedMesh, labels) -> PadProblem:
+    """Build u = T q for pads ``labels`` on ``mesh`` (module docstring)."""
+    base = mesh.base
+    planes = np.arange(mesh.n_plane)
+    clamped = np.concatenate([mesh.vector_dofs(mesh.base_s2, planes, i) for i in range(3)])
+    sym_planes = [0, mesh.n_plane - 1] if mesh.outer_face == "slide" else [0]
+    sym = mesh.vector_dofs(np.arange(mesh.n_s2), sym_planes, 2)
+    pad_rows, pad_y = [], []
+    for k in labels:
+        j = int(np.nonzero(base.pad_labels == k)[0][0])
+        s2 = mesh.pad_s2[int(k)]
+        pad_rows.append(mesh.vector_dofs(s2, planes, 0))
+        Y = np.tile(mesh.doflocs2[s2, 1], mesh.n_plane)
+        pad_y.append((Y - base.pad_y[j]) / base.pad_half_length)
+    pad_all = np.concatenate(pad_rows)
+    fixed = np.union1d(clamped, sym)
+    if len(np.unique(pad_all)) != len(pad_all) or np.intersect1d(pad_all, fixed).size:
+        raise ValueError("pads overlap each other or the clamped base")
+    regular = np.setdiff1d(np.arange(mesh.n_dof), np.concatenate([fixed, pad_all]))
+    n_reg, m = len(regular), len(labels)
+    rows, cols, vals = [regular], [np.arange(n_reg)], [np.ones(n_reg)]
+    for j in range(m):
+        n = len(pad_rows[j])
+        rows += [pad_rows[j], pad_rows[j]]
+        cols += [np.full(n, n_reg + m + j), np.full(n, n_reg + j)]
+        vals += [np.ones(n), pad_y[j]]
+    n_red = n_reg + 2 * m
+    T = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(mesh.n_dof, n_red))
+    return PadProblem(mesh=mesh, labels=tuple(int(k) for k in labels), T=T, Tt=sp.csr_matrix(T.T),
+                      i_phi=np.arange(n_reg, n_reg + m), i_u0=np.arange(n_reg + m, n_red),
+                      base_x=mesh.vector_dofs(mesh.base_s2, planes, 0), base_y=mesh.vector_dofs(mesh.base_s2, planes, 1))
+
+
+@dataclass(frozen=True)
+class _Controls:
+    mode: str
+    rtol: float
+    atol: float
+    max_iter: int
+    max_cutbacks: int
+    max_correction: float
+    max_step: float
+
+
+def _evaluate(pb: PadProblem, q: np.ndarray, tangent: bool = True) -> Evaluation | None:
+    ev = evaluate(pb.mesh, pb.T @ q, tangent=tangent)
+    if not (np.all(ev.state.J > 0) and np.all(np.isfinite(ev.state.P))):
+        return None
+    return ev
+
+
+def _residual(pb: PadProblem, ev: Evaluation, load: np.ndarray, mode: str) -> np.ndarray:
+    """Tᵀ f_int, minus the half-model pad load under force control [N]."""
+    r = pb.Tt @ ev.f
+    if mode == "force":
+        r[pb.i_u0] -= load
+    return r
+
+
+def _substep(pb: PadProblem, q0, ev0: Evaluation, c_from, c_to, ctl: _Controls):
+    """Newton from the converged (q0, ev0) at load c_from to c_to: (q, ev, iterations, |r|) or (None, reason).
+
+    Quasi-Newton: the tangent is factorised at the start of the substep (for the
+    predictor), at the predicted state (whose member rotations leave a residual
+    of several N on the finger at a 1 mm step), and then only when an iteration
+    reduces the residual less than 1/``_REFACTOR`` times: a factorisation with
+    its tangent costs about ten residual evaluations on the finger (7 s against
+    0.4 s at 140 k DOFs).
+    """
+    mode, nf = ctl.mode, pb.n_free(ctl.mode)
+    q = q0.copy()
+    if ev0.Ke is None:
+        ev0 = _evaluate(pb, q0)
+    solve = pb.factor(mode, ev0.Ke)
+    r = _residual(pb, ev0, c_to, mode)
+    if mode == "disp":
+        du_c = pb.T[:, pb.i_u0] @ (c_to - c_from)
+        r = r + pb.Tt @ element_matvec(pb.mesh, ev0.Ke, du_c)
+        q[pb.i_u0] = c_to
+    dq = solve(-r[:nf])
+    q[:nf] += dq
+    pred = float(np.linalg.norm(dq))
+    corr = np.zeros(nf)
+    rn_prev, n_fact = math.inf, 1
+    for it in range(1, ctl.max_iter + 1):
+        ev = _evaluate(pb, q, tangent=False)
+        if ev is None:
+            return None, f"element inversion (det F <= 0) in Newton iteration {it}"
+        r = _residual(pb, ev, c_to, mode)
+        rn = float(np.linalg.norm(r[:nf]))
+        log.debug("3D Newton iteration %d: |r| = %.3g N (%d factorisations)", it, rn, n_fact)
+        if rn <= ctl.atol + ctl.rtol * float(np.linalg.norm(pb.Tt @ ev.f)):
+            return q, ev, it, rn
+        if not math.isfinite(rn) or (n_fact > 4 and rn > rn_prev):
+            return None, f"Newton diverging (residual {rn:.3g} N after {it} iterations)"
+        if it == 1 or rn > _REFACTOR * rn_prev:  # the predicted state's rotations need their own tangent
+            ev_t = _evaluate(pb, q)
+            solve, n_fact = pb.factor(mode, ev_t.Ke), n_fact + 1
+        rn_prev = rn
+        dq = solve(-r[:nf])
+        q[:nf] += dq
+        corr += dq
+        if mode == "disp" and float(np.linalg.norm(corr)) > ctl.max_correction * pred:
+            return None, "Newton corrections exceed the predictor (left the connected path, e.g. at a fold)"
+    return None, f"no convergence in {ctl.max_iter} iterations (residual {rn:.3g} N)"
+
+
+def _fmt(c: np.ndarray, mode: str) -> str:
+    """A load in the whole finger's units (disp in mm, force = 2 × half-model force in N)."""
+    return "[" + ", ".join(f"{v * 1e3:.4g} mm" if mode == "disp" else f"{2 * v:.4g} N" for v in c) + "]"
+
+
+def _march(pb, q, ev, c_start, c_target, cap, ctl: _Controls, log_steps: list):
+    """Substeps from c_start (converged at q, ev) to c_target; returns (q, ev, c_reached, reason)."""
+    span = float(np.abs(c_target - c_start).max())
+    s, ds, cuts, c_cur, reason = 0.0, 1.0 if span == 0 else min(1.0, cap / span), 0, c_start.copy(), ""
+    while s < 1.0 - 1e-12:
+        s_new = min(1.0, s + ds)
+        trial = c_target.copy() if s_new >= 1.0 - 1e-12 else c_start + s_new * (c_target - c_start)
+        out = _substep(pb, q, ev, c_cur, trial, ctl)
+        if out[0] is None:
+            reason, cuts = out[1], cuts + 1
+            log.info("3D substep to %s rejected (%s); cutting back", _fmt(trial, ctl.mode), reason)
+            if cuts > ctl.max_cutbacks:
+                return q, ev, c_cur, f"{ctl.max_cutbacks} successive cut-backs; last failure: {reason}"
+            ds *= 0.5
+            continue
+        du = float(np.abs(out[0][pb.i_u0] - q[pb.i_u0]).max())
+        q, ev, it, rn = out
+        s, c_cur, cuts = s_new, trial, 0
+        log_steps.append((it, rn, trial.copy()))
+        log.info("3D substep to %s: %d iterations", _fmt(trial, ctl.mode), it)
+        if it <= 8:
+            grow = 2 * ds if ctl.mode == "disp" or du == 0 else min(2 * ds, ds * ctl.max_step / du)
+            ds = min(grow, cap / span)
+    return q, ev, c_cur, ""
+
+
+def _check_path(values, m: int, name: str, unit: str) -> np.ndarray:
+    a = np.asarray(values, dtype=float)
+    a = a.reshape(1, -1) if a.ndim <= 1 else a
+    if a.ndim != 2 or a.shape[1] != m or a.shape[0] == 0:
+        raise ValueError(f"{name} must have shape (n_pad,) or (n_way, n_pad) with n_pad = {m}, got {np.shape(values)}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} must be finite (in {unit}), got {values!r}")
+    return a
+
+
+def _initial_force_cap(pb: PadProblem, ev: Evaluation, max_step: float) -> float:
+    """Half-model force step [N] that moves a pad by about max_step from the unloaded state."""
+    solve = pb.factor("force", ev.Ke)
+    E = np.zeros((pb.n_red, pb.m))
+    E[pb.i_u0, np.arange(pb.m)] = 1.0
+    C = np.column_stack([solve(E[:, j]) for j in range(pb.m)])[pb.i_u0]
+    return max_step / float(np.abs(C).sum(axis=1).max())
+
+
+def solve_solid3d(
+    mesh: ExtrudedMesh,
+    nodes,
+    force=None,
+    disp=None,
+    max_step: float = DEFAULT_MAX_STEP,
+    rtol: float = DEFAULT_RTOL,
+    atol: float | None = None,
+    max_iter: int = DEFAULT_MAX_ITER,
+    max_cutbacks: int = 6,
+    max_correction: float = 1.0,
+    keep_field: bool = True,
+    problem: PadProblem | None = None,
+) -> ReferenceResult:
+    """Push pads of the extruded finger by force or displacement along waypoints.
+
+    Parameters
+    ----------
+    mesh : ExtrudedMesh
+        From ``extrude(build_mesh(design, ...))``.
+    nodes : sequence of int
+        Loaded contact labels; the other pads are traction free.
+    force, disp : array_like
+        Exactly one, shape (n_pad,) or (n_way, n_pad): the whole finger's x-force
+        on each pad [N] or the pad x-displacement u0 [m], +x into the finger.
+    max_step : float
+        Largest pad-displacement change per substep [m] (under force control
+        converted with the initial compliance).
+    rtol, atol : float
+        Newton tolerance ‖r_free‖ <= atol + rtol‖Tᵀ f_int‖ [N]; default atol = 1e-12·E·b·h.
+    max_iter, max_cutbacks, max_correction
+        Newton iterations per substep; successive halvings before giving up;
+        largest ratio of accumulated Newton corrections to the predictor (disp).
+    problem : PadProblem, optional
+        A ``pad_problem(mesh, nodes)`` reused across calls (keeps its patterns and symbolic factorisations).
+
+    Returns
+    -------
+    ReferenceResult
+        ``plane="3d"``; ``n_dof``/``n_elem`` count the 3D field and wedges;
+        ``points``/``triangles``/``vertex_displacements`` are the mid-plane Z = 0
+        and ``von_mises_Pa`` the mid-plane layer's element means, so the 2D
+        plotting and export apply. Unreached waypoints are NaN, with the reason.
+    """
+    t0 = time.perf_counter()
+    base = mesh.base
+    nodes = [nodes] if isinstance(nodes, (int, np.integer)) and not isinstance(nodes, bool) else nodes
+    labels = [base.check_label(k) for k in nodes]
+    if not labels or len(set(labels)) != len(labels):
+        raise ValueError(f"nodes must name distinct contact nodes, got {labels}")
+    if (force is None) == (disp is None):
+        raise ValueError("give exactly one of force (N) or disp (m)")
+    mode = "force" if force is not None else "disp"
+    m = len(labels)
+    path = _check_path(force if mode == "force" else disp, m, mode, "N" if mode == "force" else "m")
+    if not (math.isfinite(max_step) and max_step > 0):
+        raise ValueError(f"max_step must be a positive length in m, got {max_step!r}")
+    pb = pad_problem(mesh, labels) if problem is None else problem
+    if pb.mesh is not mesh or pb.labels != tuple(labels):
+        raise ValueError("problem was built for another mesh or other pads")
+    atol = 1e-12 * base.E * base.b * base.mesh_size if atol is None else atol
+    ctl = _Controls(mode, rtol, atol, max_iter, max_cutbacks, max_correction, max_step)
+    load = path / 2 if mode == "force" else path  # half-depth model
+    q = np.zeros(pb.n_red)
+    ev = _evaluate(pb, q)
+    cap = max_step if mode == "disp" else _initial_force_cap(pb, ev, max_step)
+    n_way = path.shape[0]
+    forces, disps, tilts = (np.full((n_way, m), np.nan) for _ in range(3))
+    base_R = np.full((n_way, 2), np.nan)
+    steps, msgs, c_cur, message, n_reached = [], [""] * n_way, np.zeros(m), "", 0
+    for j in range(n_way):
+        q, ev, c_cur, reason = _march(pb, q, ev, c_cur, load[j], cap, ctl, steps)
+        if reason:
+            message = (f"waypoint {j + 1} of {n_way} ({mode} {_fmt(load[j], mode)} at nodes {labels}) not reached: "
+                       f"stopped at {_fmt(c_cur, mode)} ({reason})")
+            log.warning("3D reference: %s", message)
+            msgs[j:] = [message] * (n_way - j)
+            break
+        r = pb.Tt @ ev.f
+        forces[j] = 2 * r[pb.i_u0]
+        disps[j], tilts[j] = q[pb.i_u0], q[pb.i_phi] / base.pad_half_length
+        base_R[j] = [2 * ev.f[pb.base_x].sum(), 2 * ev.f[pb.base_y].sum()]
+        n_reached = j + 1
+    converged = n_reached == n_way
+    iters = tuple(s[0] for s in steps)
+    if converged:
+        message = (f"converged: {n_way} waypoint(s) reached in {len(steps)} substeps ({sum(iters)} Newton "
+                   f"iterations); neo-hookean, 3D solid ({mesh.describe()}), pad contact")
+    u = pb.T @ q
+    vm = von_mises_3d(ev.F[: mesh.n_tri], _layer0(ev.state, mesh.n_tri)).mean(axis=1)
+    vert = mesh.vertex_s2
+    vert_u = np.column_stack([u[3 * vert], u[3 * vert + 1]])
+    return ReferenceResult(
+        nodes=tuple(labels), forces_N=forces, displacements_m=disps, tilts_rad=tilts, base_reaction_N=base_R,
+        converged=converged, message=message, n_reached=n_reached, loading=mode, targets=path, iterations=iters,
+        residual_norms=tuple(s[1] for s in steps),
+        substep_loads=np.array([s[2] * (2 if mode == "force" else 1) for s in steps]).reshape(-1, m),
+        n_cutbacks=0, n_dof=mesh.n_dof, n_elem=mesh.n_elem, material="neo-hookean", plane="3d", contact="pad",
+        mesh_size=base.mesh_size, points=base.points, triangles=base.triangles,
+        vertex_displacements=vert_u if keep_field else np.empty((0, 2)), u=u if keep_field else np.empty(0),
+        von_mises_Pa=vm if keep_field else np.empty(0), wall_time_s=time.perf_counter() - t0,
+        waypoint_messages=tuple(msgs),
+    )
+
+
+def _layer0(state, n_tri: int):
+    from .material import Solid3DState
+
+    return Solid3DState(P=state.P[:n_tri], A=None, J=state.J[:n_tri])
