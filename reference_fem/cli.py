@@ -49,6 +49,9 @@ def register(subparsers) -> None:
     p.add_argument("--disp", dest="disp", action=_Load, help="pad displacement, e.g. 10mm")
     p.add_argument("--vtu", help="write the deformed mesh (displacement, von Mises) to this VTU file")
     p.add_argument("--plot", help="draw the deformed finger to this image file")
+    p.add_argument("--3d", dest="solid3d", action="store_true",
+                   help="the 3D solid: the finger extruded over its half depth (pads, neo-Hookean only)")
+    p.add_argument("--layers", type=int, default=2, help="with --3d: element layers over the half depth (default 2)")
     _add_common(p)
     p.set_defaults(func=run_reference, loads=None)
 
@@ -91,13 +94,16 @@ def run_reference(args) -> int:
     values = np.array([parse_quantity(v, unit) for _, v in loads])
     mesh_size = parse_quantity(args.mesh_size, "m") if args.mesh_size else None
     mesh = build_mesh(design, mesh_size=mesh_size, quick=args.quick, contact=args.contact)
-    res = solve_reference(
-        mesh,
-        nodes,
-        **{kind: values},
-        material=args.material,
-        plane="strain" if args.plane_strain else "stress",
-    )
+    if getattr(args, "solid3d", False):
+        res = _solve_3d(args, mesh, nodes, kind, values)
+    else:
+        res = solve_reference(
+            mesh,
+            nodes,
+            **{kind: values},
+            material=args.material,
+            plane="strain" if args.plane_strain else "stress",
+        )
     if args.vtu:
         write_vtu(res, args.vtu)
     if args.plot:
@@ -118,6 +124,17 @@ def run_reference(args) -> int:
             )
         print(res.message)
     return 0 if res.converged else 1
+
+
+def _solve_3d(args, mesh, nodes, kind, values):
+    """``finray reference --3d``: the extruded solid (reference_fem.solid3d) on the same in-plane mesh."""
+    from .solid3d import extrude, solve_solid3d
+
+    if args.plane_strain or args.material != "neo-hookean" or args.contact != "pad":
+        raise ValueError("--3d takes neither --plane-strain nor --material svk nor --contact point")
+    if args.layers < 1:
+        raise ValueError(f"--layers must be at least 1, got {args.layers}")
+    return solve_solid3d(extrude(mesh, n_layer=args.layers), nodes, **{kind: values})
 
 
 def run_convergence(args) -> int:
