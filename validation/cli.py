@@ -7,6 +7,7 @@
     finray convergence --node 5 [--quick]
     finray tables --out DIR [--quick]
     finray calibrate [--quick]
+    finray idealisation --out DIR [--quick]
 
 Values take plain SI numbers or a unit suffix (10mm, 0.5N). Bad input: one
 line on stderr, exit code 2. Non-convergence: the message, exit code 1.
@@ -88,9 +89,10 @@ def build_parser() -> argparse.ArgumentParser:
     if register is not None:
         register(sub)
 
-    from . import cli_tables
+    from . import cli_tables, idealisation
 
     cli_tables.register(sub)
+    idealisation.register(sub)
     return parser
 
 

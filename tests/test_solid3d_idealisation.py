@@ -1,0 +1,31 @@
+"""The idealisation study's arithmetic and its command line (no 3D solves here)."""
+
+import numpy as np
+import pytest
+
+from validation import cli
+from validation.idealisation import best_factor
+
+
+def test_best_factor_recovers_a_uniform_modulus_factor():
+    r = np.array([[1.12, 1.12], [1.12, np.nan]])
+    s, left = best_factor(r)
+    assert s == pytest.approx(1.12, rel=1e-12) and left == pytest.approx(0.0, abs=1e-12)
+
+
+def test_best_factor_is_the_geometric_mean_and_reports_the_worst_case():
+    r = np.array([1.0, 1.21])
+    s, left = best_factor(r)
+    # exp(mean log r) = sqrt(1.21) = 1.1; the worst 2D error s/r - 1 is +10 % (at r = 1)
+    assert s == pytest.approx(1.1, rel=1e-12) and left == pytest.approx(0.1, rel=1e-12)
+
+
+def test_bad_layer_count_is_one_line_and_exit_2(tmp_path, capsys):
+    assert cli.main(["idealisation", "--out", str(tmp_path), "--layers", "0"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "--layers must be at least 1" in err and len(err.splitlines()) == 1
+
+
+def test_reference_3d_rejects_plane_strain(capsys):
+    assert cli.main(["reference", "--node", "5", "--disp", "2mm", "--quick", "--3d", "--plane-strain"]) == 2
+    assert "--3d takes neither" in capsys.readouterr().err

@@ -1,0 +1,297 @@
+"""The 2D idealisation measured against the 3D reference (issue 17).
+
+Each spot case pushes one pad through displacement waypoints and compares
+the pad force of the 3D solid (``reference_fem.solid3d``: the same finger
+extruded over its half depth, neo-Hookean, pads spanning the depth) with
+the 2D reference in plane stress and in plane strain on the same in-plane
+mesh, so that the in-plane discretisation error largely cancels in the
+ratio F_3D / F_2D. A 2D model "plane stress with E·s" (or plane strain
+with E·s) gives exactly s times the forces (the neo-Hookean law is
+homogeneous of degree one in E at fixed ν), so the best single factor s over
+the cases, and what error it leaves, is read from the same ratios.
+
+Every solve is cached as JSON under ``OUT/cache`` (key: design, node,
+waypoints, model and mesh), so an interrupted study resumes.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import logging
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from geometry import FinRayDesign
+
+__all__ = ["Spot", "SpotForces", "MeshSpec", "DESIGNS", "solve_spot", "ratio_table", "plot_ratios",
+           "best_factor", "run_idealisation"]
+
+log = logging.getLogger(__name__)
+
+DESIGNS = {
+    "default": FinRayDesign(),
+    "thick walls (1.5 mm)": FinRayDesign(h_front=1.5e-3, h_back=1.5e-3, h_cross=1.5e-3),
+    "narrow (b = 5 mm)": FinRayDesign(b=5e-3),
+}
+KINDS = ("stress", "strain", "3d")
+
+
+@dataclass(frozen=True)
+class MeshSpec:
+    """In-plane element size [m] (shared by 2D and 3D) and the 3D layers over b/2."""
+
+    size: float = 0.5e-3
+    n_layer: int = 2
+    grading: float = 3.0
+
+
+@dataclass(frozen=True)
+class Spot:
+    """One pad pushed through displacement waypoints [m]."""
+
+    design: str
+    node: int
+    disps_m: tuple
+
+
+@dataclass(frozen=True)
+class SpotForces:
+    """Pad forces [N] per waypoint of one spot case for one model (NaN where not reached)."""
+
+    spot: Spot
+    kind: str
+    forces_N: np.ndarray
+    converged: bool
+    message: str
+    wall_time_s: float
+    n_dof: int
+
+
+def _key(design: FinRayDesign, spot: Spot, kind: str, mesh: MeshSpec) -> str:
+    text = json.dumps([design.key(), spot.node, list(spot.disps_m), kind, dataclasses.asdict(mesh)], sort_keys=True)
+    return hashlib.sha1(text.encode()).hexdigest()[:16]
+
+
+_MESHES: dict = {}  # (design key, size) -> 2D ReferenceMesh: one per design and size, for this process
+
+
+def _mesh2d(design: FinRayDesign, size: float):
+    from reference_fem import build_mesh
+
+    k = (design.key(), size)
+    if k not in _MESHES:
+        _MESHES.clear()  # bounded: the study runs design by design
+        _MESHES[k] = build_mesh(design, mesh_size=size)
+    return _MESHES[k]
+
+
+def solve_spot(spot: Spot, kind: str, mesh: MeshSpec, cache_dir: Path | None = None,
+               design: FinRayDesign | None = None) -> SpotForces:
+    """Solve one spot case with one model ("stress", "strain" or "3d"), from the cache if there."""
+    design = DESIGNS[spot.design] if design is None else design
+    path = None if cache_dir is None else Path(cache_dir) / f"{_key(design, spot, kind, mesh)}.json"
+    if path is not None and path.exists():
+        d = json.loads(path.read_text())
+        return SpotForces(spot, kind, np.array(d["forces_N"], dtype=float), d["converged"], d["message"],
+                          d["wall_time_s"], d["n_dof"])
+    from reference_fem import solve_reference
+    from reference_fem.solid3d import extrude, solve_solid3d
+
+    m2 = _mesh2d(design, mesh.size)
+    disp = np.array(spot.disps_m)[:, None]
+    t0 = time.perf_counter()
+    if kind == "3d":
+        res = solve_solid3d(extrude(m2, mesh.n_layer, mesh.grading), [spot.node], disp=disp, keep_field=False)
+    else:
+        res = solve_reference(m2, [spot.node], disp=disp, plane=kind, keep_field=False)
+    out = SpotForces(spot, kind, res.forces_N[:, 0].copy(), bool(res.converged), res.message,
+                     time.perf_counter() - t0, int(res.n_dof))
+    log.info("%s node %d %s: %s (%.0f s)", spot.design, spot.node, kind, out.forces_N, out.wall_time_s)
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps({"forces_N": [None if not np.isfinite(f) else float(f) for f in out.forces_N],
+                                    "converged": out.converged, "message": out.message,
+                                    "wall_time_s": out.wall_time_s, "n_dof": out.n_dof}))
+    return out
+
+
+def _ratios(results: dict, spots) -> tuple[np.ndarray, np.ndarray]:
+    """F_3D / F_plane-stress and F_3D / F_plane-strain, each (n_spot, n_way) (NaN where a solve failed)."""
+    rs = np.array([results[s, "3d"].forces_N / results[s, "stress"].forces_N for s in spots])
+    re = np.array([results[s, "3d"].forces_N / results[s, "strain"].forces_N for s in spots])
+    return rs, re
+
+
+def best_factor(ratios: np.ndarray) -> tuple[float, float]:
+    """The modulus factor s minimising the rms of log(ratio / s), and the largest 2D force error it leaves.
+
+    ``ratios`` are F_3D / F_2D; the 2D model with E·s then errs by s·F_2D / F_3D − 1 = s / ratio − 1.
+    """
+    r = ratios[np.isfinite(ratios)]
+    s = float(np.exp(np.mean(np.log(r))))
+    return s, float(np.max(np.abs(s / r - 1)))
+
+
+def ratio_table(results: dict, spots, nodes_mean=(2, 3, 4, 5, 6, 7, 8)) -> str:
+    """Markdown: per node and waypoint the three forces and the ratios 3D / plane stress, 3D / plane strain."""
+    lines = ["| design | node | d [mm] | F 3D [N] | F plane stress [N] | F plane strain [N] | 3D / stress | 3D / strain |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|"]
+    for s in spots:
+        f3, fs, fe = (results[s, k].forces_N for k in ("3d", "stress", "strain"))
+        for j, d in enumerate(s.disps_m):
+            lines.append(f"| {s.design} | {s.node} | {d * 1e3:g} | {f3[j]:.4f} | {fs[j]:.4f} | {fe[j]:.4f} | "
+                         f"{f3[j] / fs[j]:.4f} | {f3[j] / fe[j]:.4f} |")
+    for s in spots:
+        for k in KINDS:
+            if not results[s, k].converged:
+                lines.append(f"\nNot reached ({s.design}, node {s.node}, {k}): {results[s, k].message}")
+    rs, re = _ratios(results, spots)
+    inner = np.array([s.node in nodes_mean for s in spots])
+    out = ["\n".join(lines), ""]
+    for name, r in (("plane stress", rs), ("plane strain", re)):
+        if inner.any():
+            ri = r[inner]
+            sc, left = best_factor(ri)
+            out.append(f"- 3D / {name} at nodes 2–8: {np.nanmin(ri):.3f}–{np.nanmax(ri):.3f} (mean |error| of "
+                       f"{name} {100 * np.nanmean(np.abs(1 - 1 / ri)):.1f} %); {name} with E·{sc:.3f} leaves "
+                       f"at most {100 * left:.1f} %")
+    return "\n".join(out)
+
+
+def plot_ratios(results: dict, spots, path) -> None:
+    """Figure: F_3D / F_2D against displacement, one line per node, plane stress and plane strain panels."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    designs = list(dict.fromkeys(s.design for s in spots))
+    fig, axes = plt.subplots(1, len(designs), figsize=(4.6 * len(designs), 4.2), squeeze=False, sharey=True)
+    for ax, dname in zip(axes[0], designs):
+        ds = [s for s in spots if s.design == dname]
+        for s in ds:
+            d = np.array(s.disps_m) * 1e3
+            f3 = results[s, "3d"].forces_N
+            line, = ax.plot(d, f3 / results[s, "stress"].forces_N, "o-", label=f"node {s.node}")
+            ax.plot(d, f3 / results[s, "strain"].forces_N, "s--", color=line.get_color())
+        ax.axhline(1.0, color="0.5", lw=0.8)
+        ax.set_title(f"{dname}: solid = vs plane stress, dashed = vs plane strain", fontsize=8)
+        ax.set_xlabel("pad displacement d [mm]")
+        ax.grid(alpha=0.3)
+    axes[0, 0].set_ylabel("F_3D / F_2D")
+    axes[0, 0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(str(path), dpi=130)
+    plt.close(fig)
+
+
+def _default_spots(design: str, nodes=(1, 2, 5, 8, 9)) -> list[Spot]:
+    return [Spot(design, k, (2e-3, 6e-3, 8.5e-3) if k == 9 else (2e-3, 6e-3, 10e-3)) for k in nodes]
+
+
+def mesh_convergence_3d(cache_dir: Path, base: MeshSpec, node: int = 5, disps=(2e-3, 6e-3),
+                        layers=(1, 2, 3, 4), sizes=(0.5e-3, 0.4e-3)) -> str:
+    """Markdown: the 3D force against the layers over b/2, and F_3D / F_plane-stress against the in-plane size."""
+    spot = Spot("default", node, tuple(disps))
+    rows = ["| mesh | DOFs | " + " | ".join(f"F 3D @ {d * 1e3:g} mm [N]" for d in disps) + " | time [s] |",
+            "|---|---:|" + "---:|" * len(disps) + "---:|"]
+    finest = solve_spot(spot, "3d", dataclasses.replace(base, n_layer=max(layers)), cache_dir).forces_N
+    for n in layers:
+        r = solve_spot(spot, "3d", dataclasses.replace(base, n_layer=n), cache_dir)
+        rows.append(f"| {n} layers (grading {base.grading:g}), {base.size * 1e3:g} mm | {r.n_dof} | "
+                    + " | ".join(f"{f:.4f} ({100 * (f / g - 1):+.2f} %)" for f, g in zip(r.forces_N, finest))
+                    + f" | {r.wall_time_s:.0f} |")
+    rows += ["", "| in-plane size | DOFs (3D) | " + " | ".join(f"3D / stress @ {d * 1e3:g} mm" for d in disps)
+             + " | " + " | ".join(f"F stress @ {d * 1e3:g} mm [N]" for d in disps) + " |",
+             "|---|---:|" + "---:|" * (2 * len(disps))]
+    for h in sizes:
+        ms = dataclasses.replace(base, size=h)
+        r3, r2 = solve_spot(spot, "3d", ms, cache_dir), solve_spot(spot, "stress", ms, cache_dir)
+        rows.append(f"| {h * 1e3:g} mm | {r3.n_dof} | " + " | ".join(f"{a / b:.4f}" for a, b in
+                    zip(r3.forces_N, r2.forces_N)) + " | " + " | ".join(f"{b:.4f}" for b in r2.forces_N) + " |")
+    return "\n".join(rows)
+
+
+def depth_scaling(cache_dir: Path, base: MeshSpec, node: int = 5, disps=(2e-3, 6e-3),
+                  depths=(5e-3, 10e-3, 20e-3, 40e-3)) -> str:
+    """Markdown: F/b of 3D and the 2D ratios as the depth b changes (a narrow finger tends to plane stress)."""
+    rows = ["| b [mm] | " + " | ".join(f"3D / stress @ {d * 1e3:g} mm | 3D / strain @ {d * 1e3:g} mm" for d in disps)
+            + " | F 3D / b @ " + f"{disps[-1] * 1e3:g} mm [N/m] |", "|---:|" + "---:|---:|" * len(disps) + "---:|"]
+    for b in depths:
+        design = FinRayDesign(b=b)
+        spot = Spot(f"b = {b * 1e3:g} mm", node, tuple(disps))
+        f = {k: solve_spot(spot, k, base, cache_dir, design=design).forces_N for k in KINDS}
+        rows.append(f"| {b * 1e3:g} | " + " | ".join(f"{f['3d'][j] / f['stress'][j]:.4f} | {f['3d'][j] / f['strain'][j]:.4f}"
+                                                     for j in range(len(disps))) + f" | {f['3d'][-1] / b:.2f} |")
+    return "\n".join(rows)
+
+
+def run_idealisation(out, quick: bool = False, mesh: MeshSpec | None = None) -> dict:
+    """The whole study: 3D mesh convergence, the default design's spot table, other designs, depth scaling.
+
+    Writes ``OUT/idealisation.md`` (tables) and ``OUT/idealisation.png`` (ratios) and returns
+    ``{"markdown": ..., "figure": path, "converged": bool}``. ``quick``: the default design's
+    nodes 2, 5 and 8 only, no convergence, other designs or depth scaling.
+    """
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    cache = out / "cache"
+    mesh = MeshSpec() if mesh is None else mesh
+    t0 = time.perf_counter()
+    sections = [f"# 2D idealisation against the 3D reference\n\nIn-plane mesh {mesh.size * 1e3:g} mm for 2D and 3D; "
+                f"3D: {mesh.n_layer} quadratic-wedge layers over the half depth (grading {mesh.grading:g}), "
+                "displacement-loaded single pads, forces of the whole finger."]
+    spots = _default_spots("default", (2, 5, 8) if quick else (1, 2, 5, 8, 9))
+    others = [] if quick else _default_spots("thick walls (1.5 mm)", (2, 5, 8)) + _default_spots("narrow (b = 5 mm)", (2, 5, 8))
+    results, fig = {}, out / "idealisation.png"
+
+    def stage(done_spots, extra=()):
+        """Solve ``done_spots`` (cached), then rewrite the report so far: an interrupted study keeps its tables."""
+        for sp in done_spots:
+            for k in KINDS:
+                results[sp, k] = solve_spot(sp, k, mesh, cache)
+        solved = [sp for sp in spots + others if (sp, "3d") in results]
+        plot_ratios(results, solved, fig)
+        body = sections + ["## Forces and ratios\n\n" + ratio_table(results, solved)] + list(extra)
+        (out / "idealisation.md").write_text("\n\n".join(body) + "\n")
+        return body
+
+    stage(spots)
+    extra = []
+    if not quick:
+        extra.append("## 3D mesh convergence (node 5)\n\n" + mesh_convergence_3d(cache, mesh))
+        stage([], extra)
+        stage(others, extra)
+        extra.append("## Depth scaling (node 5)\n\n" + depth_scaling(cache, mesh))
+    body = stage([], extra)
+    times = [r.wall_time_s for (s, k), r in results.items() if k == "3d"]
+    body.append(f"3D spot cases: {len(times)}, median {np.median(times):.0f} s, longest {max(times):.0f} s "
+                f"(as first solved; cached results count their original time). Study wall time "
+                f"{time.perf_counter() - t0:.0f} s.")
+    md = "\n\n".join(body) + "\n"
+    (out / "idealisation.md").write_text(md)
+    return {"markdown": md, "figure": fig, "converged": all(r.converged for r in results.values())}
+
+
+def register(subparsers) -> None:
+    """Add ``finray idealisation --out DIR [--quick]``."""
+    p = subparsers.add_parser("idealisation", help="2D plane stress / plane strain against the 3D reference",
+                              description="Spot cases of the 3D reference against the 2D reference (issue 17).")
+    p.add_argument("--out", required=True, help="output directory (tables, figure, cache)")
+    p.add_argument("--quick", action="store_true", help="default design, nodes 2, 5, 8 only")
+    p.add_argument("--layers", type=int, default=MeshSpec.n_layer, help="3D element layers over the half depth")
+    p.set_defaults(func=_run)
+
+
+def _run(args) -> int:
+    if args.layers < 1:
+        raise ValueError(f"--layers must be at least 1, got {args.layers}")
+    res = run_idealisation(args.out, quick=args.quick, mesh=MeshSpec(n_layer=args.layers))
+    print(res["markdown"])
+    print(f"figure: {res['figure']}")
+    return 0 if res["converged"] else 1
