@@ -217,8 +217,8 @@ def mesh_convergence_3d(cache_dir: Path, base: MeshSpec, node: int = 5, disps=(2
     return "\n".join(rows)
 
 
-def depth_scaling(cache_dir: Path, base: MeshSpec, node: int = 5, disps=(2e-3, 6e-3),
-                  depths=(5e-3, 10e-3, 20e-3, 40e-3)) -> str:
+def depth_scaling(cache_dir: Path, base: MeshSpec, node: int = 5, disps=(2e-3, 6e-3, 10e-3),
+                  depths=(2.5e-3, 5e-3, 10e-3, 20e-3)) -> str:
     """Markdown: F/b of 3D and the 2D ratios as the depth b changes (a narrow finger tends to plane stress)."""
     rows = ["| b [mm] | " + " | ".join(f"3D / stress @ {d * 1e3:g} mm | 3D / strain @ {d * 1e3:g} mm" for d in disps)
             + " | F 3D / b @ " + f"{disps[-1] * 1e3:g} mm [N/m] |", "|---:|" + "---:|---:|" * len(disps) + "---:|"]
