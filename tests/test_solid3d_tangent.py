@@ -5,7 +5,8 @@ import pytest
 
 from reference_fem import build_strip_mesh
 from reference_fem.solid3d import extrude, pad_problem
-from reference_fem.solid3d.assembly import element_matvec, evaluate
+from reference_fem.solid3d import neo_hookean_3d
+from reference_fem.solid3d.assembly import element_matvec, evaluate, generic_tangent
 
 
 @pytest.fixture(scope="module")
@@ -44,3 +45,18 @@ def test_rigid_translation_gives_no_internal_force(problem):
     u = np.tile([1e-3, -2e-3, 0.0], pb.mesh.n_dof // 3)
     f = evaluate(pb.mesh, u, tangent=False).f
     assert np.abs(f).max() < 1e-12
+
+
+def test_closed_form_element_tangent_equals_the_generic_contraction(problem):
+    pb = problem
+    rng = np.random.default_rng(2)
+    ev0 = evaluate(pb.mesh, np.zeros(pb.mesh.n_dof))
+    rhs = np.zeros(pb.n_red)
+    rhs[pb.i_u0] = 1.0
+    q = pb.factor("force", ev0.Ke)(rhs)
+    q = q * 2e-3 / q[pb.i_u0[0]] + 2e-6 * rng.standard_normal(pb.n_red)
+    ev = evaluate(pb.mesh, pb.T @ q)
+    A = neo_hookean_3d(ev.F, pb.mesh.base.E, pb.mesh.base.nu).A
+    Kg = generic_tangent(pb.mesh, A)
+    # the same sums in another order: round-off only
+    assert np.allclose(ev.Ke, Kg, rtol=0, atol=1e-11 * np.abs(Kg).max())

@@ -22,7 +22,8 @@ import scipy.sparse as sp
 from .material import Solid3DState, neo_hookean_3d
 from .mesh import ExtrudedMesh
 
-__all__ = ["Evaluation", "evaluate", "LowerPattern", "lower_pattern", "element_matvec"]
+__all__ = ["Evaluation", "evaluate", "LowerPattern", "lower_pattern", "element_matvec", "generic_tangent",
+           "neo_hookean_tangent"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -45,21 +46,62 @@ def evaluate(mesh: ExtrudedMesh, u: np.ndarray, tangent: bool = True) -> Evaluat
     ue = u[mesh.edofs].reshape(ne, 18, 3)
     F = np.einsum("eai,eqaJ->eqiJ", ue, mesh.G)
     F += np.eye(3)
-    state = neo_hookean_3d(F, mesh.base.E, mesh.base.nu, tangent=tangent)
+    state = neo_hookean_3d(F, mesh.base.E, mesh.base.nu, tangent=False)  # the tangent's closed form is below
     Pw = state.P * mesh.dV[..., None, None]
     fe = np.einsum("eqiJ,eqaJ->eai", Pw, mesh.G).reshape(ne, 54)
     f = np.bincount(mesh.edofs.ravel(), weights=fe.ravel(), minlength=mesh.n_dof)
-    Ke = None
-    if tangent:
-        Ke = np.zeros((ne, 18, 3, 18, 3))
-        for q in range(nq):
-            Gq = mesh.G[:, q]  # (ne, 18, 3)
-            Aq = (state.A[:, q] * mesh.dV[:, q, None, None, None, None]).reshape(ne, 27, 3)
-            AG = np.matmul(Aq, np.swapaxes(Gq, 1, 2)).reshape(ne, 3, 3, 3, 18)  # [i, J, k, b]
-            Ke += np.matmul(Gq, AG.transpose(0, 2, 1, 3, 4).reshape(ne, 3, -1)).reshape(
-                ne, 18, 3, 3, 18).transpose(0, 1, 2, 4, 3)
-        Ke = Ke.reshape(ne, 54, 54)
+    Ke = neo_hookean_tangent(mesh, F, state.J) if tangent else None
     return Evaluation(F=F, state=state, f=f, Ke=Ke)
+
+
+def generic_tangent(mesh: ExtrudedMesh, A: np.ndarray) -> np.ndarray:
+    """Element tangents (n_elem, 54, 54) [N/m] from any material tangent A (n_elem, 9, 3, 3, 3, 3) [Pa].
+
+    K_e = Σ_q dV_q Bᵀ A_q B with small batched matmuls (the check of ``neo_hookean_tangent``):
+    2.4–5 s on the quick finger with 2 layers (7 954 wedges; one shared core, timings vary 2×).
+    """
+    ne, nq = mesh.dV.shape
+    Kt = np.zeros((ne, 18, 162))
+    for q in range(nq):
+        Gq = mesh.G[:, q]  # (ne, 18, 3)
+        Aq = (A[:, q] * mesh.dV[:, q, None, None, None, None]).reshape(ne, 27, 3)
+        AG = np.matmul(Aq, np.swapaxes(Gq, 1, 2)).reshape(ne, 3, 3, 54).swapaxes(1, 2).reshape(ne, 3, 162)
+        Kt += np.matmul(Gq, AG)  # [a, (i, k, b)]
+    return np.ascontiguousarray(Kt.reshape(ne, 18, 3, 3, 18).transpose(0, 1, 2, 4, 3)).reshape(ne, 54, 54)
+
+
+def neo_hookean_tangent(mesh: ExtrudedMesh, F: np.ndarray, J: np.ndarray) -> np.ndarray:
+    """Element tangents (n_elem, 54, 54) [N/m] of the neo-Hookean law from its closed form.
+
+    With g_ai = H_iJ ∂N_a/∂X_J (H = F⁻ᵀ) the tangent A = λ H⊗H + μ' H_iL H_kJ + μ δ_ik δ_JL
+    (material.py, μ' = μ − λ ln J) contracts to
+        K[a i, b k] = Σ_q dV (λ g_ai g_bk + μ' g_ak g_bi + μ δ_ik ∇N_a·∇N_b),
+    three batched products with the quadrature points as the inner dimension: 1.1–2.7 s
+    against 2.4–5 s for ``generic_tangent`` (plus 0.7 s for A itself) on the quick finger with
+    2 layers (7 954 wedges), measured on the same shared core; most of it is memory traffic
+    of the (n_elem, 54, 54) result, hence the in-place sums.
+    """
+    from ..material import lame
+
+    lam, mu = lame(mesh.base.E, mesh.base.nu)
+    ne, nq = mesh.dV.shape
+    bad = ~(J > 0)  # inverted points: any finite tangent (the state is rejected by the solver)
+    H = np.swapaxes(np.linalg.inv(np.where(bad[..., None, None], np.eye(3), F)), -1, -2)
+    J = np.where(bad, 1.0, J)
+    g = np.einsum("eqiJ,eqaJ->eqai", H, mesh.G)  # (ne, nq, 18, 3)
+    w_lam = lam * mesh.dV
+    w_mu = (mu - lam * np.log(J)) * mesh.dV
+    gT = np.swapaxes(g.reshape(ne, nq, 54), 1, 2)  # (ne, 54 [a i], nq)
+    K = np.matmul(gT * w_lam[:, None, :], g.reshape(ne, nq, 54))  # λ g_ai g_bk
+    X = np.matmul(gT * w_mu[:, None, :], g.reshape(ne, nq, 54)).reshape(ne, 18, 3, 18, 3)  # [a, k, b, i]
+    K = K.reshape(ne, 18, 3, 18, 3)
+    K += X.transpose(0, 1, 4, 3, 2)  # in place: a new 300 MB array costs more than the product
+    del X
+    Gf = mesh.G.transpose(0, 2, 1, 3).reshape(ne, 18, nq * 3)
+    GG = np.matmul(Gf * np.repeat(mu * mesh.dV, 3, axis=1)[:, None, :], np.swapaxes(Gf, 1, 2))  # (ne, 18, 18)
+    for i in range(3):
+        K[:, :, i, :, i] += GG
+    return K.reshape(ne, 54, 54)
 
 
 def element_matvec(mesh: ExtrudedMesh, Ke: np.ndarray, du: np.ndarray) -> np.ndarray:
