@@ -60,3 +60,20 @@ def test_closed_form_element_tangent_equals_the_generic_contraction(problem):
     Kg = generic_tangent(pb.mesh, A)
     # the same sums in another order: round-off only
     assert np.allclose(ev.Ke, Kg, rtol=0, atol=1e-11 * np.abs(Kg).max())
+
+
+def test_superlu_fallback_solves_the_same_system(problem):
+    from reference_fem.solid3d.linalg import SymmetricSolver
+
+    pb = problem
+    ev = evaluate(pb.mesh, np.zeros(pb.mesh.n_dof))
+    pattern = pb.solver("force").pattern
+    data = pattern.data(ev.Ke)
+    K = pattern.full(data)
+    rhs = np.random.default_rng(4).standard_normal(pb.n_red)
+    for use_cholmod, sign in ((True, 1.0), (False, 1.0), (True, -1.0)):
+        s = SymmetricSolver(pattern, use_cholmod=use_cholmod)
+        x = s.factor(sign * data)(rhs)
+        # a negative definite matrix is not for CHOLMOD: SuperLU takes it
+        assert s.last_backend == ("cholmod" if use_cholmod and sign > 0 and s.use_cholmod else "superlu")
+        assert np.linalg.norm(sign * (K @ x) - rhs) <= 1e-8 * np.linalg.norm(rhs)
