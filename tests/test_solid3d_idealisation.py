@@ -29,3 +29,17 @@ def test_bad_layer_count_is_one_line_and_exit_2(tmp_path, capsys):
 def test_reference_3d_rejects_plane_strain(capsys):
     assert cli.main(["reference", "--node", "5", "--disp", "2mm", "--quick", "--3d", "--plane-strain"]) == 2
     assert "--3d takes neither" in capsys.readouterr().err
+
+
+def test_edge_layer_width_is_recovered_from_exact_mixes():
+    from validation.idealisation import DESIGNS, Spot, SpotForces, edge_layer_width
+
+    delta = 1.7e-3  # [m]; the default design's b = 20 mm gives a plane-stress share 2δ/b = 0.17
+    phi = 2 * delta / DESIGNS["default"].b
+    results, spots = {}, []
+    for node, fs, fe in ((2, np.array([1.0, 2.0]), np.array([1.2, 2.3])), (5, np.array([0.5, 0.9]), np.array([0.6, 1.1]))):
+        sp = Spot("default", node, (2e-3, 6e-3))
+        spots.append(sp)
+        for kind, f in (("stress", fs), ("strain", fe), ("3d", (1 - phi) * fe + phi * fs)):
+            results[sp, kind] = SpotForces(sp, kind, f, True, "", 0.0, 0)
+    assert edge_layer_width(results, spots) == pytest.approx(delta, rel=1e-12)

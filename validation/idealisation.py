@@ -163,6 +163,36 @@ def ratio_table(results: dict, spots, nodes_mean=(2, 3, 4, 5, 6, 7, 8)) -> str:
     return "\n".join(out)
 
 
+def edge_layer_width(results: dict, spots) -> float:
+    """Width δ [m] of the plane-stress edge layer at each free face that best mixes the two 2D answers.
+
+    Model: the depth's interior is held in plane strain and a layer δ at each free face is in plane
+    stress, F ≈ (1 − 2δ/b) F_strain + (2δ/b) F_stress; least squares in relative force over ``spots``.
+    """
+    num = den = 0.0
+    for sp in spots:
+        design = DESIGNS.get(sp.design)
+        f3, fs, fe = (results[sp, k].forces_N for k in ("3d", "stress", "strain"))
+        ok = np.isfinite(f3) & np.isfinite(fs) & np.isfinite(fe)
+        x, y = ((fe - fs) / f3)[ok], ((fe - f3) / f3)[ok]
+        num, den = num + float(x @ y) * design.b / 2, den + float(x @ x)
+    return num / den
+
+
+def edge_layer_table(results: dict, spots, delta: float) -> str:
+    """Markdown: the edge-layer mix's force error against 3D per spot and waypoint [%]."""
+    lines = ["| design | node | " + " | ".join(f"d{j + 1}" for j in range(3)) + " |", "|---|---:|---:|---:|---:|"]
+    worst = 0.0
+    for sp in spots:
+        b = DESIGNS[sp.design].b
+        f3, fs, fe = (results[sp, k].forces_N for k in ("3d", "stress", "strain"))
+        phi = min(1.0, 2 * delta / b)  # a finger thinner than two edge layers is all plane stress
+        err = 100 * ((1 - phi) * fe + phi * fs - f3) / f3
+        worst = max(worst, float(np.nanmax(np.abs(err))))
+        lines.append(f"| {sp.design} | {sp.node} | " + " | ".join(f"{e:+.2f} %" for e in err) + " |")
+    return "\n".join(lines) + f"\n\nLargest |error|: {worst:.2f} %."
+
+
 def plot_ratios(results: dict, spots, path) -> None:
     """Figure: F_3D / F_2D against displacement, one line per node, plane stress and plane strain panels."""
     import matplotlib
@@ -218,16 +248,24 @@ def mesh_convergence_3d(cache_dir: Path, base: MeshSpec, node: int = 5, disps=(2
 
 
 def depth_scaling(cache_dir: Path, base: MeshSpec, node: int = 5, disps=(2e-3, 6e-3, 10e-3),
-                  depths=(2.5e-3, 5e-3, 10e-3, 20e-3)) -> str:
-    """Markdown: F/b of 3D and the 2D ratios as the depth b changes (a narrow finger tends to plane stress)."""
-    rows = ["| b [mm] | " + " | ".join(f"3D / stress @ {d * 1e3:g} mm | 3D / strain @ {d * 1e3:g} mm" for d in disps)
-            + " | F 3D / b @ " + f"{disps[-1] * 1e3:g} mm [N/m] |", "|---:|" + "---:|---:|" * len(disps) + "---:|"]
+                  depths=(2.5e-3, 5e-3, 10e-3, 20e-3), delta: float | None = None) -> str:
+    """Markdown: 3D / 2D ratios as the depth b changes (a narrow finger tends to plane stress),
+    F_3D / b, and with ``delta`` the edge-layer mix's error [%]."""
+    head = " | ".join(f"3D / stress, 3D / strain @ {d * 1e3:g} mm" for d in disps)
+    rows = [f"| b [mm] | {head} | F 3D / b @ {disps[-1] * 1e3:g} mm [N/m] |"
+            + (" edge-layer mix error |" if delta is not None else ""),
+            "|---:|" + "---:|" * (len(disps) + 1) + ("---:|" if delta is not None else "")]
     for b in depths:
         design = FinRayDesign(b=b)
         spot = Spot(f"b = {b * 1e3:g} mm", node, tuple(disps))
         f = {k: solve_spot(spot, k, base, cache_dir, design=design).forces_N for k in KINDS}
-        rows.append(f"| {b * 1e3:g} | " + " | ".join(f"{f['3d'][j] / f['stress'][j]:.4f} | {f['3d'][j] / f['strain'][j]:.4f}"
-                                                     for j in range(len(disps))) + f" | {f['3d'][-1] / b:.2f} |")
+        row = f"| {b * 1e3:g} | " + " | ".join(f"{f['3d'][j] / f['stress'][j]:.3f}, {f['3d'][j] / f['strain'][j]:.3f}"
+                                              for j in range(len(disps))) + f" | {f['3d'][-1] / b:.2f} |"
+        if delta is not None:
+            phi = min(1.0, 2 * delta / b)
+            mix = (1 - phi) * f["strain"] + phi * f["stress"]
+            row += " " + ", ".join(f"{e:+.1f} %" for e in 100 * (mix / f["3d"] - 1)) + " |"
+        rows.append(row)
     return "\n".join(rows)
 
 
@@ -262,12 +300,18 @@ def run_idealisation(out, quick: bool = False, mesh: MeshSpec | None = None) -> 
         return body
 
     stage(spots)
-    extra = []
+    inner = [sp for sp in spots if 2 <= sp.node <= 8]
+    delta = edge_layer_width(results, inner)
+    extra = [f"## Edge-layer mix\n\nδ = {delta * 1e3:.2f} mm fitted on the default design's nodes 2–8: "
+             "F ≈ (1 − 2δ/b) F_plane-strain + (2δ/b) F_plane-stress. Error against 3D:\n\n"
+             + edge_layer_table(results, spots, delta)]
     if not quick:
         extra.append("## 3D mesh convergence (node 5)\n\n" + mesh_convergence_3d(cache, mesh))
         stage([], extra)
         stage(others, extra)
-        extra.append("## Depth scaling (node 5)\n\n" + depth_scaling(cache, mesh))
+        extra[0] = extra[0].split("Error against 3D")[0] + "Error against 3D:\n\n" + edge_layer_table(
+            results, spots + others, delta)
+        extra.append("## Depth scaling (node 5)\n\n" + depth_scaling(cache, mesh, delta=delta))
     body = stage([], extra)
     times = [r.wall_time_s for (s, k), r in results.items() if k == "3d"]
     body.append(f"3D spot cases: {len(times)}, median {np.median(times):.0f} s, longest {max(times):.0f} s "
