@@ -206,8 +206,11 @@ def _fmt(c: np.ndarray, mode: str) -> str:
     return "[" + ", ".join(f"{v * 1e3:.4g} mm" if mode == "disp" else f"{2 * v:.4g} N" for v in c) + "]"
 
 
-def _march(pb, q, ev, c_start, c_target, cap, ctl: _Controls, log_steps: list):
-    """Substeps from c_start (converged at q, ev) to c_target; returns (q, ev, c_reached, reason)."""
+def _march(pb, q, ev, c_start, c_target, cap, ctl: _Controls, log_steps: list, cutbacks: list):
+    """Substeps from c_start (converged at q, ev) to c_target; returns (q, ev, c_reached, reason).
+
+    Accepted substeps are appended to ``log_steps`` as (iterations, |r|, load), rejected ones to ``cutbacks``.
+    """
     span = float(np.abs(c_target - c_start).max())
     s, ds, cuts, c_cur, reason = 0.0, 1.0 if span == 0 else min(1.0, cap / span), 0, c_start.copy(), ""
     while s < 1.0 - 1e-12:
@@ -216,6 +219,7 @@ def _march(pb, q, ev, c_start, c_target, cap, ctl: _Controls, log_steps: list):
         out = _substep(pb, q, ev, c_cur, trial, ctl)
         if out[0] is None:
             reason, cuts = out[1], cuts + 1
+            cutbacks.append(reason)
             log.info("3D substep to %s rejected (%s); cutting back", _fmt(trial, ctl.mode), reason)
             if cuts > ctl.max_cutbacks:
                 return q, ev, c_cur, f"{ctl.max_cutbacks} successive cut-backs; last failure: {reason}"
@@ -320,9 +324,9 @@ def solve_solid3d(
     n_way = path.shape[0]
     forces, disps, tilts = (np.full((n_way, m), np.nan) for _ in range(3))
     base_R = np.full((n_way, 2), np.nan)
-    steps, msgs, c_cur, message, n_reached = [], [""] * n_way, np.zeros(m), "", 0
+    steps, cutbacks, msgs, c_cur, message, n_reached = [], [], [""] * n_way, np.zeros(m), "", 0
     for j in range(n_way):
-        q, ev, c_cur, reason = _march(pb, q, ev, c_cur, load[j], cap, ctl, steps)
+        q, ev, c_cur, reason = _march(pb, q, ev, c_cur, load[j], cap, ctl, steps, cutbacks)
         if reason:
             message = (f"waypoint {j + 1} of {n_way} ({mode} {_fmt(load[j], mode)} at nodes {labels}) not reached: "
                        f"stopped at {_fmt(c_cur, mode)} ({reason})")
@@ -338,7 +342,7 @@ def solve_solid3d(
     iters = tuple(s[0] for s in steps)
     if converged:
         message = (f"converged: {n_way} waypoint(s) reached in {len(steps)} substeps ({sum(iters)} Newton "
-                   f"iterations); neo-hookean, 3D solid ({mesh.describe()}), pad contact")
+                   f"iterations, {len(cutbacks)} cut-backs); neo-hookean, 3D solid ({mesh.describe()}), pad contact")
     u = pb.T @ q
     vm = von_mises_3d(ev.F[: mesh.n_tri], _layer0(ev.state, mesh.n_tri)).mean(axis=1)
     vert = mesh.vertex_s2
@@ -348,7 +352,7 @@ def solve_solid3d(
         converged=converged, message=message, n_reached=n_reached, loading=mode, targets=path, iterations=iters,
         residual_norms=tuple(s[1] for s in steps),
         substep_loads=np.array([s[2] * (2 if mode == "force" else 1) for s in steps]).reshape(-1, m),
-        n_cutbacks=0, n_dof=mesh.n_dof, n_elem=mesh.n_elem, material="neo-hookean", plane="3d", contact="pad",
+        n_cutbacks=len(cutbacks), n_dof=mesh.n_dof, n_elem=mesh.n_elem, material="neo-hookean", plane="3d", contact="pad",
         mesh_size=base.mesh_size, points=base.points, triangles=base.triangles,
         vertex_displacements=vert_u if keep_field else np.empty((0, 2)), u=u if keep_field else np.empty(0),
         von_mises_Pa=vm if keep_field else np.empty(0), wall_time_s=time.perf_counter() - t0,
