@@ -225,8 +225,9 @@ def _default_spots(design: str, nodes=(1, 2, 5, 8, 9)) -> list[Spot]:
 
 
 def mesh_convergence_3d(cache_dir: Path, base: MeshSpec, node: int = 5, disps=(2e-3, 6e-3),
-                        layers=(1, 2, 3, 4), sizes=(0.5e-3, 0.4e-3)) -> str:
-    """Markdown: the 3D force against the layers over b/2, and F_3D / F_plane-stress against the in-plane size."""
+                        layers=(1, 2, 3, 4), sizes=(0.5e-3, 0.4e-3), sizes_2d=(0.25e-3,)) -> str:
+    """Markdown: the 3D force against the layers over b/2, F_3D / F_plane-stress against the in-plane
+    size, and the 2D force alone on finer in-plane meshes ``sizes_2d``."""
     spot = Spot("default", node, tuple(disps))
     rows = ["| mesh | DOFs | " + " | ".join(f"F 3D @ {d * 1e3:g} mm [N]" for d in disps) + " | time [s] |",
             "|---|---:|" + "---:|" * len(disps) + "---:|"]
@@ -244,6 +245,10 @@ def mesh_convergence_3d(cache_dir: Path, base: MeshSpec, node: int = 5, disps=(2
         r3, r2 = solve_spot(spot, "3d", ms, cache_dir), solve_spot(spot, "stress", ms, cache_dir)
         rows.append(f"| {h * 1e3:g} mm | {r3.n_dof} | " + " | ".join(f"{a / b:.4f}" for a, b in
                     zip(r3.forces_N, r2.forces_N)) + " | " + " | ".join(f"{b:.4f}" for b in r2.forces_N) + " |")
+    for h in sizes_2d:  # the 2D in-plane error of the coarse mesh, which the 3D shares
+        r2 = solve_spot(spot, "stress", dataclasses.replace(base, size=h), cache_dir)
+        rows.append(f"| {h * 1e3:g} mm (2D only) | | " + " | ".join("" for _ in disps) + " | "
+                    + " | ".join(f"{b:.4f}" for b in r2.forces_N) + " |")
     return "\n".join(rows)
 
 
