@@ -150,15 +150,15 @@ def ratio_table(results: dict, spots, nodes_mean=(2, 3, 4, 5, 6, 7, 8)) -> str:
         for k in KINDS:
             if not results[s, k].converged:
                 lines.append(f"\nNot reached ({s.design}, node {s.node}, {k}): {results[s, k].message}")
-    rs, re = _ratios(results, spots)
-    inner = np.array([s.node in nodes_mean for s in spots])
     out = ["\n".join(lines), ""]
-    for name, r in (("plane stress", rs), ("plane strain", re)):
-        if inner.any():
-            ri = r[inner]
-            sc, left = best_factor(ri)
-            out.append(f"- 3D / {name} at nodes 2–8: {np.nanmin(ri):.3f}–{np.nanmax(ri):.3f} (mean |error| of "
-                       f"{name} {100 * np.nanmean(np.abs(1 - 1 / ri)):.1f} %); {name} with E·{sc:.3f} leaves "
+    for dname in dict.fromkeys(sp.design for sp in spots):
+        inner = [sp for sp in spots if sp.design == dname and sp.node in nodes_mean]
+        if not inner:
+            continue
+        for name, r in zip(("plane stress", "plane strain"), _ratios(results, inner)):
+            sc, left = best_factor(r)
+            out.append(f"- {dname}, 3D / {name} at nodes 2–8: {np.nanmin(r):.3f}–{np.nanmax(r):.3f} (mean |error| "
+                       f"of {name} {100 * np.nanmean(np.abs(1 - 1 / r)):.1f} %); {name} with E·{sc:.3f} leaves "
                        f"at most {100 * left:.1f} %")
     return "\n".join(out)
 
@@ -207,14 +207,15 @@ def plot_ratios(results: dict, spots, path) -> None:
         for s in ds:
             d = np.array(s.disps_m) * 1e3
             f3 = results[s, "3d"].forces_N
-            line, = ax.plot(d, f3 / results[s, "stress"].forces_N, "o-", label=f"node {s.node}")
-            ax.plot(d, f3 / results[s, "strain"].forces_N, "s--", color=line.get_color())
+            colour = f"C{s.node % 10}"  # one colour per node label in every panel
+            ax.plot(d, f3 / results[s, "stress"].forces_N, "o-", color=colour, label=f"node {s.node}")
+            ax.plot(d, f3 / results[s, "strain"].forces_N, "s--", color=colour)
         ax.axhline(1.0, color="0.5", lw=0.8)
         ax.set_title(f"{dname}: solid = vs plane stress, dashed = vs plane strain", fontsize=8)
         ax.set_xlabel("pad displacement d [mm]")
         ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
     axes[0, 0].set_ylabel("F_3D / F_2D")
-    axes[0, 0].legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(str(path), dpi=130)
     plt.close(fig)
