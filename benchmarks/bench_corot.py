@@ -2,7 +2,7 @@
 
 Prints figures for the numpy backend and, when numba is installed, the compiled
 one (corot.fast); not a test. Run: python benchmarks/bench_corot.py
-Targets (issue 13): the default model cold (0 -> 10 mm) <= 3 ms, a warm
+Targets: the default model cold (0 -> 10 mm) <= 3 ms, a warm
 update <= 0.25 ms; ``finray sense --node 5 --disp 10mm --json`` <= 0.5 s as a
 whole process. The machine is shared: figures are the best of repeated runs.
 """

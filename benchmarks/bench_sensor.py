@@ -7,7 +7,7 @@ release 400, 2 µm measurement noise). Each sample is one
 Prints updates per second (best of 5 passes over the trajectory), corrector
 iterations, flags, and the largest force difference against cold solves
 from the unloaded finger at every 50th sample. Not a test.
-Target (issue 13): >= 2000 updates a second. Run: python benchmarks/bench_sensor.py
+Target: >= 2000 updates a second. Run: python benchmarks/bench_sensor.py
 """
 
 from __future__ import annotations

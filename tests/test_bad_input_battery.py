@@ -12,12 +12,11 @@ no traceback. Nothing wrong exits 0.
 (written into a temporary folder); ``{tmp}`` is that folder. Reference runs
 that get as far as a mesh use ``--quick``; the cases stop before any solve.
 
-Rows for ``sense``, ``push`` and ``solve`` are those whose handling today
-already meets issue 15; the bad inputs they do not yet refuse (the beam
-model's side: float or boolean node indices in a frame file, strings where
-numbers belong, NaN coordinates, mechanisms reported without the node,
-implausible forces and displacements of ``sense``/``push``) belong to the
-work on ``corot`` and are listed in the issue's notes.
+Rows for ``sense``, ``push`` and ``solve`` cover the inputs they refuse
+today; inputs they still accept (float or boolean node indices in a frame
+file, strings where numbers belong, NaN coordinates, mechanisms reported
+without the node, implausible forces and displacements of ``sense``/``push``)
+are not listed here until the beam model refuses them.
 """
 
 from __future__ import annotations

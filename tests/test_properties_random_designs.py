@@ -18,7 +18,7 @@ buckling at 9 mm, so that every draw has a connected path; a draw that
 still does not converge must say why (a message, exit 1 on the CLI), which
 is asserted instead of the properties.
 
-Found on the way (issue 15's notes, for the work on ``corot``): where a force limit lies on the
+Found on the way (open questions for the beam model): where a force limit lies on the
 path, ``push`` from the unloaded finger reaches another equilibrium under the same forces (node 1
 of a 62.5 mm, 9-crossbeam finger at 3.9 mm: 3.69 mm with 10 increments, 3.906 mm with 50), and on
 a finger with descending crossbeams (alpha = -0.125, h_cross = 0.8 mm) ``sense`` of node 1 at

@@ -24,7 +24,7 @@ def test_parse_quantity(text, unit, value):
     assert parse_quantity(text, unit) == pytest.approx(value)
 
 
-# "10 mm": the documented form has no space (a space between number and unit is refused, issue 15)
+# "10 mm": the documented form has no space (a space between number and unit is refused)
 @pytest.mark.parametrize("text", ["10kg", "abc", "1.0.0mm", "nan", "10 mm", "inf"])
 def test_parse_quantity_rejects(text):
     with pytest.raises(ValueError):

@@ -1,4 +1,4 @@
-"""The 2D idealisation measured against the 3D reference (issue 17).
+"""The 2D idealisation measured against the 3D reference.
 
 Each spot case pushes one pad through displacement waypoints and compares
 the pad force of the 3D solid (``reference_fem.solid3d``: the same finger
@@ -331,7 +331,7 @@ def run_idealisation(out, quick: bool = False, mesh: MeshSpec | None = None) -> 
 def register(subparsers) -> None:
     """Add ``finray idealisation --out DIR [--quick]``."""
     p = subparsers.add_parser("idealisation", help="2D plane stress / plane strain against the 3D reference",
-                              description="Spot cases of the 3D reference against the 2D reference (issue 17).")
+                              description="Spot cases of the 3D reference against the 2D reference in plane stress and plane strain.")
     p.add_argument("--out", required=True, help="output directory (tables, figure, cache)")
     p.add_argument("--quick", action="store_true", help="default design, nodes 2, 5, 8 only")
     p.add_argument("--layers", type=int, default=MeshSpec.n_layer, help="3D element layers over the half depth")
