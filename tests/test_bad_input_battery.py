@@ -252,8 +252,13 @@ CLI = [
     ("convergence --node 5 --disp 2N", 2, "--disp: unit 'N'"),
     ("convergence --node 5 --sizes 0.5mm,abc", 2, "--sizes"),
     ("convergence --node 5 --sizes 0.5mm,-1mm", 2, "--sizes must be positive lengths"),
-    # --- sense / push / solve (the cases whose handling already meets the issue)
+    # --- sense / push / solve
     ("sense --node 12 --disp 2mm", 2, "node label 12 does not exist"),
+    # beyond what the finger can take: a contact point pushed past its width, a force stretching a wall 2×
+    ("sense --node 5 --disp 1e9", 2, "beyond 0.04 m, the finger's width"),
+    ("sense --node 5 --disp=-50mm", 2, "beyond 0.04 m"),
+    ("push --node 5 --force 1e9", 2, "beyond 400 N"),
+    ("push --node 5 --force=-401N", 2, "beyond 400 N"),
     ("sense --node 3 --disp 2N", 2, "--disp: unit 'N' is not a unit of m"),
     ("sense --node 3 --disp '10 mm'", 2, "without a space"),
     ("sense --node 3 --disp abc", 2, "--disp"),

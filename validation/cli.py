@@ -175,12 +175,28 @@ def _model_json(model) -> dict:
     return {"model": model.description, "model_spec": None if model.spec is None else model.spec.to_dict()}
 
 
+#: the largest contact force the CLI accepts, as a multiple of E·b·h (h the thinnest wall): the force
+#: that would stretch that wall to twice its length in Hooke's law (the reference's limit as well)
+MAX_FORCE_EBH = 1.0
+
+
 def _pairs(args, values, unit, name):
     from geometry import parse_quantity
 
     if len(args.node) != len(values):
         raise CliError(f"give one {name} per --node ({len(args.node)} nodes, {len(values)} values)")
-    return np.array([parse_quantity(v, unit, f"--{name}") for v in values])
+    out = np.array([parse_quantity(v, unit, f"--{name}") for v in values])
+    design = _design(args.design)
+    if unit == "m":
+        limit, what = float(design.width), "the finger's width (a contact point pushed further crosses the back beam)"
+    else:
+        limit = MAX_FORCE_EBH * design.E * design.b * min(design.h_front, design.h_back, design.h_cross)
+        what = "E·b·h of the thinnest wall (it would stretch that wall to twice its length)"
+    big = np.abs(out) > limit
+    if big.any():
+        v = out[np.argmax(big)]
+        raise CliError(f"--{name} {v:g} {unit} is beyond {limit:g} {unit}, {what}")
+    return out
 
 
 def _run_sense(args) -> int:
@@ -208,7 +224,8 @@ def _run_sense(args) -> int:
         print(f"{'node':>4} {'prescribed [mm]':>16} {'achieved [mm]':>14} {'force [N]':>11}")
         for k, d, a, f in zip(res.labels, res.prescribed_m, res.achieved_m, res.forces_N):
             flag = "  (pulling)" if k in res.tensile_labels else ""
-            print(f"{k:>4} {d * 1e3:>16.4f} {a * 1e3:>14.4f} {f:>11.5f}{flag}")
+            force = f"{f:>11.5f}" if np.isfinite(f) else f"{'N.A.':>11}"  # not converged: no value
+            print(f"{k:>4} {d * 1e3:>16.4f} {a * 1e3:>14.4f} {force}{flag}")
         print(f"{'converged' if res.converged else 'NOT CONVERGED'}: {res.message}")
     return 0 if res.converged else 1
 
