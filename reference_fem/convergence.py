@@ -171,7 +171,7 @@ def mesh_convergence(
     sizes = np.sort(sizes)[::-1]
     forces, dofs, elems = [], [], []
     for h in sizes:
-        mesh = build_mesh(design, mesh_size=float(h), contact=contact)
+        mesh = build_mesh(design, mesh_size=float(h), contact=contact, graded=False)
         res = solve_reference(mesh, [node], disp=[disp], material=material, plane=plane, keep_field=False, **solve_kwargs)
         if not res.converged:
             log.warning("size %.3g m: %s", h, res.message)

@@ -48,6 +48,8 @@ CONTACTS = ("pad", "point")
 #: follow the walls at all; more than MAX_THROUGH exceeds a few million unknowns
 MIN_THROUGH = 1
 MAX_THROUGH = 16
+#: finger meshes are graded by default: fine at the joints, the quick size along the members
+GRADED = True
 
 _GMSH_LOCK = threading.Lock()
 
@@ -215,8 +217,13 @@ def _strip_surface(occ, a, b, h, extend_start=0.0, extend_end=0.0):
     return (2, occ.addPlaneSurface([occ.addCurveLoop(lines)]))
 
 
-def _mesh_and_collect(gmsh, surfaces, x_face, y_base, pad_y, half, size, tol):
-    """Fragment pad points into the face, mesh, and return arrays."""
+def _mesh_and_collect(gmsh, surfaces, x_face, y_base, pad_y, half, size, tol, grading=None):
+    """Fragment pad points into the face, mesh, and return arrays.
+
+    ``grading`` = (centres (n, 2) [m], near [m], far [m], size_far [m]): the
+    element size is ``size`` within ``near`` of a centre and grows linearly
+    to ``size_far`` at ``far`` (gmsh Distance + Threshold fields).
+    """
     occ = gmsh.model.occ
     pts = [
         (0, occ.addPoint(x_face, y, 0.0))
@@ -247,7 +254,21 @@ def _mesh_and_collect(gmsh, surfaces, x_face, y_base, pad_y, half, size, tol):
 
     opt = gmsh.option.setNumber
     opt("Mesh.MeshSizeMin", size)
-    opt("Mesh.MeshSizeMax", size)
+    opt("Mesh.MeshSizeMax", size if grading is None else grading[3])
+    if grading is not None:
+        centres, near, far, size_far = grading
+        fld = gmsh.model.mesh.field
+        tags = [gmsh.model.occ.addPoint(float(x), float(y), 0.0) for x, y in centres]
+        gmsh.model.occ.synchronize()
+        dist = fld.add("Distance")
+        fld.setNumbers(dist, "PointsList", tags)
+        thr = fld.add("Threshold")
+        fld.setNumber(thr, "InField", dist)
+        fld.setNumber(thr, "SizeMin", size)
+        fld.setNumber(thr, "SizeMax", size_far)
+        fld.setNumber(thr, "DistMin", near)
+        fld.setNumber(thr, "DistMax", far)
+        fld.setAsBackgroundMesh(thr)
     opt("Mesh.MeshSizeFromPoints", 0)
     opt("Mesh.MeshSizeFromCurvature", 0)
     opt("Mesh.MeshSizeExtendFromBoundary", 0)
@@ -302,6 +323,7 @@ def build_mesh(
     mesh_size: float | None = None,
     quick: bool = False,
     contact: str = "pad",
+    graded: bool = GRADED,
 ) -> ReferenceMesh:
     """Mesh the finger once; reuse the result for any number of load cases.
 
@@ -316,6 +338,11 @@ def build_mesh(
         Use the coarser quick default size (ignored if ``mesh_size`` is given).
     contact : {"pad", "point"}
         Default contact model for solves on this mesh.
+    graded : bool
+        ``mesh_size`` within R_node + h/4 of every joint centre, growing to
+        the quick size (the thinnest wall / ``N_THROUGH_QUICK``) over 1.5 h
+        (h the thickest wall) along the members; False: ``mesh_size``
+        everywhere. A mesh no finer than the quick size is uniform either way.
 
     Returns
     -------
@@ -357,8 +384,15 @@ def build_mesh(
         box = occ.addRectangle(outline.x_face, outline.y_base, 0.0, span, span)
         solid, _ = occ.intersect(union, [(2, box)])
         occ.synchronize()
+        grading = None
+        size_far = h_min / N_THROUGH_QUICK if graded else size
+        if size_far > size:
+            # fine in and next to the joints (re-entrant corners, pad edges: where the error is), the
+            # quick mesh's size along the members' middles
+            near = outline.joint_radius + h_max / 4
+            grading = (outline.joints, near, near + 1.5 * h_max, size_far)
         points, tri, bnd, pad_edges, centre = _mesh_and_collect(
-            gmsh, solid, outline.x_face, outline.y_base, pad_y, half, size, tol=1e-3 * h_max
+            gmsh, solid, outline.x_face, outline.y_base, pad_y, half, size, tol=1e-3 * h_max, grading=grading
         )
     labels = np.array(design.contact_labels, dtype=np.int64)
     for k, e in zip(labels, pad_edges):

@@ -63,7 +63,26 @@ def test_pickle_and_meshio_roundtrip(mesh, tmp_path):
     assert len(m.cells_dict["triangle"]) == mesh.n_elem
 
 
-def test_finer_default_mesh_has_four_elements_through_the_wall():
-    m = build_mesh(FinRayDesign())
+def _median_edge_and_joint_distance(m, design):
+    from geometry import continuum_outline
+
+    p = m.points[m.triangles]
+    edge = np.linalg.norm(p - np.roll(p, 1, axis=1), axis=2).mean(axis=1)
+    joints = continuum_outline(design).joints
+    d = np.linalg.norm(p.mean(axis=1)[:, None, :] - joints[None], axis=2).min(axis=1)
+    return edge, d
+
+
+def test_default_mesh_has_four_elements_through_the_wall_at_the_joints_and_two_along_the_members():
+    design = FinRayDesign()
+    m = build_mesh(design)
     assert m.mesh_size == pytest.approx(0.25e-3)
-    assert m.n_elem > 2.5 * build_mesh(FinRayDesign(), quick=True).n_elem
+    edge, d = _median_edge_and_joint_distance(m, design)
+    # gmsh's target size is an edge length: the median edge within a joint disc is the joint size, and
+    # beyond the grading band (R_node + h/4 + 1.5 h) the quick size; 20 % covers the mesher's spread
+    assert np.median(edge[d < design.R_node]) == pytest.approx(0.25e-3, rel=0.2)
+    assert np.median(edge[d > design.R_node + 0.25e-3 + 1.5e-3 + 0.5e-3]) == pytest.approx(0.5e-3, rel=0.2)
+    uniform = build_mesh(design, graded=False)
+    assert np.median(_median_edge_and_joint_distance(uniform, design)[0]) == pytest.approx(0.25e-3, rel=0.2)
+    assert uniform.n_elem > 2.5 * build_mesh(design, quick=True).n_elem
+    assert m.n_elem < 0.5 * uniform.n_elem  # the grading's point: most of the finger is member middles
