@@ -45,6 +45,7 @@ def main():
         solves = []
         for f in Path(cache).glob("*.json"):
             d = json.loads(f.read_text())
+            d = d.get("outcome", d)  # a cache entry wraps the outcome with its key and checksum
             solves.append((d.get("wall_time_s", 0.0), d.get("converged"), d.get("message", "")[:150]))
     solves.sort(reverse=True)
     busy = sum(t for t, _, _ in solves)
