@@ -15,7 +15,7 @@ than a failure to converge.
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -105,7 +105,7 @@ def march(start: Point, load0, target, mode: str, opts: NewtonOptions, cap: floa
         ds = min(ds, 1.0 - s)
         s_new = 1.0 if s + ds >= _END else s + ds
         trial = target.copy() if s_new == 1.0 else load0 + s_new * delta
-        res = newton(point, trial, current, mode, opts)
+        res = newton(point, trial, mode, opts)
         if not res.converged:
             reason, cuts, n_cut = res.reason, cuts + 1, n_cut + 1
             log.info("substep to %s rejected (%s); cutting back", fmt_load(trial, mode), res.reason)
@@ -190,8 +190,9 @@ def arc_length(start: Point, load0, delta, s0: float, opts: NewtonOptions, subs:
         log.info("arc length: λ %.6f → %.6f in %d iterations", lam, lam_new, it)
         if lam_new >= 1.0:
             # land on λ = 1 by displacement control from the nearer end
-            for p, lp in ((new, lam_new), (point, lam)):
-                res = newton(p, load0 + delta, load0 + lp * delta, "disp", _unguarded(opts))
+            # unguarded: the landing starts beyond the critical point it passed
+            for p in (new, point):
+                res = newton(p, load0 + delta, "disp", replace(opts, inertia_guard=False))
                 if res.converged and res.point.n_negative("disp") in (0, None):
                     subs.append(substep_of(res.point, load0 + delta, res.iterations, res.residual))
                     return _Arc(res.point, 1.0, n_steps + 1, passed=tuple(passed))
@@ -213,13 +214,6 @@ def arc_length(start: Point, load0, delta, s0: float, opts: NewtonOptions, subs:
         if it <= 5:
             ds_len *= 1.5
     return _Arc(None, lam, n_steps_max, f"arc-length limit of {n_steps_max} steps")
-
-
-def _unguarded(opts: NewtonOptions) -> NewtonOptions:
-    """The options without the stability guard: landing after arc length starts beyond the critical point."""
-    from dataclasses import replace
-
-    return replace(opts, inertia_guard=False)
 
 
 def _arc_corrector(point: Point, load0, delta, lam, t, ds_len, opts):

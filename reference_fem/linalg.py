@@ -129,7 +129,6 @@ class SymmetricSolver:
             raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
         self.backend = backend
         self._symbolic = None
-        self._n_cholmod_failures = 0
 
     def factor(self, K: sp.spmatrix) -> Factor:
         """Factorise K (symmetric, the fixed pattern); see ``Factor``."""
@@ -152,10 +151,8 @@ class SymmetricSolver:
                 f = self._symbolic.cholesky(A)
                 D = f.D()
         except (CholmodError, Warning) as exc:
-            self._n_cholmod_failures += 1
             log.info("CHOLMOD LDLᵀ failed (%s); SuperLU instead", exc)
             return None
         if not np.all(np.isfinite(D)) or np.any(D == 0):
-            self._n_cholmod_failures += 1
             return None
         return Factor(solve=f.solve_A, n_negative=int(np.count_nonzero(D < 0)), backend="cholmod")

@@ -111,8 +111,8 @@ def _fail(reason: str, it: int = 0, rn: float = float("nan")) -> NewtonResult:
     return NewtonResult(False, None, it, rn, reason)
 
 
-def _predict(start: Point, mode: str, load, prev_load) -> np.ndarray:
-    """The consistent predictor from ``start`` (converged at ``prev_load``) to ``load``."""
+def _predict(start: Point, mode: str, load) -> np.ndarray:
+    """The consistent predictor from the equilibrium ``start`` to ``load``."""
     pb = start.problem
     q = start.q.copy()
     nf = pb.n_free(mode)
@@ -127,14 +127,14 @@ def _predict(start: Point, mode: str, load, prev_load) -> np.ndarray:
     return q
 
 
-def newton(start: Point, load, prev_load, mode: str, opts: NewtonOptions, fixed: Factor | None = None,
+def newton(start: Point, load, mode: str, opts: NewtonOptions, fixed: Factor | None = None,
            q0: np.ndarray | None = None) -> NewtonResult:
-    """From the equilibrium ``start`` (at load ``prev_load``) to the equilibrium at ``load``.
+    """From the equilibrium ``start`` to the equilibrium at ``load``.
 
     Parameters
     ----------
     start : Point
-    load, prev_load : (m,) pad displacements [m] (mode "disp") or forces [N] (mode "force")
+    load : (m,) pad displacements [m] (mode "disp") or forces [N] (mode "force")
     mode : {"disp", "force"}
     opts : NewtonOptions
     fixed : Factor, optional
@@ -156,7 +156,7 @@ def newton(start: Point, load, prev_load, mode: str, opts: NewtonOptions, fixed:
     elif fixed is not None:
         q = start.q - fixed.solve(pb.residual(start.ev, mode, load))
     else:
-        q = _predict(start, mode, load, prev_load)
+        q = _predict(start, mode, load)
     pred_step = float(np.linalg.norm(q[:nf] - start.q[:nf])) if mode == "disp" and q0 is None else 0.0
     q_pred = q[:nf].copy()
     n_neg0 = start.n_negative(mode) if mode == "disp" and opts.inertia_guard and fixed is None else None

@@ -242,14 +242,14 @@ def _release_one(problem, rec, j, force, starts, get, opts, force_cap, kw, force
     start = get(j)
     if start is None:
         return "element inversion (det F <= 0) in the start state"
-    res = newton(start, force, problem.pad_forces(start.ev), "force", opts, fixed=start.factor("force"))
+    res = newton(start, force, "force", opts, fixed=start.factor("force"))
     if not res.converged:
         # far from the state's own reactions: Newton from the point of the displacement path
         # (piecewise linear through the start states) whose pad reactions are nearest the force
         guess = _nearest_on_path(problem, starts, get, force)
         p_guess = None if guess is None else start_point(problem, guess)
         if p_guess is not None:
-            res = newton(p_guess, force, force, "force", opts)
+            res = newton(p_guess, force, "force", opts)
     if res.converged:
         rec.substeps.append(substep_of(res.point, force, res.iterations, res.residual))
         rec.waypoint(j, res.point)
