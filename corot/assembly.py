@@ -133,12 +133,20 @@ class BandedSystem:
         if x is None:
             _, _, x, info = flapack().dgbsv(self.kl, self.ku, self.band(K_e), b, overwrite_ab=1, overwrite_b=1)
         if info != 0:
-            raise SingularTangent(f"the tangent stiffness is singular (LAPACK gbsv info = {info})")
+            raise SingularTangent(self._where_singular(info))
         if not np.all(np.isfinite(x)):
             raise SingularTangent("the tangent stiffness is singular (non-finite solution)")
         out = np.zeros(rhs.shape)
         out[self.free_dofs] = x
         return out, spd
+
+    def _where_singular(self, info: int) -> str:
+        """The message of a zero LU pivot ``info`` (1-based, LAPACK gbsv): the node and DOF it belongs to."""
+        if info < 0:  # an argument error of the LAPACK call: a defect, not a property of the frame
+            return f"the banded solve was called wrongly (LAPACK gbsv info = {info})"
+        g = int(self.free_dofs[info - 1])
+        return (f"the tangent stiffness is singular at node {g // 3} ({('ux', 'uy', 'θz')[g % 3]}, "
+                f"LAPACK gbsv pivot {info}): a mechanism there, or a critical point of the path")
 
     def solve_factor(self, factor: np.ndarray, rhs: np.ndarray) -> np.ndarray:
         """Solve K_ff x = rhs with a Cholesky ``factor`` of :meth:`solve_info`."""

@@ -57,6 +57,9 @@ __all__ = ["solve_path", "solve_force_control", "solve_displacement_control", "s
 log = logging.getLogger(__name__)
 
 DEFAULT_TOL = 1e-12  # relative residual: round-off level (the floor atol takes over below it)
+#: the loosest relative residual accepted: the paper's 1e-3 (its method's default); a looser test
+#: accepts states that are not equilibria (tol = 1e3 returned a "converged" force 7 % off)
+MAX_TOL = 1e-3
 
 
 class ToleranceWarning(UserWarning):
@@ -223,8 +226,9 @@ def _tolerances(model: FrameModel, tol, atol) -> float:
 def _check_controls(n_inc, tol, max_iter):
     if isinstance(n_inc, bool) or not isinstance(n_inc, (int, np.integer)) or n_inc < 1:
         raise ModelError(f"n_inc (number of increments) must be a positive integer, got {n_inc!r}")
-    if not (np.isfinite(tol) and tol > 0):
-        raise ModelError(f"tol (relative residual tolerance, -) must be positive, got {tol!r}")
+    if isinstance(tol, bool) or not isinstance(tol, (int, float, np.floating)) or not (0 < tol <= MAX_TOL):
+        raise ModelError(f"tol (relative residual tolerance, -) must lie in (0, {MAX_TOL:g}], got {tol!r}: "
+                         f"a looser test accepts states that are not equilibria")
     if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 1:
         raise ModelError(f"max_iter must be a positive integer, got {max_iter!r}")
 

@@ -26,6 +26,8 @@ CONTACTS = ("sliding", "sticking")
 
 def _labels(model: FrameModel, labels) -> np.ndarray:
     labels = np.atleast_1d(np.asarray(labels))
+    if labels.dtype.kind not in "iuf":  # True is not label 1, nor "5" label 5
+        raise ModelError(f"node labels must be integers, got {labels.tolist()!r:.60}")
     n = len(model.contact_nodes)
     if n == 0:
         raise ModelError("this model has no labelled contact nodes (a generic frame): use corot.control directly")
@@ -112,6 +114,11 @@ class SenseResult:
         S = KE[c] - KX[c]
         return 0.5 * (S + S.T)
 
+    @property
+    def strain(self):
+        """The largest member strain of the final state against the model's validity (:mod:`corot.validity`)."""
+        return _strain(self.model, self.solve)
+
     def beyond_force_limit(self) -> bool:
         """True if the contact stiffness is not positive definite (see ``contact_stiffness``)."""
         return bool(np.linalg.eigvalsh(self.contact_stiffness()).min() <= 0)
@@ -133,6 +140,7 @@ class SenseResult:
             "iterations": self.solve.n_iter.tolist(),
             "tensile_nodes": list(self.tensile_labels),
             "snaps": list(self.solve.snaps),
+            "strain": None if self.model is None else self.strain.to_json(),
             "contact": self.contact,
             "method": self.method,
         }
@@ -201,7 +209,8 @@ class PushResult:
 
     labels : (k,) contact labels; forces_N : (k,) applied x-forces [N];
     displacements_m : (k, 2) (ux, uy) of each loaded node [m];
-    tip_displacement_m : (2,) (ux, uy) of the tip [m]; solve : SolveResult.
+    tip_displacement_m : (2,) (ux, uy) of the tip [m]; solve : SolveResult;
+    model : the FrameModel solved.
     """
 
     labels: np.ndarray
@@ -209,6 +218,12 @@ class PushResult:
     displacements_m: np.ndarray
     tip_displacement_m: np.ndarray
     solve: SolveResult
+    model: FrameModel | None = None
+
+    @property
+    def strain(self):
+        """The largest member strain of the final state against the model's validity (:mod:`corot.validity`)."""
+        return _strain(self.model, self.solve)
 
     @property
     def converged(self) -> bool:
@@ -233,7 +248,16 @@ class PushResult:
             "message": self.message,
             "increments": int(self.solve.n_inc),
             "iterations": self.solve.n_iter.tolist(),
+            "strain": None if self.model is None else self.strain.to_json(),
         }
+
+
+def _strain(model: FrameModel | None, res: SolveResult):
+    if model is None:
+        raise ModelError("this result carries no model")
+    from .validity import strain_check
+
+    return res.strain if res.strain is not None else strain_check(model, res.u)
 
 
 def push(model: FrameModel, labels, forces, n_inc: int = 10, tangential=None, **kw) -> PushResult:
@@ -263,4 +287,5 @@ def push(model: FrameModel, labels, forces, n_inc: int = 10, tangential=None, **
         displacements_m=res.u[dofs],
         tip_displacement_m=res.u[3 * tip : 3 * tip + 2],
         solve=res,
+        model=model,
     )

@@ -11,7 +11,7 @@ Loads and prescribed values are reached together over the steps.
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -32,14 +32,101 @@ class FrameSpec:
     steps: int
 
 
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _numbers(value, field: str, unit: str) -> np.ndarray:
+    """The JSON numbers of frame field ``field``: a number or a (nested) list of numbers, all finite."""
+    flat = [value]
+    while any(isinstance(v, list) for v in flat):
+        flat = [x for v in flat for x in (v if isinstance(v, list) else [v])]
+    bad = next((v for v in flat if not _is_number(v)), None)
+    if bad is not None or (isinstance(value, list) and not flat):
+        raise ModelError(f"frame field '{field}' must hold numbers ({unit}), got {bad!r}")
+    arr = np.asarray(value, dtype=float)
+    if not np.all(np.isfinite(arr)):
+        raise ModelError(f"frame field '{field}' must hold finite numbers ({unit})")
+    return arr
+
+
 def _node(i, n, where):
     if isinstance(i, bool) or not isinstance(i, int) or not 0 <= i < n:
         raise ModelError(f"{where}: node index {i!r} is not in 0..{n - 1} (0-based)")
     return i
 
 
+def _entries(data: dict, field: str, shape: str, size: int) -> list:
+    """The entries of list field ``field``, each a list of ``size`` items (``shape`` says which, for the message)."""
+    entries = data.get(field, [])
+    if not isinstance(entries, list) or not all(isinstance(e, list) and len(e) == size for e in entries):
+        raise ModelError(f"frame field '{field}' must be a list of {shape} entries")
+    return entries
+
+
+def _geometry(data: dict) -> tuple[np.ndarray, np.ndarray]:
+    """Node coordinates (n, 2) [m] and element connectivity (m, 2), every index checked."""
+    X = _numbers(data["nodes"], "nodes", "m")
+    if X.ndim != 2 or X.shape[1] != 2 or len(X) < 2:
+        raise ModelError(f"frame field 'nodes' must be a list of at least two [x, y] pairs (m), got shape {X.shape}")
+    n = len(X)
+    elements = _entries(data, "elements", "[i, j]", 2)
+    if not elements:
+        raise ModelError("frame field 'elements' must list at least one [i, j] node pair")
+    conn = np.array([[_node(i, n, f"elements[{k}]") for i in e] for k, e in enumerate(elements)], dtype=np.int64)
+    loose = np.setdiff1d(np.arange(n), conn.ravel())
+    if len(loose):
+        raise ModelError(f"nodes: node {int(loose[0])} belongs to no element (it would be a mechanism)")
+    return X, conn
+
+
+def _material(data: dict, E: np.ndarray, A: np.ndarray):
+    """κ·G·A [N] of Timoshenko elements, or None for Euler–Bernoulli ones."""
+    shear = data.get("shear", False)
+    if not isinstance(shear, bool):
+        raise ModelError(f"frame field 'shear' must be true or false, got {shear!r}")
+    if not shear:
+        return None
+    if "G" in data:
+        G = _numbers(data["G"], "G", "Pa")
+    elif "nu" in data:
+        nu = _numbers(data["nu"], "nu", "-")
+        if np.any(nu <= -1) or np.any(nu >= 0.5):
+            raise ModelError("frame field 'nu' (Poisson's ratio, -) must lie in (-1, 0.5)")
+        G = E / (2 * (1 + nu))
+    else:
+        raise ModelError("'shear': true needs 'G' (Pa) or 'nu' (-)")
+    if np.any(G <= 0):
+        raise ModelError("frame field 'G' must be positive (Pa)")
+    return KAPPA * G * A
+
+
+def _boundary(data: dict, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Supports (3n,) bool, loads (3n,) [N, N·m], controlled DOFs and their prescribed values [m, rad]."""
+    fixed = np.zeros(3 * n, dtype=bool)
+    for k, (node, flags) in enumerate(_entries(data, "supports", "[node, [fx, fy, fr]]", 2)):
+        _node(node, n, f"supports[{k}]")
+        if not (isinstance(flags, list) and len(flags) == 3 and all(f in (0, 1) for f in flags)):
+            raise ModelError(f"supports[{k}]: each entry is [node, [fx, fy, fr]] with 1 = fixed, 0 = free")
+        fixed[3 * node : 3 * node + 3] |= np.asarray(flags, dtype=bool)
+    loads = np.zeros(3 * n)
+    for k, (node, vec) in enumerate(_entries(data, "loads", "[node, [Fx, Fy, Mz]]", 2)):
+        _node(node, n, f"loads[{k}]")
+        if not (isinstance(vec, list) and len(vec) == 3):
+            raise ModelError(f"loads[{k}]: each entry is [node, [Fx, Fy, Mz]] in N and N·m")
+        loads[3 * node : 3 * node + 3] += _numbers(vec, f"loads[{k}]", "N, N·m")
+    controlled, values = [], []
+    for k, (node, dof, value) in enumerate(_entries(data, "prescribed", "[node, dof, value]", 3)):
+        _node(node, n, f"prescribed[{k}]")
+        if isinstance(dof, bool) or dof not in (0, 1, 2):
+            raise ModelError(f"prescribed[{k}]: dof must be 0 (ux), 1 (uy) or 2 (θz), got {dof!r}")
+        controlled.append(3 * node + dof)
+        values.append(float(_numbers(value, f"prescribed[{k}]", "m or rad")))
+    return fixed, loads, np.asarray(controlled, dtype=np.int64), np.asarray(values, dtype=float)
+
+
 def parse_frame(data: dict) -> FrameSpec:
-    """Build a FrameSpec from the JSON structure (module docstring)."""
+    """Build a FrameSpec from the JSON structure (module docstring); every field is checked."""
     if not isinstance(data, dict):
         raise ModelError("a frame file must hold a JSON object")
     allowed = {"nodes", "elements", "E", "A", "I", "G", "nu", "shear", "supports", "loads", "prescribed", "steps"}
@@ -49,54 +136,20 @@ def parse_frame(data: dict) -> FrameSpec:
     for key in ("nodes", "elements", "E", "A", "I", "supports"):
         if key not in data:
             raise ModelError(f"frame field '{key}' is missing")
-    X = np.asarray(data["nodes"], dtype=float)
-    n = len(X)
-    conn = np.asarray(data["elements"], dtype=np.int64)
-    E = np.asarray(data["E"], dtype=float)
-    A = np.asarray(data["A"], dtype=float)
-    I = np.asarray(data["I"], dtype=float)
+    X, conn = _geometry(data)
+    E, A, I = (_numbers(data[k], k, unit) for k, unit in (("E", "Pa"), ("A", "m²"), ("I", "m⁴")))
     for name, arr, unit in (("E", E, "Pa"), ("A", A, "m²"), ("I", I, "m⁴")):
-        if np.any(~np.isfinite(arr)) or np.any(arr <= 0):
+        if np.any(arr <= 0):
             raise ModelError(f"frame field '{name}' must be positive ({unit})")
-    kGA = None
-    if data.get("shear", False):
-        if "G" in data:
-            G = np.asarray(data["G"], float)
-        elif "nu" in data:
-            G = E / (2 * (1 + float(data["nu"])))
-        else:
-            raise ModelError("'shear': true needs 'G' (Pa) or 'nu' (-)")
-        kGA = KAPPA * G * A
-    fixed = np.zeros(3 * n, dtype=bool)
-    for entry in data["supports"]:
-        node, flags = entry
-        _node(node, n, "supports")
-        if len(flags) != 3:
-            raise ModelError("supports: each entry is [node, [fx, fy, fr]] with 1 = fixed")
-        fixed[3 * node : 3 * node + 3] |= np.asarray(flags, dtype=bool)
-    loads = np.zeros(3 * n)
-    for entry in data.get("loads", []):
-        node, vec = entry
-        _node(node, n, "loads")
-        if len(vec) != 3:
-            raise ModelError("loads: each entry is [node, [Fx, Fy, Mz]] in N and N·m")
-        loads[3 * node : 3 * node + 3] += np.asarray(vec, dtype=float)
-    controlled, values = [], []
-    for entry in data.get("prescribed", []):
-        node, dof, value = entry
-        _node(node, n, "prescribed")
-        if dof not in (0, 1, 2):
-            raise ModelError(f"prescribed: dof must be 0 (ux), 1 (uy) or 2 (θz), got {dof!r}")
-        controlled.append(3 * node + dof)
-        values.append(float(value))
+    kGA = _material(data, E, A)
+    fixed, loads, c, values = _boundary(data, len(X))
     steps = data.get("steps", 10)
     if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1:
         raise ModelError(f"'steps' must be a positive integer, got {steps!r}")
     model = FrameModel(X=X, conn=conn, EA=E * A, EI=E * I, kGA=kGA, arm=None, cut=None, fixed=fixed)
-    c = np.asarray(controlled, dtype=np.int64)
     if np.any(loads[c] != 0):
         raise ModelError("a DOF is both loaded and prescribed")
-    return FrameSpec(model=model, loads=loads, controlled=c, values=np.asarray(values), steps=steps)
+    return FrameSpec(model=model, loads=loads, controlled=c, values=values, steps=steps)
 
 
 def load_frame(path: str | Path) -> FrameSpec:
@@ -116,6 +169,13 @@ def load_frame(path: str | Path) -> FrameSpec:
 
 
 def solve_frame(spec: FrameSpec, **kw) -> SolveResult:
-    """Solve a frame: loads and prescribed values reached together over ``spec.steps``."""
-    return solve_path(spec.model, loads=spec.loads, controlled=spec.controlled, values=spec.values,
-                      n_inc=spec.steps, **kw)
+    """Solve a frame: loads and prescribed values reached together over ``spec.steps``.
+
+    The result carries the largest member strain of its last equilibrium against the model's
+    validity (``strain``, :mod:`corot.validity`).
+    """
+    from .validity import strain_check
+
+    res = solve_path(spec.model, loads=spec.loads, controlled=spec.controlled, values=spec.values,
+                     n_inc=spec.steps, **kw)
+    return replace(res, strain=strain_check(spec.model, res.u))

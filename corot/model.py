@@ -63,7 +63,10 @@ def _per_element(name: str, value, n_elem: int, unit: str, allow_none: bool = Fa
         if allow_none:
             return None
         raise ModelError(f"{name} is required ({unit})")
-    arr = np.asarray(value, dtype=float)
+    raw = np.asarray(value)
+    if raw.dtype.kind not in "iuf":  # a bool or a string is not a stiffness, even where numpy would convert it
+        raise ModelError(f"{name} must be a number or one number per element ({unit}), got {value!r:.60}")
+    arr = raw.astype(float)
     if arr.ndim == 0:
         arr = np.full(n_elem, float(arr))
     if arr.shape != (n_elem,):

@@ -39,6 +39,9 @@ class SolveResult:
         that stayed stable under its control
     factor : the last Cholesky factor of the compiled path
         (:class:`corot.control.WarmFactor`) for a warm start, or None
+    strain : :class:`corot.validity.StrainCheck` of the last equilibrium (the
+        largest member strain against the model's validity), where the caller
+        computed it (:func:`corot.solve_frame` does), else None
     """
 
     converged: bool
@@ -58,6 +61,7 @@ class SolveResult:
     snaps: tuple = ()
     n_indefinite: int = 0
     factor: object = field(default=None, repr=False, compare=False)
+    strain: object = field(default=None, repr=False, compare=False)
 
     def __repr__(self) -> str:
         return (f"SolveResult({'converged' if self.converged else 'NOT CONVERGED'}: {self.message[:120]}; "

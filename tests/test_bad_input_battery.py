@@ -12,11 +12,10 @@ no traceback. Nothing wrong exits 0.
 (written into a temporary folder); ``{tmp}`` is that folder. Reference runs
 that get as far as a mesh use ``--quick``; the cases stop before any solve.
 
-Rows for ``sense``, ``push`` and ``solve`` cover the inputs they refuse
-today; inputs they still accept (float or boolean node indices in a frame
-file, strings where numbers belong, NaN coordinates, mechanisms reported
-without the node, implausible forces and displacements of ``sense``/``push``)
-are not listed here until the beam model refuses them.
+Rows for ``sense``, ``push`` and ``solve`` cover frame files with float or
+boolean node indices, strings where numbers belong, NaN coordinates, a node
+in no element, a mechanism (named by its node) and loads whose solution lies
+far beyond the beam model's validity (exit 1, the strain named).
 """
 
 from __future__ import annotations
@@ -117,6 +116,24 @@ FILES = {
     "frame_shear.json": _frame(shear=True),
     "frame_steps0.json": _frame(steps=0),
     "frame_steps_str.json": _frame(steps="2"),
+    "frame_idx_float.json": _frame(elements=[[0, 1], [1, 1.7]]),
+    "frame_idx_bool.json": _frame(elements=[[0, 1], [True, 2]]),
+    "frame_idx_str.json": _frame(loads=[["2", [0, -100, 0]]]),
+    "frame_E_str.json": _frame(E="2e11"),
+    "frame_I_bool.json": _frame(I=True),
+    "frame_nodes_nan.json": _frame(nodes=[[0, 0], [float("nan"), 0], [1, 0]]),
+    "frame_nodes_str.json": _frame(nodes=[[0, 0], [0.5, "0"], [1, 0]]),
+    "frame_nodes_3d.json": _frame(nodes=[[0, 0, 0], [0.5, 0, 0], [1, 0, 0]]),
+    "frame_loose_node.json": _frame(nodes=[[0, 0], [0.5, 0], [1, 0], [2, 0]]),
+    "frame_no_elements.json": _frame(elements=[]),
+    "frame_load_str.json": _frame(loads=[[2, [0, "-100", 0]]]),
+    "frame_load_huge.json": _frame(loads=[[2, [0, -1e12, 0]]]),
+    "frame_support_flag.json": _frame(supports=[[0, [1, 1, 2]]]),
+    "frame_shear_str.json": _frame(shear="yes", nu=0.3),
+    "frame_nu_big.json": _frame(shear=True, nu=0.7),
+    "frame_prescribed_str.json": _frame(loads=[], prescribed=[[2, 1, "0.01"]]),
+    "frame_dof_bool.json": _frame(loads=[], prescribed=[[2, True, 0.01]]),
+    "frame_loads_dict.json": _frame(loads={"2": [0, -100, 0]}),
     "frame_mechanism.json": json.dumps({"nodes": [[0, 0], [1, 0]], "elements": [[0, 1]], "E": 1e9, "A": 1e-4,
                                         "I": 1e-8, "supports": [[0, [1, 1, 0]]], "loads": [[1, [0, -1.0, 0]]],
                                         "steps": 2}),
@@ -280,7 +297,7 @@ CLI = [
     ("solve {frame_unknown.json}", 2, "unknown frame field(s) ['colour']"),
     ("solve {frame_no_I.json}", 2, "'I' is missing"),
     ("solve {frame_neg_E.json}", 2, "'E' must be positive (Pa)"),
-    ("solve {frame_nan_A.json}", 2, "'A' must be positive"),
+    ("solve {frame_nan_A.json}", 2, "'A' must hold finite numbers (m²)"),
     ("solve {frame_idx_out.json}", 2, "0..2 (0-based)"),
     ("solve {frame_support_short.json}", 2, "supports"),
     ("solve {frame_support_idx.json}", 2, "supports"),
@@ -289,7 +306,25 @@ CLI = [
     ("solve {frame_shear.json}", 2, "needs 'G' (Pa) or 'nu'"),
     ("solve {frame_steps0.json}", 2, "'steps' must be a positive integer"),
     ("solve {frame_steps_str.json}", 2, "'steps' must be a positive integer"),
-    ("solve {frame_mechanism.json}", 1, "singular"),
+    ("solve {frame_mechanism.json}", 1, "singular at node 0 (θz"),  # the pin at node 0 leaves θz free
+    ("solve {frame_idx_float.json}", 2, "elements[1]: node index 1.7"),
+    ("solve {frame_idx_bool.json}", 2, "elements[1]: node index True"),
+    ("solve {frame_idx_str.json}", 2, "loads[0]: node index '2'"),
+    ("solve {frame_E_str.json}", 2, "'E' must hold numbers (Pa)"),
+    ("solve {frame_I_bool.json}", 2, "'I' must hold numbers (m⁴)"),
+    ("solve {frame_nodes_nan.json}", 2, "'nodes' must hold finite numbers (m)"),
+    ("solve {frame_nodes_str.json}", 2, "'nodes' must hold numbers (m)"),
+    ("solve {frame_nodes_3d.json}", 2, "[x, y] pairs (m)"),
+    ("solve {frame_loose_node.json}", 2, "node 3 belongs to no element"),
+    ("solve {frame_no_elements.json}", 2, "at least one [i, j]"),
+    ("solve {frame_load_str.json}", 2, "loads[0]' must hold numbers (N, N·m)"),
+    ("solve {frame_load_huge.json}", 1, "beyond the beam model's validity"),
+    ("solve {frame_support_flag.json}", 2, "supports[0]: each entry is [node, [fx, fy, fr]]"),
+    ("solve {frame_shear_str.json}", 2, "'shear' must be true or false"),
+    ("solve {frame_nu_big.json}", 2, "'nu' (Poisson's ratio, -)"),
+    ("solve {frame_prescribed_str.json}", 2, "prescribed[0]' must hold numbers (m or rad)"),
+    ("solve {frame_dof_bool.json}", 2, "prescribed[0]: dof must be 0 (ux)"),
+    ("solve {frame_loads_dict.json}", 2, "'loads' must be a list of [node, [Fx, Fy, Mz]]"),
     # --- the command itself
     ("", 2, "required: command"),
     ("bend --node 5", 2, "invalid choice: 'bend'"),
@@ -375,10 +410,18 @@ def _from_dict(d):
     return FinRayDesign.from_dict(d)
 
 
-def _sense(labels, disp):
+def _sense(labels, disp, **kw):
     from corot import from_design, sense
 
-    return sense(from_design(_design(), mesh="sparse", length_model="rigid", mu=0.4), labels, disp)
+    return sense(from_design(_design(), mesh="sparse", length_model="rigid", mu=0.4), labels, disp, **kw)
+
+
+def _frame_model(**kw):
+    from corot import FrameModel
+
+    args = {"X": [[0, 0], [1, 0]], "conn": [[0, 1]], "EA": 1e6, "EI": 1e2, "kGA": None, "arm": None, "cut": None,
+            "fixed": [True] * 3 + [False] * 3, **kw}
+    return FrameModel(**args)
 
 
 def _push(labels, forces):
@@ -432,6 +475,15 @@ API = [
     (lambda f: _sense([3, 3], [1e-3, 1e-3]), "corot.ModelError", "repeated"),
     (lambda f: _push([3], [float("nan")]), "corot.ModelError", "finite numbers (N)"),
     (lambda f: _push([3, 4], [0.1]), "corot.ModelError", "forces (N)"),
+    (lambda f: _sense([True], [1e-3]), "corot.ModelError", "node labels must be integers"),
+    (lambda f: _sense(["5"], [1e-3]), "corot.ModelError", "node labels must be integers"),
+    (lambda f: _sense([5], [1e-3], tol=1e3), "corot.ModelError", "tol (relative residual tolerance, -)"),
+    (lambda f: _sense([5], [1e-3], tol=float("nan")), "corot.ModelError", "tol (relative"),
+    (lambda f: _sense([5], [1e-3], tol=True), "corot.ModelError", "tol (relative"),
+    (lambda f: _sense([5], [1e-3], atol=float("nan")), "corot.ModelError", "atol (absolute residual tolerance, N)"),
+    (lambda f: _sense([5], [1e-3], max_iter=2.5), "corot.ModelError", "max_iter"),
+    (lambda f: _frame_model(EA=True), "corot.ModelError", "A·E (EA) must be a number"),
+    (lambda f: _frame_model(EI="1e3"), "corot.ModelError", "E·I (EI) must be a number"),
 ]
 
 

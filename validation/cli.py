@@ -227,7 +227,17 @@ def _run_sense(args) -> int:
             force = f"{f:>11.5f}" if np.isfinite(f) else f"{'N.A.':>11}"  # not converged: no value
             print(f"{k:>4} {d * 1e3:>16.4f} {a * 1e3:>14.4f} {force}{flag}")
         print(f"{'converged' if res.converged else 'NOT CONVERGED'}: {res.message}")
-    return 0 if res.converged else 1
+    return _exit_code(res.converged, res.strain)
+
+
+def _exit_code(converged: bool, strain) -> int:
+    """0 for a converged state within the beam model's validity; 1 (with one line on stderr) otherwise."""
+    if not converged:
+        return 1
+    if not strain.ok:
+        print(f"finray: no valid solution: {strain.message}", file=sys.stderr)
+        return 1
+    return 0
 
 
 def _run_push(args) -> int:
@@ -253,7 +263,7 @@ def _run_push(args) -> int:
         tx, ty = res.tip_displacement_m
         print(f" tip {'':>10} {tx * 1e3:>10.4f} {ty * 1e3:>10.4f}")
         print(f"{'converged' if res.converged else 'NOT CONVERGED'}: {res.message}")
-    return 0 if res.converged else 1
+    return _exit_code(res.converged, res.strain)
 
 
 def _stream_sample(line: str, n: int) -> list:
@@ -310,13 +320,14 @@ def _run_solve(args) -> int:
             "displacements": disp.tolist(),
             "reactions": reac.tolist(),
             "increments": int(res.n_inc),
+            "strain": res.strain.to_json(),
         }, indent=2))
     else:
         print(f"{'node':>4} {'ux [m]':>12} {'uy [m]':>12} {'θz [rad]':>12} {'Fx [N]':>12} {'Fy [N]':>12} {'Mz [N·m]':>12}")
         for i, (d, r) in enumerate(zip(disp, reac)):
             print(f"{i:>4} " + " ".join(f"{v:>12.5g}" for v in (*d, *r)))
         print(f"{'converged' if res.converged else 'NOT CONVERGED'}: {res.message}")
-    return 0 if res.converged else 1
+    return _exit_code(res.converged, res.strain)
 
 
 def main(argv=None) -> int:

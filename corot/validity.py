@@ -1,0 +1,87 @@
+"""Whether a solution lies within what the beam model represents: the largest strain of its members.
+
+A co-rotational beam takes rotations of any size but keeps a small-strain
+local law: plane sections, a linear moment–curvature relation and the
+element's axial law (linear or neo-Hookean). A converged state whose strains
+lie far beyond that is a solution of the equations, not of a material, so it
+is flagged instead of returned as plain numbers.
+
+The strain measure of an element is the surface strain of a rectangular
+section with the element's EA and EI (I/A = h²/12, so the half-depth is
+c = √(3·EI/EA)): ε = |N|/EA + max(|M1|, |M2|)·c/EI, from its local forces
+q_l = [N, M1, M2]. For the finger's walls, which are rectangles b × h, this
+is the largest axial strain at a wall's surface at an element end.
+
+``STRAIN_LIMIT``: this linear measure reaches about 1.0 in the validated
+cases of the default finger (node 1 pushed 10 mm in Table II, a 1 mm wall
+bent over the few millimetres above the base, a cell where the beam model is
+checked against the neo-Hookean continuum reference; docs/conventions.md), so
+the limit is set half as high again, at 1.5. Beyond it the measure says that
+a wall's surface would be stretched more than 2.5 times or squashed to
+nothing: no state of a real finger. Frames of stiff materials reach it only
+under loads far beyond any structure's strength, which is what it is for.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .model import FrameModel
+
+__all__ = ["STRAIN_LIMIT", "StrainCheck", "strain_check"]
+
+#: [-] surface strain beyond which a state is outside the model's validity (module docstring)
+STRAIN_LIMIT = 1.5
+
+
+@dataclass(frozen=True)
+class StrainCheck:
+    """The largest member strain of a state.
+
+    Attributes
+    ----------
+    max_strain : largest surface strain ε over all elements [-]
+    element : index of the element where it occurs
+    limit : the validity limit it is compared with [-]
+    """
+
+    max_strain: float
+    element: int
+    limit: float = STRAIN_LIMIT
+
+    @property
+    def ok(self) -> bool:
+        """True if the state lies within the model's validity (and its strains are finite numbers)."""
+        return bool(np.isfinite(self.max_strain) and self.max_strain <= self.limit)
+
+    @property
+    def message(self) -> str:
+        where = f"element {self.element}"
+        if self.ok:
+            return f"largest strain {self.max_strain:.3%} at {where}, within the model's {self.limit:.0%}"
+        return (f"largest strain {self.max_strain:.3g} ({self.max_strain:.0%}) at {where} lies beyond the "
+                f"beam model's validity ({self.limit:.0%} surface strain): the loads are more than the "
+                f"structure can carry as a small-strain beam")
+
+    def to_json(self) -> dict:
+        return {"max_strain": float(self.max_strain) if np.isfinite(self.max_strain) else None,
+                "element": self.element, "limit": self.limit, "within_validity": self.ok}
+
+
+def element_strains(model: FrameModel, u: np.ndarray) -> np.ndarray:
+    """(n_elem,) surface strain ε of every element at displacements ``u`` (n_dof,) [m, rad] (module docstring)."""
+    from .assembly import evaluate
+
+    q_l = evaluate(model, np.asarray(u, dtype=float), tangent=False).q_l
+    c = np.sqrt(3.0 * model.EI / model.EA)  # [m] half-depth of the equivalent rectangle
+    return np.abs(q_l[:, 0]) / model.EA + np.max(np.abs(q_l[:, 1:]), axis=1) * c / model.EI
+
+
+def strain_check(model: FrameModel, u: np.ndarray, limit: float = STRAIN_LIMIT) -> StrainCheck:
+    """The largest element strain at ``u`` (n_dof,) against ``limit`` [-]."""
+    eps = element_strains(model, u)
+    bad = ~np.isfinite(eps)
+    e = int(np.flatnonzero(bad)[0]) if bad.any() else int(np.argmax(eps))
+    return StrainCheck(max_strain=float(np.inf if bad.any() else eps[e]), element=e, limit=float(limit))

@@ -1,0 +1,77 @@
+"""The largest member strain of a state is measured as beam theory says and flags states beyond the model.
+
+The strain measure (corot/validity.py) is checked against closed forms: the
+root of a cantilever under a small tip load (|M| = P·L, ε = M·(h/2)/EI) and a
+bar in tension (ε = N/EA). A frame loaded far beyond its strength converges
+as a set of equations but is flagged; the paper's own cases on the default
+finger are not.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from corot import from_design, push, sense
+from corot.frame_io import parse_frame, solve_frame
+from corot.validity import STRAIN_LIMIT, strain_check
+from geometry import FinRayDesign
+
+E, b, h, L = 2e11, 0.01, 0.002, 0.5  # steel strip [Pa, m, m, m]
+A, I = b * h, b * h**3 / 12
+
+
+def _cantilever(load):
+    n = 9
+    return parse_frame({"nodes": [[L * k / (n - 1), 0.0] for k in range(n)],
+                        "elements": [[k, k + 1] for k in range(n - 1)], "E": E, "A": A, "I": I,
+                        "supports": [[0, [1, 1, 1]]], "loads": [[n - 1, load]], "steps": 1})
+
+
+def test_bending_strain_of_a_cantilever_root_is_M_c_over_EI():
+    P = 0.1  # [N]
+    delta = P * L**3 / (3 * E * I)  # [m] tip deflection, 3.1 mm = 0.6 % of L
+    # the root moment's arm is L less the tip's shortening 3δ²/(5L) (∫ w'²/2 of the cubic deflection line);
+    # the next term is of order (δ/L)⁴ ~ 1e-9, the axial part |N|/EA of the tilted load ~ 1e-12
+    expected = P * (L - 3 * delta**2 / (5 * L)) * (h / 2) / (E * I)
+    res = solve_frame(_cantilever([0.0, -P, 0.0]))
+    assert res.converged
+    assert res.strain.max_strain == pytest.approx(expected, rel=1e-6)
+    assert res.strain.element == 0  # the root element carries the largest moment
+    assert res.strain.ok
+
+
+def test_axial_strain_of_a_bar_in_tension_is_N_over_EA():
+    N = 1e4  # [N]
+    res = solve_frame(_cantilever([N, 0.0, 0.0]))
+    # a straight bar in tension has no moment; its axial law is linear: ε = N/EA exactly up to round-off
+    assert res.strain.max_strain == pytest.approx(N / (E * A), rel=1e-9)
+
+
+def test_a_load_far_beyond_the_frames_strength_is_flagged_not_returned_as_valid():
+    res = solve_frame(_cantilever([0.0, -1e9, 0.0]))  # 1e9 N on a 10 × 2 mm steel strip
+    assert not res.strain.ok and res.strain.max_strain > STRAIN_LIMIT
+    assert "beyond the beam model's validity" in res.strain.message
+    assert res.strain.to_json()["within_validity"] is False
+
+
+@pytest.fixture(scope="module")
+def finger():
+    return from_design(FinRayDesign())
+
+
+def test_the_papers_table_ii_pushes_lie_within_the_models_validity(finger):
+    # node 1 pushed 10 mm is the most strained cell of the tables (docs/conventions.md)
+    for label in range(1, 10):
+        res = sense(finger, [label], [8e-3])
+        assert res.converged and res.strain.ok, (label, res.strain.message)
+
+
+def test_sense_and_push_results_carry_the_check_and_it_measures_the_state(finger):
+    res = sense(finger, [5], [6e-3])
+    check = strain_check(finger, res.solve.u)
+    assert res.strain == check and res.to_json()["strain"]["within_validity"] is True
+    back = push(finger, [5], res.forces_N)
+    # the same state from the other side: the strains agree to the round trip's accuracy
+    assert back.strain.max_strain == pytest.approx(check.max_strain, rel=1e-6)
+    assert np.isfinite(back.to_json()["strain"]["max_strain"])
