@@ -145,7 +145,7 @@ class BandedSystem:
         if info < 0:  # an argument error of the LAPACK call: a defect, not a property of the frame
             return f"the banded solve was called wrongly (LAPACK gbsv info = {info})"
         g = int(self.free_dofs[info - 1])
-        return (f"the tangent stiffness is singular at node {g // 3} ({('ux', 'uy', 'θz')[g % 3]}, "
+        return (f"the tangent stiffness is singular at frame node {g // 3} ({('ux', 'uy', 'θz')[g % 3]}, "
                 f"LAPACK gbsv pivot {info}): a mechanism there, or a critical point of the path")
 
     def solve_factor(self, factor: np.ndarray, rhs: np.ndarray) -> np.ndarray:

@@ -561,6 +561,21 @@ def solve_displacement_control(
     raise ModelError(f"method must be 'exact' or 'paper', got {method!r}")
 
 
+def _paper_drift(u: np.ndarray, c: np.ndarray, v: np.ndarray, D_total: np.ndarray) -> tuple[bool, str]:
+    """The verdict on the paper method's end state: its displacements drift from the prescription (it
+    controls them only through λ), and a DOF that ends no closer to its prescription than it started, i.e.
+    on the wrong side of it, has no solution of the requested case."""
+    miss = u[c] - v
+    wrong = np.abs(miss) >= np.abs(D_total)
+    if wrong.any():
+        k = int(np.flatnonzero(wrong)[0])
+        d = int(c[k])
+        return False, (f"the paper method's drift left DOF {d} (frame node {d // 3}, {('ux', 'uy', 'θz')[d % 3]}) at "
+                       f"{u[d]:.4g} where {v[k]:.4g} was prescribed, no closer than its start (m or rad): "
+                       f"no solution of the prescribed displacements")
+    return True, f"converged; largest drift from the prescribed displacements {float(np.max(np.abs(miss))):.3e}"
+
+
 def solve_paper_displacement_control(
     model: FrameModel,
     controlled,
@@ -670,18 +685,16 @@ def solve_paper_displacement_control(
         norms.append(np.array(hist))
         if not ok:
             converged = False
-            message = (
-                f"increment {n + 1} of {n_inc}: no convergence in {max_iter} iterations "
-                f"(residual {hist[-1]:.3e} N)"
-            )
+            why = (f"residual {hist[-1]:.3e} N" if np.isfinite(hist[-1])
+                   else "the iteration diverged: the residual became non-finite")
+            message = f"increment {n + 1} of {n_inc}: no convergence in {max_iter} iterations ({why})"
             break
         lam = lam + dl  # Eq. (42)
         path_lam.append((n + 1) / n_inc)
         path_u.append(u.copy())
         path_F.append(F_int)
     if converged:
-        drift = float(np.max(np.abs(u[c] - v)))
-        message = f"converged; largest drift from the prescribed displacements {drift:.3e}"
+        converged, message = _paper_drift(u, c, v, D_total)
     return SolveResult(
         converged=converged,
         message=message,

@@ -284,6 +284,8 @@ CLI = [
     ("sense --node 3 --disp 2mm --mesh fine", 2, "mesh must be 'sparse', 'dense'"),
     ("sense --node 3 --disp 2mm --method magic", 2, "invalid choice: 'magic'"),
     ("sense --node 3 --disp 2mm --steps x", 2, "invalid int value"),
+    # the paper's method controls displacements only through its load ratios: here node 1 ends at 4.3 mm
+    ("sense --node 1 --disp 2mm --node 2 --disp 10mm --method paper", 1, "no closer than its start"),
     ("sense --node 3 --disp 2mm --steps 0", 2, "n_inc (number of increments) must be a positive integer"),
     ("push --node 3 --force 0.1N --steps -1", 2, "n_inc (number of increments) must be a positive integer"),
     ("sense --disp 2mm", 2, "required: --node"),
@@ -306,7 +308,7 @@ CLI = [
     ("solve {frame_shear.json}", 2, "needs 'G' (Pa) or 'nu'"),
     ("solve {frame_steps0.json}", 2, "'steps' must be a positive integer"),
     ("solve {frame_steps_str.json}", 2, "'steps' must be a positive integer"),
-    ("solve {frame_mechanism.json}", 1, "singular at node 0 (θz"),  # the pin at node 0 leaves θz free
+    ("solve {frame_mechanism.json}", 1, "singular at frame node 0 (θz"),  # the pin at node 0 leaves θz free
     ("solve {frame_idx_float.json}", 2, "elements[1]: node index 1.7"),
     ("solve {frame_idx_bool.json}", 2, "elements[1]: node index True"),
     ("solve {frame_idx_str.json}", 2, "loads[0]: node index '2'"),

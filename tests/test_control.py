@@ -203,3 +203,16 @@ def test_design_json_round_trip(tmp_path):
     (tmp_path / "bad.json").write_text('{"widht": 1}')
     with pytest.raises(DesignError, match="unknown design field"):
         FinRayDesign.load(tmp_path / "bad.json")
+
+
+def test_the_paper_methods_drift_to_the_wrong_side_of_a_prescription_is_no_solution():
+    # the paper's Eqs. (29)-(42) reach the prescribed displacements only through the load ratios λ;
+    # pushed 2 and 10 mm at nodes 1 and 2 of the default finger, node 1 drifts past 4 mm, which is
+    # further from its 2 mm than its start: that is no solution of the case, whatever the residual says
+    from corot import from_design, sense
+    from geometry import FinRayDesign
+
+    res = sense(from_design(FinRayDesign()), [1, 2], [2e-3, 10e-3], method="paper")
+    miss = np.abs(res.achieved_m - res.prescribed_m)
+    assert np.any(miss >= np.abs(res.prescribed_m))  # the claim, measured on the state it returns
+    assert not res.converged and "no closer than its start" in res.message
