@@ -127,8 +127,17 @@ def bench(model):
             prev = sense(model, [2, 5, 8], [2e-3 + 1e-4 * k, 4e-3 + 1e-4 * k, 6e-3 + 1e-4 * k], n_inc=1, start=prev,
                          backend=backend)
         dt = (time.perf_counter() - t0) / 40
-        print(f"warm update, three nodes, 0.1 mm per frame: {dt * 1e3:6.3f} ms per update")
-
+        print(f"warm update (sense, start=previous), three nodes, 0.1 mm per frame: {dt * 1e3:6.3f} ms per update")
+        sensor = Sensor(model, [2, 5, 8], backend=backend)
+        best = np.inf
+        for _ in range(5):
+            sensor.reset()
+            sensor.update([2e-3, 4e-3, 6e-3])
+            t0 = time.perf_counter()
+            for k in range(1, 41):
+                sensor.update([2e-3 + 1e-4 * k, 4e-3 + 1e-4 * k, 6e-3 + 1e-4 * k])
+            best = min(best, (time.perf_counter() - t0) / 40)
+        print(f"warm update (corot.Sensor), three nodes, 0.1 mm per frame: {best * 1e3:6.3f} ms per update")
 
 if __name__ == "__main__":
     main()
