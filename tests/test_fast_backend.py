@@ -34,6 +34,18 @@ def finger():
                        contact_point="centre")
 
 
+def _predictor_round_off(model, res, n) -> float:
+    """ε·cond(K_ff)·‖K_ff‖₂·‖Δu_f‖ [N] at the start of increment ``n`` of ``res`` (see ``_agree``)."""
+    from corot.assembly import assemble_sparse, evaluate
+
+    free = ~model.fixed
+    free[res.controlled] = False
+    K = assemble_sparse(model, evaluate(model, res.path_u[n]).K_t).toarray()[np.ix_(free, free)]
+    s = np.linalg.svd(K, compute_uv=False)
+    du = np.linalg.norm((res.path_u[n + 1] - res.path_u[n])[free])
+    return float(np.finfo(float).eps * (s[0] / s[-1]) * s[0] * du)
+
+
 def _agree(a, b, model):
     assert a.converged and b.converged
     assert a.message == b.message
@@ -48,16 +60,15 @@ def _agree(a, b, model):
         assert x.shape == y.shape
         atol = floor if name.endswith("F") or name == "F_ext" else 0.0
         assert np.max(np.abs(x - y)) <= RTOL * np.max(np.abs(y)) + atol, name
-    for ra, rb in zip(a.residual_norms, b.residual_norms):
+    for n, (ra, rb) in enumerate(zip(a.residual_norms, b.residual_norms)):
         assert len(ra) == len(rb)
-        # a residual F - F_int cancels element forces of order EA·|u| (132859 N after
-        # the predictor of a cantilever with EA = 1e7 N), so it carries their round-off
-        # relative to its own size. Each predictor solves with the Cholesky factor of the
-        # previous increment's last corrector, factored by two implementations (corot.fast's
-        # and LAPACK pbtrf) whose round-off differs: measured 2.7e-7 relative on the first
-        # norm of an increment (it was 1e-7 with LU in both and the equilibrium's tangent);
-        # the later norms only below the convergence threshold they passed
-        np.testing.assert_allclose(ra[0], rb[0], rtol=1e-6)
+        # the first norm of an increment is the residual after the predictor, F - F_int(u_pred), which
+        # cancels element forces of order EA·|u|: it carries the difference of the two predictors, solved
+        # with two Cholesky implementations (corot.fast's, LAPACK pbtrf). The forward error of such a
+        # solve is at most about ε·cond(K_ff)·|Δu| and the residual moves by ‖K_ff‖ times that
+        # (Higham, Accuracy and Stability, Thm. 10.4): the bound, computed here at the increment's start;
+        # the later norms only lie below the convergence threshold they passed
+        np.testing.assert_allclose(ra[0], rb[0], rtol=0, atol=_predictor_round_off(model, a, n))
     np.testing.assert_array_equal(a.controlled, b.controlled)
     assert a.method == b.method
 
