@@ -32,7 +32,7 @@ T           pad transformation u = T q
 """
 
 from .material import cauchy_von_mises, lame, stress_and_tangent
-from .mesh import ReferenceMesh, build_mesh, build_strip_mesh, default_mesh_size, write_mesh
+from .mesh import PadAt, ReferenceMesh, build_mesh, build_strip_mesh, default_mesh_size, write_mesh
 from .results import ReferenceResult, plot_deformed, write_vtu
 from .solver import solve_reference, solve_strip
 
@@ -42,6 +42,7 @@ __all__ = [
     "default_mesh_size",
     "write_mesh",
     "ReferenceMesh",
+    "PadAt",
     "solve_reference",
     "solve_strip",
     "ReferenceResult",

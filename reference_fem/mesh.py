@@ -30,6 +30,7 @@ from geometry import DesignError, FinRayDesign, continuum_outline
 
 __all__ = [
     "ReferenceMesh",
+    "PadAt",
     "build_mesh",
     "build_strip_mesh",
     "default_mesh_size",
@@ -52,6 +53,30 @@ MAX_THROUGH = 16
 GRADED = True
 
 _GMSH_LOCK = threading.Lock()
+
+
+@dataclass(frozen=True)
+class PadAt:
+    """A pad centred at height ``y`` [m] on the straight front face, between or at the contact nodes.
+
+    Passed among the ``nodes`` of ``solve_reference`` in place of a contact
+    label. Its pad is every face DOF within ``pad_half_length`` of ``y``: a
+    mesh need not have a vertex there, because the pad's tilt is free and
+    so its resultant x-force acts at ``y`` exactly (the reaction of the
+    tilt, Σ f_i (Y_i − y), is zero at equilibrium). Pads at the labelled
+    nodes keep their own names (integer labels) and cache keys.
+    """
+
+    y: float
+
+    def __post_init__(self) -> None:
+        y = float(self.y)
+        if not math.isfinite(y):
+            raise ValueError(f"a pad centre height must be a finite number in m, got {self.y!r}")
+        object.__setattr__(self, "y", y)
+
+    def __repr__(self) -> str:
+        return f"y={self.y * 1e3:.4g}mm"
 
 
 @dataclass(frozen=True, eq=False)
@@ -127,7 +152,13 @@ class ReferenceMesh:
         return int(self.triangles.shape[0])
 
     def check_label(self, label) -> int:
-        """Return ``label`` as int if it names a pad, else raise DesignError naming it."""
+        """Return ``label`` as int if it names a pad, else raise DesignError naming it.
+
+        A :class:`PadAt` is returned as it is if its pad lies on the straight
+        front face, clear of the base and of the tip joint.
+        """
+        if isinstance(label, PadAt):
+            return self.check_height(label)
         if self.design is not None:
             return self.design.check_label(label)
         ok = isinstance(label, (int, np.integer)) and not isinstance(label, bool) and int(label) in set(
@@ -139,6 +170,22 @@ class ReferenceMesh:
                 f"{', '.join(str(k) for k in self.pad_labels)}"
             )
         return int(label)
+
+    def face_range(self) -> tuple[float, float]:
+        """The lowest and highest pad centre [m] on the straight front face (a pad clear of base and tip)."""
+        top = float(self.points[np.abs(self.points[:, 0] - self.x_face) < 1e-9 + 1e-6 * self.mesh_size, 1].max())
+        if self.design is not None:  # the straight face ends where the tip joint's disc begins
+            top = min(top, float(self.design.height - self.design.R_node))
+        return self.pad_half_length + self.mesh_size, top - self.pad_half_length
+
+    def check_height(self, pad: PadAt) -> PadAt:
+        """``pad`` if its centre lies in :meth:`face_range`, else DesignError naming the height in mm."""
+        lo, hi = self.face_range()
+        if not lo <= pad.y <= hi:
+            raise DesignError(f"pad centre y = {pad.y * 1e3:.4g} mm is off the straight front face: a pad of half "
+                              f"length {self.pad_half_length * 1e3:.3g} mm is centred between {lo * 1e3:.4g} and "
+                              f"{hi * 1e3:.4g} mm")
+        return pad
 
     def skfem_mesh(self):
         """The skfem ``MeshTri`` with named boundaries (``mesh.boundaries``), cached."""

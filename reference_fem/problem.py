@@ -33,7 +33,7 @@ import scipy.sparse as sp
 from .assembly import discretise, evaluate, make_pattern
 from .linalg import Factor, SymmetricSolver
 from .material import MATERIALS, PLANES
-from .mesh import CONTACTS, ReferenceMesh
+from .mesh import CONTACTS, PadAt, ReferenceMesh
 
 __all__ = ["PadSystem", "pad_system", "PadProblem", "Evaluation", "MODES"]
 
@@ -68,13 +68,17 @@ class PadSystem:
         m = len(labels)
         pad_rows, pad_Y = [], []
         for k in labels:
-            idx = int(np.nonzero(mesh.pad_labels == k)[0][0])
-            if contact == "pad":
-                s = disc.boundary_dofs(mesh, f"pad_{k}")
+            if isinstance(k, PadAt):
+                s, y0 = _face_dofs(mesh, disc, k, contact), k.y
             else:
-                s = np.array([int(disc.basis.nodal_dofs[0, mesh.pad_vertex[idx]])])
+                idx = int(np.nonzero(mesh.pad_labels == k)[0][0])
+                y0 = mesh.pad_y[idx]
+                if contact == "pad":
+                    s = disc.boundary_dofs(mesh, f"pad_{k}")
+                else:
+                    s = np.array([int(disc.basis.nodal_dofs[0, mesh.pad_vertex[idx]])])
             pad_rows.append(2 * s)
-            pad_Y.append((disc.doflocs[s, 1] - mesh.pad_y[idx]) / mesh.pad_half_length)
+            pad_Y.append((disc.doflocs[s, 1] - y0) / mesh.pad_half_length)
         pad_rows_all = np.concatenate(pad_rows)
         if len(np.unique(pad_rows_all)) != len(pad_rows_all) or np.intersect1d(pad_rows_all, clamped).size:
             raise ValueError("pads overlap each other or the clamped base")
@@ -105,11 +109,29 @@ class PadSystem:
         self.m = m
 
 
+def _face_dofs(mesh: ReferenceMesh, disc, pad: PadAt, contact: str) -> np.ndarray:
+    """Scalar DOFs on the straight front face within the pad half length of ``pad.y`` (a pad at a height)."""
+    if contact != "pad":
+        raise ValueError(f"a pad centred at a height ({pad!r}) needs contact='pad': a point load acts at a vertex")
+    tol = 1e-6 * mesh.mesh_size
+    X = disc.doflocs
+    on = np.abs(X[:, 0] - mesh.x_face) < tol
+    s = np.flatnonzero(on & (np.abs(X[:, 1] - pad.y) <= mesh.pad_half_length + tol))
+    if len(s) < 3:
+        raise ValueError(f"the pad at {pad!r} covers {len(s)} face DOFs of this mesh; it needs at least 3")
+    return s
+
+
+def _pad_key(k):
+    """Cache key of a pad: the label (as before) or ("y", height [m]) for a :class:`PadAt`."""
+    return ("y", k.y) if isinstance(k, PadAt) else int(k)
+
+
 def pad_system(mesh: ReferenceMesh, labels, contact: str) -> PadSystem:
     """The PadSystem of ``mesh`` for these loaded labels and contact model, kept in the mesh's cache."""
-    key = ("pads", tuple(int(k) for k in labels), contact)
+    key = ("pads", tuple(_pad_key(k) for k in labels), contact)
     if key not in mesh._cache:
-        mesh._cache[key] = PadSystem(mesh, list(key[1]), contact)
+        mesh._cache[key] = PadSystem(mesh, [PadAt(k[1]) if isinstance(k, tuple) else k for k in key[1]], contact)
     return mesh._cache[key]
 
 

@@ -19,6 +19,12 @@ def _nan_list(a: np.ndarray):
     return [_nan_list(x) for x in a]
 
 
+def _node_json(k):
+    """A pad's name in JSON: its contact label, or {"y_m": height} for a pad centred at a height."""
+    y = getattr(k, "y", None)
+    return int(k) if y is None else {"y_m": float(y)}
+
+
 @dataclass(frozen=True, eq=False)
 class ReferenceResult:
     """Outcome of ``solve_reference``: one row per waypoint of the load path.
@@ -135,7 +141,7 @@ class ReferenceResult:
         """A JSON-ready dict (NaN → null). Keys: nodes, forces_N, displacements_m,
         converged, message, dofs, elements, and the solve details."""
         return {
-            "nodes": [int(k) for k in self.nodes],
+            "nodes": [_node_json(k) for k in self.nodes],
             "forces_N": _nan_list(self.forces_N),
             "displacements_m": _nan_list(self.displacements_m),
             "tilts_rad": _nan_list(self.tilts_rad),
