@@ -1,0 +1,588 @@
+"""Contact forces and places from markers: nonlinear least squares on the beam model.
+
+The unknowns are k = 0..3 contacts on the front beam's outer face, each a
+normal force F (+x, into the finger) [N] and a height y [m] anywhere along
+the face (between nodes too), and with ``friction=True`` a tangential force
+T (+y) [N]. For trial contacts p the beam model is solved under force
+control (the forces as dead loads at the face points, distributed on the
+element by the consistent Hermite load vector, :func:`corot.markers.point_load`),
+warm-started from the last equilibrium, and the markers' displacements are
+compared with the observed ones, weighted by their standard deviations:
+
+    χ²(p) = Σ_i ((x_i(u(p)) − X_i − d_i) / σ_i)².
+
+Levenberg–Marquardt minimises χ² with the exact Jacobian
+J = ∂x/∂u · K_t⁻¹ · ∂F_ext/∂p: the converged tangent K_t (free DOFs,
+banded Cholesky) applied to the load's derivatives (with respect to the
+forces, and to the heights through ∂B/∂ξ), and the markers' co-rotational
+kinematics (:func:`corot.markers.marker_kinematics`). It stops when the
+Gauss–Newton step would lower χ² by less than 1e-10 (the parameters are then
+within 1e-5 standard deviations of the minimum). The covariance of the
+estimate is (JᵀJ)⁻¹ at the minimum (noise as stated, not rescaled by χ²).
+
+Number of contacts (stated criterion): k starts at 0 (no contact) and is
+raised while the fit with k contacts is not consistent with the noise
+(χ² above its 99 % quantile for 2n − n_p degrees of freedom, n markers,
+n_p unknowns), and the fit with k + 1 lowers χ² by more than the 99 %
+quantile of χ² for the unknowns one contact adds; k stops at ``max_contacts``.
+A warm frame first refits the previous frame's contacts, and keeps them if
+the fit is consistent and every force exceeds twice its standard deviation
+(a contact whose force is not significant is dropped and the rest refit).
+
+Refusal: a fit whose whitened, column-equilibrated Jacobian has a
+condition number above ``MAX_CONDITION`` (the markers cannot tell the
+unknowns apart, e.g. all markers on the back beam far from the contact), or
+fewer observations than unknowns, is reported as ``status="undetermined"``
+with the reason, never as numbers.
+
+Cold starts scan contact heights with the unloaded finger's linear
+response (one factorisation; every 1 mm for one contact, pairs every 1 mm and
+triples every 2 mm at least ``min_separation`` apart), and run
+Levenberg–Marquardt from the three best scans.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .assembly import SingularTangent, evaluate
+from .control import _system, solve_path
+from .markers import MarkerMap, MarkerSet, check_on_design, locate, marker_kinematics, point_load
+from .model import FrameModel, ModelError
+
+__all__ = ["Estimate", "MarkerEstimator", "estimate_contacts", "MAX_CONDITION", "ALPHA"]
+
+MAX_CONDITION = 1e6  # of the column-equilibrated Jacobian: beyond it a 1e-6 relative error in the data moves an
+# unknown by its own size, i.e. the markers do not determine the unknowns
+ALPHA = 0.01  # significance level of the chi-square tests of the contact-count criterion
+CONVERGED_DECREMENT = 1e-10  # Gauss-Newton chi-square decrement at which the fit has converged
+
+
+def _chi2_sf(x: float, dof: int) -> float:
+    from scipy.special import chdtrc
+
+    return float(chdtrc(dof, x)) if dof > 0 else float("nan")
+
+
+def _chi2_ppf(q: float, dof: int) -> float:
+    from scipy.special import chdtri
+
+    return float(chdtri(dof, 1.0 - q))
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """Contacts estimated from one frame of markers.
+
+    Attributes
+    ----------
+    status : "ok", "undetermined" (the markers cannot determine the unknowns: ``message`` says why)
+        or "not converged" (the beam model or the fit did not converge: ``message`` says where)
+    message : what happened
+    n_contacts : contacts of the chosen fit
+    forces_N : (k,) normal forces the object exerts on the face, +x into the finger [N]
+    heights_m : (k,) contact heights along the front face [m]
+    tangential_N : (k,) tangential forces (+y) [N]; zeros without friction
+    covariance : (n_p, n_p) covariance of [F_1..F_k, y_1..y_k, (T_1..T_k)] [N², N·m, m²]
+    force_sigma_N, height_sigma_m, tangential_sigma_N : (k,) standard deviations
+    chi2, dof, p_value : χ² of the fit, its degrees of freedom 2n − n_p, P(χ²_dof > chi2)
+    consistent : p_value >= ALPHA: the residuals are what the stated noise explains
+    candidates : per contact count tried: dict(k, chi2, dof, p_value, status)
+    n_iter : Levenberg-Marquardt iterations of the chosen fit
+    n_solves : beam-model solves of the frame (all fits)
+    fitted_disp_m : (n, 2) the model's marker displacements at the estimate [m]
+    u : (n_dof,) the beam model's equilibrium at the estimate
+    wall_time_s : time of the frame
+    """
+
+    status: str
+    message: str
+    n_contacts: int
+    forces_N: np.ndarray
+    heights_m: np.ndarray
+    tangential_N: np.ndarray
+    covariance: np.ndarray
+    force_sigma_N: np.ndarray
+    height_sigma_m: np.ndarray
+    tangential_sigma_N: np.ndarray
+    chi2: float
+    dof: int
+    p_value: float
+    consistent: bool
+    candidates: tuple
+    n_iter: int
+    n_solves: int
+    fitted_disp_m: np.ndarray = field(repr=False)
+    u: np.ndarray = field(repr=False)
+    wall_time_s: float = float("nan")
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+    def __repr__(self) -> str:
+        if not self.ok:
+            return f"Estimate({self.status}: {self.message})"
+        c = ", ".join(f"{f:.4f}±{sf:.4f} N at {y * 1e3:.2f}±{sy * 1e3:.2f} mm" for f, sf, y, sy in
+                      zip(self.forces_N, self.force_sigma_N, self.heights_m, self.height_sigma_m))
+        return (f"Estimate({self.n_contacts} contact(s): {c or 'none'}; chi2 = {self.chi2:.4g} for {self.dof} dof, "
+                f"p = {self.p_value:.3g}{'' if self.consistent else ', NOT consistent with the noise'})")
+
+    def to_json(self) -> dict:
+        def lst(a):
+            return [float(v) for v in a]
+
+        ok = self.ok
+        return {
+            "status": self.status,
+            "message": self.message,
+            "n_contacts": int(self.n_contacts) if ok else None,
+            "forces_N": lst(self.forces_N) if ok else None,
+            "force_sigma_N": lst(self.force_sigma_N) if ok else None,
+            "heights_m": lst(self.heights_m) if ok else None,
+            "height_sigma_m": lst(self.height_sigma_m) if ok else None,
+            "tangential_N": lst(self.tangential_N) if ok else None,
+            "tangential_sigma_N": lst(self.tangential_sigma_N) if ok else None,
+            "covariance": self.covariance.tolist() if ok else None,
+            "chi2": float(self.chi2) if ok else None,
+            "dof": int(self.dof) if ok else None,
+            "p_value": float(self.p_value) if ok and math.isfinite(self.p_value) else None,
+            "consistent": bool(self.consistent) if ok else False,
+            "candidates": [{k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in c.items()}
+                           for c in self.candidates],
+            "iterations": int(self.n_iter),
+            "solves": int(self.n_solves),
+            "wall_time_s": float(self.wall_time_s),
+        }
+
+
+@dataclass
+class _Fit:
+    """One least-squares fit with k contacts (internal; p = [F (N), y (mm), T (N)])."""
+
+    k: int
+    p: np.ndarray
+    chi2: float
+    dof: int
+    u: np.ndarray
+    F_ext: np.ndarray
+    J: np.ndarray | None
+    r: np.ndarray
+    status: str = "ok"
+    message: str = ""
+    n_iter: int = 0
+    factor: object = None
+
+    @property
+    def p_value(self) -> float:
+        return _chi2_sf(self.chi2, self.dof)
+
+
+class MarkerEstimator:
+    """Contacts on the front face from marker displacements, frame by frame, warm-started.
+
+    Parameters
+    ----------
+    model : FrameModel of a finger (``corot.from_design(design)``)
+    markers : MarkerSet: the marker points (their observations are the first frame's, if used)
+    design : the model's FinRayDesign (default: the paper's Table I finger)
+    max_contacts : 0..3
+    friction : also estimate a tangential force per contact
+    min_separation : smallest distance between two contacts in the cold scan [m]
+    backend : beam-model backend, as in :func:`corot.solve_path`
+    max_iter : Levenberg-Marquardt iterations per fit
+
+    The estimator keeps the last frame's contacts and equilibrium (a warm
+    start); :meth:`reset` forgets them.
+    """
+
+    def __init__(self, model: FrameModel, markers: MarkerSet, design=None, max_contacts: int = 3,
+                 friction: bool = False, min_separation: float = 3e-3, backend: str = "auto", max_iter: int = 60):
+        from geometry import FinRayDesign
+
+        if isinstance(max_contacts, bool) or not isinstance(max_contacts, (int, np.integer)) or \
+                not 0 <= max_contacts <= 3:
+            raise ModelError(f"max_contacts must be 0, 1, 2 or 3, got {max_contacts!r}")
+        if not (np.isfinite(min_separation) and min_separation > 0):
+            raise ModelError(f"min_separation must be a positive length (m), got {min_separation!r}")
+        self.model = model
+        self.design = FinRayDesign() if design is None else design
+        self.markers = check_on_design(markers, self.design)
+        self.mm = locate(model, self.markers, self.design)
+        self.X = self.markers.material_points(self.design)
+        self.max_contacts = int(max_contacts)
+        self.friction = bool(friction)
+        self.min_separation = float(min_separation)
+        self.backend = backend
+        self.max_iter = int(max_iter)
+        d = self.design
+        self.y_range = (float(d.R_node), float(d.height - d.R_node))
+        self._system = _system(model, ~model.fixed)
+        self._front = _FrontFace(model, self.design)
+        self._scan = None
+        self.n_solves = 0
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the last frame (the next one starts cold from the unloaded finger)."""
+        self._warm: _Fit | None = None
+
+    def __repr__(self) -> str:
+        return (f"MarkerEstimator({self.markers.n} markers, up to {self.max_contacts} contacts"
+                f"{', friction' if self.friction else ''}, {self.model.n_dof} DOFs)")
+
+    # ------------------------------------------------------------------ the model for trial contacts
+    def _n_per(self) -> int:
+        return 3 if self.friction else 2
+
+    def _split(self, p: np.ndarray, k: int):
+        F, y = p[:k], p[k:2 * k] * 1e-3
+        T = p[2 * k:3 * k] if self.friction else np.zeros(k)
+        return F, y, T
+
+    def _loads(self, p: np.ndarray, k: int, derivative: bool = False):
+        """F_ext (n_dof,) of contacts p, and ∂F_ext/∂p (n_dof, n_p) [N per N, N per mm]."""
+        F, y, T = self._split(p, k)
+        n_dof = self.model.n_dof
+        Fext = np.zeros(n_dof)
+        if k == 0:
+            return Fext, np.zeros((n_dof, 0))
+        fm, dxi_dy = self._front.points(y)
+        B, dB = point_load(self.model, fm)
+        f = np.column_stack([F, T])  # (k, 2)
+        np.add.at(Fext, fm.dofs, np.einsum("kij,ki->kj", B, f))
+        if not derivative:
+            return Fext, None
+        n_p = len(p)
+        dF = np.zeros((n_dof, n_p))
+        for i in range(k):
+            dF[fm.dofs[i], i] += B[i, 0]
+            dF[fm.dofs[i], k + i] += (dB[i].T @ f[i]) * dxi_dy[i] * 1e-3
+            if self.friction:
+                dF[fm.dofs[i], 2 * k + i] += B[i, 1]
+        return Fext, dF
+
+    def _solve(self, p, k, start: _Fit | None, n_inc: int):
+        """Equilibrium under contacts p from ``start`` (or the unloaded finger); None if it fails."""
+        F1, _ = self._loads(p, k)
+        u0 = None if start is None else start.u
+        F0 = None if start is None else start.F_ext
+        self.n_solves += 1
+        res = solve_path(self.model, loads=F1, loads0=F0, u0=u0, n_inc=n_inc, backend=self.backend,
+                         factor=None if start is None else start.factor)
+        if not res.converged:
+            return None, res.message
+        return (res.u, F1, res.factor), ""
+
+    def _residual(self, u, disp, sigma, jac: bool, p=None, k=0):
+        x, Jx = marker_kinematics(self.model, self.mm, u, jacobian=jac)
+        r = ((x - self.X - disp) / sigma).ravel()
+        if not jac or k == 0:
+            return r, (np.zeros((len(r), 0)) if jac else None)
+        _, dF = self._loads(p, k, derivative=True)
+        try:
+            dudp = self._system.solve(evaluate(self.model, u).K_t, dF)
+        except SingularTangent:
+            return r, None
+        n = self.markers.n
+        dx = np.einsum("nij,njp->nip", Jx, dudp[self.mm.dofs])  # (n, 2, n_p)
+        return r, (dx / sigma[:, :, None]).reshape(2 * n, -1)
+
+    # ------------------------------------------------------------------ one fit
+    def _fit(self, k, p0, disp, sigma, start: _Fit | None) -> _Fit:
+        """Levenberg-Marquardt from p0 (k contacts), the beam model warm-started from ``start``."""
+        n_obs = 2 * self.markers.n
+        n_p = self._n_per() * k
+        if k == 0:
+            r, _ = self._residual(np.zeros(self.model.n_dof), disp, sigma, False)
+            return _Fit(0, np.zeros(0), float(r @ r), n_obs, np.zeros(self.model.n_dof), np.zeros(self.model.n_dof),
+                        np.zeros((n_obs, 0)), r)
+        if n_obs - n_p < 1:
+            return self._failed(k, p0, "undetermined", f"{self.markers.n} markers give {n_obs} observations for "
+                                f"{n_p} unknowns of {k} contact(s): at least {n_p + 1} are needed")
+        p = self._clip(np.array(p0, float), k)
+        sol, why = self._solve(p, k, start, 1 if start is not None else 4)
+        if sol is None:
+            return self._failed(k, p, "not converged", f"the beam model under the start contacts: {why}")
+        u, Fext, fac = sol
+        r, J = self._residual(u, disp, sigma, True, p, k)
+        chi2 = float(r @ r)
+        lam, it = 1e-3, 0
+        state = _Fit(k, p, chi2, n_obs - n_p, u, Fext, J, r, factor=fac)
+        for it in range(1, self.max_iter + 1):
+            if state.J is None:
+                return self._failed(k, p, "not converged", "the tangent is singular at the fit's equilibrium")
+            A, g = state.J.T @ state.J, state.J.T @ state.r
+            try:
+                step_gn = np.linalg.lstsq(A, -g, rcond=None)[0]
+            except np.linalg.LinAlgError:
+                step_gn = np.zeros_like(g)
+            if float(-g @ step_gn) < CONVERGED_DECREMENT:
+                state.n_iter = it - 1
+                return self._check(state)
+            accepted = False
+            for _ in range(12):
+                D = np.diag(np.maximum(np.diag(A), 1e-12))
+                try:
+                    step = np.linalg.solve(A + lam * D, -g)
+                except np.linalg.LinAlgError:
+                    lam *= 10
+                    continue
+                pt = self._clip(state.p + step, k)
+                sol, _ = self._solve(pt, k, state, 1)
+                if sol is not None:
+                    rt, _ = self._residual(sol[0], disp, sigma, False)
+                    ct = float(rt @ rt)
+                    if ct < state.chi2:
+                        rt, Jt = self._residual(sol[0], disp, sigma, True, pt, k)
+                        state = _Fit(k, pt, ct, n_obs - n_p, sol[0], sol[1], Jt, rt, factor=sol[2])
+                        lam = max(lam / 5, 1e-9)
+                        accepted = True
+                        break
+                lam *= 8
+            if not accepted:
+                state.n_iter = it
+                return self._check(state, stalled=True)
+        state.n_iter = self.max_iter
+        return self._failed(k, state.p, "not converged", f"no convergence in {self.max_iter} Levenberg-Marquardt "
+                            f"iterations (chi2 = {state.chi2:.6g})")
+
+    def _clip(self, p, k):
+        p = p.copy()
+        lo, hi = self.y_range
+        p[k:2 * k] = np.clip(p[k:2 * k], lo * 1e3, hi * 1e3)
+        return p
+
+    def _failed(self, k, p, status, message) -> _Fit:
+        z = np.zeros(self.model.n_dof)
+        return _Fit(k, np.asarray(p, float), float("inf"), 2 * self.markers.n - self._n_per() * k, z, z, None,
+                    np.zeros(0), status, message)
+
+    def _check(self, fit: _Fit, stalled: bool = False) -> _Fit:
+        """Refuse a fit whose unknowns the markers do not determine (conditioning), name the weakest combination."""
+        J = fit.J
+        norms = np.linalg.norm(J, axis=0)
+        names = self._names(fit.k)
+        if np.any(norms == 0):
+            fit.status, fit.message = "undetermined", f"the markers do not see {names[int(np.argmin(norms))]} at all"
+            return fit
+        _, s, Vt = np.linalg.svd(J / norms, full_matrices=False)
+        cond = s[0] / s[-1] if s[-1] > 0 else np.inf
+        if not cond <= MAX_CONDITION:
+            v = np.abs(Vt[-1])
+            top = [names[i] for i in np.argsort(-v)[:2]]
+            fit.status = "undetermined"
+            fit.message = (f"the markers cannot determine {fit.k} contact(s): the condition number of the "
+                           f"equilibrated Jacobian is {cond:.3g} (> {MAX_CONDITION:g}); the least determined "
+                           f"combination is mostly {' and '.join(top)}")
+            return fit
+        if stalled:
+            # no step lowers chi2 any more although the Gauss-Newton decrement is not yet negligible: accepted
+            # only if the decrement is below 1e-6 of chi2 (round-off of the forward solves)
+            A, g = J.T @ J, J.T @ fit.r
+            dec = float(g @ np.linalg.lstsq(A, g, rcond=None)[0])
+            if dec > 1e-6 * max(fit.chi2, 1.0):
+                fit.status = "not converged"
+                fit.message = f"the fit stalled with a Gauss-Newton decrement of {dec:.3g} (chi2 = {fit.chi2:.6g})"
+        return fit
+
+    def _names(self, k):
+        names = [f"force {i + 1}" for i in range(k)] + [f"height {i + 1}" for i in range(k)]
+        return names + ([f"tangential force {i + 1}" for i in range(k)] if self.friction else [])
+
+    # ------------------------------------------------------------------ cold starts
+    def _scan_columns(self):
+        """Grid heights [m] and the unloaded finger's marker response to unit normal (and tangential) forces."""
+        if self._scan is None:
+            lo, hi = self.y_range
+            y = np.arange(math.ceil(lo * 1e3), math.floor(hi * 1e3) + 1) * 1e-3
+            fm, _ = self._front.points(y)
+            B, _ = point_load(self.model, fm)
+            m = 2 if self.friction else 1
+            rhs = np.zeros((self.model.n_dof, len(y) * m))
+            for i in range(len(y)):
+                for c in range(m):
+                    np.add.at(rhs[:, i * m + c], fm.dofs[i], B[i, c])
+            K0 = evaluate(self.model, np.zeros(self.model.n_dof)).K_t
+            du = self._system.solve(K0, rhs)
+            _, Jx = marker_kinematics(self.model, self.mm, np.zeros(self.model.n_dof))
+            G = np.einsum("nij,njc->nic", Jx, du[self.mm.dofs])  # (n, 2, n_grid·m)
+            self._scan = (y, G.reshape(2 * self.markers.n, len(y), m))
+        return self._scan
+
+    def _cold_starts(self, k, disp, sigma, n_best: int = 3):
+        y, G = self._scan_columns()
+        w = (1.0 / sigma).ravel()
+        obs = disp.ravel() * w
+        Gw = G * w[:, None, None]
+        step = 1 if k < 3 else 2
+        idx = np.arange(0, len(y), step)
+        combos = np.array([c for c in itertools.combinations(idx, k)
+                           if all(y[c[j + 1]] - y[c[j]] >= self.min_separation - 1e-12 for j in range(k - 1))])
+        if not len(combos):
+            return []
+        A = Gw[:, combos, :].transpose(1, 0, 2, 3).reshape(len(combos), len(obs), -1)  # (n_c, n_obs, k·m)
+        M = np.einsum("coi,coj->cij", A, A)
+        b = np.einsum("coi,o->ci", A, obs)
+        sol = np.linalg.solve(M + 1e-12 * np.trace(M, axis1=1, axis2=2)[:, None, None] * np.eye(M.shape[1]), b[..., None])[..., 0]
+        chi2 = obs @ obs - np.einsum("ci,ci->c", b, sol)
+        order = np.argsort(chi2)
+        starts, used = [], []
+        for c in order:
+            hs = y[combos[c]]
+            if any(np.max(np.abs(hs - h)) < 2e-3 for h in used):
+                continue
+            used.append(hs)
+            m = 2 if self.friction else 1
+            f = sol[c].reshape(k, m)
+            p = np.concatenate([f[:, 0], hs * 1e3] + ([f[:, 1]] if self.friction else []))
+            starts.append(p)
+            if len(starts) == n_best:
+                break
+        return starts
+
+    def _cold_fit(self, k, disp, sigma) -> _Fit:
+        best = None
+        for p0 in self._cold_starts(k, disp, sigma):
+            fit = self._fit(k, p0, disp, sigma, None)
+            if best is None or _better(fit, best):
+                best = fit
+        return best if best is not None else self._failed(k, np.zeros(0), "undetermined",
+                                                          f"no {k} contact heights {self.min_separation * 1e3:g} mm "
+                                                          "apart fit on the face")
+
+    # ------------------------------------------------------------------ the frame
+    def update(self, disp_m, sigma_m=None) -> Estimate:
+        """Estimate the contacts of one frame: observed marker displacements (n, 2) [m] (deviations (n, 2) [m])."""
+        t0 = time.perf_counter()
+        self.n_solves = 0
+        disp, sigma = self._observations(disp_m, sigma_m)
+        tried: dict[int, _Fit] = {}
+        chosen = None
+        if self._warm is not None and self._warm.k > 0:
+            chosen = self._warm_fit(disp, sigma, tried)
+        if chosen is None:
+            chosen = self._select(disp, sigma, tried)
+        self._warm = chosen if chosen.status == "ok" else None
+        return self._estimate(chosen, tried, time.perf_counter() - t0, disp, sigma)
+
+    def _observations(self, disp_m, sigma_m):
+        n = self.markers.n
+        disp = np.asarray(disp_m, float)
+        if disp.shape != (n, 2) or not np.all(np.isfinite(disp)):
+            raise ModelError(f"a frame needs finite (ux, uy) displacements of the {n} markers (m), got shape "
+                             f"{disp.shape}")
+        sigma = self.markers.sigma_m if sigma_m is None else np.broadcast_to(np.asarray(sigma_m, float), (n, 2))
+        if not np.all(np.isfinite(sigma)) or np.any(sigma <= 0):
+            raise ModelError("marker standard deviations must be positive (m)")
+        return disp, np.array(sigma)
+
+    def _warm_fit(self, disp, sigma, tried) -> _Fit | None:
+        w = self._warm
+        fit = self._fit(w.k, w.p, disp, sigma, w)
+        tried[w.k] = fit
+        if fit.status != "ok" or fit.p_value < ALPHA:
+            return None
+        sd = np.sqrt(np.diag(np.linalg.inv(fit.J.T @ fit.J)))[: fit.k]
+        weak = np.flatnonzero(np.abs(fit.p[: fit.k]) < 2 * sd)
+        if not len(weak):
+            return fit
+        keep = np.setdiff1d(np.arange(fit.k), weak)
+        k = len(keep)
+        if k == 0:
+            return self._fit(0, np.zeros(0), disp, sigma, None)
+        cols = np.concatenate([keep, fit.k + keep] + ([2 * fit.k + keep] if self.friction else []))
+        fit2 = self._fit(k, fit.p[cols], disp, sigma, fit)
+        tried[k] = fit2
+        return fit2 if fit2.status == "ok" and fit2.p_value >= ALPHA else None
+
+    def _select(self, disp, sigma, tried) -> _Fit:
+        """The contact-count criterion of the module docstring, from cold starts (and a warm fit if consistent)."""
+        current = self._fit(0, np.zeros(0), disp, sigma, None)
+        tried[0] = current
+        for k in range(1, self.max_contacts + 1):
+            if current.p_value >= ALPHA:
+                break
+            fit = self._cold_fit(k, disp, sigma)
+            if k in tried and _better(tried[k], fit):
+                fit = tried[k]
+            tried[k] = fit
+            if fit.status != "ok":
+                if current.k == 0 and fit.status == "undetermined":
+                    return fit  # there is a load (no contact is inconsistent) but the markers cannot place it
+                break
+            if current.chi2 - fit.chi2 < _chi2_ppf(1 - ALPHA, self._n_per()):
+                break
+            current = fit
+        return current
+
+    def _estimate(self, fit: _Fit, tried, wall, disp, sigma) -> Estimate:
+        cands = tuple(dict(k=int(k), chi2=float(f.chi2), dof=int(f.dof), p_value=float(f.p_value), status=f.status)
+                      for k, f in sorted(tried.items()))
+        k = fit.k
+        if fit.status != "ok":
+            z = np.zeros(0)
+            return Estimate(fit.status, fit.message, k, z, z, z, np.zeros((0, 0)), z, z, z, float("nan"), fit.dof,
+                            float("nan"), False, cands, fit.n_iter, self.n_solves, np.zeros((self.markers.n, 2)),
+                            fit.u, wall)
+        C = np.linalg.inv(fit.J.T @ fit.J) if k else np.zeros((0, 0))
+        scale = np.ones(len(fit.p))
+        scale[k:2 * k] = 1e-3  # heights from mm to m
+        C = C * np.outer(scale, scale)
+        sd = np.sqrt(np.diag(C))
+        F, y, T = self._split(fit.p, k)
+        x, _ = marker_kinematics(self.model, self.mm, fit.u, jacobian=False)
+        p_val = fit.p_value
+        consistent = bool(p_val >= ALPHA)
+        msg = (f"{k} contact(s), chi2 = {fit.chi2:.4g} for {fit.dof} degrees of freedom (p = {p_val:.3g}): "
+               + ("consistent with the stated noise" if consistent else
+                  "NOT consistent with the stated noise (more contacts, friction or a larger sigma?)"))
+        lo, hi = self.y_range
+        edge = [i for i in range(k) if min(y[i] - lo, hi - y[i]) < 1e-9]
+        if edge:
+            msg += f"; contact(s) {[i + 1 for i in edge]} at the end of the face (the bound, not a minimum)"
+        return Estimate("ok", msg, k, F.copy(), y.copy(), T.copy(), C, sd[:k], sd[k:2 * k],
+                        sd[2 * k:3 * k] if self.friction else np.zeros(k), fit.chi2, fit.dof, p_val, consistent,
+                        cands, fit.n_iter, self.n_solves, x - self.X, fit.u, wall)
+
+
+def _better(a: _Fit, b: _Fit) -> bool:
+    if (a.status == "ok") != (b.status == "ok"):
+        return a.status == "ok"
+    return a.chi2 < b.chi2
+
+
+class _FrontFace:
+    """Fast lookup of the front face's material points at heights y (the contact points)."""
+
+    def __init__(self, model: FrameModel, design):
+        from .markers import _beam_ends, _member_elements
+
+        es = _member_elements(model, "front")
+        ends = _beam_ends(model)[es]
+        order = np.argsort(ends[:, 0, 1])
+        self.elem = es[order]
+        self.ya, self.yb = ends[order, 0, 1], ends[order, 1, 1]
+        self.model = model
+        self.offset = design.h_front / 2
+
+    def points(self, y):
+        """MarkerMap of the face points at heights y (k,) [m] and dξ/dy (k,) [1/m]."""
+        y = np.asarray(y, float)
+        j = np.clip(np.searchsorted(self.yb, y), 0, len(self.elem) - 1)
+        e = self.elem[j]
+        L = self.yb[j] - self.ya[j]
+        xi = np.clip((y - self.ya[j]) / L, 0.0, 1.0)
+        o = np.column_stack([np.full(len(y), -self.offset), np.zeros(len(y))])  # the outer face at -x
+        return MarkerMap(elem=e, xi=xi, o=o, dofs=self.model.dofs[e]), 1.0 / L
+
+
+def estimate_contacts(model: FrameModel, markers: MarkerSet, design=None, **kw) -> Estimate:
+    """One frame, cold: the contacts that the observed displacements of ``markers`` show (see the module docstring)."""
+    est = MarkerEstimator(model, markers, design=design, **kw)
+    return est.update(markers.disp_m, markers.sigma_m)
