@@ -353,8 +353,10 @@ class MarkerEstimator:
                             f"iterations (chi2 = {state.chi2:.6g})")
 
     def _clip(self, p, k):
+        """Project p onto its bounds: heights on the face, normal forces >= 0 (a contact only pushes)."""
         p = p.copy()
         lo, hi = self.y_range
+        p[:k] = np.maximum(p[:k], 0.0)
         p[k:2 * k] = np.clip(p[k:2 * k], lo * 1e3, hi * 1e3)
         return p
 
@@ -431,14 +433,16 @@ class MarkerEstimator:
         b = np.einsum("coi,o->ci", A, obs)
         sol = np.linalg.solve(M + 1e-12 * np.trace(M, axis1=1, axis2=2)[:, None, None] * np.eye(M.shape[1]), b[..., None])[..., 0]
         chi2 = obs @ obs - np.einsum("ci,ci->c", b, sol)
+        m = 2 if self.friction else 1
+        chi2[np.any(sol.reshape(len(combos), k, m)[:, :, 0] < 0, axis=1)] = np.inf  # a contact only pushes
         order = np.argsort(chi2)
+        order = order[np.isfinite(chi2[order])]
         starts, used = [], []
         for c in order:
             hs = y[combos[c]]
             if any(np.max(np.abs(hs - h)) < 2e-3 for h in used):
                 continue
             used.append(hs)
-            m = 2 if self.friction else 1
             f = sol[c].reshape(k, m)
             p = np.concatenate([f[:, 0], hs * 1e3] + ([f[:, 1]] if self.friction else []))
             starts.append(p)

@@ -4,6 +4,9 @@
     finray sense --node 5 --node 7 --stream   (one JSON list of displacements [m] per stdin line)
     finray push  --node 5 --force 0.5N [--json]
     finray solve frame.json [--json]
+    finray estimate --markers FILE [--json]   (contacts from marker displacements)
+    finray estimate --markers FILE --stream   (one JSON frame of marker observations per stdin line)
+    finray estimate-validate --out DIR [--quick]
     finray reference --node 5 --disp 10mm [--quick] [--json]
     finray convergence --node 5 [--quick]
     finray tables --out DIR [--quick]
@@ -107,6 +110,20 @@ def build_parser(light: bool = False) -> argparse.ArgumentParser:
     f.add_argument("--json", action="store_true")
     f.set_defaults(func=_run_solve)
 
+    e = sub.add_parser("estimate", help="contact forces and heights on the front face from marker observations")
+    e.add_argument("--markers", required=True, metavar="FILE",
+                   help="marker file (CSV or JSON, mm): the material points, their observed positions or "
+                        "displacements and standard deviations (docs/markers.md)")
+    e.add_argument("--stream", action="store_true",
+                   help="read one JSON object per stdin line, {\"disp_mm\": [[ux, uy], ...]} or {\"pos_mm\": "
+                        "[[x, y], ...]} for the file's markers (optionally \"sigma_mm\"), write one JSON line per "
+                        "frame, each warm-started from the frame before")
+    e.add_argument("--max-contacts", type=int, default=3, choices=[0, 1, 2, 3])
+    e.add_argument("--friction", action="store_true", help="also estimate a tangential force per contact")
+    e.add_argument("--json", action="store_true")
+    _model_options(e)
+    e.set_defaults(func=_run_estimate)
+
     if light:
         return parser
     try:
@@ -120,10 +137,13 @@ def build_parser(light: bool = False) -> argparse.ArgumentParser:
 
     cli_tables.register(sub)
     idealisation.register(sub)
+    from . import estimate_study
+
+    estimate_study.register(sub)
     return parser
 
 
-LIGHT_COMMANDS = ("sense", "push", "solve")
+LIGHT_COMMANDS = ("sense", "push", "solve", "estimate")
 
 
 def _design(path):
@@ -291,6 +311,91 @@ def _run_stream(args) -> int:
             out = {"sample": k, "error": str(exc), "converged": False}
             code = 2
         out["sample"] = k
+        sys.stdout.write(json.dumps(out) + "\n")
+        sys.stdout.flush()
+    return code
+
+
+def _run_estimate(args) -> int:
+    """``estimate``: one frame from the marker file, or ``--stream`` frames from stdin (exit 1 if one failed)."""
+    from corot.estimate import MarkerEstimator
+    from corot.markers import read_markers
+
+    design = _design(args.design)
+    markers = read_markers(args.markers, design)
+    model = beam_model(args, design)
+    est = MarkerEstimator(model, markers, design, max_contacts=args.max_contacts, friction=args.friction,
+                          backend=_backend(args, stream=args.stream))
+    if args.stream:
+        return _run_estimate_stream(est, markers, design)
+    res = est.update(markers.disp_m, markers.sigma_m)
+    if args.json:
+        out = res.to_json()
+        out.update(_model_json(model))
+        out["markers"] = markers.n
+        print(json.dumps(out, indent=2))
+    elif res.ok:
+        print(f"model: {model.description}; {markers.n} markers ({markers.name})")
+        print(f"{'contact':>7} {'force [N]':>10} {'± 1σ':>8} {'height [mm]':>12} {'± 1σ':>8}"
+              + (f" {'tangential [N]':>15} {'± 1σ':>8}" if args.friction else ""))
+        for i in range(res.n_contacts):
+            line = (f"{i + 1:>7} {res.forces_N[i]:>10.5f} {res.force_sigma_N[i]:>8.5f} {res.heights_m[i] * 1e3:>12.3f}"
+                    f" {res.height_sigma_m[i] * 1e3:>8.3f}")
+            if args.friction:
+                line += f" {res.tangential_N[i]:>15.5f} {res.tangential_sigma_N[i]:>8.5f}"
+            print(line)
+        print(res.message)
+    else:
+        print(f"{res.status.upper()}: {res.message}")
+    return 0 if res.ok else 1
+
+
+def _frame(line: str, markers, design):
+    """(disp (n, 2) [m], sigma (n, 2) [m] or None) of one stream line (see ``finray estimate --help``)."""
+    n = markers.n
+    try:
+        d = json.loads(line)
+    except json.JSONDecodeError as exc:
+        raise CliError(f"not a JSON line ({exc.msg})") from None
+    if not isinstance(d, dict) or (("disp_mm" in d) == ("pos_mm" in d)):
+        raise CliError("a frame must be a JSON object with disp_mm or pos_mm: [[ux, uy], ...] in mm, one pair per "
+                       "marker")
+    key = "disp_mm" if "disp_mm" in d else "pos_mm"
+    try:
+        v = np.array(d[key], dtype=float) * 1e-3
+    except (TypeError, ValueError):
+        raise CliError(f"{key} must be a list of {n} [x, y] pairs of numbers (mm)") from None
+    if v.shape != (n, 2) or not np.all(np.isfinite(v)):
+        raise CliError(f"{key} must be {n} finite [x, y] pairs (mm), one per marker of {markers.name}, got shape "
+                       f"{v.shape}")
+    if key == "pos_mm":
+        v = v - markers.material_points(design)
+    sigma = None
+    if "sigma_mm" in d:
+        try:
+            sigma = np.broadcast_to(np.array(d["sigma_mm"], dtype=float) * 1e-3, (n, 2)).copy()
+        except (TypeError, ValueError):
+            raise CliError(f"sigma_mm must be a number, or one or two per marker (mm), for {n} markers") from None
+        if not np.all(np.isfinite(sigma)) or np.any(sigma <= 0):
+            raise CliError("sigma_mm must be positive (mm)")
+    return v, sigma
+
+
+def _run_estimate_stream(est, markers, design) -> int:
+    from corot import ModelError
+
+    code = 0
+    for k, line in enumerate(sys.stdin, start=1):
+        if not line.strip():
+            continue
+        try:
+            disp, sigma = _frame(line, markers, design)
+            out = est.update(disp, sigma).to_json()
+            code = max(code, 0 if out["status"] == "ok" else 1)
+        except (CliError, ModelError) as exc:
+            out = {"frame": k, "status": "bad input", "error": str(exc)}
+            code = 2
+        out["frame"] = k
         sys.stdout.write(json.dumps(out) + "\n")
         sys.stdout.flush()
     return code

@@ -1,0 +1,329 @@
+"""Validation of the marker estimator against the continuum reference: synthetic camera frames.
+
+Each case loads the reference finger (``reference_fem``) by pads centred at
+given heights on the front face (at nodes or between them, ``PadAt``), pushed
+along a displacement path; at every waypoint the reference's deformed P2
+field is interpolated at the markers' material points (``basis.probes``, in
+the mesh, not from the beam model), Gaussian noise of standard deviation σ is
+added to each component, and :class:`corot.estimate.MarkerEstimator` (the
+packaged calibrated beam model) estimates the contacts. Truth: the pads'
+reactions (forces) and centres (heights). Trials of one case and noise level
+follow each other as frames of a stream (warm-started), so the warm path is
+what is measured.
+
+Reported per noise level and marker count: force and height errors (RMS and
+largest), how often the reported 1σ interval covers the true force and
+height (a calibrated estimator: 68 %), and how often the contact count is
+right. Reference solves are cached as npz files under ``<out>/cache``.
+
+``finray estimate-validate --out DIR [--quick]`` writes ``DIR/estimate.md``,
+``DIR/estimate.json`` and the figures.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["StudyCase", "default_cases", "solve_case", "sample_field", "front_markers", "run_trials", "run_study",
+           "register"]
+
+log = logging.getLogger(__name__)
+
+CACHE_VERSION = 1
+
+
+@dataclass(frozen=True)
+class StudyCase:
+    """Pads centred at ``heights_m`` (m,) pushed along ``disp_m`` (n_way, m) [m]."""
+
+    heights_m: tuple
+    disp_m: tuple
+    name: str
+
+    @property
+    def path(self) -> np.ndarray:
+        return np.asarray(self.disp_m, float).reshape(-1, len(self.heights_m))
+
+
+def default_cases(design, quick: bool = False) -> list[StudyCase]:
+    """Single pads at nodes 2–8 and midway between them, pushed 2–10 mm; pairs at least 20 mm apart."""
+    pitch = design.crossbeam_spacing
+    if quick:
+        heights = [3 * pitch, 4.5 * pitch, 6 * pitch]
+        pushes = [4e-3, 8e-3]
+        pairs = [(2 * pitch, 5 * pitch)]
+    else:
+        heights = [k * pitch for k in np.arange(2, 8.01, 0.5)]
+        pushes = [2e-3, 4e-3, 6e-3, 8e-3, 10e-3]
+        pairs = [(2 * pitch, 5 * pitch), (3 * pitch, 6.5 * pitch), (2.5 * pitch, 7 * pitch), (4 * pitch, 6.5 * pitch)]
+    cases = [StudyCase((float(y),), tuple(pushes), f"single at {y * 1e3:.4g} mm") for y in heights]
+    pair_path = [(2e-3, 1.5e-3), (4e-3, 3e-3), (6e-3, 4.5e-3)] + ([] if quick else [(8e-3, 6e-3)])
+    for a, b in pairs:
+        cases.append(StudyCase((float(a), float(b)), tuple(v for row in pair_path for v in row),
+                               f"pair at {a * 1e3:.4g} and {b * 1e3:.4g} mm"))
+    return cases
+
+
+def _key(mesh, case: StudyCase) -> str:
+    d = {"v": CACHE_VERSION, "n_vertex": mesh.n_vertex, "size": mesh.mesh_size, "design": mesh.design.to_dict(),
+         "h": list(case.heights_m), "disp": list(case.disp_m),
+         "pts": float(np.round(mesh.points.sum(), 12))}
+    return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:20]
+
+
+def solve_case(mesh, case: StudyCase, cache_dir=None) -> dict:
+    """The reference along the case's path: pad forces (n_way, m) [N] and full fields (n_way, n_dof) [m].
+
+    Cached as ``<cache_dir>/<key>.npz`` (key: mesh, design, heights, path). A
+    waypoint not reached has NaN forces and fields; ``message`` says why.
+    """
+    from reference_fem import PadAt, solve_reference
+    from reference_fem.problem import pad_system
+
+    path = None if cache_dir is None else Path(cache_dir) / f"{_key(mesh, case)}.npz"
+    if path is not None and path.exists():
+        with np.load(path, allow_pickle=False) as z:
+            return {"forces": z["forces"], "u": z["u"], "message": str(z["message"]), "wall": float(z["wall"])}
+    pads = [PadAt(y) for y in case.heights_m]
+    res = solve_reference(mesh, pads, disp=case.path, return_states=True)
+    T = pad_system(mesh, pads, "pad").T
+    u = np.array([T @ q if np.all(np.isfinite(q)) else np.full(T.shape[0], np.nan) for q in res.states])
+    out = {"forces": res.forces_N, "u": u, "message": res.message, "wall": res.wall_time_s}
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        np.savez_compressed(path, forces=out["forces"], u=u, message=np.array(res.message), wall=res.wall_time_s)
+    return out
+
+
+def sample_field(mesh, u: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """The P2 displacement ``u`` (n_dof,) of ``mesh`` at material points (n, 2) [m] -> (n, 2) [m].
+
+    Points on the boundary (a face marker) are moved 1e-4 of the mesh size into
+    the solid along x or y as needed, so that the element search finds them.
+    """
+    from reference_fem.assembly import discretise
+
+    disc = discretise(mesh)
+    pts = np.array(points, float)
+    on_face = np.abs(pts[:, 0] - mesh.x_face) < 1e-9
+    pts[on_face, 0] += 1e-4 * mesh.mesh_size
+    P = disc.basis.probes(pts.T)
+    return np.column_stack([P @ u[0::2], P @ u[1::2]])
+
+
+def front_markers(design, n: int, sigma: float, offset: float = 0.0):
+    """``n`` markers evenly spaced on the front beam's centre line (or ``offset`` from it), 4 mm from its ends."""
+    from corot.markers import MarkerSet
+
+    s = np.linspace(4e-3, design.height - 4e-3, n)
+    return MarkerSet(member=("front",) * n, s_m=s, offset_m=np.full(n, offset), disp_m=np.zeros((n, 2)),
+                     sigma_m=np.full((n, 2), sigma), name=f"{n} front markers")
+
+
+def run_trials(estimator, clean: np.ndarray, sigma: float, n_trials: int, rng) -> list:
+    """``n_trials`` noisy frames of the clean marker displacements (n, 2) [m], one after another (warm)."""
+    out = []
+    sig = np.full(clean.shape, sigma)
+    for _ in range(n_trials):
+        e = estimator.update(clean + rng.normal(0.0, sigma, clean.shape), sig)
+        out.append(e)
+    return out
+
+
+def _score(est, f_true, y_true) -> dict:
+    """Errors of one estimate against the truth (contacts matched by height)."""
+    m = len(f_true)
+    rec = {"ok": est.ok, "k": est.n_contacts if est.ok else -1, "count_ok": est.ok and est.n_contacts == m,
+           "time": est.wall_time_s, "consistent": bool(est.ok and est.consistent)}
+    if not rec["count_ok"]:
+        return rec
+    order = np.argsort(est.heights_m)
+    tr = np.argsort(y_true)
+    f_e, y_e = est.forces_N[order], est.heights_m[order]
+    sf, sy = est.force_sigma_N[order], est.height_sigma_m[order]
+    ft, yt = np.asarray(f_true)[tr], np.asarray(y_true)[tr]
+    rec.update(f_err=(f_e - ft) / ft, y_err=y_e - yt, f_cov=np.abs(f_e - ft) <= sf, y_cov=np.abs(y_e - yt) <= sy,
+               f_sig=sf / ft, y_sig=sy)
+    return rec
+
+
+def _frames(mesh, design, cases, sol, n_markers):
+    """Clean marker frames per (case, waypoint) for each marker count: dict n -> list of (case, j, clean, F, y)."""
+    out = {}
+    for n in n_markers:
+        ms = front_markers(design, n, 1.0)
+        X = ms.material_points(design)
+        rows = []
+        for c in cases:
+            s = sol[c.name]
+            for j in range(c.path.shape[0]):
+                if not np.all(np.isfinite(s["forces"][j])):
+                    continue
+                rows.append((c, j, sample_field(mesh, s["u"][j], X), s["forces"][j], np.array(c.heights_m)))
+        out[n] = rows
+    return out
+
+
+def _grid(model, design, frames, sigmas, n_trials, seed):
+    """Every (marker count, σ, case, waypoint): the scores of its trials."""
+    from corot.estimate import MarkerEstimator
+
+    rng = np.random.default_rng(seed)
+    results = []
+    for n, rows in frames.items():
+        for sigma in sigmas:
+            est = MarkerEstimator(model, front_markers(design, n, sigma), design)
+            for c, j, clean, F, y in rows:
+                est.reset()
+                clean_est = est.update(clean)  # the noise-free frame: the model's own error
+                trials = run_trials(est, clean, sigma, n_trials, rng)
+                results.append(dict(n=n, sigma=sigma, case=c.name, pairs=len(c.heights_m), way=j,
+                                    push_mm=float(c.path[j].max() * 1e3), F=F.tolist(), y=y.tolist(),
+                                    clean=_score(clean_est, F, y), trials=[_score(t, F, y) for t in trials]))
+    return results
+
+
+def _summary(rows) -> dict:
+    """Aggregate scores of trials: RMS and max errors, coverage, contact-count rate, timings."""
+    tr = [t for r in rows for t in r["trials"]]
+    good = [t for t in tr if t["count_ok"]]
+    if not good:
+        return {"n": len(tr), "count_rate": 0.0}
+    fe = np.concatenate([t["f_err"] for t in good])
+    ye = np.concatenate([t["y_err"] for t in good])
+    fc = np.concatenate([t["f_cov"] for t in good])
+    yc = np.concatenate([t["y_cov"] for t in good])
+    clean = [r["clean"] for r in rows if r["clean"]["count_ok"]]
+    cfe = np.concatenate([c["f_err"] for c in clean]) if clean else np.array([np.nan])
+    cye = np.concatenate([c["y_err"] for c in clean]) if clean else np.array([np.nan])
+    times = np.array([t["time"] for t in tr])
+    return {"n": len(tr), "count_rate": len(good) / len(tr), "f_rms": float(np.sqrt(np.mean(fe**2))),
+            "f_max": float(np.abs(fe).max()), "y_rms": float(np.sqrt(np.mean(ye**2))), "y_max": float(np.abs(ye).max()),
+            "f_cov": float(fc.mean()), "y_cov": float(yc.mean()),
+            "f_sig": float(np.median(np.concatenate([t["f_sig"] for t in good]))),
+            "clean_f_max": float(np.nanmax(np.abs(cfe))), "clean_y_max": float(np.nanmax(np.abs(cye))),
+            "consistent": float(np.mean([t["consistent"] for t in tr])),
+            "t_median_ms": float(np.median(times) * 1e3), "t_p95_ms": float(np.percentile(times, 95) * 1e3)}
+
+
+def _table(results, sigmas, counts, pairs: int) -> list[str]:
+    lines = ["| markers | σ [mm] | frames | right count | force RMS [%] | force max [%] | height RMS [mm] | "
+             "height max [mm] | 1σ covers F | 1σ covers y | χ² consistent | noise-free max F [%] / y [mm] | "
+             "frame median / p95 [ms] |", "|" + "---:|" * 13]
+    for n in counts:
+        for s in sigmas:
+            rows = [r for r in results if r["n"] == n and r["sigma"] == s and r["pairs"] == pairs]
+            if not rows:
+                continue
+            m = _summary(rows)
+            if "f_rms" not in m:
+                lines.append(f"| {n} | {s * 1e3:g} | {m['n']} | 0 % | | | | | | | | | |")
+                continue
+            lines.append(
+                f"| {n} | {s * 1e3:g} | {m['n']} | {100 * m['count_rate']:.1f} % | {100 * m['f_rms']:.2f} | "
+                f"{100 * m['f_max']:.2f} | {m['y_rms'] * 1e3:.3f} | {m['y_max'] * 1e3:.3f} | {100 * m['f_cov']:.1f} % | "
+                f"{100 * m['y_cov']:.1f} % | {100 * m['consistent']:.1f} % | {100 * m['clean_f_max']:.2f} / "
+                f"{m['clean_y_max'] * 1e3:.3f} | {m['t_median_ms']:.1f} / {m['t_p95_ms']:.1f} |")
+    return lines
+
+
+def _target_table(results, n_markers, sigma) -> list[str]:
+    """Per case at the target's markers and noise: largest force and height errors over pushes 4-10 mm."""
+    lines = ["| case | pushes [mm] | frames | right count | force max [%] | height max [mm] | 1σ covers F |",
+             "|---|---|---:|---:|---:|---:|---:|"]
+    sel = [r for r in results if r["n"] == n_markers and r["sigma"] == sigma and r["push_mm"] >= 4 - 1e-9]
+    for case in dict.fromkeys(r["case"] for r in sel):
+        rows = [r for r in sel if r["case"] == case]
+        m = _summary(rows)
+        pushes = ", ".join(f"{r['push_mm']:g}" for r in rows)
+        if "f_rms" not in m:
+            lines.append(f"| {case} | {pushes} | {m['n']} | 0 % | | | |")
+            continue
+        lines.append(f"| {case} | {pushes} | {m['n']} | {100 * m['count_rate']:.1f} % | {100 * m['f_max']:.2f} | "
+                     f"{m['y_max'] * 1e3:.3f} | {100 * m['f_cov']:.1f} % |")
+    return lines
+
+
+def run_study(out, quick: bool = False, n_trials: int | None = None, seed: int = 0, mesh=None) -> dict:
+    """Solve the cases, run the trials, write ``estimate.md``, ``estimate.json`` and figures into ``out``."""
+    import corot
+    from geometry import FinRayDesign
+    from reference_fem import build_mesh
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    design = FinRayDesign()
+    mesh = build_mesh(design, quick=quick) if mesh is None else mesh
+    model = corot.from_design(design)
+    cases = default_cases(design, quick)
+    t0 = time.perf_counter()
+    sol = {c.name: solve_case(mesh, c, out / "cache") for c in cases}
+    t_ref = time.perf_counter() - t0
+    sigmas = [0.02e-3, 0.05e-3, 0.1e-3] if quick else [0.01e-3, 0.02e-3, 0.05e-3, 0.1e-3, 0.2e-3]
+    counts = [6, 12] if quick else [6, 12, 24]
+    n_trials = (4 if quick else 20) if n_trials is None else int(n_trials)
+    frames = _frames(mesh, design, cases, sol, counts)
+    t1 = time.perf_counter()
+    results = _grid(model, design, frames, sigmas, n_trials, seed)
+    t_est = time.perf_counter() - t1
+    _write(out, results, sigmas, counts, cases, sol, mesh, model, design, t_ref, t_est, quick, n_trials)
+    return {"results": results, "sigmas": sigmas, "counts": counts}
+
+
+def _write(out, results, sigmas, counts, cases, sol, mesh, model, design, t_ref, t_est, quick, n_trials):
+    unreached = [f"{c.name}: {sol[c.name]['message']}" for c in cases
+                 if not np.all(np.isfinite(sol[c.name]["forces"]))]
+    md = ["# Contacts from markers against the continuum reference", "",
+          f"Reference: {mesh.label}, {mesh.n_vertex} vertices, P2, pads centred at the given heights "
+          f"(displacement-controlled; true force = pad reaction, true height = pad centre). Beam model: "
+          f"{model.description}. Markers evenly spaced on the front beam's centre line from 4 to "
+          f"{(design.height - 4e-3) * 1e3:g} mm; {n_trials} noisy frames per case, waypoint and noise level, "
+          "each warm-started from the frame before (the first from a noise-free frame). Reference solves "
+          f"{t_ref:.1f} s (cached), estimation {t_est:.1f} s.", "",
+          "## One contact (pads at nodes 2-8 and midway), pushes 2-10 mm", ""]
+    md += _table(results, sigmas, counts, 1)
+    md += ["", "## Two contacts at least 20 mm apart", ""]
+    md += _table(results, sigmas, counts, 2)
+    target_n, target_s = 12, 0.05e-3
+    md += ["", f"## Per case: {target_n} markers, σ = {target_s * 1e3:g} mm, pushes 4-10 mm", ""]
+    md += _target_table(results, target_n, target_s)
+    if unreached:
+        md += ["", "Waypoints the reference did not reach (left out):", ""] + [f"- {u}" for u in unreached]
+    md += ["", "Figures: `estimate_finger.png` (the deformed reference with the markers, true and estimated "
+           "contacts), `estimate_noise.png` (errors against noise)."]
+    (out / "estimate.md").write_text("\n".join(md) + "\n")
+    summary = {f"{p}:{n}:{s * 1e3:g}": _summary([r for r in results if r["n"] == n and r["sigma"] == s
+                                                 and r["pairs"] == p])
+               for p in (1, 2) for n in counts for s in sigmas}
+    (out / "estimate.json").write_text(json.dumps({"quick": quick, "summary": summary}, indent=1, default=float))
+    from .figures_estimate import plot_error_vs_noise, plot_marker_case
+
+    plot_error_vs_noise(results, sigmas, counts, out / "estimate_noise.png")
+    plot_marker_case(mesh, model, design, cases, sol, out / "estimate_finger.png")
+
+
+def register(sub) -> None:
+    """``finray estimate-validate``: the study above."""
+    p = sub.add_parser("estimate-validate", help="validate the marker estimator against the continuum reference")
+    p.add_argument("--out", required=True, metavar="DIR")
+    p.add_argument("--quick", action="store_true", help="the quick mesh, fewer cases, noise levels and trials")
+    p.add_argument("--trials", type=int, default=None, help="noisy frames per case and noise level")
+    p.add_argument("--seed", type=int, default=0)
+    p.set_defaults(func=_run)
+
+
+def _run(args) -> int:
+    if args.trials is not None and args.trials < 1:
+        from .cli import CliError
+
+        raise CliError(f"--trials must be a positive integer, got {args.trials}")
+    run_study(args.out, quick=args.quick, n_trials=args.trials, seed=args.seed)
+    print(f"wrote {Path(args.out) / 'estimate.md'}")
+    return 0
