@@ -279,14 +279,16 @@ class MarkerEstimator:
             return None, res.message
         return (res.u, F1, res.factor), ""
 
-    def _residual(self, u, disp, sigma, jac: bool, p=None, k=0):
+    def _residual(self, u, disp, sigma, jac: bool, p=None, k=0, factor=None):
+        """Whitened residual (2n,) at equilibrium u, and its Jacobian (2n, n_p) = ∂x/∂u·K_t⁻¹·∂F_ext/∂p / σ."""
         x, Jx = marker_kinematics(self.model, self.mm, u, jacobian=jac)
         r = ((x - self.X - disp) / sigma).ravel()
         if not jac or k == 0:
             return r, (np.zeros((len(r), 0)) if jac else None)
         _, dF = self._loads(p, k, derivative=True)
+        K_e = None if factor is None else factor.state_at(u)[0]  # the compiled path's tangent at u, if it has it
         try:
-            dudp = self._system.solve(evaluate(self.model, u).K_t, dF)
+            dudp = self._system.solve(evaluate(self.model, u).K_t if K_e is None else K_e, dF)
         except SingularTangent:
             return r, None
         n = self.markers.n
@@ -306,11 +308,14 @@ class MarkerEstimator:
             return self._failed(k, p0, "undetermined", f"{self.markers.n} markers give {n_obs} observations for "
                                 f"{n_p} unknowns of {k} contact(s): at least {n_p + 1} are needed")
         p = self._clip(np.array(p0, float), k)
-        sol, why = self._solve(p, k, start, 1 if start is not None else 4)
-        if sol is None:
-            return self._failed(k, p, "not converged", f"the beam model under the start contacts: {why}")
-        u, Fext, fac = sol
-        r, J = self._residual(u, disp, sigma, True, p, k)
+        if start is not None and start.k == k and np.array_equal(p, start.p):
+            u, Fext, fac = start.u, start.F_ext, start.factor  # the last frame's equilibrium is the start's
+        else:
+            sol, why = self._solve(p, k, start, 1 if start is not None else 4)
+            if sol is None:
+                return self._failed(k, p, "not converged", f"the beam model under the start contacts: {why}")
+            u, Fext, fac = sol
+        r, J = self._residual(u, disp, sigma, True, p, k, fac)
         chi2 = float(r @ r)
         lam, it = 1e-3, 0
         state = _Fit(k, p, chi2, n_obs - n_p, u, Fext, J, r, factor=fac)
@@ -339,7 +344,7 @@ class MarkerEstimator:
                     rt, _ = self._residual(sol[0], disp, sigma, False)
                     ct = float(rt @ rt)
                     if ct < state.chi2:
-                        rt, Jt = self._residual(sol[0], disp, sigma, True, pt, k)
+                        rt, Jt = self._residual(sol[0], disp, sigma, True, pt, k, sol[2])
                         state = _Fit(k, pt, ct, n_obs - n_p, sol[0], sol[1], Jt, rt, factor=sol[2])
                         lam = max(lam / 5, 1e-9)
                         accepted = True

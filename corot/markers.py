@@ -135,24 +135,29 @@ class MarkerSet:
         return X
 
 
+def _check_point(design, member: str, s: float, o: float, label: str) -> str:
+    """The canonical member name, or ModelError (naming ``label``) if the point is off its member."""
+    try:
+        name = _member_name(member, design.n_crossbeams)
+    except ModelError as exc:
+        raise ModelError(f"{label}: {exc}") from None
+    a, b, h = member_lines(design)[name]
+    length = float(np.linalg.norm(b - a))
+    if not 0.0 <= s <= length:
+        raise ModelError(f"{label}: s = {s * 1e3:.4g} mm is off the {name} member (0 to {length * 1e3:.4g} mm)")
+    if abs(o) > h / 2 * (1 + 1e-9):
+        raise ModelError(f"{label}: offset {o * 1e3:.4g} mm lies outside the {name} member "
+                         f"(|offset| <= {h / 2 * 1e3:.4g} mm)")
+    return name
+
+
 def check_on_design(markers: MarkerSet, design) -> MarkerSet:
     """``markers`` with canonical member names, or ModelError naming the marker off its member."""
-    lines = member_lines(design)
-    names = []
-    for i, (m, s, o) in enumerate(zip(markers.member, markers.s_m, markers.offset_m)):
-        name = _member_name(m, design.n_crossbeams)
-        a, b, h = lines[name]
-        length = float(np.linalg.norm(b - a))
-        if not 0.0 <= s <= length:
-            raise ModelError(f"{markers.name}: marker {i + 1} at s = {s * 1e3:.4g} mm is off the {name} member "
-                             f"(0 to {length * 1e3:.4g} mm)")
-        if abs(o) > h / 2 * (1 + 1e-9):
-            raise ModelError(f"{markers.name}: marker {i + 1} offset {o * 1e3:.4g} mm lies outside the {name} "
-                             f"member (|offset| <= {h / 2 * 1e3:.4g} mm)")
-        names.append(name)
     from dataclasses import replace
 
-    return replace(markers, member=tuple(names))
+    names = tuple(_check_point(design, m, s, o, f"{markers.name}: marker {i + 1}")
+                  for i, (m, s, o) in enumerate(zip(markers.member, markers.s_m, markers.offset_m)))
+    return replace(markers, member=names)
 
 
 def _nearest(design, xy, label: str):
@@ -205,6 +210,7 @@ def _marker_row(row: dict, design, label: str):
         if s is None:
             raise ModelError(f"{label}: a marker on member {row['member']!r} needs s_mm (position along it, mm)")
         member, s, o = row["member"], s * 1e-3, (_num(row, "offset_mm", label) or 0.0) * 1e-3
+        member = _check_point(design, member, s, o, label)
     elif nx is not None and ny is not None:
         member, s, o = _nearest(design, np.array([nx, ny]) * 1e-3, label)
     else:
@@ -225,6 +231,8 @@ def _marker_row(row: dict, design, label: str):
         sigma = np.array([sx, sy]) * 1e-3
     else:
         raise ModelError(f"{label}: give sigma_mm, or sigma_x_mm and sigma_y_mm (standard deviations, mm)")
+    if not np.all(sigma > 0):
+        raise ModelError(f"{label}: the standard deviation must be > 0 (mm)")
     return member, s, o, obs, sigma
 
 
