@@ -26,14 +26,19 @@ raised while the fit with k contacts is not consistent with the noise
 n_p unknowns), and the fit with k + 1 lowers χ² by more than the 99 %
 quantile of χ² for the unknowns one contact adds; k stops at ``max_contacts``.
 A warm frame first refits the previous frame's contacts, and keeps them if
-the fit is consistent and every force exceeds twice its standard deviation
-(a contact whose force is not significant is dropped and the rest refit).
+the fit is determined (below) and consistent; otherwise the frame is
+estimated cold by the criterion.
 
-Refusal: a fit whose whitened, column-equilibrated Jacobian has a
-condition number above ``MAX_CONDITION`` (the markers cannot tell the
-unknowns apart, e.g. all markers on the back beam far from the contact), or
-fewer observations than unknowns, is reported as ``status="undetermined"``
-with the reason, never as numbers.
+Refusal: a fit is reported as ``status="undetermined"`` with the reason,
+never as numbers, when the markers give fewer observations than unknowns,
+when its whitened, column-equilibrated Jacobian has a condition number
+above ``MAX_CONDITION`` (the markers cannot tell the unknowns apart), when a
+contact's force is below ``FORCE_SIGNIFICANCE`` (3) standard deviations, or
+when a height's standard deviation exceeds half the crossbeam spacing (the
+markers cannot say which segment is touched, e.g. a few markers near the
+base). In the contact-count criterion an undetermined fit with k + 1
+contacts stops the count at k; if no contact is inconsistent with the data
+and one contact is undetermined, the frame is refused.
 
 Cold starts scan contact heights with the unloaded finger's linear
 response (one factorisation; every 1 mm for one contact, pairs every 1 mm and
@@ -60,6 +65,8 @@ __all__ = ["Estimate", "MarkerEstimator", "estimate_contacts", "MAX_CONDITION", 
 MAX_CONDITION = 1e6  # of the column-equilibrated Jacobian: beyond it a 1e-6 relative error in the data moves an
 # unknown by its own size, i.e. the markers do not determine the unknowns
 ALPHA = 0.01  # significance level of the chi-square tests of the contact-count criterion
+FORCE_SIGNIFICANCE = 3.0  # a contact's force must exceed this many of its standard deviations
+MAX_CUTBACKS = 4  # of a trial's force-control path: a trial that needs more is rejected and the step shortened
 CONVERGED_DECREMENT = 1e-10  # Gauss-Newton chi-square decrement at which the fit has converged
 
 
@@ -222,6 +229,7 @@ class MarkerEstimator:
         self.max_iter = int(max_iter)
         d = self.design
         self.y_range = (float(d.R_node), float(d.height - d.R_node))
+        self.max_height_sigma = 0.5 * float(d.crossbeam_spacing)
         self._system = _system(model, ~model.fixed)
         self._front = _FrontFace(model, self.design)
         self._scan = None
@@ -274,8 +282,9 @@ class MarkerEstimator:
         F0 = None if start is None else start.F_ext
         self.n_solves += 1
         res = solve_path(self.model, loads=F1, loads0=F0, u0=u0, n_inc=n_inc, backend=self.backend,
-                         factor=None if start is None else start.factor)
-        if not res.converged:
+                         factor=None if start is None else start.factor, max_cutbacks=MAX_CUTBACKS)
+        if not res.converged or res.snaps:
+            # a trial that snaps has left the connected equilibrium path: the step is rejected (and shortened)
             return None, res.message
         return (res.u, F1, res.factor), ""
 
@@ -358,11 +367,13 @@ class MarkerEstimator:
                             f"iterations (chi2 = {state.chi2:.6g})")
 
     def _clip(self, p, k):
-        """Project p onto its bounds: heights on the face, normal forces >= 0 (a contact only pushes)."""
+        """Project p onto its bounds: heights on the face, normal forces >= 0 (a contact only pushes), |T| <= F."""
         p = p.copy()
         lo, hi = self.y_range
         p[:k] = np.maximum(p[:k], 0.0)
         p[k:2 * k] = np.clip(p[k:2 * k], lo * 1e3, hi * 1e3)
+        if self.friction:
+            p[2 * k:] = np.clip(p[2 * k:], -p[:k], p[:k])  # |T| <= F: a friction coefficient of at most 1
         return p
 
     def _failed(self, k, p, status, message) -> _Fit:
@@ -387,6 +398,24 @@ class MarkerEstimator:
             fit.message = (f"the markers cannot determine {fit.k} contact(s): the condition number of the "
                            f"equilibrated Jacobian is {cond:.3g} (> {MAX_CONDITION:g}); the least determined "
                            f"combination is mostly {' and '.join(top)}")
+            return fit
+        C = np.linalg.inv(J.T @ J)
+        sd = np.sqrt(np.diag(C))
+        k = fit.k
+        F, y_sd = fit.p[:k], sd[k:2 * k] * 1e-3
+        weak = [i for i in range(k) if not F[i] >= FORCE_SIGNIFICANCE * sd[i]]
+        if weak:
+            i = weak[0]
+            fit.status = "undetermined"
+            fit.message = (f"contact {i + 1} of {k}: its force {F[i]:.4g} ± {sd[i]:.2g} N is not significant "
+                           f"(below {FORCE_SIGNIFICANCE:g} standard deviations)")
+            return fit
+        vague = [i for i in range(k) if y_sd[i] > self.max_height_sigma]
+        if vague:
+            i = vague[0]
+            fit.status = "undetermined"
+            fit.message = (f"contact {i + 1} of {k}: its height {fit.p[k + i]:.4g} ± {y_sd[i] * 1e3:.3g} mm is not "
+                           f"placed within {self.max_height_sigma * 1e3:.3g} mm (half the crossbeam spacing)")
             return fit
         if stalled:
             # no step lowers chi2 any more although the Gauss-Newton decrement is not yet negligible: accepted
@@ -449,7 +478,7 @@ class MarkerEstimator:
                 continue
             used.append(hs)
             f = sol[c].reshape(k, m)
-            p = np.concatenate([f[:, 0], hs * 1e3] + ([f[:, 1]] if self.friction else []))
+            p = np.concatenate([f[:, 0], hs * 1e3] + ([np.clip(f[:, 1], -f[:, 0], f[:, 0])] if self.friction else []))
             starts.append(p)
             if len(starts) == n_best:
                 break
@@ -492,23 +521,11 @@ class MarkerEstimator:
         return disp, np.array(sigma)
 
     def _warm_fit(self, disp, sigma, tried) -> _Fit | None:
+        """The last frame's contacts refit from its estimate and equilibrium; None unless determined and consistent."""
         w = self._warm
         fit = self._fit(w.k, w.p, disp, sigma, w)
         tried[w.k] = fit
-        if fit.status != "ok" or fit.p_value < ALPHA:
-            return None
-        sd = np.sqrt(np.diag(np.linalg.inv(fit.J.T @ fit.J)))[: fit.k]
-        weak = np.flatnonzero(np.abs(fit.p[: fit.k]) < 2 * sd)
-        if not len(weak):
-            return fit
-        keep = np.setdiff1d(np.arange(fit.k), weak)
-        k = len(keep)
-        if k == 0:
-            return self._fit(0, np.zeros(0), disp, sigma, None)
-        cols = np.concatenate([keep, fit.k + keep] + ([2 * fit.k + keep] if self.friction else []))
-        fit2 = self._fit(k, fit.p[cols], disp, sigma, fit)
-        tried[k] = fit2
-        return fit2 if fit2.status == "ok" and fit2.p_value >= ALPHA else None
+        return fit if fit.status == "ok" and fit.p_value >= ALPHA else None
 
     def _select(self, disp, sigma, tried) -> _Fit:
         """The contact-count criterion of the module docstring, from cold starts (and a warm fit if consistent)."""
