@@ -90,3 +90,30 @@ def test_stream_sensor_example_matches_force_control(capsys):
     # the release ends at the unloaded finger: zero force to round-off
     assert np.abs(readings[-1].forces_N).max() < 1e-9  # N
     assert "held at" in capsys.readouterr().out
+
+
+def _header_force(path):
+    """The reference pad force [N] written in the marker file's first line by examples/make_marker_file.py."""
+    first = path.read_text().splitlines()[0]
+    return float(first.split("carries ")[1].split(" N")[0])
+
+
+def test_marker_example_finds_the_reference_contact(capsys):
+    est = load("estimate_from_markers").main()
+    path = ROOT / "examples" / "markers_36mm.csv"
+    assert est.ok and est.n_contacts == 1
+    # the file is a noisy (0.05 mm) frame of the continuum reference pushed 6 mm by a pad centred at 36 mm
+    # (examples/make_marker_file.py): the issue's targets, 2 % in force and 1 mm in height
+    assert est.forces_N[0] == pytest.approx(_header_force(path), rel=0.02)
+    assert est.heights_m[0] == pytest.approx(36e-3, abs=1e-3)
+    assert "1 contact(s)" in capsys.readouterr().out
+
+
+def test_marker_file_is_what_its_generator_makes(tmp_path):
+    out, force = load("make_marker_file").main(tmp_path / "m.csv")
+    committed = ROOT / "examples" / "markers_36mm.csv"
+    a = np.genfromtxt(out, delimiter=",", skip_header=2, usecols=(1, 2, 3, 4, 5, 6))
+    b = np.genfromtxt(committed, delimiter=",", skip_header=2, usecols=(1, 2, 3, 4, 5, 6))
+    # the same reference solve (converged to 1e-9 relative) and the same noise draw; the file keeps 1e-6 mm
+    assert np.allclose(a, b, rtol=0, atol=2e-5)
+    assert force == pytest.approx(_header_force(committed), rel=1e-6)
