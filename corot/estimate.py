@@ -233,6 +233,8 @@ class MarkerEstimator:
         self._system = _system(model, ~model.fixed)
         self._front = _FrontFace(model, self.design)
         self._scan = None
+        self._load_cache: dict = {}
+        self._kin = (None, None, None)
         self.n_solves = 0
         self.reset()
 
@@ -254,7 +256,16 @@ class MarkerEstimator:
         return F, y, T
 
     def _loads(self, p: np.ndarray, k: int, derivative: bool = False):
-        """F_ext (n_dof,) of contacts p, and ∂F_ext/∂p (n_dof, n_p) [N per N, N per mm]."""
+        """F_ext (n_dof,) of contacts p, and ∂F_ext/∂p (n_dof, n_p) [N per N, N per mm] (the last few kept)."""
+        key = (k, np.asarray(p, float).tobytes())
+        hit = self._load_cache.get(key)
+        if hit is None:
+            if len(self._load_cache) > 8:
+                self._load_cache.clear()
+            hit = self._load_cache[key] = self._loads_of(np.asarray(p, float), k)
+        return hit[0], (hit[1] if derivative else None)
+
+    def _loads_of(self, p: np.ndarray, k: int):
         F, y, T = self._split(p, k)
         n_dof = self.model.n_dof
         Fext = np.zeros(n_dof)
@@ -264,8 +275,6 @@ class MarkerEstimator:
         B, dB = point_load(self.model, fm)
         f = np.column_stack([F, T])  # (k, 2)
         np.add.at(Fext, fm.dofs, np.einsum("kij,ki->kj", B, f))
-        if not derivative:
-            return Fext, None
         n_p = len(p)
         dF = np.zeros((n_dof, n_p))
         for i in range(k):
@@ -290,7 +299,9 @@ class MarkerEstimator:
 
     def _residual(self, u, disp, sigma, jac: bool, p=None, k=0, factor=None):
         """Whitened residual (2n,) at equilibrium u, and its Jacobian (2n, n_p) = ∂x/∂u·K_t⁻¹·∂F_ext/∂p / σ."""
-        x, Jx = marker_kinematics(self.model, self.mm, u, jacobian=jac)
+        if self._kin[0] is not u:  # one evaluation per equilibrium (a trial's residual, then its Jacobian)
+            self._kin = (u, *marker_kinematics(self.model, self.mm, u, jacobian=True))
+        _, x, Jx = self._kin
         r = ((x - self.X - disp) / sigma).ravel()
         if not jac or k == 0:
             return r, (np.zeros((len(r), 0)) if jac else None)
