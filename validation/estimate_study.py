@@ -204,7 +204,12 @@ def _summary(rows) -> dict:
     cfe = np.concatenate([c["f_err"] for c in clean]) if clean else np.array([np.nan])
     cye = np.concatenate([c["y_err"] for c in clean]) if clean else np.array([np.nan])
     times = np.array([t["time"] for t in tr])
+    f_tol = 0.02 if rows[0]["pairs"] == 1 else 0.05  # the issue's targets: 2 % (one contact), 5 % (two)
+    within = [t["count_ok"] and bool(np.all(np.abs(t["f_err"]) <= f_tol) and np.all(np.abs(t["y_err"]) <= 1e-3))
+              for t in tr]
     return {"n": len(tr), "count_rate": len(good) / len(tr), "f_rms": float(np.sqrt(np.mean(fe**2))),
+            "within": float(np.mean(within)), "f_p95": float(np.percentile(np.abs(fe), 95)),
+            "y_p95": float(np.percentile(np.abs(ye), 95)),
             "f_max": float(np.abs(fe).max()), "y_rms": float(np.sqrt(np.mean(ye**2))), "y_max": float(np.abs(ye).max()),
             "f_cov": float(fc.mean()), "y_cov": float(yc.mean()),
             "f_sig": float(np.median(np.concatenate([t["f_sig"] for t in good]))),
@@ -214,9 +219,10 @@ def _summary(rows) -> dict:
 
 
 def _table(results, sigmas, counts, pairs: int) -> list[str]:
-    lines = ["| markers | σ [mm] | frames | right count | force RMS [%] | force max [%] | height RMS [mm] | "
-             "height max [mm] | 1σ covers F | 1σ covers y | χ² consistent | noise-free max F [%] / y [mm] | "
-             "frame median / p95 [ms] |", "|" + "---:|" * 13]
+    tol = "2 %" if pairs == 1 else "5 %"
+    lines = ["| markers | σ [mm] | frames | right count | force RMS [%] | force p95 / max [%] | height RMS [mm] | "
+             f"height p95 / max [mm] | within {tol} and 1 mm | 1σ covers F | 1σ covers y | χ² consistent | "
+             "noise-free max F [%] / y [mm] | frame median / p95 [ms] |", "|" + "---:|" * 14]
     for n in counts:
         for s in sigmas:
             rows = [r for r in results if r["n"] == n and r["sigma"] == s and r["pairs"] == pairs]
@@ -224,11 +230,12 @@ def _table(results, sigmas, counts, pairs: int) -> list[str]:
                 continue
             m = _summary(rows)
             if "f_rms" not in m:
-                lines.append(f"| {n} | {s * 1e3:g} | {m['n']} | 0 % | | | | | | | | | |")
+                lines.append(f"| {n} | {s * 1e3:g} | {m['n']} | 0 % | | | | | | | | | | |")
                 continue
             lines.append(
                 f"| {n} | {s * 1e3:g} | {m['n']} | {100 * m['count_rate']:.1f} % | {100 * m['f_rms']:.2f} | "
-                f"{100 * m['f_max']:.2f} | {m['y_rms'] * 1e3:.3f} | {m['y_max'] * 1e3:.3f} | {100 * m['f_cov']:.1f} % | "
+                f"{100 * m['f_p95']:.2f} / {100 * m['f_max']:.2f} | {m['y_rms'] * 1e3:.3f} | "
+                f"{m['y_p95'] * 1e3:.3f} / {m['y_max'] * 1e3:.3f} | {100 * m['within']:.1f} % | {100 * m['f_cov']:.1f} % | "
                 f"{100 * m['y_cov']:.1f} % | {100 * m['consistent']:.1f} % | {100 * m['clean_f_max']:.2f} / "
                 f"{m['clean_y_max'] * 1e3:.3f} | {m['t_median_ms']:.1f} / {m['t_p95_ms']:.1f} |")
     return lines
@@ -236,18 +243,21 @@ def _table(results, sigmas, counts, pairs: int) -> list[str]:
 
 def _target_table(results, n_markers, sigma) -> list[str]:
     """Per case at the target's markers and noise: largest force and height errors over pushes 4-10 mm."""
-    lines = ["| case | pushes [mm] | frames | right count | force max [%] | height max [mm] | 1σ covers F |",
-             "|---|---|---:|---:|---:|---:|---:|"]
+    lines = ["| case | pushes [mm] | frames | right count | force RMS / max [%] | height RMS / max [mm] | "
+             "within target | 1σ covers F | 1σ covers y | noise-free max F [%] / y [mm] |",
+             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
     sel = [r for r in results if r["n"] == n_markers and r["sigma"] == sigma and r["push_mm"] >= 4 - 1e-9]
     for case in dict.fromkeys(r["case"] for r in sel):
         rows = [r for r in sel if r["case"] == case]
         m = _summary(rows)
         pushes = ", ".join(f"{r['push_mm']:g}" for r in rows)
         if "f_rms" not in m:
-            lines.append(f"| {case} | {pushes} | {m['n']} | 0 % | | | |")
+            lines.append(f"| {case} | {pushes} | {m['n']} | 0 % | | | | | | |")
             continue
-        lines.append(f"| {case} | {pushes} | {m['n']} | {100 * m['count_rate']:.1f} % | {100 * m['f_max']:.2f} | "
-                     f"{m['y_max'] * 1e3:.3f} | {100 * m['f_cov']:.1f} % |")
+        lines.append(f"| {case} | {pushes} | {m['n']} | {100 * m['count_rate']:.1f} % | {100 * m['f_rms']:.2f} / "
+                     f"{100 * m['f_max']:.2f} | {m['y_rms'] * 1e3:.3f} / {m['y_max'] * 1e3:.3f} | "
+                     f"{100 * m['within']:.1f} % | {100 * m['f_cov']:.1f} % | {100 * m['y_cov']:.1f} % | "
+                     f"{100 * m['clean_f_max']:.2f} / {m['clean_y_max'] * 1e3:.3f} |")
     return lines
 
 
@@ -303,10 +313,40 @@ def _write(out, results, sigmas, counts, cases, sol, mesh, model, design, t_ref,
                                                  and r["pairs"] == p])
                for p in (1, 2) for n in counts for s in sigmas}
     (out / "estimate.json").write_text(json.dumps({"quick": quick, "summary": summary}, indent=1, default=float))
+    (out / "estimate_frames.json").write_text(json.dumps(results, default=_plain))
     from .figures_estimate import plot_error_vs_noise, plot_marker_case
 
     plot_error_vs_noise(results, sigmas, counts, out / "estimate_noise.png")
     plot_marker_case(mesh, model, design, cases, sol, out / "estimate_finger.png")
+
+
+def _plain(x):
+    """JSON for the numpy values of the per-frame records."""
+    return x.tolist() if isinstance(x, np.ndarray) else (bool(x) if isinstance(x, np.bool_) else float(x))
+
+
+def write_report(out, quick: bool = False) -> None:
+    """Rewrite ``estimate.md`` and the figures of ``out`` from its ``estimate_frames.json`` (no new trials)."""
+    import corot
+    from geometry import FinRayDesign
+    from reference_fem import build_mesh
+
+    out = Path(out)
+    results = json.loads((out / "estimate_frames.json").read_text())
+    for r in results:
+        for t in [r["clean"], *r["trials"]]:
+            for k in ("f_err", "y_err", "f_cov", "y_cov", "f_sig", "y_sig"):
+                if k in t:
+                    t[k] = np.asarray(t[k])
+    design = FinRayDesign()
+    mesh = build_mesh(design, quick=quick)
+    cases = default_cases(design, quick)
+    sol = {c.name: solve_case(mesh, c, out / "cache") for c in cases}
+    sigmas = sorted({r["sigma"] for r in results})
+    counts = sorted({r["n"] for r in results})
+    n_trials = len(results[0]["trials"])
+    _write(out, results, sigmas, counts, cases, sol, mesh, corot.from_design(design), design, float("nan"),
+           float("nan"), quick, n_trials)
 
 
 def register(sub) -> None:
