@@ -5,7 +5,8 @@ Glossary (SI units): X nodal coordinates [m]; u displacements (ux, uy [m],
 length [m]; β0 initial angle [rad]; q_l = [N, M1, M2] local forces [N, N·m];
 F_int internal forces [N, N·m]; K_t tangent stiffness; λ load factor;
 F_ref reference load [N]; n_inc increments; R_m = μ·R_node effective-length
-modification [m] (paper Eq. 6).
+modification [m] (paper Eq. 6); markers: ξ place along an element's
+chord [-], σ marker noise [m], χ² whitened residual sum [-].
 """
 
 from .assembly import BandedSystem, SingularTangent, assemble_sparse, assemble_vector, evaluate
@@ -18,8 +19,10 @@ from .control import (
     solve_path,
 )
 from .element import ElementState, element_constants, element_state
+from .estimate import Estimate, MarkerEstimator, estimate_contacts
 from .finger import PushResult, SenseResult, contact_dofs, push, sense
 from .frame_io import FrameSpec, load_frame, solve_frame
+from .markers import MarkerSet, read_markers, write_markers
 from .model import AXIAL_LAWS, CONTACT_POINTS, KAPPA, LENGTH_MODELS, FrameModel, ModelError, add_contact_links, from_design
 from .results import SolveResult
 from .sensor import Reading, Sensor
@@ -59,6 +62,12 @@ __all__ = [
     "SolveResult",
     "Sensor",
     "Reading",
+    "MarkerSet",
+    "read_markers",
+    "write_markers",
+    "MarkerEstimator",
+    "Estimate",
+    "estimate_contacts",
     "BeamSpec",
     "DEFAULT_SPEC",
 ]
