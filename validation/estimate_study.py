@@ -41,15 +41,20 @@ CACHE_VERSION = 1
 
 @dataclass(frozen=True)
 class StudyCase:
-    """Pads centred at ``heights_m`` (m,) pushed along ``disp_m`` (n_way, m) [m]."""
+    """Pads centred at ``heights_m`` (m,) loaded along ``load`` (n_way·m values, row by row).
+
+    ``loading`` "disp": pad displacements [m]; "force": pad forces [N] (pairs: both pads push, as a
+    real contact does; a displacement-controlled pair can pull at one pad).
+    """
 
     heights_m: tuple
-    disp_m: tuple
+    load: tuple
     name: str
+    loading: str = "disp"
 
     @property
     def path(self) -> np.ndarray:
-        return np.asarray(self.disp_m, float).reshape(-1, len(self.heights_m))
+        return np.asarray(self.load, float).reshape(-1, len(self.heights_m))
 
 
 def default_cases(design, quick: bool = False) -> list[StudyCase]:
@@ -64,22 +69,24 @@ def default_cases(design, quick: bool = False) -> list[StudyCase]:
         pushes = [2e-3, 4e-3, 6e-3, 8e-3, 10e-3]
         pairs = [(2 * pitch, 5 * pitch), (3 * pitch, 6.5 * pitch), (2.5 * pitch, 7 * pitch), (4 * pitch, 6.5 * pitch)]
     cases = [StudyCase((float(y),), tuple(pushes), f"single at {y * 1e3:.4g} mm") for y in heights]
-    pair_path = [(2e-3, 1.5e-3), (4e-3, 3e-3), (6e-3, 4.5e-3)] + ([] if quick else [(8e-3, 6e-3)])
+    pair_path = [(0.2, 0.2), (0.4, 0.3), (0.6, 0.45)] + ([] if quick else [(0.8, 0.6)])  # N
     for a, b in pairs:
         cases.append(StudyCase((float(a), float(b)), tuple(v for row in pair_path for v in row),
-                               f"pair at {a * 1e3:.4g} and {b * 1e3:.4g} mm"))
+                               f"pair at {a * 1e3:.4g} and {b * 1e3:.4g} mm", "force"))
     return cases
 
 
 def _key(mesh, case: StudyCase) -> str:
     d = {"v": CACHE_VERSION, "n_vertex": mesh.n_vertex, "size": mesh.mesh_size, "design": mesh.design.to_dict(),
-         "h": list(case.heights_m), "disp": list(case.disp_m),
-         "pts": float(np.round(mesh.points.sum(), 12))}
+         "h": list(case.heights_m), "disp": list(case.load), "pts": float(np.round(mesh.points.sum(), 12))}
+    if case.loading != "disp":
+        d["loading"] = case.loading
     return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:20]
 
 
 def solve_case(mesh, case: StudyCase, cache_dir=None) -> dict:
-    """The reference along the case's path: pad forces (n_way, m) [N] and full fields (n_way, n_dof) [m].
+    """The reference along the case's path: pad forces (n_way, m) [N], pad displacements (n_way, m) [m] and
+    full fields (n_way, n_dof) [m].
 
     Cached as ``<cache_dir>/<key>.npz`` (key: mesh, design, heights, path). A
     waypoint not reached has NaN forces and fields; ``message`` says why.
@@ -90,15 +97,20 @@ def solve_case(mesh, case: StudyCase, cache_dir=None) -> dict:
     path = None if cache_dir is None else Path(cache_dir) / f"{_key(mesh, case)}.npz"
     if path is not None and path.exists():
         with np.load(path, allow_pickle=False) as z:
-            return {"forces": z["forces"], "u": z["u"], "message": str(z["message"]), "wall": float(z["wall"])}
+            # a displacement-controlled case's pad displacements are its path
+            disp = z["disp"] if "disp" in z.files else case.path
+            return {"forces": z["forces"], "disp": disp, "u": z["u"], "message": str(z["message"]),
+                    "wall": float(z["wall"])}
     pads = [PadAt(y) for y in case.heights_m]
-    res = solve_reference(mesh, pads, disp=case.path, return_states=True)
+    res = solve_reference(mesh, pads, return_states=True, **{case.loading: case.path})
     T = pad_system(mesh, pads, "pad").T
     u = np.array([T @ q if np.all(np.isfinite(q)) else np.full(T.shape[0], np.nan) for q in res.states])
-    out = {"forces": res.forces_N, "u": u, "message": res.message, "wall": res.wall_time_s}
+    out = {"forces": res.forces_N, "disp": res.displacements_m, "u": u, "message": res.message,
+           "wall": res.wall_time_s}
     if path is not None:
         path.parent.mkdir(parents=True, exist_ok=True)
-        np.savez_compressed(path, forces=out["forces"], u=u, message=np.array(res.message), wall=res.wall_time_s)
+        np.savez_compressed(path, forces=out["forces"], disp=out["disp"], u=u, message=np.array(res.message),
+                            wall=res.wall_time_s)
     return out
 
 
@@ -166,7 +178,8 @@ def _frames(mesh, design, cases, sol, n_markers):
             for j in range(c.path.shape[0]):
                 if not np.all(np.isfinite(s["forces"][j])):
                     continue
-                rows.append((c, j, sample_field(mesh, s["u"][j], X), s["forces"][j], np.array(c.heights_m)))
+                rows.append((c, j, sample_field(mesh, s["u"][j], X), s["forces"][j], np.array(c.heights_m),
+                             float(np.max(s["disp"][j]) * 1e3)))
         out[n] = rows
     return out
 
@@ -180,12 +193,12 @@ def _grid(model, design, frames, sigmas, n_trials, seed):
     for n, rows in frames.items():
         for sigma in sigmas:
             est = MarkerEstimator(model, front_markers(design, n, sigma), design)
-            for c, j, clean, F, y in rows:
+            for c, j, clean, F, y, push_mm in rows:
                 est.reset()
                 clean_est = est.update(clean)  # the noise-free frame: the model's own error
                 trials = run_trials(est, clean, sigma, n_trials, rng)
                 results.append(dict(n=n, sigma=sigma, case=c.name, pairs=len(c.heights_m), way=j,
-                                    push_mm=float(c.path[j].max() * 1e3), F=F.tolist(), y=y.tolist(),
+                                    push_mm=push_mm, F=F.tolist(), y=y.tolist(),
                                     clean=_score(clean_est, F, y), trials=[_score(t, F, y) for t in trials]))
     return results
 
@@ -246,11 +259,11 @@ def _target_table(results, n_markers, sigma) -> list[str]:
     lines = ["| case | pushes [mm] | frames | right count | force RMS / max [%] | height RMS / max [mm] | "
              "within target | 1σ covers F | 1σ covers y | noise-free max F [%] / y [mm] |",
              "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
-    sel = [r for r in results if r["n"] == n_markers and r["sigma"] == sigma and r["push_mm"] >= 4 - 1e-9]
+    sel = [r for r in results if r["n"] == n_markers and r["sigma"] == sigma and r["push_mm"] >= 4 - 1e-6]
     for case in dict.fromkeys(r["case"] for r in sel):
         rows = [r for r in sel if r["case"] == case]
         m = _summary(rows)
-        pushes = ", ".join(f"{r['push_mm']:g}" for r in rows)
+        pushes = ", ".join(f"{r['push_mm']:.3g}" for r in rows)
         if "f_rms" not in m:
             lines.append(f"| {case} | {pushes} | {m['n']} | 0 % | | | | | | |")
             continue
@@ -299,10 +312,11 @@ def _write(out, results, sigmas, counts, cases, sol, mesh, model, design, t_ref,
           f"{t_ref:.1f} s (cached), estimation {t_est:.1f} s.", "",
           "## One contact (pads at nodes 2-8 and midway), pushes 2-10 mm", ""]
     md += _table(results, sigmas, counts, 1)
-    md += ["", "## Two contacts at least 20 mm apart", ""]
+    md += ["", "## Two contacts at least 20 mm apart (force-controlled pads, 0.2/0.2 to 0.8/0.6 N)", ""]
     md += _table(results, sigmas, counts, 2)
     target_n, target_s = 12, 0.05e-3
-    md += ["", f"## Per case: {target_n} markers, σ = {target_s * 1e3:g} mm, pushes 4-10 mm", ""]
+    md += ["", f"## Per case: {target_n} markers, σ = {target_s * 1e3:g} mm, pushes of 4 mm and more (largest "
+           "pad displacement)", ""]
     md += _target_table(results, target_n, target_s)
     if unreached:
         md += ["", "Waypoints the reference did not reach (left out):", ""] + [f"- {u}" for u in unreached]

@@ -56,7 +56,7 @@ def plot_marker_case(mesh, model, design, cases, sol, path, n_markers: int = 12,
                 f"{sigma * 1e3:g} mm)")
         x_face = mesh.x_face * 1e3
         for k, (y, f) in enumerate(zip(c.heights_m, s["forces"][j])):
-            ax.annotate("", xy=(x_face + c.path[j][k] * 1e3, y * 1e3), xytext=(x_face - 10, y * 1e3),
+            ax.annotate("", xy=(x_face + s["disp"][j][k] * 1e3, y * 1e3), xytext=(x_face - 10, y * 1e3),
                         arrowprops=dict(arrowstyle="->", color="k", lw=1.6))
             ax.text(x_face - 10.5, y * 1e3 + 1.5, f"true {f:.3f} N\n@ {y * 1e3:.1f} mm", fontsize=7, ha="left")
         if est.ok:
@@ -64,7 +64,7 @@ def plot_marker_case(mesh, model, design, cases, sol, path, n_markers: int = 12,
                 ax.errorbar([x_face - 4], [y * 1e3], yerr=[sy * 1e3], fmt="s", color="C3", ms=4, capsize=3)
                 ax.text(x_face - 3, y * 1e3 - 4.5, f"est. {f:.3f}±{sf:.3f} N\n@ {y * 1e3:.2f}±{sy * 1e3:.2f} mm",
                         fontsize=7, color="C3")
-        ax.set_title(f"{c.name}, push {c.path[j].max() * 1e3:g} mm\n" +
+        ax.set_title(f"{c.name}, push {np.max(s['disp'][j]) * 1e3:.3g} mm\n" +
                      (est.message.split(':')[0] if est.ok else est.status), fontsize=8)
         ax.set_aspect("equal")
         ax.set_xlim(-14, design.width * 1e3 + 2)
