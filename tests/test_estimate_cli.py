@@ -76,3 +76,18 @@ def test_bad_input_is_one_line_exit_2(capsys, tmp_path, argv_tail, words):
     argv = ["estimate"] + [str(bad) if a == "BAD" else a for a in argv_tail]
     code, out, err = run(capsys, argv)
     assert code == 2 and words in err and len(err.strip().splitlines()) == 1
+
+
+def test_estimate_validate_refuses_no_trials(capsys, tmp_path):
+    code, _, err = run(capsys, ["estimate-validate", "--out", str(tmp_path), "--trials", "0"])
+    assert code == 2 and "--trials" in err
+
+
+@pytest.mark.slow
+def test_estimate_validate_quick_writes_the_report(capsys, tmp_path):
+    code, out, _ = run(capsys, ["estimate-validate", "--out", str(tmp_path), "--quick", "--trials", "2"])
+    assert code == 0 and "estimate.md" in out
+    md = (tmp_path / "estimate.md").read_text()
+    assert "## One contact" in md and "## Two contacts" in md and "| 12 | 0.05 |" in md
+    for name in ("estimate_finger.png", "estimate_noise.png"):
+        assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -82,7 +82,7 @@ def plot_error_vs_noise(results, sigmas, counts, path) -> None:
 
     plt = _pyplot()
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.8))
-    for n in counts:
+    for ci, n in enumerate(counts):
         for pairs, style in ((1, "-o"), (2, "--s")):
             m = [_summary([r for r in results if r["n"] == n and r["sigma"] == s and r["pairs"] == pairs])
                  for s in sigmas]
@@ -91,11 +91,16 @@ def plot_error_vs_noise(results, sigmas, counts, path) -> None:
                 continue
             sx = [sigmas[i] * 1e3 for i in ok]
             lab = f"{n} markers, {'one contact' if pairs == 1 else 'two contacts'}"
-            a1.plot(sx, [100 * m[i]["f_rms"] for i in ok], style, label=lab)
-            a2.plot(sx, [m[i]["y_rms"] * 1e3 for i in ok], style, label=lab)
+            a1.plot(sx, [100 * m[i]["f_rms"] for i in ok], style, color=f"C{ci}", label=lab)
+            a2.plot(sx, [m[i]["y_rms"] * 1e3 for i in ok], style, color=f"C{ci}", label=lab)
     for a, lab in ((a1, "force error, RMS [%]"), (a2, "height error, RMS [mm]")):
+        from matplotlib.ticker import ScalarFormatter
+
         a.set_xscale("log")
         a.set_yscale("log")
+        a.set_xticks([s * 1e3 for s in sigmas])
+        a.xaxis.set_major_formatter(ScalarFormatter())
+        a.xaxis.set_minor_formatter(plt.NullFormatter())
         a.set_xlabel("marker noise σ [mm]")
         a.set_ylabel(lab)
         a.grid(True, which="both", alpha=0.3)
