@@ -188,12 +188,14 @@ def _grid(model, design, frames, sigmas, n_trials, seed):
     """Every (marker count, σ, case, waypoint): the scores of its trials."""
     from corot.estimate import MarkerEstimator
 
-    rng = np.random.default_rng(seed)
     results = []
     for n, rows in frames.items():
         for sigma in sigmas:
             est = MarkerEstimator(model, front_markers(design, n, sigma), design)
-            for c, j, clean, F, y, push_mm in rows:
+            for i, (c, j, clean, F, y, push_mm) in enumerate(rows):
+                # one noise stream per marker count, noise level and frame: a part of the grid run alone
+                # draws the same noise as the whole grid
+                rng = np.random.default_rng([seed, n, round(sigma * 1e9), i])
                 est.reset()
                 clean_est = est.update(clean)  # the noise-free frame: the model's own error
                 trials = run_trials(est, clean, sigma, n_trials, rng)
@@ -274,8 +276,17 @@ def _target_table(results, n_markers, sigma) -> list[str]:
     return lines
 
 
-def run_study(out, quick: bool = False, n_trials: int | None = None, seed: int = 0, mesh=None) -> dict:
-    """Solve the cases, run the trials, write ``estimate.md``, ``estimate.json`` and figures into ``out``."""
+SIGMAS = (0.02e-3, 0.05e-3, 0.1e-3)  # marker noise levels [m]
+COUNTS = (6, 12, 24)  # markers on the front beam
+
+
+def run_study(out, quick: bool = False, n_trials: int | None = None, seed: int = 0, mesh=None, sigmas=None,
+              counts=None) -> dict:
+    """Solve the cases, run the trials, write ``estimate.md``, ``estimate.json`` and figures into ``out``.
+
+    ``sigmas`` [m] and ``counts`` default to ``SIGMAS`` and ``COUNTS`` (quick: two counts, 6 and 12); each
+    (count, σ, frame) draws its own noise stream, so a part of the grid gives the numbers of the whole.
+    """
     import corot
     from geometry import FinRayDesign
     from reference_fem import build_mesh
@@ -289,9 +300,9 @@ def run_study(out, quick: bool = False, n_trials: int | None = None, seed: int =
     t0 = time.perf_counter()
     sol = {c.name: solve_case(mesh, c, out / "cache") for c in cases}
     t_ref = time.perf_counter() - t0
-    sigmas = [0.02e-3, 0.05e-3, 0.1e-3] if quick else [0.01e-3, 0.02e-3, 0.05e-3, 0.1e-3, 0.2e-3]
-    counts = [6, 12] if quick else [6, 12, 24]
-    n_trials = (4 if quick else 20) if n_trials is None else int(n_trials)
+    sigmas = list(SIGMAS if sigmas is None else sigmas)
+    counts = list((COUNTS[:2] if quick else COUNTS) if counts is None else counts)
+    n_trials = (4 if quick else 10) if n_trials is None else int(n_trials)
     frames = _frames(mesh, design, cases, sol, counts)
     t1 = time.perf_counter()
     results = _grid(model, design, frames, sigmas, n_trials, seed)
