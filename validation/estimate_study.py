@@ -319,8 +319,9 @@ def _write(out, results, sigmas, counts, cases, sol, mesh, model, design, t_ref,
           f"(displacement-controlled; true force = pad reaction, true height = pad centre). Beam model: "
           f"{model.description}. Markers evenly spaced on the front beam's centre line from 4 to "
           f"{(design.height - 4e-3) * 1e3:g} mm; {n_trials} noisy frames per case, waypoint and noise level, "
-          "each warm-started from the frame before (the first from a noise-free frame). Reference solves "
-          f"{t_ref:.1f} s (cached), estimation {t_est:.1f} s.", "",
+          "each warm-started from the frame before (the first from a noise-free frame)."
+          + (f" Reference solves {t_ref:.1f} s (cached), estimation {t_est:.1f} s." if np.isfinite(t_est) else ""),
+          "",
           "## One contact (pads at nodes 2-8 and midway), pushes 2-10 mm", ""]
     md += _table(results, sigmas, counts, 1)
     md += ["", "## Two contacts at least 20 mm apart (force-controlled pads, 0.2/0.2 to 0.8/0.6 N)", ""]
