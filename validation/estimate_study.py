@@ -228,9 +228,15 @@ def _summary(rows) -> dict:
             "f_max": float(np.abs(fe).max()), "y_rms": float(np.sqrt(np.mean(ye**2))), "y_max": float(np.abs(ye).max()),
             "f_cov": float(fc.mean()), "y_cov": float(yc.mean()),
             "f_sig": float(np.median(np.concatenate([t["f_sig"] for t in good]))),
-            "clean_f_max": float(np.nanmax(np.abs(cfe))), "clean_y_max": float(np.nanmax(np.abs(cye))),
+            "clean_f_max": _nanmax(cfe), "clean_y_max": _nanmax(cye),
             "consistent": float(np.mean([t["consistent"] for t in tr])),
             "t_median_ms": float(np.median(times) * 1e3), "t_p95_ms": float(np.percentile(times, 95) * 1e3)}
+
+
+def _nanmax(a) -> float:
+    """Largest |a| over its finite entries, NaN when there are none (no noise-free frame found the count)."""
+    a = np.abs(np.asarray(a, float))
+    return float(a[np.isfinite(a)].max()) if np.isfinite(a).any() else float("nan")
 
 
 def _table(results, sigmas, counts, pairs: int) -> list[str]:
