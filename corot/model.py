@@ -8,8 +8,17 @@ Effective-length models (``length_model``), with R_m = mu·R_node:
     The same substitution, but only R_m per element end that sits at a
     physical joint (mesh independent: an interior split adds no shortening).
 ``"rigid"``
-    Rigid end zones of length R_m at physical joint ends only, carried
-    consistently into the co-rotated frame (see :mod:`corot.element`).
+    Rigid end zones at physical joint ends only, carried consistently into
+    the co-rotated frame (see :mod:`corot.element`). Their length follows
+    the joint rule ``joints``: ``"radius"``, R_m = mu·R_node at every joint
+    end (the paper's joint size, whatever meets there), or ``"solid"``,
+    ``zone_factor`` times the distance at which the member leaves the
+    joint's solid region (the strips of the other members and the joint
+    disc, :mod:`corot.joints`), the classical rigid end offset of frames.
+    The interior nodes of each member are spread evenly over its flexible
+    part (between its rigid zones), so a zone may be longer than an element
+    of the uniform mesh: any beam mesh builds as long as the member itself is
+    longer than its two zones.
 ``"none"``
     Plain elements.
 
@@ -39,16 +48,17 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 
 from .element import ElementConstants, element_constants
 
 __all__ = ["ModelError", "FrameModel", "from_design", "add_contact_links", "LENGTH_MODELS", "AXIAL_LAWS",
-           "CONTACT_POINTS", "KAPPA"]
+           "CONTACT_POINTS", "KAPPA", "JOINT_RULES", "joint_arms"]
 
 LENGTH_MODELS = ("paper", "joint", "rigid", "none")
+JOINT_RULES = ("radius", "solid")
 AXIAL_LAWS = ("linear", "neo-hookean")
 CONTACT_POINTS = ("centre", "face")
 KAPPA = 5.0 / 6.0  # shear coefficient of a rectangular section
@@ -72,6 +82,20 @@ def _per_element(name: str, value, n_elem: int, unit: str, allow_none: bool = Fa
         bad = int(np.flatnonzero(~(np.isfinite(arr) & (arr > 0)))[0])
         raise ModelError(f"{name} of element {bad} must be positive ({unit}), got {arr[bad]!r}")
     return arr
+
+
+def _short_element_message(e: int, nodes, L0: float, cut, arm, member: str) -> str:
+    """Why element ``e`` has no flexible length left, naming what shortens it and what to change."""
+    where = f"element {e} ({member}, nodes {nodes[0]}-{nodes[1]})" if member else f"element {e} (nodes {nodes[0]}-{nodes[1]})"
+    parts = []
+    if np.any(cut > 0):
+        ends = int(np.count_nonzero(cut > 0))
+        parts.append(f"its Eq. 6 end cuts ({ends} end(s), {cut.sum() * 1e3:.4g} mm; length_model 'paper' cuts "
+                     "every element end, 'joint' only ends at a joint)")
+    if np.any(arm > 0):
+        parts.append(f"its rigid end zones ({arm.sum() * 1e3:.4g} mm)")
+    return (f"{where} is {L0 * 1e3:.4g} mm long, no longer than {' and '.join(parts)}: use fewer elements per "
+            "segment, a smaller mu (or zone_factor), or length_model 'rigid', whose zones may span elements")
 
 
 @dataclass(frozen=True, eq=False)
@@ -183,13 +207,8 @@ class FrameModel:
         l_eff = L0 - self.cut.sum(1) - self.arm.sum(1)
         if np.any(l_eff <= 0):
             e = int(np.flatnonzero(l_eff <= 0)[0])
-            raise ModelError(
-                f"element {e} (nodes {conn[e, 0]}-{conn[e, 1]}) has a non-positive effective length: "
-                f"L0 = {L0[e] * 1e3:.4g} mm minus end shortening "
-                f"{(self.cut[e].sum() + self.arm[e].sum()) * 1e3:.4g} mm = {l_eff[e] * 1e3:.4g} mm. "
-                "The per-element rule (paper Eq. 6) shortens every element end; use a coarser mesh, "
-                "a smaller mu, or length_model 'joint' or 'rigid'"
-            )
+            raise ModelError(_short_element_message(e, conn[e], L0[e], self.cut[e], self.arm[e],
+                                                    self.member[e] if self.member else ""))
 
     # ------------------------------------------------------------------ sizes
     @property
@@ -271,33 +290,52 @@ def from_design(
     cut_tangent: str | None = None,
     contact_point: str | None = None,
     spec=None,
+    joints: str | None = None,
+    zone_factor: float | None = None,
+    zone_root: float | None = None,
 ) -> FrameModel:
     """Build the beam model of a :class:`geometry.FinRayDesign`.
 
     Every option not given is taken from ``spec`` (a :class:`corot.spec.BeamSpec`),
     by default the packaged calibrated model ``corot.spec.DEFAULT`` (6
-    elements per segment, rigid zones with μ = 0.397, shear, the neo-Hookean
-    axial law, face contact): ``from_design(design)`` is the finger of
-    ``finray sense``. The model's ``spec`` and ``description`` say which it is.
+    elements per segment, rigid joint zones by the ``"solid"`` rule, shear,
+    the neo-Hookean axial law, face contact): ``from_design(design)`` is the
+    finger of ``finray sense``. The model's ``spec`` and ``description`` say
+    which it is.
 
     Parameters
     ----------
     design : geometry.FinRayDesign
     mesh : "sparse" (30 nodes / 38 elements), "dense" (68 / 76) or elements per segment
     length_model : "paper", "joint", "rigid" or "none" (module docstring)
-    mu : node-radius modification factor; ``design.mu`` when the spec's is None
+    mu : node-radius modification factor of the ``"radius"`` rule and of Eq. 6;
+        ``design.mu`` when the spec's is None. Giving ``mu`` alone selects
+        the ``"radius"`` rule.
     shear : Timoshenko shear flexibility
     axial : "linear" (Hooke) or "neo-hookean" axial law (module docstring)
     cut_tangent : "exact" or "paper" (see :class:`FrameModel`)
     contact_point : "centre" (the front beam's node) or "face" (its outer face, module docstring)
     spec : the BeamSpec the other options change
+    joints : "radius" or "solid", the rigid zones' rule (module docstring)
+    zone_factor : rigid-zone factor of the ``"solid"`` rule [-]
+    zone_root : root flexibility of the ``"solid"`` rule: the zone ends this many of the member's own
+        thickness h before where the member leaves the joint [-]
+
+    Raises
+    ------
+    ModelError
+        When a member is not longer than its two rigid zones (the message
+        names it, its zones and what to change).
     """
     from geometry import beam_frame
 
     from .spec import DEFAULT
 
     changes = {k: v for k, v in dict(mesh=mesh, length_model=length_model, mu=mu, shear=shear, axial=axial,
-                                     cut_tangent=cut_tangent, contact_point=contact_point).items() if v is not None}
+                                     cut_tangent=cut_tangent, contact_point=contact_point, joints=joints,
+                                     zone_factor=zone_factor, zone_root=zone_root).items() if v is not None}
+    if "mu" in changes and not {"joints", "zone_factor", "zone_root"} & set(changes):
+        changes["joints"] = "radius"  # a node-radius factor is the radius rule's constant
     spec = DEFAULT if spec is None else spec
     spec = spec.replace(**changes) if changes else spec
     mu = design.mu if spec.mu is None else spec.mu
@@ -307,19 +345,20 @@ def from_design(
     I = design.b * frame.h**3 / 12.0
     G = design.E / (2.0 * (1.0 + design.nu))
     zeros = np.zeros((frame.n_elem, 2))
-    arm, cut = zeros, zeros
+    arm, cut, X = zeros, zeros, frame.X
     if spec.length_model == "paper":
         cut = np.full((frame.n_elem, 2), R_m)
     elif spec.length_model == "joint":
         cut = R_m * frame.joint_end
     elif spec.length_model == "rigid":
-        arm = R_m * frame.joint_end
+        arm = joint_arms(design, frame, spec.mesh, spec.joints, mu, spec.zone_factor, spec.zone_root)
+        X = _spread_over_flexible(frame, arm, spec)
     fixed = np.zeros(frame.n_dof, dtype=bool)
     for node in frame.clamped:
         fixed[3 * node : 3 * node + 3] = True
     neo = spec.axial == "neo-hookean"
     model = FrameModel(
-        X=frame.X,
+        X=X,
         conn=frame.conn,
         EA=design.E * A,
         EI=design.E * I,
@@ -338,6 +377,70 @@ def from_design(
         # the outer face of the front beam is at x = -h_front/2 (the finger lies at x > 0)
         model = add_contact_links(model, np.tile([-design.h_front / 2, 0.0], (len(frame.contact_nodes), 1)))
     return model
+
+
+def joint_arms(design, frame, mesh, joints: str, mu: float, zone_factor: float, zone_root: float = 0.0) -> np.ndarray:
+    """Rigid zone length (n_elem, 2) [m] at every element end of ``frame`` (``design`` on ``mesh``) by the
+    joint rule (0 off joints).
+
+    ``"radius"``: mu·R_node at every joint end. ``"solid"``:
+    max(0, zone_factor·d_solid − zone_root·h), d_solid the distance from the
+    joint centre at which the member leaves the joint's solid region
+    (:func:`corot.joints.solid_lengths`) and h the member's own thickness:
+    a member bends a little inside the joint it is rooted in, over a length
+    that scales with its own depth (the root rotation of a strip built into
+    an elastic body).
+    """
+    if joints == "radius":
+        return mu * design.R_node * frame.joint_end
+    if joints == "solid":
+        d = _solid_lengths(design, mesh)
+        return np.maximum(zone_factor * d - zone_root * frame.h[:, None], 0.0) * frame.joint_end
+    raise ModelError(f"joints must be one of {JOINT_RULES}, got {joints!r}")
+
+
+@lru_cache(maxsize=32)  # a fit builds the models of a few designs many times over
+def _solid_lengths(design, mesh) -> np.ndarray:
+    """:func:`corot.joints.solid_lengths` of ``design`` on its beam frame of ``mesh`` (read-only)."""
+    from geometry import beam_frame
+
+    from .joints import solid_lengths
+
+    out = solid_lengths(design, beam_frame(design, mesh))
+    out.setflags(write=False)
+    return out
+
+
+def _spread_over_flexible(frame, arm: np.ndarray, spec) -> np.ndarray:
+    """Node coordinates (n_node, 2) [m] with each member's interior nodes spread evenly between its rigid zones.
+
+    A member (segment between two physical nodes) of length L with zones a
+    and b at its ends gets its m elements over L − a − b, each end element
+    holding its zone and a flexible part (L − a − b)/m; ModelError naming
+    the member when a + b >= L.
+    """
+    X = frame.X.copy()
+    members = {}
+    for e, name in enumerate(frame.member):
+        members.setdefault(name, []).append(e)
+    for name, elems in members.items():
+        chain = [frame.conn[elems[0], 0]] + [frame.conn[e, 1] for e in elems]
+        start, end = frame.X[chain[0]], frame.X[chain[-1]]
+        L = float(np.hypot(*(end - start)))
+        a, b = arm[elems[0], 0], arm[elems[-1], 1]
+        if a + b >= L:
+            raise ModelError(
+                f"{name} is {L * 1e3:.4g} mm long, no longer than its rigid joint zones ({a * 1e3:.4g} + "
+                f"{b * 1e3:.4g} mm, joints rule {spec.joints!r}): the joints at its ends overlap. Give the design "
+                "more room there (fewer crossbeams, a smaller R_node or thinner members), or use a smaller "
+                "zone_factor (mu for the 'radius' rule)")
+        if a == 0 and b == 0:
+            continue
+        t = (end - start) / L
+        m = len(elems)
+        for i, node in enumerate(chain[1:-1], start=1):
+            X[node] = start + t * (a + i / m * (L - a - b))
+    return X
 
 
 def add_contact_links(model: FrameModel, offsets) -> FrameModel:

@@ -21,9 +21,9 @@ from importlib import resources
 
 import numpy as np
 
-from .model import AXIAL_LAWS, CONTACT_POINTS, LENGTH_MODELS, ModelError
+from .model import AXIAL_LAWS, CONTACT_POINTS, JOINT_RULES, LENGTH_MODELS, ModelError
 
-__all__ = ["BeamSpec", "DEFAULT", "default_spec"]
+__all__ = ["BeamSpec", "DEFAULT", "default_spec", "load_spec"]
 
 _MESHES = ("sparse", "dense")
 
@@ -42,6 +42,14 @@ class BeamSpec:
     contact_point : "centre" or "face"
     cut_tangent : "exact" or "paper"
     name : a short name for reports ("" for an unnamed variant)
+    joints : rule of the rigid zones' length (``length_model="rigid"``):
+        "radius" (mu·R_node at every joint end) or "solid" (``zone_factor``
+        times where the member leaves the joint's solid region,
+        :mod:`corot.joints`)
+    zone_factor : rigid-zone factor of the "solid" rule [-]
+    zone_root : root flexibility of the "solid" rule: the zone is shortened by this many of the member's
+        own thickness [-] (:func:`corot.model.joint_arms`)
+    source : where the constants come from (a calibration's description), for reports
     """
 
     mesh: str | int = "dense"
@@ -52,6 +60,10 @@ class BeamSpec:
     contact_point: str = "centre"
     cut_tangent: str = "exact"
     name: str = ""
+    joints: str = "radius"
+    zone_factor: float = 0.5
+    zone_root: float = 0.0
+    source: str = ""
 
     def __post_init__(self) -> None:
         mesh = self.mesh
@@ -63,7 +75,8 @@ class BeamSpec:
                              f"got {self.mesh!r}")
         object.__setattr__(self, "mesh", mesh if isinstance(mesh, str) else int(mesh))
         for field, allowed in (("length_model", LENGTH_MODELS), ("axial", AXIAL_LAWS),
-                               ("contact_point", CONTACT_POINTS), ("cut_tangent", ("exact", "paper"))):
+                               ("contact_point", CONTACT_POINTS), ("cut_tangent", ("exact", "paper")),
+                               ("joints", JOINT_RULES)):
             if getattr(self, field) not in allowed:
                 raise ModelError(f"{field} must be one of {allowed}, got {getattr(self, field)!r}")
         if self.mu is not None:
@@ -72,10 +85,16 @@ class BeamSpec:
                 raise ModelError(f"mu (node-radius modification factor, -) must be >= 0, got {self.mu!r}")
             object.__setattr__(self, "mu", mu)
         object.__setattr__(self, "shear", bool(self.shear))
+        for field in ("zone_factor", "zone_root"):
+            zf = getattr(self, field)
+            if isinstance(zf, bool) or not isinstance(zf, (int, float, np.floating)) or not (np.isfinite(zf) and zf >= 0):
+                raise ModelError(f"{field} (a constant of the 'solid' joint rule, -) must be a number >= 0, got {zf!r}")
+            object.__setattr__(self, field, float(zf))
 
     def replace(self, **changes) -> "BeamSpec":
         """A copy with ``changes``; a changed spec loses its name unless one is given."""
         changes.setdefault("name", "")
+        changes.setdefault("source", "")
         return dataclasses.replace(self, **changes)
 
     def build(self, design):
@@ -90,6 +109,12 @@ class BeamSpec:
                 "none": "plain elements"}[self.length_model]
         mesh = self.mesh if isinstance(self.mesh, str) else f"{self.mesh} elements per segment"
         mu = "the design's mu" if self.mu is None else f"mu = {self.mu:.4g}"
+        if self.length_model == "rigid" and self.joints == "solid":
+            form, mu = "rigid joint zones to the joint's solid", f"zone factor {self.zone_factor:.4g}"
+            if self.zone_root:
+                mu += f" less {self.zone_root:.4g} h"
+        elif self.length_model == "none":
+            mu = "no joint zones"
         s = f"{mesh}, {form}, {mu}, {'Timoshenko' if self.shear else 'Euler-Bernoulli'}"
         s += f", {self.axial} axial law, contact at the {'front face' if self.contact_point == 'face' else 'centre line'}"
         if self.cut_tangent != "exact" and self.length_model in ("paper", "joint"):
@@ -120,6 +145,23 @@ class BeamSpec:
         if not isinstance(d, dict):
             raise ModelError("a beam model specification must be a JSON object")
         return cls.from_dict(d)
+
+
+def load_spec(path) -> BeamSpec:
+    """A beam model specification from a JSON file (``finray calibrate --write`` writes one); ModelError naming
+    the file when it cannot be read or is not one."""
+    from pathlib import Path
+
+    try:
+        text = Path(path).read_text()
+    except FileNotFoundError:
+        raise ModelError(f"model file {path} does not exist") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ModelError(f"model file {path} cannot be read: {exc}") from None
+    try:
+        return BeamSpec.from_json(text)
+    except (ModelError, TypeError) as exc:
+        raise ModelError(f"model file {path}: {exc}") from None
 
 
 def default_spec() -> BeamSpec:

@@ -7,6 +7,7 @@
     finray reference --node 5 --disp 10mm [--quick] [--json]
     finray convergence --node 5 [--quick]
     finray tables --out DIR [--quick]
+    finray designs --out DIR [--quick] [--designs FILE] [--jobs N] [--scheduler ADDRESS]
     finray calibrate [--quick]
     finray idealisation --out DIR [--quick]
 
@@ -116,9 +117,10 @@ def build_parser(light: bool = False) -> argparse.ArgumentParser:
     if register is not None:
         register(sub)
 
-    from . import cli_tables, idealisation
+    from . import cli_designs, cli_tables, idealisation
 
     cli_tables.register(sub)
+    cli_designs.register(sub, cli_tables._run_options)
     idealisation.register(sub)
     return parser
 

@@ -23,14 +23,17 @@ log = logging.getLogger(__name__)
 TABLE_IDS = ("II", "III", "IV")
 
 
-def _run_options(p: argparse.ArgumentParser) -> None:
+def _run_options(p: argparse.ArgumentParser, with_design: bool = True) -> None:
     p.add_argument("--quick", action="store_true", help="coarse reference mesh (CI): within 2 %% of the mesh limit")
     p.add_argument("--mesh-size", default=None, help="reference target element size, e.g. 0.25mm")
     p.add_argument("--jobs", type=int, default=2, help="local worker processes (default 2)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler address (tcp://host:8786)")
     p.add_argument("--cache", default=None, metavar="DIR", help="reference result cache (default ~/.cache/finray)")
     p.add_argument("--no-cache", action="store_true", help="recompute every reference solve")
-    p.add_argument("--design", metavar="FILE", help="design JSON (default: the paper's finger)")
+    if with_design:
+        p.add_argument("--design", metavar="FILE", help="design JSON (default: the paper's finger)")
+    p.add_argument("--plane", default="stress", choices=["stress", "strain"],
+                   help="the reference's 2D idealisation (default plane stress; part of every cache key)")
     p.add_argument("--contact", default="pad", choices=["pad", "point"],
                    help="reference contact: a rigid 2·R_node pad that slides and tilts (default), or one "
                         "front-face vertex (a point load: not mesh-converged at large forces)")
@@ -82,7 +85,7 @@ def _config(args):
     from .pipeline import RunConfig
     from .runner import default_cache_dir
 
-    design = FinRayDesign.load(args.design) if args.design else FinRayDesign()
+    design = FinRayDesign.load(args.design) if getattr(args, "design", None) else FinRayDesign()
     size = parse_quantity(args.mesh_size, "m", "--mesh-size") if args.mesh_size else None
     if size is not None and size <= 0:
         raise ValueError(f"--mesh-size must be a positive length (m), got {args.mesh_size}")
@@ -102,7 +105,8 @@ def _config(args):
     if cache is not None:
         _folder(cache, "--cache" if args.cache else "the cache folder ($FINRAY_CACHE or ~/.cache/finray)")
     return RunConfig(design=design, quick=args.quick, mesh_size=size, n_jobs=args.jobs, scheduler=args.scheduler,
-                     cache_dir=cache, progress=not args.no_progress, contact=args.contact)
+                     cache_dir=cache, progress=not args.no_progress, contact=args.contact,
+                     plane=getattr(args, "plane", "stress"))
 
 
 @one_line_errors("calibrate")

@@ -1,0 +1,188 @@
+"""``finray designs``: the beam model against the reference over a family of designs.
+
+The steps (:func:`run_family`): the reference by displacement of every row
+of every design (:func:`validation.joint_fit.family_references`, one run of
+the cached, parallel or Dask runner), the beam forces of the model under
+test and of the comparison model, the reference loaded by the tested
+model's forces (one force job per row, started from the row's displacement
+path, as ``finray tables`` does) for the paper's e, then one table per
+design, the summary and the figure (:mod:`validation.family_report`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from reference_fem.cli import one_line_errors
+
+__all__ = ["register", "run_designs", "run_family", "FamilyResult", "OLD_RULE"]
+
+log = logging.getLogger(__name__)
+
+#: The comparison model: the packaged calibration before the joint rule (rigid zones of mu·R_node, mu
+#: fitted on Table II of the default design), everything else as the packaged default.
+OLD_RULE = {"joints": "radius", "mu": 0.39678090447739867, "name": "radius rule (mu = 0.397, Table II fit)"}
+
+
+def register(sub, run_options) -> None:
+    """Add the ``designs`` subcommand (``run_options`` adds the reference options shared with ``tables``)."""
+    d = sub.add_parser("designs", help="the beam model against the reference over a family of designs")
+    d.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    d.add_argument("--designs", metavar="FILE", help="a design file of your own (same format as "
+                                                     "validation/data/designs.json; default: the packaged family)")
+    d.add_argument("--model", metavar="FILE.json", help="the beam model to test (a spec written by "
+                                                        "finray calibrate --write; default: the packaged one)")
+    d.add_argument("--only", default=None, help="comma list of design ids (default: every design of the file)")
+    d.add_argument("--no-e", action="store_true", help="force errors only (no reference force jobs for e)")
+    run_options(d, with_design=False)
+    d.set_defaults(func=run_designs)
+
+
+@dataclass(frozen=True)
+class FamilyResult:
+    """What :func:`run_family` made: cells, per-design summaries, timings [s]."""
+
+    cells: list
+    summaries: list
+    timings: dict
+
+
+def _beam_forces(spec, target):
+    """Per row the forces (n_col, n_node) [N] of the model ``spec`` builds (all NaN if it cannot be built),
+    and the reason it cannot ("" if it can)."""
+    from corot import ModelError
+
+    from .joint_fit import row_forces
+
+    try:
+        model = spec.build(target.design)
+    except ModelError as exc:
+        return [np.full((len(r.columns), len(r.nodes)), np.nan) for r in target.rows], str(exc)
+    return [row_forces(model, row) for row in target.rows], ""
+
+
+def _reference_under(config, targets, F_new, runner, with_e: bool):
+    """u_ref (per design, per row (n_col, n_node) [m]) under the new model's forces, and per row and column
+    the reason a cell has none."""
+    jobs, where = [], []
+    for t, F in zip(targets, F_new):
+        cfg = dataclasses.replace(config, design=t.design)
+        for r, row in enumerate(t.rows):
+            ok = np.all(np.isfinite(F[r]), axis=1)
+            n_ok = int(np.argmin(ok)) if not ok.all() else len(ok)
+            if with_e and n_ok:
+                jobs.append(cfg.job(row.nodes, "force", F[r][:n_ok], start_disp=row.columns))
+                where.append((t.id, r))
+    out = dict(zip(where, runner.run(jobs, desc="reference by force"))) if jobs else {}
+    u_all, why_all = [], []
+    for t, F in zip(targets, F_new):
+        u_t, why_t = [], []
+        for r, row in enumerate(t.rows):
+            u = np.full((len(row.columns), len(row.nodes)), np.nan)
+            why = ["e not computed (--no-e)" if not with_e else "beam model has no force"] * len(row.columns)
+            res = out.get((t.id, r))
+            if res is not None:
+                u[: len(res.displacements_m)] = res.displacements_m
+                why = [res.waypoint_message(j) if j < len(res.displacements_m) and not np.all(np.isfinite(u[j]))
+                       else ("" if j < len(res.displacements_m) else "beam model has no force")
+                       for j in range(len(row.columns))]
+            u_t.append(u)
+            why_t.append(why)
+        u_all.append(u_t)
+        why_all.append(why_t)
+    return u_all, why_all
+
+
+def run_family(config, family, spec, old_spec, out: Path, with_e: bool = True) -> FamilyResult:
+    """Evaluate ``spec`` (and ``old_spec``'s forces) on every design of ``family``; write the report to ``out``."""
+    from . import family_report as fr
+    from .family import design_cases
+    from .joint_fit import family_references
+
+    t0 = time.perf_counter()
+    runner = config.runner()
+    targets = family_references(config, family.designs, design_cases, runner)
+    t_disp = time.perf_counter() - t0
+    F_new, F_old, build_errors = [], [], {}
+    for t in targets:
+        fn, why = _beam_forces(spec, t)
+        fo, _ = _beam_forces(old_spec, t)
+        F_new.append(fn)
+        F_old.append(fo)
+        if why:
+            build_errors[t.id] = why
+            log.warning("design %s: the model cannot be built: %s", t.id, why)
+    t_beam = time.perf_counter() - t0 - t_disp
+    u_ref, reasons = _reference_under(config, targets, F_new, runner, with_e)
+    t_force = time.perf_counter() - t0 - t_disp - t_beam
+    cells = []
+    for t, fn, fo, u, why in zip(targets, F_new, F_old, u_ref, reasons):
+        if t.id in build_errors:
+            why = [[f"beam model invalid: {build_errors[t.id]}"] * len(r.columns) for r in t.rows]
+        mine = fr.cells_of(t, fn, fo, u, why)
+        fr.write_design_table(out / f"{t.id}.md", t.id, mine, spec.describe(), old_spec.describe())
+        cells += mine
+    summaries = fr.summarise_designs(cells, family)
+    timings = {"reference_by_displacement_s": t_disp, "beam_models_s": t_beam, "reference_by_force_s": t_force,
+               "total_s": time.perf_counter() - t0}
+    setup = _setup(config, spec, old_spec, family, timings)
+    fr.write_summary(out, summaries, setup)
+    fr.write_cells_csv(out / "cells.csv", cells)
+    fr.plot_errors_vs_parameters(out / "errors_vs_parameters.png", summaries, family)
+    return FamilyResult(cells, summaries, timings)
+
+
+def _setup(config, spec, old_spec, family, timings) -> str:
+    return "\n".join([
+        f"- designs: {family.source} ({len(family.split('training'))} training, "
+        f"{len(family.split('held-out'))} held-out)",
+        f"- reference: {config.mesh_label()}, {config.material}, plane {config.plane}, {config.contact} contact",
+        f"- new: {spec.describe()}" + (f" ({spec.source})" if spec.source else ""),
+        f"- old: {old_spec.describe()}",
+        "- timings [s]: " + ", ".join(f"{k} {v:.1f}" for k, v in timings.items())])
+
+
+def _select(family, only):
+    from .cases import CaseError
+    from .family import DesignFamily
+
+    if only is None:
+        return family
+    ids = [s.strip() for s in only.split(",") if s.strip()]
+    if not ids:
+        raise CaseError(f"--only needs at least one design id of {family.source}")
+    return DesignFamily(designs=tuple(family.get(i) for i in ids), source=family.source)
+
+
+@one_line_errors("designs")
+def run_designs(args) -> int:
+    """``finray designs``: evaluate, write the report, print the summary (exit 0)."""
+    from corot.spec import DEFAULT, load_spec
+
+    from .cli_tables import _config, _folder
+    from .family import load_family
+    from .family_report import _aggregate, _f
+
+    family = _select(load_family(args.designs), args.only)
+    spec = load_spec(args.model) if args.model else DEFAULT
+    old_spec = DEFAULT.replace(**OLD_RULE)
+    args.design = None
+    config = _config(args)
+    out = _folder(args.out, "--out")
+    result = run_family(config, family, spec, old_spec, out, with_e=not args.no_e)
+    for s in result.summaries:
+        print(f"{s.split:<9} {s.design:<40} force new {_f(s.mean_force_new)}/{_f(s.max_force_new)} %, "
+              f"old {_f(s.mean_force_old)}/{_f(s.max_force_old)} %, e {_f(s.mean_e_new)}/{_f(s.max_e_new)} %")
+    for split in ("training", "held-out"):
+        agg = _aggregate(result.summaries, split)
+        if agg:
+            print(f"{split}: worst design mean |force error| {_f(agg['worst_mean_force_new'])} %, "
+                  f"max {_f(agg['worst_max_force_new'])} %")
+    print(f"\nwritten to {out}/summary.md in {result.timings['total_s']:.1f} s")
+    return 0

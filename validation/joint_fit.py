@@ -1,0 +1,193 @@
+"""The joint-zone constant fitted on a family of designs (or on one design: the per-design fallback).
+
+The beam model's rigid joint zones (``BeamSpec.joints``) have one constant:
+``zone_factor`` of the ``"solid"`` rule (``mu`` of the older ``"radius"``
+rule). It is fitted by least squares of the relative force error
+(F_beam(D) − F_ref(D))/F_ref(D) (the column's largest F_ref on multi-node rows,
+:func:`scaled_force_error`) over every cell (single and multi-node
+rows, every displacement column) of the training designs, pooled, with
+F_ref(D) from displacement loading of the reference: one reference solve
+per row, shared by every trial value. :func:`family_references` runs those
+solves for many designs at once on the cached, parallel (or Dask) runner.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import minimize, minimize_scalar
+
+__all__ = ["DesignTarget", "JointFit", "family_references", "row_forces", "force_errors", "fit_joint_constants",
+           "ZONE_BOUNDS", "scaled_force_error"]
+
+log = logging.getLogger(__name__)
+
+#: Search ranges of the constants: zone_factor of "solid" (the zone never reaches past the joint's solid),
+#: mu of "radius" (the packaged 0.397 lies well inside).
+ZONE_BOUNDS = {"solid": (0.0, 1.0), "radius": (0.0, 1.5)}
+
+
+@dataclass(frozen=True)
+class DesignTarget:
+    """The reference forces of one design's cases: per row (n_col, n_node) [N], NaN where the reference has none."""
+
+    id: str
+    split: str
+    design: object
+    rows: tuple
+    F_ref: tuple
+    outcomes: tuple  # the rows' ReferenceOutcome (messages of the cells without a force)
+
+
+@dataclass(frozen=True)
+class JointFit:
+    """A fitted joint rule: the spec, its constant, and its force errors over the fitted cells [%]."""
+
+    spec: object  # corot.BeamSpec
+    constants: tuple  # (zone_factor, zone_root) of "solid", (mu,) of "radius"
+    rms_force_error_pct: float
+    max_force_error_pct: float
+    n_cells: int
+    designs: tuple  # ids of the fitted designs
+
+    def to_dict(self) -> dict:
+        return {"spec": self.spec.to_dict(), "constants": list(self.constants), "rms_force_error_pct": self.rms_force_error_pct,
+                "max_force_error_pct": self.max_force_error_pct, "n_cells": self.n_cells,
+                "designs": list(self.designs)}
+
+
+def family_references(config, designs, cases_of, runner=None) -> list[DesignTarget]:
+    """F_ref(D) of every row of every design, in one run of the runner (parallel across designs).
+
+    Parameters
+    ----------
+    config : validation.pipeline.RunConfig
+        The reference's mesh, material, idealisation (``plane``), contact, workers and cache; its design is
+        replaced by each of ``designs``.
+    designs : sequence of validation.family.FamilyDesign
+    cases_of : callable design -> validation.cases.Table
+    """
+    jobs, where = [], []
+    for fd in designs:
+        cfg = dataclasses.replace(config, design=fd.design)
+        for row in cases_of(fd.design).rows:
+            jobs.append(cfg.job(row.nodes, "disp", row.columns))
+            where.append(fd.id)
+    out = (runner or config.runner()).run(jobs, desc="reference by displacement")
+    targets = []
+    for fd in designs:
+        rows = cases_of(fd.design).rows
+        res = [o for o, w in zip(out, where) if w == fd.id]
+        targets.append(DesignTarget(id=fd.id, split=fd.split, design=fd.design, rows=tuple(rows),
+                                    F_ref=tuple(np.asarray(o.forces_N, float) for o in res), outcomes=tuple(res)))
+    return targets
+
+
+def row_forces(model, row) -> np.ndarray:
+    """Beam forces (n_col, n_node) [N] of ``row``, its columns reached in turn (each warm-started from the last);
+    NaN from the first column that does not converge."""
+    from corot import sense
+
+    F = np.full((len(row.columns), len(row.nodes)), np.nan)
+    prev = None
+    for j, D in enumerate(row.columns):
+        r = sense(model, row.nodes, D, n_inc=2, start=prev, tol=1e-9)
+        if not r.converged:
+            log.info("beam model stops at %s column %d: %s", row.name, j, r.message)
+            break
+        F[j], prev = r.forces_N, r
+    return F
+
+
+def scaled_force_error(F, F_ref) -> np.ndarray:
+    """(F − F_ref)/max|F_ref| × 100 [%] per cell of (n_col, n_node) forces, the scale being the largest
+    reference force of the cell's column.
+
+    On a single node this is the relative force error. Where several nodes are pushed, one may carry almost
+    no force (the last of a 1 : 0.6 : 0.2 triple pulls on some designs), and its own relative error says
+    nothing about the model; the column's largest force is the scale of the load.
+    """
+    F, F_ref = np.atleast_2d(np.asarray(F, float)), np.atleast_2d(np.asarray(F_ref, float))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return (F - F_ref) / np.abs(F_ref).max(axis=1, keepdims=True) * 100.0
+
+
+def force_errors(spec, target: DesignTarget) -> np.ndarray:
+    """Force errors [%] (:func:`scaled_force_error`) of the model ``spec`` builds for the design of
+    ``target``, (n_col, n_node) per row concatenated over rows as (n_cell,); NaN where either model has
+    no force."""
+    model = spec.build(target.design)
+    out = []
+    for row, F_ref in zip(target.rows, target.F_ref):
+        out.append(scaled_force_error(row_forces(model, row), F_ref).ravel())
+    return np.concatenate(out)
+
+
+def _pooled(spec, targets):
+    """Force errors of ``spec`` pooled over ``targets``; a model that cannot be built gives None."""
+    from corot import ModelError
+
+    try:
+        return np.concatenate([force_errors(spec, t) for t in targets])
+    except ModelError as exc:
+        log.info("%s cannot be built: %s", spec.describe(), exc)
+        return None
+
+
+def _objective(specs_of, targets):
+    """The pooled rms force error [%] of the spec ``specs_of(x)`` over ``targets``, as a function of x.
+
+    A cell the beam model cannot reach at a trial value counts as a 100 % error, so the search is not
+    drawn to values that drop cells; cells without a reference force are left out.
+    """
+    ref_ok = np.isfinite(np.concatenate([np.concatenate([f.ravel() for f in t.F_ref]) for t in targets]))
+
+    def objective(x):
+        e = _pooled(specs_of(x), targets)
+        if e is None:
+            return 1e6
+        e = np.where(np.isfinite(e), e, 100.0)[ref_ok]
+        return float(np.sqrt(np.mean(e**2)))
+
+    return objective, ref_ok
+
+
+def _result(spec, constants, targets, ref_ok) -> JointFit:
+    e = _pooled(spec, targets)[ref_ok]
+    return JointFit(spec=spec, constants=tuple(float(c) for c in constants),
+                    rms_force_error_pct=float(np.sqrt(np.nanmean(e**2))),
+                    max_force_error_pct=float(np.nanmax(np.abs(e))), n_cells=int(np.isfinite(e).sum()),
+                    designs=tuple(t.id for t in targets))
+
+
+def fit_joint_constants(targets, base_spec, joints: str = "solid", start=(1.0, 0.35), max_evals: int = 60) -> JointFit:
+    """The constants of joint rule ``joints`` that minimise the pooled rms force error of ``base_spec``
+    over ``targets``.
+
+    ``"solid"``: (zone_factor, zone_root) by Nelder-Mead from ``start`` (at most ``max_evals`` model
+    evaluations; the simplex stops when both constants move by less than 1e-3). ``"radius"``: mu by a
+    bounded scalar search on ``ZONE_BOUNDS``.
+    """
+    if joints == "radius":
+        def spec_of(x):
+            return base_spec.replace(length_model="rigid", joints="radius", mu=float(np.atleast_1d(x)[0]))
+
+        objective, ref_ok = _objective(spec_of, targets)
+        opt = minimize_scalar(objective, bounds=ZONE_BOUNDS["radius"], method="bounded", options={"xatol": 1e-4})
+        return _result(spec_of(opt.x), (opt.x,), targets, ref_ok)
+
+    def spec_of(x):
+        z, b = np.maximum(np.asarray(x, float), 0.0)
+        return base_spec.replace(length_model="rigid", joints="solid", zone_factor=float(z), zone_root=float(b))
+
+    objective, ref_ok = _objective(spec_of, targets)
+    opt = minimize(objective, np.asarray(start, float), method="Nelder-Mead",
+                   options={"xatol": 1e-3, "fatol": 1e-4, "maxfev": max_evals,
+                            "initial_simplex": np.array(start) + np.array([[0, 0], [0.1, 0], [0, 0.05]])})
+    x = np.maximum(opt.x, 0.0)
+    log.info("solid rule fitted: zone_factor %.4f, zone_root %.4f, rms %.3f %% (%d evaluations)", *x, opt.fun,
+             opt.nfev)
+    return _result(spec_of(x), x, targets, ref_ok)
