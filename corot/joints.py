@@ -37,10 +37,10 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["solid_lengths", "strip_exit", "disc_exit"]
+__all__ = ["solid_lengths", "face_exits", "face_exit", "disc_exit"]
 
 #: Scan points along a member's axis before the bisection that locates the exit to round-off.
-N_SCAN = 256
+N_SCAN = 16
 
 
 def disc_exit(R: float, half: np.ndarray) -> np.ndarray:
@@ -78,74 +78,87 @@ def _rectangle(start, end, h) -> np.ndarray:
     return np.array([start - n, end - n, end + n, start + n])
 
 
-def strip_exit(c, t, half, corners, s_max) -> np.ndarray:
-    """Distance s [m] along the unit axis ``t`` from the joint centre ``c`` beyond which the member's
-    cross-section of half-length ``half`` [m] has none of the strip ``corners`` attached past its faces.
+def _inside(q, c, R: float, rects, x_face) -> np.ndarray:
+    """(m, k) True where the points ``q`` (m, k, 2) lie in the joint disc (centres ``c`` (m, 2), radius ``R``)
+    or in one of the strips ``rects`` (m, K, 4, 2), and on the solid side of the clipped front face
+    x = ``x_face`` and of the base y = 0."""
+    ins = np.hypot(*(q - c[:, None]).transpose(2, 0, 1)) < R
+    vertical = np.tile([0.0, 1.0], (len(q), 1))
+    for j in range(rects.shape[1]):
+        lo, hi = _chord(rects[:, j], q, vertical)
+        ins |= (lo <= 0.0) & (hi >= 0.0)
+    return ins & (q[..., 0] > x_face) & (q[..., 1] > 0.0)
 
-    Batched over m member ends: ``c``, ``t`` (m, 2), ``half``, ``s_max`` (m,) [m] (the search range),
-    ``corners`` (m, 4, 2). Returns (m,) [m]; 0 where the strip adds nothing already at the centre. The
-    set of s with solid attached is an interval from 0 (the strip is convex): a scan brackets its end,
-    bisection locates it to round-off.
+
+def face_exit(c, t, tau, R: float, rects, x_face: float, s_max) -> np.ndarray:
+    """Distance s [m] along the unit axis ``t`` from the joint centre ``c`` beyond which the member's face
+    line c + s·t + tau·n (n the left normal of ``t``) has no solid attached outside it; 0 where it has
+    none at the centre.
+
+    Batched over m faces: ``c``, ``t`` (m, 2), ``tau``, ``s_max`` (m,) [m] (the search range), ``rects``
+    (m, K, 4, 2) the other members' strips at each joint. A scan brackets the exit and bisection locates
+    it to round-off (the solids are convex, so the attached set is an interval from 0).
     """
-    c, t = np.atleast_2d(np.asarray(c, float)), np.atleast_2d(np.asarray(t, float))
-    half = np.atleast_1d(np.asarray(half, float))
-    corners = np.asarray(corners, float).reshape(-1, 4, 2)
-    s_max = np.atleast_1d(np.asarray(s_max, float)) * np.ones(len(c))
+    c, t = np.asarray(c, float), np.asarray(t, float)
+    tau, s_max = np.asarray(tau, float), np.asarray(s_max, float)
     n = np.stack([-t[:, 1], t[:, 0]], axis=1)
-    tol = 1e-9 * half[:, None]
+    outward = ((np.abs(tau) + 1e-12) * np.sign(tau))[:, None] * n  # just outside the face (1e-12 m)
 
-    def extra(s):  # s (m, k) -> (m, k) bool
-        lo, hi = _chord(corners, c[:, None] + s[..., None] * t[:, None], n)
-        attached = (lo <= hi) & (lo <= half[:, None] + tol) & (hi >= -half[:, None] - tol)
-        return attached & ((lo < -half[:, None] - tol) | (hi > half[:, None] + tol))
+    def attached(s):  # (m, k) -> (m, k)
+        return _inside(c[:, None] + s[..., None] * t[:, None] + outward[:, None], c, R, rects, x_face)
 
     s = s_max[:, None] * np.linspace(0.0, 1.0, N_SCAN)[None, :]
-    inside = extra(s)
-    k = np.where(inside.all(axis=1), N_SCAN - 1, np.argmin(inside, axis=1))  # first scan point outside
-    a = s[np.arange(len(c)), np.maximum(k - 1, 0)]
-    b = s[np.arange(len(c)), k]
-    for _ in range(60):
+    ins = attached(s)
+    rows = np.arange(len(c))
+    k = np.where(ins.all(axis=1), N_SCAN - 1, np.argmin(ins, axis=1))
+    a, b = s[rows, np.maximum(k - 1, 0)], s[rows, k]
+    for _ in range(40):  # s_max/16/2^40 < 1e-15 m
         m = 0.5 * (a + b)
-        ok = extra(m[:, None])[:, 0]
+        ok = attached(m[:, None])[:, 0]
         a, b = np.where(ok, m, a), np.where(ok, b, m)
     out = 0.5 * (a + b)
-    out[~inside[:, 0]] = 0.0
-    out[inside.all(axis=1)] = s_max[inside.all(axis=1)]
+    out[~ins[:, 0]] = 0.0
+    out[ins.all(axis=1)] = s_max[ins.all(axis=1)]
     return out
 
 
 def solid_lengths(design, frame) -> np.ndarray:
-    """``d_solid`` (n_elem, 2) [m] at every element end of ``frame`` that sits at a physical joint (0 elsewhere).
+    """``d_solid`` (n_elem, 2) [m]: where the last of the member's two faces leaves the joint's solid
+    (the larger of :func:`face_exits`), at every joint end of ``frame`` (0 elsewhere)."""
+    return face_exits(design, frame).max(axis=2)
 
-    Parameters
-    ----------
-    design : geometry.FinRayDesign
-    frame : geometry.BeamFrame of ``design`` (any mesh)
-    """
+
+def face_exits(design, frame) -> np.ndarray:
+    """(n_elem, 2, 2) [m]: at each joint end of ``frame`` (``design`` on any mesh), where each of the
+    member's two faces (left, right of its axis) leaves the joint's solid (:func:`face_exit`); 0 off joints."""
     from geometry import continuum_outline
 
     outline = continuum_outline(design)
     strips = [(np.asarray(m.start, float), np.asarray(m.end, float), m.h) for m in outline.members]
+    far_away = _rectangle((1e3, 1e3), (1e3 + 1.0, 1e3), 1e-3)  # pads the strip lists to one length
     segment_length = _segment_lengths(frame)
-    out = np.zeros((frame.n_elem, 2))
     ends = list(zip(*np.nonzero(frame.joint_end)))
-    pairs = []  # (end index, c, t, half, corners, s_max)
-    for q, (e, end) in enumerate(ends):
+    C, T, TAU, S, RECTS = [], [], [], [], []
+    for e, end in ends:
         c = frame.X[frame.conn[e, end]]
         far = frame.X[frame.conn[e, 1 - end]]
         t = (far - c) / np.hypot(*(far - c))
-        out[e, end] = float(disc_exit(outline.joint_radius, frame.h[e] / 2))
+        rects = []
         for start, stop, h in strips:
             axis = (stop - start) / np.hypot(*(stop - start))
             if _on_axis(c, t, start, axis) or _distance_to_segment(c, start, stop) > h / 2 * (1 + 1e-9):
                 continue  # the member's own strip, or one that does not meet this joint
-            pairs.append((q, c, t, frame.h[e] / 2, _rectangle(start, stop, h), segment_length[e]))
-    if pairs:
-        q, c, t, half, corners, s_max = (np.array(x) for x in zip(*pairs))
-        d = strip_exit(c, t, half, corners, s_max)
-        for qi, di in zip(q, d):
-            e, end = ends[qi]
-            out[e, end] = max(out[e, end], di)
+            rects.append(_rectangle(start, stop, h))
+        for tau in (frame.h[e] / 2, -frame.h[e] / 2):
+            C.append(c), T.append(t), TAU.append(tau), S.append(segment_length[e]), RECTS.append(rects)
+    K = max(len(r) for r in RECTS) if RECTS else 0
+    RECTS = [r + [far_away] * (K - len(r)) for r in RECTS]
+    out = np.zeros((frame.n_elem, 2, 2))
+    if ends:
+        d = face_exit(np.array(C), np.array(T), np.array(TAU), outline.joint_radius, np.array(RECTS),
+                      outline.x_face, np.array(S)).reshape(-1, 2)
+        for (e, end), di in zip(ends, d):
+            out[e, end] = di
     return out
 
 

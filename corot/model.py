@@ -15,9 +15,10 @@ Effective-length models (``length_model``), with R_m = mu·R_node:
     ``zone_factor`` times the distance at which the member leaves the
     joint's solid region (the strips of the other members and the joint
     disc, :mod:`corot.joints`), the classical rigid end offset of frames.
-    The interior nodes of each member are spread evenly over its flexible
-    part (between its rigid zones), so a zone may be longer than an element
-    of the uniform mesh: any beam mesh builds as long as the member itself is
+    Where a zone is longer than half an element of the uniform mesh, the
+    member's interior nodes are spread evenly over its flexible part
+    (between its rigid zones), so a zone may be longer than an element of
+    the uniform mesh: any beam mesh builds as long as the member itself is
     longer than its two zones.
 ``"none"``
     Plain elements.
@@ -318,8 +319,7 @@ def from_design(
     spec : the BeamSpec the other options change
     joints : "radius" or "solid", the rigid zones' rule (module docstring)
     zone_factor : rigid-zone factor of the ``"solid"`` rule [-]
-    zone_root : root flexibility of the ``"solid"`` rule: the zone ends this many of the member's own
-        thickness h before where the member leaves the joint [-]
+    zone_root : root flexibility of the ``"solid"`` rule [-] (:func:`joint_arms`)
 
     Raises
     ------
@@ -384,18 +384,25 @@ def joint_arms(design, frame, mesh, joints: str, mu: float, zone_factor: float, 
     joint rule (0 off joints).
 
     ``"radius"``: mu·R_node at every joint end. ``"solid"``:
-    max(0, zone_factor·d_solid − zone_root·h), d_solid the distance from the
-    joint centre at which the member leaves the joint's solid region
-    (:func:`corot.joints.solid_lengths`) and h the member's own thickness:
-    a member bends a little inside the joint it is rooted in, over a length
-    that scales with its own depth (the root rotation of a strip built into
-    an elastic body).
+
+        a = zone_factor · d² / (d + zone_root · h)
+
+    with d (``d_solid``, :func:`corot.joints.solid_lengths`) the distance
+    from the joint centre at which the member's last face leaves the
+    joint's solid (the other members' strips and the joint disc) and h the
+    member's own thickness. A member thin against its joint (d ≫ h) is
+    clamped where it leaves it, the classical rigid end offset (a →
+    zone_factor·d); a member as thick as its joint bends inside it over a
+    length that grows with its own depth (a ≈ zone_factor·d·d/(d +
+    zone_root·h)), as a strip built into an elastic body rotates at its root.
     """
     if joints == "radius":
         return mu * design.R_node * frame.joint_end
     if joints == "solid":
         d = _solid_lengths(design, mesh)
-        return np.maximum(zone_factor * d - zone_root * frame.h[:, None], 0.0) * frame.joint_end
+        with np.errstate(invalid="ignore", divide="ignore"):
+            arm = np.where(d > 0, zone_factor * d * d / (d + zone_root * frame.h[:, None]), 0.0)
+        return arm * frame.joint_end
     raise ModelError(f"joints must be one of {JOINT_RULES}, got {joints!r}")
 
 
@@ -412,12 +419,15 @@ def _solid_lengths(design, mesh) -> np.ndarray:
 
 
 def _spread_over_flexible(frame, arm: np.ndarray, spec) -> np.ndarray:
-    """Node coordinates (n_node, 2) [m] with each member's interior nodes spread evenly between its rigid zones.
+    """Node coordinates (n_node, 2) [m] with the interior nodes of each member whose zones need it spread
+    evenly between its rigid zones.
 
-    A member (segment between two physical nodes) of length L with zones a
-    and b at its ends gets its m elements over L − a − b, each end element
-    holding its zone and a flexible part (L − a − b)/m; ModelError naming
-    the member when a + b >= L.
+    A member (segment between two physical nodes) of length L with m
+    elements and zones a and b at its ends keeps the uniform mesh while
+    both zones are at most half an element (L/(2m)); otherwise its m
+    elements are laid over L − a − b, each end element holding its zone and
+    a flexible part (L − a − b)/m. ModelError naming the member when
+    a + b >= L.
     """
     X = frame.X.copy()
     members = {}
@@ -434,10 +444,10 @@ def _spread_over_flexible(frame, arm: np.ndarray, spec) -> np.ndarray:
                 f"{b * 1e3:.4g} mm, joints rule {spec.joints!r}): the joints at its ends overlap. Give the design "
                 "more room there (fewer crossbeams, a smaller R_node or thinner members), or use a smaller "
                 "zone_factor (mu for the 'radius' rule)")
-        if a == 0 and b == 0:
-            continue
-        t = (end - start) / L
         m = len(elems)
+        if max(a, b) <= L / (2 * m):
+            continue  # the uniform mesh leaves each end element at least half of it flexible: kept
+        t = (end - start) / L
         for i, node in enumerate(chain[1:-1], start=1):
             X[node] = start + t * (a + i / m * (L - a - b))
     return X

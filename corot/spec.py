@@ -47,8 +47,7 @@ class BeamSpec:
         times where the member leaves the joint's solid region,
         :mod:`corot.joints`)
     zone_factor : rigid-zone factor of the "solid" rule [-]
-    zone_root : root flexibility of the "solid" rule: the zone is shortened by this many of the member's
-        own thickness [-] (:func:`corot.model.joint_arms`)
+    zone_root : root flexibility of the "solid" rule [-] (:func:`corot.model.joint_arms`)
     source : where the constants come from (a calibration's description), for reports
     """
 
@@ -111,8 +110,7 @@ class BeamSpec:
         mu = "the design's mu" if self.mu is None else f"mu = {self.mu:.4g}"
         if self.length_model == "rigid" and self.joints == "solid":
             form, mu = "rigid joint zones to the joint's solid", f"zone factor {self.zone_factor:.4g}"
-            if self.zone_root:
-                mu += f" less {self.zone_root:.4g} h"
+            mu += f", root {self.zone_root:.4g}"
         elif self.length_model == "none":
             mu = "no joint zones"
         s = f"{mesh}, {form}, {mu}, {'Timoshenko' if self.shear else 'Euler-Bernoulli'}"

@@ -195,6 +195,15 @@ CLI = [
     (f"{TAB} --cases {{a_folder}}", 2, "is a directory"),
     (f"{TAB} --cases {{not_json.json}}", 2, "not valid JSON"),
     (f"{TAB} --cases {{binary.json}}", 2, "case file"),
+    # --- design family files and the designs / calibrate --family options
+    ("designs --out {tmp}/out --no-progress --designs {a_folder}", 2, "is a directory"),
+    ("designs --out {tmp}/out --no-progress --designs {not_json.json}", 2, "not valid JSON"),
+    ("designs --out {tmp}/out --no-progress --designs {tmp}/missing.json", 2, "does not exist"),
+    ("designs --out {tmp}/out --no-progress --only nope", 2, "no design 'nope'"),
+    ("designs --out {a_file.txt} --no-progress --only t05-n5", 2, "--out"),
+    ("designs --out {tmp}/out --no-progress --model {tmp}/missing.json", 2, "model file"),
+    ("sense --node 5 --disp 2mm --model {not_json.json}", 2, "model file"),
+    (f"{CAL} --family --design {{nu_str.json}}", 2, "not both"),
     # --- options of tables / calibrate: ids, gates, folders, scheduler, workers
     (f"{TAB} --cases {{cases_user.json}} --gates", 2, "--gates checks Tables II, III, IV"),
     (f"{TAB} --only ,", 2, "--only needs at least one id"),
@@ -446,7 +455,8 @@ def test_bad_api_call(files, call, exc, word):
 
 def test_the_battery_has_at_least_100_cases_over_every_subcommand():
     commands = {shlex.split(line)[0] for line, _, _ in CLI if line}
-    assert commands == {"sense", "push", "solve", "reference", "convergence", "tables", "calibrate", "bend"}
+    assert commands == {"sense", "push", "solve", "reference", "convergence", "tables", "calibrate", "bend",
+                        "designs"}
     assert len(CLI) + len(API) >= 100
 
 

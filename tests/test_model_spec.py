@@ -17,10 +17,14 @@ from validation.cli import main
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def test_the_packaged_default_is_the_calibrations_best():
+def test_the_packaged_default_is_the_calibrations_best_with_the_family_joint_rule():
+    # the form (mesh, rigid zones, shear, axial law, contact) is the Table II calibration's best; the
+    # length of its joint zones is the rule fitted on the design family (validation/data/joint_rule.json)
     best = load_calibration()["best"]
-    fields = ("mesh", "length_model", "mu", "shear", "axial", "contact_point")
+    fields = ("mesh", "length_model", "shear", "axial", "contact_point")
     assert {k: getattr(DEFAULT, k) for k in fields} == {k: best[k] for k in fields}
+    rule = json.loads((ROOT / "validation" / "data" / "joint_rule.json").read_text())["model"]
+    assert {k: getattr(DEFAULT, k) for k in rule} == rule
 
 
 def test_from_design_and_the_cli_give_the_same_finger(capsys):
@@ -76,4 +80,7 @@ def test_a_calibration_is_a_spec():
 
     best = load_calibration()["best"]
     spec = Calibration(**best).spec()
-    assert spec.replace(name="") == DEFAULT.replace(name="")
+    # a Table II calibration is the radius rule (mu·R_node at every joint end): the packaged form with it
+    assert spec.joints == "radius"
+    assert spec.replace(name="") == DEFAULT.replace(name="", joints="radius", mu=best["mu"],
+                                                    zone_factor=spec.zone_factor, zone_root=spec.zone_root)

@@ -41,6 +41,8 @@ class CliError(Exception):
 def _model_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("beam model")
     g.add_argument("--design", metavar="FILE", help="design JSON (SI units); default: the paper's Table I finger")
+    g.add_argument("--model", metavar="FILE.json", help="a beam model file (finray calibrate --design ... --write "
+                                                        "writes one); the options below change it")
     g.add_argument("--mesh", default=None,
                    help="sparse (30 nodes), dense (68 nodes) or elements per segment (default: the calibrated model's)")
     g.add_argument("--length-model", default=None, choices=["rigid", "joint", "paper", "none"],
@@ -135,27 +137,30 @@ def _design(path):
 
 
 def beam_spec(args):
-    """The :class:`corot.spec.BeamSpec` selected by the CLI options: the packaged default, changed by the flags."""
-    from corot.spec import DEFAULT
+    """The :class:`corot.spec.BeamSpec` selected by the CLI options: the packaged default (or ``--model``),
+    changed by the flags."""
+    from corot.spec import DEFAULT, load_spec
 
+    base = load_spec(args.model) if getattr(args, "model", None) else DEFAULT
     changes = {}
     if args.mesh is not None:
         changes["mesh"] = int(args.mesh) if args.mesh.isdigit() else args.mesh
-    if args.length_model is not None and args.length_model != DEFAULT.length_model:
+    if args.length_model is not None and args.length_model != base.length_model:
         changes["length_model"] = args.length_model
         changes["mu"] = None  # another length model: the design's own mu, unless --mu
     if args.mu is not None:
         changes["mu"] = args.mu
+        changes["joints"] = "radius"  # a node-radius factor is the radius rule's constant
     if args.no_shear:
         changes["shear"] = False
     if args.axial is not None:
         changes["axial"] = args.axial
     if args.contact_point is not None:
         changes["contact_point"] = args.contact_point
-    changes = {k: v for k, v in changes.items() if getattr(DEFAULT, k) != v or k == "mu"}
-    if changes.keys() == {"mu"} and changes["mu"] == DEFAULT.mu:
+    changes = {k: v for k, v in changes.items() if getattr(base, k) != v or k == "mu"}
+    if changes.keys() == {"mu"} and changes["mu"] == base.mu:
         changes = {}
-    return DEFAULT.replace(**changes) if changes else DEFAULT
+    return base.replace(**changes) if changes else base
 
 
 def beam_model(args, design=None):

@@ -53,11 +53,16 @@ def register(sub) -> None:
     _run_options(t)
     t.set_defaults(func=run_tables)
 
-    c = sub.add_parser("calibrate", help="fit mu (and optionally E) per effective-length model on Table II")
+    c = sub.add_parser("calibrate", help="fit mu (and optionally E) per effective-length model on Table II; "
+                                         "with --design FILE, refit the joint rule on that design")
     c.add_argument("--fit-E", action="store_true", help="fit Young's modulus too")
     c.add_argument("--write", metavar="FILE.json", help="save the calibration (validation/data/calibration.json "
-                                                         "is the CLI's default model)")
+                                                         "is the CLI's default model); with --design, a model "
+                                                         "file for --model")
     c.add_argument("--json", action="store_true")
+    c.add_argument("--family", action="store_true", help="fit the joint rule on the training designs of a design "
+                                                          "file (the packaged model's constants)")
+    c.add_argument("--designs", metavar="FILE", help="the design file of --family (default: the packaged family)")
     _run_options(c)
     c.set_defaults(func=run_calibrate)
 
@@ -111,13 +116,24 @@ def _config(args):
 
 @one_line_errors("calibrate")
 def run_calibrate(args) -> int:
-    """``finray calibrate``: fit every candidate on Table II, print them (best first), optionally save."""
+    """``finray calibrate``: fit every candidate on Table II, print them (best first), optionally save.
+
+    With ``--design FILE``: refit the joint rule's constants on that design alone (the per-design
+    fallback, :func:`run_calibrate_design`).
+    """
     from .calibration import calibrate, save_calibration
     from .cases import load_cases
     from .pipeline import reference_by_displacement
 
     check_output_file(args.write, "--write")
+    if args.family and args.design:
+        raise ValueError("give --family (fit on a design file's training designs) or --design FILE (one design), "
+                         "not both")
     config = _config(args)
+    if args.family:
+        return run_calibrate_family(args, config)
+    if args.design:
+        return run_calibrate_design(args, config)
     rows = load_cases().table("II").rows
     disp = reference_by_displacement(config, rows)
     cals = calibrate(config.design, rows, disp, fit_E=args.fit_E)
@@ -135,6 +151,84 @@ def run_calibrate(args) -> int:
             print(f"{c.name:<{w}} {c.mu:>7.4f} {c.E_scale:>7.4f} {c.rms_force_error_pct:>8.3f} "
                   f"{c.max_force_error_pct:>8.3f}")
         print(f"best: {cals[0].name}, mu = {cals[0].mu:.4f}")
+    return 0
+
+
+def run_calibrate_family(args, config) -> int:
+    """``finray calibrate --family [--designs FILE]``: the joint rule's constants fitted on the training
+    designs of a design file (default the packaged family, ``validation/data/designs.json``), the radius
+    rule's mu refitted on them for comparison; with ``--write``, the file the packaged default model is
+    copied from (``validation/data/joint_rule.json``)."""
+    import json
+
+    from corot.spec import DEFAULT
+
+    from .family import design_cases, load_family
+    from .joint_fit import family_references, fit_joint_constants, fitting_cells
+
+    family = load_family(args.designs)
+    training = family.split("training")
+    if not training:
+        raise ValueError(f"{family.source} has no training designs (split 'training') to fit on")
+    targets = fitting_cells(family_references(config, training, design_cases))
+    solid = fit_joint_constants(targets, DEFAULT, "solid")
+    radius = fit_joint_constants(targets, DEFAULT, "radius")
+    where = f"{config.mesh_label()}, plane {config.plane}, {config.contact} contact"
+    spec = solid.spec.replace(name="calibrated default", source=(
+        f"validation/data/joint_rule.json (finray calibrate --family on the {len(training)} training designs of "
+        f"{family.source}, {where}): rms force error {solid.rms_force_error_pct:.3g} % over {solid.n_cells} cells"))
+    if args.write:
+        data = {"model": spec.to_dict(), "reference": where, "plane": config.plane, "designs": family.source,
+                "cells": "single-node rows at 10 % and 25 % of the width (validation.joint_fit.fitting_cells)",
+                "solid": solid.to_dict(), "radius": radius.to_dict()}
+        Path(args.write).write_text(json.dumps(data, indent=2) + "\n")
+    print(f"joint rules fitted on {len(training)} training designs against the {where} ({solid.n_cells} cells)")
+    print(f"solid   zone_factor {solid.constants[0]:.4f}, zone_root {solid.constants[1]:.4f}: "
+          f"rms {solid.rms_force_error_pct:.3f} %, max {solid.max_force_error_pct:.3f} %")
+    print(f"radius  mu {radius.constants[0]:.4f}: rms {radius.rms_force_error_pct:.3f} %, "
+          f"max {radius.max_force_error_pct:.3f} %")
+    return 0
+
+
+def run_calibrate_design(args, config) -> int:
+    """``finray calibrate --design FILE``: the packaged model's force errors on the design's cases
+    (``validation.family.design_cases``), the joint rule's constants refitted on them, and, with
+    ``--write``, the refitted model as a spec file for ``--model`` (and ``corot.spec.load_spec``)."""
+    import json
+
+    import numpy as np
+
+    from corot.spec import DEFAULT
+
+    from .family import FamilyDesign, design_cases
+    from .joint_fit import fit_joint_constants, force_errors, family_references
+
+    target = family_references(config, [FamilyDesign(args.design, "training", config.design, {})],
+                               design_cases)[0]
+    e0 = force_errors(DEFAULT, target)
+    fit = fit_joint_constants([target], DEFAULT, "solid", start=(DEFAULT.zone_factor, DEFAULT.zone_root))
+    where = f"{config.mesh_label()}, plane {config.plane}, {config.contact} contact"
+    spec = fit.spec.replace(name=f"refitted on {args.design}",
+                            source=f"finray calibrate --design {args.design} ({where}): rms force error "
+                                   f"{fit.rms_force_error_pct:.3g} % over {fit.n_cells} cells")
+    if args.write:
+        data = {**spec.to_dict(), "calibration": {
+            "design": config.design.to_dict(), "reference": where, "plane": config.plane,
+            "packaged": {"rms_force_error_pct": float(np.sqrt(np.nanmean(e0**2))),
+                         "max_force_error_pct": float(np.nanmax(np.abs(e0)))},
+            "refitted": fit.to_dict()}}
+        Path(args.write).write_text(json.dumps(data, indent=2) + "\n")
+    if args.json:
+        print(dumps_json({"packaged_rms_pct": float(np.sqrt(np.nanmean(e0**2))),
+                          "packaged_max_pct": float(np.nanmax(np.abs(e0))), **fit.to_dict()}, indent=2))
+        return 0
+    print(f"joint rule on {args.design} against the {where} ({fit.n_cells} cells, force error [%])")
+    print(f"packaged  zone_factor {DEFAULT.zone_factor:.4f}, zone_root {DEFAULT.zone_root:.4f}: "
+          f"rms {np.sqrt(np.nanmean(e0**2)):.3f}, max {np.nanmax(np.abs(e0)):.3f}")
+    print(f"refitted  zone_factor {fit.constants[0]:.4f}, zone_root {fit.constants[1]:.4f}: "
+          f"rms {fit.rms_force_error_pct:.3f}, max {fit.max_force_error_pct:.3f}")
+    if args.write:
+        print(f"written to {args.write}: use it with --model {args.write}")
     return 0
 
 

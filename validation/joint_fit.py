@@ -21,7 +21,7 @@ import numpy as np
 from scipy.optimize import minimize, minimize_scalar
 
 __all__ = ["DesignTarget", "JointFit", "family_references", "row_forces", "force_errors", "fit_joint_constants",
-           "ZONE_BOUNDS", "scaled_force_error"]
+           "ZONE_BOUNDS", "scaled_force_error", "fitting_cells", "FIT_COLUMNS"]
 
 log = logging.getLogger(__name__)
 
@@ -137,33 +137,65 @@ def _pooled(spec, targets):
         return None
 
 
-def _objective(specs_of, targets):
+#: Columns (of validation.family.PUSH_FRACTIONS: 10 % and 25 % of the width) and rows (single nodes) the
+#: family fit uses by default: a quarter of the cells, the smallest and the largest pushes' regimes.
+FIT_COLUMNS = (1, 4)
+
+
+def fitting_cells(targets, columns=FIT_COLUMNS, single_only: bool = True) -> list[DesignTarget]:
+    """``targets`` reduced to the cells a fit uses: the single-node rows (``single_only``) at ``columns``."""
+    from .cases import Row
+
+    out = []
+    for t in targets:
+        keep = [(r, f, o) for r, f, o in zip(t.rows, t.F_ref, t.outcomes) if len(r.nodes) == 1 or not single_only]
+        rows = tuple(Row(r.table, r.group, r.nodes, tuple(r.columns[j] for j in columns), r.excluded_from_average)
+                     for r, _, _ in keep)
+        out.append(dataclasses.replace(t, rows=rows, F_ref=tuple(f[list(columns)] for _, f, _ in keep),
+                                       outcomes=tuple(o for _, _, o in keep)))
+    return out
+
+
+#: Penalty [%] per cell the beam model drops at a trial value beyond those it drops at the start point.
+DROP_PENALTY_PCT = 10.0
+
+
+def _objective(specs_of, targets, start):
     """The pooled rms force error [%] of the spec ``specs_of(x)`` over ``targets``, as a function of x.
 
-    A cell the beam model cannot reach at a trial value counts as a 100 % error, so the search is not
-    drawn to values that drop cells; cells without a reference force are left out.
+    Cells without a force in either model are left out. A beam model may stop at a critical point where
+    the reference has already passed a snap (a tip push to 25 % of the width); each cell dropped beyond
+    those dropped at ``start`` adds ``DROP_PENALTY_PCT``, so the search is not drawn to values that drop
+    cells. A model that cannot be built gives 1e6.
     """
     ref_ok = np.isfinite(np.concatenate([np.concatenate([f.ravel() for f in t.F_ref]) for t in targets]))
+    e0 = _pooled(specs_of(start), targets)
+    base = int(np.sum(ref_ok & ~np.isfinite(e0))) if e0 is not None else 0
 
     def objective(x):
         e = _pooled(specs_of(x), targets)
         if e is None:
             return 1e6
-        e = np.where(np.isfinite(e), e, 100.0)[ref_ok]
-        return float(np.sqrt(np.mean(e**2)))
+        dropped = int(np.sum(ref_ok & ~np.isfinite(e)))
+        return float(np.sqrt(np.nanmean(e[ref_ok] ** 2))) + DROP_PENALTY_PCT * max(0, dropped - base)
 
     return objective, ref_ok
 
 
 def _result(spec, constants, targets, ref_ok) -> JointFit:
     e = _pooled(spec, targets)[ref_ok]
+    e = e[np.isfinite(e)]
     return JointFit(spec=spec, constants=tuple(float(c) for c in constants),
                     rms_force_error_pct=float(np.sqrt(np.nanmean(e**2))),
                     max_force_error_pct=float(np.nanmax(np.abs(e))), n_cells=int(np.isfinite(e).sum()),
                     designs=tuple(t.id for t in targets))
 
 
-def fit_joint_constants(targets, base_spec, joints: str = "solid", start=(1.0, 0.35), max_evals: int = 60) -> JointFit:
+#: Start of the radius rule's search in the drop count (the packaged Table II fit).
+DEFAULT_MU = 0.39678090447739867
+
+
+def fit_joint_constants(targets, base_spec, joints: str = "solid", start=(1.2, 1.0), max_evals: int = 40) -> JointFit:
     """The constants of joint rule ``joints`` that minimise the pooled rms force error of ``base_spec``
     over ``targets``.
 
@@ -175,7 +207,7 @@ def fit_joint_constants(targets, base_spec, joints: str = "solid", start=(1.0, 0
         def spec_of(x):
             return base_spec.replace(length_model="rigid", joints="radius", mu=float(np.atleast_1d(x)[0]))
 
-        objective, ref_ok = _objective(spec_of, targets)
+        objective, ref_ok = _objective(spec_of, targets, DEFAULT_MU)
         opt = minimize_scalar(objective, bounds=ZONE_BOUNDS["radius"], method="bounded", options={"xatol": 1e-4})
         return _result(spec_of(opt.x), (opt.x,), targets, ref_ok)
 
@@ -183,10 +215,10 @@ def fit_joint_constants(targets, base_spec, joints: str = "solid", start=(1.0, 0
         z, b = np.maximum(np.asarray(x, float), 0.0)
         return base_spec.replace(length_model="rigid", joints="solid", zone_factor=float(z), zone_root=float(b))
 
-    objective, ref_ok = _objective(spec_of, targets)
+    objective, ref_ok = _objective(spec_of, targets, start)
     opt = minimize(objective, np.asarray(start, float), method="Nelder-Mead",
                    options={"xatol": 1e-3, "fatol": 1e-4, "maxfev": max_evals,
-                            "initial_simplex": np.array(start) + np.array([[0, 0], [0.1, 0], [0, 0.05]])})
+                            "initial_simplex": np.array(start) + np.array([[0, 0], [0.2, 0.2], [0, -0.2]])})
     x = np.maximum(opt.x, 0.0)
     log.info("solid rule fitted: zone_factor %.4f, zone_root %.4f, rms %.3f %% (%d evaluations)", *x, opt.fun,
              opt.nfev)

@@ -53,12 +53,24 @@ class ModelVariant:
     E_scale: float = 1.0
     axial: str = "linear"
     contact_point: str = "centre"
+    joints: str = "radius"
+    zone_factor: float = 0.0
+    zone_root: float = 0.0
 
     @classmethod
     def from_dict(cls, d: dict) -> "ModelVariant":
         """A variant from a case file's study entry (unknown keys are ignored)."""
-        keys = ("name", "mesh", "length_model", "mu", "shear", "E_scale", "axial", "contact_point")
+        keys = ("name", "mesh", "length_model", "mu", "shear", "E_scale", "axial", "contact_point", "joints",
+                "zone_factor", "zone_root")
         return cls(**{k: d[k] for k in keys if k in d})
+
+    @classmethod
+    def from_spec(cls, spec, name: str | None = None) -> "ModelVariant":
+        """The variant of a :class:`corot.BeamSpec` (its joint rule and constants included)."""
+        return cls(name=name or spec.name or "model", mesh=spec.mesh, length_model=spec.length_model,
+                   mu=spec.mu if spec.mu is not None else 0.7, shear=spec.shear, axial=spec.axial,
+                   contact_point=spec.contact_point, joints=spec.joints, zone_factor=spec.zone_factor,
+                   zone_root=spec.zone_root)
 
     def build(self, design):
         """The ``corot.FrameModel`` of ``design``; raises ``corot.ModelError`` (a ValueError) if invalid."""
@@ -66,15 +78,19 @@ class ModelVariant:
 
         if self.E_scale != 1.0:
             design = design.replace(E=design.E * self.E_scale)
+        joints = {} if self.joints == "radius" else dict(joints=self.joints, zone_factor=self.zone_factor,
+                                                           zone_root=self.zone_root)
         return from_design(design, mesh=self.mesh, length_model=self.length_model, mu=self.mu, shear=self.shear,
-                           axial=self.axial, contact_point=self.contact_point)
+                           axial=self.axial, contact_point=self.contact_point, **joints)
 
     def describe(self) -> str:
         """A one-line description of the options, for captions and the report."""
         form = {"paper": "per-element Eq. 6", "joint": "joint-only Eq. 6", "rigid": "rigid joint zones",
                 "none": "plain"}[self.length_model]
         mesh = self.mesh if isinstance(self.mesh, str) else f"{self.mesh} elements per segment"
-        s = f"{mesh}, {form}, mu = {self.mu:.4g}, {'Timoshenko' if self.shear else 'Euler-Bernoulli'}"
+        zones = f"mu = {self.mu:.4g}" if self.joints == "radius" or self.length_model != "rigid" else \
+            f"joint zones to the joint's solid, zone factor {self.zone_factor:.4g}, root {self.zone_root:.4g}"
+        s = f"{mesh}, {form}, {zones}, {'Timoshenko' if self.shear else 'Euler-Bernoulli'}"
         if self.axial != "linear":
             s += f", {self.axial} axial law"
         if self.contact_point == "face":
@@ -85,6 +101,8 @@ class ModelVariant:
 def short_name(variant: ModelVariant) -> str:
     """A short, stable label of a model for file names and legends: ``dense_joint_mu0.7``."""
     s = f"{variant.mesh}_{variant.length_model}_mu{variant.mu:.3g}"
+    if variant.joints != "radius" and variant.length_model == "rigid":
+        s = f"{variant.mesh}_{variant.joints}_z{variant.zone_factor:.3g}_r{variant.zone_root:.3g}"
     s += "_shear" if variant.shear else ""
     s += "_nh" if variant.axial != "linear" else ""
     s += "_face" if variant.contact_point == "face" else ""

@@ -1,0 +1,100 @@
+"""The design family: its file, the packaged model fitted on it, and the CI gate on held-out designs.
+
+The gate runs the continuum reference cold (no cache) on the quick mesh for two held-out designs and
+checks the packaged beam model's force errors against it; ``finray designs --out DIR`` runs the whole
+family on the default mesh (README, "Accuracy on a new design").
+"""
+
+import json
+import math
+from importlib import resources
+
+import pytest
+
+from corot.spec import DEFAULT, load_spec
+from validation.cases import CaseError
+from validation.family import design_cases, load_family
+from validation.cli import main
+
+#: Held-out designs of the CI gate: a joint geometry unlike the default's (crossbeams 1.5 mm) and another
+#: crossbeam count and node radius, each a few seconds per reference path on the quick mesh.
+GATE_DESIGNS = "h03-cross-1.5,h05-n7-radius-0.6"
+
+
+def test_the_family_spans_the_design_space_and_is_split_before_the_fit():
+    fam = load_family()
+    assert len(fam.designs) >= 16
+    train, held = fam.split("training"), fam.split("held-out")
+    assert len(train) >= 8 and len(held) >= 6
+    d = [f.design for f in fam.designs]
+    for field in ("h_front", "h_back", "h_cross"):
+        values = [getattr(x, field) for x in d]
+        assert min(values) == pytest.approx(0.5e-3) and max(values) == pytest.approx(2e-3), field
+    assert min(x.R_node for x in d) == pytest.approx(0.5e-3) and max(x.R_node for x in d) == pytest.approx(1.25e-3)
+    assert {x.n_crossbeams for x in d} >= {5, 12}
+    assert len({x.alpha for x in d}) >= 3 and len({x.height for x in d}) >= 3 and len({x.width for x in d}) >= 3
+
+
+def test_the_packaged_model_is_the_family_fit():
+    data = json.loads(resources.files("validation").joinpath("data/joint_rule.json").read_text())
+    fitted = data["model"]
+    assert {k: getattr(DEFAULT, k) for k in fitted} == fitted
+    assert DEFAULT.joints == "solid" and data["plane"] == "stress"
+    # fitted on the training designs only
+    assert set(data["solid"]["designs"]) == {f.id for f in load_family().split("training")}
+
+
+def test_cases_cover_interior_nodes_pairs_and_triples():
+    fam = load_family()
+    t = design_cases(fam.get("t06-n12").design)
+    names = [r.name for r in t.rows]
+    assert names == ["2", "4", "6", "9", "11", "6+7", "2+6+11"]
+    assert t.rows[0].columns[-1] == (pytest.approx(10e-3),)  # 25 % of the 40 mm width
+
+
+@pytest.mark.parametrize("text, word", [
+    ('{"designs": [{"id": "a", "split": "test", "changes": {}}]}', "split"),
+    ('{"designs": [{"id": "a", "changes": {"h_cros": 1e-3}}]}', "h_cros"),
+    ('{"designs": [{"id": "a", "changes": {"R_node": 5e-3}}]}', "R_node"),
+    ('{"designs": [{"id": "a"}, {"id": "a"}]}', "distinct"),
+    ('{"designs": []}', "designs"),
+])
+def test_a_bad_design_file_is_named(tmp_path, text, word):
+    path = tmp_path / "mine.json"
+    path.write_text(text)
+    with pytest.raises(CaseError) as info:
+        load_family(path)
+    assert word in str(info.value) and "mine.json" in str(info.value)
+    assert len(str(info.value).splitlines()) == 1
+
+
+def test_a_model_file_drives_the_cli(tmp_path, capsys):
+    path = tmp_path / "model.json"
+    path.write_text(json.dumps({**DEFAULT.replace(zone_factor=DEFAULT.zone_factor * 0.9).to_dict(),
+                                "calibration": {"note": "scores and metadata are ignored"}}))
+    assert load_spec(path).zone_factor == pytest.approx(DEFAULT.zone_factor * 0.9)
+    assert main(["sense", "--node", "5", "--disp", "6mm", "--json"]) == 0
+    f_default = json.loads(capsys.readouterr().out)["forces_N"][0]
+    assert main(["sense", "--node", "5", "--disp", "6mm", "--json", "--model", str(path)]) == 0
+    f_model = json.loads(capsys.readouterr().out)["forces_N"][0]
+    assert f_model < f_default  # shorter rigid zones: a softer finger
+    assert main(["sense", "--node", "5", "--disp", "6mm", "--model", str(tmp_path / "none.json")]) == 2
+
+
+def test_held_out_gate_on_the_quick_mesh(tmp_path, capsys):
+    # cold: a fresh cache, the reference solved here. Two held-out designs, force errors of the packaged
+    # model (no refit). The targets (mean 1 %, max 2 %) are set on the default mesh; the quick mesh's
+    # forces differ from it by up to GATE_QUICK_PCT (measured on these designs, docs/joints.md), so the
+    # gate allows that on top
+    assert main(["designs", "--out", str(tmp_path / "out"), "--quick", "--only", GATE_DESIGNS, "--no-e",
+                 "--cache", str(tmp_path / "cache"), "--no-progress", "--jobs", "2"]) == 0
+    data = json.loads((tmp_path / "out" / "summary.json").read_text())
+    for s in data["designs"]:
+        assert s["split"] == "held-out"
+        assert s["n_available"] == s["n_cells"], s["design"]
+        assert s["mean_force_new"] <= 1.0 + GATE_QUICK_PCT, s
+        assert s["max_force_new"] <= 2.0 + GATE_QUICK_PCT, s
+
+
+#: How far the quick mesh's forces lie from the default mesh's on the gate designs [%] (docs/joints.md).
+GATE_QUICK_PCT = 1.0
