@@ -82,19 +82,15 @@ def test_a_model_file_drives_the_cli(tmp_path, capsys):
 
 
 def test_held_out_gate_on_the_quick_mesh(tmp_path, capsys):
-    # cold: a fresh cache, the reference solved here. Two held-out designs, force errors of the packaged
-    # model (no refit). The targets (mean 1 %, max 2 %) are set on the default mesh; the quick mesh's
-    # forces differ from it by up to GATE_QUICK_PCT (measured on these designs, docs/joints.md), so the
-    # gate allows that on top
+    # cold: a fresh cache, the reference solved here (about 20 s). Two held-out designs, force errors of
+    # the packaged model (no refit), held to the targets set on the default mesh (mean 1 %, max 2 % per
+    # design): the quick mesh's single-node forces lie 0.4-0.8 % above the default mesh's on these two
+    # designs, and their errors against it were 0.44/0.86 % and 0.15/0.43 % when this gate was set
     assert main(["designs", "--out", str(tmp_path / "out"), "--quick", "--only", GATE_DESIGNS, "--no-e",
                  "--cache", str(tmp_path / "cache"), "--no-progress", "--jobs", "2"]) == 0
     data = json.loads((tmp_path / "out" / "summary.json").read_text())
     for s in data["designs"]:
         assert s["split"] == "held-out"
         assert s["n_available"] == s["n_cells"], s["design"]
-        assert s["mean_force_new"] <= 1.0 + GATE_QUICK_PCT, s
-        assert s["max_force_new"] <= 2.0 + GATE_QUICK_PCT, s
-
-
-#: How far the quick mesh's forces lie from the default mesh's on the gate designs [%] (docs/joints.md).
-GATE_QUICK_PCT = 1.0
+        assert s["mean_force_new"] <= 1.0, s
+        assert s["max_force_new"] <= 2.0, s
