@@ -95,7 +95,8 @@ def _short_element_message(e: int, nodes, L0: float, cut, arm, member: str) -> s
                      "every element end, 'joint' only ends at a joint)")
     if np.any(arm > 0):
         parts.append(f"its rigid end zones ({arm.sum() * 1e3:.4g} mm)")
-    return (f"{where} is {L0 * 1e3:.4g} mm long, no longer than {' and '.join(parts)}: use fewer elements per "
+    return (f"{where} has a non-positive effective length: it is {L0 * 1e3:.4g} mm long, no longer than "
+            f"{' and '.join(parts)}: use fewer elements per "
             "segment, a smaller mu (or zone_factor), or length_model 'rigid', whose zones may span elements")
 
 
