@@ -4,11 +4,10 @@ A Fin-Ray joint is solid: the strips of the members that meet there overlap,
 and the joint disc of radius R_node fills the corners (the continuum
 outline, ``geometry/outline.py``). The classical rigid end offset of a frame
 member (the rigid zone of beam-column joints) runs from the joint's centre to
-where the member leaves the joint's solid region, scaled by a rigid-zone
-factor below one because the joint panel itself deforms a little. This module
-measures that distance, ``d_solid``, for every element end at a physical
-joint; :func:`corot.model.from_design` turns it into the rigid arm
-``zone_factor · d_solid`` (``BeamSpec.joints = "solid"``).
+where the member leaves the joint's solid region. This module measures that
+distance, ``d_solid``, for every element end at a physical joint;
+:func:`corot.model.joint_arms` turns it into the rigid arm
+zone_factor·d²/(d + zone_root·h) (``BeamSpec.joints = "solid"``; docs/joints.md).
 
 ``d_solid`` of a member end is the distance s along the member's axis from
 the joint centre beyond which the member's cross-section (the segment of
