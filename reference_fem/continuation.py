@@ -1,15 +1,17 @@
-"""Following a load path: substeps with cut-back, and arc length through a fold.
+"""Following a load path: substeps with cut-back, and arc length through critical points.
 
 ``march`` takes a converged Point from one load to another along the straight
 line between them, in substeps that start as large as ``cap`` allows, are
 halved when Newton rejects them (inversion, divergence, a stall, or the
 stability guard of ``newton``) and grow again after easy steps. Under
 displacement control, after ``arc_after`` successive rejections at the same
-place it switches to arc-length continuation (Riks–Ramm, normal plane) with
-the load factor λ as an extra unknown; arc length either passes the
-difficulty and lands on the target, or establishes that the path folds back
-(a snap-back: λ turns back), which is returned as a ``Fold`` verdict rather
-than a failure to converge.
+place it hands the rest of the segment to arc-length continuation
+(``arclength.follow_path`` over the pad problem, ``PadPath``): the path is
+followed through every critical point (a fold of the path, where λ turns
+back: a snap under displacement control; a bifurcation) until it reaches the
+target on a stable state, and the critical points and the snap are
+reported. Only when that fails (budget, a lost branch) is the result a
+failure, with a ``Fold`` naming the first limit point if one was passed.
 """
 
 from __future__ import annotations
@@ -19,17 +21,18 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from .arclength import ArcOptions, CriticalPoint, Snap, follow_path
 from .newton import NewtonOptions, Point, newton
 
-__all__ = ["Fold", "Substep", "MarchResult", "march", "fmt_load", "substep_of"]
+__all__ = ["Fold", "Substep", "MarchResult", "march", "fmt_load", "substep_of", "PadPath", "PadCritical",
+           "PadSnap", "ARC_BUDGET"]
 
 log = logging.getLogger(__name__)
 
 _END = 1.0 - 1e-12
-#: [m] arc length follows a path whose pad displacements turn back by at most this much and then go
-#: forward again (a small snap-back, e.g. a local instability under a pad's edge), reporting the fold
-#: it passed; a path that turns back further folds: the case has no value on the connected path
-MAX_FOLD_BACK = 0.5e-3
+#: the arc-length budget of a segment: the path may be this many times as long as the straight
+#: path's λ part (see ``arclength.ArcOptions.budget``) before it is declared not to reach a stable target
+ARC_BUDGET = 50.0
 
 
 def fmt_load(load, mode: str) -> str:
@@ -41,7 +44,7 @@ def fmt_load(load, mode: str) -> str:
 
 @dataclass(frozen=True)
 class Fold:
-    """The displacement-controlled path folds back near ``load`` [m]: no nearby equilibrium beyond it."""
+    """The displacement-controlled path folds back near ``load`` [m] and could not be followed to the target."""
 
     load: tuple
     message: str
@@ -63,8 +66,10 @@ class MarchResult:
 
     ``point`` and ``load`` are the last accepted state (the target if
     ``reached``); ``reason`` says why not, ``fold`` is set when arc length
-    established a fold of the path; ``passed_folds`` are the pad loads of
-    the small folds it followed the path through.
+    passed a fold of the path but could not follow it to the target;
+    ``passed_folds`` are the pad loads of the limit points it passed,
+    ``critical`` every critical point passed (``PadCritical``), ``snap`` the
+    snap (``PadSnap``) if the path lost stability at a limit point.
     """
 
     point: Point
@@ -76,6 +81,8 @@ class MarchResult:
     n_cutbacks: int = 0
     n_arc_steps: int = 0
     passed_folds: tuple = ()
+    critical: tuple = ()
+    snap: "PadSnap | None" = None
 
 
 def substep_of(point: Point, load, it: int, rn: float) -> Substep:
@@ -110,15 +117,14 @@ def march(start: Point, load0, target, mode: str, opts: NewtonOptions, cap: floa
             reason, cuts, n_cut = res.reason, cuts + 1, n_cut + 1
             log.info("substep to %s rejected (%s); cutting back", fmt_load(trial, mode), res.reason)
             if mode == "disp" and arc_after is not None and cuts == arc_after:
-                arc = arc_length(point, load0, delta, s, opts, subs,
-                                 ds_len=0.5 * max(last_len or 0.0, 1e-6))
+                arc = arc_through(point, load0, delta, s, opts, subs, ds_len=0.5 * max(last_len or 0.0, 1e-6))
                 n_arc += arc.n_steps
                 if arc.point is not None:
                     return MarchResult(arc.point, target.copy(), True, "", None, tuple(subs), n_cut, n_arc,
-                                       arc.passed)
-                reason = f"{reason}; then {arc.reason} at {fmt_load(load0 + arc.lam * delta, mode)}"
-                if arc.fold is not None:
-                    return MarchResult(point, current, False, reason, arc.fold, tuple(subs), n_cut, n_arc)
+                                       arc.passed, arc.critical, arc.snap)
+                reason = f"{reason}; then {arc.reason}"
+                return MarchResult(point, current, False, reason, arc.fold, tuple(subs), n_cut, n_arc,
+                                   arc.passed, arc.critical, arc.snap)
             if cuts > max_cutbacks:
                 return MarchResult(point, current, False, f"{max_cutbacks} successive cut-backs; last failure: "
                                    f"{reason}", None, tuple(subs), n_cut, n_arc)
@@ -140,107 +146,196 @@ def march(start: Point, load0, target, mode: str, opts: NewtonOptions, cap: floa
     return MarchResult(point, current, True, "", None, tuple(subs), n_cut, n_arc)
 
 
+
+
+@dataclass(frozen=True)
+class PadCritical:
+    """A critical point of a displacement-controlled pad path: ``kind`` ("limit" or "bifurcation"), the
+    pad displacements ``disp_m`` [m] and pad forces ``force_N`` [N] there, the negative-pivot counts of
+    the free tangent before and after, and ``where`` the critical mode is largest."""
+
+    kind: str
+    disp_m: tuple
+    force_N: tuple
+    n_negative_before: int
+    n_negative_after: int
+    where: str = ""
+
+    def describe(self) -> str:
+        return (f"{self.kind} point at {fmt_load(self.disp_m, 'disp')} ({', '.join(f'{v:.4g} N' for v in self.force_N)};"
+                f" negative pivots {self.n_negative_before} → {self.n_negative_after}; mode largest {self.where})")
+
+
+@dataclass(frozen=True)
+class PadSnap:
+    """The snap of a displacement-controlled pad path: at pad displacements ``from_disp_m`` [m] the
+    finger leaves the stable branch (pad forces ``force_before_N`` [N]) for the stable state on the
+    path at ``to_disp_m`` (equal to ``from_disp_m`` unless the path is unstable where it passes them
+    again), pad forces ``force_after_N``."""
+
+    from_disp_m: tuple
+    to_disp_m: tuple
+    force_before_N: tuple
+    force_after_N: tuple
+
+    @property
+    def drop_N(self) -> tuple:
+        """Pad force before minus after [N]."""
+        return tuple(float(a - b) for a, b in zip(self.force_before_N, self.force_after_N))
+
+    def describe(self) -> str:
+        f = lambda v: ", ".join(f"{x:.4g} N" for x in v)  # noqa: E731
+        return (f"snap at {fmt_load(self.from_disp_m, 'disp')} from {f(self.force_before_N)} to "
+                f"{f(self.force_after_N)}" + ("" if self.to_disp_m == self.from_disp_m else
+                                              f" (stable at {fmt_load(self.to_disp_m, 'disp')})"))
+
+
+class _PadState:
+    """A state of the pad problem at free unknowns x and λ (see ``arclength``'s system)."""
+
+    def __init__(self, path: "PadPath", point: Point, x: np.ndarray):
+        self.point, self.x, self._path = point, x, path
+        pb = point.problem
+        self.r = point.ev.reactions[: path.nf]
+        self.tol = path.opts.atol + path.opts.rtol * point.ev.scale
+        self.reaction = pb.pad_forces(point.ev)
+
+    @property
+    def factor(self):
+        return self.point.factor("disp")
+
+    @property
+    def g(self) -> np.ndarray:
+        return self.point.K[: self._path.nf, self._path.nf:] @ self._path.delta
+
+    @property
+    def K(self):
+        nf = self._path.nf
+        return self.point.K[:nf, :nf]
+
+
+class PadPath:
+    """The displacement-controlled path of a pad problem, c(λ) = load0 + λ·delta [m], as an
+    ``arclength`` system: x the free unknowns, r = Tᵀ f_int on them, ∂r/∂λ = K_fc·delta."""
+
+    def __init__(self, problem, load0, delta, opts: NewtonOptions):
+        self.problem, self.opts = problem, opts
+        self.load0, self.delta = np.asarray(load0, float), np.asarray(delta, float)
+        self.nf = problem.n_free("disp")
+        self._n_red = problem.pads.n_red
+
+    def load(self, lam: float) -> np.ndarray:
+        return self.load0 + lam * self.delta
+
+    def evaluate(self, x, lam):
+        q = np.empty(self._n_red)
+        q[: self.nf] = x
+        q[self.problem.i_u0] = self.load(lam)
+        ev = self.problem.evaluate(q)
+        return None if ev is None else _PadState(self, Point(self.problem, ev), q[: self.nf].copy())
+
+    def state_at(self, point: Point) -> _PadState:
+        return _PadState(self, point, point.q[: self.nf].copy())
+
+    def _field(self, phi):
+        """(n_node, 2) translations of the P2 nodes for a free-unknown vector φ."""
+        T = self.problem.pads.T
+        u = T[:, : self.nf] @ phi
+        return u.reshape(-1, 2)
+
+    def max_translation(self, phi) -> float:
+        return float(np.linalg.norm(self._field(phi), axis=1).max())
+
+    def orient(self, phi):
+        """φ with the front beam's tip moving in +x (into the finger), else by the back beam's tip."""
+        uv = self._field(phi)
+        locs = self.problem.disc.doflocs.T
+        mesh = self.problem.mesh
+        design = mesh.design
+        if design is None:  # a strip: its top end
+            ref = [locs[:, 1].argmax()]
+        else:
+            from geometry.outline import continuum_outline
+
+            back = next(m for m in continuum_outline(design).members if m.family == "back")
+            tip = np.asarray(design.tip, float)
+            below = tip + 2 * design.R_node * (np.asarray(back.start) - tip) / np.linalg.norm(np.subtract(back.start, tip))
+            ref = [int(np.argmin(np.linalg.norm(locs - p, axis=1))) for p in (tip, below)]
+        big = float(np.abs(uv).max())
+        for i in ref:
+            if abs(uv[i, 0]) >= 1e-6 * big:
+                return phi if uv[i, 0] > 0 else -phi
+        return phi
+
+    def where(self, phi) -> str:
+        """The member (and the point [mm]) where φ's translation is largest."""
+        uv = self._field(phi)
+        i = int(np.argmax(np.linalg.norm(uv, axis=1)))
+        p = self.problem.disc.doflocs[i]
+        at = f"at ({p[0] * 1e3:.1f}, {p[1] * 1e3:.1f}) mm"
+        design = self.problem.mesh.design
+        if design is None:
+            return at
+        from geometry.outline import continuum_outline
+
+        best, name, n_cross = np.inf, "", 0
+        for m in continuum_outline(design).members:
+            n_cross += m.family == "cross"
+            a, b = np.asarray(m.start, float), np.asarray(m.end, float)
+            t = float(np.clip((p - a) @ (b - a) / ((b - a) @ (b - a)), 0.0, 1.0))
+            d = float(np.linalg.norm(a + t * (b - a) - p))
+            if d < best:
+                best, name = d, (f"crossbeam {n_cross}" if m.family == "cross" else f"{m.family} beam")
+        return f"on the {name} {at}"
+
+    def critical(self, cp: CriticalPoint) -> PadCritical:
+        return PadCritical(cp.kind, tuple(float(v) for v in self.load(cp.lam)), cp.reaction,
+                           cp.n_negative_before, cp.n_negative_after, cp.where)
+
+    def snap(self, sn: Snap | None) -> PadSnap | None:
+        if sn is None:
+            return None
+        return PadSnap(tuple(float(v) for v in self.load(sn.lam_from)), tuple(float(v) for v in self.load(sn.lam_to)),
+                       sn.reaction_before, sn.reaction_after)
+
+
 @dataclass(frozen=True, eq=False)
 class _Arc:
     point: Point | None
-    lam: float
     n_steps: int
     reason: str = ""
     fold: Fold | None = None
     passed: tuple = ()
+    critical: tuple = ()
+    snap: PadSnap | None = None
 
 
-def arc_length(start: Point, load0, delta, s0: float, opts: NewtonOptions, subs: list, n_steps_max: int = 40,
-               ds_len: float | None = None) -> _Arc:
-    """Follow the displacement-controlled path c(λ) = load0 + λ·delta from λ = s0 through a fold.
+def arc_through(start: Point, load0, delta, s0: float, opts: NewtonOptions, subs: list,
+                ds_len: float) -> _Arc:
+    """Follow the displacement-controlled path c(λ) = load0 + λ·delta from the stable ``start`` at λ = s0
+    through every critical point to a stable state at λ = 1 (``arclength.follow_path``).
 
-    λ is an unknown and each step has length ``ds_len`` along the path in the
-    space of the free unknowns and λ (Riks–Ramm normal plane). Accepted
-    steps are appended to ``subs``. Ends at the first converged point with
-    λ >= 1 after landing exactly on λ = 1 by displacement control (on a
-    stable state: its free tangent positive definite), or with a ``Fold`` as
-    soon as the pad displacements have turned back by more than
-    ``MAX_FOLD_BACK`` from the farthest point reached: the path folds there,
-    and whatever lies beyond is reached only by a snap, whichever waypoints
-    the path was split into (the bound is a displacement, not a fraction of
-    the segment). Folds passed on the way (the path turned back by less and
-    came forward again) are returned in ``passed``.
+    Accepted steps are appended to ``subs``. The first step has length
+    ``ds_len`` in the free unknowns [m]; steps are at most a tenth of the
+    segment's λ part and at least 1e-6 of it (below that the branch is lost).
     """
-    pb = start.problem
-    nf = pb.n_free("disp")
-    span = float(np.abs(delta).max())
-    point, lam, lam_max, t_prev = start, s0, s0, None
-    passed, turned = [], False
-    ds_len = 1e-6 if ds_len is None else ds_len
-    for n_steps in range(n_steps_max):
-        Kfc_d = point.K[:nf, nf:] @ delta
-        t = np.concatenate([point.factor("disp").solve(-Kfc_d), [1.0]])
-        t /= np.linalg.norm(t)
-        if t_prev is not None and t @ t_prev < 0:
-            t = -t
-        step = None
-        for _ in range(8):  # step cut-backs
-            step = _arc_corrector(point, load0, delta, lam, t, ds_len, opts)
-            if step[0] is not None:
-                break
-            ds_len *= 0.5
-        new, lam_new, it, rn, why = step
-        if new is None:
-            return _Arc(None, lam, n_steps, f"arc-length step failed ({why or 'no convergence'})")
-        log.info("arc length: λ %.6f → %.6f in %d iterations", lam, lam_new, it)
-        if lam_new >= 1.0:
-            # land on λ = 1 by displacement control from the nearer end
-            # unguarded: the landing starts beyond the critical point it passed
-            for p in (new, point):
-                res = newton(p, load0 + delta, "disp", replace(opts, inertia_guard=False))
-                if res.converged and res.point.n_negative("disp") in (0, None):
-                    subs.append(substep_of(res.point, load0 + delta, res.iterations, res.residual))
-                    return _Arc(res.point, 1.0, n_steps + 1, passed=tuple(passed))
-            return _Arc(None, lam, n_steps + 1, "could not land on a stable state at the waypoint after the "
-                        "arc-length steps")
-        if lam_new < lam_max and not turned:
-            turned = True
-            passed.append(tuple(float(v) for v in load0 + lam_max * delta))
-        elif lam_new > lam_max:
-            turned = False
-        if (lam_max - lam_new) * span > MAX_FOLD_BACK:
-            at = load0 + lam_max * delta
-            msg = (f"the displacement-controlled path folds back (snap-back) near {fmt_load(at, 'disp')}: "
-                   "no nearby equilibrium beyond it")
-            return _Arc(None, lam, n_steps + 1, msg, Fold(tuple(float(v) for v in at), msg))
-        lam_max = max(lam_max, lam_new)
-        point, lam, t_prev = new, lam_new, t
-        subs.append(substep_of(point, load0 + lam * delta, it, rn))
-        if it <= 5:
-            ds_len *= 1.5
-    return _Arc(None, lam, n_steps_max, f"arc-length limit of {n_steps_max} steps")
-
-
-def _arc_corrector(point: Point, load0, delta, lam, t, ds_len, opts):
-    """One arc-length step: (Point, λ, iterations, residual, "") or (None, λ, it, residual, reason)."""
-    pb = point.problem
-    nf, i_u0 = pb.n_free("disp"), pb.i_u0
-    x = np.concatenate([point.q[:nf], [lam]]) + ds_len * t
-    rn = float("nan")
-    for it in range(1, opts.max_iter + 1):
-        q = point.q.copy()
-        q[:nf] = x[:nf]
-        q[i_u0] = load0 + x[-1] * delta
-        ev = pb.evaluate(q)
-        if ev is None:
-            return None, lam, it, rn, "element inversion"
-        r = pb.residual(ev, "disp")
-        rn = float(np.linalg.norm(r))
-        if not np.isfinite(rn):
-            return None, lam, it, rn, "non-finite residual"
-        trial = Point(pb, ev)
-        if pb.converged(rn, ev, opts.rtol, opts.atol):
-            return trial, float(x[-1]), it, rn, ""
-        K = trial.K
-        sol = trial.factor("disp").solve(np.column_stack([-r, -(K[:nf, nf:] @ delta)]))
-        a, bb = sol[:, 0], sol[:, 1]
-        # stay on the normal plane through the predictor: t·δx = 0
-        dlam = -(t[:nf] @ a) / (t[:nf] @ bb + t[-1])
-        x[:nf] += a + dlam * bb
-        x[-1] += dlam
-    return None, lam, opts.max_iter, rn, "no convergence"
+    path = PadPath(start.problem, load0, delta, opts)
+    st0 = path.state_at(start)
+    alpha = float(np.linalg.norm(st0.factor.solve(-st0.g)))
+    aopts = ArcOptions(ds0=min(ds_len, 0.1 * alpha), ds_min=1e-6 * alpha, ds_max=0.1 * alpha,
+                       max_iter=opts.max_iter, budget=ARC_BUDGET)
+    res = follow_path(path, st0.x, s0, aopts)
+    for st, lam, it in zip(res.states[1:], res.lams[1:], res.iterations[1:]):
+        subs.append(substep_of(st.point, path.load(lam), it, float(np.linalg.norm(st.r))))
+    crit = tuple(path.critical(c) for c in res.critical)
+    passed = tuple(c.disp_m for c in crit if c.kind == "limit")
+    snap = path.snap(res.snap)
+    if res.reached:
+        return _Arc(res.state.point, res.n_steps, "", None, passed, crit, snap)
+    fold = None
+    if passed:
+        at = passed[0]
+        fold = Fold(at, f"the displacement-controlled path folds back (snap-back) near {fmt_load(at, 'disp')} "
+                        f"and was not followed to a stable state at the target: {res.reason}")
+    why = f"arc-length continuation through critical points failed: {res.reason}"
+    return _Arc(None, res.n_steps, why if fold is None else fold.message, fold, passed, crit, snap)

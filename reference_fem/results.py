@@ -86,9 +86,22 @@ class ReferenceResult:
         Pad displacements [m] near which the displacement-controlled path
         was found to fold back, ending the solve (empty if it did not).
     passed_folds_m : tuple of tuples of float
-        Pad displacements [m] of small folds the path was followed through
-        (``continuation.MAX_FOLD_BACK``): the states beyond them are reached
-        by a small snap under displacement control.
+        Pad displacements [m] of the limit points (folds) the path was
+        followed through by arc length: the states beyond them are reached by
+        a snap under displacement control.
+    critical_points : tuple of continuation.PadCritical
+        Every critical point the displacement-controlled path passed, in
+        order: kind ("limit" or "bifurcation"), pad displacements [m] and
+        forces [N] there, negative pivots of the free tangent before and
+        after, and where the critical mode is largest.
+    snaps : tuple of continuation.PadSnap
+        The snaps of the path: from which pad displacements and forces the
+        finger leaves the stable branch, to which stable forces [N], and the
+        force drop (one per fold where the stable path was lost).
+    stable : bool or None
+        Displacement control: whether the free tangent at the last reached
+        waypoint is positive definite (no negative pivots); None for force
+        control or when unknown.
     """
 
     nodes: tuple
@@ -122,6 +135,9 @@ class ReferenceResult:
     substep_forces_N: np.ndarray = field(default_factory=lambda: np.empty((0, 0)), repr=False)
     fold_m: tuple = ()
     passed_folds_m: tuple = ()
+    critical_points: tuple = ()
+    snaps: tuple = ()
+    stable: bool | None = None
 
     @property
     def n_way(self) -> int:
@@ -155,6 +171,13 @@ class ReferenceResult:
             "n_cutbacks": int(self.n_cutbacks),
             "fold_m": [float(v) for v in self.fold_m],
             "passed_folds_m": [[float(v) for v in p] for p in self.passed_folds_m],
+            "critical_points": [{"kind": c.kind, "disp_m": list(c.disp_m), "force_N": list(c.force_N),
+                                 "n_negative_before": c.n_negative_before, "n_negative_after": c.n_negative_after,
+                                 "where": c.where} for c in self.critical_points],
+            "snaps": [{"from_disp_m": list(s.from_disp_m), "to_disp_m": list(s.to_disp_m),
+                       "force_before_N": list(s.force_before_N), "force_after_N": list(s.force_after_N),
+                       "drop_N": list(s.drop_N)} for s in self.snaps],
+            "stable": self.stable,
             "wall_time_s": float(self.wall_time_s),
         }
 

@@ -19,7 +19,7 @@ import time
 
 import numpy as np
 
-from .continuation import MAX_FOLD_BACK, MarchResult, fmt_load, march, substep_of
+from .continuation import MarchResult, fmt_load, march, substep_of
 from .material import cauchy_von_mises
 from .mesh import ReferenceMesh, build_strip_mesh
 from .newton import NewtonOptions, Point, newton, start_point
@@ -101,6 +101,8 @@ class _Record:
         self.last: Point | None = None
         self.fold = None
         self.passed: list = []
+        self.critical: list = []
+        self.snaps: list = []
 
     def waypoint(self, j: int, point: Point) -> None:
         pb, ev = self.problem, point.ev
@@ -120,6 +122,9 @@ class _Record:
         if res.fold is not None:
             self.fold = res.fold
         self.passed.extend(res.passed_folds)
+        self.critical.extend(res.critical)
+        if res.snap is not None:
+            self.snaps.append(res.snap)
         if res.substeps:
             self.last = res.point
 
@@ -470,10 +475,15 @@ def _result(problem, rec, path, loading, message, keep_field, wall, sequential) 
         message = (f"converged: {len(path)} waypoint(s) reached in {len(rec.substeps)} substeps ({iters} Newton "
                    f"iterations, {rec.n_cut} cut-backs{arcs}); {problem.material}, "
                    f"{'plane stress' if problem.plane == 'stress' else 'plane strain'}, {problem.contact} contact")
-        if rec.passed:
-            near = ", ".join(fmt_load(p, "disp") for p in rec.passed)
-            message += (f"; the path passed {len(rec.passed)} small fold(s) near {near}, turning back by less "
-                        f"than {MAX_FOLD_BACK * 1e3:g} mm (a small snap under displacement control)")
+        if rec.critical:
+            message += (f"; arc length passed {len(rec.critical)} critical point(s): "
+                        + "; ".join(c.describe() for c in rec.critical))
+        if rec.snaps:
+            message += "; " + "; ".join(sn.describe() for sn in rec.snaps)
+    stable = None
+    if loading == "disp" and rec.last is not None and n_reached:
+        n_neg = rec.last.n_negative("disp")
+        stable = None if n_neg is None else n_neg == 0
     if not sequential:
         n_reached = int(reached.sum())
     disc, mesh = problem.disc, problem.mesh
@@ -497,7 +507,8 @@ def _result(problem, rec, path, loading, message, keep_field, wall, sequential) 
         plane=problem.plane, contact=problem.contact, mesh_size=mesh.mesh_size, points=mesh.points,
         triangles=mesh.triangles, vertex_displacements=vert_u if keep_field else np.empty((0, 2)),
         u=u if keep_field else np.empty(0), von_mises_Pa=vm if keep_field else np.empty(0), wall_time_s=wall,
-        states=rec.states, waypoint_messages=tuple(rec.messages),
+        states=rec.states, waypoint_messages=tuple(rec.messages), critical_points=tuple(rec.critical),
+        snaps=tuple(rec.snaps), stable=stable,
     )
 
 def solve_strip(
