@@ -39,7 +39,8 @@ The system
     attributes ``r`` (n,) the residual [force], ``g`` (n,) = ∂r/∂λ,
     ``factor`` (``linalg.Factor`` of the free tangent: ``solve``,
     ``n_negative``), ``K`` (n, n) the free tangent (for the mode),
-    ``tol`` the absolute residual tolerance, ``reaction`` (m,) the
+    ``tol`` the absolute residual tolerance of the path's states (optionally
+    ``tol_final``, a tighter one for the landing at λ = 1), ``reaction`` (m,) the
     controlled reactions, ``x`` the free unknowns it was evaluated at.
 ``orient(phi)``, ``max_translation(phi)``, ``where(phi)``
     optional: the sign convention of a mode, its largest translation
@@ -65,6 +66,9 @@ class ArcOptions:
     ds0 : first step length
     ds_min : below this a rejected step is not halved again: the branch is lost
     ds_max : the largest step
+    ds_locate : a step across which the inertia changes is halved until it is no longer than this
+        (default: no locating): a critical point is never passed by a large step, and its kind (dλ/ds
+        changing sign or not) is read off tangents close to it
     angle_target, angle_max : [rad] between successive tangents: the steps aim at the first, a step
         turning by more than the second is rejected
     max_correction : reject a step whose corrector moves further than this times ds from the predictor
@@ -78,8 +82,9 @@ class ArcOptions:
     ds0: float
     ds_min: float
     ds_max: float
-    angle_target: float = 0.05
-    angle_max: float = 0.2
+    ds_locate: float = 0.0
+    angle_target: float = 0.15
+    angle_max: float = 0.35
     max_correction: float = 0.5
     max_iter: int = 12
     max_steps: int = 400
@@ -169,7 +174,8 @@ def _tangent(state, alpha: float, t_prev=None):
 
 
 def _corrector(system, y0, t, ds, alpha, f, opts):
-    """One Riks–Ramm step from y0 along t: (state, y) or (None, why)."""
+    """One Riks–Ramm step from y0 along t (full Newton on the normal plane): (state, y, iterations) or
+    (None, why)."""
     y = y0 + ds * t
     y_pred = y.copy()
     for it in range(1, opts.max_iter + 1):
@@ -202,7 +208,7 @@ def _newton_at(system, x, lam, f, opts):
         if st is None:
             return None
         r = st.r - f
-        if np.linalg.norm(r) <= st.tol:
+        if np.linalg.norm(r) <= getattr(st, "tol_final", st.tol):
             return st
         x = x + st.factor.solve(-r)
     return None
@@ -278,23 +284,29 @@ def follow_path(system, x0, lam0: float, opts: ArcOptions) -> PathResult:
         if not isinstance(res, tuple):
             return res
         # a bifurcation: an imperfection along its mode, the path again from the last stable state
-        phi, R, x_stable, lam_stable, cp = res
+        phi, R, stable_states, cp = res
         restarts += 1
         if restarts > opts.max_restarts:
             return PathResult(None, False, f"bifurcation at λ = {cp.lam:.6g} met again after {opts.max_restarts} "
                               "imperfections along its mode", tuple(passed_all + [cp]))
         f = f + _imperfection(system, phi, R, opts.eps)
         passed_all.append(cp)
-        start = _newton_at(system, x_stable, lam_stable, f, opts)
+        start = None
+        # the last stable state before it whose neighbour with the imperfection is stable too (near a
+        # limit point the imperfection may shift the limit below the last state)
+        for x_stable, lam0 in reversed(stable_states):
+            start = _newton_at(system, x_stable, lam0, f, opts)
+            if start is not None and start.factor.n_negative == 0:
+                break
+            start = None
         if start is None:
-            return PathResult(None, False, f"no equilibrium with the imperfection at λ = {lam_stable:.6g}",
-                              tuple(passed_all))
-        lam0 = lam_stable
+            return PathResult(None, False, f"no stable equilibrium with the imperfection before the bifurcation at "
+                              f"λ = {cp.lam:.6g}", tuple(passed_all))
 
 
 def _follow(system, start, lam0, f, opts, passed_before):
     """One run of the continuation with imperfection f: a PathResult, or at a bifurcation the tuple
-    (φ, R_c, x and λ of the last stable state before it, the CriticalPoint)."""
+    (φ, R_c, the stable states (x, λ) before it, the CriticalPoint)."""
     n = len(start.r)
     v0 = start.factor.solve(-start.g)
     alpha = max(float(np.linalg.norm(v0)), 1e-300)
@@ -303,7 +315,8 @@ def _follow(system, start, lam0, f, opts, passed_before):
     ds, total = opts.ds0, 0.0
     budget = opts.budget * alpha * max(abs(1.0 - lam0), 1e-3)
     crit, snap_from, snap, snap_dir, n_crit = list(passed_before), None, None, 0.0, 0
-    last_stable = (a_y[:-1].copy(), lam0)
+    stable_states = [(a_y[:-1].copy(), lam0)]
+    locating = False
     states, lams, iters = [start], [lam0], [0]
 
     def out(state, reached, reason, stable=None):
@@ -330,6 +343,8 @@ def _follow(system, start, lam0, f, opts, passed_before):
                     why = f"inertia changed by {dneg} in one step"
                 elif lands_unsure and ds > 4 * opts.ds_min:
                     why = "a critical point inside the step that crosses λ = 1"
+                elif dneg != 0 and ds > max(opts.ds_locate, opts.ds_min):
+                    why, locating = "locating a critical point", True
                 else:
                     break
             if ds <= opts.ds_min:
@@ -341,12 +356,12 @@ def _follow(system, start, lam0, f, opts, passed_before):
         if dneg != 0:
             cp, phi, R = _critical(system, a_state, b_state, a_y, b_y, a_t, b_t, alpha, n)
             if cp.kind == "bifurcation":
-                return phi, R, last_stable[0], last_stable[1], cp
+                return phi, R, stable_states, cp
             crit.append(cp)
             if snap_from is None and a_state.factor.n_negative == 0:
                 snap_from, snap_dir, n_crit = cp, np.sign(a_t[-1]), len(crit)
         if b_state.factor.n_negative == 0:
-            last_stable = (b_y[:-1].copy(), lam_b)
+            stable_states.append((b_y[:-1].copy(), lam_b))
             if snap_from is not None and snap is None and (lam_b - snap_from.lam) * snap_dir >= 0 \
                     and len(crit) > n_crit:
                 snap = _snap_to(snap_from, a_state, b_state, lam_a, lam_b)
@@ -365,7 +380,11 @@ def _follow(system, start, lam0, f, opts, passed_before):
                     return out(land, True, "", True)
             log.info("path crosses λ = 1 on an unstable state (%s negative pivots): continuing",
                      b_state.factor.n_negative)
-        ds = float(np.clip(ds * np.clip(opts.angle_target / max(angle, 1e-12), 0.5, 2.0), opts.ds_min, opts.ds_max))
+        if dneg != 0:
+            locating = False
+        elif not locating:
+            ds = float(np.clip(ds * np.clip(opts.angle_target / max(angle, 1e-12), 0.5, 2.0), opts.ds_min,
+                               opts.ds_max))
         a_state, a_y, a_t = b_state, b_y, b_t
     return out(None, False, f"arc-length step limit ({opts.max_steps}) reached at λ = {a_y[-1] / alpha:.6g} "
                "without a stable state at λ = 1")

@@ -33,6 +33,12 @@ _END = 1.0 - 1e-12
 #: the arc-length budget of a segment: the path may be this many times as long as the straight
 #: path's λ part (see ``arclength.ArcOptions.budget``) before it is declared not to reach a stable target
 ARC_BUDGET = 50.0
+#: relative residual tolerance of the states along an arc-length path (the landing at the target is
+#: converged to the solve's own ``rtol``): enough to follow the branch and count the tangent's
+#: negative pivots, and it saves a Newton iteration or two per step
+ARC_RTOL = 1e-6
+#: a step across a critical point is at most this part of the segment's λ span (``ArcOptions.ds_locate``)
+ARC_LOCATE = 2e-3
 
 
 def fmt_load(load, mode: str) -> str:
@@ -195,9 +201,11 @@ class _PadState:
 
     def __init__(self, path: "PadPath", point: Point, x: np.ndarray):
         self.point, self.x, self._path = point, x, path
+        self._g = None
         pb = point.problem
         self.r = point.ev.reactions[: path.nf]
-        self.tol = path.opts.atol + path.opts.rtol * point.ev.scale
+        self.tol_final = path.opts.atol + path.opts.rtol * point.ev.scale
+        self.tol = path.opts.atol + max(path.opts.rtol, ARC_RTOL) * point.ev.scale
         self.reaction = pb.pad_forces(point.ev)
 
     @property
@@ -206,7 +214,9 @@ class _PadState:
 
     @property
     def g(self) -> np.ndarray:
-        return self.point.K[: self._path.nf, self._path.nf:] @ self._path.delta
+        if self._g is None:
+            self._g = self.point.K[: self._path.nf, self._path.nf:] @ self._path.delta
+        return self._g
 
     @property
     def K(self):
@@ -249,7 +259,7 @@ class PadPath:
     def orient(self, phi):
         """φ with the front beam's tip moving in +x (into the finger), else by the back beam's tip."""
         uv = self._field(phi)
-        locs = self.problem.disc.doflocs.T
+        locs = self.problem.disc.doflocs
         mesh = self.problem.mesh
         design = mesh.design
         if design is None:  # a strip: its top end
@@ -322,7 +332,7 @@ def arc_through(start: Point, load0, delta, s0: float, opts: NewtonOptions, subs
     path = PadPath(start.problem, load0, delta, opts)
     st0 = path.state_at(start)
     alpha = float(np.linalg.norm(st0.factor.solve(-st0.g)))
-    aopts = ArcOptions(ds0=min(ds_len, 0.1 * alpha), ds_min=1e-6 * alpha, ds_max=0.1 * alpha,
+    aopts = ArcOptions(ds0=min(ds_len, 0.1 * alpha), ds_min=1e-6 * alpha, ds_max=0.1 * alpha, ds_locate=ARC_LOCATE * alpha,
                        max_iter=opts.max_iter, budget=ARC_BUDGET)
     res = follow_path(path, st0.x, s0, aopts)
     for st, lam, it in zip(res.states[1:], res.lams[1:], res.iterations[1:]):
