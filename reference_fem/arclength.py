@@ -83,8 +83,8 @@ class ArcOptions:
     ds_min: float
     ds_max: float
     ds_locate: float = 0.0
-    angle_target: float = 0.15
-    angle_max: float = 0.35
+    angle_target: float = 0.2
+    angle_max: float = 0.4
     max_correction: float = 0.5
     max_iter: int = 12
     max_steps: int = 400
@@ -211,6 +211,20 @@ def _newton_at(system, x, lam, f, opts):
         if np.linalg.norm(r) <= getattr(st, "tol_final", st.tol):
             return st
         x = x + st.factor.solve(-r)
+    return None
+
+
+def _land(system, a, b, lam_a, lam_b, f, opts):
+    """The stable state at λ = 1 between the stable states a and b: Newton at λ = 1 from the tangent
+    predictor of the nearer end, then of the other, then from the chord (None if none is stable)."""
+    guesses = [st.x + st.factor.solve(-st.g) * (1.0 - lam) for st, lam in
+               sorted(((a, lam_a), (b, lam_b)), key=lambda p: abs(1.0 - p[1]))]
+    tau = (1.0 - lam_a) / (lam_b - lam_a)
+    guesses.append(a.x + tau * (b.x - a.x))
+    for x in guesses:
+        land = _newton_at(system, x, 1.0, f, opts)
+        if land is not None and land.factor.n_negative == 0:
+            return land
     return None
 
 
@@ -364,16 +378,14 @@ def _follow(system, start, lam0, f, opts, passed_before):
             stable_states.append((b_y[:-1].copy(), lam_b))
             if snap_from is not None and snap is None and (lam_b - snap_from.lam) * snap_dir >= 0 \
                     and len(crit) > n_crit:
-                snap = _snap_to(snap_from, a_state, b_state, lam_a, lam_b)
+                snap = _snap_to(system, snap_from, a_state, b_state, a_y, b_y, alpha, f, opts)
         states.append(b_state)
         lams.append(lam_b)
         iters.append(b_it)
         if (lam_a - 1.0) * (lam_b - 1.0) <= 0 and lam_a != lam_b:
             if a_state.factor.n_negative == 0 and b_state.factor.n_negative == 0:
-                tau = (1.0 - lam_a) / (lam_b - lam_a)
-                x_guess = a_y[:-1] + tau * (b_y[:-1] - a_y[:-1])
-                land = _newton_at(system, x_guess, 1.0, f, opts)
-                if land is not None and land.factor.n_negative == 0:
+                land = _land(system, a_state, b_state, lam_a, lam_b, f, opts)
+                if land is not None:
                     states.append(land)
                     lams.append(1.0)
                     iters.append(0)
@@ -390,11 +402,14 @@ def _follow(system, start, lam0, f, opts, passed_before):
                "without a stable state at λ = 1")
 
 
-def _snap_to(frm: CriticalPoint, a, b, lam_a, lam_b) -> Snap:
+def _snap_to(system, frm: CriticalPoint, a, b, ya, yb, alpha, f, opts) -> Snap:
     """The snap from the limit point ``frm`` to the stable path where it passes λ_from again (between
-    accepted states a and b, reactions interpolated), or at b if the path became stable beyond it."""
-    Ra, Rb = np.asarray(a.reaction, float), np.asarray(b.reaction, float)
+    accepted states a and b: Newton at λ_from from the interpolated state), or at b if the path became
+    stable only beyond it."""
+    lam_a, lam_b = ya[-1] / alpha, yb[-1] / alpha
     if a.factor.n_negative == 0 and (lam_a - frm.lam) * (lam_b - frm.lam) <= 0 and lam_a != lam_b:
         tau = (frm.lam - lam_a) / (lam_b - lam_a)
-        return Snap(frm.lam, frm.lam, frm.reaction, tuple(float(v) for v in (1 - tau) * Ra + tau * Rb))
-    return Snap(frm.lam, float(lam_b), frm.reaction, tuple(float(v) for v in Rb))
+        st = _newton_at(system, ya[:-1] + tau * (yb[:-1] - ya[:-1]), frm.lam, f, opts)
+        if st is not None and st.factor.n_negative == 0:
+            return Snap(frm.lam, frm.lam, frm.reaction, tuple(float(v) for v in st.reaction))
+    return Snap(frm.lam, float(lam_b), frm.reaction, tuple(float(v) for v in b.reaction))

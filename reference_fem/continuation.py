@@ -332,7 +332,7 @@ def arc_through(start: Point, load0, delta, s0: float, opts: NewtonOptions, subs
     path = PadPath(start.problem, load0, delta, opts)
     st0 = path.state_at(start)
     alpha = float(np.linalg.norm(st0.factor.solve(-st0.g)))
-    aopts = ArcOptions(ds0=min(ds_len, 0.1 * alpha), ds_min=1e-6 * alpha, ds_max=0.1 * alpha, ds_locate=ARC_LOCATE * alpha,
+    aopts = ArcOptions(ds0=min(ds_len, 0.1 * alpha), ds_min=1e-6 * alpha, ds_max=0.25 * alpha, ds_locate=ARC_LOCATE * alpha,
                        max_iter=opts.max_iter, budget=ARC_BUDGET)
     res = follow_path(path, st0.x, s0, aopts)
     for st, lam, it in zip(res.states[1:], res.lams[1:], res.iterations[1:]):
