@@ -66,9 +66,10 @@ class ArcOptions:
     ds0 : first step length
     ds_min : below this a rejected step is not halved again: the branch is lost
     ds_max : the largest step
-    ds_locate : a step across which the inertia changes is halved until it is no longer than this
-        (default: no locating): a critical point is never passed by a large step, and its kind (dλ/ds
-        changing sign or not) is read off tangents close to it
+    ds_locate : a step across which the inertia changes is shortened (a secant on the lowest eigenvalue
+        of the free tangent) until it is no longer than this (default: no locating): a critical point
+        is never passed by a large step, and its kind (dλ/ds changing sign or not) is read off
+        tangents close to it
     angle_target, angle_max : [rad] between successive tangents: the steps aim at the first, a step
         turning by more than the second is rejected
     max_correction : reject a step whose corrector moves further than this times ds from the predictor
@@ -83,8 +84,8 @@ class ArcOptions:
     ds_min: float
     ds_max: float
     ds_locate: float = 0.0
-    angle_target: float = 0.2
-    angle_max: float = 0.4
+    angle_target: float = 0.35
+    angle_max: float = 0.8
     max_correction: float = 0.5
     max_iter: int = 12
     max_steps: int = 400
@@ -241,12 +242,13 @@ def _hermite_extremum(h, l0, l1, d0, d1):
     return tau
 
 
-def _critical(system, a, b, ya, yb, ta, tb, alpha, n_free):
-    """The critical point between accepted states a and b (inertia differs by one)."""
+def _critical(system, a, b, ya, yb, ta, tb, alpha, mode):
+    """The critical point between accepted states a and b (inertia differs by one); ``mode(state)``
+    gives (μ, φ) of a state (``lowest_mode``)."""
     na, nb = a.factor.n_negative, b.factor.n_negative
     h = float(np.linalg.norm(yb - ya))
-    mu_a, phi_a = lowest_mode(a, n_free)
-    mu_b, phi_b = lowest_mode(b, n_free)
+    mu_a, phi_a = mode(a)
+    mu_b, phi_b = mode(b)
     if np.sign(ta[-1]) != np.sign(tb[-1]):
         kind = "limit"
         # dλ/ds of the unit tangents in the scaled space, λ scaled by α
@@ -296,6 +298,8 @@ def follow_path(system, x0, lam0: float, opts: ArcOptions) -> PathResult:
     while True:
         res = _follow(system, start, lam0, f, opts, passed_all)
         if not isinstance(res, tuple):
+            log.info("arc length: %s after %d steps, arc length %.4g (%s)", "reached" if res.reached else "stopped",
+                     res.n_steps, res.arc_length, res.reason or "stable at λ = 1")
             return res
         # a bifurcation: an imperfection along its mode, the path again from the last stable state
         phi, R, stable_states, cp = res
@@ -333,6 +337,13 @@ def _follow(system, start, lam0, f, opts, passed_before):
     locating = False
     states, lams, iters = [start], [lam0], [0]
 
+    modes: dict = {}
+
+    def mode(st):
+        if id(st) not in modes:
+            modes[id(st)] = (lowest_mode(st, n), st)  # the state kept with it: ids stay unique
+        return modes[id(st)][0]
+
     def out(state, reached, reason, stable=None):
         return PathResult(state, reached, reason, tuple(crit), snap, stable, tuple(states), tuple(lams),
                           tuple(iters), len(states) - 1, total, f if np.any(f) else None)
@@ -358,7 +369,12 @@ def _follow(system, start, lam0, f, opts, passed_before):
                 elif lands_unsure and ds > 4 * opts.ds_min:
                     why = "a critical point inside the step that crosses λ = 1"
                 elif dneg != 0 and ds > max(opts.ds_locate, opts.ds_min):
-                    why, locating = "locating a critical point", True
+                    # a secant on the lowest eigenvalue μ(s) aims just beyond the critical point
+                    mu_a, mu_b = mode(a_state)[0], mode(b_state)[0]
+                    tau = mu_a / (mu_a - mu_b) if mu_a != mu_b else 0.5
+                    ds = float(min(max(ds * tau, 0.0) + 0.5 * opts.ds_locate, 0.95 * ds))
+                    locating = True
+                    continue
                 else:
                     break
             if ds <= opts.ds_min:
@@ -368,7 +384,7 @@ def _follow(system, start, lam0, f, opts, passed_before):
             ds = max(0.5 * ds, opts.ds_min)
         total += ds
         if dneg != 0:
-            cp, phi, R = _critical(system, a_state, b_state, a_y, b_y, a_t, b_t, alpha, n)
+            cp, phi, R = _critical(system, a_state, b_state, a_y, b_y, a_t, b_t, alpha, mode)
             if cp.kind == "bifurcation":
                 return phi, R, stable_states, cp
             crit.append(cp)

@@ -173,6 +173,13 @@ def run_reference(args) -> int:
                     f"{k:5d} {res.displacements_m[last, j] * 1e3:11.4f} {res.forces_N[last, j]:11.5f} "
                     f"{res.tilts_rad[last, j]:11.4f}"
                 )
+        for c in res.critical_points:
+            print(f"passed a {c.describe()}")
+        for sn in res.snaps:
+            print(f"{sn.describe()} (drop {', '.join(f'{v:.4g} N' for v in sn.drop_N)})")
+        if res.stable is not None:
+            print(f"final state {'stable' if res.stable else 'not stable'} (free tangent "
+                  f"{'positive definite' if res.stable else 'indefinite'})")
         print(res.message)
     return 0 if res.converged else 1
 

@@ -30,15 +30,18 @@ __all__ = ["Fold", "Substep", "MarchResult", "march", "fmt_load", "substep_of", 
 log = logging.getLogger(__name__)
 
 _END = 1.0 - 1e-12
-#: the arc-length budget of a segment: the path may be this many times as long as the straight
-#: path's λ part (see ``arclength.ArcOptions.budget``) before it is declared not to reach a stable target
-ARC_BUDGET = 50.0
+#: [m] the arc-length budget of a segment, as pad travel (the scaled arc length, ``arclength``, divided
+#: by α/span): a path that has not reached a stable state at the target after this is not followed
+#: further (the tip's path, 9.02 → 7.84 → 12.5 → 6.24 → 10 mm, is about 16 mm of pad travel)
+ARC_BUDGET = 0.2
 #: relative residual tolerance of the states along an arc-length path (the landing at the target is
 #: converged to the solve's own ``rtol``): enough to follow the branch and count the tangent's
 #: negative pivots, and it saves a Newton iteration or two per step
 ARC_RTOL = 1e-6
-#: a step across a critical point is at most this part of the segment's λ span (``ArcOptions.ds_locate``)
-ARC_LOCATE = 2e-3
+#: [m] a step across a critical point is at most as long as this much pad travel (``ArcOptions.ds_locate``)
+ARC_LOCATE = 20e-6
+#: [m] the longest arc-length step, as pad travel (``ArcOptions.ds_max``)
+ARC_STEP_MAX = 5e-3
 
 
 def fmt_load(load, mode: str) -> str:
@@ -326,14 +329,18 @@ def arc_through(start: Point, load0, delta, s0: float, opts: NewtonOptions, subs
     through every critical point to a stable state at λ = 1 (``arclength.follow_path``).
 
     Accepted steps are appended to ``subs``. The first step has length
-    ``ds_len`` in the free unknowns [m]; steps are at most a tenth of the
-    segment's λ part and at least 1e-6 of it (below that the branch is lost).
+    ``ds_len`` in the free unknowns [m]; steps are as long as ``ARC_STEP_MAX``
+    of pad travel at most and a millionth of that at least (below that the
+    branch is lost), steps across a critical point ``ARC_LOCATE``.
     """
     path = PadPath(start.problem, load0, delta, opts)
     st0 = path.state_at(start)
-    alpha = float(np.linalg.norm(st0.factor.solve(-st0.g)))
-    aopts = ArcOptions(ds0=min(ds_len, 0.1 * alpha), ds_min=1e-6 * alpha, ds_max=0.25 * alpha, ds_locate=ARC_LOCATE * alpha,
-                       max_iter=opts.max_iter, budget=ARC_BUDGET)
+    # step lengths per metre of pad displacement, so that a path split into other waypoints is
+    # followed by the same steps (the scaled λ part α·λ is then the pad displacement times α/span)
+    per_m = float(np.linalg.norm(st0.factor.solve(-st0.g))) / float(np.abs(delta).max())
+    aopts = ArcOptions(ds0=min(ds_len, ARC_STEP_MAX * per_m), ds_min=1e-6 * ARC_STEP_MAX * per_m,
+                       ds_max=ARC_STEP_MAX * per_m, ds_locate=ARC_LOCATE * per_m, max_iter=opts.max_iter,
+                       budget=ARC_BUDGET / (float(np.abs(delta).max()) * max(abs(1.0 - s0), 1e-3)))
     res = follow_path(path, st0.x, s0, aopts)
     for st, lam, it in zip(res.states[1:], res.lams[1:], res.iterations[1:]):
         subs.append(substep_of(st.point, path.load(lam), it, float(np.linalg.norm(st.r))))

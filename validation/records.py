@@ -73,7 +73,18 @@ class ReferenceOutcome:
         at the last reached waypoint, for the deformed-shape figures.
     path_force_limit : float or None
         A single-pad displacement path that folds: the largest pad force [N]
-        along it (``runner.path_force_limit``); None otherwise.
+        along it up to its first fold (``runner.path_force_limit``); None
+        otherwise.
+    critical_points : tuple of dict
+        A displacement path's critical points passed by arc length
+        (``ReferenceResult.to_json()["critical_points"]``: kind, disp_m,
+        force_N, negative pivots before and after, where).
+    snaps : tuple of dict
+        Its snaps (``ReferenceResult.to_json()["snaps"]``: from_disp_m,
+        to_disp_m, force_before_N, force_after_N, drop_N).
+    stable : bool or None
+        Displacement path: whether the state at the last reached waypoint is
+        stable (free tangent positive definite); None otherwise.
     """
 
     forces_N: np.ndarray
@@ -89,8 +100,13 @@ class ReferenceOutcome:
     mesh_size_m: float = NAN
     field: dict | None = field(default=None, repr=False)
     path_force_limit: float | None = None
+    critical_points: tuple = ()
+    snaps: tuple = ()
+    stable: bool | None = None
 
     def __post_init__(self):
+        object.__setattr__(self, "critical_points", tuple(dict(c) for c in self.critical_points))
+        object.__setattr__(self, "snaps", tuple(dict(c) for c in self.snaps))
         object.__setattr__(self, "forces_N", _frozen_array(self.forces_N))
         object.__setattr__(self, "displacements_m", _frozen_array(self.displacements_m))
         object.__setattr__(self, "waypoint_messages", tuple(self.waypoint_messages))
@@ -109,6 +125,8 @@ class ReferenceOutcome:
         d["forces_N"] = self.forces_N.tolist()
         d["displacements_m"] = self.displacements_m.tolist()
         d["waypoint_messages"] = list(self.waypoint_messages)
+        d["critical_points"] = [dict(c) for c in self.critical_points]
+        d["snaps"] = [dict(c) for c in self.snaps]
         d["farthest_abs_load"] = None if self.farthest_abs_load is None else list(self.farthest_abs_load)
         if self.field is not None:
             d["field"] = {k: np.asarray(v).tolist() for k, v in self.field.items()}

@@ -52,7 +52,7 @@ log = logging.getLogger(__name__)
 
 #: Version of the cached result format (``ReferenceOutcome.to_json`` in a checked envelope,
 #: ``DiskCache``); part of every cache key.
-RESULT_FORMAT = 4
+RESULT_FORMAT = 5
 
 #: Packages whose source determines a reference result (their ``cli.py`` does not).
 CODE_PACKAGES = ("geometry", "reference_fem")
@@ -376,25 +376,35 @@ def _outcome(res, keep_field: bool) -> ReferenceOutcome:
     field = None
     if keep_field:
         field = {"points": res.points, "triangles": res.triangles, "vertex_displacements": res.vertex_displacements}
+    js = res.to_json()
     return ReferenceOutcome(
         forces_N=res.forces_N, displacements_m=res.displacements_m, converged=bool(res.converged),
         message=res.message, waypoint_messages=tuple(res.waypoint_messages), n_reached=int(res.n_reached),
         farthest_abs_load=(np.abs(res.substep_loads).max(axis=0).tolist() if len(res.substep_loads) else None),
         n_dof=int(res.n_dof), n_elem=int(res.n_elem), wall_time_s=float(res.wall_time_s),
-        mesh_size_m=float(res.mesh_size), field=field, path_force_limit=path_force_limit(res))
+        mesh_size_m=float(res.mesh_size), field=field, path_force_limit=path_force_limit(res),
+        critical_points=tuple(js["critical_points"]), snaps=tuple(js["snaps"]), stable=js["stable"])
 
 
 def path_force_limit(result) -> float | None:
-    """The largest force [N] a single pad carries on a displacement path that folds, else None.
+    """The largest force [N] a single pad carries on a displacement path up to its first fold, else None.
 
     On one pad the force-controlled path is the displacement-controlled path
-    up to its first force maximum; where that path folds (``fold_m``), the
-    largest force along its accepted substeps bounds every force with an
-    equilibrium on the connected path.
+    up to its first force maximum; where that path folds (a limit point of
+    the displacement path, ``passed_folds_m``, or a fold it could not be
+    followed past, ``fold_m``), a force above the largest one along its
+    accepted substeps up to the fold has no equilibrium on the connected
+    force path (under force control the finger would snap there).
     """
-    if result.loading != "disp" or len(result.nodes) != 1 or not result.fold_m or not len(result.substep_forces_N):
+    folds = list(result.fold_m and [result.fold_m]) + list(result.passed_folds_m)
+    if result.loading != "disp" or len(result.nodes) != 1 or not folds or not len(result.substep_forces_N):
         return None
-    return float(np.abs(result.substep_forces_N).max())
+    u = np.abs(np.asarray(result.substep_loads, float)[:, 0])
+    u_fold = abs(float(folds[0][0]))
+    # the substeps up to the first fold: before the pad displacement first turns back beyond it
+    back = np.nonzero((np.diff(u) < 0) & (u[1:] < u_fold))[0]
+    end = int(back[0]) + 1 if len(back) else len(u)
+    return float(np.abs(result.substep_forces_N[:end]).max())
 
 
 def run_reference_job(job: ReferenceJob, states=None, start_cache: dict | None = None,
