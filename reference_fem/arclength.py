@@ -86,7 +86,7 @@ class ArcOptions:
     ds_locate: float = 0.0
     angle_target: float = 0.35
     angle_max: float = 0.8
-    max_correction: float = 0.5
+    max_correction: float = 1.0
     max_iter: int = 12
     max_steps: int = 400
     budget: float = 50.0
@@ -374,9 +374,11 @@ def _follow(system, start, lam0, f, opts, passed_before):
                     tau = mu_a / (mu_a - mu_b) if mu_a != mu_b else 0.5
                     ds = float(min(max(ds * tau, 0.0) + 0.5 * opts.ds_locate, 0.95 * ds))
                     locating = True
+                    log.debug("arc-length step across a critical point: retried with %.3g", ds)
                     continue
                 else:
                     break
+            log.debug("arc-length step of %.3g rejected: %s", ds, why)
             if ds <= opts.ds_min:
                 lam_a = a_y[-1] / alpha
                 return out(None, False, f"arc-length step below its minimum at λ = {lam_a:.6g} ({why}): "
