@@ -215,17 +215,17 @@ def _newton_at(system, x, lam, f, opts):
     return None
 
 
-def _land(system, a, b, lam_a, lam_b, f, opts):
-    """The stable state at λ = 1 between the stable states a and b: Newton at λ = 1 from the tangent
+def _land(system, a, b, lam_a, lam_b, f, opts, lam=1.0):
+    """The stable state at ``lam`` between the stable states a and b: Newton at ``lam`` from the tangent
     predictor of the nearer end, then of the other, then from the chord (None if none is stable)."""
-    guesses = [st.x + st.factor.solve(-st.g) * (1.0 - lam) for st, lam in
-               sorted(((a, lam_a), (b, lam_b)), key=lambda p: abs(1.0 - p[1]))]
-    tau = (1.0 - lam_a) / (lam_b - lam_a)
+    guesses = [st.x + st.factor.solve(-st.g) * (lam - l) for st, l in
+               sorted(((a, lam_a), (b, lam_b)), key=lambda p: abs(lam - p[1]))]
+    tau = (lam - lam_a) / (lam_b - lam_a)
     guesses.append(a.x + tau * (b.x - a.x))
     for x in guesses:
-        land = _newton_at(system, x, 1.0, f, opts)
-        if land is not None and land.factor.n_negative == 0:
-            return land
+        st = _newton_at(system, x, lam, f, opts)
+        if st is not None and st.factor.n_negative == 0:
+            return st
     return None
 
 
@@ -422,12 +422,11 @@ def _follow(system, start, lam0, f, opts, passed_before):
 
 def _snap_to(system, frm: CriticalPoint, a, b, ya, yb, alpha, f, opts) -> Snap:
     """The snap from the limit point ``frm`` to the stable path where it passes λ_from again (between
-    accepted states a and b: Newton at λ_from from the interpolated state), or at b if the path became
-    stable only beyond it."""
+    accepted states a and b: Newton at λ_from, ``_land``), or at b if the path became stable only
+    beyond it."""
     lam_a, lam_b = ya[-1] / alpha, yb[-1] / alpha
     if a.factor.n_negative == 0 and (lam_a - frm.lam) * (lam_b - frm.lam) <= 0 and lam_a != lam_b:
-        tau = (frm.lam - lam_a) / (lam_b - lam_a)
-        st = _newton_at(system, ya[:-1] + tau * (yb[:-1] - ya[:-1]), frm.lam, f, opts)
-        if st is not None and st.factor.n_negative == 0:
+        st = _land(system, a, b, lam_a, lam_b, f, opts, lam=frm.lam)
+        if st is not None:
             return Snap(frm.lam, frm.lam, frm.reaction, tuple(float(v) for v in st.reaction))
     return Snap(frm.lam, float(lam_b), frm.reaction, tuple(float(v) for v in b.reaction))

@@ -178,3 +178,37 @@ def test_a_bifurcation_is_passed_by_an_imperfection_and_the_post_snap_state_does
     # and the post-snap value, the spring's force at λ = 1, by less than 1e-4 relative over ε in 1e-5…1e-3
     # (the sideways offset u ~ 2.5·ε changes it only at second order)
     assert res.state.reaction[0] == pytest.approx(st.reaction[0], rel=1e-4)
+
+
+# --- the finger's tip ------------------------------------------------------------------------------
+def test_the_quick_tip_case_lands_on_a_stable_post_snap_state_and_reports_the_snap():
+    from reference_fem import build_mesh, solve_reference
+    from reference_fem.linalg import _superlu
+    from reference_fem.problem import PadProblem
+
+    mesh = build_mesh(quick=True)
+    r = solve_reference(mesh, [9], disp=[10e-3], keep_field=False, return_states=True)
+    assert r.converged, r.message
+    assert r.displacements_m[0, 0] == pytest.approx(10e-3, abs=1e-12)  # prescribed
+    assert r.stable is True
+    # the first critical point is the fold a little past 9 mm where the stable path is lost (0 → 1
+    # negative pivots, dλ/ds turning): the README's 9.02–9.04 mm on every mesh with pads
+    first = r.critical_points[0]
+    assert first.kind == "limit" and (first.n_negative_before, first.n_negative_after) == (0, 1)
+    assert 8.9e-3 < first.disp_m[0] < 9.2e-3
+    # the inertia goes back to zero before the path lands: one more critical point at least
+    assert r.critical_points[-1].n_negative_after == 0
+    assert len(r.snaps) == 1
+    snap = r.snaps[0]
+    assert snap.from_disp_m == first.disp_m and snap.drop_N[0] > 0
+    # independently of the solver's own factorisation: the landed state is in equilibrium and its free
+    # tangent, factorised by SuperLU with diagonal pivots, has no negative pivot
+    pb = PadProblem(mesh, [9], "pad", "neo-hookean", "stress", backend="superlu")
+    ev = pb.evaluate(r.states[0])
+    nf = pb.n_free("disp")
+    assert np.linalg.norm(ev.reactions[:nf]) <= pb.atol() + 1e-9 * ev.scale
+    assert pb.pad_forces(ev)[0] == pytest.approx(r.forces_N[0, 0], rel=1e-12)
+    f = _superlu(pb.tangent(ev)[:nf, :nf])
+    assert f.n_negative == 0
+    # the post-snap force is smaller than the force at the fold (the finger carries less after it)
+    assert 0 < r.forces_N[0, 0] < first.force_N[0]
