@@ -4,7 +4,8 @@ By displacement, the pad displacements u0 are prescribed and the reaction
 Tᵀ f_int at u0 is the pad force; by force, u0 is an unknown loaded by the
 given force. Both solve the same equations (``problem.PadProblem``), so one
 is the exact inverse of the other. A path of waypoints is followed in order
-by ``continuation.march`` (substeps, cut-back, arc length through a fold),
+by ``continuation.march`` (substeps, cut-back, arc length through critical
+points to a stable state at each waypoint),
 each substep by ``newton.newton`` (consistent predictor, stability guard).
 Three ways to reach force waypoints: plainly along the force path; guided
 (displacement control to a nearby displacement, then release to the force);
@@ -383,13 +384,16 @@ def solve_reference(
         an iterate or of the converged state has more negative eigenvalues
         (negative pivots of its factorisation) than the start state's: the
         step crosses a limit or bifurcation point. The cut-backs then hand
-        a fold to arc-length continuation, which reports it.
+        the segment to arc-length continuation, which follows the path
+        through every critical point to a stable state at the waypoint and
+        reports them (``critical_points``, ``snaps``; docs/formulas.md).
     force_limit : float, optional
         With ``start_states`` on a single pad: the largest force [N] the pad
-        carries on the connected displacement path before it folds
-        (``max |substep_forces_N|`` of a displacement solve with a
-        ``fold_m``). A force waypoint beyond it has no equilibrium on the
-        connected path and is reported at once, without a search.
+        carries on the connected displacement path before its first fold
+        (``validation.runner.path_force_limit`` of a displacement solve that
+        passed a fold or stopped at one). A force waypoint beyond it has no
+        equilibrium on the connected force path and is reported at once,
+        without a search.
     backend : {"cholmod", "superlu"}, optional
         Sparse factorisation (``linalg``); default CHOLMOD when installed.
 

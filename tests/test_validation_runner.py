@@ -240,11 +240,14 @@ def test_finray_tables_runs_the_calibrated_model_the_papers_mu_and_each_studys_v
 
 
 def test_a_force_above_a_folding_paths_largest_force_is_na_at_once_also_from_the_cache(tmp_path):
-    # the tip's displacement path folds a little past 9 mm; its largest force bounds the force jobs
+    # the tip's displacement path folds a little past 9 mm (and is followed through the snap); its largest
+    # force up to the fold bounds the force jobs
     cfg = RunConfig(quick=True)
     D = [[8e-3], [10e-3]]
     parent = runner.run_jobs([cfg.job([9], "disp", D)], cache_dir=tmp_path, progress=False)[0]
-    assert not parent.converged and parent.path_force_limit is not None
+    assert parent.converged and parent.stable and len(parent.snaps) == 1, parent.message
+    assert parent.path_force_limit is not None
+    assert parent.path_force_limit >= parent.snaps[0]["force_before_N"][0] - 1e-9
     assert parent.path_force_limit >= parent.forces_N[0, 0]
     above = [[parent.forces_N[0, 0]], [1.05 * parent.path_force_limit]]
     # a new Runner: the parent's states and its limit come from disk
