@@ -21,7 +21,10 @@ Branch tracking
   per step at most, and no jump across to another branch;
 - critical points are where the inertia (``Factor.n_negative``) changes
   between two accepted states: a **limit point** when dλ/ds changes sign
-  with it, a **bifurcation** when it keeps its sign. A limit point is passed
+  with it, a **bifurcation** when it keeps its sign or when the critical
+  mode is orthogonal to the load (``ORTHOGONAL_MODE``: on a mesh not
+  exactly symmetric a bifurcation shows as a limit point of a path that
+  turns too sharply to follow). A limit point is passed
   by the arc length itself. At a bifurcation the branch is selected by an
   imperfection along the critical mode φ (the eigenvector of the free
   tangent for the eigenvalue nearest zero, by shift-invert Lanczos with the
@@ -242,6 +245,18 @@ def _hermite_extremum(h, l0, l1, d0, d1):
     return tau
 
 
+#: a critical mode φ (unit) with |φ·∂r/∂λ| below this times ‖∂r/∂λ‖ is orthogonal to the load: a
+#: bifurcation, whatever the sign of dλ/ds (on a discretisation not exactly symmetric a bifurcation is
+#: a limit point of a path that turns on a radius of the order of this asymmetry, too sharp to follow)
+ORTHOGONAL_MODE = 1e-3
+
+
+def _load_orthogonal(state, mode) -> bool:
+    """Whether the lowest mode of ``state`` is orthogonal to the load (``ORTHOGONAL_MODE``)."""
+    phi = mode(state)[1]
+    return abs(float(phi @ state.g)) < ORTHOGONAL_MODE * float(np.linalg.norm(state.g)) * float(np.linalg.norm(phi))
+
+
 def _critical(system, a, b, ya, yb, ta, tb, alpha, mode):
     """The critical point between accepted states a and b (inertia differs by one); ``mode(state)``
     gives (μ, φ) of a state (``lowest_mode``)."""
@@ -249,7 +264,7 @@ def _critical(system, a, b, ya, yb, ta, tb, alpha, mode):
     h = float(np.linalg.norm(yb - ya))
     mu_a, phi_a = mode(a)
     mu_b, phi_b = mode(b)
-    if np.sign(ta[-1]) != np.sign(tb[-1]):
+    if np.sign(ta[-1]) != np.sign(tb[-1]) and not _load_orthogonal(b, mode):
         kind = "limit"
         # dλ/ds of the unit tangents in the scaled space, λ scaled by α
         tau = _hermite_extremum(h, ya[-1], yb[-1], ta[-1], tb[-1])
@@ -275,7 +290,7 @@ def _imperfection(system, phi, R, eps):
     return eps * float(np.linalg.norm(R)) * phi / big
 
 
-def follow_path(system, x0, lam0: float, opts: ArcOptions) -> PathResult:
+def follow_path(system, x0, lam0: float, opts: ArcOptions, earlier=()) -> PathResult:
     """Follow r(x, λ) = 0 from the stable equilibrium (x0, λ0) to a stable state at λ = 1.
 
     Parameters
@@ -284,6 +299,11 @@ def follow_path(system, x0, lam0: float, opts: ArcOptions) -> PathResult:
     x0 : (n,) a converged equilibrium at λ0 with a positive definite free tangent
     lam0 : float
     opts : ArcOptions
+    earlier : sequence of (x, λ)
+        Stable equilibria before (x0, λ0), oldest first: where the path is
+        followed again with an imperfection when every stable state of its
+        own lies too close to the bifurcation (Newton with the imperfection
+        fails there, the tangent nearly singular).
 
     Returns
     -------
@@ -312,7 +332,7 @@ def follow_path(system, x0, lam0: float, opts: ArcOptions) -> PathResult:
         start = None
         # the last stable state before it whose neighbour with the imperfection is stable too (near a
         # limit point the imperfection may shift the limit below the last state)
-        for x_stable, lam0 in reversed(stable_states):
+        for x_stable, lam0 in reversed(list(earlier) + stable_states):
             start = _newton_at(system, x_stable, lam0, f, opts)
             if start is not None and start.factor.n_negative == 0:
                 break
@@ -333,7 +353,7 @@ def _follow(system, start, lam0, f, opts, passed_before):
     ds, total = opts.ds0, 0.0
     budget = opts.budget * alpha * max(abs(1.0 - lam0), 1e-3)
     crit, snap_from, snap, snap_dir, n_crit = list(passed_before), None, None, 0.0, 0
-    stable_states = [(a_y[:-1].copy(), lam0)]
+    stable_states = [(a_y[:-1].copy(), lam0)] if start.factor.n_negative == 0 else []
     locating = False
     states, lams, iters = [start], [lam0], [0]
 
@@ -376,6 +396,10 @@ def _follow(system, start, lam0, f, opts, passed_before):
                     locating = True
                     log.debug("arc-length step across a critical point: retried with %.3g", ds)
                     continue
+                elif dneg != 0 and angle > opts.angle_target and not _load_orthogonal(b_state, mode):
+                    # short, but the path turns sharply: two folds may hide in the step (dλ/ds turning
+                    # twice reads as a bifurcation); its kind is read only off a step that turns little
+                    why, locating = f"tangent turned by {angle:.3g} rad across a critical point", True
                 else:
                     break
             log.debug("arc-length step of %.3g rejected: %s", ds, why)
@@ -385,6 +409,8 @@ def _follow(system, start, lam0, f, opts, passed_before):
                            "the branch cannot be followed further")
             ds = max(0.5 * ds, opts.ds_min)
         total += ds
+        log.debug("arc-length step %.3g: λ %.6g → %.6g, %d iterations, tangent turned %.3g rad, negative pivots %d",
+                  ds, lam_a, lam_b, b_it, angle, b_state.factor.n_negative)
         if dneg != 0:
             cp, phi, R = _critical(system, a_state, b_state, a_y, b_y, a_t, b_t, alpha, mode)
             if cp.kind == "bifurcation":

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .arclength import ArcOptions, CriticalPoint, Snap, follow_path
-from .newton import NewtonOptions, Point, newton
+from .newton import NewtonOptions, Point, newton, start_point
 
 __all__ = ["Fold", "Substep", "MarchResult", "march", "fmt_load", "substep_of", "PadPath", "PadCritical",
            "PadSnap", "ARC_BUDGET"]
@@ -126,7 +126,8 @@ def march(start: Point, load0, target, mode: str, opts: NewtonOptions, cap: floa
             reason, cuts, n_cut = res.reason, cuts + 1, n_cut + 1
             log.info("substep to %s rejected (%s); cutting back", fmt_load(trial, mode), res.reason)
             if mode == "disp" and arc_after is not None and cuts == arc_after:
-                arc = arc_through(point, load0, delta, s, opts, subs, ds_len=0.5 * max(last_len or 0.0, 1e-6))
+                arc = arc_through(point, load0, delta, s, opts, subs, ds_len=0.5 * max(last_len or 0.0, 1e-6),
+                                  earlier=_earlier(start, point, load0, delta))
                 n_arc += arc.n_steps
                 if arc.point is not None:
                     return MarchResult(arc.point, target.copy(), True, "", None, tuple(subs), n_cut, n_arc,
@@ -312,6 +313,21 @@ class PadPath:
                        sn.reaction_before, sn.reaction_after)
 
 
+def _earlier(start: Point, point: Point, load0, delta) -> list:
+    """Stable states before ``point`` on the line load0 + λ·delta, oldest first, as (Point, λ): the
+    unloaded finger if the line passes through it, and the segment's start."""
+    out = []
+    k = int(np.argmax(np.abs(delta)))
+    lam0 = -float(load0[k]) / float(delta[k])
+    if lam0 < 0 and np.allclose(load0 + lam0 * delta, 0.0, atol=1e-12):
+        zero = start_point(start.problem, start.problem.zero_state())
+        if zero is not None:
+            out.append((zero, lam0))
+    if start is not point:
+        out.append((start, 0.0))
+    return out
+
+
 @dataclass(frozen=True, eq=False)
 class _Arc:
     point: Point | None
@@ -324,7 +340,7 @@ class _Arc:
 
 
 def arc_through(start: Point, load0, delta, s0: float, opts: NewtonOptions, subs: list,
-                ds_len: float) -> _Arc:
+                ds_len: float, earlier=()) -> _Arc:
     """Follow the displacement-controlled path c(λ) = load0 + λ·delta from the stable ``start`` at λ = s0
     through every critical point to a stable state at λ = 1 (``arclength.follow_path``).
 
@@ -332,6 +348,8 @@ def arc_through(start: Point, load0, delta, s0: float, opts: NewtonOptions, subs
     ``ds_len`` in the free unknowns [m]; steps are as long as ``ARC_STEP_MAX``
     of pad travel at most and a millionth of that at least (below that the
     branch is lost), steps across a critical point ``ARC_LOCATE``.
+    ``earlier`` are (Point, λ) of stable states before ``start`` on the
+    segment (where a bifurcation's imperfect path may start).
     """
     path = PadPath(start.problem, load0, delta, opts)
     st0 = path.state_at(start)
@@ -341,7 +359,8 @@ def arc_through(start: Point, load0, delta, s0: float, opts: NewtonOptions, subs
     aopts = ArcOptions(ds0=min(ds_len, ARC_STEP_MAX * per_m), ds_min=1e-6 * ARC_STEP_MAX * per_m,
                        ds_max=ARC_STEP_MAX * per_m, ds_locate=ARC_LOCATE * per_m, max_iter=opts.max_iter,
                        budget=ARC_BUDGET / (float(np.abs(delta).max()) * max(abs(1.0 - s0), 1e-3)))
-    res = follow_path(path, st0.x, s0, aopts)
+    back = [(p.q[: path.nf].copy(), lam) for p, lam in earlier if p.n_negative("disp") == 0]
+    res = follow_path(path, st0.x, s0, aopts, earlier=back)
     for st, lam, it in zip(res.states[1:], res.lams[1:], res.iterations[1:]):
         subs.append(substep_of(st.point, path.load(lam), it, float(np.linalg.norm(st.r))))
     crit = tuple(path.critical(c) for c in res.critical)
