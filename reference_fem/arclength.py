@@ -21,10 +21,10 @@ Branch tracking
   per step at most, and no jump across to another branch;
 - critical points are where the inertia (``Factor.n_negative``) changes
   between two accepted states: a **limit point** when dλ/ds changes sign
-  with it, a **bifurcation** when it keeps its sign or when the critical
-  mode is orthogonal to the load (``ORTHOGONAL_MODE``: on a mesh not
-  exactly symmetric a bifurcation shows as a limit point of a path that
-  turns too sharply to follow). A limit point is passed
+  with it, a **bifurcation** when it keeps its sign, or when the path has
+  a kink there (the tangent turns by more than ``angle_target`` over a
+  step ``KINK``·``ds_locate`` long: branches crossing, on a mesh not
+  exactly symmetric a pair of folds closer than the steps resolve). A limit point is passed
   by the arc length itself. At a bifurcation the branch is selected by an
   imperfection along the critical mode φ (the eigenvector of the free
   tangent for the eigenvalue nearest zero, by shift-invert Lanczos with the
@@ -245,26 +245,21 @@ def _hermite_extremum(h, l0, l1, d0, d1):
     return tau
 
 
-#: a critical mode φ (unit) with |φ·∂r/∂λ| below this times ‖∂r/∂λ‖ is orthogonal to the load: a
-#: bifurcation, whatever the sign of dλ/ds (on a discretisation not exactly symmetric a bifurcation is
-#: a limit point of a path that turns on a radius of the order of this asymmetry, too sharp to follow)
-ORTHOGONAL_MODE = 1e-3
+#: a step across a critical point whose tangent still turns by more than ``angle_target`` when it is
+#: this part of ``ds_locate`` long is a kink of the path: branches crossing (a bifurcation, on a mesh not
+#: exactly symmetric a pair of folds closer than the step resolves), not a fold
+KINK = 1e-3
 
 
-def _load_orthogonal(state, mode) -> bool:
-    """Whether the lowest mode of ``state`` is orthogonal to the load (``ORTHOGONAL_MODE``)."""
-    phi = mode(state)[1]
-    return abs(float(phi @ state.g)) < ORTHOGONAL_MODE * float(np.linalg.norm(state.g)) * float(np.linalg.norm(phi))
-
-
-def _critical(system, a, b, ya, yb, ta, tb, alpha, mode):
+def _critical(system, a, b, ya, yb, ta, tb, alpha, mode, angle_target):
     """The critical point between accepted states a and b (inertia differs by one); ``mode(state)``
     gives (μ, φ) of a state (``lowest_mode``)."""
     na, nb = a.factor.n_negative, b.factor.n_negative
     h = float(np.linalg.norm(yb - ya))
     mu_a, phi_a = mode(a)
     mu_b, phi_b = mode(b)
-    if np.sign(ta[-1]) != np.sign(tb[-1]) and not _load_orthogonal(b, mode):
+    kink = float(ta @ tb) < np.cos(angle_target)
+    if np.sign(ta[-1]) != np.sign(tb[-1]) and not kink:
         kind = "limit"
         # dλ/ds of the unit tangents in the scaled space, λ scaled by α
         tau = _hermite_extremum(h, ya[-1], yb[-1], ta[-1], tb[-1])
@@ -396,7 +391,7 @@ def _follow(system, start, lam0, f, opts, passed_before):
                     locating = True
                     log.debug("arc-length step across a critical point: retried with %.3g", ds)
                     continue
-                elif dneg != 0 and angle > opts.angle_target and not _load_orthogonal(b_state, mode):
+                elif dneg != 0 and angle > opts.angle_target and ds > KINK * opts.ds_locate:
                     # short, but the path turns sharply: two folds may hide in the step (dλ/ds turning
                     # twice reads as a bifurcation); its kind is read only off a step that turns little
                     why, locating = f"tangent turned by {angle:.3g} rad across a critical point", True
@@ -412,7 +407,7 @@ def _follow(system, start, lam0, f, opts, passed_before):
         log.debug("arc-length step %.3g: λ %.6g → %.6g, %d iterations, tangent turned %.3g rad, negative pivots %d",
                   ds, lam_a, lam_b, b_it, angle, b_state.factor.n_negative)
         if dneg != 0:
-            cp, phi, R = _critical(system, a_state, b_state, a_y, b_y, a_t, b_t, alpha, mode)
+            cp, phi, R = _critical(system, a_state, b_state, a_y, b_y, a_t, b_t, alpha, mode, opts.angle_target)
             if cp.kind == "bifurcation":
                 return phi, R, stable_states, cp
             crit.append(cp)
