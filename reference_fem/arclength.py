@@ -22,9 +22,11 @@ Branch tracking
 - critical points are where the inertia (``Factor.n_negative``) changes
   between two accepted states: a **limit point** when dλ/ds changes sign
   with it, a **bifurcation** when it keeps its sign, or when the path has
-  a kink there (the tangent turns by more than ``angle_target`` over a
-  step ``KINK``·``ds_locate`` long: branches crossing, on a mesh not
-  exactly symmetric a pair of folds closer than the steps resolve). A limit point is passed
+  a kink there: the tangent turns by more than ``angle_target`` across it
+  and three halvings of the step leave the turn more than half as large
+  (over a fold the turn shrinks with the step; branches crossing, on a
+  mesh not exactly symmetric a pair of folds closer than the steps
+  resolve, do not). A limit point is passed
   by the arc length itself. At a bifurcation the branch is selected by an
   imperfection along the critical mode φ (the eigenvector of the free
   tangent for the eigenvalue nearest zero, by shift-invert Lanczos with the
@@ -245,20 +247,13 @@ def _hermite_extremum(h, l0, l1, d0, d1):
     return tau
 
 
-#: a step across a critical point whose tangent still turns by more than ``angle_target`` when it is
-#: this part of ``ds_locate`` long is a kink of the path: branches crossing (a bifurcation, on a mesh not
-#: exactly symmetric a pair of folds closer than the step resolves), not a fold
-KINK = 1e-3
-
-
-def _critical(system, a, b, ya, yb, ta, tb, alpha, mode, angle_target):
+def _critical(system, a, b, ya, yb, ta, tb, alpha, mode, kink: bool):
     """The critical point between accepted states a and b (inertia differs by one); ``mode(state)``
     gives (μ, φ) of a state (``lowest_mode``)."""
     na, nb = a.factor.n_negative, b.factor.n_negative
     h = float(np.linalg.norm(yb - ya))
     mu_a, phi_a = mode(a)
     mu_b, phi_b = mode(b)
-    kink = float(ta @ tb) < np.cos(angle_target)
     if np.sign(ta[-1]) != np.sign(tb[-1]) and not kink:
         kind = "limit"
         # dλ/ds of the unit tangents in the scaled space, λ scaled by α
@@ -349,7 +344,7 @@ def _follow(system, start, lam0, f, opts, passed_before):
     budget = opts.budget * alpha * max(abs(1.0 - lam0), 1e-3)
     crit, snap_from, snap, snap_dir, n_crit = list(passed_before), None, None, 0.0, 0
     stable_states = [(a_y[:-1].copy(), lam0)] if start.factor.n_negative == 0 else []
-    locating = False
+    locating, ds_cap = False, opts.ds_max
     states, lams, iters = [start], [lam0], [0]
 
     modes: dict = {}
@@ -367,7 +362,7 @@ def _follow(system, start, lam0, f, opts, passed_before):
         if total > budget:
             return out(None, False, f"arc-length budget ({opts.budget:g} times the λ span) used up at λ = "
                        f"{a_y[-1] / alpha:.6g} without a stable state at λ = 1")
-        step, why = None, ""
+        step, why, turns, kink = None, "", [], False
         while True:
             step, why = _corrector(system, a_y, a_t, ds, alpha, f, opts)
             if step is not None:
@@ -391,13 +386,21 @@ def _follow(system, start, lam0, f, opts, passed_before):
                     locating = True
                     log.debug("arc-length step across a critical point: retried with %.3g", ds)
                     continue
-                elif dneg != 0 and angle > opts.angle_target and ds > KINK * opts.ds_locate:
+                elif dneg != 0 and angle > opts.angle_target and not kink:
                     # short, but the path turns sharply: two folds may hide in the step (dλ/ds turning
-                    # twice reads as a bifurcation); its kind is read only off a step that turns little
+                    # twice reads as a bifurcation); its kind is read only off a step that turns little.
+                    # Over a fold the turn shrinks with the step; where halving the step three times
+                    # leaves it more than half as large, the path has a kink (branches crossing)
+                    turns.append(angle)
+                    kink = (len(turns) >= 4 and turns[-1] > 0.5 * turns[-4]) or ds <= 2 * opts.ds_min
+                    if kink:
+                        break
                     why, locating = f"tangent turned by {angle:.3g} rad across a critical point", True
                 else:
                     break
             log.debug("arc-length step of %.3g rejected: %s", ds, why)
+            if locating:
+                ds_cap = ds
             if ds <= opts.ds_min:
                 lam_a = a_y[-1] / alpha
                 return out(None, False, f"arc-length step below its minimum at λ = {lam_a:.6g} ({why}): "
@@ -407,7 +410,7 @@ def _follow(system, start, lam0, f, opts, passed_before):
         log.debug("arc-length step %.3g: λ %.6g → %.6g, %d iterations, tangent turned %.3g rad, negative pivots %d",
                   ds, lam_a, lam_b, b_it, angle, b_state.factor.n_negative)
         if dneg != 0:
-            cp, phi, R = _critical(system, a_state, b_state, a_y, b_y, a_t, b_t, alpha, mode, opts.angle_target)
+            cp, phi, R = _critical(system, a_state, b_state, a_y, b_y, a_t, b_t, alpha, mode, kink)
             if cp.kind == "bifurcation":
                 return phi, R, stable_states, cp
             crit.append(cp)
@@ -431,11 +434,14 @@ def _follow(system, start, lam0, f, opts, passed_before):
                     return out(land, True, "", True)
             log.info("path crosses λ = 1 on an unstable state (%s negative pivots): continuing",
                      b_state.factor.n_negative)
+        grown = float(np.clip(ds * np.clip(opts.angle_target / max(angle, 1e-12), 0.5, 2.0), opts.ds_min,
+                              opts.ds_max))
         if dneg != 0:
             locating = False
-        elif not locating:
-            ds = float(np.clip(ds * np.clip(opts.angle_target / max(angle, 1e-12), 0.5, 2.0), opts.ds_min,
-                               opts.ds_max))
+            ds = grown
+        else:
+            # short of a critical point being located: grow, but not beyond the step that crossed it
+            ds = min(grown, ds_cap) if locating else grown
         a_state, a_y, a_t = b_state, b_y, b_t
     return out(None, False, f"arc-length step limit ({opts.max_steps}) reached at λ = {a_y[-1] / alpha:.6g} "
                "without a stable state at λ = 1")
