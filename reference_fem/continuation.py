@@ -38,6 +38,8 @@ ARC_BUDGET = 0.2
 #: converged to the solve's own ``rtol``): enough to follow the branch and count the tangent's
 #: negative pivots, and it saves a Newton iteration or two per step
 ARC_RTOL = 1e-6
+#: the imperfection's size ε at a bifurcation (``arclength.ArcOptions.eps``; snap_rule: 1e-4)
+ARC_EPS = 1e-4
 #: [m] a step across a critical point is at most as long as this much pad travel (``ArcOptions.ds_locate``)
 ARC_LOCATE = 20e-6
 #: [m] the longest arc-length step, as pad travel (``ArcOptions.ds_max``)
@@ -357,7 +359,7 @@ def arc_through(start: Point, load0, delta, s0: float, opts: NewtonOptions, subs
     # followed by the same steps (the scaled λ part α·λ is then the pad displacement times α/span)
     per_m = float(np.linalg.norm(st0.factor.solve(-st0.g))) / float(np.abs(delta).max())
     aopts = ArcOptions(ds0=min(ds_len, ARC_STEP_MAX * per_m), ds_min=1e-6 * ARC_STEP_MAX * per_m,
-                       ds_max=ARC_STEP_MAX * per_m, ds_locate=ARC_LOCATE * per_m, max_iter=opts.max_iter,
+                       ds_max=ARC_STEP_MAX * per_m, ds_locate=ARC_LOCATE * per_m, max_iter=opts.max_iter, eps=ARC_EPS,
                        budget=ARC_BUDGET / (float(np.abs(delta).max()) * max(abs(1.0 - s0), 1e-3)))
     back = [(p.q[: path.nf].copy(), lam) for p, lam in earlier if p.n_negative("disp") == 0]
     res = follow_path(path, st0.x, s0, aopts, earlier=back)
