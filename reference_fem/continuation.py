@@ -17,7 +17,7 @@ failure, with a ``Fold`` naming the first limit point if one was passed.
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -38,6 +38,10 @@ ARC_BUDGET = 0.2
 #: converged to the solve's own ``rtol``): enough to follow the branch and count the tangent's
 #: negative pivots, and it saves a Newton iteration or two per step
 ARC_RTOL = 1e-6
+#: [m] arc length starts this much pad travel before the state where the cut-backs gave up (``march``)
+ARC_BACKOFF = 0.25e-3
+#: [m] the first arc-length step, as pad travel
+ARC_DS0 = 0.5e-3
 #: the imperfection's size ε at a bifurcation (``arclength.ArcOptions.eps``; snap_rule: 1e-4)
 ARC_EPS = 1e-4
 #: [m] a step across a critical point is at most as long as this much pad travel (``ArcOptions.ds_locate``)
@@ -117,8 +121,8 @@ def march(start: Point, load0, target, mode: str, opts: NewtonOptions, cap: floa
     point, current, cuts, n_cut, n_arc = start, load0.copy(), 0, 0, 0
     subs: list[Substep] = []
     reason = ""
-    i_u0, nf = start.problem.i_u0, start.problem.n_free(mode)
-    last_len = None  # length of the last accepted step in the free unknowns [m]
+    i_u0 = start.problem.i_u0
+    accepted = [(0.0, start)]  # (s, Point) of the accepted substeps, the start first
     while s < _END:
         ds = min(ds, 1.0 - s)
         s_new = 1.0 if s + ds >= _END else s + ds
@@ -128,8 +132,15 @@ def march(start: Point, load0, target, mode: str, opts: NewtonOptions, cap: floa
             reason, cuts, n_cut = res.reason, cuts + 1, n_cut + 1
             log.info("substep to %s rejected (%s); cutting back", fmt_load(trial, mode), res.reason)
             if mode == "disp" and arc_after is not None and cuts == arc_after:
-                arc = arc_through(point, load0, delta, s, opts, subs, ds_len=0.5 * max(last_len or 0.0, 1e-6),
-                                  earlier=_earlier(start, point, load0, delta))
+                # the cut-backs creep up to the critical point, where the tangent is dominated by its
+                # mode: arc length starts from the last state ARC_BACKOFF of pad travel before it (or
+                # the segment's start), so that it approaches the critical point the same way whichever
+                # waypoints led there
+                k = max([i for i, (s_i, _) in enumerate(accepted) if (s - s_i) * span >= ARC_BACKOFF] or [0])
+                s_k, p_k = accepted[k]
+                del subs[k:]  # accepted[i] is subs[i - 1]: the arc re-follows the path from there
+                arc = arc_through(p_k, load0, delta, s_k, opts, subs, ds_len=ARC_DS0 * _per_m(p_k, delta),
+                                  earlier=_earlier(start, p_k, load0, delta))
                 n_arc += arc.n_steps
                 if arc.point is not None:
                     return MarchResult(arc.point, target.copy(), True, "", None, tuple(subs), n_cut, n_arc,
@@ -143,9 +154,9 @@ def march(start: Point, load0, target, mode: str, opts: NewtonOptions, cap: floa
             ds *= 0.5
             continue
         du = float(np.abs(res.point.q[i_u0] - point.q[i_u0]).max())
-        last_len = float(np.linalg.norm(res.point.q[:nf] - point.q[:nf]))
         point, current, s, cuts = res.point, trial, s_new, 0
         subs.append(substep_of(point, trial, res.iterations, res.residual))
+        accepted.append((s, point))
         if len(subs) >= max_substeps and s < _END:
             return MarchResult(point, current, False, f"substep limit ({max_substeps}) reached at "
                                f"{fmt_load(trial, mode)}", None, tuple(subs), n_cut, n_arc)
@@ -315,6 +326,14 @@ class PadPath:
                        sn.reaction_before, sn.reaction_after)
 
 
+def _per_m(point: Point, delta) -> float:
+    """α/span: the scaled arc length per metre of pad travel at ``point`` on the line along ``delta``."""
+    pb = point.problem
+    nf = pb.n_free("disp")
+    v = point.factor("disp").solve(-(point.K[:nf, nf:] @ delta))
+    return float(np.linalg.norm(v)) / float(np.abs(delta).max())
+
+
 def _earlier(start: Point, point: Point, load0, delta) -> list:
     """Stable states before ``point`` on the line load0 + λ·delta, oldest first, as (Point, λ): the
     unloaded finger if the line passes through it, and the segment's start."""
@@ -357,7 +376,7 @@ def arc_through(start: Point, load0, delta, s0: float, opts: NewtonOptions, subs
     st0 = path.state_at(start)
     # step lengths per metre of pad displacement, so that a path split into other waypoints is
     # followed by the same steps (the scaled λ part α·λ is then the pad displacement times α/span)
-    per_m = float(np.linalg.norm(st0.factor.solve(-st0.g))) / float(np.abs(delta).max())
+    per_m = _per_m(start, delta)
     aopts = ArcOptions(ds0=min(ds_len, ARC_STEP_MAX * per_m), ds_min=1e-6 * ARC_STEP_MAX * per_m,
                        ds_max=ARC_STEP_MAX * per_m, ds_locate=ARC_LOCATE * per_m, max_iter=opts.max_iter, eps=ARC_EPS,
                        budget=ARC_BUDGET / (float(np.abs(delta).max()) * max(abs(1.0 - s0), 1e-3)))
