@@ -15,6 +15,8 @@ Branch tracking
   that t·t_prev > 0 (the first one so that λ grows);
 - the step length follows the angle between successive tangents (towards
   ``angle_target``); a step whose tangent turns by more than ``angle_max``,
+  whose chord makes an angle above ``angle_max`` with either end tangent
+  (on a smooth arc it lies between them; across to another branch not),
   whose corrector moves further than ``max_correction``·ds from the
   predictor, or whose end state has a negative-pivot count differing from
   its start's by more than one, is rejected and halved: one critical point
@@ -89,8 +91,8 @@ class ArcOptions:
     ds_min: float
     ds_max: float
     ds_locate: float = 0.0
-    angle_target: float = 0.35
-    angle_max: float = 0.8
+    angle_target: float = 0.25
+    angle_max: float = 0.5
     max_correction: float = 1.0
     max_iter: int = 12
     max_steps: int = 400
@@ -372,8 +374,14 @@ def _follow(system, start, lam0, f, opts, passed_before):
                 dneg = b_state.factor.n_negative - a_state.factor.n_negative
                 lam_a, lam_b = a_y[-1] / alpha, b_y[-1] / alpha
                 lands_unsure = (lam_a - 1.0) * (lam_b - 1.0) <= 0 and dneg != 0
+                chord = (b_y - a_y) / max(float(np.linalg.norm(b_y - a_y)), 1e-300)
+                skew = float(np.arccos(np.clip(min(chord @ a_t, chord @ b_t), -1.0, 1.0)))
                 if angle > opts.angle_max:
                     why = f"tangent turned by {angle:.3g} rad"
+                elif skew > opts.angle_max:
+                    # on a smooth arc the chord lies between the end tangents; across to another
+                    # branch it does not
+                    why = f"chord at {skew:.3g} rad to the end tangents (a jump to another branch)"
                 elif abs(dneg) > 1:
                     why = f"inertia changed by {dneg} in one step"
                 elif lands_unsure and ds > 4 * opts.ds_min:

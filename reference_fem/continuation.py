@@ -47,7 +47,7 @@ ARC_EPS = 1e-4
 #: [m] a step across a critical point is at most as long as this much pad travel (``ArcOptions.ds_locate``)
 ARC_LOCATE = 20e-6
 #: [m] the longest arc-length step, as pad travel (``ArcOptions.ds_max``)
-ARC_STEP_MAX = 5e-3
+ARC_STEP_MAX = 3e-3
 
 
 def fmt_load(load, mode: str) -> str:
