@@ -4,7 +4,8 @@ By displacement, the pad displacements u0 are prescribed and the reaction
 Tᵀ f_int at u0 is the pad force; by force, u0 is an unknown loaded by the
 given force. Both solve the same equations (``problem.PadProblem``), so one
 is the exact inverse of the other. A path of waypoints is followed in order
-by ``continuation.march`` (substeps, cut-back, arc length through a fold),
+by ``continuation.march`` (substeps, cut-back, arc length through critical
+points to a stable state at each waypoint),
 each substep by ``newton.newton`` (consistent predictor, stability guard).
 Three ways to reach force waypoints: plainly along the force path; guided
 (displacement control to a nearby displacement, then release to the force);
@@ -19,7 +20,7 @@ import time
 
 import numpy as np
 
-from .continuation import MAX_FOLD_BACK, MarchResult, fmt_load, march, substep_of
+from .continuation import MarchResult, fmt_load, march, substep_of
 from .material import cauchy_von_mises
 from .mesh import ReferenceMesh, build_strip_mesh
 from .newton import NewtonOptions, Point, newton, start_point
@@ -101,6 +102,8 @@ class _Record:
         self.last: Point | None = None
         self.fold = None
         self.passed: list = []
+        self.critical: list = []
+        self.snaps: list = []
 
     def waypoint(self, j: int, point: Point) -> None:
         pb, ev = self.problem, point.ev
@@ -120,6 +123,9 @@ class _Record:
         if res.fold is not None:
             self.fold = res.fold
         self.passed.extend(res.passed_folds)
+        self.critical.extend(res.critical)
+        if res.snap is not None:
+            self.snaps.append(res.snap)
         if res.substeps:
             self.last = res.point
 
@@ -378,13 +384,16 @@ def solve_reference(
         an iterate or of the converged state has more negative eigenvalues
         (negative pivots of its factorisation) than the start state's: the
         step crosses a limit or bifurcation point. The cut-backs then hand
-        a fold to arc-length continuation, which reports it.
+        the segment to arc-length continuation, which follows the path
+        through every critical point to a stable state at the waypoint and
+        reports them (``critical_points``, ``snaps``; docs/formulas.md).
     force_limit : float, optional
         With ``start_states`` on a single pad: the largest force [N] the pad
-        carries on the connected displacement path before it folds
-        (``max |substep_forces_N|`` of a displacement solve with a
-        ``fold_m``). A force waypoint beyond it has no equilibrium on the
-        connected path and is reported at once, without a search.
+        carries on the connected displacement path before its first fold
+        (``validation.runner.path_force_limit`` of a displacement solve that
+        passed a fold or stopped at one). A force waypoint beyond it has no
+        equilibrium on the connected force path and is reported at once,
+        without a search.
     backend : {"cholmod", "superlu"}, optional
         Sparse factorisation (``linalg``); default CHOLMOD when installed.
 
@@ -470,10 +479,15 @@ def _result(problem, rec, path, loading, message, keep_field, wall, sequential) 
         message = (f"converged: {len(path)} waypoint(s) reached in {len(rec.substeps)} substeps ({iters} Newton "
                    f"iterations, {rec.n_cut} cut-backs{arcs}); {problem.material}, "
                    f"{'plane stress' if problem.plane == 'stress' else 'plane strain'}, {problem.contact} contact")
-        if rec.passed:
-            near = ", ".join(fmt_load(p, "disp") for p in rec.passed)
-            message += (f"; the path passed {len(rec.passed)} small fold(s) near {near}, turning back by less "
-                        f"than {MAX_FOLD_BACK * 1e3:g} mm (a small snap under displacement control)")
+        if rec.critical:
+            message += (f"; arc length passed {len(rec.critical)} critical point(s): "
+                        + "; ".join(c.describe() for c in rec.critical))
+        if rec.snaps:
+            message += "; " + "; ".join(sn.describe() for sn in rec.snaps)
+    stable = None
+    if loading == "disp" and rec.last is not None and n_reached:
+        n_neg = rec.last.n_negative("disp")
+        stable = None if n_neg is None else n_neg == 0
     if not sequential:
         n_reached = int(reached.sum())
     disc, mesh = problem.disc, problem.mesh
@@ -497,7 +511,8 @@ def _result(problem, rec, path, loading, message, keep_field, wall, sequential) 
         plane=problem.plane, contact=problem.contact, mesh_size=mesh.mesh_size, points=mesh.points,
         triangles=mesh.triangles, vertex_displacements=vert_u if keep_field else np.empty((0, 2)),
         u=u if keep_field else np.empty(0), von_mises_Pa=vm if keep_field else np.empty(0), wall_time_s=wall,
-        states=rec.states, waypoint_messages=tuple(rec.messages),
+        states=rec.states, waypoint_messages=tuple(rec.messages), critical_points=tuple(rec.critical),
+        snaps=tuple(rec.snaps), stable=stable,
     )
 
 def solve_strip(
