@@ -1,9 +1,8 @@
 """Accuracy gates: thresholds live in ``validation/data/gates.json``.
 
 * every case of Tables II–IV converges in both models (beam and reference),
-  apart from the cases listed under ``documented_instabilities`` with the
-  physical reason (a member buckles before the prescribed displacement is
-  reached); those are still printed, never silently dropped;
+  with no list of exceptions: past a critical point both models give the
+  state after the snap (docs/snap.md);
 * with the best calibrated model, the mean |e| of each table (rows the paper
   averages) stays under its threshold;
 * the exact multi-node control reaches its prescribed displacements.
@@ -49,15 +48,9 @@ def check_gates(records, model: str, thresholds: dict | None = None, tables=("II
     recs = [r for r in records if r.model == model and r.method == "exact" and r.table in tables]
     gates = []
     if th.get("require_all_converged", True):
-        documented = {(d["table"], d["nodes"], d["case"]): d["why"] for d in th.get("documented_instabilities", [])}
         failed = [r for r in recs if r.reason]
-        bad = [r for r in failed if (r.table, r.nodes, r.case) not in documented]
-        known = sorted({(r.table, r.nodes, r.case) for r in failed} - {(r.table, r.nodes, r.case) for r in bad})
-        detail = "; ".join(sorted({f"{r.table} {r.nodes} @ {r.case} mm: {r.reason}" for r in bad})[:3])
-        if known:
-            detail += f" [{len(known)} documented instabilities not counted: " + ", ".join(
-                f"{t} {n} @ {c} mm" for t, n, c in known) + "]"
-        gates.append(Gate("cases that did not converge", len(bad), 0, len(bad) == 0, detail.strip()))
+        detail = "; ".join(sorted({f"{r.table} {r.nodes} @ {r.case} mm: {r.reason}" for r in failed})[:3])
+        gates.append(Gate("cases that did not converge", len(failed), 0, len(failed) == 0, detail))
     for t, limit in th["table_mean_abs_error_max_pct"].items():
         if t not in tables:
             continue
