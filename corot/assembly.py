@@ -112,6 +112,11 @@ class BandedSystem:
         data = K_e.reshape(-1)[self._keep]
         return np.bincount(self._index, weights=data, minlength=self._size).reshape(self._shape)
 
+    def lower_band(self, K_e: np.ndarray) -> np.ndarray:
+        """The lower band of K_ff (kl + 1, n) in LAPACK storage, AB[i - j, j] = K[i, j] (symmetric tangents)."""
+        data = K_e.reshape(-1)[self._lkeep]
+        return np.bincount(self._lindex, weights=data, minlength=self._lshape[0] * self.n).reshape(self._lshape)
+
     def solve(self, K_e: np.ndarray, rhs: np.ndarray) -> np.ndarray:
         """Solve K_ff x = rhs; ``rhs`` is (n_dof,) or (n_dof, k) in global numbering, result likewise."""
         return self.solve_info(K_e, rhs)[0]

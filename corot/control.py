@@ -39,6 +39,7 @@ definite; ``SolveResult.n_indefinite`` counts those factorisations.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import logging
 import os
@@ -48,6 +49,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .assembly import BandedSystem, SingularTangent, assemble_vector, evaluate, matvec_elements
+from .continuation import DEFAULT_EPS
 from .model import FrameModel, ModelError
 from .results import SolveResult
 
@@ -142,7 +144,8 @@ def _solve_path_fast(model, system, u, c, v, F0, F1, n_inc, tol, atol, max_iter,
         fast.prepare(model, system), u, c, v, F0, F1, n_inc, tol, atol, max_iter, max_correction, max_cutbacks, fac0,
         K0, Fint0)
     if not ok:
-        return None
+        return None, (path_lam[: n_done + 1], path_u[: n_done + 1], path_F[: n_done + 1], n_iter[:n_done],
+                      [hist[i, : n_iter[i] + 1] for i in range(n_done)], int(n_indef))
     n_iter = n_iter[:n_done]
     message = "converged"
     if n_done > n_inc:
@@ -150,6 +153,8 @@ def _solve_path_fast(model, system, u, c, v, F0, F1, n_inc, tol, atol, max_iter,
     return SolveResult(
         converged=True,
         message=message,
+        # every factorisation positive definite, the last one at the final equilibrium's last corrector
+        stable=bool(n_indef == 0 and n_done and n_iter[n_done - 1] > 0) if len(c) else None,
         u=path_u[n_done].copy(),
         F_ext=path_F[n_done].copy(),
         lam=float(path_lam[n_done]),
@@ -164,7 +169,7 @@ def _solve_path_fast(model, system, u, c, v, F0, F1, n_inc, tol, atol, max_iter,
         method="exact" if len(c) else "force",
         n_indefinite=int(n_indef),
         factor=WarmFactor(system, C, "numba", path_u[n_done], K_eq, path_F[n_done]) if fac_ok else None,
-    )
+    ), None
 
 
 def _noise_floor(model: FrameModel) -> float:
@@ -248,6 +253,8 @@ def solve_path(
     backend: str = "auto",
     max_correction: float = 1.0,
     factor: WarmFactor | None = None,
+    continuation: bool = True,
+    eps: float = DEFAULT_EPS,
 ) -> SolveResult:
     """Follow applied loads and prescribed DOF values to their targets.
 
@@ -281,12 +288,20 @@ def solve_path(
         ratio of 0.5 still in 5); with the stability test every case of
         ``tests/test_branch_guard.py`` agrees with 50 increments in 1 to 10
 
+    continuation : under displacement control, a path whose increments
+        cannot reach the target on a stable state (a critical point lies on
+        it) is followed on by arc length through its critical points
+        (:func:`corot.continuation.follow`, docs/snap.md); False stops there
+        and reports why, as force control does
+    eps : the imperfection factor ε of a bifurcation (docs/snap.md)
+
     Returns
     -------
     SolveResult
         ``converged=False`` with the failing load level and the reason when
         an increment cannot reach equilibrium; the fields then hold the last
-        equilibrium.
+        equilibrium. Past critical points, ``critical_points``, ``snap`` and
+        ``stable`` say what the path went through.
     """
     _check_controls(n_inc, tol, max_iter)
     atol = _tolerances(model, tol, atol)
@@ -298,11 +313,20 @@ def solve_path(
     free = ~model.fixed
     free[c] = False
     system = _system(model, free)
+    arc = continuation and len(c) > 0
+    if not (np.isfinite(eps) and eps > 0):
+        raise ModelError(f"eps (imperfection factor, -) must be positive, got {eps!r}")
     if _use_fast(backend) and not model.fd_tangent:
-        res = _solve_path_fast(model, system, u, c, v, F0, F1, n_inc, tol, atol, max_iter, max_correction,
-                               max_cutbacks, factor)
-        if res is not None:
+        res, partial = _solve_path_fast(model, system, u, c, v, F0, F1, n_inc, tol, atol, max_iter, max_correction,
+                                        max_cutbacks, factor)
+        if res is not None and (res.stable is not False or _is_stable(system, res.u, model, res.factor)):
+            return res if res.stable is not False else dataclasses.replace(res, stable=True)
+        if res is not None and not arc:
             return res
+        if res is not None:  # it ended on an unstable state: that crossing does not count
+            partial = (res.path_lam, res.path_u, res.path_F, res.n_iter, list(res.residual_norms), res.n_indefinite)
+        if arc:
+            return _continue(model, system, u, c, v, F0, F1, tol, atol, max_iter, eps, *partial)
         log.debug("the compiled path stopped at a failing increment; rerunning with numpy")
     uc0 = u[c].copy()
     cmask = np.zeros(model.n_dof)
@@ -321,7 +345,7 @@ def solve_path(
         ok, reason, trial, st, hist = _newton_increment(
             model, system, state, u, c, du_c, F_target, cmask, free, tol, atol, max_iter, max_correction, chol
         )
-        if ok == "jump" and cutbacks >= max_cutbacks and _stable(model, system, st):
+        if ok == "jump" and not arc and cutbacks >= max_cutbacks and _stable(model, system, st):
             # the connected path ends at a singular point (a member buckles) even for a tiny
             # step: the structure snaps to the stable equilibrium Newton found; say so
             F_before = assemble_vector(model, state.F_int)
@@ -362,6 +386,11 @@ def solve_path(
             break
         dlam /= 2.0
     converged = lam >= 1.0 - 1e-12
+    stable = None if not len(c) else (not converged or (chol[1] == 0 and n_iter and n_iter[-1] > 0)
+                                      or _is_stable(system, u, model))
+    if arc and not (converged and stable):
+        return _continue(model, system, path_u[0], c, v, F0, F1, tol, atol, max_iter, eps, np.array(path_lam),
+                         np.array(path_u), np.array(path_F), np.array(n_iter, dtype=np.int64), norms, chol[1])
     if converged and len(n_iter) > n_inc:
         message = f"converged ({len(n_iter) - n_inc} extra increments from automatic cut-back)"
     if converged and snaps:
@@ -384,6 +413,68 @@ def solve_path(
         snaps=tuple(snaps),
         n_indefinite=chol[1],
         factor=None if chol[0] is None else WarmFactor(system, chol[0], "lapack"),
+        stable=stable if converged else None,
+    )
+
+
+def _is_stable(system: BandedSystem, u: np.ndarray, model: FrameModel, factor: WarmFactor | None = None) -> bool:
+    """K_ff at ``u`` is positive definite (its banded Cholesky succeeds); ``factor`` may hold its element tangents."""
+    K_e = factor.state_at(u)[0] if factor is not None else None
+    K_e = evaluate(model, u).K_t if K_e is None else K_e
+    return system.solve_info(K_e, np.zeros(model.n_dof))[1] is not None
+
+
+def _continue(model, system, u0, c, v, F0, F1, tol, atol, max_iter, eps, path_lam, path_u, path_F, n_iter, norms,
+              n_indef) -> SolveResult:
+    """The path on from its increments (``path_*``, stable equilibria from ``u0``) by arc length (docs/snap.md).
+
+    The continuation starts at the increments' last equilibrium at least 0.1
+    of the path before their last one (or the start), so that a restart
+    after a bifurcation finds a stable state clearly before it.
+    """
+    from .continuation import follow
+
+    lam_end = float(path_lam[-1])
+    i = max([k for k in range(len(path_lam)) if path_lam[k] <= lam_end - 0.1] or [0])
+    while i > 0 and not _is_stable(system, path_u[i], model):  # increments can step over a bifurcation
+        i -= 1
+    uc0 = u0[c].copy()
+    out = follow(model, system, path_u[i], c, uc0, v, F0, F1, tol, atol, max_iter, eps=eps)
+    pts = out.points[1:]
+    what = "; ".join(cp.describe() for cp in out.critical_points)
+    if out.converged:
+        message = out.message.replace("converged", "converged by arc length", 1) + (f" past {len(out.critical_points)} critical point(s): {what}"
+                                              if what else "")
+        if out.snap is not None:
+            message += f"; on the post-snap branch, {out.snap.describe()}"
+    else:
+        message = (f"no stable equilibrium at the prescribed values on the connected path: {out.message}"
+                   + (f"; critical points passed: {what}" if what else ""))
+    last = pts[-1] if (pts and out.converged) else None
+    lam_list = list(path_lam[: i + 1]) + [P.lam for P in pts]
+    u_list = list(path_u[: i + 1]) + [P.u for P in pts]
+    F_list = list(path_F[: i + 1]) + [P.F_int for P in pts]
+    k_last = len(lam_list) - 1 if out.converged else i
+    return SolveResult(
+        converged=out.converged,
+        message=message,
+        u=(last.u if last is not None else path_u[i]).copy(),
+        F_ext=(last.F_int if last is not None else path_F[i]).copy(),
+        lam=float(lam_list[k_last]),
+        n_inc=len(lam_list) - 1,
+        n_iter=np.array(list(n_iter[:i]) + [P.n_iter for P in pts], dtype=np.int64),
+        residual_norms=tuple(list(norms[:i]) + [np.array(P.hist) for P in pts]),
+        path_lam=np.array(lam_list),
+        path_u=np.array(u_list),
+        path_F=np.array(F_list),
+        controlled=c,
+        prescribed=v,
+        method="exact",
+        snaps=() if out.snap is None else (out.snap.describe(),),
+        n_indefinite=int(n_indef),
+        critical_points=out.critical_points,
+        snap=out.snap,
+        stable=out.stable if out.converged else None,
     )
 
 

@@ -59,7 +59,8 @@ class SenseResult:
     labels : (k,) contact node labels
     prescribed_m : (k,) prescribed ux [m]
     achieved_m : (k,) ux reached [m] (equal to ``prescribed_m`` for the exact method)
-    forces_N : (k,) x-force the object exerts on the finger at each node [N]
+    forces_N : (k,) x-force the object exerts on the finger at each node [N], or None when
+        not converged (``message`` says where and why; ``solve`` holds the last equilibrium)
     tangential_N : (k,) y-force at each node [N] (zero by construction for sliding contact)
     tensile_labels : labels whose force pulls the finger (force_N < 0): the object would have to stick
     contact, method : options used
@@ -70,7 +71,7 @@ class SenseResult:
     prescribed_m: np.ndarray
     achieved_m: np.ndarray
     forces_N: np.ndarray
-    tangential_N: np.ndarray
+    tangential_N: np.ndarray | None
     tensile_labels: tuple
     contact: str
     method: str
@@ -81,10 +82,41 @@ class SenseResult:
     def converged(self) -> bool:
         return self.solve.converged
 
+    @property
+    def stable(self) -> bool | None:
+        """The reported state is stable with the contact displacements held (None when not converged)."""
+        return self.solve.stable
+
+    @property
+    def critical_points(self) -> tuple:
+        """The critical points the path passed (:class:`corot.continuation.CriticalPoint`), docs/snap.md."""
+        return self.solve.critical_points
+
+    @property
+    def snap(self):
+        """The snap (:class:`corot.continuation.Snap`) that brought the finger to its branch, or None."""
+        return self.solve.snap
+
+    @property
+    def post_snap(self) -> bool:
+        """The forces are those of a post-snap branch (``snap_displacement_m`` says where it snapped)."""
+        return self.solve.snap is not None
+
+    @property
+    def snap_displacement_m(self) -> np.ndarray | None:
+        """(k,) the contact displacements at which the finger snapped [m], or None."""
+        snap = self.solve.snap
+        if snap is None:
+            return None
+        return snap.displacement_from if self.contact == "sliding" else snap.displacement_from[0::2]
+
     def __repr__(self) -> str:
+        f = "None" if self.forces_N is None else np.array2string(self.forces_N, precision=5)
+        snap = "" if self.snap_displacement_m is None else \
+            f", post-snap (snapped at {np.round(self.snap_displacement_m * 1e3, 4).tolist()} mm)"
         return (f"SenseResult(nodes {self.labels.tolist()}, D = {np.round(self.prescribed_m * 1e3, 4).tolist()} mm, "
-                f"F = {np.array2string(self.forces_N, precision=5)} N, {self.contact}, "
-                f"{'converged' if self.converged else 'NOT CONVERGED'} in {self.solve.n_inc} increments)")
+                f"F = {f} N, {self.contact}, "
+                f"{'converged' if self.converged else 'NOT CONVERGED'} in {self.solve.n_inc} increments{snap})")
 
     def contact_stiffness(self) -> np.ndarray:
         """Tangent contact stiffness dF/dD (k, k) [N/m] at the final state.
@@ -128,13 +160,19 @@ class SenseResult:
         return self.solve.message
 
     def to_json(self) -> dict:
+        snap = self.snap
         return {
             "nodes": self.labels.tolist(),
             "prescribed_m": self.prescribed_m.tolist(),
             "achieved_m": self.achieved_m.tolist(),
-            "forces_N": self.forces_N.tolist(),
-            "tangential_forces_N": self.tangential_N.tolist(),
+            "forces_N": None if self.forces_N is None else self.forces_N.tolist(),
+            "tangential_forces_N": None if self.tangential_N is None else self.tangential_N.tolist(),
             "converged": bool(self.converged),
+            "stable": self.stable,
+            "post_snap": self.post_snap,
+            "snap_disp_m": None if snap is None else self.snap_displacement_m.tolist(),
+            "snap": None if snap is None else snap.to_json(),
+            "critical_points": [cp.to_json() for cp in self.critical_points],
             "message": self.message,
             "increments": int(self.solve.n_inc),
             "iterations": self.solve.n_iter.tolist(),
@@ -187,15 +225,15 @@ def sense(
     F = res.F_ext
     forces = F[dofs[:, 0]]
     tang = F[dofs[:, 1]] if contact == "sticking" else np.zeros(len(labels))
-    if not res.converged:
-        forces = np.full(len(labels), np.nan) if res.n_inc == 0 else forces
+    if not res.converged:  # no value: where and why are in the message, the last equilibrium in ``solve``
+        forces = tang = None
     return SenseResult(
         labels=labels,
         prescribed_m=disp,
         achieved_m=res.u[dofs[:, 0]],
         forces_N=forces,
         tangential_N=tang,
-        tensile_labels=tuple(int(k) for k, f in zip(labels, forces) if f < 0),
+        tensile_labels=() if forces is None else tuple(int(k) for k, f in zip(labels, forces) if f < 0),
         contact=contact,
         method=method,
         solve=res,

@@ -42,6 +42,14 @@ class SolveResult:
     strain : :class:`corot.validity.StrainCheck` of the last equilibrium (the
         largest member strain against the model's validity), where the caller
         computed it (:func:`corot.solve_frame` does), else None
+    critical_points : the critical points the displacement-controlled path
+        passed (:class:`corot.continuation.CriticalPoint`: kind, load level,
+        controlled displacement, members holding the mode), docs/snap.md
+    snap : the snap (:class:`corot.continuation.Snap`: from which controlled
+        displacement, reactions before and after, the force drop), or None
+        when the path reached its end without one
+    stable : the reported state is stable under its control (K_ff positive
+        definite); None where not checked (force control)
     """
 
     converged: bool
@@ -62,11 +70,19 @@ class SolveResult:
     n_indefinite: int = 0
     factor: object = field(default=None, repr=False, compare=False)
     strain: object = field(default=None, repr=False, compare=False)
+    critical_points: tuple = ()
+    snap: object = None
+    stable: bool | None = None
 
     def __repr__(self) -> str:
         return (f"SolveResult({'converged' if self.converged else 'NOT CONVERGED'}: {self.message[:120]}; "
                 f"{self.method}, {self.n_inc} increments, {int(self.n_iter.sum())} corrector iterations, "
-                f"lam = {self.lam:.6g}, {len(self.u)} DOFs)")
+                f"lam = {self.lam:.6g}, {len(self.u)} DOFs{', post-snap' if self.snap is not None else ''})")
+
+    @property
+    def post_snap(self) -> bool:
+        """The state lies on a branch the path reached through a snap (``snap`` says where)."""
+        return self.snap is not None
 
     @property
     def achieved(self) -> np.ndarray:

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .control import DEFAULT_TOL, WarmFactor, _fast_module, _system, _tolerances, _use_fast, solve_path
+from .control import DEFAULT_TOL, WarmFactor, _fast_module, _is_stable, _system, _tolerances, _use_fast, solve_path
 from .finger import CONTACTS, _dofs, _labels
 from .model import FrameModel, ModelError
 
@@ -44,6 +44,10 @@ class Reading:
         False means the state lies past a stability limit under displacement control
     message : "converged", or where and why the update failed
     n_iter : corrector iterations of the update (all increments)
+    post_snap : the state lies on a branch reached through a snap, in this update or an earlier one
+        since the last :meth:`Sensor.reset` (docs/snap.md)
+    snap_disp_m : (k,) the contact displacements at which it snapped [m], or None
+    critical_points : the critical points this update's path passed (:class:`corot.continuation.CriticalPoint`)
     """
 
     labels: np.ndarray
@@ -55,12 +59,16 @@ class Reading:
     stable: bool
     message: str
     n_iter: int
+    post_snap: bool = False
+    snap_disp_m: np.ndarray | None = None
+    critical_points: tuple = ()
 
     def __repr__(self) -> str:
         f = "None" if self.forces_N is None else np.array2string(self.forces_N, precision=5)
         return (f"Reading(nodes {self.labels.tolist()}, D = {np.round(self.displacements_m * 1e3, 4).tolist()} mm, "
                 f"F = {f} N, {'converged' if self.converged else 'NOT CONVERGED'}"
-                f"{', snapped' if self.snapped else ''}{'' if self.stable else ', unstable'})")
+                f"{', snapped' if self.snapped else ''}{', post-snap' if self.post_snap and not self.snapped else ''}"
+                f"{'' if self.stable else ', unstable'})")
 
     def to_json(self) -> dict:
         return {
@@ -73,6 +81,9 @@ class Reading:
             "stable": self.stable,
             "message": self.message,
             "iterations": self.n_iter,
+            "post_snap": self.post_snap,
+            "snap_disp_m": None if self.snap_disp_m is None else self.snap_disp_m.tolist(),
+            "critical_points": [cp.to_json() for cp in self.critical_points],
         }
 
 
@@ -122,6 +133,7 @@ class Sensor:
         self.u = np.zeros(self.model.n_dof)
         self._factor = None
         self._values = np.zeros(len(self._c))
+        self._snap_disp = None  # where the state's branch was reached through a snap (docs/snap.md)
 
     def __repr__(self) -> str:
         return (f"Sensor(nodes {self.labels.tolist()}, {self.contact} contact, "
@@ -144,26 +156,34 @@ class Sensor:
             if ok:
                 self.u = path_u[n_done].copy()
                 self._factor = WarmFactor(self._system, C, "numba", self.u, K_eq, path_F[n_done]) if fac_ok else None
-                return self._reading(d, path_F[n_done], True, False, n_indef == 0, "converged",
+                # a rejected trial increment can count an indefinite factorisation: then check the state itself
+                stable = n_indef == 0 or _is_stable(self._system, self.u, self.model, self._factor)
+                return self._reading(d, path_F[n_done], True, False, stable, "converged",
                                      int(n_iter[:n_done].sum()))
         res = solve_path(self.model, controlled=self._c, values=v, u0=self.u, atol=self._atol,
                          backend=self._backend, factor=self._factor, **o)
         if not res.converged:
             # the state stays at the last equilibrium of the sample before (the next one continues from there)
-            return self._reading(d, None, False, bool(res.snaps), res.n_indefinite == 0, res.message,
-                                 int(res.n_iter.sum()))
+            return self._reading(d, None, False, False, res.n_indefinite == 0, res.message,
+                                 int(res.n_iter.sum()), res.critical_points)
         self.u = res.u.copy()
         self._factor = res.factor
-        return self._reading(d, res.F_ext, True, bool(res.snaps), res.n_indefinite == 0, res.message,
-                             int(res.n_iter.sum()))
+        if res.snap is not None:
+            self._snap_disp = res.snap.displacement_from[: len(d)] if self.contact == "sliding" else \
+                res.snap.displacement_from[0::2]
+        stable = res.stable if res.stable is not None else res.n_indefinite == 0
+        return self._reading(d, res.F_ext, True, res.snap is not None, stable, res.message,
+                             int(res.n_iter.sum()), res.critical_points)
 
     def _fs_solve(self, v, fac0, K0, F0):
         o = self._opts
         return _fast_module().solve(self._fs, self.u, self._c, v, self._zero, self._zero, o["n_inc"], o["tol"],
                                     self._atol, o["max_iter"], o["max_correction"], o["max_cutbacks"], fac0, K0, F0)
 
-    def _reading(self, d, F, converged, snapped, stable, message, n_iter) -> Reading:
+    def _reading(self, d, F, converged, snapped, stable, message, n_iter, critical_points=()) -> Reading:
         forces = None if F is None else F[self._x].copy()
         tang = None if F is None else (F[self._y].copy() if self.contact == "sticking" else np.zeros(len(d)))
         return Reading(labels=self.labels, displacements_m=d, forces_N=forces, tangential_N=tang,
-                       converged=converged, snapped=snapped, stable=stable, message=message, n_iter=n_iter)
+                       converged=converged, snapped=snapped, stable=stable, message=message, n_iter=n_iter,
+                       post_snap=self._snap_disp is not None, snap_disp_m=self._snap_disp,
+                       critical_points=tuple(critical_points))

@@ -246,14 +246,21 @@ def _run_sense(args) -> int:
         out = res.to_json()
         out.update(_model_json(model))
         print(json.dumps(out, indent=2))
+    elif not res.converged:  # no value to print: one line, where and why
+        print(f"finray sense: no solution: {res.message}", file=sys.stderr)
     else:
         print(f"model: {model.description}; contact {res.contact}, method {res.method}")
         print(f"{'node':>4} {'prescribed [mm]':>16} {'achieved [mm]':>14} {'force [N]':>11}")
         for k, d, a, f in zip(res.labels, res.prescribed_m, res.achieved_m, res.forces_N):
             flag = "  (pulling)" if k in res.tensile_labels else ""
-            force = f"{f:>11.5f}" if np.isfinite(f) else f"{'N.A.':>11}"  # not converged: no value
-            print(f"{k:>4} {d * 1e3:>16.4f} {a * 1e3:>14.4f} {force}{flag}")
-        print(f"{'converged' if res.converged else 'NOT CONVERGED'}: {res.message}")
+            print(f"{k:>4} {d * 1e3:>16.4f} {a * 1e3:>14.4f} {f:>11.5f}{flag}")
+        for cp in res.critical_points:
+            print(f"critical point passed: {cp.describe()}")
+        if res.post_snap:
+            print(f"POST-SNAP BRANCH: the finger {res.snap.describe()}")
+        print(f"state {'stable' if res.stable else 'NOT STABLE'} with the contact displacements held")
+        print("converged by arc length through the critical points above" if res.critical_points
+              else f"converged: {res.message}")
     return _exit_code(res.converged, res.strain)
 
 

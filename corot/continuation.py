@@ -1,0 +1,569 @@
+"""Arc-length continuation of a displacement-controlled path through its critical points (docs/snap.md).
+
+The unknowns are the free displacements u_f and the path parameter λ; the
+controlled DOFs follow u_c(λ) = u_c0 + λ·D, the applied loads F(λ) =
+F0 + λ·ΔF, plus a constant imperfection force f once a bifurcation has been
+met. Equilibrium r(u_f, λ) = F(λ) + f − F_int(u) = 0 on the free DOFs, and
+one arc-length equation (Riks' normal plane): tᵀ·W·(u − u_A) = Δs, t the
+unit tangent at the last point A in the metric W (translations in m,
+rotations times the mean element length, scaled so that s ≈ λ where the
+path starts). Each Newton step is solved by block
+elimination with the banded factor of K_ff (two right-hand sides, Crisfield
+(1991) Eq. 9.20): K_ff·[x_r, x_g] = [r, g], g = ΔF_f − K_fc·D, then
+δλ from the linearised constraint and δu_f = x_r + δλ·x_g.
+
+The case definition (docs/snap.md) is applied as written: the path is
+followed from the last stable state until it reaches λ = 1 on a stable
+state (K_ff positive definite: Cholesky succeeds); a crossing of λ = 1 on an
+unstable state does not count. A step over which the number of negative
+eigenvalues of K_ff changes is split until the critical point is located
+(Illinois regula falsi on the crossing eigenvalue of the diagonally scaled
+tangent; banded eigenvalues by LAPACK sbevx). A critical point where dλ/ds
+changes sign is a limit point and is passed; otherwise it is a bifurcation:
+the critical mode φ (its null vector) is turned into the force
+f = ε·‖R_c‖·φ/max|φ_translation| on the free DOFs, oriented so that the tip
+moves into the finger, and the path is re-followed from the last stable
+state before it. Steps are cut back when Newton fails, when its correction
+exceeds the step, or when the tangent turns by more than 20° (so a sharp
+bend of the imperfect path is followed, not cut across).
+
+Glossary: λ path parameter (0..1) [-]; D (n_dof,) controlled displacement
+per unit λ [m, rad]; R_c reactions at the controlled DOFs [N, N·m]; ε
+imperfection factor [-]; φ critical mode (free DOFs) [-]; s arc length [-].
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .assembly import SingularTangent, assemble_vector, evaluate, matvec_elements
+
+__all__ = ["CriticalPoint", "Snap", "DEFAULT_EPS", "follow"]
+
+log = logging.getLogger(__name__)
+
+DEFAULT_EPS = 1e-4  # the imperfection factor ε of docs/snap.md
+MAX_TURN = np.cos(np.radians(20.0))  # a step whose tangent turns by more is cut back
+
+
+def _fmt(values, dofs) -> str:
+    """Controlled values in mm (translations) or SI, for messages."""
+    values = np.asarray(values, float)
+    if len(dofs) and np.all(np.asarray(dofs) % 3 != 2):
+        return "[" + ", ".join(f"{x * 1e3:.4f}" for x in values) + "] mm"
+    return "[" + ", ".join(f"{x:.6g}" for x in values) + "]"
+
+
+@dataclass(frozen=True)
+class CriticalPoint:
+    """A critical point passed on the path (K_ff singular there).
+
+    Attributes
+    ----------
+    kind : "limit" (dλ/ds changes sign) or "bifurcation" (it keeps its sign)
+    lam : path parameter there [-]
+    displacement : (m,) the controlled values there [m or rad]
+    reactions : (m,) the forces at the controlled DOFs there [N or N·m]
+    members : the members (or elements) where |φ| is largest, largest first
+    n_negative : negative eigenvalues of K_ff before and after it
+    mode : (n_dof,) the critical mode φ, max |translation| = 1
+    """
+
+    kind: str
+    lam: float
+    displacement: np.ndarray
+    reactions: np.ndarray
+    members: tuple
+    n_negative: tuple
+    controlled: np.ndarray = field(repr=False)
+    mode: np.ndarray = field(repr=False)
+
+    def describe(self) -> str:
+        return (f"{'limit point' if self.kind == 'limit' else 'bifurcation'} at "
+                f"{_fmt(self.displacement, self.controlled)} (lambda = {self.lam:.6g}, reactions "
+                f"{np.round(self.reactions, 4).tolist()}), mode in {', '.join(self.members)}")
+
+    def __repr__(self) -> str:
+        return f"CriticalPoint({self.describe()})"
+
+    def to_json(self) -> dict:
+        return {"kind": self.kind, "lam": self.lam, "displacement": self.displacement.tolist(),
+                "reactions": self.reactions.tolist(), "members": list(self.members),
+                "n_negative": list(self.n_negative)}
+
+
+@dataclass(frozen=True)
+class Snap:
+    """The snap of a displacement-controlled path: from the limit point where it lost stability to the
+    stable state it lands on.
+
+    Attributes
+    ----------
+    displacement_from : (m,) controlled values at the limit point (where the finger snaps) [m or rad]
+    displacement_to : (m,) controlled values of the stable state reported as "after": the same as
+        ``displacement_from`` when the stable branch reaches back to it, else its first stable point
+    reactions_before, reactions_after : (m,) forces at the controlled DOFs [N or N·m]
+    force_drop : (m,) reactions_before − reactions_after
+    """
+
+    displacement_from: np.ndarray
+    displacement_to: np.ndarray
+    reactions_before: np.ndarray
+    reactions_after: np.ndarray
+    controlled: np.ndarray = field(repr=False)
+
+    @property
+    def force_drop(self) -> np.ndarray:
+        return self.reactions_before - self.reactions_after
+
+    def describe(self) -> str:
+        to = "" if np.allclose(self.displacement_to, self.displacement_from, rtol=0, atol=1e-12) else \
+            f" (the stable branch first at {_fmt(self.displacement_to, self.controlled)})"
+        return (f"snapped at {_fmt(self.displacement_from, self.controlled)}: reactions "
+                f"{np.round(self.reactions_before, 4).tolist()} -> {np.round(self.reactions_after, 4).tolist()}"
+                f"{to}, drop {np.round(self.force_drop, 4).tolist()}")
+
+    def __repr__(self) -> str:
+        return f"Snap({self.describe()})"
+
+    def to_json(self) -> dict:
+        return {"displacement_from": self.displacement_from.tolist(), "displacement_to": self.displacement_to.tolist(),
+                "reactions_before": self.reactions_before.tolist(), "reactions_after": self.reactions_after.tolist(),
+                "force_drop": self.force_drop.tolist()}
+
+
+@dataclass(eq=False)
+class _Point:
+    u: np.ndarray
+    lam: float
+    st: object
+    F_int: np.ndarray
+    n_neg: int = 0
+    t: np.ndarray | None = None  # unit tangent (n_dof,) in the metric, oriented along the path
+    t_lam: float = 0.0  # dλ/ds
+    n_iter: int = 0
+    hist: tuple = ()
+
+
+class _Path:
+    """The equilibrium path of one displacement-controlled case in (u_f, λ): residual, corrector, tangent."""
+
+    def __init__(self, model, system, c, uc0, v, F0, F1, tol, atol, max_iter):
+        self.model, self.system = model, system
+        self.c, self.uc0, self.v = c, uc0, v
+        self.free = np.zeros(model.n_dof, bool)
+        self.free[system.free_dofs] = True
+        self.D = np.zeros(model.n_dof)
+        self.D[c] = v - uc0
+        self.F0, self.G = F0, F1 - F0
+        self.f = np.zeros(model.n_dof)  # the imperfection force (free DOFs)
+        self.tol, self.atol, self.max_iter = tol, atol, max_iter
+        ell = float(np.mean(model.constants.L0))
+        self.W = np.ones(model.n_dof)
+        self.W[2::3] = ell**2
+        self.trans = np.ones(model.n_dof, bool)
+        self.trans[2::3] = False
+
+    def scale_metric(self, st) -> None:
+        """Divide the metric by the motion per unit λ at ``st``: then s ≈ λ where the path starts."""
+        x = self.system.solve(st.K_t, self.g(st))
+        self.W = self.W / max(float(np.sum(self.W * (x + self.D) ** 2)), 1e-300)
+
+    def uc(self, lam):
+        return self.v + (lam - 1.0) * (self.v - self.uc0)  # exactly v at λ = 1
+
+    def norm(self, x) -> float:
+        return float(np.sqrt(np.sum(self.W * x * x)))
+
+    def load(self, lam):
+        return self.F0 + lam * self.G + self.f
+
+    def g(self, st):
+        """∂r/∂λ (n_dof,): the load increment minus K_fc·D, on the free DOFs."""
+        return (self.G - matvec_elements(self.model, st.K_t, self.D)) * self.free
+
+    def correct(self, u, lam, constraint):
+        """Newton on r = 0 and ``constraint(u, λ) -> (N, a, b)`` (N = 0, ∂N/∂u = a, ∂N/∂λ = b); a _Point or a reason."""
+        u = u.copy()
+        u[self.c] = self.uc(lam)
+        hist = []
+        for k in range(self.max_iter + 1):
+            st = evaluate(self.model, u)
+            F_int = assemble_vector(self.model, st.F_int)
+            F = self.load(lam)
+            R = (F - F_int) * self.free
+            norm = float(np.linalg.norm(R))
+            scale = max(float(np.linalg.norm(F[self.free])), float(np.linalg.norm(F_int[~self.free])))
+            hist.append(norm)
+            N, a, b = constraint(u, lam)
+            if not np.isfinite(norm):
+                return f"non-finite residual at iteration {k}"
+            if norm <= max(self.tol * scale, self.atol) and abs(N) <= 1e-9:
+                return _Point(u, lam, st, F_int, n_iter=k, hist=tuple(hist))
+            if k >= 8 and norm > 0.5 * hist[k - 4]:
+                return f"Newton stalled (residual {norm:.3e} N at iteration {k})"
+            if k == self.max_iter:
+                break
+            try:
+                x = self.system.solve(st.K_t, np.column_stack([R, self.g(st)]))
+            except SingularTangent as exc:
+                return f"{exc} at iteration {k}"
+            den = float(a @ x[:, 1]) + b
+            dlam = (-N - float(a @ x[:, 0])) / den if den != 0 else 0.0
+            u += x[:, 0] + dlam * x[:, 1]
+            lam += dlam
+            u[self.c] = self.uc(lam)
+        return f"no convergence in {self.max_iter} iterations (residual {hist[-1]:.3e} N)"
+
+    def at_lambda(self, u, lam):
+        """Equilibrium at a fixed λ from ``u``."""
+        return self.correct(u, lam, lambda uu, ll: (ll - lam, np.zeros(len(uu)), 1.0))
+
+    def arc(self, A: _Point, ds: float):
+        """One arc-length step of length ``ds`` from A along its tangent."""
+        a = self.W * A.t * self.free
+        b = float(np.sum(self.W * A.t * self.D))
+
+        def riks(u, lam):
+            return float(np.sum(self.W * A.t * (u - A.u))) - ds, a, b
+
+        return self.correct(A.u + ds * A.t, A.lam + ds * A.t_lam, riks)
+
+    def finish(self, P: _Point, direction) -> _Point:
+        """P's tangent (oriented along ``direction``, or dλ > 0) and its count of negative eigenvalues."""
+        x, spd = self.system.solve_info(P.st.K_t, self.g(P.st))
+        t = x + self.D
+        nt = self.norm(t)
+        s = 1.0 if direction is None else float(np.sign(np.sum(self.W * t * direction)) or 1.0)
+        P.t, P.t_lam = s * t / nt, s / nt
+        P.n_neg = 0 if spd is not None else self.n_negative(P.st)
+        return P
+
+    def scaled_band(self, st):
+        """K_ff scaled to unit diagonal (lower band storage) and the scaling d (n,)."""
+        ab = self.system.lower_band(st.K_t)
+        d = 1.0 / np.sqrt(np.abs(ab[0]))
+        n = ab.shape[1]
+        for k in range(ab.shape[0]):
+            ab[k, : n - k] *= d[k:] * d[: n - k]
+        return ab, d
+
+    def n_negative(self, st) -> int:
+        """Negative eigenvalues of K_ff (Sylvester's law of inertia: negative pivots of its LDLᵀ)."""
+        ab, _ = self.scaled_band(st)
+        return _negative_pivots(ab)
+
+    def eigs(self, st, index=None):
+        """Eigenvalues of the scaled K_ff: all below zero, or the one of ``index`` (ascending)."""
+        from scipy.linalg import eigvals_banded
+
+        ab, _ = self.scaled_band(st)
+        if index is None:
+            return eigvals_banded(ab, lower=True, select="v", select_range=(-np.inf, 0.0))
+        return eigvals_banded(ab, lower=True, select="i", select_range=(index, index))
+
+    def mode(self, st, index):
+        """The null vector φ (n_dof,) of K_ff for the scaled eigenvalue ``index``, max |translation| = 1."""
+        from scipy.linalg import eig_banded
+
+        ab, d = self.scaled_band(st)
+        _, V = eig_banded(ab, lower=True, select="i", select_range=(index, index))
+        phi = np.zeros(self.model.n_dof)
+        phi[self.system.free_dofs] = d * V[:, 0]
+        trans = np.abs(phi.reshape(-1, 3)[:, :2]).max()
+        return phi / trans
+
+
+def _negative_pivots(ab) -> int:
+    """Negative pivots of the banded LDLᵀ of ``ab`` (compiled when numba is installed)."""
+    kernel = _ldl_kernel()
+    neg = -1 if kernel is None else int(kernel(np.ascontiguousarray(ab.T)))
+    if neg < 0:  # no numba, or a zero pivot: the eigenvalues themselves (sbevx, about 12 ms on the finger)
+        from scipy.linalg import eigvals_banded
+
+        neg = int(np.sum(eigvals_banded(ab, lower=True, select="v", select_range=(-np.inf, 0.0)) < 0))
+    return neg
+
+
+def _ldl_kernel():
+    global _KERNEL
+    if _KERNEL is False:
+        try:
+            import numba
+        except ImportError:
+            _KERNEL = None
+            return None
+
+        @numba.njit(cache=True)
+        def ldl_negatives(abt):
+            # abt (n, kd + 1): abt[j, i - j] = K[i, j]; right-looking LDLᵀ on the lower band in place
+            n, W = abt.shape
+            kd = W - 1
+            a = abt.copy()
+            col = np.empty(kd)
+            neg = 0
+            for k in range(n):
+                d = a[k, 0]
+                if d < 0.0:
+                    neg += 1
+                if d == 0.0 or not np.isfinite(d):
+                    return -1
+                m = min(n - 1, k + kd) - k
+                for t in range(m):
+                    col[t] = a[k, 1 + t]  # K[k + 1 + t, k]
+                for t in range(m):
+                    lt = col[t] / d
+                    # K[k+1+t .. k+m, k+1+t] -= l_t · col[t .. m-1]
+                    for q in range(t, m):
+                        a[k + 1 + t, q - t] -= lt * col[q]
+            return neg
+
+        _KERNEL = ldl_negatives
+    return _KERNEL
+
+
+_KERNEL = False
+
+
+def _orient(model, phi):
+    """φ with the sign of docs/snap.md: the front beam's tip moves in +x; below 1e-6·max|φ| the back beam's
+    top junction decides. A generic frame: its largest translation is positive."""
+    n = len(model.contact_nodes)
+    if n:
+        for node in (n + 1, 2 * n + 1):  # the tip, then the back beam's last junction (geometry.beam_frame)
+            if abs(phi[3 * node]) >= 1e-6 * np.abs(phi).max():
+                return phi * np.sign(phi[3 * node])
+    tr = phi.reshape(-1, 3)[:, :2].ravel()
+    return phi * np.sign(tr[np.argmax(np.abs(tr))])
+
+
+def _members(model, phi, top=2) -> tuple:
+    """Members (or elements) where the mode's translations are largest, as "name (peak %)"."""
+    amp = np.abs(phi.reshape(-1, 3)[:, :2]).max(axis=1)[model.conn].max(axis=1)  # (n_elem,)
+    names = np.asarray(model.member) if model.member else np.array([f"element {e}" for e in range(model.n_elem)])
+    peak = {}
+    for name, a in zip(names, amp):
+        peak[name] = max(peak.get(name, 0.0), float(a))
+    best = sorted(peak.items(), key=lambda kv: -kv[1])[:top]
+    return tuple(f"{n} ({100 * a / best[0][1]:.0f} %)" for n, a in best)
+
+
+@dataclass
+class Outcome:
+    """What :func:`follow` found: the path's points, the critical points, the snap, the last state."""
+
+    converged: bool
+    message: str
+    points: list
+    critical_points: tuple
+    snap: Snap | None
+    stable: bool
+    imperfection: np.ndarray
+
+
+def follow(model, system, start_u, c, uc0, v, F0, F1, tol, atol, max_iter, eps=DEFAULT_EPS, ds_max=0.02,
+           max_steps=2000, max_arc=20.0, max_restarts=6) -> Outcome:
+    """Follow the path from the stable equilibrium ``start_u`` (at λ = 0 of u_c0 → v) to a stable λ = 1.
+
+    Parameters
+    ----------
+    model, system : FrameModel and the BandedSystem of its free DOFs
+    start_u : (n_dof,) a stable equilibrium on the path (its controlled values at some λ in [0, 1))
+    c, uc0, v : (m,) controlled DOFs, their values at λ = 0 and at λ = 1 [m, rad]
+    F0, F1 : (n_dof,) applied loads at λ = 0 and λ = 1 [N, N·m]
+    tol, atol, max_iter : Newton controls (as in :func:`corot.control.solve_path`)
+    eps : imperfection factor ε (docs/snap.md)
+    ds_max : largest arc-length step (s = 1: the motion of a unit λ at the start state)
+    max_steps, max_arc : the budget: steps and total arc length; beyond either, non-convergence
+    max_restarts : re-followings after bifurcations
+    """
+    p = _Path(model, system, c, uc0, v, F0, F1, tol, atol, max_iter)
+    D = v - uc0
+    j = int(np.argmax(np.abs(D)))
+    A = p.at_lambda(start_u, float((start_u[c][j] - uc0[j]) / D[j]))
+    if isinstance(A, str):
+        return Outcome(False, f"the start state is not an equilibrium ({A})", [], (), None, False, p.f)
+    try:
+        p.scale_metric(A.st)
+    except SingularTangent as exc:
+        return Outcome(False, f"the start state's tangent is singular ({exc})", [], (), None, False, p.f)
+    A = p.finish(A, None)
+    points, stable, cps = [(0.0, A)], [(0.0, A)], []  # (arc position, point)
+    snap_start, first_after, snap = None, None, None  # (arc, point) of the limit point where stability was lost
+    arc, ds, restarts, steps, seen = 0.0, 0.25 * ds_max, 0, 0, []
+    f_used = p.f
+
+    def fail(why):
+        last = points[-1][1]
+        return Outcome(False, f"{why}; the path was followed to lambda = {last.lam:.6g} "
+                              f"({_fmt(p.uc(last.lam), c)}, {last.n_neg} negative eigenvalues)",
+                       [P for _, P in points], tuple(cp for _, cp in cps), snap, False, p.f)
+
+    while True:
+        steps += 1
+        if steps > max_steps or arc > max_arc:
+            return fail(f"no stable state at lambda = 1 within the arc-length budget ({max_steps} steps, "
+                        f"arc length {max_arc:g} times the prescribed displacement)")
+        B = p.arc(A, ds)
+        why = B if isinstance(B, str) else _rejected(p, A, p.finish(B, B.u - A.u), ds)
+        if why is not None:
+            ds /= 2
+            if ds < 1e-10:
+                return fail(f"the path cannot be followed further ({why})")
+            continue
+        if B.n_neg != A.n_neg:
+            cp, before = _locate(p, model, A, B, ds)
+            if cp.kind == "bifurcation":
+                restarts += 1
+                if restarts > max_restarts:
+                    return fail(f"more than {max_restarts} re-followings after bifurcations")
+                if any(abs(float(phi @ cp.mode)) > 0.9 * np.linalg.norm(phi) * np.linalg.norm(cp.mode) for phi in seen):
+                    ds_max /= 4  # the same mode again: the bend of the imperfect path was cut across
+                else:
+                    seen.append(cp.mode)
+                    cps.append((arc, cp))
+                    # a force on the free translations (the mode's rotations would make it a moment in N/m)
+                    p.f = p.f + eps * float(np.linalg.norm(cp.reactions)) * cp.mode * (p.free & p.trans)
+                    f_used = p.f
+                log.info("bifurcation at lambda = %.6g: re-following with an imperfection", cp.lam)
+                arc_c = arc + _arc_to(p, A, before)
+                arc, R = ([(s, P) for s, P in stable if arc_c - s >= 0.5 * ds_max] or stable[:1])[-1]
+                A = p.at_lambda(R.u, R.lam)
+                if isinstance(A, str):
+                    return fail(f"the restart after the bifurcation at lambda = {cp.lam:.6g} failed ({A})")
+                A = p.finish(A, R.t)
+                points = [(s, P) for s, P in points if s < arc] + [(arc, A)]
+                stable = [(s, P) for s, P in stable if s < arc] + [(arc, A)]
+                cps = [(s, q) for s, q in cps if s <= arc or q is cp]
+                if snap_start is not None and snap_start[0] > arc:
+                    snap_start, first_after = None, None
+                ds = min(ds, 0.25 * ds_max)
+                continue
+            cps.append((arc, cp))
+            if A.n_neg == 0 and snap_start is None and snap is None:
+                snap_start = (arc, before)
+        if snap_start is not None and first_after is None and A.n_neg > 0 and B.n_neg == 0:
+            first_after = B
+        if A.n_neg == 0 and B.n_neg == 0:
+            lam_s = None if snap_start is None else snap_start[1].lam
+            if lam_s is not None and first_after is not None and (A.lam - lam_s) * (B.lam - lam_s) <= 0:
+                L = _land(p, A, B, lam_s)
+                if L is not None:
+                    snap, snap_start = _snap(c, p, snap_start[1], L), None
+            if (A.lam - 1.0) * (B.lam - 1.0) <= 0:
+                L = _land(p, A, B, 1.0)
+                if L is None:
+                    ds /= 2
+                    continue
+                if snap_start is not None:  # the stable branch does not reach back to the snap's displacement
+                    snap = _snap(c, p, snap_start[1], first_after or L)
+                L, note = _release(p, L, ds_max)
+                return Outcome(True, note, [P for _, P in points] + [L], tuple(q for _, q in cps), snap, True, f_used)
+        arc += ds
+        points.append((arc, B))
+        if B.n_neg == 0:
+            stable.append((arc, B))
+        A = B
+        if B.n_iter <= 3:
+            ds = min(1.5 * ds, ds_max)
+
+
+def _release(p, L, ds_max):
+    """The final state without the imperfection force: the selected branch's equilibrium of the structure itself.
+
+    Newton at λ = 1 from the imperfect state; kept only if it converges to a
+    stable state within a step of it, else the imperfect state is reported
+    and the note says why.
+    """
+    if not np.any(p.f):
+        return L, "converged"
+    f, p.f = p.f, np.zeros_like(p.f)
+    P = p.at_lambda(L.u, 1.0)
+    if not isinstance(P, str):
+        P = p.finish(P, None)
+        if P.n_neg == 0 and p.norm(P.u - L.u) <= ds_max:
+            return P, "converged"
+    p.f = f
+    why = P if isinstance(P, str) else "it lands on another state"
+    return L, f"converged with the imperfection force kept (removing it failed: {why})"
+
+
+def _rejected(p, A, B, ds):
+    """Why the step A -> B is not accepted (None if it is): a jump, a sharp turn, two events at once."""
+    if p.norm(B.u - (A.u + ds * A.t)) > ds:
+        return "the corrector moved further than the step (a branch jump)"
+    if float(np.sum(p.W * A.t * B.t)) < MAX_TURN:
+        return "the tangent turned by more than 20 degrees"
+    if abs(B.n_neg - A.n_neg) > 1 or (B.n_neg != A.n_neg and (B.lam - 1) * (A.lam - 1) <= 0):
+        return "two events in one step"
+    return None
+
+
+def _arc_to(p, A, P) -> float:
+    return float(np.sum(p.W * A.t * (P.u - A.u)))
+
+
+def _land(p, A, B, lam):
+    """The equilibrium at ``lam`` between A and B (stable), from the linear interpolation; None if it fails."""
+    th = (lam - A.lam) / (B.lam - A.lam) if B.lam != A.lam else 0.0
+    guess = A.u + th * (B.u - A.u)
+    L = p.at_lambda(guess, lam)
+    if isinstance(L, str):
+        return None
+    L = p.finish(L, B.u - A.u)
+    if L.n_neg or p.norm(L.u - guess) > p.norm(B.u - A.u):
+        return None
+    return L
+
+
+def _snap(c, p, before, after) -> Snap:
+    return Snap(displacement_from=p.uc(before.lam), displacement_to=after.u[c].copy(),
+                reactions_before=before.F_int[c].copy(), reactions_after=after.F_int[c].copy(), controlled=c)
+
+
+def _locate(p, model, A, B, ds):
+    """The critical point between A and B (the count of negative eigenvalues differs by one).
+
+    Illinois regula falsi on s ↦ μ_k(s), the k-th (k = min of the two counts)
+    eigenvalue of the scaled K_ff at the arc-length solution of length s
+    from A, to a bracket of 1e-9 of a unit arc. Returns the CriticalPoint and
+    the bracket's end on A's side (the last point before it).
+    """
+    k = min(A.n_neg, B.n_neg)
+    lo, hi = (0.0, A), (ds, B)
+    f_lo, f_hi = float(p.eigs(A.st, k)[0]), float(p.eigs(B.st, k)[0])
+    side = 0
+    while hi[0] - lo[0] > 1e-9:
+        s = (lo[0] * f_hi - hi[0] * f_lo) / (f_hi - f_lo)
+        if not lo[0] < s < hi[0]:
+            s = 0.5 * (lo[0] + hi[0])
+        P = p.arc(A, s)
+        if isinstance(P, str):  # next to the singular point Newton can fail: bisect instead
+            s = 0.5 * (lo[0] + hi[0])
+            P = p.arc(A, s)
+            if isinstance(P, str):
+                break
+        fs = float(p.eigs(P.st, k)[0])
+        if np.sign(fs) == np.sign(f_lo):
+            lo, f_lo = (s, P), fs
+            f_hi, side = (f_hi / 2 if side == -1 else f_hi), -1  # Illinois: halve the stale end's value
+        else:
+            hi, f_hi = (s, P), fs
+            f_lo, side = (f_lo / 2 if side == 1 else f_lo), 1
+    crit = lo[1] if abs(f_lo) <= abs(f_hi) else hi[1]
+    phi = _orient(model, p.mode(crit.st, k))
+    # dλ/ds changes sign at a limit point: λ on both sides of it lies below (or above) λ_c; at a bifurcation
+    # the path goes on through it. The sides are taken half a step away (the tangent itself is unreliable
+    # there: K_ff⁻¹·g picks up the nearly singular mode)
+    s_c = lo[0] if crit is lo[1] else hi[0]
+    sides = []
+    for s in (s_c - 0.5 * ds, s_c + 0.5 * ds):
+        P = A if s <= 0 else p.arc(A, s)
+        sides.append(P if not isinstance(P, str) else (A if s < s_c else B))
+    kind = "limit" if (sides[0].lam - crit.lam) * (sides[1].lam - crit.lam) > 0 else "bifurcation"
+    cp = CriticalPoint(kind=kind, lam=float(crit.lam), displacement=p.uc(crit.lam), reactions=crit.F_int[p.c].copy(),
+                       members=_members(model, phi), n_negative=(A.n_neg, B.n_neg), controlled=p.c, mode=phi)
+    return cp, lo[1]
