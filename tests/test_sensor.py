@@ -47,15 +47,17 @@ def test_backends_agree_on_a_stream(model):
         np.testing.assert_allclose(ra.forces_N, rb.forces_N, rtol=1e-10, atol=1e-12)
 
 
-def test_an_update_past_the_tips_buckling_is_reported_and_the_stream_goes_on(model):
+def test_an_update_past_the_tips_snap_is_reported_and_the_stream_goes_on(model):
     sensor = Sensor(model, [9])
     assert sensor.update([8e-3]).converged
-    r = sensor.update([10e-3])  # the connected path ends at the bifurcation at 9.07 mm
-    assert not r.converged and r.forces_N is None
-    assert "bifurcation" in r.message or "singular" in r.message
-    again = sensor.update([8.5e-3])  # from the last equilibrium, 8 mm
-    assert again.converged
-    np.testing.assert_allclose(again.forces_N, sense(model, [9], [8.5e-3]).forces_N, rtol=1e-9)
+    r = sensor.update([10e-3])  # the connected path folds at 9.06 mm: the finger snaps (docs/snap.md)
+    assert r.converged and r.snapped and r.post_snap and r.stable
+    assert "limit point" in r.message and "post-snap" in r.message
+    again = sensor.update([8.5e-3])  # back from 10 mm: on the post-snap branch, which reaches down to 6.3 mm
+    assert again.converged and again.post_snap and not again.snapped
+    post = sense(model, [9], [8.5e-3], n_inc=1, start=sense(model, [9], [10e-3]))
+    np.testing.assert_allclose(again.forces_N, post.forces_N, rtol=1e-9)
+    assert again.forces_N[0] < 0.5 * sense(model, [9], [8.5e-3]).forces_N[0]  # not the pre-snap branch
 
 
 def test_sticking_contact_holds_uy(model):

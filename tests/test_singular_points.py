@@ -44,7 +44,9 @@ def test_an_euler_column_is_a_bifurcation_at_the_euler_load():
     lowest = {}
     for f in (0.9, 0.995, 1.005):
         d = -f * P_cr * L / EA
-        r = solve_path(m, controlled=c, values=[d], n_inc=10, tol=1e-12)
+        # continuation=False: the straight path itself, past the bifurcation (the arc-length path would
+        # take the buckled branch there: tests/test_snap_through.py)
+        r = solve_path(m, controlled=c, values=[d], n_inc=10, tol=1e-12, continuation=False)
         assert r.converged
         assert -r.F_ext[c[0]] == pytest.approx(f * P_cr, rel=1e-6)
         lowest[f] = singular_point(m, evaluate(m, r.u), free, c, [d], np.zeros(m.n_dof))
@@ -58,7 +60,7 @@ def test_the_finger_names_the_member_that_buckles():
     # before 10 mm; the message says it is a bifurcation and which members carry the mode
     m = from_design(FinRayDesign(), mesh="dense", length_model="rigid", mu=0.376, shear=True, axial="neo-hookean",
                     contact_point="centre")
-    s = sense(m, (9,), (10e-3,), tol=1e-9)
+    s = sense(m, (9,), (10e-3,), tol=1e-9, continuation=False)  # stop there (by arc length it snaps on)
     assert not s.converged
     assert "a bifurcation" in s.message
     assert "crossbeam 1" in s.message or "back beam, node 1 to node 2" in s.message
