@@ -69,6 +69,9 @@ class CriticalPoint:
     reactions : (m,) the forces at the controlled DOFs there [N or N·m]
     members : the members (or elements) where |φ| is largest, largest first
     n_negative : negative eigenvalues of K_ff before and after it
+    alignment : |φ·g| / (‖φ‖·‖g‖) in the diagonally scaled DOFs, g the load direction
+        ΔF_f − K_fc·D: zero at a bifurcation, of order one at a clear limit point; a
+        limit point with a tiny alignment is nearly a bifurcation
     mode : (n_dof,) the critical mode φ, max |translation| = 1
     """
 
@@ -78,6 +81,7 @@ class CriticalPoint:
     reactions: np.ndarray
     members: tuple
     n_negative: tuple
+    alignment: float
     controlled: np.ndarray = field(repr=False)
     mode: np.ndarray = field(repr=False)
 
@@ -92,7 +96,7 @@ class CriticalPoint:
     def to_json(self) -> dict:
         return {"kind": self.kind, "lam": self.lam, "displacement": self.displacement.tolist(),
                 "reactions": self.reactions.tolist(), "members": list(self.members),
-                "n_negative": list(self.n_negative)}
+                "n_negative": list(self.n_negative), "alignment": self.alignment}
 
 
 @dataclass(frozen=True)
@@ -564,6 +568,13 @@ def _locate(p, model, A, B, ds):
         P = A if s <= 0 else p.arc(A, s)
         sides.append(P if not isinstance(P, str) else (A if s < s_c else B))
     kind = "limit" if (sides[0].lam - crit.lam) * (sides[1].lam - crit.lam) > 0 else "bifurcation"
+    # how far the mode is from orthogonal to the load: φ·g vanishes at a bifurcation (invariant under the
+    # diagonal scaling, ψ = φ/d and d·g, which makes the ratio independent of the DOFs' units)
+    _, d = p.scaled_band(crit.st)
+    f = p.system.free_dofs
+    psi, g = phi[f] / d, p.g(crit.st)[f] * d
+    align = abs(float(psi @ g)) / max(float(np.linalg.norm(psi) * np.linalg.norm(g)), 1e-300)
     cp = CriticalPoint(kind=kind, lam=float(crit.lam), displacement=p.uc(crit.lam), reactions=crit.F_int[p.c].copy(),
-                       members=_members(model, phi), n_negative=(A.n_neg, B.n_neg), controlled=p.c, mode=phi)
+                       members=_members(model, phi), n_negative=(A.n_neg, B.n_neg), alignment=align,
+                       controlled=p.c, mode=phi)
     return cp, lo[1]
