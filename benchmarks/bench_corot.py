@@ -4,7 +4,7 @@ Prints figures for the numpy backend and, when numba is installed, the compiled
 one (corot.fast); not a test. Run: python benchmarks/bench_corot.py
 Targets: the default model cold (0 -> 10 mm) <= 3 ms, a warm
 update <= 0.25 ms; ``finray sense --node 5 --disp 10mm --json`` <= 0.5 s as a
-whole process. The machine is shared: figures are the best of repeated runs.
+whole process. Last, the tip cases past their snap (docs/snap.md). The machine is shared: figures are the best of repeated runs.
 """
 
 from __future__ import annotations
@@ -39,6 +39,25 @@ def main():
     cli_process()
     for model in (default, dense):
         bench(model)
+    past_the_snap(default)
+
+
+def past_the_snap(model):
+    """The tip cases at 10 mm, followed by arc length past their folds (docs/snap.md): time, steps, the snap."""
+    print(f"=== past the snap (arc-length continuation), {model!r}")
+    for labels in ([9], [8, 9], [7, 8, 9]):
+        D = [10e-3] * len(labels)
+        times = []
+        for _ in range(3):
+            t0 = time.perf_counter()
+            r = sense(model, labels, D)
+            times.append(time.perf_counter() - t0)
+        snap = r.snap
+        print(f"nodes {labels} at 10 mm: best {min(times):.2f} s, {r.solve.n_inc} steps, "
+              f"{len(r.critical_points)} critical points ({', '.join(cp.kind for cp in r.critical_points)}); "
+              f"F = {np.round(r.forces_N, 4).tolist()} N; snapped at "
+              f"{np.round(r.snap_displacement_m * 1e3, 4).tolist()} mm, "
+              f"{np.round(snap.reactions_before, 4).tolist()} -> {np.round(snap.reactions_after, 4).tolist()} N")
 
 
 def cli_process():

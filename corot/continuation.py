@@ -248,7 +248,8 @@ class _Path:
 
     def scaled_band(self, st):
         """K_ff scaled to unit diagonal (lower band storage) and the scaling d (n,)."""
-        ab = self.system.lower_band(st.K_t)
+        K_e = st.K_t if self.system.symmetric else 0.5 * (st.K_t + st.K_t.transpose(0, 2, 1))  # Eq. 6 cuts' FD tangent
+        ab = self.system.lower_band(K_e)
         d = 1.0 / np.sqrt(np.abs(ab[0]))
         n = ab.shape[1]
         for k in range(ab.shape[0]):
@@ -270,15 +271,35 @@ class _Path:
         return eigvals_banded(ab, lower=True, select="i", select_range=(index, index))
 
     def mode(self, st, index):
-        """The null vector φ (n_dof,) of K_ff for the scaled eigenvalue ``index``, max |translation| = 1."""
-        from scipy.linalg import eig_banded
+        """The null vector φ (n_dof,) of K_ff at a located critical point, max |translation| = 1.
 
+        Inverse iteration with the banded solve: at the critical point the
+        crossing eigenvalue is zero to the location's accuracy and the others
+        are not, so a few solves converge (checked: the Rayleigh quotient of
+        the scaled tangent falls below 1e-6 of its unit diagonal). Where it
+        does not, the scaled eigenvector ``index`` from LAPACK (sbevx, about
+        0.2 s on the finger).
+        """
         ab, d = self.scaled_band(st)
-        _, V = eig_banded(ab, lower=True, select="i", select_range=(index, index))
-        phi = np.zeros(self.model.n_dof)
-        phi[self.system.free_dofs] = d * V[:, 0]
-        trans = np.abs(phi.reshape(-1, 3)[:, :2]).max()
-        return phi / trans
+        f = self.system.free_dofs
+        x = np.zeros(self.model.n_dof)
+        x[f] = d * np.linspace(1.0, 2.0, len(f))  # deterministic start, not orthogonal to a smooth mode
+        try:
+            for _ in range(6):
+                x = self.system.solve(st.K_t, x * self.free)
+                x /= np.abs(x).max()
+            psi = x[f] / d
+            Kx = matvec_elements(self.model, st.K_t, x)[f] * d
+            ok = abs(float(psi @ Kx)) <= 1e-6 * float(psi @ psi)
+        except SingularTangent:  # exactly singular: the band eigensolver below
+            ok = False
+        if not ok:
+            from scipy.linalg import eig_banded
+
+            _, V = eig_banded(ab, lower=True, select="i", select_range=(index, index))
+            x = np.zeros(self.model.n_dof)
+            x[f] = d * V[:, 0]
+        return x / np.abs(x.reshape(-1, 3)[:, :2]).max()
 
 
 def _negative_pivots(ab) -> int:
@@ -386,6 +407,9 @@ def follow(model, system, start_u, c, uc0, v, F0, F1, tol, atol, max_iter, eps=D
     """
     p = _Path(model, system, c, uc0, v, F0, F1, tol, atol, max_iter)
     D = v - uc0
+    if not np.any(D):
+        return Outcome(False, "the prescribed values are those of the start state: no path to follow", [], (), None,
+                       False, p.f)
     j = int(np.argmax(np.abs(D)))
     A = p.at_lambda(start_u, float((start_u[c][j] - uc0[j]) / D[j]))
     if isinstance(A, str):

@@ -648,6 +648,8 @@ def solve_displacement_control(
         kw.pop("backend", None)
         kw.pop("factor", None)
         kw.pop("max_correction", None)
+        kw.pop("continuation", None)
+        kw.pop("eps", None)
         return solve_paper_displacement_control(model, controlled, values, n_inc=n_inc, **kw)
     raise ModelError(f"method must be 'exact' or 'paper', got {method!r}")
 
