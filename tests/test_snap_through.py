@@ -221,3 +221,33 @@ def test_a_sensor_crossing_the_snap_flags_it_in_that_update(finger, tip_results)
     after = sensor.update([10.2e-3, 10.2e-3])
     assert after.converged and not after.snapped and after.post_snap
     assert after.to_json()["post_snap"] and after.to_json()["snap_disp_m"] == at.snap_disp_m.tolist()
+
+
+# ---------------------------------------------------------------- what the results and the CLI say
+def test_a_path_that_stops_gives_no_number_and_says_where(finger):
+    # the first increment to 10 mm fails and may not be cut back; without continuation the path ends there
+    r = sense(finger, [9], [10e-3], n_inc=1, max_cutbacks=0, continuation=False)
+    assert not r.converged and r.forces_N is None and r.tangential_N is None  # never NaN
+    assert "load level 0" in r.message and "failed" in r.message
+    assert r.to_json()["forces_N"] is None
+    assert "F = None N" in repr(r) and len(repr(r)) < 200
+
+
+def test_the_cli_prints_the_snap_and_one_line_when_there_is_no_solution(monkeypatch, capsys):
+    import json
+
+    import corot
+    from validation.cli import main
+
+    assert main(["sense", "--node", "8", "--node", "9", "--disp", "10mm", "--disp", "10mm"]) == 0
+    out = capsys.readouterr().out
+    assert "POST-SNAP BRANCH" in out and "snapped at [8.1049, 8.1049] mm" in out and "limit point" in out
+    assert main(["sense", "--node", "8", "--node", "9", "--disp", "10mm", "--disp", "10mm", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["post_snap"] and d["stable"] and d["snap"]["force_drop"] and len(d["critical_points"]) == 2
+    real = corot.sense
+    monkeypatch.setattr(corot, "sense", lambda *a, **k: real(*a, **dict(k, n_inc=1, max_cutbacks=0,
+                                                                          continuation=False)))
+    assert main(["sense", "--node", "9", "--disp", "10mm"]) == 1
+    cap = capsys.readouterr()
+    assert cap.out == "" and len(cap.err.strip().splitlines()) == 1 and "no solution" in cap.err
