@@ -390,7 +390,7 @@ class Outcome:
 
 
 def follow(model, system, start_u, c, uc0, v, F0, F1, tol, atol, max_iter, eps=DEFAULT_EPS, ds_max=0.02,
-           max_steps=2000, max_arc=20.0, max_restarts=6) -> Outcome:
+           max_steps=600, max_arc=20.0, max_restarts=6) -> Outcome:
     """Follow the path from the stable equilibrium ``start_u`` (at λ = 0 of u_c0 → v) to a stable λ = 1.
 
     Parameters

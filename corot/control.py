@@ -470,10 +470,10 @@ def _continue(model, system, u0, c, v, F0, F1, tol, atol, max_iter, eps, path_la
         controlled=c,
         prescribed=v,
         method="exact",
-        snaps=() if out.snap is None else (out.snap.describe(),),
+        snaps=() if out.snap is None or not out.converged else (out.snap.describe(),),
         n_indefinite=int(n_indef),
         critical_points=out.critical_points,
-        snap=out.snap,
+        snap=out.snap if out.converged else None,  # a snap to no reported state is in the message only
         stable=out.stable if out.converged else None,
     )
 

@@ -125,7 +125,9 @@ def test_cantilever_frame_backends_agree(kGA):
 
 def test_non_convergence_is_reported_by_both(finger):
     # one increment of 60 mm with two corrector iterations and no cut-back cannot converge
-    a, b = _both(lambda **kw: sense(finger, [5], [60e-3], n_inc=1, max_iter=2, max_cutbacks=0, **kw))
+    # (the increments alone: continuation=False; past them both backends run the same numpy continuation)
+    a, b = _both(lambda **kw: sense(finger, [5], [60e-3], n_inc=1, max_iter=2, max_cutbacks=0, continuation=False,
+                                    **kw))
     assert not a.converged and not b.converged
     assert a.message == b.message
     assert a.solve.n_inc == b.solve.n_inc == 0
