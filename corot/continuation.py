@@ -418,85 +418,112 @@ def follow(model, system, start_u, c, uc0, v, F0, F1, tol, atol, max_iter, eps=D
         p.scale_metric(A.st)
     except SingularTangent as exc:
         return Outcome(False, f"the start state's tangent is singular ({exc})", [], (), None, False, p.f)
-    A = p.finish(A, None)
-    points, stable, cps = [(0.0, A)], [(0.0, A)], []  # (arc position, point)
-    snap_start, first_after, snap = None, None, None  # (arc, point) of the limit point where stability was lost
-    arc, ds, restarts, steps, seen = 0.0, 0.25 * ds_max, 0, 0, []
-    f_used = p.f
-
-    def fail(why):
-        last = points[-1][1]
-        return Outcome(False, f"{why}; the path was followed to lambda = {last.lam:.6g} "
-                              f"({_fmt(p.uc(last.lam), c)}, {last.n_neg} negative eigenvalues)",
-                       [P for _, P in points], tuple(cp for _, cp in cps), snap, False, p.f)
-
+    w = _Walk(p, p.finish(A, None), ds_max)
+    A = w.points[0][1]
     while True:
-        steps += 1
-        if steps > max_steps or arc > max_arc:
-            return fail(f"no stable state at lambda = 1 within the arc-length budget ({max_steps} steps, "
-                        f"arc length {max_arc:g} times the prescribed displacement)")
-        B = p.arc(A, ds)
-        why = B if isinstance(B, str) else _rejected(p, A, p.finish(B, B.u - A.u), ds)
+        w.steps += 1
+        if w.steps > max_steps or w.arc > max_arc:
+            return w.fail(f"no stable state at lambda = 1 within the budget ({max_steps} steps, arc length "
+                          f"{max_arc:g} in units of the start's motion per unit lambda)")
+        B = p.arc(A, w.ds)
+        why = B if isinstance(B, str) else _rejected(p, A, p.finish(B, B.u - A.u), w.ds)
         if why is not None:
-            ds /= 2
-            if ds < 1e-10:
-                return fail(f"the path cannot be followed further ({why})")
+            w.ds /= 2
+            if w.ds < 1e-10:
+                return w.fail(f"the path cannot be followed further ({why})")
             continue
         if B.n_neg != A.n_neg:
-            cp, before = _locate(p, model, A, B, ds)
+            cp, before = _locate(p, model, A, B, w.ds)
             if cp.kind == "bifurcation":
-                restarts += 1
-                if restarts > max_restarts:
-                    return fail(f"more than {max_restarts} re-followings after bifurcations")
-                if any(abs(float(phi @ cp.mode)) > 0.9 * np.linalg.norm(phi) * np.linalg.norm(cp.mode) for phi in seen):
-                    ds_max /= 4  # the same mode again: the bend of the imperfect path was cut across
-                else:
-                    seen.append(cp.mode)
-                    cps.append((arc, cp))
-                    # a force on the free translations (the mode's rotations would make it a moment in N/m)
-                    p.f = p.f + eps * float(np.linalg.norm(cp.reactions)) * cp.mode * (p.free & p.trans)
-                    f_used = p.f
-                log.info("bifurcation at lambda = %.6g: re-following with an imperfection", cp.lam)
-                arc_c = arc + _arc_to(p, A, before)
-                arc, R = ([(s, P) for s, P in stable if arc_c - s >= 0.5 * ds_max] or stable[:1])[-1]
-                A = p.at_lambda(R.u, R.lam)
-                if isinstance(A, str):
-                    return fail(f"the restart after the bifurcation at lambda = {cp.lam:.6g} failed ({A})")
-                A = p.finish(A, R.t)
-                points = [(s, P) for s, P in points if s < arc] + [(arc, A)]
-                stable = [(s, P) for s, P in stable if s < arc] + [(arc, A)]
-                cps = [(s, q) for s, q in cps if s <= arc or q is cp]
-                if snap_start is not None and snap_start[0] > arc:
-                    snap_start, first_after = None, None
-                ds = min(ds, 0.25 * ds_max)
+                A = w.restart(A, cp, before, eps, max_restarts)
+                if isinstance(A, Outcome):
+                    return A
                 continue
-            cps.append((arc, cp))
-            if A.n_neg == 0 and snap_start is None and snap is None:
-                snap_start = (arc, before)
-        if snap_start is not None and first_after is None and A.n_neg > 0 and B.n_neg == 0:
-            first_after = B
+            w.cps.append((w.arc, cp))
+            if A.n_neg == 0 and w.snap_start is None and w.snap is None:
+                w.snap_start = (w.arc, before)
+        if w.snap_start is not None and w.first_after is None and A.n_neg > 0 and B.n_neg == 0:
+            w.first_after = B
         if A.n_neg == 0 and B.n_neg == 0:
-            lam_s = None if snap_start is None else snap_start[1].lam
-            if lam_s is not None and first_after is not None and (A.lam - lam_s) * (B.lam - lam_s) <= 0:
-                L = _land(p, A, B, lam_s)
-                if L is not None:
-                    snap, snap_start = _snap(c, p, snap_start[1], L), None
+            w.resolve_snap(A, B)
             if (A.lam - 1.0) * (B.lam - 1.0) <= 0:
                 L = _land(p, A, B, 1.0)
                 if L is None:
-                    ds /= 2
+                    w.ds /= 2
                     continue
-                if snap_start is not None:  # the stable branch does not reach back to the snap's displacement
-                    snap = _snap(c, p, snap_start[1], first_after or L)
-                L, note = _release(p, L, ds_max)
-                return Outcome(True, note, [P for _, P in points] + [L], tuple(q for _, q in cps), snap, True, f_used)
-        arc += ds
-        points.append((arc, B))
+                return w.done(L)
+        w.arc += w.ds
+        w.points.append((w.arc, B))
         if B.n_neg == 0:
-            stable.append((arc, B))
+            w.stable.append((w.arc, B))
         A = B
         if B.n_iter <= 3:
-            ds = min(1.5 * ds, ds_max)
+            w.ds = min(1.5 * w.ds, w.ds_max)
+
+
+class _Walk:
+    """The state of :func:`follow`: the points passed (with their arc positions), the critical points, the snap."""
+
+    def __init__(self, p: _Path, A: _Point, ds_max: float):
+        self.p, self.ds_max, self.ds = p, ds_max, 0.25 * ds_max
+        self.points, self.stable, self.cps = [(0.0, A)], [(0.0, A)], []  # (arc position, point)
+        self.snap_start, self.first_after, self.snap = None, None, None  # (arc, point) where stability was lost
+        self.arc, self.restarts, self.steps, self.seen = 0.0, 0, 0, []
+        self.f_used = p.f
+
+    def fail(self, why) -> Outcome:
+        last, c = self.points[-1][1], self.p.c
+        return Outcome(False, f"{why}; the path was followed to lambda = {last.lam:.6g} "
+                              f"({_fmt(self.p.uc(last.lam), c)}, {last.n_neg} negative eigenvalues)",
+                       [P for _, P in self.points], tuple(cp for _, cp in self.cps), self.snap, False, self.p.f)
+
+    def restart(self, A, cp, before, eps, max_restarts):
+        """After the bifurcation ``cp``: the imperfection along its mode, and the last stable state before it
+        (a _Point to go on from, or the failed Outcome)."""
+        p = self.p
+        self.restarts += 1
+        if self.restarts > max_restarts:
+            return self.fail(f"more than {max_restarts} re-followings after bifurcations")
+        if any(abs(float(phi @ cp.mode)) > 0.9 * np.linalg.norm(phi) * np.linalg.norm(cp.mode) for phi in self.seen):
+            self.ds_max /= 4  # the same mode again: the bend of the imperfect path was cut across
+        else:
+            self.seen.append(cp.mode)
+            self.cps.append((self.arc, cp))
+            # a force on the free translations (the mode's rotations would make it a moment in N/m)
+            p.f = p.f + eps * float(np.linalg.norm(cp.reactions)) * cp.mode * (p.free & p.trans)
+            self.f_used = p.f
+        log.info("bifurcation at lambda = %.6g: re-following with an imperfection", cp.lam)
+        arc_c = self.arc + _arc_to(p, A, before)
+        arc, R = ([(s, P) for s, P in self.stable if arc_c - s >= 0.5 * self.ds_max] or self.stable[:1])[-1]
+        A = p.at_lambda(R.u, R.lam)
+        if isinstance(A, str):
+            return self.fail(f"the restart after the bifurcation at lambda = {cp.lam:.6g} failed ({A})")
+        A = p.finish(A, R.t)
+        self.arc = arc
+        self.points = [(s, P) for s, P in self.points if s < arc] + [(arc, A)]
+        self.stable = [(s, P) for s, P in self.stable if s < arc] + [(arc, A)]
+        self.cps = [(s, q) for s, q in self.cps if s <= arc or q is cp]
+        if self.snap_start is not None and self.snap_start[0] > arc:
+            self.snap_start, self.first_after = None, None
+        self.ds = min(self.ds, 0.25 * self.ds_max)
+        return A
+
+    def resolve_snap(self, A, B) -> None:
+        """On a stable step A → B that crosses the λ where the path lost stability: the state it snaps to."""
+        if self.snap_start is None or self.first_after is None:
+            return
+        lam_s = self.snap_start[1].lam
+        if (A.lam - lam_s) * (B.lam - lam_s) <= 0:
+            L = _land(self.p, A, B, lam_s)
+            if L is not None:
+                self.snap, self.snap_start = _snap(self.p.c, self.p, self.snap_start[1], L), None
+
+    def done(self, L) -> Outcome:
+        if self.snap_start is not None:  # the stable branch does not reach back to the snap's displacement
+            self.snap = _snap(self.p.c, self.p, self.snap_start[1], self.first_after or L)
+        L, note = _release(self.p, L, self.ds_max)
+        return Outcome(True, note, [P for _, P in self.points] + [L], tuple(q for _, q in self.cps), self.snap, True,
+                       self.f_used)
 
 
 def _release(p, L, ds_max):
