@@ -7,7 +7,7 @@ met. Equilibrium r(u_f, λ) = F(λ) + f − F_int(u) = 0 on the free DOFs, and
 one arc-length equation (Riks' normal plane): tᵀ·W·(u − u_A) = Δs, t the
 unit tangent at the last point A in the metric W (translations in m,
 rotations times the mean element length, scaled so that s ≈ λ where the
-path starts). Each Newton step is solved by block
+path starts, for a path of a tenth of the frame's size or more). Each Newton step is solved by block
 elimination with the banded factor of K_ff (two right-hand sides, Crisfield
 (1991) Eq. 9.20): K_ff·[x_r, x_g] = [r, g], g = ΔF_f − K_fc·D, then
 δλ from the linearised constraint and δu_f = x_r + δλ·x_g.
@@ -172,9 +172,14 @@ class _Path:
         self.trans[2::3] = False
 
     def scale_metric(self, st) -> None:
-        """Divide the metric by the motion per unit λ at ``st``: then s ≈ λ where the path starts."""
+        """Scale the metric to the motion per unit λ at ``st``: s ≈ λ where the path starts, for a prescribed
+        displacement of at least a tenth of the frame's size (a short path, such as one sample of a sensor,
+        is measured in that tenth instead, so that its steps and budget are those of a long one)."""
         x = self.system.solve(st.K_t, self.g(st))
-        self.W = self.W / max(float(np.sum(self.W * (x + self.D) ** 2)), 1e-300)
+        X = self.model.X
+        reach = 0.1 * float(np.max(X.max(axis=0) - X.min(axis=0)))
+        size = float(np.linalg.norm(self.D[self.c][self.trans[self.c]])) or reach
+        self.W = self.W / max(float(np.sum(self.W * (x + self.D) ** 2)), 1e-300) * (size / max(size, reach)) ** 2
 
     def uc(self, lam):
         return self.v + (lam - 1.0) * (self.v - self.uc0)  # exactly v at λ = 1
@@ -401,7 +406,8 @@ def follow(model, system, start_u, c, uc0, v, F0, F1, tol, atol, max_iter, eps=D
     F0, F1 : (n_dof,) applied loads at λ = 0 and λ = 1 [N, N·m]
     tol, atol, max_iter : Newton controls (as in :func:`corot.control.solve_path`)
     eps : imperfection factor ε (docs/snap.md)
-    ds_max : largest arc-length step (s = 1: the motion of a unit λ at the start state)
+    ds_max : largest arc-length step (s = 1: the motion of a unit λ at the start state, or of a tenth of
+        the frame's size if the prescribed displacement is shorter)
     max_steps, max_arc : the budget: steps and total arc length; beyond either, non-convergence
     max_restarts : re-followings after bifurcations
     """

@@ -117,3 +117,21 @@ def test_marker_file_is_what_its_generator_makes(tmp_path):
     # the same reference solve (converged to 1e-9 relative) and the same noise draw; the file keeps 1e-6 mm
     assert np.allclose(a, b, rtol=0, atol=2e-5)
     assert force == pytest.approx(_header_force(committed), rel=1e-6)
+
+
+def test_snap_through_example_flags_the_sample_that_crosses_the_fold(capsys):
+    from corot import from_design, sense
+    from geometry import FinRayDesign
+
+    samples, readings = load("snap_through").main()
+    assert all(r.converged and r.stable for r in readings)
+    snapped = [k for k, r in enumerate(readings) if r.snapped]
+    assert len(snapped) == 1
+    k = snapped[0]
+    # the update that snaps is the first whose displacement lies beyond the fold it reports
+    assert samples[k - 1] < readings[k].snap_disp_m[0] <= samples[k]
+    assert all(r.post_snap for r in readings[k:]) and not any(r.post_snap for r in readings[:k])
+    # the streamed post-snap forces at 10 mm are those of one cold solve from the unloaded finger
+    cold = sense(from_design(FinRayDesign()), [8, 9], [10e-3, 10e-3])
+    np.testing.assert_allclose(readings[-1].forces_N, cold.forces_N, rtol=1e-8)  # two paths, round-off apart
+    assert "snapped at" in capsys.readouterr().out

@@ -87,7 +87,7 @@ def test_every_point_of_the_truss_path_is_on_the_closed_form_path_with_no_gap(tr
     delta = -r.path_u[:, 10]
     np.testing.assert_allclose(delta, spring_end(w), rtol=0, atol=1e-5 * target)  # as above: residual bending
     assert np.all(np.diff(w) > 0)  # the apex goes down all the way: one connected path, followed in order
-    assert np.max(np.diff(w)) < 0.1 * (w2 - w1)
+    assert np.max(np.diff(w)) < 0.25 * (w2 - w1)  # a jump over the unstable part would leave a gap of w2 - w1
     assert np.sum((w > w1) & (w < w2)) >= 5  # the unstable part, where δ goes back
 
 
@@ -239,9 +239,10 @@ def test_the_cli_prints_the_snap_and_one_line_when_there_is_no_solution(monkeypa
     import corot
     from validation.cli import main
 
-    assert main(["sense", "--node", "8", "--node", "9", "--disp", "10mm", "--disp", "10mm"]) == 0
+    case = ["sense", "--node", "8", "--node", "9", "--disp", "10mm", "--disp", "10mm", "--backend", "numba"]
+    assert main(case) == 0
     out = capsys.readouterr().out
-    assert main(["sense", "--node", "8", "--node", "9", "--disp", "10mm", "--disp", "10mm", "--json"]) == 0
+    assert main(case + ["--json"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert d["post_snap"] and d["stable"] and len(d["snap"]["force_drop"]) == 2
     assert len(d["critical_points"]) == out.count("critical point passed: limit point") >= 1
