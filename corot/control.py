@@ -292,7 +292,9 @@ def solve_path(
         cannot reach the target on a stable state (a critical point lies on
         it) is followed on by arc length through its critical points
         (:func:`corot.continuation.follow`, docs/snap.md); False stops there
-        and reports why, as force control does
+        and reports why, as force control does. Not for literal Eq. 6 cuts
+        (``model.fd_tangent``): without a strain energy their tangent is not
+        symmetric and stability is not defined
     eps : the imperfection factor ε of a bifurcation (docs/snap.md)
 
     Returns
@@ -313,7 +315,9 @@ def solve_path(
     free = ~model.fixed
     free[c] = False
     system = _system(model, free)
-    arc = continuation and len(c) > 0
+    # the continuation needs a symmetric tangent (a strain energy) to tell stable from unstable; the literal
+    # Eq. 6 cuts have none (their central-difference tangent is not symmetric): their paths stop as before
+    arc = continuation and len(c) > 0 and not model.fd_tangent
     if not (np.isfinite(eps) and eps > 0):
         raise ModelError(f"eps (imperfection factor, -) must be positive, got {eps!r}")
     if _use_fast(backend) and not model.fd_tangent:
@@ -383,6 +387,9 @@ def solve_path(
             why = singular_point(model, state, free, c, v - uc0, F1 - F0)
             if why:
                 message += f"; {why}"
+            if continuation and len(c) and model.fd_tangent:
+                message += ("; not followed past it: the literal Eq. 6 cuts have no strain energy, so the "
+                            "stability that docs/snap.md follows is not defined")
             break
         dlam /= 2.0
     converged = lam >= 1.0 - 1e-12

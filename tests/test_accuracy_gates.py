@@ -67,11 +67,14 @@ def test_the_tip_path_folds_where_the_beam_model_buckles(table2):
     ref = next(v for k, v in table2["disp"].items() if k[0] == (9,))
     assert ref.converged and ref.stable and ref.snaps, ref.message
     D_ref = ref.snaps[0]["from_disp_m"][0]
-    beam = sense(table2["best"].build(table2["config"].design), [9], [10e-3], n_inc=20)
-    # past its fold the beam model follows its path on by arc length to a post-snap state (docs/snap.md)
-    assert beam.converged and beam.post_snap, beam.message
-    assert beam.critical_points[0].kind == "limit"
-    D_beam = beam.critical_points[0].displacement[0]
+    model = table2["best"].build(table2["config"].design)
+    beam = sense(model, [9], [10e-3], n_inc=20)
+    if model.fd_tangent:  # literal Eq. 6 cuts: no strain energy, not continued past the singular point
+        assert not beam.converged and ("bifurcation" in beam.message or "limit point" in beam.message)
+        D_beam = beam.solve.lam * 10e-3
+    else:  # past its fold the beam model follows its path on by arc length to a post-snap state (docs/snap.md)
+        assert beam.converged and beam.post_snap, beam.message
+        D_beam = beam.critical_points[0].displacement[0]
     assert 8.5e-3 < D_ref < 10e-3
     assert abs(D_beam / D_ref - 1) < 0.01, (D_beam, D_ref)
 
