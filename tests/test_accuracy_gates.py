@@ -7,8 +7,8 @@ Table II gate, the held-out Table III gate and the exact multi-node reach
 run in the default suite, and so does Table IV's mean over the cells that
 converge (its gate also asks for all of them); the Table II gate must fail
 for a model whose modulus is off by 10 %. The full gates over Tables II-IV
-run with ``--runslow``; they do not all hold yet (see the note in
-``test_all_gates_on_tables_II_to_IV``).
+run with ``--runslow``, every cell included: past the tip's critical
+points both models give the state after the snap (docs/snap.md).
 """
 
 import dataclasses
@@ -139,9 +139,8 @@ def test_table_IV_mean_over_its_converged_cells_holds_for_the_calibrated_model(t
 
 @pytest.mark.slow
 def test_all_gates_on_tables_II_to_IV(tmp_path_factory):
-    # The means hold, but three cases past the tip's buckling do not converge in the beam model
-    # (9, 8+9 and 7+8+9 @ 10 mm: their connected paths end at a bifurcation; README, Known limits),
-    # so the convergence gate and Table IV's completeness fail. This test states the target.
+    # every cell of Tables II-IV converges in both models, the three tip cases past their snap
+    # (docs/snap.md), with no list of exceptions (validation/gates.py)
     config = _config(tmp_path_factory)
     cases = load_cases()
     rows = [r for t in cases.tables for r in t.rows]

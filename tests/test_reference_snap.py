@@ -212,3 +212,16 @@ def test_the_quick_tip_case_lands_on_a_stable_post_snap_state_and_reports_the_sn
     assert f.n_negative == 0
     # the post-snap force is smaller than the force at the fold (the finger carries less after it)
     assert 0 < r.forces_N[0, 0] < first.force_N[0]
+    # the beam model, following its own path by its own continuation (corot/continuation.py), reaches the
+    # same post-snap branch: the two models agree within 1 %, the size of their differences on the
+    # tables' other cells (Table IV's largest |e| is below 2 %) plus the quick mesh's error against the
+    # default one at this cell (0.05 %); a model that jumped to another branch would differ by
+    # more than 60 % (the forces before and after the snap are 2.9 and 1.1 N)
+    from corot import DEFAULT_SPEC, from_design, sense
+    from geometry import FinRayDesign
+
+    beam = sense(from_design(FinRayDesign()), [9], [10e-3])
+    assert beam.converged and beam.post_snap and beam.stable
+    assert beam.forces_N[0] == pytest.approx(r.forces_N[0, 0], rel=0.01)
+    assert beam.critical_points[0].displacement[0] == pytest.approx(first.disp_m[0], rel=0.01)
+    assert from_design(FinRayDesign()).spec == DEFAULT_SPEC

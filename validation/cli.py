@@ -7,6 +7,7 @@
     finray estimate --markers FILE [--json]   (contacts from marker displacements)
     finray estimate --markers FILE --stream   (one JSON frame of marker observations per stdin line)
     finray estimate-validate --out DIR [--quick]
+    finray snap --out DIR [--quick]           (the tip cases past their snap, both models)
     finray reference --node 5 --disp 10mm [--quick] [--json]
     finray convergence --node 5 [--quick]
     finray tables --out DIR [--quick]
@@ -141,9 +142,10 @@ def build_parser(light: bool = False) -> argparse.ArgumentParser:
     cli_tables.register(sub)
     cli_designs.register(sub, cli_tables._run_options)
     idealisation.register(sub)
-    from . import estimate_study
+    from . import estimate_study, snap_study
 
     estimate_study.register(sub)
+    snap_study.register(sub)
     return parser
 
 
