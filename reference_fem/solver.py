@@ -239,7 +239,8 @@ def _released(problem, rec, path, starts, opts, force_cap, kw, cache, force_limi
 
 
 def _release_one(problem, rec, j, force, starts, get, opts, force_cap, kw, force_limit) -> str:
-    """Waypoint j: modified Newton, then Newton from the nearest path point, then the full march."""
+    """Waypoint j: modified Newton, then full Newton, from start state j, then Newton from the nearest path
+    point, then the full march."""
     if force_limit is not None and problem.m == 1 and abs(float(force[0])) > force_limit:
         return (f"no equilibrium on the connected path: {abs(float(force[0])):.4g} N exceeds the largest force, "
                 f"{force_limit:.4g} N, that the pad carries on its displacement path before it folds")
@@ -249,6 +250,11 @@ def _release_one(problem, rec, j, force, starts, get, opts, force_cap, kw, force
     if start is None:
         return "element inversion (det F <= 0) in the start state"
     res = newton(start, force, "force", opts, fixed=start.factor("force"))
+    if not res.converged:
+        # full Newton from the same state: the equilibrium under the force next to it, also where the
+        # state is unstable under force control (past a snap its force falls as the push grows, and
+        # the modified iteration slows down there)
+        res = newton(start, force, "force", opts)
     if not res.converged:
         # far from the state's own reactions: Newton from the point of the displacement path
         # (piecewise linear through the start states) whose pad reactions are nearest the force

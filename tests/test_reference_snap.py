@@ -225,3 +225,15 @@ def test_the_quick_tip_case_lands_on_a_stable_post_snap_state_and_reports_the_sn
     assert beam.forces_N[0] == pytest.approx(r.forces_N[0, 0], rel=0.01)
     assert beam.critical_points[0].displacement[0] == pytest.approx(first.disp_m[0], rel=0.01)
     assert from_design(FinRayDesign()).spec == DEFAULT_SPEC
+    # the tables' force job of the row (several columns released from their displacement-path states in
+    # one job) finds the equilibrium under the beam's force next to the post-snap state at 10 mm, not
+    # the pre-snap state of equal force near 3 mm: the post-snap state is unstable under force control
+    # (its force falls as the push grows), so only a Newton started from it reaches it
+    early = solve_reference(mesh, [9], disp=[3e-3], keep_field=False, return_states=True)
+    forces = [[early.forces_N[0, 0]], [beam.forces_N[0]]]
+    job = solve_reference(mesh, [9], force=forces, start_states=np.vstack([early.states, r.states]),
+                          keep_field=False)
+    assert job.converged, job.message
+    assert job.displacements_m[0, 0] == pytest.approx(3e-3, abs=1e-9)  # its own force: its own state
+    # next to D on the post-snap branch; the other branch at this force lies near 3 mm
+    assert abs(job.displacements_m[1, 0] - 10e-3) < 0.5e-3, job.displacements_m[1, 0]
