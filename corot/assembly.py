@@ -19,7 +19,7 @@ import numpy as np
 from ._lapack import flapack
 
 from .element import ElementState, element_state
-from .model import FrameModel
+from .model import FrameModel, dof_label
 
 __all__ = ["evaluate", "assemble_vector", "assemble_sparse", "BandedSystem", "SingularTangent"]
 
@@ -150,8 +150,8 @@ class BandedSystem:
         if info < 0:  # an argument error of the LAPACK call: a defect, not a property of the frame
             return f"the banded solve was called wrongly (LAPACK gbsv info = {info})"
         g = int(self.free_dofs[info - 1])
-        return (f"the tangent stiffness is singular at frame node {g // 3} ({('ux', 'uy', 'θz')[g % 3]}, "
-                f"LAPACK gbsv pivot {info}): a mechanism there, or a critical point of the path")
+        return (f"the tangent stiffness is singular at {dof_label(g)[:-1]}, LAPACK gbsv pivot {info}): "
+                f"a mechanism there, or a critical point of the path")
 
     def solve_factor(self, factor: np.ndarray, rhs: np.ndarray) -> np.ndarray:
         """Solve K_ff x = rhs with a Cholesky ``factor`` of :meth:`solve_info`."""

@@ -50,7 +50,7 @@ import numpy as np
 
 from .assembly import BandedSystem, SingularTangent, assemble_vector, evaluate, matvec_elements
 from .continuation import DEFAULT_EPS
-from .model import FrameModel, ModelError
+from .model import FrameModel, ModelError, dof_label
 from .results import SolveResult
 
 __all__ = ["solve_path", "solve_force_control", "solve_displacement_control", "solve_paper_displacement_control",
@@ -196,7 +196,7 @@ def _check_controlled(model: FrameModel, controlled, values):
             raise ModelError("a DOF is prescribed twice")
         if np.any(model.fixed[c]):
             d = int(c[np.flatnonzero(model.fixed[c])[0]])
-            raise ModelError(f"DOF {d} (node {d // 3}, dof {d % 3}) is a support and cannot be prescribed")
+            raise ModelError(f"DOF {d} ({dof_label(d)}) is a support and cannot be prescribed")
         if not np.all(np.isfinite(v)):
             raise ModelError("prescribed displacements must be finite numbers (m or rad)")
     return c, v
@@ -670,7 +670,7 @@ def _paper_drift(u: np.ndarray, c: np.ndarray, v: np.ndarray, D_total: np.ndarra
     if wrong.any():
         k = int(np.flatnonzero(wrong)[0])
         d = int(c[k])
-        return False, (f"the paper method's drift left DOF {d} (frame node {d // 3}, {('ux', 'uy', 'θz')[d % 3]}) at "
+        return False, (f"the paper method's drift left DOF {d} ({dof_label(d)}) at "
                        f"{u[d]:.4g} where {v[k]:.4g} was prescribed, no closer than its start (m or rad): "
                        f"no solution of the prescribed displacements")
     return True, f"converged; largest drift from the prescribed displacements {float(np.max(np.abs(miss))):.3e}"

@@ -69,6 +69,11 @@ class ModelError(ValueError):
     """An invalid model; the message names the element or field and the unit."""
 
 
+def dof_label(g: int) -> str:
+    """Global DOF ``g`` (3·node + dof) as messages spell it: "frame node 3 (uy)"."""
+    return f"frame node {g // 3} ({('ux', 'uy', 'θz')[g % 3]})"
+
+
 def _per_element(name: str, value, n_elem: int, unit: str, allow_none: bool = False) -> np.ndarray | None:
     if value is None:
         if allow_none:
