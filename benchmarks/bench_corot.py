@@ -32,6 +32,20 @@ def best_of(fn, repeat=7, number=20):
     return min(times), float(np.median(times))
 
 
+def sensor_update_time(model, labels, start, backend, n=40, repeat=5) -> float:
+    """Best of ``repeat`` passes [s per update]: a Sensor from ``start`` [m] on, 0.1 mm more each update."""
+    sensor = Sensor(model, labels, backend=backend)
+    best = np.inf
+    for _ in range(repeat):
+        sensor.reset()
+        sensor.update(start)
+        t0 = time.perf_counter()
+        for k in range(1, n + 1):
+            sensor.update(np.asarray(start) + 1e-4 * k)
+        best = min(best, (time.perf_counter() - t0) / n)
+    return best
+
+
 def main():
     default = from_design(FinRayDesign())
     dense = from_design(FinRayDesign(), mesh="dense", length_model="rigid", mu=0.387, shear=True, axial="linear",
@@ -130,15 +144,7 @@ def bench(model):
             best = min(best, (time.perf_counter() - t0) / 40)
         print(f"warm update (sense, start=previous), one node, 0.1 mm per frame: {best * 1e3:6.3f} ms per update "
               f"({iters / 40:.1f} corrector iterations each)")
-        sensor = Sensor(model, [5], backend=backend)
-        best = np.inf
-        for _ in range(5):
-            sensor.reset()
-            sensor.update([6e-3])
-            t0 = time.perf_counter()
-            for d in 6e-3 + 1e-4 * np.arange(1, 41):
-                sensor.update([d])
-            best = min(best, (time.perf_counter() - t0) / 40)
+        best = sensor_update_time(model, [5], [6e-3], backend)
         print(f"warm update (corot.Sensor), one node, 0.1 mm per frame: {best * 1e3:6.3f} ms per update")
         prev = sense(model, [2, 5, 8], [2e-3, 4e-3, 6e-3], backend=backend)
         t0 = time.perf_counter()
@@ -147,15 +153,7 @@ def bench(model):
                          backend=backend)
         dt = (time.perf_counter() - t0) / 40
         print(f"warm update (sense, start=previous), three nodes, 0.1 mm per frame: {dt * 1e3:6.3f} ms per update")
-        sensor = Sensor(model, [2, 5, 8], backend=backend)
-        best = np.inf
-        for _ in range(5):
-            sensor.reset()
-            sensor.update([2e-3, 4e-3, 6e-3])
-            t0 = time.perf_counter()
-            for k in range(1, 41):
-                sensor.update([2e-3 + 1e-4 * k, 4e-3 + 1e-4 * k, 6e-3 + 1e-4 * k])
-            best = min(best, (time.perf_counter() - t0) / 40)
+        best = sensor_update_time(model, [2, 5, 8], [2e-3, 4e-3, 6e-3], backend)
         print(f"warm update (corot.Sensor), three nodes, 0.1 mm per frame: {best * 1e3:6.3f} ms per update")
 
 if __name__ == "__main__":
