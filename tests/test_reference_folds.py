@@ -85,19 +85,3 @@ def test_a_single_pad_force_beyond_the_folding_paths_largest_force_ends_at_once(
     assert not above.converged
     assert "no equilibrium on the connected path" in above.waypoint_messages[0]
     assert above.iterations == ()  # no search was made
-
-
-@pytest.mark.slow
-def test_one_case_has_one_verdict_whichever_waypoints_reach_it():
-    # the tip pushed 10 mm in one waypoint follows the same path as the tables' 2 mm waypoints: the
-    # same fold, the same post-snap state
-    mesh = build_mesh(quick=True)
-    one = solve_reference(mesh, [9], disp=[[10e-3]], keep_field=False)
-    steps = solve_reference(mesh, [9], disp=[[2e-3], [4e-3], [6e-3], [8e-3], [10e-3]], keep_field=False)
-    assert one.converged and steps.converged, (one.message, steps.message)
-    assert one.stable and steps.stable
-    # the fold is located by a secant on the lowest eigenvalue to 20 µm steps and a Hermite cubic
-    assert one.critical_points[0].disp_m[0] == pytest.approx(steps.critical_points[0].disp_m[0], abs=2e-6)
-    # both land on λ = 1 converged to rtol = 1e-9: one state
-    assert one.forces_N[0, 0] == pytest.approx(steps.forces_N[-1, 0], rel=1e-7)
-    assert [c.kind for c in one.critical_points] == [c.kind for c in steps.critical_points]

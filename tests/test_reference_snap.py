@@ -181,13 +181,21 @@ def test_a_bifurcation_is_passed_by_an_imperfection_and_the_post_snap_state_does
 
 
 # --- the finger's tip ------------------------------------------------------------------------------
-def test_the_quick_tip_case_lands_on_a_stable_post_snap_state_and_reports_the_snap():
+@pytest.fixture(scope="module")
+def quick_tip():
+    """The tip (node 9) pushed 10 mm in one waypoint on the quick mesh with pads: (mesh, result)."""
     from reference_fem import build_mesh, solve_reference
+
+    mesh = build_mesh(quick=True)
+    return mesh, solve_reference(mesh, [9], disp=[10e-3], keep_field=False, return_states=True)
+
+
+def test_the_quick_tip_case_lands_on_a_stable_post_snap_state_and_reports_the_snap(quick_tip):
+    from reference_fem import solve_reference
     from reference_fem.linalg import _superlu
     from reference_fem.problem import PadProblem
 
-    mesh = build_mesh(quick=True)
-    r = solve_reference(mesh, [9], disp=[10e-3], keep_field=False, return_states=True)
+    mesh, r = quick_tip
     assert r.converged, r.message
     assert r.displacements_m[0, 0] == pytest.approx(10e-3, abs=1e-12)  # prescribed
     assert r.stable is True
@@ -237,3 +245,24 @@ def test_the_quick_tip_case_lands_on_a_stable_post_snap_state_and_reports_the_sn
     assert job.displacements_m[0, 0] == pytest.approx(3e-3, abs=1e-9)  # its own force: its own state
     # next to D on the post-snap branch; the other branch at this force lies near 3 mm
     assert abs(job.displacements_m[1, 0] - 10e-3) < 0.5e-3, job.displacements_m[1, 0]
+
+
+def test_one_case_has_one_verdict_whichever_waypoints_reach_it(quick_tip):
+    # the tip pushed 10 mm in one waypoint (`finray reference --node 9 --disp 10mm`) follows the same
+    # path as the tables' 2 mm waypoints: the same folds, the same post-snap state
+    from reference_fem import solve_reference
+
+    mesh, one = quick_tip
+    steps = solve_reference(mesh, [9], disp=[[2e-3], [4e-3], [6e-3], [8e-3], [10e-3]], keep_field=False)
+    assert one.converged and steps.converged, (one.message, steps.message)
+    assert one.stable and steps.stable and steps.n_reached == 5
+    # every critical point is located by regula falsi on the crossing eigenvalue to 20 µm of pad travel
+    # (docs/formulas.md); the two paths take different substeps, so they agree to that, not to round-off
+    assert [c.kind for c in one.critical_points] == [c.kind for c in steps.critical_points]
+    for a, b in zip(one.critical_points, steps.critical_points):
+        assert a.disp_m[0] == pytest.approx(b.disp_m[0], abs=20e-6)
+        assert (a.n_negative_before, a.n_negative_after) == (b.n_negative_before, b.n_negative_after)
+    # both land on λ = 1 converged to the default rtol: one state, whichever substeps led there
+    assert one.forces_N[0, 0] == pytest.approx(steps.forces_N[-1, 0], rel=1e-7)
+    # and the earlier waypoints are not post-snap (the fold lies past 9 mm)
+    assert np.all(np.diff(steps.forces_N[:4, 0]) > 0)
