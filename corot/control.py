@@ -140,7 +140,7 @@ def _solve_path_fast(model, system, u, c, v, F0, F1, n_inc, tol, atol, max_iter,
     if factor is not None and factor.system is system and factor.kind == "numba":
         fac0 = factor.C
         K0, Fint0 = factor.state_at(u)
-    ok, n_done, path_lam, path_u, path_F, n_iter, hist, C, fac_ok, n_indef, K_eq = fast.solve(
+    ok, n_done, path_lam, path_u, path_F, n_iter, hist, C, fac_ok, n_indef, K_eq, q_eq = fast.solve(
         fast.prepare(model, system), u, c, v, F0, F1, n_inc, tol, atol, max_iter, max_correction, max_cutbacks, fac0,
         K0, Fint0)
     if not ok:

@@ -116,8 +116,9 @@ def _nh_axial(u_l, l, EA_l, lam, mu):
 
 
 @numba.njit(cache=True)
-def _elements(dX, L0, beta0, cut, EA_l, Kb, ll, nh, ecc, has_ecc, dofs, u, KI, KS, F_int, K_e):
-    """Paper Algorithms 1 and 2 on every element; F_int (n_dof,) assembled, K_e (n_elem, 6, 6) per element.
+def _elements(dX, L0, beta0, cut, EA_l, Kb, ll, nh, ecc, has_ecc, dofs, u, KI, KS, F_int, K_e, q_l):
+    """Paper Algorithms 1 and 2 on every element; F_int (n_dof,) assembled, K_e (n_elem, 6, 6) and the local
+    forces q_l (n_elem, 3) = [N, M1, M2] per element.
 
     Element by element the same arithmetic as :func:`corot.element.element_state`;
     ``ll`` the flexible lengths and ``nh`` = (λ/E, μ/E) of the neo-Hookean
@@ -164,6 +165,7 @@ def _elements(dX, L0, beta0, cut, EA_l, Kb, ll, nh, ecc, has_ecc, dofs, u, KI, K
         M1 = k11 * th1 + k12 * th2
         M2 = k21 * th1 + k22 * th2
         Lm = L - cut[e]  # paper Eq. 6
+        q_l[e, 0], q_l[e, 1], q_l[e, 2] = N, M1, M2
         t = (M1 + M2) / Lm
         fx = -N * c - t * s
         fy = -N * s + t * c
@@ -451,6 +453,7 @@ def path_kernel(
     fac_ok : ``fac`` is valid
     n_indefinite : factorisations of K_ff that were not positive definite
     K_eq : (n_elem, 6, 6) element tangents at the last equilibrium
+    q_eq : (n_elem, 3) local forces [N, M1, M2] of every element there (valid where ``ok``)
 
     The predictor of each increment solves with the factor of the previous
     increment's last corrector (its tangent is that of the equilibrium up
@@ -475,6 +478,8 @@ def path_kernel(
     max_cap = n_inc + 64
     K_e = np.empty((n_e, 6, 6))
     K_eq = np.empty((n_e, 6, 6))
+    Q = np.empty((n_e, 3))
+    Q_eq = np.empty((n_e, 3))
     F_int = np.empty(n_dof)
     F_eq = np.empty(n_dof)
     W = kl + 1
@@ -502,7 +507,7 @@ def path_kernel(
         K_eq[:] = K0
         F_eq[:] = Fint0
     else:
-        _elements(dX, L0, beta0, cut, EA_l, Kb, ll, nh, ecc, has_ecc, dofs, u, KI, KS, F_eq, K_eq)
+        _elements(dX, L0, beta0, cut, EA_l, Kb, ll, nh, ecc, has_ecc, dofs, u, KI, KS, F_eq, K_eq, Q_eq)
     eq_fac = len(fac0) == n * W
     if eq_fac:
         C_eq[:] = fac0
@@ -519,7 +524,7 @@ def path_kernel(
     while lam < 1.0 - 1e-12:
         if inc == cap:
             if cap == max_cap:
-                return False, inc, path_lam, path_u, path_F, n_iter, hist, C_eq, False, flags[1], K_eq
+                return False, inc, path_lam, path_u, path_F, n_iter, hist, C_eq, False, flags[1], K_eq, Q_eq
             cap = min(2 * cap, max_cap)
             path_lam = _grow(path_lam, cap + 1)
             path_u = _grow(path_u, cap + 1)
@@ -550,7 +555,7 @@ def path_kernel(
                 trial[c[a]] += cmask[c[a]]
             pred[:] = trial
             ok = _newton(dX, L0, beta0, cut, EA_l, Kb, ll, nh, ecc, has_ecc, dofs, KI, KS, pos, free_dofs, kl,
-                         trial, F_target, F_int, K_e, R, C, B, piv, dscale, urow, x, flags, hist[inc], n_iter[inc:],
+                         trial, F_target, F_int, K_e, Q, R, C, B, piv, dscale, urow, x, flags, hist[inc], n_iter[inc:],
                          tol, atol, max_iter)  # fmt: skip
         if ok:
             corr = 0.0
@@ -566,12 +571,13 @@ def path_kernel(
             cutbacks += 1
             streak = 0
             if cutbacks > max_cutbacks:
-                return False, inc, path_lam, path_u, path_F, n_iter, hist, C_eq, False, flags[1], K_eq
+                return False, inc, path_lam, path_u, path_F, n_iter, hist, C_eq, False, flags[1], K_eq, Q_eq
             dlam /= 2.0
             continue
         u[:] = trial
         F_eq[:] = F_int
         K_eq[:] = K_e
+        Q_eq[:] = Q
         eq_fac = flags[0] == 1  # C holds the last factor used (or an LU: factor again next time)
         if eq_fac:
             C_eq[:] = C
@@ -585,12 +591,12 @@ def path_kernel(
         if streak >= 2 and dlam < 1.0 / n_inc:
             dlam = min(2 * dlam, 1.0 / n_inc)
             streak = 0
-    return True, inc, path_lam, path_u, path_F, n_iter, hist, C_eq, eq_fac, flags[1], K_eq
+    return True, inc, path_lam, path_u, path_F, n_iter, hist, C_eq, eq_fac, flags[1], K_eq, Q_eq
 
 
 @numba.njit(cache=True)
 def _newton(dX, L0, beta0, cut, EA_l, Kb, ll, nh, ecc, has_ecc, dofs, KI, KS, pos, free_dofs, kl,
-            trial, F_target, F_int, K_e, R, C, B, piv, dscale, urow, x, flags, hist, n_iter, tol, atol, max_iter):
+            trial, F_target, F_int, K_e, Q, R, C, B, piv, dscale, urow, x, flags, hist, n_iter, tol, atol, max_iter):
     """Newton correctors from the predictor ``trial`` (updated in place); True once the residual is converged.
 
     The convergence test and the divergence and stall rules of
@@ -605,7 +611,7 @@ def _newton(dX, L0, beta0, cut, EA_l, Kb, ll, nh, ecc, has_ecc, dofs, KI, KS, po
     n = len(free_dofs)
     first = -1.0
     for k in range(max_iter + 1):
-        _elements(dX, L0, beta0, cut, EA_l, Kb, ll, nh, ecc, has_ecc, dofs, trial, KI, KS, F_int, K_e)
+        _elements(dX, L0, beta0, cut, EA_l, Kb, ll, nh, ecc, has_ecc, dofs, trial, KI, KS, F_int, K_e, Q)
         sq = 0.0
         sq_t = 0.0
         sq_r = 0.0

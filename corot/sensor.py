@@ -24,6 +24,7 @@ import numpy as np
 from .control import DEFAULT_TOL, WarmFactor, _fast_module, _is_stable, _system, _tolerances, _use_fast, solve_path
 from .finger import CONTACTS, _dofs, _labels
 from .model import FrameModel, ModelError
+from .validity import strain_check
 
 __all__ = ["Sensor", "Reading"]
 
@@ -48,6 +49,8 @@ class Reading:
         since the last :meth:`Sensor.reset` (docs/snap.md)
     snap_disp_m : (k,) the contact displacements at which it snapped [m], or None
     critical_points : the critical points this update's path passed (:class:`corot.continuation.CriticalPoint`)
+    strain : :class:`corot.validity.StrainCheck` of the state (its largest member strain against the
+        model's validity), or None when not converged; ``valid`` is False beyond it
     """
 
     labels: np.ndarray
@@ -62,13 +65,19 @@ class Reading:
     post_snap: bool = False
     snap_disp_m: np.ndarray | None = None
     critical_points: tuple = ()
+    strain: object = None
+
+    @property
+    def valid(self) -> bool:
+        """Converged and within the beam model's validity (:mod:`corot.validity`): forces to act on."""
+        return bool(self.converged and self.strain is not None and self.strain.ok)
 
     def __repr__(self) -> str:
         f = "None" if self.forces_N is None else np.array2string(self.forces_N, precision=5)
         return (f"Reading(nodes {self.labels.tolist()}, D = {np.round(self.displacements_m * 1e3, 4).tolist()} mm, "
                 f"F = {f} N, {'converged' if self.converged else 'NOT CONVERGED'}"
                 f"{', snapped' if self.snapped else ''}{', post-snap' if self.post_snap and not self.snapped else ''}"
-                f"{'' if self.stable else ', unstable'})")
+                f"{'' if self.stable else ', unstable'}{'' if self.valid or not self.converged else ', beyond validity'})")
 
     def to_json(self) -> dict:
         return {
@@ -84,6 +93,7 @@ class Reading:
             "post_snap": self.post_snap,
             "snap_disp_m": None if self.snap_disp_m is None else self.snap_disp_m.tolist(),
             "critical_points": [cp.to_json() for cp in self.critical_points],
+            "strain": None if self.strain is None else self.strain.to_json(),
         }
 
 
@@ -151,7 +161,7 @@ class Sensor:
         if self._fast:
             f = self._factor if self._factor is not None and self._factor.kind == "numba" else None
             K0, F0 = (None, None) if f is None else f.state_at(self.u)
-            ok, n_done, _, path_u, path_F, n_iter, _, C, fac_ok, n_indef, K_eq = self._fs_solve(
+            ok, n_done, _, path_u, path_F, n_iter, _, C, fac_ok, n_indef, K_eq, q_eq = self._fs_solve(
                 v, None if f is None else f.C, K0, F0)
             if ok:
                 self.u = path_u[n_done].copy()
@@ -159,7 +169,7 @@ class Sensor:
                 # a rejected trial increment can count an indefinite factorisation: then check the state itself
                 stable = n_indef == 0 or _is_stable(self._system, self.u, self.model, self._factor)
                 return self._reading(d, path_F[n_done], True, False, stable, "converged",
-                                     int(n_iter[:n_done].sum()))
+                                     int(n_iter[:n_done].sum()), q_l=q_eq)
         res = solve_path(self.model, controlled=self._c, values=v, u0=self.u, atol=self._atol,
                          backend=self._backend, factor=self._factor, **o)
         if not res.converged:
@@ -180,10 +190,11 @@ class Sensor:
         return _fast_module().solve(self._fs, self.u, self._c, v, self._zero, self._zero, o["n_inc"], o["tol"],
                                     self._atol, o["max_iter"], o["max_correction"], o["max_cutbacks"], fac0, K0, F0)
 
-    def _reading(self, d, F, converged, snapped, stable, message, n_iter, critical_points=()) -> Reading:
+    def _reading(self, d, F, converged, snapped, stable, message, n_iter, critical_points=(), q_l=None) -> Reading:
+        """The Reading of the state; ``q_l`` the local forces there where the compiled kernel returned them."""
         forces = None if F is None else F[self._x].copy()
         tang = None if F is None else (F[self._y].copy() if self.contact == "sticking" else np.zeros(len(d)))
         return Reading(labels=self.labels, displacements_m=d, forces_N=forces, tangential_N=tang,
                        converged=converged, snapped=snapped, stable=stable, message=message, n_iter=n_iter,
                        post_snap=self._snap_disp is not None, snap_disp_m=self._snap_disp,
-                       critical_points=tuple(critical_points))
+                       critical_points=tuple(critical_points), strain=strain_check(self.model, self.u, q_l=q_l) if converged else None)

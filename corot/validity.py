@@ -70,18 +70,39 @@ class StrainCheck:
                 "element": self.element, "limit": self.limit, "within_validity": self.ok}
 
 
-def element_strains(model: FrameModel, u: np.ndarray) -> np.ndarray:
-    """(n_elem,) surface strain ε of every element at displacements ``u`` (n_dof,) [m, rad] (module docstring)."""
-    from .assembly import evaluate
+def element_strains(model: FrameModel, u: np.ndarray, q_l: np.ndarray | None = None) -> np.ndarray:
+    """(n_elem,) surface strain ε of every element at displacements ``u`` (n_dof,) [m, rad] (module docstring).
 
-    q_l = evaluate(model, np.asarray(u, dtype=float), tangent=False).q_l
-    c = np.sqrt(3.0 * model.EI / model.EA)  # [m] half-depth of the equivalent rectangle
-    return np.abs(q_l[:, 0]) / model.EA + np.max(np.abs(q_l[:, 1:]), axis=1) * c / model.EI
+    ``q_l`` (n_elem, 3): the local forces [N, M1, M2] at ``u`` where the caller
+    has them (the compiled kernel, :func:`corot.fast.local_forces`); else they
+    are evaluated here.
+    """
+    if q_l is None:
+        from .assembly import evaluate
+
+        q_l = evaluate(model, np.asarray(u, dtype=float), tangent=False).q_l
+    inv_EA, c_EI = _section_factors(model)
+    a = np.abs(q_l)
+    return a[:, 0] * inv_EA + np.maximum(a[:, 1], a[:, 2]) * c_EI
 
 
-def strain_check(model: FrameModel, u: np.ndarray, limit: float = STRAIN_LIMIT) -> StrainCheck:
-    """The largest element strain at ``u`` (n_dof,) against ``limit`` [-]."""
-    eps = element_strains(model, u)
-    bad = ~np.isfinite(eps)
-    e = int(np.flatnonzero(bad)[0]) if bad.any() else int(np.argmax(eps))
-    return StrainCheck(max_strain=float(np.inf if bad.any() else eps[e]), element=e, limit=float(limit))
+def _section_factors(model: FrameModel):
+    """(1/EA [1/N], c/EI [1/(N·m)]) per element, c = √(3·EI/EA) the equivalent rectangle's half-depth [m];
+    kept on the (immutable) model: a streaming sensor checks every sample."""
+    cached = model.__dict__.get("_strain_factors")
+    if cached is None:
+        EA = np.broadcast_to(np.asarray(model.EA, dtype=float), (model.n_elem,))
+        EI = np.broadcast_to(np.asarray(model.EI, dtype=float), (model.n_elem,))
+        cached = model.__dict__["_strain_factors"] = (1.0 / EA, np.sqrt(3.0 * EI / EA) / EI)
+    return cached
+
+
+def strain_check(model: FrameModel, u: np.ndarray, limit: float = STRAIN_LIMIT,
+                 q_l: np.ndarray | None = None) -> StrainCheck:
+    """The largest element strain at ``u`` (n_dof,) against ``limit`` [-] (``q_l`` as in :func:`element_strains`)."""
+    eps = element_strains(model, u, q_l)
+    e = int(np.argmax(eps))  # NaN is the largest for argmax: the first NaN element is named
+    m = float(eps[e])
+    if not np.isfinite(m):
+        return StrainCheck(max_strain=np.inf, element=e, limit=float(limit))
+    return StrainCheck(max_strain=m, element=e, limit=float(limit))

@@ -146,6 +146,28 @@ def test_stream_reports_a_bad_line_and_goes_on_exit_2(capsys, monkeypatch):
     assert "error" in rows[1] and "displacements in m" in rows[1]["error"]
 
 
+def test_stream_flags_a_sample_beyond_the_models_validity_exit_1(capsys, monkeypatch):
+    import io
+
+    from corot import from_design
+    from corot.validity import STRAIN_LIMIT
+    from geometry import FinRayDesign
+
+    # node 1 pushed on from 8 mm to 16 mm: the last sample strains a wall beyond the model's validity
+    samples = [[k * 1e-3] for k in range(8, 17, 2)]
+    monkeypatch.setattr("sys.stdin", io.StringIO("".join(json.dumps(x) + "\n" for x in samples)))
+    code, out, _ = run(capsys, ["sense", "--node", "1", "--stream"])
+    rows = [json.loads(x) for x in out.splitlines()]
+    assert code == 1 and all(r["converged"] for r in rows)
+    assert rows[0]["strain"]["within_validity"] is True and rows[-1]["strain"]["within_validity"] is False
+    # the flag is the state's: the pushed finger solved afresh has that strain
+    from corot import sense
+
+    fresh = sense(from_design(FinRayDesign()), [1], samples[-1])
+    assert fresh.strain.max_strain > STRAIN_LIMIT
+    assert rows[-1]["strain"]["max_strain"] == pytest.approx(fresh.strain.max_strain, rel=1e-6)
+
+
 def test_stream_and_disp_together_is_a_usage_error(capsys):
     code, _, err = run(capsys, ["sense", "--node", "5", "--disp", "1mm", "--stream"])
     assert code == 2 and "--stream" in err and len(err.strip().splitlines()) == 1

@@ -75,3 +75,23 @@ def test_sense_and_push_results_carry_the_check_and_it_measures_the_state(finger
     # the same state from the other side: the strains agree to the round trip's accuracy
     assert back.strain.max_strain == pytest.approx(check.max_strain, rel=1e-6)
     assert np.isfinite(back.to_json()["strain"]["max_strain"])
+
+
+@pytest.mark.parametrize("backend", ["numba", "numpy"])
+def test_every_sensor_reading_carries_the_check_of_its_state(finger, backend):
+    from corot import Sensor
+
+    pytest.importorskip("numba") if backend == "numba" else None
+    sensor = Sensor(finger, [1], backend=backend)
+    for d in np.arange(1.0, 17.0) * 1e-3:  # node 1, the tables' most strained cell, pushed on to 16 mm
+        r = sensor.update([d])
+        assert r.converged, r.message
+        # the numba reading takes the kernel's own local forces; the check here evaluates the state afresh
+        # with the numpy element code (corot/element.py)
+        fresh = strain_check(finger, sensor.u)
+        assert r.strain.element == fresh.element
+        assert r.strain.max_strain == pytest.approx(fresh.max_strain, rel=1e-9)
+        assert r.valid == (fresh.max_strain <= STRAIN_LIMIT)
+    # the paper's 10 mm lies inside the validity; 16 mm on node 1 does not (the measure grows with the push)
+    assert not r.valid and r.forces_N is not None and "beyond validity" in repr(r)
+    assert r.to_json()["strain"]["within_validity"] is False

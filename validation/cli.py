@@ -318,7 +318,7 @@ def _stream_sample(line: str, n: int) -> list:
 
 def _run_stream(args) -> int:
     """``sense --stream``: one JSON line of forces and flags per stdin line; exit 2 if a line was bad, 1 if a
-    sample did not converge."""
+    sample did not converge or lies beyond the model's validity (its ``strain``)."""
     from corot import ModelError, Sensor
 
     if args.disp:
@@ -331,8 +331,9 @@ def _run_stream(args) -> int:
         if not line.strip():
             continue
         try:
-            out = sensor.update(_stream_sample(line, len(sensor.labels))).to_json()
-            code = max(code, 0 if out["converged"] else 1)
+            reading = sensor.update(_stream_sample(line, len(sensor.labels)))
+            out = reading.to_json()
+            code = max(code, 0 if reading.valid else 1)  # not converged, or beyond the model's validity
         except (CliError, ModelError) as exc:
             out = {"sample": k, "error": str(exc), "converged": False}
             code = 2
