@@ -122,7 +122,8 @@ def _design(args):
 
 @one_line_errors("reference")
 def run_reference(args) -> int:
-    """Run ``finray reference``; print a table or JSON; 0 if converged else 1."""
+    """Run ``finray reference``; print a table or JSON; 0 if converged within the material law's validity
+    (``reference_fem.validity``) else 1."""
     from . import build_mesh, plot_deformed, solve_reference, write_vtu
 
     check_output_file(args.vtu, "--vtu")
@@ -181,6 +182,11 @@ def run_reference(args) -> int:
             print(f"final state {'stable' if res.stable else 'not stable'} (free tangent "
                   f"{'positive definite' if res.stable else 'indefinite'})")
         print(res.message)
+        if res.strain_message():
+            print(res.strain_message())
+    if res.converged and not res.within_validity:
+        print(f"finray: no valid solution: {res.strain_message()}", file=sys.stderr)
+        return 1
     return 0 if res.converged else 1
 
 

@@ -7,15 +7,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import validity
+
 __all__ = ["ReferenceResult", "write_vtu", "plot_deformed"]
 
 
 def _nan_list(a: np.ndarray):
-    """Nested lists with NaN as None (valid JSON)."""
+    """Nested lists with NaN and infinities as None (valid JSON)."""
     a = np.asarray(a, dtype=float)
     if a.ndim == 0:
         v = float(a)
-        return None if math.isnan(v) else v
+        return None if not math.isfinite(v) else v
     return [_nan_list(x) for x in a]
 
 
@@ -108,6 +110,11 @@ class ReferenceResult:
         Displacement control: whether the free tangent at the last reached
         waypoint is positive definite (no negative pivots); None for force
         control or when unknown.
+    max_strain : (n_way,) float
+        Largest principal logarithmic strain |ln λ| of each reached waypoint's
+        state [-] (``reference_fem.validity``); NaN where not reached.
+    strain_at_m : (n_way, 2) float
+        Centroid of the element where it occurs [m].
     """
 
     nodes: tuple
@@ -144,10 +151,28 @@ class ReferenceResult:
     critical_points: tuple = ()
     snaps: tuple = ()
     stable: bool | None = None
+    max_strain: np.ndarray = field(default_factory=lambda: np.empty(0), repr=False)
+    strain_at_m: np.ndarray = field(default_factory=lambda: np.empty((0, 2)), repr=False)
 
     @property
     def n_way(self) -> int:
         return int(self.targets.shape[0])
+
+    @property
+    def within_validity(self) -> bool:
+        """Every reached waypoint's state lies within the material law's validity (``reference_fem.validity``)."""
+        reached = np.isfinite(self.forces_N).all(axis=1)
+        s = np.asarray(self.max_strain, dtype=float)
+        return bool(len(s) == self.n_way and np.all(s[reached] <= validity.STRAIN_LIMIT))
+
+    def strain_message(self) -> str:
+        """One line on the most strained reached waypoint (where, how much, against the limit); "" if none."""
+        reached = np.flatnonzero(np.isfinite(self.forces_N).all(axis=1))
+        s = np.asarray(self.max_strain, dtype=float)
+        if len(s) != self.n_way or not len(reached):
+            return ""
+        j = int(reached[np.argmax(s[reached])])
+        return f"waypoint {j + 1}: " + validity.strain_message(float(s[j]), 1e3 * np.asarray(self.strain_at_m[j]))
 
     @property
     def plane_label(self) -> str:
@@ -184,6 +209,9 @@ class ReferenceResult:
                        "force_before_N": list(s.force_before_N), "force_after_N": list(s.force_after_N),
                        "drop_N": list(s.drop_N)} for s in self.snaps],
             "stable": self.stable,
+            "max_log_strain": _nan_list(np.asarray(self.max_strain, dtype=float)),
+            "strain_at_m": _nan_list(np.asarray(self.strain_at_m, dtype=float)),
+            "within_validity": self.within_validity,
             "wall_time_s": float(self.wall_time_s),
         }
 

@@ -22,6 +22,7 @@ import numpy as np
 
 from .continuation import MarchResult, fmt_load, march, substep_of
 from .material import cauchy_von_mises
+from .validity import max_log_strain
 from .mesh import ReferenceMesh, build_strip_mesh
 from .newton import NewtonOptions, Point, newton, start_point
 from .problem import PadProblem, PadSystem, pad_system
@@ -96,6 +97,8 @@ class _Record:
         self.tilts = np.full((n_way, m), np.nan)
         self.base = np.full((n_way, 2), np.nan)
         self.states = np.full((n_way, problem.pads.n_red), np.nan) if return_states else np.empty((0, 0))
+        self.strains = np.full(n_way, np.nan)
+        self.strain_at = np.full((n_way, 2), np.nan)
         self.messages = [""] * n_way
         self.substeps: list = []
         self.n_cut = self.n_arc = 0
@@ -114,6 +117,9 @@ class _Record:
         self.base[j] = [ev.f[2 * ps.base_s].sum(), ev.f[2 * ps.base_s + 1].sum()]
         if self.states.size:
             self.states[j] = ev.q
+        self.strains[j], k = max_log_strain(ev.F, ev.state.lam3 if pb.plane == "stress" else None)
+        mesh = pb.mesh
+        self.strain_at[j] = mesh.points[mesh.triangles[k]].mean(axis=0)
         self.last = point
 
     def marched(self, res: MarchResult) -> None:
@@ -518,7 +524,7 @@ def _result(problem, rec, path, loading, message, keep_field, wall, sequential) 
         triangles=mesh.triangles, vertex_displacements=vert_u if keep_field else np.empty((0, 2)),
         u=u if keep_field else np.empty(0), von_mises_Pa=vm if keep_field else np.empty(0), wall_time_s=wall,
         states=rec.states, waypoint_messages=tuple(rec.messages), critical_points=tuple(rec.critical),
-        snaps=tuple(rec.snaps), stable=stable,
+        snaps=tuple(rec.snaps), stable=stable, max_strain=rec.strains, strain_at_m=rec.strain_at,
     )
 
 def solve_strip(

@@ -10,7 +10,8 @@ no traceback. Nothing wrong exits 0.
 
 ``{name}`` in a command line is the path of the file ``name`` of ``FILES``
 (written into a temporary folder); ``{tmp}`` is that folder. Reference runs
-that get as far as a mesh use ``--quick``; the cases stop before any solve.
+that get as far as a mesh use ``--quick``; the cases stop before any solve, but one: node 1 pushed
+16 mm, beyond the material law's validity (exit 1, about 5 s).
 
 Rows for ``sense``, ``push`` and ``solve`` cover frame files with float or
 boolean node indices, strings where numbers belong, NaN coordinates, a node
@@ -330,6 +331,8 @@ CLI = [
     ("solve {frame_no_elements.json}", 2, "at least one [i, j]"),
     ("solve {frame_load_str.json}", 2, "loads[0]' must hold numbers (N, N·m)"),
     ("solve {frame_load_huge.json}", 1, "beyond the beam model's validity"),
+    ("sense --node 1 --disp 16mm", 1, "beyond the beam model's validity"),
+    ("reference --node 1 --disp 16mm --quick", 1, "beyond the material law's validity"),
     ("solve {frame_support_flag.json}", 2, "supports[0]: each entry is [node, [fx, fy, fr]]"),
     ("solve {frame_shear_str.json}", 2, "'shear' must be true or false"),
     ("solve {frame_nu_big.json}", 2, "'nu' (Poisson's ratio, -)"),

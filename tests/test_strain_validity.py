@@ -95,3 +95,61 @@ def test_every_sensor_reading_carries_the_check_of_its_state(finger, backend):
     # the paper's 10 mm lies inside the validity; 16 mm on node 1 does not (the measure grows with the push)
     assert not r.valid and r.forces_N is not None and "beyond validity" in repr(r)
     assert r.to_json()["strain"]["within_validity"] is False
+
+
+# --- the continuum reference ---------------------------------------------------------------------------
+def _principal_log_strains_2x2(F):
+    """|ln λ| of the two in-plane principal stretches, from the closed-form eigenvalues of C = FᵀF."""
+    C = np.einsum("...ki,...kj->...ij", F, F)
+    half_tr = 0.5 * (C[..., 0, 0] + C[..., 1, 1])
+    det = C[..., 0, 0] * C[..., 1, 1] - C[..., 0, 1] ** 2
+    root = np.sqrt(np.maximum(half_tr**2 - det, 0.0))
+    return np.maximum(np.abs(0.5 * np.log(half_tr + root)), np.abs(0.5 * np.log(half_tr - root)))
+
+
+def test_the_reference_measure_is_the_largest_principal_log_strain_whatever_the_rotation():
+    from reference_fem.validity import max_log_strain
+
+    rng = np.random.default_rng(3)
+    F = np.eye(2) + 0.3 * rng.standard_normal((40, 3, 2, 2))
+    F[F[..., 0, 0] * F[..., 1, 1] - F[..., 0, 1] * F[..., 1, 0] <= 0] = np.eye(2)
+    value, k = max_log_strain(F)
+    expected = _principal_log_strains_2x2(F).max(axis=1)
+    assert value == pytest.approx(expected.max(), rel=1e-12) and k == int(np.argmax(expected))
+    # a stretch of 3 along 30° in a rigid rotation: ln 3, whatever the rotation
+    a, t = np.pi / 6, 1.1
+    R = np.array([[np.cos(t), -np.sin(t)], [np.sin(t), np.cos(t)]])
+    n = np.array([np.cos(a), np.sin(a)])
+    U = np.eye(2) + 2.0 * np.outer(n, n)
+    assert max_log_strain((R @ U)[None, None])[0] == pytest.approx(np.log(3.0), rel=1e-12)
+    # plane stress: the out-of-plane stretch counts too
+    assert max_log_strain(np.tile(np.eye(2), (2, 1, 1, 1)), lam3=np.array([[1.0], [0.3]])) == \
+        (pytest.approx(-np.log(0.3), rel=1e-12), 1)
+
+
+@pytest.fixture(scope="module")
+def quick_mesh():
+    from reference_fem import build_mesh
+
+    return build_mesh(quick=True)
+
+
+def test_the_reference_flags_a_push_beyond_its_material_laws_validity(quick_mesh):
+    from reference_fem import solve_reference
+    from reference_fem.problem import PadProblem
+    from reference_fem.validity import STRAIN_LIMIT
+
+    # node 1, the tables' most strained cell, at the paper's 10 mm and pushed on to 16 mm
+    r = solve_reference(quick_mesh, [1], disp=[[10e-3], [16e-3]], keep_field=False, return_states=True)
+    assert r.converged, r.message
+    pb = PadProblem(quick_mesh, [1], "pad", "neo-hookean", "stress")
+    for j in range(2):
+        ev = pb.evaluate(r.states[j], tangent=False)
+        fresh = max(_principal_log_strains_2x2(ev.F).max(), np.abs(np.log(ev.state.lam3)).max())
+        assert r.max_strain[j] == pytest.approx(fresh, rel=1e-9)
+    assert r.max_strain[0] < STRAIN_LIMIT < r.max_strain[1]
+    assert not r.within_validity and "beyond the material law's validity" in r.strain_message()
+    js = r.to_json()
+    assert js["within_validity"] is False and js["max_log_strain"][1] == pytest.approx(r.max_strain[1])
+    # the most strained point is at the front beam's root, by the clamp (x, y within 1 mm of the origin)
+    assert np.all(np.abs(r.strain_at_m[1]) < 1e-3)

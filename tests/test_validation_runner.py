@@ -107,6 +107,34 @@ def test_a_force_beyond_the_references_path_is_named_in_the_na_reason(monkeypatc
         assert "larger than the reference's force at every displacement of this row, at most 0.01 N" in r.reason
 
 
+def test_a_reference_state_beyond_its_validity_gives_no_error_and_says_why(monkeypatch):
+    # the stubbed reference converges, but its states at the row's last column are strained beyond the
+    # material law's validity (reference_fem/validity.py): that column gets neither e nor a force error
+    from reference_fem.validity import STRAIN_LIMIT
+    from validation.cases import Table
+
+    row = [r for r in load_cases().table("II").rows if r.nodes == (5,)][0]
+    n_col = len(row.columns)
+    strains = [0.1] * (n_col - 1) + [1.5 * STRAIN_LIMIT]
+
+    def fake_run(self, jobs, desc=""):
+        out = []
+        for job in jobs:
+            n = len(job.path)
+            disp = [[d[0]] for d in row.columns[:n]]
+            out.append(ReferenceOutcome([[0.5 * (k + 1)] for k in range(n)], disp, True, "ok",
+                                        max_strain=strains[:n], strain_at_m=[(1e-3, 2e-3)] * n))
+        return out
+
+    monkeypatch.setattr(runner.Runner, "run", fake_run)
+    config = RunConfig(quick=True, progress=False)
+    recs = evaluate(config, [Table("II", "", (row,))], [ModelRun(ModelVariant("m", length_model="rigid", mu=0.37))])
+    assert np.all(np.isfinite([r.error_pct for r in recs[:-1]])) and not any(r.reason for r in recs[:-1])
+    last = recs[-1]
+    assert np.isnan(last.error_pct) and np.isnan(last.force_error_pct)
+    assert "beyond its validity" in last.reason and "(1.0, 2.0) mm" in last.reason
+
+
 def test_force_jobs_share_their_rows_displacement_path(tmp_path, monkeypatch):
     from reference_fem import build_mesh, solve_reference
 

@@ -265,8 +265,12 @@ def _reason(plan: _Plan, fres: ReferenceOutcome | None, dres: ReferenceOutcome, 
     reason = ""
     if plan.model_error:
         reason = f"beam model invalid: {plan.model_error}"
+    elif dres.beyond_validity(j):
+        reason = f"reference (displacement) beyond its validity: {dres.beyond_validity(j)}"
     elif not beam.converged[j]:
         reason = f"beam model did not converge: {beam.messages[j]}"
+    elif fres is not None and fres.beyond_validity(j):
+        reason = f"reference (force) beyond its validity: {fres.beyond_validity(j)}"
     elif not np.isfinite(u_ref[j, i]):
         reason = f"reference (force) did not converge: {fres.waypoint_message(j) if fres else 'not run'}"
         if len(plan.row.nodes) == 1 and np.isfinite(F_ref[:, i]).any() and beam.forces[j, i] > np.nanmax(F_ref[:, i]):
@@ -290,7 +294,8 @@ def error_records(plan: _Plan, fres: ReferenceOutcome | None, dres: ReferenceOut
         for i, (node, d) in enumerate(zip(row.nodes, D)):
             cell_reason, reason = _reason(plan, fres, dres, u_ref, j, i)
             F_c = float(beam.forces[j, i]) if beam is not None else np.nan
-            F_r = float(F_ref[j, i]) if j < len(F_ref) else np.nan
+            # a reference state beyond its material law's validity gives no F_ref(D) to compare with
+            F_r = float(F_ref[j, i]) if j < len(F_ref) and not dres.beyond_validity(j) else np.nan
             out.append(ErrorRecord(
                 table=plan.table.id, group=row.group, nodes=row.name, case=row.column_label(j), column=j,
                 node=int(node), D_mm=d * 1e3, model=variant.name, model_short=plan.run.label,

@@ -85,6 +85,11 @@ class ReferenceOutcome:
     stable : bool or None
         Displacement path: whether the state at the last reached waypoint is
         stable (free tangent positive definite); None otherwise.
+    max_strain : tuple of float
+        Largest principal logarithmic strain of each waypoint's state [-]
+        (``ReferenceResult.max_strain``; NaN where not reached).
+    strain_at_m : tuple of (x, y)
+        Where it occurs [m].
     """
 
     forces_N: np.ndarray
@@ -103,8 +108,12 @@ class ReferenceOutcome:
     critical_points: tuple = ()
     snaps: tuple = ()
     stable: bool | None = None
+    max_strain: tuple = ()
+    strain_at_m: tuple = ()
 
     def __post_init__(self):
+        object.__setattr__(self, "max_strain", tuple(float(v) for v in self.max_strain))
+        object.__setattr__(self, "strain_at_m", tuple(tuple(float(x) for x in p) for p in self.strain_at_m))
         object.__setattr__(self, "critical_points", tuple(dict(c) for c in self.critical_points))
         object.__setattr__(self, "snaps", tuple(dict(c) for c in self.snaps))
         object.__setattr__(self, "forces_N", _frozen_array(self.forces_N))
@@ -112,6 +121,14 @@ class ReferenceOutcome:
         object.__setattr__(self, "waypoint_messages", tuple(self.waypoint_messages))
         if self.farthest_abs_load is not None:
             object.__setattr__(self, "farthest_abs_load", tuple(float(v) for v in self.farthest_abs_load))
+
+    def beyond_validity(self, j: int) -> str:
+        """Why waypoint ``j``'s state lies beyond the material law's validity (``reference_fem.validity``), or ""."""
+        from reference_fem.validity import STRAIN_LIMIT, strain_message
+
+        if j >= len(self.max_strain) or not self.max_strain[j] > STRAIN_LIMIT:
+            return ""
+        return strain_message(self.max_strain[j], [1e3 * x for x in self.strain_at_m[j]])
 
     def waypoint_message(self, j: int) -> str:
         """Why waypoint ``j`` was not reached (the path's message when no per-waypoint reason exists)."""
@@ -128,6 +145,8 @@ class ReferenceOutcome:
         d["critical_points"] = [dict(c) for c in self.critical_points]
         d["snaps"] = [dict(c) for c in self.snaps]
         d["farthest_abs_load"] = None if self.farthest_abs_load is None else list(self.farthest_abs_load)
+        d["max_strain"] = list(self.max_strain)
+        d["strain_at_m"] = [list(p) for p in self.strain_at_m]
         if self.field is not None:
             d["field"] = {k: np.asarray(v).tolist() for k, v in self.field.items()}
         return d

@@ -52,7 +52,7 @@ log = logging.getLogger(__name__)
 
 #: Version of the cached result format (``ReferenceOutcome.to_json`` in a checked envelope,
 #: ``DiskCache``); part of every cache key.
-RESULT_FORMAT = 5
+RESULT_FORMAT = 6
 
 #: Packages whose source determines a reference result (their ``cli.py`` does not).
 CODE_PACKAGES = ("geometry", "reference_fem")
@@ -383,7 +383,9 @@ def _outcome(res, keep_field: bool) -> ReferenceOutcome:
         farthest_abs_load=(np.abs(res.substep_loads).max(axis=0).tolist() if len(res.substep_loads) else None),
         n_dof=int(res.n_dof), n_elem=int(res.n_elem), wall_time_s=float(res.wall_time_s),
         mesh_size_m=float(res.mesh_size), field=field, path_force_limit=path_force_limit(res),
-        critical_points=tuple(js["critical_points"]), snaps=tuple(js["snaps"]), stable=js["stable"])
+        critical_points=tuple(js["critical_points"]), snaps=tuple(js["snaps"]), stable=js["stable"],
+        max_strain=tuple(np.asarray(res.max_strain, dtype=float)),
+        strain_at_m=tuple(map(tuple, np.asarray(res.strain_at_m, dtype=float))))
 
 
 def path_force_limit(result) -> float | None:

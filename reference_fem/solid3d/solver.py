@@ -38,6 +38,7 @@ import scipy.sparse as sp
 from ..results import ReferenceResult
 from .assembly import Evaluation, element_matvec, evaluate, lower_pattern
 from .linalg import SymmetricSolver
+from ..validity import max_log_strain
 from .material import von_mises_3d
 from .mesh import ExtrudedMesh
 
@@ -324,6 +325,7 @@ def solve_solid3d(
     n_way = path.shape[0]
     forces, disps, tilts = (np.full((n_way, m), np.nan) for _ in range(3))
     base_R = np.full((n_way, 2), np.nan)
+    strains, strain_at = np.full(n_way, np.nan), np.full((n_way, 2), np.nan)
     steps, cutbacks, msgs, c_cur, message, n_reached = [], [], [""] * n_way, np.zeros(m), "", 0
     for j in range(n_way):
         q, ev, c_cur, reason = _march(pb, q, ev, c_cur, load[j], cap, ctl, steps, cutbacks)
@@ -337,6 +339,8 @@ def solve_solid3d(
         forces[j] = 2 * r[pb.i_u0]
         disps[j], tilts[j] = q[pb.i_u0], q[pb.i_phi] / base.pad_half_length
         base_R[j] = [2 * ev.f[pb.base_x].sum(), 2 * ev.f[pb.base_y].sum()]
+        strains[j], k = max_log_strain(ev.F)
+        strain_at[j] = base.points[base.triangles[k % mesh.n_tri]].mean(axis=0)  # layers of the in-plane mesh
         n_reached = j + 1
     converged = n_reached == n_way
     iters = tuple(s[0] for s in steps)
@@ -356,7 +360,7 @@ def solve_solid3d(
         mesh_size=base.mesh_size, points=base.points, triangles=base.triangles,
         vertex_displacements=vert_u if keep_field else np.empty((0, 2)), u=u if keep_field else np.empty(0),
         von_mises_Pa=vm if keep_field else np.empty(0), wall_time_s=time.perf_counter() - t0,
-        waypoint_messages=tuple(msgs),
+        waypoint_messages=tuple(msgs), max_strain=strains, strain_at_m=strain_at,
     )
 
 
