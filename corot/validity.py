@@ -45,11 +45,15 @@ class StrainCheck:
     max_strain : largest surface strain ε over all elements [-]
     element : index of the element where it occurs
     limit : the validity limit it is compared with [-]
+    member : the physical member that element belongs to ("" in a generic frame)
+    nodes : the element's two frame nodes
     """
 
     max_strain: float
     element: int
     limit: float = STRAIN_LIMIT
+    member: str = ""
+    nodes: tuple = ()
 
     @property
     def ok(self) -> bool:
@@ -58,7 +62,8 @@ class StrainCheck:
 
     @property
     def message(self) -> str:
-        where = f"element {self.element}"
+        parts = [p for p in (self.member, f"nodes {self.nodes[0]}-{self.nodes[1]}" if self.nodes else "") if p]
+        where = f"element {self.element}" + (f" ({', '.join(parts)})" if parts else "")
         if self.ok:
             return f"largest strain {self.max_strain:.3%} at {where}, within the model's {self.limit:.0%}"
         return (f"largest strain {self.max_strain:.3g} ({self.max_strain:.0%}) at {where} lies beyond the "
@@ -67,7 +72,8 @@ class StrainCheck:
 
     def to_json(self) -> dict:
         return {"max_strain": float(self.max_strain) if np.isfinite(self.max_strain) else None,
-                "element": self.element, "limit": self.limit, "within_validity": self.ok}
+                "element": self.element, "member": self.member, "nodes": list(self.nodes), "limit": self.limit,
+                "within_validity": self.ok}
 
 
 def element_strains(model: FrameModel, u: np.ndarray, q_l: np.ndarray | None = None) -> np.ndarray:
@@ -103,6 +109,6 @@ def strain_check(model: FrameModel, u: np.ndarray, limit: float = STRAIN_LIMIT,
     eps = element_strains(model, u, q_l)
     e = int(np.argmax(eps))  # NaN is the largest for argmax: the first NaN element is named
     m = float(eps[e])
-    if not np.isfinite(m):
-        return StrainCheck(max_strain=np.inf, element=e, limit=float(limit))
-    return StrainCheck(max_strain=m, element=e, limit=float(limit))
+    return StrainCheck(max_strain=m if np.isfinite(m) else np.inf, element=e, limit=float(limit),
+                       member=model.member[e] if model.member else "",
+                       nodes=(int(model.conn[e, 0]), int(model.conn[e, 1])))
