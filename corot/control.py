@@ -320,57 +320,128 @@ def solve_path(
     arc = continuation and len(c) > 0 and not model.fd_tangent
     if not (np.isfinite(eps) and eps > 0):
         raise ModelError(f"eps (imperfection factor, -) must be positive, got {eps!r}")
+    path = _Path(model, system, c, v, F0, F1, free, tol, atol, max_iter, max_correction)
     if _use_fast(backend) and not model.fd_tangent:
-        res, partial = _solve_path_fast(model, system, u, c, v, F0, F1, n_inc, tol, atol, max_iter, max_correction,
-                                        max_cutbacks, factor)
-        if res is not None and (res.stable is not False or _is_stable(system, res.u, model, res.factor)):
-            return res if res.stable is not False else dataclasses.replace(res, stable=True)
-        if res is not None and not arc:
+        res = _compiled_path(path, u, n_inc, max_cutbacks, factor, arc, eps)
+        if res is not None:
             return res
-        if res is not None:  # it ended on an unstable state: that crossing does not count
-            partial = (res.path_lam, res.path_u, res.path_F, res.n_iter, list(res.residual_norms), res.n_indefinite)
-        if arc:
-            return _continue(model, system, u, c, v, F0, F1, tol, atol, max_iter, eps, *partial)
         log.debug("the compiled path stopped at a failing increment; rerunning with numpy")
+    m = _march(path, u, n_inc, max_cutbacks, factor, snap_on_jump=not arc)
+    converged = m.lam >= 1.0 - 1e-12
+    stable = None if not len(c) else (not converged or (m.chol[1] == 0 and m.n_iter and m.n_iter[-1] > 0)
+                                      or _is_stable(system, m.u, model))
+    if arc and not (converged and stable):
+        return _continue(model, system, m.path_u[0], c, v, F0, F1, tol, atol, max_iter, eps, np.array(m.path_lam),
+                         np.array(m.path_u), np.array(m.path_F), np.array(m.n_iter, dtype=np.int64), m.norms,
+                         m.chol[1])
+    message = m.message
+    if not converged and continuation and len(c) and model.fd_tangent:
+        message += ("; not followed past it: the literal Eq. 6 cuts have no strain energy, so the "
+                    "stability that docs/snap.md follows is not defined")
+    if converged and len(m.n_iter) > n_inc:
+        message = f"converged ({len(m.n_iter) - n_inc} extra increments from automatic cut-back)"
+    if converged and m.snaps:
+        message += "; " + "; ".join(m.snaps)
+    return SolveResult(
+        converged=converged, message=message, u=m.u, F_ext=m.path_F[-1], lam=m.lam, n_inc=len(m.n_iter),
+        n_iter=np.array(m.n_iter, dtype=np.int64), residual_norms=tuple(m.norms), path_lam=np.array(m.path_lam),
+        path_u=np.array(m.path_u), path_F=np.array(m.path_F), controlled=c, prescribed=v,
+        method="exact" if len(c) else "force", snaps=tuple(m.snaps), n_indefinite=m.chol[1],
+        factor=None if m.chol[0] is None else WarmFactor(system, m.chol[0], "lapack"),
+        stable=stable if converged else None,
+    )
+
+
+@dataclass(frozen=True)
+class _Path:
+    """What a path of :func:`solve_path` is: the model, its free system, the controls and the Newton options."""
+
+    model: FrameModel
+    system: BandedSystem
+    c: np.ndarray
+    v: np.ndarray
+    F0: np.ndarray
+    F1: np.ndarray
+    free: np.ndarray
+    tol: float
+    atol: float
+    max_iter: int
+    max_correction: float
+
+
+def _compiled_path(path: _Path, u, n_inc, max_cutbacks, factor, arc, eps) -> SolveResult | None:
+    """The path through :mod:`corot.fast`, on by arc length where it ends unstable or stops and ``arc``;
+    None: it stopped at a failing increment and the numpy code reruns it (for its messages)."""
+    model, system = path.model, path.system
+    res, partial = _solve_path_fast(model, system, u, path.c, path.v, path.F0, path.F1, n_inc, path.tol, path.atol,
+                                    path.max_iter, path.max_correction, max_cutbacks, factor)
+    if res is not None and (res.stable is not False or _is_stable(system, res.u, model, res.factor)):
+        return res if res.stable is not False else dataclasses.replace(res, stable=True)
+    if res is not None and not arc:
+        return res
+    if res is not None:  # it ended on an unstable state: that crossing does not count
+        partial = (res.path_lam, res.path_u, res.path_F, res.n_iter, list(res.residual_norms), res.n_indefinite)
+    if arc:
+        return _continue(model, system, u, path.c, path.v, path.F0, path.F1, path.tol, path.atol, path.max_iter, eps,
+                         *partial)
+    return None
+
+
+@dataclass
+class _Marched:
+    """The numpy increments of a path (:func:`_march`): the last equilibrium and the path up to it.
+
+    ``chol`` = [LAPACK factor of the last accepted increment, indefinite factorisations, latest factor];
+    ``message`` is "converged" or why the path stopped."""
+
+    u: np.ndarray
+    state: object
+    lam: float
+    n_iter: list
+    norms: list
+    path_lam: list
+    path_u: list
+    path_F: list
+    snaps: list
+    chol: list
+    message: str = "converged"
+
+
+def _march(path: _Path, u, n_inc, max_cutbacks, factor, snap_on_jump: bool) -> _Marched:
+    """Equal increments of the load level, each cut back by halves on failure (paper Eq. 29).
+
+    ``snap_on_jump``: where Newton leaves the connected path for a stable state
+    even at the smallest step (a member buckles), take that state and record
+    the snap (without continuation); else the path stops there.
+    """
+    model, system, c, v, F0, F1 = path.model, path.system, path.c, path.v, path.F0, path.F1
     uc0 = u[c].copy()
     cmask = np.zeros(model.n_dof)
-
     state = evaluate(model, u)
-    lam, dlam, streak, cutbacks = 0.0, 1.0 / n_inc, 0, 0
-    n_iter, norms = [], []
-    path_lam, path_u, path_F = [0.0], [u.copy()], [assemble_vector(model, state.F_int)]
-    message = "converged"
-    snaps = []
     chol = [factor.C if factor is not None and factor.system is system and factor.kind == "lapack" else None, 0, None]
-    while lam < 1.0 - 1e-12:
-        lam_new = min(1.0, lam + dlam)
+    m = _Marched(u, state, 0.0, [], [], [0.0], [u.copy()], [assemble_vector(model, state.F_int)], [], chol)
+    dlam, streak, cutbacks = 1.0 / n_inc, 0, 0
+    while m.lam < 1.0 - 1e-12:
+        lam_new = min(1.0, m.lam + dlam)
         F_target = F0 + lam_new * (F1 - F0)
-        du_c = uc0 + lam_new * (v - uc0) - u[c]
+        du_c = uc0 + lam_new * (v - uc0) - m.u[c]
         ok, reason, trial, st, hist = _newton_increment(
-            model, system, state, u, c, du_c, F_target, cmask, free, tol, atol, max_iter, max_correction, chol
+            model, system, m.state, m.u, c, du_c, F_target, cmask, path.free, path.tol, path.atol, path.max_iter,
+            path.max_correction, chol
         )
-        if ok == "jump" and not arc and cutbacks >= max_cutbacks and _stable(model, system, st):
-            # the connected path ends at a singular point (a member buckles) even for a tiny
-            # step: the structure snaps to the stable equilibrium Newton found; say so
-            F_before = assemble_vector(model, state.F_int)
-            F_after = assemble_vector(model, st.F_int)
-            where = c if len(c) else np.flatnonzero(F1 != 0)
-            snaps.append(
-                f"snap at load level {lam_new:.6g}: the connected equilibrium path ends at a singular point "
-                f"(a member buckles); the stable state reached changes the forces at the loaded DOFs from "
-                f"{np.round(F_before[where], 4).tolist()} to {np.round(F_after[where], 4).tolist()} N"
-            )
-            log.warning(snaps[-1])
+        if ok == "jump" and snap_on_jump and cutbacks >= max_cutbacks and _stable(model, system, st):
+            m.snaps.append(_snap_note(model, m.state, st, lam_new, c if len(c) else np.flatnonzero(F1 != 0)))
+            log.warning(m.snaps[-1])
             ok = True
             dlam = 1.0 / n_inc
         if ok is True:
-            u, state, lam = trial, st, lam_new
+            m.u, m.state, m.lam = trial, st, lam_new
             chol[0] = chol[2]
-            n_iter.append(len(hist) - 1)
-            norms.append(np.array(hist))
-            path_lam.append(lam)
-            path_u.append(u.copy())
-            path_F.append(assemble_vector(model, st.F_int))
+            m.n_iter.append(len(hist) - 1)
+            m.norms.append(np.array(hist))
+            m.path_lam.append(m.lam)
+            m.path_u.append(m.u.copy())
+            m.path_F.append(assemble_vector(model, st.F_int))
             cutbacks = 0
             streak += 1
             if streak >= 2 and dlam < 1.0 / n_inc:
@@ -380,48 +451,23 @@ def solve_path(
         streak = 0
         log.debug("increment to load level %.6g failed (%s); cutting back", lam_new, reason)
         if cutbacks > max_cutbacks:
-            message = (
-                f"no equilibrium beyond load level {lam:.6g} of the path: the increment to {lam_new:.6g} "
-                f"failed after {max_cutbacks} cut-backs ({reason})"
-            )
-            why = singular_point(model, state, free, c, v - uc0, F1 - F0)
+            m.message = (f"no equilibrium beyond load level {m.lam:.6g} of the path: the increment to {lam_new:.6g} "
+                         f"failed after {max_cutbacks} cut-backs ({reason})")
+            why = singular_point(model, m.state, path.free, c, v - uc0, F1 - F0)
             if why:
-                message += f"; {why}"
-            if continuation and len(c) and model.fd_tangent:
-                message += ("; not followed past it: the literal Eq. 6 cuts have no strain energy, so the "
-                            "stability that docs/snap.md follows is not defined")
+                m.message += f"; {why}"
             break
         dlam /= 2.0
-    converged = lam >= 1.0 - 1e-12
-    stable = None if not len(c) else (not converged or (chol[1] == 0 and n_iter and n_iter[-1] > 0)
-                                      or _is_stable(system, u, model))
-    if arc and not (converged and stable):
-        return _continue(model, system, path_u[0], c, v, F0, F1, tol, atol, max_iter, eps, np.array(path_lam),
-                         np.array(path_u), np.array(path_F), np.array(n_iter, dtype=np.int64), norms, chol[1])
-    if converged and len(n_iter) > n_inc:
-        message = f"converged ({len(n_iter) - n_inc} extra increments from automatic cut-back)"
-    if converged and snaps:
-        message += "; " + "; ".join(snaps)
-    return SolveResult(
-        converged=converged,
-        message=message,
-        u=u,
-        F_ext=path_F[-1],
-        lam=lam,
-        n_inc=len(n_iter),
-        n_iter=np.array(n_iter, dtype=np.int64),
-        residual_norms=tuple(norms),
-        path_lam=np.array(path_lam),
-        path_u=np.array(path_u),
-        path_F=np.array(path_F),
-        controlled=c,
-        prescribed=v,
-        method="exact" if len(c) else "force",
-        snaps=tuple(snaps),
-        n_indefinite=chol[1],
-        factor=None if chol[0] is None else WarmFactor(system, chol[0], "lapack"),
-        stable=stable if converged else None,
-    )
+    return m
+
+
+def _snap_note(model, before, after, lam: float, where) -> str:
+    """The message of a snap without continuation: the path ends at a singular point, the state jumps."""
+    F_before = assemble_vector(model, before.F_int)
+    F_after = assemble_vector(model, after.F_int)
+    return (f"snap at load level {lam:.6g}: the connected equilibrium path ends at a singular point "
+            f"(a member buckles); the stable state reached changes the forces at the loaded DOFs from "
+            f"{np.round(F_before[where], 4).tolist()} to {np.round(F_after[where], 4).tolist()} N")
 
 
 def _is_stable(system: BandedSystem, u: np.ndarray, model: FrameModel, factor: WarmFactor | None = None) -> bool:
@@ -711,23 +757,9 @@ def solve_paper_displacement_control(
             "method='paper' takes F_ref along D_total (paper Sec. II-B), so every prescribed DOF needs a "
             "non-zero displacement (m); use method='exact' for zero values such as sticking contact"
         )
-    free = ~model.fixed
-    system = _system(model, free)
-    m = len(c)
-    cols = np.zeros((model.n_dof, m + 1))
-
+    system = _system(model, ~model.fixed)
     state = evaluate(model, u)
-    if F_ref_scale is None:
-        probe = np.zeros(model.n_dof)
-        probe[c] = D_total
-        try:
-            resp = system.solve(state.K_t, probe)[c]
-        except SingularTangent as exc:
-            raise ModelError(f"the start tangent is singular ({exc})") from None
-        F_ref_scale = float(D_total @ D_total) / float(D_total @ resp)
-    F_ref_c = F_ref_scale * D_total
-    F_ref = np.zeros(model.n_dof)
-    F_ref[c] = F_ref_c
+    F_ref_c = _paper_F_ref(model, system, state, c, D_total, F_ref_scale)
     F_int = assemble_vector(model, state.F_int)
     lam = F_int[c] / F_ref_c
     du_bar = D_total / n_inc  # Eq. (29)
@@ -738,55 +770,15 @@ def solve_paper_displacement_control(
     converged = True
     for n in range(n_inc):
         try:
-            u_hat = system.solve(state.K_t, F_ref)  # Eq. (30)
-            dlam = du_bar / u_hat[c]  # Eq. (31), element by element
-            lam = lam + dlam  # Eq. (32)
-            dF = np.zeros(model.n_dof)
-            dF[c] = dlam * F_ref_c  # Eq. (33)
-            u = u + system.solve(state.K_t, dF)  # Eqs. (34), (35)
+            u, lam = _paper_predictor(system, state, u, c, F_ref_c, lam, du_bar)
         except SingularTangent as exc:
             converged, message = False, f"increment {n + 1}: {exc}"
             break
-        dl = np.zeros(m)
-        hist = []
-        ok = False
-        for k in range(max_iter + 1):
-            state = evaluate(model, u)  # Algorithm 1
-            F_int = assemble_vector(model, state.F_int)
-            R = np.zeros(model.n_dof)
-            R[c] = (lam + dl) * F_ref_c
-            R -= F_int
-            R[model.fixed] = 0.0
-            norm = float(np.linalg.norm(R))  # Eq. (37)
-            scale = float(np.linalg.norm(F_int[c]) + np.linalg.norm(F_int[model.fixed]))
-            hist.append(norm)
-            if not np.isfinite(norm):
-                break
-            if norm <= max(tol * scale, atol):
-                ok = True
-                break
-            if k == max_iter:
-                break
-            cols[:, 0] = R
-            cols[:, 1:] = 0.0
-            cols[c, 1 + np.arange(m)] = F_ref_c
-            try:
-                sol = system.solve(state.K_t, cols)  # Algorithm 2, then Eq. (38)
-            except SingularTangent as exc:
-                hist.append(np.nan)
-                message = str(exc)
-                break
-            u_acute = sol[:, 0]
-            u_grave = sol[:, 1:].sum(axis=1)
-            ratio = u_acute[c] / u_grave[c]
-            dl = dl - ratio  # Eq. (38)
-            u = u + u_acute - sol[:, 1:] @ ratio  # Eq. (39)
+        ok, u, state, F_int, dl, hist, why = _paper_corrector(model, system, u, c, F_ref_c, lam, tol, atol, max_iter)
         n_iter.append(len(hist) - 1)
         norms.append(np.array(hist))
         if not ok:
             converged = False
-            why = (f"residual {hist[-1]:.3e} N" if np.isfinite(hist[-1])
-                   else "the iteration diverged: the residual became non-finite")
             message = f"increment {n + 1} of {n_inc}: no convergence in {max_iter} iterations ({why})"
             break
         lam = lam + dl  # Eq. (42)
@@ -811,3 +803,69 @@ def solve_paper_displacement_control(
         prescribed=v,
         method="paper",
     )
+
+
+def _paper_F_ref(model: FrameModel, system: BandedSystem, state, c, D_total, F_ref_scale) -> np.ndarray:
+    """F_ref at the controlled DOFs [N]: along D_total, scaled so that K⁻¹F_ref matches D_total in the least-squares
+    sense (paper §II-B leaves the magnitude to trial and error), or ``F_ref_scale`` [N/m] times D_total."""
+    if F_ref_scale is None:
+        probe = np.zeros(model.n_dof)
+        probe[c] = D_total
+        try:
+            resp = system.solve(state.K_t, probe)[c]
+        except SingularTangent as exc:
+            raise ModelError(f"the start tangent is singular ({exc})") from None
+        F_ref_scale = float(D_total @ D_total) / float(D_total @ resp)
+    return F_ref_scale * D_total
+
+
+def _paper_predictor(system: BandedSystem, state, u, c, F_ref_c, lam, du_bar):
+    """Eqs. (30)–(35): the load-ratio step that moves every controlled DOF by ``du_bar``; (u, λ) after it."""
+    F_ref = np.zeros(len(u))
+    F_ref[c] = F_ref_c
+    u_hat = system.solve(state.K_t, F_ref)  # Eq. (30)
+    dlam = du_bar / u_hat[c]  # Eq. (31), element by element
+    dF = np.zeros(len(u))
+    dF[c] = dlam * F_ref_c  # Eq. (33)
+    return u + system.solve(state.K_t, dF), lam + dlam  # Eqs. (32), (34), (35)
+
+
+def _paper_corrector(model: FrameModel, system: BandedSystem, u, c, F_ref_c, lam, tol, atol, max_iter):
+    """Eqs. (36)–(41): Newton on the residual, the load ratios corrected to hold the controlled DOFs.
+
+    Returns (ok, u, state, F_int, dλ, residual norms, why it failed or "").
+    """
+    m = len(c)
+    cols = np.zeros((model.n_dof, m + 1))
+    dl = np.zeros(m)
+    hist = []
+    for k in range(max_iter + 1):
+        state = evaluate(model, u)  # Algorithm 1
+        F_int = assemble_vector(model, state.F_int)
+        R = np.zeros(model.n_dof)
+        R[c] = (lam + dl) * F_ref_c
+        R -= F_int
+        R[model.fixed] = 0.0
+        norm = float(np.linalg.norm(R))  # Eq. (37)
+        scale = float(np.linalg.norm(F_int[c]) + np.linalg.norm(F_int[model.fixed]))
+        hist.append(norm)
+        if not np.isfinite(norm):
+            return False, u, state, F_int, dl, hist, "the iteration diverged: the residual became non-finite"
+        if norm <= max(tol * scale, atol):
+            return True, u, state, F_int, dl, hist, ""
+        if k == max_iter:
+            break
+        cols[:, 0] = R
+        cols[:, 1:] = 0.0
+        cols[c, 1 + np.arange(m)] = F_ref_c
+        try:
+            sol = system.solve(state.K_t, cols)  # Algorithm 2, then Eq. (38)
+        except SingularTangent as exc:
+            hist.append(np.nan)
+            return False, u, state, F_int, dl, hist, str(exc)
+        u_acute = sol[:, 0]
+        u_grave = sol[:, 1:].sum(axis=1)
+        ratio = u_acute[c] / u_grave[c]
+        dl = dl - ratio  # Eq. (38)
+        u = u + u_acute - sol[:, 1:] @ ratio  # Eq. (39)
+    return False, u, state, F_int, dl, hist, f"residual {hist[-1]:.3e} N"
