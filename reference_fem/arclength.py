@@ -364,56 +364,13 @@ def _follow(system, start, lam0, f, opts, passed_before):
         if total > budget:
             return out(None, False, f"arc-length budget ({opts.budget:g} times the λ span) used up at λ = "
                        f"{a_y[-1] / alpha:.6g} without a stable state at λ = 1")
-        step, why, turns, kink = None, "", [], False
-        while True:
-            step, why = _corrector(system, a_y, a_t, ds, alpha, f, opts)
-            if step is not None:
-                b_state, b_y, b_it = step
-                b_t = _tangent(b_state, alpha, a_t)
-                angle = float(np.arccos(np.clip(a_t @ b_t, -1.0, 1.0)))
-                dneg = b_state.factor.n_negative - a_state.factor.n_negative
-                lam_a, lam_b = a_y[-1] / alpha, b_y[-1] / alpha
-                lands_unsure = (lam_a - 1.0) * (lam_b - 1.0) <= 0 and dneg != 0
-                chord = (b_y - a_y) / max(float(np.linalg.norm(b_y - a_y)), 1e-300)
-                skew = float(np.arccos(np.clip(min(chord @ a_t, chord @ b_t), -1.0, 1.0)))
-                if angle > opts.angle_max:
-                    why = f"tangent turned by {angle:.3g} rad"
-                elif skew > opts.angle_max:
-                    # on a smooth arc the chord lies between the end tangents; across to another
-                    # branch it does not
-                    why = f"chord at {skew:.3g} rad to the end tangents (a jump to another branch)"
-                elif abs(dneg) > 1:
-                    why = f"inertia changed by {dneg} in one step"
-                elif lands_unsure and ds > 4 * opts.ds_min:
-                    why = "a critical point inside the step that crosses λ = 1"
-                elif dneg != 0 and ds > max(opts.ds_locate, opts.ds_min):
-                    # a secant on the lowest eigenvalue μ(s) aims just beyond the critical point
-                    mu_a, mu_b = mode(a_state)[0], mode(b_state)[0]
-                    tau = mu_a / (mu_a - mu_b) if mu_a != mu_b else 0.5
-                    ds = float(min(max(ds * tau, 0.0) + 0.5 * opts.ds_locate, 0.95 * ds))
-                    locating = True
-                    log.debug("arc-length step across a critical point: retried with %.3g", ds)
-                    continue
-                elif dneg != 0 and angle > opts.angle_target and not kink:
-                    # short, but the path turns sharply: two folds may hide in the step (dλ/ds turning
-                    # twice reads as a bifurcation); its kind is read only off a step that turns little.
-                    # Over a fold the turn shrinks with the step; where halving the step three times
-                    # leaves it more than half as large, the path has a kink (branches crossing)
-                    turns.append(angle)
-                    kink = (len(turns) >= 4 and turns[-1] > 0.5 * turns[-4]) or ds <= 2 * opts.ds_min
-                    if kink:
-                        break
-                    why, locating = f"tangent turned by {angle:.3g} rad across a critical point", True
-                else:
-                    break
-            log.debug("arc-length step of %.3g rejected: %s", ds, why)
-            if locating:
-                ds_cap = ds
-            if ds <= opts.ds_min:
-                lam_a = a_y[-1] / alpha
-                return out(None, False, f"arc-length step below its minimum at λ = {lam_a:.6g} ({why}): "
-                           "the branch cannot be followed further")
-            ds = max(0.5 * ds, opts.ds_min)
+        step, ds, locating, ds_cap, kink, why = _next_step(system, a_state, a_y, a_t, ds, alpha, f, opts, mode,
+                                                           locating, ds_cap)
+        if step is None:
+            return out(None, False, f"arc-length step below its minimum at λ = {a_y[-1] / alpha:.6g} ({why}): "
+                       "the branch cannot be followed further")
+        b_state, b_y, b_it, b_t, angle, dneg = step
+        lam_a, lam_b = a_y[-1] / alpha, b_y[-1] / alpha
         total += ds
         log.debug("arc-length step %.3g: λ %.6g → %.6g, %d iterations, tangent turned %.3g rad, negative pivots %d",
                   ds, lam_a, lam_b, b_it, angle, b_state.factor.n_negative)
@@ -453,6 +410,64 @@ def _follow(system, start, lam0, f, opts, passed_before):
         a_state, a_y, a_t = b_state, b_y, b_t
     return out(None, False, f"arc-length step limit ({opts.max_steps}) reached at λ = {a_y[-1] / alpha:.6g} "
                "without a stable state at λ = 1")
+
+
+def _next_step(system, a_state, a_y, a_t, ds, alpha, f, opts, mode, locating, ds_cap):
+    """The next accepted arc-length step from the accepted state (a_state, a_y, a_t), cutting ``ds`` back as the
+    step screens of :func:`_follow` ask (tangent turn, chord angle, inertia jump, a critical point to locate).
+
+    Returns (step, ds, locating, ds_cap, kink, why): ``step`` = (b_state, b_y, iterations, b_t, tangent turn,
+    change of negative pivots), or None with ``why`` when ``ds`` fell to its minimum; ``kink``: the step
+    crosses a sharp turn that does not shrink with the step (read as a bifurcation).
+    """
+    turns, kink = [], False
+    while True:
+        step, why = _corrector(system, a_y, a_t, ds, alpha, f, opts)
+        if step is not None:
+            b_state, b_y, b_it = step
+            b_t = _tangent(b_state, alpha, a_t)
+            angle = float(np.arccos(np.clip(a_t @ b_t, -1.0, 1.0)))
+            dneg = b_state.factor.n_negative - a_state.factor.n_negative
+            lam_a, lam_b = a_y[-1] / alpha, b_y[-1] / alpha
+            lands_unsure = (lam_a - 1.0) * (lam_b - 1.0) <= 0 and dneg != 0
+            chord = (b_y - a_y) / max(float(np.linalg.norm(b_y - a_y)), 1e-300)
+            skew = float(np.arccos(np.clip(min(chord @ a_t, chord @ b_t), -1.0, 1.0)))
+            if angle > opts.angle_max:
+                why = f"tangent turned by {angle:.3g} rad"
+            elif skew > opts.angle_max:
+                # on a smooth arc the chord lies between the end tangents; across to another
+                # branch it does not
+                why = f"chord at {skew:.3g} rad to the end tangents (a jump to another branch)"
+            elif abs(dneg) > 1:
+                why = f"inertia changed by {dneg} in one step"
+            elif lands_unsure and ds > 4 * opts.ds_min:
+                why = "a critical point inside the step that crosses λ = 1"
+            elif dneg != 0 and ds > max(opts.ds_locate, opts.ds_min):
+                # a secant on the lowest eigenvalue μ(s) aims just beyond the critical point
+                mu_a, mu_b = mode(a_state)[0], mode(b_state)[0]
+                tau = mu_a / (mu_a - mu_b) if mu_a != mu_b else 0.5
+                ds = float(min(max(ds * tau, 0.0) + 0.5 * opts.ds_locate, 0.95 * ds))
+                locating = True
+                log.debug("arc-length step across a critical point: retried with %.3g", ds)
+                continue
+            elif dneg != 0 and angle > opts.angle_target and not kink:
+                # short, but the path turns sharply: two folds may hide in the step (dλ/ds turning
+                # twice reads as a bifurcation); its kind is read only off a step that turns little.
+                # Over a fold the turn shrinks with the step; where halving the step three times
+                # leaves it more than half as large, the path has a kink (branches crossing)
+                turns.append(angle)
+                kink = (len(turns) >= 4 and turns[-1] > 0.5 * turns[-4]) or ds <= 2 * opts.ds_min
+                if kink:
+                    return (b_state, b_y, b_it, b_t, angle, dneg), ds, locating, ds_cap, kink, ""
+                why, locating = f"tangent turned by {angle:.3g} rad across a critical point", True
+            else:
+                return (b_state, b_y, b_it, b_t, angle, dneg), ds, locating, ds_cap, kink, ""
+        log.debug("arc-length step of %.3g rejected: %s", ds, why)
+        if locating:
+            ds_cap = ds
+        if ds <= opts.ds_min:
+            return None, ds, locating, ds_cap, kink, why
+        ds = max(0.5 * ds, opts.ds_min)
 
 
 def _snap_to(system, frm: CriticalPoint, a, b, ya, yb, alpha, f, opts) -> Snap:
