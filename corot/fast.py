@@ -416,6 +416,27 @@ def _grow(a, rows):
 
 
 @numba.njit(cache=True)
+def _predicted(trial, u, x, free_dofs, c, cmask):
+    """trial = u + the predictor: ``x`` on the free DOFs (band order), ``cmask`` on the controlled ones."""
+    trial[:] = u
+    for a in range(len(free_dofs)):
+        trial[free_dofs[a]] += x[a]
+    for a in range(len(c)):
+        trial[c[a]] += cmask[c[a]]
+
+
+@numba.njit(cache=True)
+def _jumped(u, pred, trial, max_correction) -> bool:
+    """The correctors moved the state further than ``max_correction`` times the predictor step (u → pred)."""
+    corr = 0.0
+    step = 0.0
+    for i in range(len(u)):
+        corr += (trial[i] - pred[i]) ** 2
+        step += (pred[i] - u[i]) ** 2
+    return step > 0.0 and math.sqrt(corr) > max_correction * math.sqrt(step)
+
+
+@numba.njit(cache=True)
 def path_kernel(
     dX, L0, beta0, cut, EA_l, Kb, ll, nh, ecc, has_ecc, dofs, KI, KS, pos, free_dofs, kl,
     u0, c, v, F0, F1, n_inc, tol, atol, max_iter, max_correction, max_cutbacks, fac0, K0, Fint0,
@@ -548,25 +569,15 @@ def path_kernel(
         n_indef0 = flags[1]
         ok = False
         if solved:
-            trial[:] = u
-            for a in range(n):
-                trial[free_dofs[a]] += x[a]
-            for a in range(len(c)):
-                trial[c[a]] += cmask[c[a]]
+            _predicted(trial, u, x, free_dofs, c, cmask)
             pred[:] = trial
             ok = _newton(dX, L0, beta0, cut, EA_l, Kb, ll, nh, ecc, has_ecc, dofs, KI, KS, pos, free_dofs, kl,
                          trial, F_target, F_int, K_e, Q, R, C, B, piv, dscale, urow, x, flags, hist[inc], n_iter[inc:],
                          tol, atol, max_iter)  # fmt: skip
         if ok:
-            corr = 0.0
-            step = 0.0
-            for i in range(n_dof):
-                corr += (trial[i] - pred[i]) ** 2
-                step += (pred[i] - u[i]) ** 2
             # a branch jump (corrections larger than the predictor) is cut back like a failure, and so is,
             # from a stable start, an increment with an indefinite tangent in it (it spans a stability limit)
-            ok = not (step > 0.0 and math.sqrt(corr) > max_correction * math.sqrt(step))
-            ok = ok and not (start_pd and flags[1] > n_indef0)
+            ok = not _jumped(u, pred, trial, max_correction) and not (start_pd and flags[1] > n_indef0)
         if not ok:
             cutbacks += 1
             streak = 0
