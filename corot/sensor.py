@@ -194,7 +194,8 @@ class Sensor:
         """The Reading of the state; ``q_l`` the local forces there where the compiled kernel returned them."""
         forces = None if F is None else F[self._x].copy()
         tang = None if F is None else (F[self._y].copy() if self.contact == "sticking" else np.zeros(len(d)))
+        strain = strain_check(self.model, self.u, q_l=q_l) if converged else None
         return Reading(labels=self.labels, displacements_m=d, forces_N=forces, tangential_N=tang,
                        converged=converged, snapped=snapped, stable=stable, message=message, n_iter=n_iter,
                        post_snap=self._snap_disp is not None, snap_disp_m=self._snap_disp,
-                       critical_points=tuple(critical_points), strain=strain_check(self.model, self.u, q_l=q_l) if converged else None)
+                       critical_points=tuple(critical_points), strain=strain)

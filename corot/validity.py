@@ -80,8 +80,8 @@ def element_strains(model: FrameModel, u: np.ndarray, q_l: np.ndarray | None = N
     """(n_elem,) surface strain ε of every element at displacements ``u`` (n_dof,) [m, rad] (module docstring).
 
     ``q_l`` (n_elem, 3): the local forces [N, M1, M2] at ``u`` where the caller
-    has them (the compiled kernel, :func:`corot.fast.local_forces`); else they
-    are evaluated here.
+    has them (:func:`corot.fast.path_kernel` returns them with its last
+    equilibrium); else they are evaluated here.
     """
     if q_l is None:
         from .assembly import evaluate

@@ -22,11 +22,11 @@ import numpy as np
 
 from .continuation import MarchResult, fmt_load, march, substep_of
 from .material import cauchy_von_mises
-from .validity import max_log_strain
 from .mesh import ReferenceMesh, build_strip_mesh
 from .newton import NewtonOptions, Point, newton, start_point
 from .problem import PadProblem, PadSystem, pad_system
 from .results import ReferenceResult
+from .validity import max_log_strain
 
 __all__ = ["solve_reference", "solve_strip", "PadSystem", "pad_system"]
 

@@ -284,6 +284,7 @@ CLI = [
     # beyond what the finger can take: a contact point pushed past its width, a force stretching a wall 2×
     ("sense --node 5 --disp 1e9", 2, "beyond 0.04 m, the finger's width"),
     ("sense --node 5 --disp=-50mm", 2, "beyond 0.04 m"),
+    ("sense --node 5 --disp=-1e9", 2, "beyond 0.04 m"),
     ("push --node 5 --force 1e9", 2, "beyond 400 N"),
     ("push --node 5 --force=-401N", 2, "beyond 400 N"),
     ("sense --node 3 --disp 2N", 2, "--disp: unit 'N' is not a unit of m"),

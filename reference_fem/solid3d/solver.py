@@ -36,9 +36,9 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..results import ReferenceResult
+from ..validity import max_log_strain
 from .assembly import Evaluation, element_matvec, evaluate, lower_pattern
 from .linalg import SymmetricSolver
-from ..validity import max_log_strain
 from .material import von_mises_3d
 from .mesh import ExtrudedMesh
 
