@@ -9,12 +9,15 @@ import json
 import math
 from importlib import resources
 
+import numpy as np
 import pytest
 
 from corot.spec import DEFAULT, load_spec
-from validation.cases import CaseError
+from validation.cases import CaseError, Row
 from validation.family import design_cases, load_family
 from validation.cli import main
+from validation.joint_fit import DesignTarget, fitting_cells
+from validation.records import ReferenceOutcome
 
 #: Held-out designs of the CI gate: a joint geometry unlike the default's (crossbeams 1.5 mm) and another
 #: crossbeam count and node radius, each a few seconds per reference path on the quick mesh.
@@ -50,6 +53,29 @@ def test_cases_cover_interior_nodes_pairs_and_triples():
     names = [r.name for r in t.rows]
     assert names == ["2", "4", "6", "9", "11", "6+7", "2+6+11"]
     assert t.rows[0].columns[-1] == (pytest.approx(10e-3),)  # 25 % of the 40 mm width
+
+
+def test_the_fit_leaves_out_the_cells_past_the_references_snap():
+    # a single node whose reference path snaps at 9.9 mm and a pair that snaps with its first pad at 7 mm:
+    # the fit keeps the columns before each snap and drops the ones at or past it
+    columns = [(2e-3 * k,) for k in range(1, 6)]
+    single = Row("II", "single", (8,), tuple(columns), False)
+    pair = Row("III", "pair", (5, 6), tuple((d, d) for (d,) in columns), False)
+    F1, F2 = np.arange(1.0, 6.0)[:, None], np.arange(1.0, 11.0).reshape(5, 2)
+
+    def outcome(F, snap_at):
+        return ReferenceOutcome(forces_N=F, displacements_m=np.zeros_like(F), converged=True, message="",
+                                snaps=({"from_disp_m": snap_at, "to_disp_m": snap_at, "force_before_N": [0.0],
+                                        "force_after_N": [0.0], "drop_N": [0.0]},))
+
+    target = DesignTarget(id="x", split="training", design=None, rows=(single, pair), F_ref=(F1, F2),
+                          outcomes=(outcome(F1, [9.9e-3]), outcome(F2, [7e-3, 7e-3])))
+    (fit,) = fitting_cells([target], columns=(1, 4), single_only=False)
+    assert fit.F_ref[0][:, 0].tolist()[0] == 2.0 and np.isnan(fit.F_ref[0][1, 0])  # 4 mm kept, 10 mm dropped
+    assert fit.F_ref[1][0].tolist() == [3.0, 4.0] and np.isnan(fit.F_ref[1][1]).all()  # 4 mm kept, 10 mm dropped
+    (one,) = fitting_cells([target], columns=(0, 3))
+    assert one.F_ref[0][:, 0].tolist() == [1.0, 4.0]  # 2 and 8 mm lie before the single node's snap
+    assert target.F_ref[0][4, 0] == 5.0  # the target itself is unchanged
 
 
 @pytest.mark.parametrize("text, word", [

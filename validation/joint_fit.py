@@ -21,7 +21,7 @@ import numpy as np
 from scipy.optimize import minimize, minimize_scalar
 
 __all__ = ["DesignTarget", "JointFit", "family_references", "row_forces", "force_errors", "fit_joint_constants",
-           "ZONE_BOUNDS", "scaled_force_error", "fitting_cells", "FIT_COLUMNS"]
+           "ZONE_BOUNDS", "scaled_force_error", "fitting_cells", "before_snap", "FIT_COLUMNS"]
 
 log = logging.getLogger(__name__)
 
@@ -143,7 +143,9 @@ FIT_COLUMNS = (1, 4)
 
 
 def fitting_cells(targets, columns=FIT_COLUMNS, single_only: bool = True) -> list[DesignTarget]:
-    """``targets`` reduced to the cells a fit uses: the single-node rows (``single_only``) at ``columns``."""
+    """``targets`` reduced to the cells a fit uses: the single-node rows (``single_only``) at ``columns``,
+    with F_ref NaN (left out of the fit) at the cells at or past the reference's first snap on that row
+    (:func:`before_snap`)."""
     from .cases import Row
 
     out = []
@@ -151,9 +153,28 @@ def fitting_cells(targets, columns=FIT_COLUMNS, single_only: bool = True) -> lis
         keep = [(r, f, o) for r, f, o in zip(t.rows, t.F_ref, t.outcomes) if len(r.nodes) == 1 or not single_only]
         rows = tuple(Row(r.table, r.group, r.nodes, tuple(r.columns[j] for j in columns), r.excluded_from_average)
                      for r, _, _ in keep)
-        out.append(dataclasses.replace(t, rows=rows, F_ref=tuple(f[list(columns)] for _, f, _ in keep),
-                                       outcomes=tuple(o for _, _, o in keep)))
+        F_ref = tuple(before_snap(r, f, o)[list(columns)] for r, f, o in keep)
+        out.append(dataclasses.replace(t, rows=rows, F_ref=F_ref, outcomes=tuple(o for _, _, o in keep)))
     return out
+
+
+def before_snap(row, F_ref, outcome) -> np.ndarray:
+    """A copy of ``F_ref`` (n_col, n_node) [N] with NaN at the columns of ``row`` at or past the first snap of
+    the reference's path (``outcome.snaps``; the row's pushes are proportional, so a column is past it when its
+    displacements are at least as long as the snap's).
+
+    Such a cell's force says where the fold lies, not how stiff the joints are: a beam model whose fold is a
+    little farther along is still on the branch before it and differs by the force drop (t10 of
+    validation/data/designs.json, node 8 at 10 mm: folds at 9.947 mm in the reference, 10.03 mm in the
+    beam model, 70 %), and one cell of that kind steers a least-squares fit towards whichever constants
+    move the fold.
+    """
+    F = np.array(F_ref, float)
+    snaps = getattr(outcome, "snaps", ()) or ()
+    if snaps:
+        first = min(float(np.linalg.norm(s["from_disp_m"])) for s in snaps)
+        F[np.linalg.norm(np.asarray(row.columns, float), axis=1) >= first * (1.0 - 1e-9)] = np.nan
+    return F
 
 
 #: Penalty [%] per cell the beam model drops at a trial value beyond those it drops at the start point.
