@@ -92,11 +92,11 @@ def _inside(q, c, R: float, rects, x_face) -> np.ndarray:
 def face_exit(c, t, tau, R: float, rects, x_face: float, s_max) -> np.ndarray:
     """Distance s [m] along the unit axis ``t`` from the joint centre ``c`` beyond which the member's face
     line c + s·t + tau·n (n the left normal of ``t``) has no solid attached outside it; 0 where it has
-    none at the centre.
+    none along the scanned range.
 
     Batched over m faces: ``c``, ``t`` (m, 2), ``tau``, ``s_max`` (m,) [m] (the search range), ``rects``
     (m, K, 4, 2) the other members' strips at each joint. A scan brackets the exit and bisection locates
-    it to round-off (the solids are convex, so the attached set is an interval from 0).
+    it to round-off (the solids are convex and meet at the joint, so the attached set is one interval).
     """
     c, t = np.asarray(c, float), np.asarray(t, float)
     tau, s_max = np.asarray(tau, float), np.asarray(s_max, float)
@@ -109,15 +109,19 @@ def face_exit(c, t, tau, R: float, rects, x_face: float, s_max) -> np.ndarray:
     s = s_max[:, None] * np.linspace(0.0, 1.0, N_SCAN)[None, :]
     ins = attached(s)
     rows = np.arange(len(c))
-    k = np.where(ins.all(axis=1), N_SCAN - 1, np.argmin(ins, axis=1))
-    a, b = s[rows, np.maximum(k - 1, 0)], s[rows, k]
+    # the last scan point with solid attached: the exit lies between it and the next one. The attached set
+    # is an interval, from 0 where the face starts inside the joint; where the clipped front face cuts the
+    # joint (the back beam's inner face at the tip) it starts further along
+    last = N_SCAN - 1 - np.argmax(ins[:, ::-1], axis=1)
+    k = np.minimum(last + 1, N_SCAN - 1)
+    a, b = s[rows, last], s[rows, k]
     for _ in range(40):  # s_max/16/2^40 < 1e-15 m
         m = 0.5 * (a + b)
         ok = attached(m[:, None])[:, 0]
         a, b = np.where(ok, m, a), np.where(ok, b, m)
     out = 0.5 * (a + b)
-    out[~ins[:, 0]] = 0.0
-    out[ins.all(axis=1)] = s_max[ins.all(axis=1)]
+    out[~ins.any(axis=1)] = 0.0
+    out[ins[:, -1]] = s_max[ins[:, -1]]
     return out
 
 

@@ -52,6 +52,24 @@ def test_default_joints_match_the_closed_forms():
     assert ends[("back beam, node 9 to the tip", 1)] == pytest.approx(tip, abs=TOL)
 
 
+@pytest.mark.parametrize("h_front, h_back", [(0.5e-3, 1e-3), (1.5e-3, 1e-3), (2e-3, 1e-3), (1e-3, 2e-3)])
+def test_front_and_back_beams_leave_each_other_at_the_tip_whatever_their_thickness(h_front, h_back):
+    # where the clipped front face cuts the tip's joint, a face of the thicker beam starts outside the
+    # solid and meets the other beam's strip further along: its exit is still the strips' closed form,
+    # (a_other + a_own·cos φ)/sin φ with φ the angle between the beams
+    d = FinRayDesign(h_front=h_front, h_back=h_back)
+    phi = math.atan2(d.width, d.height)
+    ends = _ends(d)
+    front = (h_back / 2 + h_front / 2 * math.cos(phi)) / math.sin(phi)
+    back = (h_front / 2 + h_back / 2 * math.cos(phi)) / math.sin(phi)
+    assert ends[("front beam, node 9 to the tip", 1)] == pytest.approx(max(front, _disc(d, h_front)), abs=TOL)
+    assert ends[("back beam, node 9 to the tip", 1)] == pytest.approx(max(back, _disc(d, h_back)), abs=TOL)
+
+
+def _disc(design, h):
+    return math.sqrt(max(design.R_node**2 - (h / 2) ** 2, 0.0))
+
+
 def test_a_buried_disc_leaves_the_other_members_strip():
     # crossbeams 2 mm thick bury the 0.75 mm disc: the crossbeam leaves at the front beam's face (0.5 mm),
     # the front beam at the crossbeam's faces (1 mm)
