@@ -120,3 +120,33 @@ def test_held_out_gate_on_the_quick_mesh(tmp_path, capsys):
         assert s["n_available"] == s["n_cells"], s["design"]
         assert s["mean_force_new"] <= 1.0, s
         assert s["max_force_new"] <= 2.0, s
+
+
+def test_a_cell_between_the_two_models_snaps_is_na_in_the_report_not_a_force_error():
+    # the reference's path snaps at 9.9 mm and the new beam model's does not before 10 mm (its fold lies a
+    # little farther): at 10 mm the two forces lie on different branches, 70 % apart, and compare nothing;
+    # the old model has snapped there too, so its cell stays
+    from validation.family_report import cells_of
+
+    columns = tuple((2e-3 * k,) for k in range(1, 6))
+    row = Row("II", "single", (8,), columns, False)
+    F_ref = np.array([[1.0], [2.0], [3.0], [4.0], [1.5]])
+    outcome = ReferenceOutcome(forces_N=F_ref, displacements_m=np.zeros_like(F_ref), converged=True, message="",
+                               snaps=({"from_disp_m": [9.9e-3], "to_disp_m": [9.9e-3], "force_before_N": [4.2],
+                                       "force_after_N": [1.4], "drop_N": [2.8]},))
+    target = DesignTarget(id="x", split="held-out", design=None, rows=(row,), F_ref=(F_ref,), outcomes=(outcome,))
+    F_new = np.array([[1.01], [2.02], [3.03], [4.04], [4.6]])
+    F_old = np.array([[1.1], [2.2], [3.3], [4.4], [1.6]])
+    u_ref = np.array(columns) * 1.001
+    snapped = ([np.array([False] * 5)], [np.array([False] * 4 + [True])])
+    cells = cells_of(target, [F_new], [F_old], [u_ref], [[""] * 5], snapped=snapped)
+    assert [c.force_error_new_pct for c in cells[:4]] == pytest.approx([1.0] * 4)
+    last = cells[4]
+    assert math.isnan(last.force_error_new_pct) and math.isnan(last.e_new_pct)
+    assert "reference's path has snapped before this push and the new model's has not" in last.reason
+    assert last.force_error_old_pct == pytest.approx((1.6 - 1.5) / 1.5 * 100)
+    # the other way round: a beam model that snapped where the reference has not
+    snapped = ([np.array([False] * 3 + [True] * 2)], [np.array([False] * 4 + [True])])
+    cells = cells_of(target, [F_new], [F_old], [u_ref], [[""] * 5], snapped=snapped)
+    assert math.isnan(cells[3].force_error_new_pct) and "the new model's path has snapped" in cells[3].reason
+    assert np.isfinite(cells[4].force_error_new_pct)  # both past their snaps at 10 mm

@@ -54,17 +54,19 @@ class FamilyResult:
 
 
 def _beam_forces(spec, target):
-    """Per row the forces (n_col, n_node) [N] of the model ``spec`` builds (all NaN if it cannot be built),
-    and the reason it cannot ("" if it can)."""
+    """Per row the forces (n_col, n_node) [N] and post-snap flags (n_col,) of the model ``spec`` builds (NaN
+    and False if it cannot be built), and the reason it cannot ("" if it can)."""
     from corot import ModelError
 
-    from .joint_fit import row_forces
+    from .joint_fit import row_path
 
     try:
         model = spec.build(target.design)
     except ModelError as exc:
-        return [np.full((len(r.columns), len(r.nodes)), np.nan) for r in target.rows], str(exc)
-    return [row_forces(model, row) for row in target.rows], ""
+        return ([np.full((len(r.columns), len(r.nodes)), np.nan) for r in target.rows],
+                [np.zeros(len(r.columns), dtype=bool) for r in target.rows], str(exc))
+    paths = [row_path(model, row) for row in target.rows]
+    return [F for F, _ in paths], [p for _, p in paths], ""
 
 
 def _reference_under(config, targets, F_new, runner, with_e: bool):
@@ -109,12 +111,13 @@ def run_family(config, family, spec, old_spec, out: Path, with_e: bool = True) -
     runner = config.runner()
     targets = family_references(config, family.designs, design_cases, runner)
     t_disp = time.perf_counter() - t0
-    F_new, F_old, build_errors = [], [], {}
+    F_new, F_old, snapped, build_errors = [], [], [], {}
     for t in targets:
-        fn, why = _beam_forces(spec, t)
-        fo, _ = _beam_forces(old_spec, t)
+        fn, sn, why = _beam_forces(spec, t)
+        fo, so, _ = _beam_forces(old_spec, t)
         F_new.append(fn)
         F_old.append(fo)
+        snapped.append((sn, so))
         if why:
             build_errors[t.id] = why
             log.warning("design %s: the model cannot be built: %s", t.id, why)
@@ -122,10 +125,10 @@ def run_family(config, family, spec, old_spec, out: Path, with_e: bool = True) -
     u_ref, reasons = _reference_under(config, targets, F_new, runner, with_e)
     t_force = time.perf_counter() - t0 - t_disp - t_beam
     cells = []
-    for t, fn, fo, u, why in zip(targets, F_new, F_old, u_ref, reasons):
+    for t, fn, fo, u, why, sn in zip(targets, F_new, F_old, u_ref, reasons, snapped):
         if t.id in build_errors:
             why = [[f"beam model invalid: {build_errors[t.id]}"] * len(r.columns) for r in t.rows]
-        mine = fr.cells_of(t, fn, fo, u, why)
+        mine = fr.cells_of(t, fn, fo, u, why, snapped=sn)
         fr.write_design_table(out / f"{t.id}.md", t.id, mine, spec.describe(), old_spec.describe())
         cells += mine
     summaries = fr.summarise_designs(cells, family)

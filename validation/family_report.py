@@ -69,24 +69,33 @@ class DesignSummary:
     max_e_new: float
 
 
-def cells_of(target, F_new, F_old, u_ref, e_reasons) -> list[DesignCell]:
+def cells_of(target, F_new, F_old, u_ref, e_reasons, snapped=None) -> list[DesignCell]:
     """The cells of one design (a :class:`validation.joint_fit.DesignTarget`).
 
     ``F_new``, ``F_old``, ``u_ref`` are per row (n_col, n_node) arrays [N], [N], [m]; ``e_reasons`` per
-    row the reason a column has no u_ref ("" where it has).
+    row the reason a column has no u_ref ("" where it has); ``snapped`` = (new, old), per row (n_col,)
+    bool, the columns each beam model reached through a snap (:func:`validation.joint_fit.row_path`).
+
+    A cell where a beam model and the reference lie on different sides of a snap (one has snapped, the
+    other not yet) compares two branches, not two stiffnesses: that model's force error (and e) is N.A.
+    there, with the reason, and stays out of the design's mean and max.
     """
-    from .joint_fit import scaled_force_error
+    from .joint_fit import reference_post_snap, scaled_force_error
 
     out = []
     for r, row in enumerate(target.rows):
         F_ref = target.F_ref[r]
-        err_new = scaled_force_error(F_new[r], F_ref)
-        err_old = scaled_force_error(F_old[r], F_ref)
+        ref_post = reference_post_snap(row, target.outcomes[r])
+        sides = [np.asarray(sn[r]) != ref_post if snapped is not None else np.zeros(len(row.columns), bool)
+                 for sn in (snapped or (None, None))]
+        err_new = np.where(sides[0][:, None], np.nan, scaled_force_error(F_new[r], F_ref))
+        err_old = np.where(sides[1][:, None], np.nan, scaled_force_error(F_old[r], F_ref))
         for j, D in enumerate(row.columns):
             ref_msg = target.outcomes[r].waypoint_message(j) if not np.all(np.isfinite(F_ref[j])) else ""
+            side_msg = _side_message(ref_post[j], sides[0][j], sides[1][j])
             for i, (node, d) in enumerate(zip(row.nodes, D)):
-                u = float(u_ref[r][j, i])
-                reason = "; ".join(m for m in (ref_msg and f"reference by displacement: {ref_msg}",
+                u = float(u_ref[r][j, i]) if not sides[0][j] else math.nan
+                reason = "; ".join(m for m in (ref_msg and f"reference by displacement: {ref_msg}", side_msg,
                                                e_reasons[r][j]) if m)
                 out.append(DesignCell(
                     design=target.id, split=target.split, group=row.group, nodes=row.name, column=j, node=int(node),
@@ -95,6 +104,16 @@ def cells_of(target, F_new, F_old, u_ref, e_reasons) -> list[DesignCell]:
                     force_error_old_pct=float(err_old[j, i]), u_ref_mm=u * 1e3,
                     e_new_pct=float((u - d) / d * 100.0) if math.isfinite(u) else math.nan, reason=reason))
     return out
+
+
+def _side_message(ref_post: bool, new_differs: bool, old_differs: bool) -> str:
+    """Why a cell compares two branches of a snap (docs/snap.md), or ""."""
+    who = " and ".join(n for n, d in (("new", new_differs), ("old", old_differs)) if d)
+    if not who:
+        return ""
+    if ref_post:
+        return f"the reference's path has snapped before this push and the {who} model's has not: N.A."
+    return f"the {who} model's path has snapped before this push and the reference's has not: N.A."
 
 
 def _stats(values) -> tuple[float, float]:

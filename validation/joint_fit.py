@@ -21,7 +21,8 @@ import numpy as np
 from scipy.optimize import minimize, minimize_scalar
 
 __all__ = ["DesignTarget", "JointFit", "family_references", "row_forces", "force_errors", "fit_joint_constants",
-           "ZONE_BOUNDS", "scaled_force_error", "fitting_cells", "before_snap", "FIT_COLUMNS"]
+           "ZONE_BOUNDS", "scaled_force_error", "fitting_cells", "before_snap", "FIT_COLUMNS", "row_path",
+           "reference_post_snap"]
 
 log = logging.getLogger(__name__)
 
@@ -89,17 +90,34 @@ def family_references(config, designs, cases_of, runner=None) -> list[DesignTarg
 def row_forces(model, row) -> np.ndarray:
     """Beam forces (n_col, n_node) [N] of ``row``, its columns reached in turn (each warm-started from the last);
     NaN from the first column that does not converge."""
+    return row_path(model, row)[0]
+
+
+def row_path(model, row) -> tuple[np.ndarray, np.ndarray]:
+    """(forces (n_col, n_node) [N], post_snap (n_col,) bool) of ``row`` as :func:`row_forces` reaches it:
+    ``post_snap`` marks the columns whose state the beam model's path reached through a snap (docs/snap.md)."""
     from corot import sense
 
     F = np.full((len(row.columns), len(row.nodes)), np.nan)
+    post = np.zeros(len(row.columns), dtype=bool)
     prev = None
     for j, D in enumerate(row.columns):
         r = sense(model, row.nodes, D, n_inc=2, start=prev, tol=1e-9)
         if not r.converged:
             log.info("beam model stops at %s column %d: %s", row.name, j, r.message)
             break
-        F[j], prev = r.forces_N, r
-    return F
+        F[j], post[j], prev = r.forces_N, bool(r.post_snap), r
+    return F, post
+
+
+def reference_post_snap(row, outcome) -> np.ndarray:
+    """(n_col,) bool: the columns of ``row`` at or past the first snap of the reference's path (``outcome.snaps``;
+    the row's pushes are proportional, so a column is past it when its displacements are at least as long)."""
+    snaps = getattr(outcome, "snaps", ()) or ()
+    if not snaps:
+        return np.zeros(len(row.columns), dtype=bool)
+    first = min(float(np.linalg.norm(s["from_disp_m"])) for s in snaps)
+    return np.linalg.norm(np.asarray(row.columns, float), axis=1) >= first * (1.0 - 1e-9)
 
 
 def scaled_force_error(F, F_ref) -> np.ndarray:
@@ -170,10 +188,7 @@ def before_snap(row, F_ref, outcome) -> np.ndarray:
     move the fold.
     """
     F = np.array(F_ref, float)
-    snaps = getattr(outcome, "snaps", ()) or ()
-    if snaps:
-        first = min(float(np.linalg.norm(s["from_disp_m"])) for s in snaps)
-        F[np.linalg.norm(np.asarray(row.columns, float), axis=1) >= first * (1.0 - 1e-9)] = np.nan
+    F[reference_post_snap(row, outcome)] = np.nan
     return F
 
 
