@@ -144,7 +144,7 @@ def extrude(mesh2d: ReferenceMesh, n_layer: int = 4, grading: float = 3.0, outer
     z_nodes[1::2] = 0.5 * (zp[:-1] + zp[1:])
     disc = discretise(mesh2d)
     basis = disc.basis
-    N2 = np.stack([basis.basis[a][0].value for a in range(6)], axis=-1)  # (n_tri, nq2, 6)
+    N2 = np.stack([np.asarray(basis.basis[a][0]) for a in range(6)], axis=-1)  # (n_tri, nq2, 6)
     G2 = disc.G  # (n_tri, nq2, 6, 2)
     dx2 = basis.dx  # (n_tri, nq2) [m²]
     L, dL = _segment_basis(_ZG)  # (3 nodes, 3 Gauss points)
