@@ -142,6 +142,12 @@ class BeamSpec:
             raise ModelError(f"a beam model specification must be a JSON object: {exc}") from None
         if not isinstance(d, dict):
             raise ModelError("a beam model specification must be a JSON object")
+        if isinstance(d.get("model"), dict):  # a joint-rule file (finray calibrate --family --write) holds one
+            d = d["model"]
+        names = {f.name for f in dataclasses.fields(cls)}
+        if not names & set(d):
+            raise ModelError(f"a beam model specification needs fields of BeamSpec ({', '.join(sorted(names))}); "
+                             f"this object has none (keys: {', '.join(sorted(d)) or 'none'})")
         return cls.from_dict(d)
 
 

@@ -65,6 +65,7 @@ FILES = {
     "unknown_field.json": '{"colour": "red"}',
     "design_list.json": "[1, 2]",
     "not_json.json": "{width: 1",
+    "no_spec_fields.json": json.dumps({"zone_factr": 1.2}),
     "binary.json": "\udcff\udcfe garbage",
     "empty.json": "",
     "a_folder": None,
@@ -221,6 +222,7 @@ CLI = [
     ("designs --out {a_file.txt} --no-progress --only t05-n5", 2, "--out"),
     ("designs --out {tmp}/out --no-progress --model {tmp}/missing.json", 2, "model file"),
     ("sense --node 5 --disp 2mm --model {not_json.json}", 2, "model file"),
+    ("sense --node 5 --disp 2mm --model {no_spec_fields.json}", 2, "needs fields of BeamSpec"),
     (f"{CAL} --family --design {{nu_str.json}}", 2, "not both"),
     # --- options of tables / calibrate: ids, gates, folders, scheduler, workers
     (f"{TAB} --cases {{cases_user.json}} --gates", 2, "--gates checks Tables II, III, IV"),

@@ -84,3 +84,21 @@ def test_a_calibration_is_a_spec():
     assert spec.joints == "radius"
     assert spec.replace(name="") == DEFAULT.replace(name="", joints="radius", mu=best["mu"],
                                                     zone_factor=spec.zone_factor, zone_root=spec.zone_root)
+
+
+def test_a_joint_rule_file_is_read_as_its_model_and_an_object_of_no_spec_fields_is_refused(tmp_path):
+    from corot.spec import load_spec
+
+    # the file `finray calibrate --family --write` writes holds the model under "model": it builds the
+    # packaged finger (the same constants, so the same forces), not BeamSpec's bare defaults
+    rule = load_spec(Path(__file__).parents[1] / "validation" / "data" / "joint_rule.json")
+    assert (rule.joints, rule.zone_factor, rule.zone_root) == (DEFAULT.joints, DEFAULT.zone_factor, DEFAULT.zone_root)
+    d = FinRayDesign()
+    assert sense(rule.build(d), [5], [4e-3]).forces_N == pytest.approx(
+        sense(from_design(d), [5], [4e-3]).forces_N, rel=1e-12)
+    # an object with no field of a spec (a results file, a typo'd key) would silently be BeamSpec(): refused
+    for text in ("{}", '{"zone_factr": 1.2}', '{"model": 3}'):
+        p = tmp_path / "m.json"
+        p.write_text(text)
+        with pytest.raises(ModelError, match="m.json: a beam model specification needs fields of BeamSpec"):
+            load_spec(p)
