@@ -277,17 +277,11 @@ def solve_path(
     max_correction : an increment whose Newton corrections move the state
         further than its predictor step (norm ratio above this) is rejected
         and cut back: Newton has left the connected equilibrium path, as it
-        can past a crossbeam's buckling point, and would otherwise land on
-        another branch without saying so. Under displacement control, from a
-        stable start, an increment with an indefinite tangent at one of its
-        correctors (Cholesky failed) is rejected too: it spans a stability
-        limit. The ratio
-        alone was not enough with residuals converged to round-off: nodes
-        7+8+9 of the calibrated finger pushed 10 mm in 1, 2, 5 or 10
-        increments reached a state past their bifurcation at 8.28 mm (at a
-        ratio of 0.5 still in 5); with the stability test every case of
-        ``tests/test_branch_guard.py`` agrees with 50 increments in 1 to 10
-
+        can past a crossbeam's buckling point. Under displacement control,
+        from a stable start, an increment with an indefinite tangent at one
+        of its correctors (Cholesky failed) is rejected too: it spans a
+        stability limit (the ratio alone does not see every such step;
+        ``tests/test_branch_guard.py``)
     continuation : under displacement control, a path whose increments
         cannot reach the target on a stable state (a critical point lies on
         it) is followed on by arc length through its critical points

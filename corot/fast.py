@@ -437,6 +437,23 @@ def _jumped(u, pred, trial, max_correction) -> bool:
 
 
 @numba.njit(cache=True)
+def _element_work(n_e, n_dof):
+    """Work arrays of :func:`path_kernel` over the elements and DOFs: element tangents and local forces
+    (the iterate's and the last equilibrium's), internal forces (both), the residual, the control mask."""
+    return (np.empty((n_e, 6, 6)), np.empty((n_e, 6, 6)), np.empty((n_e, 3)), np.empty((n_e, 3)),
+            np.empty(n_dof), np.empty(n_dof), np.empty(n_dof), np.zeros(n_dof))
+
+
+@numba.njit(cache=True)
+def _band_work(n, kl):
+    """Work arrays of the banded factorisations of ``n`` unknowns and bandwidth ``kl``: Cholesky factor
+    (the current and the last equilibrium's), LU storage, pivots, solution, scaling, a row, flags."""
+    W = kl + 1
+    return (np.empty(n * W), np.empty(n * W), np.empty(n * (3 * kl + 1)), np.empty(n, dtype=np.int64),
+            np.empty(n), np.empty(n), np.empty(2 * kl + 1), np.zeros(2, dtype=np.int64))
+
+
+@numba.njit(cache=True)
 def path_kernel(
     dX, L0, beta0, cut, EA_l, Kb, ll, nh, ecc, has_ecc, dofs, KI, KS, pos, free_dofs, kl,
     u0, c, v, F0, F1, n_inc, tol, atol, max_iter, max_correction, max_cutbacks, fac0, K0, Fint0,
@@ -480,15 +497,6 @@ def path_kernel(
     increment's last corrector (its tangent is that of the equilibrium up
     to the last correction), so an increment costs one factorisation per
     corrector iteration.
-
-    Measured on the calibrated finger (node 5, the shared 2-core machine
-    under a load of 4-6, so inflated, before and after in alternation):
-    banded LU with stiff face links (687 DOFs) 13.7-14.4 ms cold (10
-    increments, 30 correctors) and 0.79-1.15 ms warm, against 1.6-1.7 ms
-    (2 increments, 10 correctors) and 0.44 ms with exact offsets (660
-    DOFs), Cholesky, the kept factor and the kept element state; one sin
-    and cos per node instead of four per element and a path grown on
-    demand took a streamed update (three nodes) from 0.58 to 0.46 ms.
     """
     n_dof = len(u0)
     n_e = len(L0)
@@ -497,23 +505,9 @@ def path_kernel(
     # cost a warm one-increment update about 10 % in page faults
     cap = n_inc
     max_cap = n_inc + 64
-    K_e = np.empty((n_e, 6, 6))
-    K_eq = np.empty((n_e, 6, 6))
-    Q = np.empty((n_e, 3))
-    Q_eq = np.empty((n_e, 3))
-    F_int = np.empty(n_dof)
-    F_eq = np.empty(n_dof)
+    K_e, K_eq, Q, Q_eq, F_int, F_eq, R, cmask = _element_work(n_e, n_dof)
+    C, C_eq, B, piv, x, dscale, urow, flags = _band_work(n, kl)
     W = kl + 1
-    C = np.empty(n * W)
-    C_eq = np.empty(n * W)
-    B = np.empty(n * (3 * kl + 1))
-    piv = np.empty(n, dtype=np.int64)
-    x = np.empty(n)
-    dscale = np.empty(n)
-    urow = np.empty(2 * kl + 1)
-    flags = np.zeros(2, dtype=np.int64)
-    R = np.empty(n_dof)
-    cmask = np.zeros(n_dof)
     # np.empty: only the rows of converged increments are written and read (zeroing 2 x 65 rows of
     # 660 DOFs cost about 30 µs of a warm update)
     path_lam = np.zeros(cap + 1)
