@@ -427,38 +427,15 @@ def solve_reference(
     """
     t_start = time.perf_counter()
     contact = mesh.contact if contact is None else contact
-    if isinstance(nodes, (int, np.integer)) and not isinstance(nodes, bool):
-        nodes = [nodes]
-    labels = [mesh.check_label(k) for k in nodes]
-    if not labels:
-        raise ValueError("nodes must name at least one contact node")
-    if len(set(labels)) != len(labels):
-        raise ValueError(f"nodes must be distinct, got {labels}")
+    labels = _check_nodes(mesh, nodes)
     if (force is None) == (disp is None):
         raise ValueError("give exactly one of force (N) or disp (m)")
     problem = PadProblem(mesh, labels, contact, material, plane, backend=backend)
-    m = len(labels)
     loading = "force" if force is not None else "disp"
-    limits = load_limits(mesh)
-    path = (_as_path(force, m, "force", "N", limits["N"]) if loading == "force"
-            else _as_path(disp, m, "disp", "m", limits["m"]))
+    path, guide, starts = _check_paths(problem, force if loading == "force" else disp, loading, guide_disp,
+                                       start_states)
     if not (math.isfinite(max_step) and max_step > 0):
         raise ValueError(f"max_step must be a positive length in m, got {max_step!r}")
-    guide = None
-    if guide_disp is not None:
-        if loading != "force":
-            raise ValueError("guide_disp (m) applies to force loading only")
-        guide = _as_path(guide_disp, m, "guide_disp", "m", limits["m"])
-        if guide.shape != path.shape:
-            raise ValueError(f"guide_disp must have the shape of force {path.shape}, got {guide.shape}")
-    starts = None
-    if start_states is not None:
-        if loading != "force" or guide is not None:
-            raise ValueError("start_states applies to force loading without guide_disp")
-        starts = np.asarray(start_states, dtype=float)
-        if starts.shape != (len(path), problem.pads.n_red):
-            raise ValueError(f"start_states must have shape (n_way, n_red) = {(len(path), problem.pads.n_red)} "
-                             f"for these pads, got {starts.shape}")
     opts = NewtonOptions(rtol=rtol, atol=problem.atol() if atol is None else atol, max_iter=max_iter,
                          max_correction=max_correction, inertia_guard=inertia_guard, max_step=float(max_step))
     kw = dict(max_cutbacks=max_cutbacks, max_substeps=max_substeps, arc_after=arc_after)
@@ -474,6 +451,43 @@ def solve_reference(
     else:
         message = _plain(problem, rec, path, loading, opts, force_cap if loading == "force" else max_step, kw)
     return _result(problem, rec, path, loading, message, keep_field, time.perf_counter() - t_start, starts is None)
+
+
+def _check_nodes(mesh: ReferenceMesh, nodes) -> list:
+    """The distinct contact labels of ``nodes`` (one label or a list); DesignError or ValueError otherwise."""
+    if isinstance(nodes, (int, np.integer)) and not isinstance(nodes, bool):
+        nodes = [nodes]
+    labels = [mesh.check_label(k) for k in nodes]
+    if not labels:
+        raise ValueError("nodes must name at least one contact node")
+    if len(set(labels)) != len(labels):
+        raise ValueError(f"nodes must be distinct, got {labels}")
+    return labels
+
+
+def _check_paths(problem: PadProblem, values, loading: str, guide_disp, start_states):
+    """(path, guide, starts) of ``solve_reference``: the load path (n_way, m) within ``load_limits``, the
+    guiding displacements and the start states of a force path (or None); ValueError naming what is wrong."""
+    m = problem.m
+    limits = load_limits(problem.mesh)
+    path = (_as_path(values, m, "force", "N", limits["N"]) if loading == "force"
+            else _as_path(values, m, "disp", "m", limits["m"]))
+    guide = None
+    if guide_disp is not None:
+        if loading != "force":
+            raise ValueError("guide_disp (m) applies to force loading only")
+        guide = _as_path(guide_disp, m, "guide_disp", "m", limits["m"])
+        if guide.shape != path.shape:
+            raise ValueError(f"guide_disp must have the shape of force {path.shape}, got {guide.shape}")
+    starts = None
+    if start_states is not None:
+        if loading != "force" or guide is not None:
+            raise ValueError("start_states applies to force loading without guide_disp")
+        starts = np.asarray(start_states, dtype=float)
+        if starts.shape != (len(path), problem.pads.n_red):
+            raise ValueError(f"start_states must have shape (n_way, n_red) = {(len(path), problem.pads.n_red)} "
+                             f"for these pads, got {starts.shape}")
+    return path, guide, starts
 
 
 def _result(problem, rec, path, loading, message, keep_field, wall, sequential) -> ReferenceResult:
