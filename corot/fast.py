@@ -34,7 +34,7 @@ import numpy as np
 
 from .element import _K_INDEX, _K_SIGN
 
-__all__ = ["FastSystem", "prepare", "path_kernel"]
+__all__ = ["FastSystem", "prepare", "path_kernel", "max_strain"]
 
 
 class FastSystem:
@@ -197,6 +197,22 @@ def _elements(dX, L0, beta0, cut, EA_l, Kb, ll, nh, ecc, has_ecc, dofs, u, KI, K
                 Ke[5, j] += -r2y * Ke[3, j] + r2x * Ke[4, j]
             Ke[2, 2] -= r1x * fx + r1y * fy
             Ke[5, 5] += r2x * fx + r2y * fy
+
+
+@numba.njit(cache=True)
+def max_strain(q_l, inv_EA, c_EI):
+    """(largest surface strain [-], its element) of local forces ``q_l`` (n_elem, 3): the measure of
+    :func:`corot.validity.element_strains`, ``inv_EA`` and ``c_EI`` its per-element factors; the first
+    element with a force that is not a finite number gives (inf, that element)."""
+    best, at = -1.0, 0
+    for e in range(q_l.shape[0]):
+        N, M1, M2 = q_l[e, 0], q_l[e, 1], q_l[e, 2]
+        if not (math.isfinite(N) and math.isfinite(M1) and math.isfinite(M2)):
+            return math.inf, e
+        eps = abs(N) * inv_EA[e] + max(abs(M1), abs(M2)) * c_EI[e]
+        if eps > best:
+            best, at = eps, e
+    return best, at
 
 
 @numba.njit(cache=True)

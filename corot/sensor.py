@@ -24,7 +24,7 @@ import numpy as np
 from .control import DEFAULT_TOL, WarmFactor, _fast_module, _is_stable, _system, _tolerances, _use_fast, solve_path
 from .finger import CONTACTS, _dofs, _labels
 from .model import FrameModel, ModelError
-from .validity import strain_check
+from .validity import check_at, section_factors, strain_check
 
 __all__ = ["Sensor", "Reading"]
 
@@ -194,7 +194,11 @@ class Sensor:
         """The Reading of the state; ``q_l`` the local forces there where the compiled kernel returned them."""
         forces = None if F is None else F[self._x].copy()
         tang = None if F is None else (F[self._y].copy() if self.contact == "sticking" else np.zeros(len(d)))
-        strain = strain_check(self.model, self.u, q_l=q_l) if converged else None
+        strain = None
+        if converged and q_l is not None:  # the compiled kernel's local forces at the state
+            strain = check_at(self.model, *_fast_module().max_strain(q_l, *section_factors(self.model)))
+        elif converged:
+            strain = strain_check(self.model, self.u)
         return Reading(labels=self.labels, displacements_m=d, forces_N=forces, tangential_N=tang,
                        converged=converged, snapped=snapped, stable=stable, message=message, n_iter=n_iter,
                        post_snap=self._snap_disp is not None, snap_disp_m=self._snap_disp,

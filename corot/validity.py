@@ -30,7 +30,7 @@ import numpy as np
 
 from .model import FrameModel
 
-__all__ = ["STRAIN_LIMIT", "StrainCheck", "strain_check"]
+__all__ = ["STRAIN_LIMIT", "StrainCheck", "strain_check", "element_strains", "section_factors", "check_at"]
 
 #: [-] surface strain beyond which a state is outside the model's validity (module docstring)
 STRAIN_LIMIT = 1.5
@@ -87,12 +87,12 @@ def element_strains(model: FrameModel, u: np.ndarray, q_l: np.ndarray | None = N
         from .assembly import evaluate
 
         q_l = evaluate(model, np.asarray(u, dtype=float), tangent=False).q_l
-    inv_EA, c_EI = _section_factors(model)
+    inv_EA, c_EI = section_factors(model)
     a = np.abs(q_l)
     return a[:, 0] * inv_EA + np.maximum(a[:, 1], a[:, 2]) * c_EI
 
 
-def _section_factors(model: FrameModel):
+def section_factors(model: FrameModel):
     """(1/EA [1/N], c/EI [1/(N·m)]) per element, c = √(3·EI/EA) the equivalent rectangle's half-depth [m];
     kept on the (immutable) model: a streaming sensor checks every sample."""
     cached = model.__dict__.get("_strain_factors")
@@ -108,7 +108,12 @@ def strain_check(model: FrameModel, u: np.ndarray, limit: float = STRAIN_LIMIT,
     """The largest element strain at ``u`` (n_dof,) against ``limit`` [-] (``q_l`` as in :func:`element_strains`)."""
     eps = element_strains(model, u, q_l)
     e = int(np.argmax(eps))  # NaN is the largest for argmax: the first NaN element is named
-    m = float(eps[e])
-    return StrainCheck(max_strain=m if np.isfinite(m) else np.inf, element=e, limit=float(limit),
-                       member=model.member[e] if model.member else "",
-                       nodes=(int(model.conn[e, 0]), int(model.conn[e, 1])))
+    return check_at(model, float(eps[e]), e, limit)
+
+
+def check_at(model: FrameModel, max_strain: float, element: int, limit: float = STRAIN_LIMIT) -> StrainCheck:
+    """The :class:`StrainCheck` of a state whose largest strain ``max_strain`` [-] is at ``element`` of ``model``
+    (a non-finite strain counts as infinite)."""
+    return StrainCheck(max_strain=max_strain if np.isfinite(max_strain) else np.inf, element=int(element),
+                       limit=float(limit), member=model.member[element] if model.member else "",
+                       nodes=(int(model.conn[element, 0]), int(model.conn[element, 1])))

@@ -153,3 +153,17 @@ def test_the_reference_flags_a_push_beyond_its_material_laws_validity(quick_mesh
     assert js["within_validity"] is False and js["max_log_strain"][1] == pytest.approx(r.max_strain[1])
     # the most strained point is at the front beam's root, by the clamp (x, y within 1 mm of the origin)
     assert np.all(np.abs(r.strain_at_m[1]) < 1e-3)
+
+
+def test_the_compiled_measure_is_the_numpy_one_and_a_nan_is_named_not_passed(finger):
+    fast = pytest.importorskip("corot.fast")
+    from corot.validity import check_at, element_strains, section_factors
+
+    rng = np.random.default_rng(7)
+    q = rng.standard_normal((finger.n_elem, 3)) * [10.0, 1e-3, 1e-3]
+    value, e = fast.max_strain(q, *section_factors(finger))
+    eps = element_strains(finger, None, q)
+    assert e == int(np.argmax(eps)) and value == pytest.approx(eps.max(), rel=1e-14)
+    q[17, 2] = np.nan
+    check = check_at(finger, *fast.max_strain(q, *section_factors(finger)))
+    assert check.element == 17 and not check.ok and check.max_strain == np.inf
