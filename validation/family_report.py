@@ -86,8 +86,8 @@ def cells_of(target, F_new, F_old, u_ref, e_reasons, snapped=None) -> list[Desig
     for r, row in enumerate(target.rows):
         F_ref = target.F_ref[r]
         ref_post = reference_post_snap(row, target.outcomes[r])
-        sides = [np.asarray(sn[r]) != ref_post if snapped is not None else np.zeros(len(row.columns), bool)
-                 for sn in (snapped or (None, None))]
+        none = np.zeros(len(row.columns), dtype=bool)
+        sides = (none, none) if snapped is None else tuple(np.asarray(s[r]) != ref_post for s in snapped)
         err_new = np.where(sides[0][:, None], np.nan, scaled_force_error(F_new[r], F_ref))
         err_old = np.where(sides[1][:, None], np.nan, scaled_force_error(F_old[r], F_ref))
         for j, D in enumerate(row.columns):
