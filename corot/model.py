@@ -53,6 +53,8 @@ from functools import cached_property, lru_cache
 
 import numpy as np
 
+from geometry.depth import modulus_factor, strain_weight
+
 from .element import ElementConstants, element_constants
 
 __all__ = ["ModelError", "FrameModel", "from_design", "add_contact_links", "LENGTH_MODELS", "AXIAL_LAWS",
@@ -303,6 +305,7 @@ def from_design(
     joints: str | None = None,
     zone_factor: float | None = None,
     zone_root: float | None = None,
+    plane: str | None = None,
 ) -> FrameModel:
     """Build the beam model of a :class:`geometry.FinRayDesign`.
 
@@ -329,6 +332,10 @@ def from_design(
     joints : "radius" or "solid", the rigid zones' rule (module docstring)
     zone_factor : rigid-zone factor of the ``"solid"`` rule [-]
     zone_root : root flexibility of the ``"solid"`` rule [-] (:func:`joint_arms`)
+    plane : the idealisation of the depth ("depth", "stress" or "strain"): the members' axial and
+        bending modulus is E·``geometry.depth.modulus_factor(f, nu)`` with the plane-strain weight f of
+        the design (``geometry.depth.strain_weight``), the same law as the continuum reference's; the
+        shear modulus stays E/(2(1 + ν)), which both plane laws share
 
     Raises
     ------
@@ -342,7 +349,8 @@ def from_design(
 
     changes = {k: v for k, v in dict(mesh=mesh, length_model=length_model, mu=mu, shear=shear, axial=axial,
                                      cut_tangent=cut_tangent, contact_point=contact_point, joints=joints,
-                                     zone_factor=zone_factor, zone_root=zone_root).items() if v is not None}
+                                     zone_factor=zone_factor, zone_root=zone_root, plane=plane).items()
+               if v is not None}
     if "mu" in changes and not {"joints", "zone_factor", "zone_root"} & set(changes):
         changes["joints"] = "radius"  # a node-radius factor is the radius rule's constant
     spec = DEFAULT if spec is None else spec
@@ -353,6 +361,7 @@ def from_design(
     A = design.b * frame.h
     I = design.b * frame.h**3 / 12.0
     G = design.E / (2.0 * (1.0 + design.nu))
+    E_eff = design.E * modulus_factor(strain_weight(spec.plane, design), design.nu)
     zeros = np.zeros((frame.n_elem, 2))
     arm, cut, X = zeros, zeros, frame.X
     if spec.length_model == "paper":
@@ -369,8 +378,8 @@ def from_design(
     model = FrameModel(
         X=X,
         conn=frame.conn,
-        EA=design.E * A,
-        EI=design.E * I,
+        EA=E_eff * A,
+        EI=E_eff * I,
         kGA=KAPPA * G * A if spec.shear else None,
         arm=arm,
         cut=cut,

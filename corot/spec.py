@@ -21,6 +21,8 @@ from importlib import resources
 
 import numpy as np
 
+from geometry.depth import DEFAULT_PLANE, PLANES
+
 from .model import AXIAL_LAWS, CONTACT_POINTS, JOINT_RULES, LENGTH_MODELS, ModelError
 
 __all__ = ["BeamSpec", "DEFAULT", "default_spec", "load_spec"]
@@ -49,6 +51,9 @@ class BeamSpec:
     zone_factor : rigid-zone factor of the "solid" rule [-]
     zone_root : root flexibility of the "solid" rule [-] (:func:`corot.model.joint_arms`)
     source : where the constants come from (a calibration's description), for reports
+    plane : the 2D idealisation of the finger's depth that sets the members' modulus,
+        "depth" (the depth law's E_eff, :mod:`geometry.depth`), "stress" (E) or
+        "strain" (E/(1 − ν²)); the continuum reference's ``--plane`` of the same name
     """
 
     mesh: str | int = "dense"
@@ -63,6 +68,7 @@ class BeamSpec:
     zone_factor: float = 0.5
     zone_root: float = 0.0
     source: str = ""
+    plane: str = DEFAULT_PLANE
 
     def __post_init__(self) -> None:
         mesh = self.mesh
@@ -75,7 +81,7 @@ class BeamSpec:
         object.__setattr__(self, "mesh", mesh if isinstance(mesh, str) else int(mesh))
         for field, allowed in (("length_model", LENGTH_MODELS), ("axial", AXIAL_LAWS),
                                ("contact_point", CONTACT_POINTS), ("cut_tangent", ("exact", "paper")),
-                               ("joints", JOINT_RULES)):
+                               ("joints", JOINT_RULES), ("plane", PLANES)):
             if getattr(self, field) not in allowed:
                 raise ModelError(f"{field} must be one of {allowed}, got {getattr(self, field)!r}")
         if self.mu is not None:
@@ -117,6 +123,8 @@ class BeamSpec:
         s += f", {self.axial} axial law, contact at the {'front face' if self.contact_point == 'face' else 'centre line'}"
         if self.cut_tangent != "exact" and self.length_model in ("paper", "joint"):
             s += ", the paper's Algorithm 2 tangent"
+        s += {"depth": ", depth-aware modulus", "stress": ", modulus E (plane stress)",
+              "strain": ", modulus E/(1 - nu^2) (plane strain)"}[self.plane]
         return (f"{self.name}: " if self.name else "") + s
 
     def __repr__(self) -> str:

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from .material import MaterialState, lame, stress_and_tangent
+from .material import MaterialState, check_weight, lame, stress_and_tangent
 from .mesh import ReferenceMesh
 
 __all__ = ["Discretisation", "discretise", "Pattern", "make_pattern", "INTORDER"]
@@ -180,28 +180,31 @@ def make_pattern(disc: Discretisation, T: sp.csr_matrix) -> Pattern:
 
 def evaluate(
     disc: Discretisation, u: np.ndarray, E: float, nu: float, material: str, plane: str, tangent: bool = True,
-    kernel: str | None = None,
+    kernel: str | None = None, f: float | None = None,
 ) -> tuple[np.ndarray, MaterialState, np.ndarray, np.ndarray | None]:
     """F, material state, f_int and (optionally) element tangents at displacement u.
 
-    ``kernel``: "numpy" (batched numpy, the definition) or "numba" (``kernels``,
-    neo-Hookean only; its state carries no A); default numba where available.
+    ``plane``: "stress", "strain" or "depth" with its plane-strain weight ``f``
+    (``material.stress_and_tangent``). ``kernel``: "numpy" (batched numpy, the
+    definition) or "numba" (``kernels``, neo-Hookean only; its state carries no
+    A); default numba where available.
     """
     from . import kernels
 
+    w = check_weight(plane, f)
     if kernel is None:
         kernel = "numba" if material == "neo-hookean" and kernels.available() else "numpy"
     F = disc.deformation_gradient(u)
     if kernel == "numba":
         lam, mu = lame(E, nu)
-        fe, Ke, P, J, lam3 = kernels.neo_hookean_elements(disc.B, u[disc.edofs], disc.dV, lam, mu,
-                                                          plane == "stress", tangent)
-        with np.errstate(invalid="ignore"):
-            S33 = np.zeros_like(J) if plane == "stress" else lam * np.log(J)
+        fe, Ke, P, J, lam3 = kernels.neo_hookean_elements(disc.B, u[disc.edofs], disc.dV, lam, mu, w, tangent)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            J2 = F[..., 0, 0] * F[..., 1, 1] - F[..., 0, 1] * F[..., 1, 0]
+            S33 = w * lam * np.log(J2)  # the depth average of S₃₃ (0 in plane stress)
         state = MaterialState(P=P, A=None, J=J, lam3=lam3, S33=S33)
-        f = np.bincount(disc.edofs.ravel(), weights=fe.ravel(), minlength=disc.n_dof)
-        return F, state, f, Ke
-    state = stress_and_tangent(F, E, nu, material, plane, tangent=tangent)
-    f = disc.internal_force(state.P)
+        fi = np.bincount(disc.edofs.ravel(), weights=fe.ravel(), minlength=disc.n_dof)
+        return F, state, fi, Ke
+    state = stress_and_tangent(F, E, nu, material, plane, tangent=tangent, f=f)
+    fi = disc.internal_force(state.P)
     Ke = disc.element_tangent(state.A) if tangent else None
-    return F, state, f, Ke
+    return F, state, fi, Ke

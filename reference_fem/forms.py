@@ -50,9 +50,12 @@ def vector_basis(mesh: ReferenceMesh):
 
 
 def assemble_with_skfem_forms(
-    mesh: ReferenceMesh, u: np.ndarray, material: str = "neo-hookean", plane: str = "stress", basis=None
+    mesh: ReferenceMesh, u: np.ndarray, material: str = "neo-hookean", plane: str = "stress", basis=None,
+    f: float | None = None,
 ):
     """Internal force [N] and tangent [N/m] at displacement u [m] through skfem forms.
+
+    ``plane``/``f``: the idealisation and its plane-strain weight (``material.stress_and_tangent``).
 
     Returns
     -------
@@ -62,7 +65,7 @@ def assemble_with_skfem_forms(
     vb = vector_basis(mesh) if basis is None else basis
     gradu = vb.interpolate(u).grad  # (2, 2, n_elem, n_qp), computed once
     F = np.moveaxis(gradu, (0, 1), (-2, -1)) + np.eye(2)
-    state = stress_and_tangent(F, mesh.E, mesh.nu, material, plane)
+    state = stress_and_tangent(F, mesh.E, mesh.nu, material, plane, f=f)
     P = np.moveaxis(state.P, (-2, -1), (0, 1))
     A = np.moveaxis(state.A, (-4, -3, -2, -1), (0, 1, 2, 3))
     f = mesh.b * internal_force_form.assemble(vb, P=P)

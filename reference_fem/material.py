@@ -27,6 +27,10 @@ Plane treatment
     SVK: the condensation is linear and exact, λ* = 2 λ μ / (λ + 2 μ).
 ``"strain"`` (λ₃ = 1)
     The 3D laws restricted to the plane, J = det F.
+``"depth"`` (the finger's depth, ``geometry.depth``)
+    The energy (1 − f)·W_stress + f·W_strain: P and A are the same mix of the
+    two, with f the plane-strain weight of the depth law. f = 0 and f = 1 are
+    plane stress and plane strain exactly.
 
 In the linear limit both materials and both plane treatments reduce to
 Hooke's law with E, ν (plane stress: E/(1 − ν²) in the plane-stress
@@ -36,9 +40,12 @@ docs/formulas.md).
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
+
+from geometry.depth import PLANES  # "stress", "strain", "depth"
 
 __all__ = [
     "MATERIALS",
@@ -47,10 +54,11 @@ __all__ = [
     "lame",
     "stress_and_tangent",
     "cauchy_von_mises",
+    "check_weight",
+    "blend",
 ]
 
 MATERIALS = ("neo-hookean", "svk")
-PLANES = ("stress", "strain")
 
 
 def lame(E: float, nu: float) -> tuple[float, float]:
@@ -107,6 +115,83 @@ def _solve_lam3(lnJ2: np.ndarray, lam: float, mu: float) -> np.ndarray:
     return s
 
 
+def _neo_hookean(F: np.ndarray, lam: float, mu: float, plane_stress: bool, tangent: bool) -> MaterialState:
+    """The neo-Hookean state in plane stress or plane strain (module docstring); P is not yet NaN-masked."""
+    I2 = np.eye(2)
+    C = np.einsum("...kI,...kJ->...IJ", F, F)
+    J2 = F[..., 0, 0] * F[..., 1, 1] - F[..., 0, 1] * F[..., 1, 0]
+    Cinv, _ = _inv_det(C)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        lnJ2 = np.log(J2)
+    ln_lam3 = _solve_lam3(lnJ2, lam, mu) if plane_stress else np.zeros_like(lnJ2)
+    lnJ = lnJ2 + ln_lam3
+    S = mu * (I2 - Cinv) + (lam * lnJ)[..., None, None] * Cinv
+    mu_p = mu - lam * lnJ
+    lam_p = 2 * lam * mu_p / (lam + 2 * mu_p) if plane_stress else np.full_like(mu_p, lam)
+    S33 = np.zeros_like(lnJ) if plane_stress else lam * lnJ  # C33 = 1
+    A = None
+    if tangent:
+        # F ℂ Fᵀ-contraction in closed form with H = F⁻ᵀ = F C⁻¹ (so F C⁻¹ Fᵀ = I):
+        # A_iJkL = λ' H_iJ H_kL + μ'(δ_ik C⁻¹_JL + H_iL H_kJ) + δ_ik S_JL
+        H = np.einsum("...iI,...IJ->...iJ", F, Cinv)
+        lp = lam_p[..., None, None, None, None]
+        mp = mu_p[..., None, None, None, None]
+        A = lp * np.einsum("...iJ,...kL->...iJkL", H, H) + mp * np.einsum("...iL,...kJ->...iJkL", H, H)
+        A = A + np.einsum("ik,...JL->...iJkL", np.eye(2), mp[..., 0, 0] * Cinv + S)
+    P = np.einsum("...iI,...IJ->...iJ", F, S)
+    return MaterialState(P=P, A=A, J=np.exp(lnJ), lam3=np.exp(ln_lam3), S33=S33)
+
+
+def _svk(F: np.ndarray, lam: float, mu: float, plane_stress: bool, tangent: bool) -> MaterialState:
+    """The St Venant–Kirchhoff state in plane stress or plane strain (module docstring)."""
+    I2 = np.eye(2)
+    C = np.einsum("...kI,...kJ->...IJ", F, F)
+    J2 = F[..., 0, 0] * F[..., 1, 1] - F[..., 0, 1] * F[..., 1, 0]
+    Eg = 0.5 * (C - I2)
+    trE = Eg[..., 0, 0] + Eg[..., 1, 1]
+    lam_s = 2 * lam * mu / (lam + 2 * mu) if plane_stress else lam
+    S = lam_s * trE[..., None, None] * I2 + 2 * mu * Eg
+    if plane_stress:
+        E33 = -lam * trE / (lam + 2 * mu)
+        with np.errstate(invalid="ignore"):
+            lam3 = np.sqrt(1 + 2 * E33)
+        S33 = np.zeros_like(trE)
+    else:
+        lam3 = np.ones_like(trE)
+        S33 = lam * trE
+    A = None
+    if tangent:
+        # A_iJkL = λ* F_iJ F_kL + μ((F Fᵀ)_ik δ_JL + F_iL F_kJ) + δ_ik S_JL
+        b_left = np.einsum("...iI,...kI->...ik", F, F)
+        A = lam_s * np.einsum("...iJ,...kL->...iJkL", F, F) + mu * np.einsum("...iL,...kJ->...iJkL", F, F)
+        A = A + mu * np.einsum("...ik,JL->...iJkL", b_left, np.eye(2))
+        A = A + np.einsum("ik,...JL->...iJkL", np.eye(2), S)
+    P = np.einsum("...iI,...IJ->...iJ", F, S)
+    return MaterialState(P=P, A=A, J=J2 * lam3, lam3=lam3, S33=S33)
+
+
+def check_weight(plane: str, f: float | None) -> float:
+    """The plane-strain weight of ``plane``: 0 ("stress"), 1 ("strain"), or ``f`` in [0, 1] ("depth")."""
+    if plane not in PLANES:
+        raise ValueError(f"plane must be one of {PLANES}, got {plane!r}")
+    if plane != "depth":
+        return 0.0 if plane == "stress" else 1.0
+    if f is None or isinstance(f, bool) or not (isinstance(f, (int, float, np.floating)) and 0.0 <= f <= 1.0):
+        raise ValueError(f"plane 'depth' needs its plane-strain weight f in [0, 1] (-), got {f!r}")
+    return float(f)
+
+
+def blend(stress: MaterialState, strain: MaterialState, f: float) -> MaterialState:
+    """The depth-aware state (1 − f)·stress + f·strain of P and A (the energies mix linearly).
+
+    J and λ₃ are the free faces' (the plane-stress branch's, the largest out-of-plane strain, so
+    that ``reference_fem.validity`` is conservative); S₃₃ is the depth average f·S₃₃,strain.
+    """
+    A = None if stress.A is None else (1.0 - f) * stress.A + f * strain.A
+    return MaterialState(P=(1.0 - f) * stress.P + f * strain.P, A=A, J=stress.J, lam3=stress.lam3,
+                         S33=f * strain.S33)
+
+
 def stress_and_tangent(
     F: np.ndarray,
     E: float,
@@ -114,6 +199,7 @@ def stress_and_tangent(
     material: str = "neo-hookean",
     plane: str = "stress",
     tangent: bool = True,
+    f: float | None = None,
 ) -> MaterialState:
     """First Piola–Kirchhoff stress and its consistent tangent.
 
@@ -124,9 +210,12 @@ def stress_and_tangent(
     E, nu : float
         Young's modulus [Pa] and Poisson's ratio [-].
     material : {"neo-hookean", "svk"}
-    plane : {"stress", "strain"}
+    plane : {"stress", "strain", "depth"}
+        "depth": the energy (1 − f)·W_stress + f·W_strain (``geometry.depth``).
     tangent : bool
         Also compute A = ∂P/∂F (module docstring).
+    f : float, optional
+        The plane-strain weight in [0, 1], required with ``plane="depth"`` (ignored otherwise).
 
     Returns
     -------
@@ -134,63 +223,20 @@ def stress_and_tangent(
     """
     if material not in MATERIALS:
         raise ValueError(f"material must be one of {MATERIALS}, got {material!r}")
-    if plane not in PLANES:
-        raise ValueError(f"plane must be one of {PLANES}, got {plane!r}")
+    w = check_weight(plane, f)
     lam, mu = lame(E, nu)
-    I2 = np.eye(2)
-    C = np.einsum("...kI,...kJ->...IJ", F, F)
-    J2 = F[..., 0, 0] * F[..., 1, 1] - F[..., 0, 1] * F[..., 1, 0]
-
-    if material == "neo-hookean":
-        Cinv, _ = _inv_det(C)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            lnJ2 = np.log(J2)
-        if plane == "stress":
-            ln_lam3 = _solve_lam3(lnJ2, lam, mu)
-        else:
-            ln_lam3 = np.zeros_like(lnJ2)
-        lnJ = lnJ2 + ln_lam3
-        S = mu * (I2 - Cinv) + (lam * lnJ)[..., None, None] * Cinv
-        mu_p = mu - lam * lnJ
-        lam_p = 2 * lam * mu_p / (lam + 2 * mu_p) if plane == "stress" else np.full_like(mu_p, lam)
-        lam3 = np.exp(ln_lam3)
-        S33 = np.zeros_like(lnJ) if plane == "stress" else lam * lnJ  # C33 = 1
-        J = np.exp(lnJ)
-        if tangent:
-            # F ℂ Fᵀ-contraction in closed form with H = F⁻ᵀ = F C⁻¹ (so F C⁻¹ Fᵀ = I):
-            # A_iJkL = λ' H_iJ H_kL + μ'(δ_ik C⁻¹_JL + H_iL H_kJ) + δ_ik S_JL
-            H = np.einsum("...iI,...IJ->...iJ", F, Cinv)
-            lp = lam_p[..., None, None, None, None]
-            mp = mu_p[..., None, None, None, None]
-            A = lp * np.einsum("...iJ,...kL->...iJkL", H, H) + mp * np.einsum("...iL,...kJ->...iJkL", H, H)
-            A = A + np.einsum("ik,...JL->...iJkL", np.eye(2), mp[..., 0, 0] * Cinv + S)
+    law = _neo_hookean if material == "neo-hookean" else _svk
+    if w == 0.0:
+        state = law(F, lam, mu, True, tangent)
+    elif w == 1.0:
+        state = law(F, lam, mu, False, tangent)
     else:
-        Eg = 0.5 * (C - I2)
-        trE = Eg[..., 0, 0] + Eg[..., 1, 1]
-        lam_s = 2 * lam * mu / (lam + 2 * mu) if plane == "stress" else lam
-        S = lam_s * trE[..., None, None] * I2 + 2 * mu * Eg
-        if plane == "stress":
-            E33 = -lam * trE / (lam + 2 * mu)
-            with np.errstate(invalid="ignore"):
-                lam3 = np.sqrt(1 + 2 * E33)
-            S33 = np.zeros_like(trE)
-        else:
-            lam3 = np.ones_like(trE)
-            S33 = lam * trE
-        J = J2 * lam3
-        if tangent:
-            # A_iJkL = λ* F_iJ F_kL + μ((F Fᵀ)_ik δ_JL + F_iL F_kJ) + δ_ik S_JL
-            b_left = np.einsum("...iI,...kI->...ik", F, F)
-            A = lam_s * np.einsum("...iJ,...kL->...iJkL", F, F) + mu * np.einsum("...iL,...kJ->...iJkL", F, F)
-            A = A + mu * np.einsum("...ik,JL->...iJkL", b_left, np.eye(2))
-            A = A + np.einsum("ik,...JL->...iJkL", np.eye(2), S)
-    P = np.einsum("...iI,...IJ->...iJ", F, S)
-    if not tangent:
-        A = None
+        state = blend(law(F, lam, mu, True, tangent), law(F, lam, mu, False, tangent), w)
+    J2 = F[..., 0, 0] * F[..., 1, 1] - F[..., 0, 1] * F[..., 1, 0]
     bad = ~(J2 > 0)
     if np.any(bad):
-        P = np.where(bad[..., None, None], np.nan, P)
-    return MaterialState(P=P, A=A, J=J, lam3=lam3, S33=S33)
+        state = dataclasses.replace(state, P=np.where(bad[..., None, None], np.nan, state.P))
+    return state
 
 
 def cauchy_von_mises(F: np.ndarray, state: MaterialState) -> np.ndarray:

@@ -30,12 +30,14 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
+from geometry import depth
+
 from .assembly import discretise, evaluate, make_pattern
 from .linalg import Factor, SymmetricSolver
-from .material import MATERIALS, PLANES
+from .material import MATERIALS, PLANES, check_weight
 from .mesh import CONTACTS, PadAt, ReferenceMesh
 
-__all__ = ["PadSystem", "pad_system", "PadProblem", "Evaluation", "MODES"]
+__all__ = ["PadSystem", "pad_system", "PadProblem", "Evaluation", "MODES", "mesh_strain_weight"]
 
 MODES = ("disp", "force")
 
@@ -164,6 +166,21 @@ class Evaluation:
         return float(np.linalg.norm(self.reactions))
 
 
+def mesh_strain_weight(mesh: ReferenceMesh, plane: str, strain_weight: float | None = None) -> float:
+    """The plane-strain weight f of ``plane`` on ``mesh``: 0 (stress), 1 (strain), or for "depth" the given
+    ``strain_weight`` or the depth law's (``geometry.depth.DEPTH_LAW``) for the mesh's design (a strip has
+    none: it needs ``strain_weight``)."""
+    if plane not in PLANES:
+        raise ValueError(f"plane must be one of {PLANES}, got {plane!r}")
+    if plane != "depth":
+        return check_weight(plane, None)
+    if strain_weight is not None:
+        return check_weight(plane, strain_weight)
+    if mesh.design is None:
+        raise ValueError("plane 'depth' on a mesh without a finger design (a strip) needs its strain_weight f")
+    return depth.strain_weight("depth", mesh.design)
+
+
 class PadProblem:
     """One mesh, one set of loaded pads, one material: residuals, tangents and factorisations.
 
@@ -174,9 +191,13 @@ class PadProblem:
         Loaded contact labels (checked by the caller).
     contact : {"pad", "point"}
     material : {"neo-hookean", "svk"}
-    plane : {"stress", "strain"}
+    plane : {"stress", "strain", "depth"}
+        The 2D idealisation (``geometry.depth``); "depth" weighs plane strain by
+        ``strain_weight``, or by the depth law of the mesh's design.
     backend : str, optional
         Linear solver backend (``linalg.BACKENDS``).
+    strain_weight : float, optional
+        f in [0, 1] for ``plane="depth"`` instead of the depth law's.
 
     The problem owns one ``SymmetricSolver`` per tangent block (the free
     block under displacement control and under force control), so each
@@ -184,7 +205,7 @@ class PadProblem:
     """
 
     def __init__(self, mesh: ReferenceMesh, labels, contact: str, material: str, plane: str,
-                 backend: str | None = None):
+                 backend: str | None = None, strain_weight: float | None = None):
         if material not in MATERIALS:
             raise ValueError(f"material must be one of {MATERIALS}, got {material!r}")
         if plane not in PLANES:
@@ -194,6 +215,7 @@ class PadProblem:
         self.mesh = mesh
         self.labels = list(labels)
         self.contact, self.material, self.plane = contact, material, plane
+        self.f = mesh_strain_weight(mesh, plane, strain_weight)
         self.pads = pad_system(mesh, self.labels, contact)
         self.disc = self.pads.disc
         self.m = self.pads.m
@@ -211,7 +233,7 @@ class PadProblem:
         """The finger at q; None if an element inverts (det F <= 0) or a stress is not finite."""
         u = self.pads.T @ q
         F, state, f, Ke = evaluate(self.disc, u, self.mesh.E, self.mesh.nu, self.material, self.plane,
-                                   tangent=tangent)
+                                   tangent=tangent, f=self.f)
         detF = F[..., 0, 0] * F[..., 1, 1] - F[..., 0, 1] * F[..., 1, 0]
         if not np.all(detF > 0) or not np.all(np.isfinite(state.P)):
             return None

@@ -7,6 +7,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from geometry.depth import plane_label
+
 from . import validity
 
 __all__ = ["ReferenceResult", "write_vtu", "plot_deformed"]
@@ -19,6 +21,10 @@ def _nan_list(a: np.ndarray):
         v = float(a)
         return None if not math.isfinite(v) else v
     return [_nan_list(x) for x in a]
+
+
+def _finite_or_none(x):
+    return float(x) if x is not None and math.isfinite(x) else None
 
 
 def _node_json(k):
@@ -67,7 +73,7 @@ class ReferenceResult:
         Unknown count of the P2 field (2 per scalar DOF, before constraints)
         and number of triangles.
     material, plane, contact : str
-        ``"neo-hookean"``/``"svk"``, ``"stress"``/``"strain"`` (``"3d"`` from
+        ``"neo-hookean"``/``"svk"``, ``"depth"``/``"stress"``/``"strain"`` (``"3d"`` from
         ``reference_fem.solid3d``), ``"pad"``/``"point"``.
     mesh_size : float
         Target element size [m].
@@ -153,6 +159,7 @@ class ReferenceResult:
     stable: bool | None = None
     max_strain: np.ndarray = field(default_factory=lambda: np.empty(0), repr=False)
     strain_at_m: np.ndarray = field(default_factory=lambda: np.empty((0, 2)), repr=False)
+    strain_weight: float = float("nan")  # the idealisation's plane-strain weight f (NaN for the 3D solid)
 
     @property
     def n_way(self) -> int:
@@ -176,7 +183,7 @@ class ReferenceResult:
 
     @property
     def plane_label(self) -> str:
-        return {"stress": "plane stress", "strain": "plane strain", "3d": "3D solid"}.get(self.plane, self.plane)
+        return plane_label(self.plane, self.strain_weight)
 
     def to_json(self) -> dict:
         """A JSON-ready dict (NaN → null). Keys: nodes, forces_N, displacements_m,
@@ -195,6 +202,8 @@ class ReferenceResult:
             "elements": int(self.n_elem),
             "material": self.material,
             "plane": self.plane_label,
+            "idealisation": self.plane,
+            "strain_weight": _finite_or_none(self.strain_weight),
             "contact": self.contact,
             "mesh_size_m": float(self.mesh_size),
             "iterations": [int(i) for i in self.iterations],

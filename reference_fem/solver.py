@@ -20,6 +20,8 @@ import time
 
 import numpy as np
 
+from geometry.depth import DEFAULT_PLANE, plane_label
+
 from .continuation import MarchResult, fmt_load, march, substep_of
 from .material import cauchy_von_mises
 from .mesh import ReferenceMesh, build_strip_mesh
@@ -117,7 +119,7 @@ class _Record:
         self.base[j] = [ev.f[2 * ps.base_s].sum(), ev.f[2 * ps.base_s + 1].sum()]
         if self.states.size:
             self.states[j] = ev.q
-        self.strains[j], k = max_log_strain(ev.F, ev.state.lam3 if pb.plane == "stress" else None)
+        self.strains[j], k = max_log_strain(ev.F, ev.state.lam3 if pb.f < 1.0 else None)
         mesh = pb.mesh
         self.strain_at[j] = mesh.points[mesh.triangles[k]].mean(axis=0)
         self.last = point
@@ -139,7 +141,7 @@ class _Record:
 def _force_step_cap(problem: PadProblem, max_step: float) -> float:
     """The force equivalent [N] of ``max_step`` from the initial compliance ∂u0/∂F (kept per mesh and pads)."""
     mesh = problem.mesh
-    key = ("compliance", tuple(problem.labels), problem.contact, problem.material, problem.plane)
+    key = ("compliance", tuple(problem.labels), problem.contact, problem.material, problem.plane, problem.f)
     if key not in mesh._cache:
         p0 = start_point(problem, problem.zero_state())
         rhs = np.zeros((problem.pads.n_red, problem.m))
@@ -288,7 +290,7 @@ def solve_reference(
     force=None,
     disp=None,
     material: str = "neo-hookean",
-    plane: str = "stress",
+    plane: str = DEFAULT_PLANE,
     contact: str | None = None,
     max_step: float = DEFAULT_MAX_STEP,
     max_force_step: float | None = None,
@@ -307,6 +309,7 @@ def solve_reference(
     inertia_guard: bool = True,
     force_limit: float | None = None,
     backend: str | None = None,
+    strain_weight: float | None = None,
 ) -> ReferenceResult:
     """Load pads of the reference finger by force or by displacement along a path.
 
@@ -321,8 +324,10 @@ def solve_reference(
         pad [N] or its x-displacement u0 [m], +x into the finger. Rows are
         waypoints reached in order from the unloaded state.
     material : {"neo-hookean", "svk"}
-    plane : {"stress", "strain"}
-        Plane stress (default, matches the beam model's E·b·h³/12) or plane strain.
+    plane : {"depth", "stress", "strain"}
+        The 2D idealisation (``geometry.depth``): "depth" (default) mixes the plane-stress and
+        plane-strain energies by the depth law's weight f of the mesh's design (or ``strain_weight``);
+        "stress" and "strain" are f = 0 and f = 1.
     contact : {"pad", "point"}, optional
         Default: ``mesh.contact``.
     max_step : float
@@ -408,6 +413,8 @@ def solve_reference(
         without a search.
     backend : {"cholmod", "superlu"}, optional
         Sparse factorisation (``linalg``); default CHOLMOD when installed.
+    strain_weight : float, optional
+        The plane-strain weight f in [0, 1] of ``plane="depth"``, instead of the depth law's.
 
     Returns
     -------
@@ -430,7 +437,7 @@ def solve_reference(
     labels = _check_nodes(mesh, nodes)
     if (force is None) == (disp is None):
         raise ValueError("give exactly one of force (N) or disp (m)")
-    problem = PadProblem(mesh, labels, contact, material, plane, backend=backend)
+    problem = PadProblem(mesh, labels, contact, material, plane, backend=backend, strain_weight=strain_weight)
     loading = "force" if force is not None else "disp"
     path, guide, starts = _check_paths(problem, force if loading == "force" else disp, loading, guide_disp,
                                        start_states)
@@ -504,7 +511,7 @@ def _result(problem, rec, path, loading, message, keep_field, wall, sequential) 
         arcs = f", {rec.n_arc} arc-length steps" if rec.n_arc else ""
         message = (f"converged: {len(path)} waypoint(s) reached in {len(rec.substeps)} substeps ({iters} Newton "
                    f"iterations, {rec.n_cut} cut-backs{arcs}); {problem.material}, "
-                   f"{'plane stress' if problem.plane == 'stress' else 'plane strain'}, {problem.contact} contact")
+                   f"{plane_label(problem.plane, problem.f)}, {problem.contact} contact")
         if rec.critical:
             message += (f"; arc length passed {len(rec.critical)} critical point(s): "
                         + "; ".join(c.describe() for c in rec.critical))
@@ -534,7 +541,7 @@ def _result(problem, rec, path, loading, message, keep_field, wall, sequential) 
         substep_forces_N=np.array([s.pad_forces for s in subs], float).reshape(-1, m),
         fold_m=() if rec.fold is None else rec.fold.load, passed_folds_m=tuple(rec.passed),
         n_cutbacks=rec.n_cut, n_dof=disc.n_dof, n_elem=disc.n_elem, material=problem.material,
-        plane=problem.plane, contact=problem.contact, mesh_size=mesh.mesh_size, points=mesh.points,
+        plane=problem.plane, strain_weight=problem.f, contact=problem.contact, mesh_size=mesh.mesh_size, points=mesh.points,
         triangles=mesh.triangles, vertex_displacements=vert_u if keep_field else np.empty((0, 2)),
         u=u if keep_field else np.empty(0), von_mises_Pa=vm if keep_field else np.empty(0), wall_time_s=wall,
         states=rec.states, waypoint_messages=tuple(rec.messages), critical_points=tuple(rec.critical),

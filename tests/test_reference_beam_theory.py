@@ -22,13 +22,29 @@ KAPPA = 5 / 6
 @pytest.mark.parametrize("material", ["neo-hookean", "svk"])
 def test_small_end_load_matches_timoshenko(mesh_size, material):
     P = 1e-4  # [N]: tip deflection ≈ 6e-5 m = 1.5e-3 L, linear regime
-    res, mesh = solve_strip(L, h, E, nu, b, force=[P], mesh_size=mesh_size, material=material)
+    res, mesh = solve_strip(L, h, E, nu, b, force=[P], mesh_size=mesh_size, material=material, plane="stress")
     assert res.converged, res.message
     a = mesh.pad_y[0]
     delta = P * a**3 / (3 * EI) + P * a / (KAPPA * G * b * h)
     # 1 %: the beam's clamp and the parabolic-shear assumption differ from the
     # continuum's fully fixed base section by O(h/L); the measured gap is < 0.2 %
     assert res.displacements_m[0, 0] == pytest.approx(delta, rel=1e-2)
+
+
+@pytest.mark.parametrize("f", [0.3, 0.7, 1.0])
+def test_the_depth_law_bends_a_strip_with_the_beams_modulus(f):
+    """The depth-aware strip bends as a beam of E_eff = E·modulus_factor(f, ν) with the shear modulus G."""
+    from geometry.depth import modulus_factor
+
+    P = 1e-4
+    res, mesh = solve_strip(L, h, E, nu, b, force=[P], mesh_size=h / 4, plane="depth", strain_weight=f)
+    assert res.converged, res.message
+    a = mesh.pad_y[0]
+    EI_eff = E * modulus_factor(f, nu) * b * h**3 / 12
+    delta = P * a**3 / (3 * EI_eff) + P * a / (KAPPA * G * b * h)
+    # 0.5 %: the clamp and shear assumptions as above (measured 0.1–0.2 %); the mix of the two moduli,
+    # (1 − f)E + fE/(1 − ν²), is 2.5 % and 2.0 % softer than E_eff at f = 0.3 and 0.7 and fails it
+    assert res.displacements_m[0, 0] == pytest.approx(delta, rel=5e-3)
 
 
 def _elastica_face_deflection(P, a, offset):
@@ -62,7 +78,7 @@ def test_large_deflection_matches_elastica():
     a = L - c
     alphas = np.array([1.0, 2.0, 3.0])  # P a² / EI: tip rotation up to ≈ 58°
     P = alphas * EI / a**2
-    res, mesh = solve_strip(L, h, E, nu, b, force=P[:, None], mesh_size=h / 2)
+    res, mesh = solve_strip(L, h, E, nu, b, force=P[:, None], mesh_size=h / 2, plane="stress")
     assert res.converged, res.message
     assert mesh.pad_y[0] == pytest.approx(a)
     for Pi, u in zip(P, res.displacements_m[:, 0]):

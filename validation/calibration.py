@@ -60,6 +60,7 @@ class Calibration:
     axial: str = "linear"
     contact_point: str = "centre"
     mesh: str | int = "dense"
+    plane: str = "depth"
 
     @property
     def name(self) -> str:
@@ -74,12 +75,12 @@ class Calibration:
         from corot import BeamSpec
 
         return BeamSpec(mesh=self.mesh, length_model=self.length_model, mu=self.mu, shear=self.shear,
-                        axial=self.axial, contact_point=self.contact_point, name=self.name)
+                        axial=self.axial, contact_point=self.contact_point, name=self.name, plane=self.plane)
 
     def variant(self, mesh=None) -> ModelVariant:
         return ModelVariant(name=self.name, mesh=self.mesh if mesh is None else mesh, length_model=self.length_model,
                             mu=self.mu, shear=self.shear, E_scale=self.E_scale, axial=self.axial,
-                            contact_point=self.contact_point)
+                            contact_point=self.contact_point, plane=self.plane)
 
 
 def mu_bound(design, length_model: str, mesh="dense") -> float:
@@ -116,11 +117,13 @@ def single_node_forces(model, nodes, D_levels, n_inc_per_mm: float = 1.0) -> np.
 
 
 def calibrate(design, rows, disp_results, candidates=CANDIDATES, fit_E: bool = False, mesh=None,
-              fit_nodes=range(2, 9)) -> list:
+              fit_nodes=range(2, 9), plane: str = "depth") -> list:
     """Fit μ (and E) for each candidate on the single-node ``rows`` of ``fit_nodes``; best first.
 
     A candidate is (length model, shear[, axial law[, contact point[, mesh]]]);
-    ``mesh`` given here overrides the candidates' own.
+    ``mesh`` given here overrides the candidates' own. ``plane`` is the
+    idealisation of the reference the results come from, which the beam
+    models inherit (their modulus, ``corot.model.from_design``).
 
     The default fits on nodes 2–8, the nodes the paper averages: node 1 is
     dominated by stretching of the 8 mm base segment (a 10 mm push stretches
@@ -138,7 +141,7 @@ def calibrate(design, rows, disp_results, candidates=CANDIDATES, fit_E: bool = F
     for length_model, shear, *more in candidates:
         axial, contact_point, c_mesh = (*more, *("linear", "centre", "dense")[len(more):])
         c_mesh = c_mesh if mesh is None else mesh
-        cal = _fit_candidate(design, target, length_model, shear, axial, contact_point, c_mesh, fit_E)
+        cal = _fit_candidate(design, target, length_model, shear, axial, contact_point, c_mesh, fit_E, plane)
         log.info("calibrated %s: mu = %.4f, E x %.4f, rms %.3f %%", cal.name, cal.mu, cal.E_scale,
                  cal.rms_force_error_pct)
         out.append(cal)
@@ -164,7 +167,7 @@ def _force_errors(design, target: _Target, variant: ModelVariant, fit_E: bool) -
 
 
 def _fit_candidate(design, target: _Target, length_model, shear, axial, contact_point, mesh,
-                   fit_E: bool) -> Calibration:
+                   fit_E: bool, plane: str = "depth") -> Calibration:
     """μ (and E) of one candidate by a bounded scalar search of the rms force error."""
     if length_model == "rigid":
         bound = mu_bound(design, "joint", mesh)
@@ -172,7 +175,8 @@ def _fit_candidate(design, target: _Target, length_model, shear, axial, contact_
         bound = 0.75 * mu_bound(design, length_model, mesh)
 
     def variant(mu):
-        return ModelVariant("fit", mesh, length_model, mu, shear, axial=axial, contact_point=contact_point)
+        return ModelVariant("fit", mesh, length_model, mu, shear, axial=axial, contact_point=contact_point,
+                            plane=plane)
 
     def objective(mu):
         e, _ = _force_errors(design, target, variant(mu), fit_E)
@@ -183,7 +187,7 @@ def _fit_candidate(design, target: _Target, length_model, shear, axial, contact_
     return Calibration(length_model=length_model, shear=shear, mu=float(opt.x), E_scale=s,
                        rms_force_error_pct=float(np.sqrt(np.mean(e**2))),
                        max_force_error_pct=float(np.max(np.abs(e))), n_cases=int(np.isfinite(target.F_ref).sum()),
-                       mu_bound=bound, axial=axial, contact_point=contact_point, mesh=mesh)
+                       mu_bound=bound, axial=axial, contact_point=contact_point, mesh=mesh, plane=plane)
 
 
 def save_calibration(cals, path, meta: dict) -> None:

@@ -32,8 +32,9 @@ def _run_options(p: argparse.ArgumentParser, with_design: bool = True) -> None:
     p.add_argument("--no-cache", action="store_true", help="recompute every reference solve")
     if with_design:
         p.add_argument("--design", metavar="FILE", help="design JSON (default: the paper's finger)")
-    p.add_argument("--plane", default="stress", choices=["stress", "strain"],
-                   help="the reference's 2D idealisation (default plane stress; part of every cache key)")
+    p.add_argument("--plane", default="depth", choices=["depth", "stress", "strain"],
+                   help="the 2D idealisation of the finger's depth, of the reference and the calibrated beam "
+                        "models (default the depth law, docs/idealisation.md; part of every cache key)")
     p.add_argument("--contact", default="pad", choices=["pad", "point"],
                    help="reference contact: a rigid 2·R_node pad that slides and tilts (default), or one "
                         "front-face vertex (a point load: not mesh-converged at large forces)")
@@ -111,7 +112,7 @@ def _config(args):
         _folder(cache, "--cache" if args.cache else "the cache folder ($FINRAY_CACHE or ~/.cache/finray)")
     return RunConfig(design=design, quick=args.quick, mesh_size=size, n_jobs=args.jobs, scheduler=args.scheduler,
                      cache_dir=cache, progress=not args.no_progress, contact=args.contact,
-                     plane=getattr(args, "plane", "stress"))
+                     plane=getattr(args, "plane", "depth"))
 
 
 @one_line_errors("calibrate")
@@ -136,7 +137,7 @@ def run_calibrate(args) -> int:
         return run_calibrate_design(args, config)
     rows = load_cases().table("II").rows
     disp = reference_by_displacement(config, rows)
-    cals = calibrate(config.design, rows, disp, fit_E=args.fit_E)
+    cals = calibrate(config.design, rows, disp, fit_E=args.fit_E, plane=config.plane)
     if args.write:
         save_calibration(cals, args.write, {"reference": f"{config.mesh_label()}, {config.contact} contact",
                                             "fit_E": args.fit_E,
@@ -289,7 +290,7 @@ def regenerate(config, out: Path, only=None, cases=None, all_models=False) -> Ta
     rows = [r for t in tables for r in t.rows] + (list(cases.table("II").rows) if has_II else [])
     disp = reference_by_displacement(config, rows, runner)
     t_disp = time.perf_counter() - t0
-    cals = calibrate(config.design, cases.table("II").rows, disp) if has_II else []
+    cals = calibrate(config.design, cases.table("II").rows, disp, plane=config.plane) if has_II else []
     t_cal = time.perf_counter() - t0 - t_disp
     tables, runs = model_runs(cases, only, cals, all_models)
     records = evaluate(config, tables, runs, disp_results=disp, runner=runner)

@@ -56,12 +56,13 @@ class ModelVariant:
     joints: str = "radius"
     zone_factor: float = 0.0
     zone_root: float = 0.0
+    plane: str = "depth"
 
     @classmethod
     def from_dict(cls, d: dict) -> "ModelVariant":
         """A variant from a case file's study entry (unknown keys are ignored)."""
         keys = ("name", "mesh", "length_model", "mu", "shear", "E_scale", "axial", "contact_point", "joints",
-                "zone_factor", "zone_root")
+                "zone_factor", "zone_root", "plane")
         return cls(**{k: d[k] for k in keys if k in d})
 
     @classmethod
@@ -70,7 +71,7 @@ class ModelVariant:
         return cls(name=name or spec.name or "model", mesh=spec.mesh, length_model=spec.length_model,
                    mu=spec.mu if spec.mu is not None else 0.7, shear=spec.shear, axial=spec.axial,
                    contact_point=spec.contact_point, joints=spec.joints, zone_factor=spec.zone_factor,
-                   zone_root=spec.zone_root)
+                   zone_root=spec.zone_root, plane=spec.plane)
 
     def build(self, design):
         """The ``corot.FrameModel`` of ``design``; raises ``corot.ModelError`` (a ValueError) if invalid."""
@@ -81,7 +82,7 @@ class ModelVariant:
         joints = {} if self.joints == "radius" else dict(joints=self.joints, zone_factor=self.zone_factor,
                                                            zone_root=self.zone_root)
         return from_design(design, mesh=self.mesh, length_model=self.length_model, mu=self.mu, shear=self.shear,
-                           axial=self.axial, contact_point=self.contact_point, **joints)
+                           axial=self.axial, contact_point=self.contact_point, plane=self.plane, **joints)
 
     def describe(self) -> str:
         """A one-line description of the options, for captions and the report."""
@@ -95,6 +96,8 @@ class ModelVariant:
             s += f", {self.axial} axial law"
         if self.contact_point == "face":
             s += ", contact on the front face"
+        if self.plane != "depth":
+            s += f", modulus of plane {self.plane}"
         return s + (f", E x {self.E_scale:.4g}" if self.E_scale != 1.0 else "")
 
 
@@ -106,6 +109,7 @@ def short_name(variant: ModelVariant) -> str:
     s += "_shear" if variant.shear else ""
     s += "_nh" if variant.axial != "linear" else ""
     s += "_face" if variant.contact_point == "face" else ""
+    s += "" if variant.plane == "depth" else f"_{variant.plane}"
     return s + (f"_E{variant.E_scale:.3g}" if variant.E_scale != 1.0 else "")
 
 
@@ -136,7 +140,7 @@ class RunConfig:
     quick: bool = False
     mesh_size: float | None = None
     material: str = "neo-hookean"
-    plane: str = "stress"
+    plane: str = "depth"
     contact: str = "pad"
     rtol: float = 1e-6
     n_jobs: int = 1

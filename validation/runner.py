@@ -114,7 +114,7 @@ class ReferenceJob:
     loading: str
     path: tuple
     material: str = "neo-hookean"
-    plane: str = "stress"
+    plane: str = "depth"
     contact: str = "point"
     rtol: float = 1e-6
     max_iter: int = 40
