@@ -20,7 +20,9 @@ import pytest
 from corot import sense
 from validation.calibration import calibrate
 from validation.cases import load_cases
-from validation.gates import check_gates, load_thresholds
+from validation.gates import check_gates, load_thresholds, paper_reproduction_gate
+from validation.paper import PAPER_MODEL, paper_error
+from validation.pipeline import ModelVariant
 from validation.cases import Table
 from validation.pipeline import ModelRun, RunConfig, evaluate, reference_by_displacement
 
@@ -97,6 +99,21 @@ def test_table_II_gate_fails_when_the_modulus_is_off_by_ten_percent(table2):
     assert not gate.passed
     # a 10 % stiffer model overestimates the forces by 10 %, so the reference moves about 10 % too far
     assert 7.0 < gate.value < 11.0
+
+
+def test_the_papers_model_against_our_reference_reproduces_its_errors_against_ansys(table2):
+    # the paper's own model (its E, no depth law) against the depth-aware reference: its published e
+    # (Table II, against Ansys) within the gate's mean difference, every cell of nodes 2-8 present
+    paper = ModelRun(ModelVariant(**PAPER_MODEL), short="paper_mu")
+    records = evaluate(table2["config"], [Table("II", "", tuple(table2["rows"]))], [paper],
+                       disp_results=table2["disp"])
+    gate = paper_reproduction_gate(records)
+    assert gate.passed, gate.line()
+    # the gate measures the mean distance from the published cells: 2.5 points off fails, 1.5 passes
+    for off, passes in ((2.5, False), (1.5, True)):
+        moved = [dataclasses.replace(r, error_pct=paper_error(r) + off) for r in records]
+        g = paper_reproduction_gate(moved)
+        assert g.passed == passes and g.value == pytest.approx(off), g.line()
 
 
 @pytest.fixture(scope="module")

@@ -396,7 +396,7 @@ def run_tables(args) -> int:
     """
     from . import markdown
     from .cases import load_cases
-    from .gates import check_gates
+    from .gates import check_gates, paper_reproduction_gate
     from .layout import summary_table
 
     cases = load_cases(args.cases) if args.cases else load_cases()
@@ -422,6 +422,8 @@ def run_tables(args) -> int:
         selected = only or known
         gates = check_gates(result.records, result.main_model,
                             tables=tuple(t for t in TABLE_IDS if t in selected and t in present))
+        if "II" in present and any(r.model_short == "paper_mu" for r in result.records):
+            gates.append(paper_reproduction_gate(result.records))
         for g in gates:
             print(g.line())
         return 0 if all(g.passed for g in gates) else 1

@@ -5,7 +5,10 @@
   state after the snap (docs/snap.md);
 * with the best calibrated model, the mean |e| of each table (rows the paper
   averages) stays under its threshold;
-* the exact multi-node control reaches its prescribed displacements.
+* the exact multi-node control reaches its prescribed displacements;
+* the paper's own beam model (dense, joint-only Eq. 6, μ = 0.7) against our
+  reference reproduces the paper's published errors against Ansys: the mean
+  |e_ours − e_paper| over Table II nodes 2–8 (``paper_reproduction_gate``).
 """
 
 from __future__ import annotations
@@ -18,7 +21,7 @@ import numpy as np
 
 from .metric import summarise
 
-__all__ = ["Gate", "load_thresholds", "check_gates"]
+__all__ = ["Gate", "load_thresholds", "check_gates", "paper_reproduction_gate"]
 
 
 @dataclass(frozen=True)
@@ -64,3 +67,17 @@ def check_gates(records, model: str, thresholds: dict | None = None, tables=("II
         gates.append(Gate("exact control: largest miss of a prescribed displacement [m]", worst,
                           th["exact_reach_max_m"], worst <= th["exact_reach_max_m"]))
     return gates
+
+
+def paper_reproduction_gate(records, thresholds: dict | None = None, model_short: str = "paper_mu") -> Gate:
+    """The paper-reproduction gate on the records of the paper's model (``validation.paper.PAPER_MODEL``):
+    mean |e_ours − e_paper| [percentage points] over Table II nodes 2–8, every one of those 35 cells needed."""
+    from .paper import paper_reproduction
+
+    th = thresholds or load_thresholds()
+    rep = paper_reproduction(records, model_short)
+    limit = th["paper_reproduction_max_pp"]
+    n_cells = 7 * 5
+    ok = bool(np.isfinite(rep.mean_abs_diff_pp) and rep.mean_abs_diff_pp <= limit and rep.n == n_cells)
+    return Gate("paper's model: mean |e_ours - e_paper|, Table II nodes 2-8 [pp]", rep.mean_abs_diff_pp, limit, ok,
+                f"over {rep.n} of {n_cells} cells")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from .layout import EXCLUDED_NOTE, PARENTHESIS_NOTE, STATS_NOTE, Cell, TableLayout, fmt, table_layout
 
-__all__ = ["render_table", "table_markdown", "summary_markdown"]
+__all__ = ["render_table", "table_markdown", "summary_markdown", "reproduction_markdown"]
 
 
 def _esc(s: str) -> str:
@@ -70,4 +70,15 @@ def summary_markdown(summary: list[dict]) -> str:
         out.append("| " + " | ".join(_esc(c) for c in cells) + " |")
     out += ["", "Means and SDs (population) of |e| [%] over the available cells of rows not excluded from "
             "averages; N.A. counts unavailable cells of all rows; excluded counts the cells of excluded rows."]
+    return "\n".join(out) + "\n"
+
+
+def reproduction_markdown(rep) -> str:
+    """Markdown: per table the cells of the paper's model, our e beside the published e and their difference."""
+    out = [f"Mean \\|e_ours − e_paper\\| over Table {rep.table} nodes {rep.nodes[0]}–{rep.nodes[-1]}: "
+           f"{rep.mean_abs_diff_pp:.2f} percentage points over {rep.n} cells.", "",
+           "| table | nodes | case [mm] | node | e, paper's model vs our reference [%] | e, paper vs Ansys [%] | "
+           "difference [pp] |", "|---|---|---|---:|---:|---:|---:|"]
+    for t, nodes, case, node, e, ep in rep.cells:
+        out.append(f"| {t} | {nodes} | {case} | {node} | {e:+.2f} | {ep:+.0f} | {e - ep:+.2f} |")
     return "\n".join(out) + "\n"

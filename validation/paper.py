@@ -9,10 +9,15 @@ looked up by the cell of an :class:`validation.records.ErrorRecord`:
 from __future__ import annotations
 
 import csv
+import math
+from dataclasses import dataclass
 from functools import lru_cache
 from importlib import resources
 
-__all__ = ["PAPER_MODEL", "paper_errors", "paper_summary", "paper_error", "paper_table_of"]
+import numpy as np
+
+__all__ = ["PAPER_MODEL", "paper_errors", "paper_summary", "paper_error", "paper_table_of", "Reproduction",
+           "paper_reproduction"]
 
 NAN = float("nan")
 
@@ -84,3 +89,34 @@ def paper_error(record, paper_tables: dict | None = None) -> float:
     key = (paper_table_of(record.table, paper_tables), record.nodes, record.case, int(record.node))
     hit = paper_errors().get(key)
     return NAN if hit is None else hit[0]
+
+
+@dataclass(frozen=True)
+class Reproduction:
+    """The paper's own model against our reference, cell by cell beside the paper's published e.
+
+    ``cells``: (table, nodes, case, node, e ours [%], e published [%]) for every cell with both;
+    ``mean_abs_diff_pp``: mean |e_ours − e_paper| [percentage points] over the cells of ``table``
+    at ``nodes`` (the gate's measure), ``n`` their count.
+    """
+
+    cells: tuple
+    mean_abs_diff_pp: float
+    n: int
+    table: str
+    nodes: tuple
+
+
+def paper_reproduction(records, model_short: str = "paper_mu", table: str = "II",
+                       nodes=tuple(range(2, 9))) -> Reproduction:
+    """:class:`Reproduction` of the exact-method records of ``model_short`` (the paper's μ = 0.7 model)."""
+    cells = []
+    for r in records:
+        if r.model_short != model_short or r.method != "exact" or r.table not in ("II", "III", "IV"):
+            continue
+        e_paper = paper_error(r)
+        if math.isfinite(r.error_pct) and math.isfinite(e_paper):
+            cells.append((r.table, r.nodes, r.case, int(r.node), float(r.error_pct), float(e_paper)))
+    sel = [abs(c[4] - c[5]) for c in cells if c[0] == table and c[1] == str(c[3]) and c[3] in set(nodes)]
+    return Reproduction(tuple(cells), float(np.mean(sel)) if sel else NAN, len(sel), table, tuple(nodes))
+

@@ -30,6 +30,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from geometry.depth import strain_weight
+
 from .cases import Row, Table
 from .metric import error_ratio, force_error
 from .records import BeamRow, ErrorRecord, ReferenceOutcome
@@ -156,13 +158,15 @@ class RunConfig:
             object.__setattr__(self, "design", FinRayDesign())
 
     def job(self, nodes, loading, path, start_disp=None, waypoints=None, keep_field=False) -> ReferenceJob:
-        """The reference job of this configuration for a path ([N] or [m], (n_way, n_pad))."""
+        """The reference job of this configuration for a path ([N] or [m], (n_way, n_pad)); its key names the
+        idealisation and its plane-strain weight f."""
         def tup(a):
             return None if a is None else tuple(map(tuple, np.asarray(a, float).tolist()))
 
         return ReferenceJob(
             design=self.design.to_dict(), quick=self.quick, mesh_size=self.mesh_size, nodes=tuple(nodes),
-            loading=loading, path=tup(path), material=self.material, plane=self.plane, contact=self.contact,
+            loading=loading, path=tup(path), material=self.material, plane=self.plane,
+            strain_weight=strain_weight(self.plane, self.design), contact=self.contact,
             rtol=self.rtol, start_disp=tup(start_disp), waypoints=None if waypoints is None else tuple(waypoints),
             keep_field=keep_field,
         )

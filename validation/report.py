@@ -20,6 +20,7 @@ from geometry.units import dumps_json
 
 from . import latex, markdown
 from .layout import summary_table
+from .paper import paper_reproduction
 from .records import write_records_csv, write_records_json
 
 __all__ = ["MAIN", "output_name", "write_report", "write_outputs", "RunSummary"]
@@ -140,6 +141,12 @@ def write_outputs(out, records, run: RunSummary, figures=()) -> Path:
     sections.append(("Summary (mean |e| beside the paper's)", markdown.summary_markdown(summary)))
     tables, listing = _table_sections(out, records)
     sections += tables
+    rep = paper_reproduction(records)
+    if rep.cells:
+        md = markdown.reproduction_markdown(rep)
+        (out / "table_paper_reproduction.md").write_text(md)
+        sections.append(("The paper's model against our reference, beside the paper's e against Ansys", md))
+        listing.append("| `table_paper_reproduction.md` | II-IV | paper mu = 0.7 | exact |")
     sections.append(("Figures", "\n".join(f"![{f}]({f})" for f in figures)))
     outputs = ["| file | table | model | method |", "|---|---|---|---|", *listing,
                "| `errors.csv`, `errors.json` | every record, one per cell | | |",

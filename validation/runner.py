@@ -62,7 +62,8 @@ def code_version(roots=None) -> str:
     """Hash of the code that determines a reference result, and of :data:`RESULT_FORMAT`.
 
     ``roots`` are package directories (default: those of
-    :data:`CODE_PACKAGES`); every ``*.py`` in them but ``cli.py`` is hashed.
+    :data:`CODE_PACKAGES`); every ``*.py`` in them and their subpackages
+    (``reference_fem/solid3d/`` among them) but a ``cli.py`` is hashed.
     Results of other code or another format are never reused.
     """
     if roots is None:
@@ -71,10 +72,10 @@ def code_version(roots=None) -> str:
         roots = [Path(importlib.import_module(p).__file__).parent for p in CODE_PACKAGES]
     h = hashlib.sha256(f"format {RESULT_FORMAT}".encode())
     for root in map(Path, roots):
-        for p in sorted(root.glob("*.py")):
+        for p in sorted(root.rglob("*.py")):
             if p.name == "cli.py":
                 continue
-            h.update(f"{root.name}/{p.name}".encode())
+            h.update(f"{root.name}/{p.relative_to(root).as_posix()}".encode())
             h.update(p.read_bytes())
     return h.hexdigest()[:16]
 
@@ -115,6 +116,7 @@ class ReferenceJob:
     path: tuple
     material: str = "neo-hookean"
     plane: str = "depth"
+    strain_weight: float | None = None  # the idealisation's plane-strain weight f (geometry.depth)
     contact: str = "point"
     rtol: float = 1e-6
     max_iter: int = 40
@@ -423,7 +425,8 @@ def run_reference_job(job: ReferenceJob, states=None, start_cache: dict | None =
     from reference_fem import solve_reference
 
     mesh = _mesh_of(job)
-    kw = dict(material=job.material, plane=job.plane, contact=job.contact, rtol=job.rtol, max_iter=job.max_iter,
+    kw = dict(material=job.material, plane=job.plane, strain_weight=job.strain_weight if job.plane == "depth" else None,
+              contact=job.contact, rtol=job.rtol, max_iter=job.max_iter,
               max_cutbacks=job.max_cutbacks, max_substeps=job.max_substeps, keep_field=job.keep_field)
     path = np.asarray(job.path, float)
     if job.loading == "disp":
