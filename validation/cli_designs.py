@@ -173,10 +173,10 @@ def run_designs(args) -> int:
     from .family_report import _aggregate, _f
 
     family = _select(load_family(args.designs), args.only)
-    spec = load_spec(args.model) if args.model else DEFAULT
-    old_spec = DEFAULT.replace(**OLD_RULE)
     args.design = None
     config = _config(args)
+    spec = config.inherit(load_spec(args.model) if args.model else DEFAULT)
+    old_spec = config.inherit(DEFAULT.replace(**OLD_RULE))
     out = _folder(args.out, "--out")
     result = run_family(config, family, spec, old_spec, out, with_e=not args.no_e)
     for s in result.summaries:

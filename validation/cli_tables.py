@@ -172,8 +172,9 @@ def run_calibrate_family(args, config) -> int:
     if not training:
         raise ValueError(f"{family.source} has no training designs (split 'training') to fit on")
     targets = fitting_cells(family_references(config, training, design_cases))
-    solid = fit_joint_constants(targets, DEFAULT, "solid")
-    radius = fit_joint_constants(targets, DEFAULT, "radius")
+    base = config.inherit(DEFAULT)
+    solid = fit_joint_constants(targets, base, "solid")
+    radius = fit_joint_constants(targets, base, "radius")
     where = f"{config.mesh_label()}, plane {config.plane}, {config.contact} contact"
     spec = solid.spec.replace(name="calibrated default", source=(
         f"validation/data/joint_rule.json (finray calibrate --family on the {len(training)} training designs of "
@@ -206,8 +207,9 @@ def run_calibrate_design(args, config) -> int:
 
     target = family_references(config, [FamilyDesign(args.design, "training", config.design, {})],
                                design_cases)[0]
-    e0 = force_errors(DEFAULT, target)
-    fit = fit_joint_constants([target], DEFAULT, "solid", start=(DEFAULT.zone_factor, DEFAULT.zone_root))
+    base = config.inherit(DEFAULT)
+    e0 = force_errors(base, target)
+    fit = fit_joint_constants([target], base, "solid", start=(DEFAULT.zone_factor, DEFAULT.zone_root))
     where = f"{config.mesh_label()}, plane {config.plane}, {config.contact} contact"
     spec = fit.spec.replace(name=f"refitted on {args.design}",
                             source=f"finray calibrate --design {args.design} ({where}): rms force error "

@@ -24,6 +24,7 @@ states from the same cached displacement paths.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import time
 from dataclasses import dataclass
@@ -170,6 +171,11 @@ class RunConfig:
             rtol=self.rtol, start_disp=tup(start_disp), waypoints=None if waypoints is None else tuple(waypoints),
             keep_field=keep_field,
         )
+
+    def inherit(self, spec):
+        """``spec`` (a :class:`corot.BeamSpec` or :class:`ModelVariant`) with this reference's idealisation
+        of the depth (``plane``): a beam model compared with the reference inherits its modulus law."""
+        return spec if spec.plane == self.plane else dataclasses.replace(spec, plane=self.plane)
 
     def runner(self) -> Runner:
         """A runner with this configuration's workers, scheduler and cache."""
