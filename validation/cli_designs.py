@@ -21,6 +21,8 @@ import numpy as np
 
 from reference_fem.cli import one_line_errors
 
+from .depth_fit import idealisation_note
+
 __all__ = ["register", "run_designs", "run_family", "FamilyResult", "OLD_RULE"]
 
 log = logging.getLogger(__name__)
@@ -146,6 +148,8 @@ def _setup(config, spec, old_spec, family, timings) -> str:
         f"- designs: {family.source} ({len(family.split('training'))} training, "
         f"{len(family.split('held-out'))} held-out)",
         f"- reference: {config.mesh_label()}, {config.material}, plane {config.plane}, {config.contact} contact",
+        "- reference " + idealisation_note(config.design, config.plane) + " (the default design's f; each design "
+        "has its own)",
         f"- new: {spec.describe()}" + (f" ({spec.source})" if spec.source else ""),
         f"- old: {old_spec.describe()}",
         "- timings [s]: " + ", ".join(f"{k} {v:.1f}" for k, v in timings.items())])

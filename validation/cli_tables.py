@@ -14,6 +14,7 @@ import numpy as np
 from geometry.units import dumps_json
 from reference_fem.cli import check_output_file, one_line_errors
 
+from .depth_fit import idealisation_note
 from .report import MAIN, RunSummary, write_outputs
 
 __all__ = ["register", "run_tables", "run_calibrate", "regenerate", "model_runs", "TablesResult"]
@@ -311,7 +312,7 @@ def _setup(config, runs, timings) -> str:
     design = ", ".join(f"{k} = {v:g}" for k, v in config.design.to_dict().items())
     models = "; ".join(f"{r.label}: {r.variant.name} ({r.variant.describe()})" for r in runs
                        if r.short in (MAIN, "paper_mu"))
-    return (f"- design (SI): {design}\n- reference: {ref}\n"
+    return (f"- design (SI): {design}\n- reference: {ref}\n- {idealisation_note(config.design, config.plane)}\n"
             f"- beam models: {models} (the paper's mu: its per-element Eq. 6 is invalid on the dense mesh at "
             "mu = 0.7, so the joint-only form)\n"
             "- timings [s]: " + ", ".join(f"{k} {v:.1f}" for k, v in timings.items()))

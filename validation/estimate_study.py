@@ -31,6 +31,10 @@ from pathlib import Path
 
 import numpy as np
 
+from geometry.depth import DEFAULT_PLANE
+
+from .depth_fit import idealisation_note
+
 __all__ = ["StudyCase", "default_cases", "solve_case", "sample_field", "front_markers", "run_trials", "run_study",
            "register"]
 
@@ -327,7 +331,7 @@ def _write(out, results, sigmas, counts, cases, sol, mesh, model, design, t_ref,
           f"{(design.height - 4e-3) * 1e3:g} mm; {n_trials} noisy frames per case, waypoint and noise level, "
           "each warm-started from the frame before (the first from a noise-free frame)."
           + (f" Reference solves {t_ref:.1f} s (cached), estimation {t_est:.1f} s." if np.isfinite(t_est) else ""),
-          "",
+          "", f"Reference {idealisation_note(design, DEFAULT_PLANE)}.", "",
           "## One contact (pads at nodes 2-8 and midway), pushes 2-10 mm", ""]
     md += _table(results, sigmas, counts, 1)
     md += ["", "## Two contacts at least 20 mm apart (force-controlled pads, 0.2/0.2 to 0.8/0.6 N)", ""]

@@ -23,6 +23,11 @@ from pathlib import Path
 
 import numpy as np
 
+from geometry import FinRayDesign
+from geometry.depth import DEFAULT_PLANE
+
+from .depth_fit import idealisation_note
+
 __all__ = ["CASES", "run_snap_study", "register"]
 
 #: the tip cases: contact labels, all pushed to ``D_END`` [m]
@@ -104,7 +109,6 @@ def _fmt(v) -> str:
 def run_snap_study(out, quick: bool = False) -> list[str]:
     """Solve the tip cases in both models, write ``out/snap.md`` and the figures; returns the report's lines."""
     import corot
-    from geometry import FinRayDesign
     from reference_fem import build_mesh
 
     out = Path(out)
@@ -114,6 +118,7 @@ def run_snap_study(out, quick: bool = False) -> list[str]:
     lines = ["# The tip cases past their snap", "",
              f"Beam model: {model.description}. Reference: {'quick' if quick else 'default'} mesh, pads. "
              "Forces in N per node, pushes in mm; the rule is docs/snap.md.", "",
+             f"Reference {idealisation_note(FinRayDesign(), DEFAULT_PLANE)}.", "",
              "| nodes | model | snaps at [mm] | force before → after the snap | at 10 mm | stable |",
              "|---|---|---:|---|---|---|"]
     for nodes in CASES:
