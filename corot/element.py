@@ -116,7 +116,7 @@ def _nh_uniaxial(l1, lam, mu):
     return P, dP, t
 
 
-def bending_matrix(EI, l, arm_i, arm_j, kGA=None) -> np.ndarray:
+def bending_matrix(EI, l, arm_i, arm_j, kGA=None, root=None) -> np.ndarray:
     """Bending stiffness Tᵀ·D_b·T of shape (n, 2, 2) [N·m].
 
     Parameters
@@ -125,6 +125,9 @@ def bending_matrix(EI, l, arm_i, arm_j, kGA=None) -> np.ndarray:
     l : (n,) flexible length [m]
     arm_i, arm_j : (n,) rigid end-zone lengths [m]
     kGA : (n,) shear rigidity κ·G·A [N], or None for Euler–Bernoulli
+    root : (n, 2) rotational compliance [1/(N·m)] of a spring between each end's rigid zone and the
+        flexible part (0: none), or None. Springs in series with the flexible part's end rotations:
+        D_b becomes (D_b⁻¹ + diag(root))⁻¹, the exact static condensation of the springs' rotations.
     """
     EI, l = np.asarray(EI, float), np.asarray(l, float)
     phi = np.zeros_like(l) if kGA is None else 12.0 * EI / (np.asarray(kGA, float) * l**2)
@@ -132,6 +135,8 @@ def bending_matrix(EI, l, arm_i, arm_j, kGA=None) -> np.ndarray:
     Db = np.empty(l.shape + (2, 2))
     Db[:, 0, 0] = Db[:, 1, 1] = k * (4.0 + phi)
     Db[:, 0, 1] = Db[:, 1, 0] = k * (2.0 - phi)
+    if root is not None and np.any(root):
+        Db = _with_root_springs(Db, np.asarray(root, float))
     T = np.empty_like(Db)
     T[:, 0, 0] = 1.0 + arm_i / l
     T[:, 0, 1] = arm_j / l
@@ -140,7 +145,21 @@ def bending_matrix(EI, l, arm_i, arm_j, kGA=None) -> np.ndarray:
     return np.einsum("eki,ekl,elj->eij", T, Db, T)
 
 
-def element_constants(X, conn, EA, EI, kGA=None, arm=None, cut=None, axial_nu=None, offset=None) -> ElementConstants:
+def _with_root_springs(Db: np.ndarray, root: np.ndarray) -> np.ndarray:
+    """(Db⁻¹ + diag(root))⁻¹ for (n, 2, 2) symmetric positive definite Db: with C = Db⁻¹ + diag(root),
+    C⁻¹ = Db (I + diag(root) Db)⁻¹, evaluated in closed form for 2 × 2 (no inverse of Db, so a stiff Db
+    stays accurate)."""
+    M = np.einsum("eij,ejk->eik", root[:, :, None] * np.eye(2), Db) + np.eye(2)  # I + diag(root)·Db
+    det = M[:, 0, 0] * M[:, 1, 1] - M[:, 0, 1] * M[:, 1, 0]
+    Minv = np.empty_like(M)
+    Minv[:, 0, 0], Minv[:, 1, 1] = M[:, 1, 1] / det, M[:, 0, 0] / det
+    Minv[:, 0, 1], Minv[:, 1, 0] = -M[:, 0, 1] / det, -M[:, 1, 0] / det
+    out = np.einsum("eij,ejk->eik", Db, Minv)
+    return 0.5 * (out + out.transpose(0, 2, 1))  # symmetric to round-off; made exactly so
+
+
+def element_constants(X, conn, EA, EI, kGA=None, arm=None, cut=None, axial_nu=None, offset=None,
+                      root=None) -> ElementConstants:
     """Precompute the per-element constants.
 
     Parameters
@@ -153,6 +172,8 @@ def element_constants(X, conn, EA, EI, kGA=None, arm=None, cut=None, axial_nu=No
     cut : (n_elem, 2) literal shortening at each end (paper Eq. 6) [m], or None
     axial_nu : Poisson's ratio of the neo-Hookean axial law, or None (Hooke's law)
     offset : (n_elem, 2, 2) rigid offset from each end's node to the beam's end [m], or None
+    root : (n_elem, 2) rotational compliance of a root spring at each end [1/(N·m)], or None
+        (:func:`bending_matrix`)
     """
     n = len(conn)
     dX = X[conn[:, 1]] - X[conn[:, 0]]
@@ -175,7 +196,7 @@ def element_constants(X, conn, EA, EI, kGA=None, arm=None, cut=None, axial_nu=No
         beta0=beta0,
         cut=cut_total,
         EA_l=np.asarray(EA, float) / l,
-        Kb=bending_matrix(EI, l, arm[:, 0], arm[:, 1], kGA),
+        Kb=bending_matrix(EI, l, arm[:, 0], arm[:, 1], kGA, root),
         l=l,
         lame=None if axial_nu is None else _lame_over_E(float(axial_nu)),
         offset=offset,

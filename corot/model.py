@@ -54,11 +54,12 @@ from functools import cached_property, lru_cache
 import numpy as np
 
 from geometry.depth import modulus_factor, strain_weight
+from geometry.frame import CROSS
 
 from .element import ElementConstants, element_constants
 
 __all__ = ["ModelError", "FrameModel", "from_design", "add_contact_links", "LENGTH_MODELS", "AXIAL_LAWS",
-           "CONTACT_POINTS", "KAPPA", "JOINT_RULES", "joint_arms"]
+           "CONTACT_POINTS", "KAPPA", "JOINT_RULES", "joint_arms", "root_compliance"]
 
 LENGTH_MODELS = ("paper", "joint", "rigid", "none")
 JOINT_RULES = ("radius", "solid")
@@ -142,6 +143,8 @@ class FrameModel:
         the beam's end point at the start [m] (it turns with the node), or
         None: an exact rigid link (:func:`add_contact_links`)
     spec : the :class:`corot.spec.BeamSpec` the model was built from, or None
+    root : (n_elem, 2) rotational compliance [1/(N·m)] of a spring at each element end between its
+        rigid zone and its flexible part (0 or None: none), :func:`corot.element.bending_matrix`
     """
 
     X: np.ndarray
@@ -159,6 +162,7 @@ class FrameModel:
     cut_tangent: str = "exact"
     offset: np.ndarray | None = None
     spec: object = None
+    root: np.ndarray | None = None
 
     def __repr__(self) -> str:
         n_c = len(self.contact_nodes)
@@ -198,6 +202,11 @@ class FrameModel:
             if arr.shape != (n, 2) or np.any(arr < 0):
                 raise ModelError(f"{name} must be non-negative lengths (m) of shape ({n}, 2)")
             object.__setattr__(self, name, arr)
+        if self.root is not None:
+            root = np.asarray(self.root, float)
+            if root.shape != (n, 2) or not np.all(np.isfinite(root)) or np.any(root < 0):
+                raise ModelError(f"root must be non-negative finite rotational compliances (1/(N·m)) of shape ({n}, 2)")
+            object.__setattr__(self, "root", root if np.any(root > 0) else None)
         fixed = np.asarray(self.fixed, dtype=bool)
         if fixed.shape != (3 * len(X),):
             raise ModelError(f"fixed must be a bool mask over the {3 * len(X)} DOFs")
@@ -244,7 +253,7 @@ class FrameModel:
     @cached_property
     def constants(self) -> ElementConstants:
         return element_constants(self.X, self.conn, self.EA, self.EI, self.kGA, self.arm, self.cut, self.axial_nu,
-                                 self.offset)
+                                 self.offset, self.root)
 
     @cached_property
     def dofs(self) -> np.ndarray:
@@ -390,11 +399,27 @@ def from_design(
         member=frame.member,
         cut_tangent=spec.cut_tangent,
         spec=spec,
+        root=root_compliance(design, frame, spec.joint_spring, E_eff) if spec.length_model == "rigid" else None,
     )
     if spec.contact_point == "face":
         # the outer face of the front beam is at x = -h_front/2 (the finger lies at x > 0)
         model = add_contact_links(model, np.tile([-design.h_front / 2, 0.0], (len(frame.contact_nodes), 1)))
     return model
+
+
+def root_compliance(design, frame, kappa: float, E_eff: float) -> np.ndarray | None:
+    """Rotational compliance (n_elem, 2) [1/(N·m)] of a spring at the root of each crossbeam, where it
+    leaves its joint's rigid zone: c = κ / (E_eff·b·h²) with h the crossbeam's thickness (None if κ = 0).
+
+    The form is that of a strip of thickness h built into an elastic body, whose root rotates by
+    κ·M/(E·b·h²) under a moment M (the body's local deformation, which a rigid zone cannot give); κ
+    is the rule's one constant, fitted on the training designs (``BeamSpec.joint_spring``). The front
+    and back beams run through their joints and have no root there.
+    """
+    if not kappa:
+        return None
+    ends = frame.joint_end & (frame.family == CROSS)[:, None]
+    return np.where(ends, kappa / (E_eff * design.b * frame.h[:, None] ** 2), 0.0)
 
 
 def joint_arms(design, frame, mesh, joints: str, mu: float, zone_factor: float, zone_root: float = 0.0) -> np.ndarray:

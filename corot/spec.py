@@ -51,6 +51,8 @@ class BeamSpec:
     zone_factor : rigid-zone factor of the "solid" rule [-]
     zone_root : root flexibility of the "solid" rule [-] (:func:`corot.model.joint_arms`)
     source : where the constants come from (a calibration's description), for reports
+    joint_spring : κ of a rotational spring at each crossbeam's root (``length_model="rigid"``),
+        compliance κ/(E·b·h²), :func:`corot.model.root_compliance` [-]; 0 (default) for none
     plane : the 2D idealisation of the finger's depth that sets the members' modulus,
         "depth" (the depth law's E_eff, :mod:`geometry.depth`), "stress" (E) or
         "strain" (E/(1 − ν²)); the continuum reference's ``--plane`` of the same name
@@ -69,6 +71,7 @@ class BeamSpec:
     zone_root: float = 0.0
     source: str = ""
     plane: str = DEFAULT_PLANE
+    joint_spring: float = 0.0
 
     def __post_init__(self) -> None:
         mesh = self.mesh
@@ -90,7 +93,7 @@ class BeamSpec:
                 raise ModelError(f"mu (node-radius modification factor, -) must be >= 0, got {self.mu!r}")
             object.__setattr__(self, "mu", mu)
         object.__setattr__(self, "shear", bool(self.shear))
-        for field in ("zone_factor", "zone_root"):
+        for field in ("zone_factor", "zone_root", "joint_spring"):
             zf = getattr(self, field)
             if isinstance(zf, bool) or not isinstance(zf, (int, float, np.floating)) or not (np.isfinite(zf) and zf >= 0):
                 raise ModelError(f"{field} (a constant of the 'solid' joint rule, -) must be a number >= 0, got {zf!r}")
@@ -117,6 +120,8 @@ class BeamSpec:
         if self.length_model == "rigid" and self.joints == "solid":
             form, mu = "rigid joint zones to the joint's solid", f"zone factor {self.zone_factor:.4g}"
             mu += f", root {self.zone_root:.4g}"
+            if self.joint_spring:
+                mu += f", crossbeam root springs kappa = {self.joint_spring:.4g}"
         elif self.length_model == "none":
             mu = "no joint zones"
         s = f"{mesh}, {form}, {mu}, {'Timoshenko' if self.shear else 'Euler-Bernoulli'}"

@@ -290,7 +290,7 @@ def solve_reference(
     force=None,
     disp=None,
     material: str = "neo-hookean",
-    plane: str = DEFAULT_PLANE,
+    plane: str | None = None,
     contact: str | None = None,
     max_step: float = DEFAULT_MAX_STEP,
     max_force_step: float | None = None,
@@ -324,10 +324,11 @@ def solve_reference(
         pad [N] or its x-displacement u0 [m], +x into the finger. Rows are
         waypoints reached in order from the unloaded state.
     material : {"neo-hookean", "svk"}
-    plane : {"depth", "stress", "strain"}
-        The 2D idealisation (``geometry.depth``): "depth" (default) mixes the plane-stress and
-        plane-strain energies by the depth law's weight f of the mesh's design (or ``strain_weight``);
-        "stress" and "strain" are f = 0 and f = 1.
+    plane : {"depth", "stress", "strain"}, optional
+        The 2D idealisation (``geometry.depth``): "depth" mixes the plane-stress and plane-strain
+        energies by the depth law's weight f of the mesh's design (or ``strain_weight``); "stress"
+        and "strain" are f = 0 and f = 1. Default: "depth" on a finger's mesh, "stress" on a strip
+        (``build_strip_mesh``: no crossbeam spacing for the depth law; the beam-theory checks).
     contact : {"pad", "point"}, optional
         Default: ``mesh.contact``.
     max_step : float
@@ -437,6 +438,8 @@ def solve_reference(
     labels = _check_nodes(mesh, nodes)
     if (force is None) == (disp is None):
         raise ValueError("give exactly one of force (N) or disp (m)")
+    if plane is None:
+        plane = DEFAULT_PLANE if mesh.design is not None else "stress"
     problem = PadProblem(mesh, labels, contact, material, plane, backend=backend, strain_weight=strain_weight)
     loading = "force" if force is not None else "disp"
     path, guide, starts = _check_paths(problem, force if loading == "force" else disp, loading, guide_disp,

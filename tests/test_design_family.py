@@ -42,7 +42,7 @@ def test_the_packaged_model_is_the_family_fit():
     data = json.loads(resources.files("validation").joinpath("data/joint_rule.json").read_text())
     fitted = data["model"]
     assert {k: getattr(DEFAULT, k) for k in fitted} == fitted
-    assert DEFAULT.joints == "solid" and data["plane"] == "stress"
+    assert DEFAULT.joints == "solid" and data["plane"] == "depth" == DEFAULT.plane
     # fitted on the training designs only
     assert set(data["solid"]["designs"]) == {f.id for f in load_family().split("training")}
 

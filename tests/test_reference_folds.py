@@ -16,6 +16,11 @@ import pytest
 
 from reference_fem import build_mesh, solve_reference
 
+#: The case the guards are shown on, in plane stress: there its unguarded Newton lands on the distant
+#: state silently from 8 mm (under the depth law it happens to stop at a critical point instead, so the
+#: unguarded test could not fail there).
+PLANE = "stress"
+
 
 @pytest.fixture(scope="module")
 def mesh():
@@ -24,7 +29,7 @@ def mesh():
 
 @pytest.fixture(scope="module")
 def tip_path(mesh):
-    return solve_reference(mesh, [9], disp=[[8e-3], [10e-3]], rtol=1e-6, keep_field=False, return_states=True)
+    return solve_reference(mesh, [9], plane=PLANE, disp=[[8e-3], [10e-3]], rtol=1e-6, keep_field=False, return_states=True)
 
 
 def test_the_tip_path_passes_its_fold_by_arc_length_and_says_so(tip_path):
@@ -43,7 +48,7 @@ def test_the_tip_path_passes_its_fold_by_arc_length_and_says_so(tip_path):
 
 @pytest.mark.slow  # a second arc-length path round the tip's four critical points (~20 s)
 def test_the_tangents_inertia_alone_finds_the_fold(mesh, tip_path):
-    r = solve_reference(mesh, [9], disp=[[8e-3], [10e-3]], rtol=1e-6, keep_field=False, max_correction=np.inf)
+    r = solve_reference(mesh, [9], plane=PLANE, disp=[[8e-3], [10e-3]], rtol=1e-6, keep_field=False, max_correction=np.inf)
     assert r.converged, r.message
     first = r.critical_points[0]
     assert first.kind == "limit" and 8.5e-3 < first.disp_m[0] < 9.5e-3
@@ -57,7 +62,7 @@ def test_the_tangents_inertia_alone_finds_the_fold(mesh, tip_path):
 def test_without_the_guards_newton_lands_on_a_distant_state_silently(mesh, tip_path, backend):
     if backend == "cholmod":
         pytest.importorskip("sksparse.cholmod")
-    r = solve_reference(mesh, [9], disp=[[8e-3], [10e-3]], rtol=1e-6, keep_field=False, max_correction=np.inf,
+    r = solve_reference(mesh, [9], plane=PLANE, disp=[[8e-3], [10e-3]], rtol=1e-6, keep_field=False, max_correction=np.inf,
                         inertia_guard=False, backend=backend)
     assert r.converged, r.message
     assert r.critical_points == () and r.snaps == ()  # the jump is silent
@@ -76,11 +81,11 @@ def test_a_single_pad_force_beyond_the_folding_paths_largest_force_ends_at_once(
     assert limit >= path.critical_points[0].force_N[0] - 1e-6
     starts = path.states[:1]
     # just below the limit the force has an equilibrium on the path: the rule must not discard it
-    below = solve_reference(mesh, [9], force=[[0.99 * limit]], start_states=starts, rtol=1e-6, keep_field=False,
+    below = solve_reference(mesh, [9], plane=PLANE, force=[[0.99 * limit]], start_states=starts, rtol=1e-6, keep_field=False,
                             force_limit=limit)
     assert below.converged, below.message
     assert 8e-3 < below.displacements_m[0, 0] < path.passed_folds_m[0][0] + 0.2e-3
-    above = solve_reference(mesh, [9], force=[[1.05 * limit]], start_states=starts, rtol=1e-6, keep_field=False,
+    above = solve_reference(mesh, [9], plane=PLANE, force=[[1.05 * limit]], start_states=starts, rtol=1e-6, keep_field=False,
                             force_limit=limit)
     assert not above.converged
     assert "no equilibrium on the connected path" in above.waypoint_messages[0]

@@ -27,7 +27,12 @@ def test_displacement_path_converges_and_reports(node5_path):
     assert np.allclose(res.displacements_m[:, 0], [4e-3, 10e-3], rtol=0, atol=1e-15)
     # pushing into the finger takes a force into the finger, growing with the push
     assert 0 < res.forces_N[0, 0] < res.forces_N[1, 0]
-    assert res.plane == "stress" and res.material == "neo-hookean" and res.contact == "pad"
+    # the default idealisation: the depth law, with the design's own plane-strain weight
+    from geometry import FinRayDesign
+    from geometry.depth import strain_weight
+
+    assert res.plane == "depth" and res.material == "neo-hookean" and res.contact == "pad"
+    assert res.strain_weight == strain_weight("depth", FinRayDesign())
     assert all(1 <= i <= 25 for i in res.iterations)
 
 
@@ -110,7 +115,8 @@ def test_json_vtu_and_plot(node5_path, tmp_path):
     data = node5_path.to_json()
     for key in ("nodes", "forces_N", "displacements_m", "converged", "message", "dofs", "elements"):
         assert key in data
-    assert data["plane"] == "plane stress"
+    assert data["idealisation"] == "depth" and data["plane"].startswith("depth-aware 2D (f = 0.")
+    assert data["strain_weight"] == pytest.approx(node5_path.strain_weight)
     json.dumps(data)
     write_vtu(node5_path, tmp_path / "r.vtu")
     m = meshio.read(tmp_path / "r.vtu")

@@ -211,7 +211,7 @@ def test_the_quick_tip_case_lands_on_a_stable_post_snap_state_and_reports_the_sn
     assert snap.from_disp_m == first.disp_m and snap.drop_N[0] > 0
     # independently of the solver's own factorisation: the landed state is in equilibrium and its free
     # tangent, factorised by SuperLU with diagonal pivots, has no negative pivot
-    pb = PadProblem(mesh, [9], "pad", "neo-hookean", "stress", backend="superlu")
+    pb = PadProblem(mesh, [9], "pad", "neo-hookean", r.plane, backend="superlu")
     ev = pb.evaluate(r.states[0])
     nf = pb.n_free("disp")
     assert np.linalg.norm(ev.reactions[:nf]) <= pb.atol() + 1e-9 * ev.scale

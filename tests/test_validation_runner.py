@@ -260,7 +260,7 @@ def test_finray_tables_runs_the_calibrated_model_the_papers_mu_and_each_studys_v
     main, paper_mu, *study = runs
     assert (main.short, main.methods, main.tables, main.variant.mu) == ("calibrated", ("exact", "paper"), ("II",), 0.4)
     assert (paper_mu.short, paper_mu.tables, paper_mu.variant.mu) == ("paper_mu", ("II",), 0.7)
-    assert [r.label for r in study] == ["sparse_paper_mu1", "dense_paper_mu0.5"]
+    assert [r.label for r in study] == ["sparse_paper_mu1_stress", "dense_paper_mu0.5_stress"]  # the paper's E
     assert all(r.tables == ("mesh",) for r in study)
     # without a calibration (a case file without Table II) the paper's mu is the main model
     _, runs = model_runs(cases, ("III",), [])

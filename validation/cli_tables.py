@@ -176,6 +176,7 @@ def run_calibrate_family(args, config) -> int:
     base = config.inherit(DEFAULT)
     solid = fit_joint_constants(targets, base, "solid")
     radius = fit_joint_constants(targets, base, "radius")
+    spring = fit_joint_constants(targets, base, "spring", start=solid.constants)
     where = f"{config.mesh_label()}, plane {config.plane}, {config.contact} contact"
     spec = solid.spec.replace(name="calibrated default", source=(
         f"validation/data/joint_rule.json (finray calibrate --family on the {len(training)} training designs of "
@@ -183,13 +184,16 @@ def run_calibrate_family(args, config) -> int:
     if args.write:
         data = {"model": spec.to_dict(), "reference": where, "plane": config.plane, "designs": family.source,
                 "cells": "single-node rows at 10 % and 25 % of the width (validation.joint_fit.fitting_cells)",
-                "solid": solid.to_dict(), "radius": radius.to_dict()}
+                "solid": solid.to_dict(), "radius": radius.to_dict(), "spring": spring.to_dict()}
         Path(args.write).write_text(json.dumps(data, indent=2) + "\n")
     print(f"joint rules fitted on {len(training)} training designs against the {where} ({solid.n_cells} cells)")
     print(f"solid   zone_factor {solid.constants[0]:.4f}, zone_root {solid.constants[1]:.4f}: "
           f"rms {solid.rms_force_error_pct:.3f} %, max {solid.max_force_error_pct:.3f} %")
     print(f"radius  mu {radius.constants[0]:.4f}: rms {radius.rms_force_error_pct:.3f} %, "
           f"max {radius.max_force_error_pct:.3f} %")
+    print(f"spring  zone_factor {spring.constants[0]:.4f}, zone_root {spring.constants[1]:.4f}, "
+          f"joint_spring {spring.constants[2]:.4f}: rms {spring.rms_force_error_pct:.3f} %, "
+          f"max {spring.max_force_error_pct:.3f} %")
     return 0
 
 

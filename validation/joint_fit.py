@@ -227,6 +227,9 @@ def _result(spec, constants, targets, ref_ok) -> JointFit:
                     designs=tuple(t.id for t in targets))
 
 
+#: Start of the root spring's constant κ in the "spring" fit (and its initial simplex step) [-].
+SPRING_START = 1.0
+
 #: Start of the radius rule's search in the drop count (the packaged Table II fit).
 DEFAULT_MU = 0.39678090447739867
 
@@ -236,7 +239,9 @@ def fit_joint_constants(targets, base_spec, joints: str = "solid", start=(1.2, 1
     over ``targets``.
 
     ``"solid"``: (zone_factor, zone_root) by Nelder-Mead from ``start`` (at most ``max_evals`` model
-    evaluations; the simplex stops when both constants move by less than 1e-3). ``"radius"``: mu by a
+    evaluations; the simplex stops when both constants move by less than 1e-3). ``"spring"``: the solid
+    rule with a root spring at every crossbeam end (``BeamSpec.joint_spring``): (zone_factor, zone_root,
+    joint_spring) from ``start`` (and ``SPRING_START``), at most 2·``max_evals`` evaluations. ``"radius"``: mu by a
     bounded scalar search on ``ZONE_BOUNDS``.
     """
     if joints == "radius":
@@ -247,15 +252,22 @@ def fit_joint_constants(targets, base_spec, joints: str = "solid", start=(1.2, 1
         opt = minimize_scalar(objective, bounds=ZONE_BOUNDS["radius"], method="bounded", options={"xatol": 1e-4})
         return _result(spec_of(opt.x), (opt.x,), targets, ref_ok)
 
-    def spec_of(x):
-        z, b = np.maximum(np.asarray(x, float), 0.0)
-        return base_spec.replace(length_model="rigid", joints="solid", zone_factor=float(z), zone_root=float(b))
+    spring = joints == "spring"
 
+    def spec_of(x):
+        z, b, *k = np.maximum(np.asarray(x, float), 0.0)
+        return base_spec.replace(length_model="rigid", joints="solid", zone_factor=float(z), zone_root=float(b),
+                                 joint_spring=float(k[0]) if spring else 0.0)
+
+    start = tuple(start) + ((SPRING_START,) if spring and len(start) == 2 else ())
+    steps = [[0, 0], [0.2, 0.2], [0, -0.2]]
+    simplex = np.array(start) + (np.array([s + [0] for s in steps] + [[0, 0, SPRING_START]]) if spring
+                                 else np.array(steps))
     objective, ref_ok = _objective(spec_of, targets, start)
     opt = minimize(objective, np.asarray(start, float), method="Nelder-Mead",
-                   options={"xatol": 1e-3, "fatol": 1e-4, "maxfev": max_evals,
-                            "initial_simplex": np.array(start) + np.array([[0, 0], [0.2, 0.2], [0, -0.2]])})
+                   options={"xatol": 1e-3, "fatol": 1e-4, "maxfev": max_evals * (2 if spring else 1),
+                            "initial_simplex": simplex})
     x = np.maximum(opt.x, 0.0)
-    log.info("solid rule fitted: zone_factor %.4f, zone_root %.4f, rms %.3f %% (%d evaluations)", *x, opt.fun,
-             opt.nfev)
+    log.info("%s rule fitted: %s, rms %.3f %% (%d evaluations)", joints, ", ".join(f"{v:.4f}" for v in x),
+             opt.fun, opt.nfev)
     return _result(spec_of(x), x, targets, ref_ok)
