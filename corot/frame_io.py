@@ -154,12 +154,12 @@ def parse_frame(data: dict) -> FrameSpec:
 
 def load_frame(path: str | Path) -> FrameSpec:
     """Read a frame JSON file."""
+    from geometry.inputs import InputError, loads_json, read_text
+
     try:
-        data = json.loads(Path(path).read_text())
-    except FileNotFoundError:
-        raise ModelError(f"frame file {path} does not exist") from None
-    except json.JSONDecodeError as exc:
-        raise ModelError(f"frame file {path} is not valid JSON: {exc}") from None
+        data = loads_json(read_text(path, "frame file"), f"frame file {path}")
+    except InputError as exc:
+        raise ModelError(str(exc)) from None
     try:
         return parse_frame(data)
     except (TypeError, ValueError) as exc:

@@ -184,17 +184,37 @@ _KEYS = ("member", "s_mm", "offset_mm", "near_x_mm", "near_y_mm", "x_mm", "y_mm"
          "sigma_x_mm", "sigma_y_mm")
 
 
+#: The largest marker coordinate or displacement accepted [mm] (the finger is about 100 mm tall).
+MAX_MARKER_MM = 1000.0
+#: The range of a marker's standard deviation [mm]: below it the weights overflow the least squares.
+SIGMA_MM_RANGE = (1e-6, 100.0)
+
+
+def check_mm(x, key: str, label: str) -> float:
+    """``x`` as a float [mm]: the one rule of every marker number, from a file or a ``--stream`` frame.
+
+    ModelError naming ``label`` and ``key`` unless ``x`` is a number (a JSON ``true`` is not), finite,
+    within :data:`MAX_MARKER_MM` and, for a standard deviation (``sigma*``), within :data:`SIGMA_MM_RANGE`.
+    """
+    if isinstance(x, bool) or not isinstance(x, (int, float, str)):
+        raise ModelError(f"{label}: {key} must be a number (mm), got {x!r:.40}")
+    try:
+        v = float(x)
+    except ValueError:
+        raise ModelError(f"{label}: {key} must be a number (mm), got {x!r:.40}") from None
+    if not math.isfinite(v) or abs(v) > MAX_MARKER_MM:
+        raise ModelError(f"{label}: {key} must be finite and at most {MAX_MARKER_MM:g} mm in size, got {x!r:.40}")
+    lo, hi = SIGMA_MM_RANGE
+    if key.startswith("sigma") and not lo <= v <= hi:
+        raise ModelError(f"{label}: {key} (a standard deviation) must lie in {lo:g}..{hi:g} mm, got {x!r:.40}")
+    return v
+
+
 def _num(row: dict, key: str, label: str):
     v = row.get(key)
     if v is None or (isinstance(v, str) and not v.strip()):
         return None
-    try:
-        x = float(v)
-    except (TypeError, ValueError):
-        raise ModelError(f"{label}: {key} must be a number (mm), got {v!r}") from None
-    if not math.isfinite(x):
-        raise ModelError(f"{label}: {key} must be finite (mm), got {v!r}")
-    return x
+    return check_mm(v, key, label)
 
 
 def _marker_row(row: dict, design, label: str):
@@ -255,8 +275,13 @@ def read_markers(path, design=None) -> MarkerSet:
     from geometry import FinRayDesign
 
     design = FinRayDesign() if design is None else design
+    from geometry.inputs import InputError, read_text
+
     path = Path(path)
-    text = path.read_text()
+    try:
+        text = read_text(path, "marker file")
+    except InputError as exc:
+        raise ModelError(str(exc)) from None
     rows, where = _parse(text, path)
     if not rows:
         raise ModelError(f"{path.name}: no markers")
@@ -272,22 +297,49 @@ def read_markers(path, design=None) -> MarkerSet:
 
 def _parse(text: str, path: Path):
     """The marker records of a file and where each is (for messages)."""
+    from geometry.inputs import InputError, loads_json
+
     if path.suffix.lower() == ".json":
         try:
-            d = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise ModelError(f"{path.name}: not JSON ({exc.msg}, line {exc.lineno})") from None
+            d = loads_json(text, path.name)
+        except InputError as exc:
+            raise ModelError(str(exc)) from None
         rows = d.get("markers") if isinstance(d, dict) else d
         if not isinstance(rows, list) or not all(isinstance(r, dict) for r in rows):
             raise ModelError(f"{path.name}: expected {{\"markers\": [{{...}}, ...]}} or a list of marker objects")
         return rows, [f"marker {i + 1}" for i in range(len(rows))]
-    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
-    reader = csv.DictReader(lines)
-    if reader.fieldnames is None:
+    return _parse_csv(text, path)
+
+
+def _parse_csv(text: str, path: Path):
+    """The records of a CSV marker file and their line numbers in the file (comment and blank lines count);
+    ModelError naming the line for a row with more or fewer values than the header, or a CSV error."""
+    numbered = [(i + 1, ln) for i, ln in enumerate(text.splitlines()) if ln.strip() and not ln.lstrip().startswith("#")]
+    if not numbered:
         raise ModelError(f"{path.name}: empty marker file")
-    rows = [{k.strip(): (v.strip() if isinstance(v, str) else v) for k, v in r.items() if k is not None}
-            for r in reader]
-    return rows, [f"line {i + 2}" for i in range(len(rows))]
+    try:
+        parsed = [(i, next(csv.reader([ln]))) for i, ln in numbered]
+    except csv.Error as exc:
+        bad = next(i for i, ln in numbered if not _csv_ok(ln))
+        raise ModelError(f"{path.name}, line {bad}: not a CSV line ({exc})") from None
+    (_, header), body = parsed[0], parsed[1:]
+    header = [h.strip() for h in header]
+    rows, where = [], []
+    for i, values in body:
+        if len(values) != len(header):
+            raise ModelError(f"{path.name}, line {i}: {len(values)} values for the header's {len(header)} columns "
+                             f"({', '.join(header)})")
+        rows.append({k: v.strip() for k, v in zip(header, values)})
+        where.append(f"line {i}")
+    return rows, where
+
+
+def _csv_ok(line: str) -> bool:
+    try:
+        next(csv.reader([line]))
+        return True
+    except csv.Error:
+        return False
 
 
 def write_markers(markers: MarkerSet, path) -> None:

@@ -156,14 +156,14 @@ def load_spec(path) -> BeamSpec:
     the file when it cannot be read or is not one."""
     from pathlib import Path
 
+    from geometry.inputs import InputError, loads_json, read_text
+
     try:
-        text = Path(path).read_text()
-    except FileNotFoundError:
-        raise ModelError(f"model file {path} does not exist") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ModelError(f"model file {path} cannot be read: {exc}") from None
+        d = loads_json(read_text(path, "model file"), f"model file {path}")
+    except InputError as exc:
+        raise ModelError(str(exc)) from None
     try:
-        return BeamSpec.from_json(text)
+        return BeamSpec.from_json(json.dumps(d))
     except (ModelError, TypeError) as exc:
         raise ModelError(f"model file {path}: {exc}") from None
 

@@ -213,16 +213,12 @@ class FinRayDesign:
     @classmethod
     def load(cls, path: str | Path) -> "FinRayDesign":
         """Read a design from a JSON file of field: value pairs (SI units)."""
+        from .inputs import InputError, loads_json, read_text
+
         try:
-            data = json.loads(Path(path).read_text())
-        except FileNotFoundError:
-            raise DesignError(f"design file {path} does not exist") from None
-        except IsADirectoryError:
-            raise DesignError(f"design file {path} is a directory, not a JSON file") from None
-        except OSError as exc:
-            raise DesignError(f"design file {path} cannot be read: {exc.strerror or exc}") from None
-        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-            raise DesignError(f"design file {path} is not valid JSON: {exc}") from None
+            data = loads_json(read_text(path, "design file"), f"design file {path}")
+        except InputError as exc:
+            raise DesignError(str(exc)) from None
         if not isinstance(data, dict):
             raise DesignError(f"design file {path} must hold a JSON object of field: value pairs")
         try:

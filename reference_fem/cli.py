@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from geometry.units import dumps_json, parse_quantity  # re-exported: one parser for every command
+from validation.cli_guard import Count
 
 __all__ = ["register", "run_reference", "run_convergence", "parse_quantity", "one_line_errors",
            "check_output_file"]
@@ -94,7 +95,8 @@ def register(subparsers) -> None:
     p.add_argument("--plot", help="draw the deformed finger to this image file")
     p.add_argument("--3d", dest="solid3d", action="store_true",
                    help="the 3D solid: the finger extruded over its half depth (pads, neo-Hookean only)")
-    p.add_argument("--layers", type=int, default=2, help="with --3d: element layers over the half depth (default 2)")
+    p.add_argument("--layers", type=Count("--layers", 1, 16), default=2,
+                   help="with --3d: element layers over the half depth, 1..16 (default 2)")
     _add_common(p)
     p.set_defaults(func=run_reference, loads=None)
 

@@ -17,6 +17,8 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
+from geometry.inputs import InputError, loads_json, read_text
+
 __all__ = ["Row", "Table", "Study", "CaseSet", "load_cases", "CaseError"]
 
 
@@ -202,16 +204,12 @@ def load_cases(path: str | Path | None = None, n_nodes: int = 9) -> CaseSet:
         source = "cases.json"
     else:
         try:
-            text = Path(path).read_text()
-        except FileNotFoundError:
-            raise CaseError(f"case file {path} does not exist") from None
-        except IsADirectoryError:
-            raise CaseError(f"case file {path} is a directory, not a JSON file") from None
-        except (OSError, UnicodeDecodeError) as exc:
-            raise CaseError(f"case file {path} cannot be read: {exc}") from None
+            text = read_text(path, "case file")
+        except InputError as exc:
+            raise CaseError(str(exc)) from None
         source = str(path)
     try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise CaseError(f"{source} is not valid JSON: {exc}") from None
+        data = loads_json(text, source)
+    except InputError as exc:
+        raise CaseError(str(exc)) from None
     return _parse(data, n_nodes, source)

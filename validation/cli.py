@@ -35,11 +35,19 @@ import sys
 
 import numpy as np
 
+from .cli_guard import Count, check_paths, guarded
+
 __all__ = ["main", "build_parser"]
 
 
 class CliError(Exception):
     """A usage error reported as one line."""
+
+
+#: The most load increments ``--steps`` (and a frame file's ``steps``) may ask for.
+MAX_STEPS = 10_000
+#: The most elements per segment ``--mesh`` may ask for.
+MAX_MESH = 100
 
 
 def _model_options(p: argparse.ArgumentParser) -> None:
@@ -48,7 +56,8 @@ def _model_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--model", metavar="FILE.json", help="a beam model file (finray calibrate --design ... --write "
                                                         "writes one); the options below change it")
     g.add_argument("--mesh", default=None,
-                   help="sparse (30 nodes), dense (68 nodes) or elements per segment (default: the calibrated model's)")
+                   help=f"sparse (30 nodes), dense (68 nodes) or elements per segment, 1..{MAX_MESH} (default: the "
+                        "calibrated model's)")
     g.add_argument("--length-model", default=None, choices=["rigid", "joint", "paper", "none"],
                    help="effective-length model (default: the calibrated model)")
     g.add_argument("--mu", default=None, type=float, help="node-radius modification factor (default: calibrated)")
@@ -59,8 +68,9 @@ def _model_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--contact-point", default=None, choices=["centre", "face"],
                    help="where the object pushes: the front beam's centre line (the paper's) or its outer face, "
                         "on a rigid link of h_front/2 (default: the calibrated model's)")
-    g.add_argument("--steps", type=int, default=None,
-                   help="load increments (default: 2 for sense, 10 for push; cut back where the path needs it)")
+    g.add_argument("--steps", type=Count("--steps", 1, MAX_STEPS), default=None,
+                   help=f"load increments, 1..{MAX_STEPS} (default: 2 for sense, 10 for push; cut back where the "
+                        "path needs it)")
     g.add_argument("--backend", default=None, choices=["auto", "numpy", "numba"],
                    help="solver backend (default: numpy for one call, the compiled one for --stream)")
 
@@ -79,6 +89,9 @@ class _Parser(argparse.ArgumentParser):
         self._negative_number_matcher = re.compile(r"^-(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?[A-Za-zµ]*$")
 
     def error(self, message):
+        import re
+
+        message = re.sub(r"'([^']{60})[^']{20,}'", r"'\1…'", message.splitlines()[0])  # a long value: its start
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
@@ -166,7 +179,7 @@ def beam_spec(args):
     base = load_spec(args.model) if getattr(args, "model", None) else DEFAULT
     changes = {}
     if args.mesh is not None:
-        changes["mesh"] = int(args.mesh) if args.mesh.isdigit() else args.mesh
+        changes["mesh"] = _mesh_option(args.mesh)
     if args.length_model is not None and args.length_model != base.length_model:
         changes["length_model"] = args.length_model
         changes["mu"] = None  # another length model: the design's own mu, unless --mu
@@ -183,6 +196,17 @@ def beam_spec(args):
     if changes.keys() == {"mu"} and changes["mu"] == base.mu:
         changes = {}
     return base.replace(**changes) if changes else base
+
+
+def _mesh_option(text: str):
+    """``--mesh``: "sparse", "dense" or a number of elements per segment in 1..MAX_MESH."""
+    t = text.strip()
+    if t.isdigit() or t.lstrip("+-").isdigit():
+        if len(t) > 6 or not 1 <= int(t) <= MAX_MESH:
+            raise CliError(f"--mesh must be sparse, dense or 1..{MAX_MESH} elements per segment (the limit), "
+                           f"got {t[:40]}")
+        return int(t)
+    return t
 
 
 def beam_model(args, design=None):
@@ -215,7 +239,15 @@ def _pairs(args, values, unit, name):
     if len(args.node) != len(values):
         raise CliError(f"give one {name} per --node ({len(args.node)} nodes, {len(values)} values)")
     out = np.array([parse_quantity(v, unit, f"--{name}") for v in values])
-    design = _design(args.design)
+    return check_load(out, unit, f"--{name}", _design(args.design))
+
+
+def check_load(out, unit: str, name: str, design) -> np.ndarray:
+    """``out`` (pushes [m] or forces [N]) if each lies within what the finger can take: the one rule of
+    ``--disp``/``--force`` and of every ``--stream`` sample; CliError naming ``name`` otherwise."""
+    out = np.asarray(out, dtype=float)
+    if not np.all(np.isfinite(out)):
+        raise CliError(f"{name} must be finite numbers ({unit})")
     if unit == "m":
         limit, what = float(design.width), "the finger's width (a contact point pushed further crosses the back beam)"
     else:
@@ -224,7 +256,7 @@ def _pairs(args, values, unit, name):
     big = np.abs(out) > limit
     if big.any():
         v = out[np.argmax(big)]
-        raise CliError(f"--{name} {v:g} {unit} is beyond {limit:g} {unit}, {what}")
+        raise CliError(f"{name} {v:g} {unit} is beyond {limit:g} {unit}, {what}")
     return out
 
 
@@ -302,17 +334,22 @@ def _run_push(args) -> int:
     return _exit_code(res.converged, res.strain)
 
 
-def _stream_sample(line: str, n: int) -> list:
-    """The displacements [m] of one stream line: a JSON list of n numbers, or an object with ``disp_m``."""
+def _stream_sample(line: str, n: int, design=None) -> list:
+    """The displacements [m] of one stream line: a JSON list of n numbers, or an object with ``disp_m``;
+    each checked as ``--disp`` is (:func:`check_load`)."""
+    from geometry.inputs import InputError, loads_json
+
     try:
-        d = json.loads(line)
-    except json.JSONDecodeError as exc:
-        raise CliError(f"not a JSON line ({exc.msg}): give a list of {n} displacements in m") from None
+        d = loads_json(line, "the line")
+    except InputError as exc:
+        raise CliError(f"{exc}: give a list of {n} displacements in m") from None
     if isinstance(d, dict):
         d = d.get("disp_m")
     if not (isinstance(d, list) and len(d) == n and all(isinstance(x, (int, float)) and not isinstance(x, bool)
                                                          for x in d)):
         raise CliError(f"a sample must be a JSON list of {n} displacements in m (one per --node), got {line[:60]!r}")
+    if design is not None:
+        check_load(d, "m", "the sample's displacement", design)
     return d
 
 
@@ -323,7 +360,8 @@ def _run_stream(args) -> int:
 
     if args.disp:
         raise CliError("--stream reads the displacements from stdin: leave out --disp")
-    model = beam_model(args)
+    design = _design(args.design)
+    model = beam_model(args, design)
     kw = {} if args.steps is None else {"n_inc": args.steps}
     sensor = Sensor(model, args.node, contact=args.contact, backend=_backend(args, stream=True), **kw)
     code = 0
@@ -331,7 +369,7 @@ def _run_stream(args) -> int:
         if not line.strip():
             continue
         try:
-            reading = sensor.update(_stream_sample(line, len(sensor.labels)))
+            reading = sensor.update(_stream_sample(line, len(sensor.labels), design))
             out = reading.to_json()
             code = max(code, 0 if reading.valid else 1)  # not converged, or beyond the model's validity
         except (CliError, ModelError) as exc:
@@ -379,19 +417,22 @@ def _run_estimate(args) -> int:
 
 def _frame(line: str, markers, design):
     """(disp (n, 2) [m], sigma (n, 2) [m] or None) of one stream line (see ``finray estimate --help``)."""
+    from corot.markers import check_mm
+    from geometry.inputs import InputError, loads_json
+
     n = markers.n
     try:
-        d = json.loads(line)
-    except json.JSONDecodeError as exc:
-        raise CliError(f"not a JSON line ({exc.msg})") from None
+        d = loads_json(line, "the line")
+    except InputError as exc:
+        raise CliError(str(exc)) from None
     if not isinstance(d, dict) or (("disp_mm" in d) == ("pos_mm" in d)):
         raise CliError("a frame must be a JSON object with disp_mm or pos_mm: [[ux, uy], ...] in mm, one pair per "
                        "marker")
     key = "disp_mm" if "disp_mm" in d else "pos_mm"
-    try:
-        v = np.array(d[key], dtype=float) * 1e-3
-    except (TypeError, ValueError):
-        raise CliError(f"{key} must be a list of {n} [x, y] pairs of numbers (mm)") from None
+    v = d[key]
+    if not (isinstance(v, list) and len(v) == n and all(isinstance(p, list) and len(p) == 2 for p in v)):
+        raise CliError(f"{key} must be a list of {n} [x, y] pairs of numbers (mm), one per marker of {markers.name}")
+    v = np.array([[check_mm(x, key, f"marker {i + 1}") for x in p] for i, p in enumerate(v)], dtype=float) * 1e-3
     if v.shape != (n, 2) or not np.all(np.isfinite(v)):
         raise CliError(f"{key} must be {n} finite [x, y] pairs (mm), one per marker of {markers.name}, got shape "
                        f"{v.shape}")
@@ -399,12 +440,14 @@ def _frame(line: str, markers, design):
         v = v - markers.material_points(design)
     sigma = None
     if "sigma_mm" in d:
+        s = d["sigma_mm"]
+        flat = s if isinstance(s, list) else [s]
+        flat = [y for x in flat for y in (x if isinstance(x, list) else [x])]
+        vals = [check_mm(x, "sigma_mm", "the frame") for x in flat]
         try:
-            sigma = np.broadcast_to(np.array(d["sigma_mm"], dtype=float) * 1e-3, (n, 2)).copy()
-        except (TypeError, ValueError):
+            sigma = np.broadcast_to(np.reshape(np.array(vals, dtype=float), np.shape(s)) * 1e-3, (n, 2)).copy()
+        except ValueError:
             raise CliError(f"sigma_mm must be a number, or one or two per marker (mm), for {n} markers") from None
-        if not np.all(np.isfinite(sigma)) or np.any(sigma <= 0):
-            raise CliError("sigma_mm must be positive (mm)")
     return v, sigma
 
 
@@ -453,24 +496,21 @@ def _run_solve(args) -> int:
 
 
 def main(argv=None) -> int:
-    """Entry point; returns the exit code (0 ok, 1 not converged, 2 bad input)."""
+    """Entry point; returns the exit code (0 ok, 1 not converged or the output lost, 2 bad input, 130 Ctrl-C,
+    143 SIGTERM): the contract of :func:`validation.cli_guard.guarded`, kept for every command."""
     argv = sys.argv[1:] if argv is None else list(argv)
     command = next((a for a in argv if not a.startswith("-")), None)
     parser = build_parser(light=command in LIGHT_COMMANDS)
-    try:
-        args = parser.parse_args(argv)
-    except SystemExit as exc:  # --help (0) or a one-line usage error (2), already printed
-        return int(exc.code or 0)
-    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING, format="%(name)s: %(message)s")
     from corot import ModelError
     from geometry import DesignError
 
-    try:
-        return int(args.func(args))
-    except (CliError, DesignError, ModelError, ValueError, FileNotFoundError, KeyError) as exc:
-        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        print(f"finray {args.command}: error: {msg}", file=sys.stderr)
-        return 2
+    def run() -> int:
+        args = parser.parse_args(argv)  # --help (0) or a one-line usage error (2): SystemExit
+        logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING, format="%(name)s: %(message)s")
+        check_paths(args)
+        return args.func(args)
+
+    return guarded(command or "", run, (CliError, DesignError, ModelError, ValueError, KeyError))
 
 
 if __name__ == "__main__":  # pragma: no cover

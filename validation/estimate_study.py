@@ -31,6 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .cli_guard import Count
+
 __all__ = ["StudyCase", "default_cases", "solve_case", "sample_field", "front_markers", "run_trials", "run_study",
            "register"]
 
@@ -386,7 +388,8 @@ def register(sub) -> None:
     p = sub.add_parser("estimate-validate", help="validate the marker estimator against the continuum reference")
     p.add_argument("--out", required=True, metavar="DIR")
     p.add_argument("--quick", action="store_true", help="the quick mesh, fewer cases, noise levels and trials")
-    p.add_argument("--trials", type=int, default=None, help="noisy frames per case and noise level")
+    p.add_argument("--trials", type=Count("--trials", 1, 10_000), default=None,
+                   help="noisy frames per case and noise level, 1..10000")
     p.add_argument("--seed", type=int, default=0)
     p.set_defaults(func=_run)
 

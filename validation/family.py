@@ -27,6 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
+from geometry.inputs import InputError, loads_json, read_text
+
 from .cases import CaseError, Row, Table
 
 __all__ = ["FamilyDesign", "DesignFamily", "load_family", "design_cases", "SPLITS", "PUSH_FRACTIONS"]
@@ -99,17 +101,13 @@ def load_family(path: str | Path | None = None) -> DesignFamily:
         text, source = resources.files("validation").joinpath("data/designs.json").read_text(), "designs.json"
     else:
         try:
-            text, source = Path(path).read_text(), str(path)
-        except FileNotFoundError:
-            raise CaseError(f"design file {path} does not exist") from None
-        except IsADirectoryError:
-            raise CaseError(f"design file {path} is a directory, not a JSON file") from None
-        except (OSError, UnicodeDecodeError) as exc:
-            raise CaseError(f"design file {path} cannot be read: {exc}") from None
+            text, source = read_text(path, "design file"), str(path)
+        except InputError as exc:
+            raise CaseError(str(exc)) from None
     try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise CaseError(f"{source} is not valid JSON: {exc}") from None
+        data = loads_json(text, source)
+    except InputError as exc:
+        raise CaseError(str(exc)) from None
     if not isinstance(data, dict) or not isinstance(data.get("designs"), list) or not data["designs"]:
         raise CaseError(f"{source}: a design file holds an object with a non-empty 'designs' list")
     unknown = sorted(set(data) - {"description", "base", "designs"})

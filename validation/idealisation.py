@@ -28,6 +28,8 @@ import numpy as np
 
 from geometry import FinRayDesign
 
+from .cli_guard import Count
+
 __all__ = ["Spot", "SpotForces", "MeshSpec", "DESIGNS", "solve_spot", "ratio_table", "plot_ratios",
            "best_factor", "run_idealisation"]
 
@@ -72,8 +74,13 @@ class SpotForces:
     n_dof: int
 
 
+def _design_key(design: FinRayDesign) -> str:
+    """A stable text key of ``design`` (its fields, sorted) for the study's cache."""
+    return json.dumps(design.to_dict(), sort_keys=True)
+
+
 def _key(design: FinRayDesign, spot: Spot, kind: str, mesh: MeshSpec) -> str:
-    text = json.dumps([design.key(), spot.node, list(spot.disps_m), kind, dataclasses.asdict(mesh)], sort_keys=True)
+    text = json.dumps([_design_key(design), spot.node, list(spot.disps_m), kind, dataclasses.asdict(mesh)], sort_keys=True)
     return hashlib.sha1(text.encode()).hexdigest()[:16]
 
 
@@ -83,7 +90,7 @@ _MESHES: dict = {}  # (design key, size) -> 2D ReferenceMesh: one per design and
 def _mesh2d(design: FinRayDesign, size: float):
     from reference_fem import build_mesh
 
-    k = (design.key(), size)
+    k = (_design_key(design), size)
     if k not in _MESHES:
         _MESHES.clear()  # bounded: the study runs design by design
         _MESHES[k] = build_mesh(design, mesh_size=size)
@@ -334,7 +341,8 @@ def register(subparsers) -> None:
                               description="Spot cases of the 3D reference against the 2D reference in plane stress and plane strain.")
     p.add_argument("--out", required=True, help="output directory (tables, figure, cache)")
     p.add_argument("--quick", action="store_true", help="default design, nodes 2, 5, 8 only")
-    p.add_argument("--layers", type=int, default=MeshSpec.n_layer, help="3D element layers over the half depth")
+    p.add_argument("--layers", type=Count("--layers", 1, 16), default=MeshSpec.n_layer,
+                   help="3D element layers over the half depth, 1..16")
     p.set_defaults(func=_run)
 
 

@@ -1,0 +1,282 @@
+"""The CLI's one error boundary, its output stream and its checks of path and count options.
+
+Every ``finray`` command runs inside :func:`guarded` (called by
+:func:`validation.cli.main`), which is the single place where the contract
+of the README is kept:
+
+- bad input (a usage error, an unreadable, missing or malformed file, an
+  option beyond its limit): one line on stderr naming it, exit 2;
+- an output that cannot be written (a full disk, a pipe closed early, a
+  closed stdout): one line, exit :data:`EXIT_OUTPUT`;
+- Ctrl-C: one line, exit 130; SIGTERM: one line, exit 143 (claims released
+  on the way out, as on Ctrl-C);
+- any other exception that escapes a command: one line naming its type, exit 1
+  (never a traceback; ``-v`` logs it).
+
+The path options of every command are checked by name before the command
+runs (:data:`INPUT_FILES`, :data:`OUTPUT_FILES`, :data:`OUTPUT_DIRS`): an input
+is read once (``geometry.inputs``), an output must be creatable. Adding an
+option of one of these kinds to a command needs only its name in the list.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import logging
+import os
+import re
+import signal
+import sys
+import tempfile
+import warnings
+from pathlib import Path
+
+__all__ = ["guarded", "OutputError", "Count", "check_paths", "EXIT_OUTPUT", "EXIT_INTERRUPTED", "EXIT_TERMINATED",
+           "INPUT_FILES", "OUTPUT_FILES", "OUTPUT_DIRS", "ascii_fallback"]
+
+log = logging.getLogger(__name__)
+
+EXIT_INTERRUPTED = 130  # 128 + SIGINT
+EXIT_TERMINATED = 143  # 128 + SIGTERM
+#: Exit code when the output cannot be written (stdout full, closed, or a pipe closed early).
+EXIT_OUTPUT = 1
+
+#: Input file options (argparse dest) and what each file is, for messages.
+INPUT_FILES = {"design": "design file", "model": "model file", "markers": "marker file", "cases": "case file",
+               "designs": "design file", "frame": "frame file"}
+#: Output file options and the file name endings each accepts (None: any).
+_IMAGES = (".png", ".pdf", ".svg", ".jpg", ".jpeg", ".eps", ".ps", ".tif", ".tiff", ".webp")
+OUTPUT_FILES = {"plot": _IMAGES, "vtu": (".vtu",), "write": (".json",)}
+#: Output folder options.
+OUTPUT_DIRS = ("out",)
+
+_ASCII = {"θ": "theta", "σ": "sigma", "µ": "u", "μ": "mu", "·": "*", "²": "^2", "³": "^3", "⁴": "^4", "±": "+/-",
+          "×": "x", "–": "-", "—": "-", "…": "...", "≤": "<=", "≥": ">=", "≈": "~", "λ": "lambda", "ᵀ": "^T",
+          "′": "'", "→": "->", "−": "-", "Δ": "d", "δ": "d", "ε": "eps", "°": "deg"}
+
+
+class OutputError(Exception):
+    """The output stream cannot be written; the message says why (one line)."""
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread so that cleanups (claims, workers) run as on Ctrl-C."""
+
+
+def ascii_fallback(text: str, encoding: str | None) -> str:
+    """``text`` encodable in ``encoding``: θ, σ, µ and the other symbols of the output spelled in ASCII."""
+    try:
+        text.encode(encoding or "utf-8")
+        return text
+    except (UnicodeEncodeError, LookupError):
+        text = "".join(_ASCII.get(ch, ch) for ch in text)
+        return text.encode(encoding or "ascii", errors="replace").decode(encoding or "ascii", errors="replace")
+
+
+class _Stream:
+    """A text stream whose write errors are :class:`OutputError` and that falls back to ASCII."""
+
+    def __init__(self, stream, name: str):
+        self._s, self._name = stream, name
+
+    def _call(self, what, *a):
+        if self._s is None or getattr(self._s, "closed", False):
+            raise OutputError(f"{self._name} is closed: the output is lost")
+        try:
+            return getattr(self._s, what)(*a)
+        except UnicodeEncodeError:
+            return getattr(self._s, what)(ascii_fallback(a[0], getattr(self._s, "encoding", None)))
+        except (OSError, ValueError) as exc:
+            why = getattr(exc, "strerror", None) or str(exc)
+            raise OutputError(f"cannot write to {self._name} ({why}): the output is lost") from None
+
+    def write(self, s):
+        return self._call("write", s)
+
+    def flush(self):
+        if self._s is not None and not getattr(self._s, "closed", False):
+            self._call("flush")
+
+    def __getattr__(self, name):
+        return getattr(self._s, name)
+
+
+def _occupy_closed_fds() -> None:
+    """A closed fd 0, 1 or 2 gets /dev/null, so that no file the run opens takes its place."""
+    for fd in (0, 1, 2):
+        try:
+            os.fstat(fd)
+        except OSError:
+            os.open(os.devnull, os.O_RDWR)  # the lowest free fd: this one
+
+
+def _silence_stdout() -> None:
+    """After an output error: buffered bytes go nowhere, so that the interpreter's exit flush is quiet."""
+    real = sys.__stdout__
+    if real is None:
+        return
+    if sys.stdout is real or isinstance(sys.stdout, _Stream) and sys.stdout._s is real:
+        try:
+            fd = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(fd, real.fileno())
+            os.close(fd)
+        except (OSError, ValueError):
+            pass
+
+
+def _say(command: str, message: str) -> None:
+    line = f"finray {command}: {message}".splitlines()[0] if message else f"finray {command}"
+    try:
+        sys.stderr.write(ascii_fallback(line, getattr(sys.stderr, "encoding", None)) + "\n")
+        sys.stderr.flush()
+    except (OSError, ValueError, AttributeError):
+        pass
+
+
+@contextlib.contextmanager
+def _signals():
+    """SIGTERM raises :class:`Terminated` in the main thread while the command runs (restored after)."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def on_term(signum, frame):
+        raise Terminated("terminated (SIGTERM)")
+
+    old = signal.signal(signal.SIGTERM, on_term)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
+
+
+def guarded(command: str, run, bad_input: tuple) -> int:
+    """Run ``run()`` (returns the exit code) under the CLI's contract (see the module); ``bad_input``: the
+    exception types that are bad input (exit 2, their message)."""
+    from geometry.inputs import read_once
+
+    _occupy_closed_fds()
+    out, err = sys.stdout, sys.stderr
+    sys.stdout, sys.stderr = _Stream(out, "stdout"), _Stream(err, "stderr")
+    try:
+        with _signals(), read_once(), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # numpy's: the results carry their own flags
+            code = int(run())
+            sys.stdout.flush()
+            return code
+    except OutputError as exc:
+        _silence_stdout()
+        _say(command, f"error: {exc}")
+        return EXIT_OUTPUT
+    except Terminated as exc:
+        _say(command, str(exc))
+        return EXIT_TERMINATED
+    except KeyboardInterrupt as exc:
+        _say(command, str(exc) or "interrupted (Ctrl-C)")
+        return EXIT_INTERRUPTED
+    except SystemExit as exc:  # argparse inside a command, or sys.exit
+        return int(exc.code or 0) if isinstance(exc.code, (int, type(None))) else 2
+    except bad_input as exc:
+        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        _say(command, f"error: {msg}")
+        return 2
+    except (OSError, UnicodeError, RecursionError, MemoryError) as exc:
+        _say(command, f"error: {_os_message(exc)}")
+        return 2
+    except Exception as exc:  # noqa: BLE001 - the boundary: one line, never a traceback
+        log.debug("unexpected error", exc_info=True)
+        _say(command, f"failed: {type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}")
+        return 1
+    finally:
+        sys.stdout, sys.stderr = out, err
+
+
+def _os_message(exc: BaseException) -> str:
+    from geometry.inputs import show_path
+
+    if isinstance(exc, OSError):
+        where = f"{show_path(exc.filename)}: " if getattr(exc, "filename", None) else ""
+        return f"{where}{exc.strerror or exc}"
+    if isinstance(exc, RecursionError):
+        return "input nested too deeply (recursion limit)"
+    if isinstance(exc, MemoryError):
+        return "out of memory: the input asks for more work than this machine holds"
+    return str(exc).splitlines()[0][:300]
+
+
+class Count:
+    """An argparse type: an integer option within ``lo..hi`` (its bound is stated in the error)."""
+
+    _INT = re.compile(r"^\s*[-+]?\d{1,18}\s*$")
+
+    def __init__(self, option: str, lo: int, hi: int):
+        self.option, self.lo, self.hi = option, lo, hi
+        self.__name__ = f"{option} count"
+
+    def __call__(self, text: str) -> int:
+        if not self._INT.match(text):
+            raise argparse.ArgumentTypeError(f"{self.option} must be an integer in {self.lo}..{self.hi}, got "
+                                             f"{text[:40]!r}")
+        v = int(text)
+        if v < self.lo:
+            raise argparse.ArgumentTypeError(f"{self.option} must be at least {self.lo} (an integer in "
+                                             f"{self.lo}..{self.hi}), got {v}")
+        if v > self.hi:
+            raise argparse.ArgumentTypeError(f"{self.option} must be at most {self.hi} (the limit), got {v}")
+        return v
+
+
+def check_paths(args) -> None:
+    """ValueError naming the option for a path option of ``args`` that cannot be used: every input file is
+    read now (once, bounded: ``geometry.inputs``), every output file and folder must be creatable."""
+    from geometry.inputs import InputError, read_text, show_path
+
+    for dest, what in INPUT_FILES.items():
+        path = getattr(args, dest, None)
+        if isinstance(path, str):
+            try:
+                read_text(path, what)
+            except InputError as exc:
+                raise ValueError(f"{'--' + dest if dest != 'frame' else 'FRAME'}: {exc}") from None
+    for dest, endings in OUTPUT_FILES.items():
+        path = getattr(args, dest, None)
+        if isinstance(path, str):
+            _check_output_file(path, f"--{dest}", endings, show_path(path))
+    for dest in OUTPUT_DIRS:
+        path = getattr(args, dest, None)
+        if isinstance(path, str):
+            _check_output_dir(path, f"--{dest}", show_path(path))
+
+
+def _check_output_file(path: str, option: str, endings, shown: str) -> None:
+    p = Path(path)
+    if endings and p.suffix.lower() not in endings:
+        raise ValueError(f"{option} {shown}: give a file name ending in {', '.join(endings)}")
+    if p.is_dir():
+        raise ValueError(f"{option} {shown} is a directory; give a file name")
+    if not p.parent.is_dir():
+        raise ValueError(f"{option} {shown}: folder {p.parent.name or p.parent} does not exist")
+    existed = p.exists()
+    try:
+        with open(p, "ab"):
+            pass
+    except OSError as exc:
+        raise ValueError(f"{option} {shown} cannot be written: {exc.strerror or exc}") from None
+    if not existed:
+        p.unlink(missing_ok=True)
+
+
+def _check_output_dir(path: str, option: str, shown: str) -> None:
+    p = Path(path)
+    try:
+        if p.exists() and not p.is_dir():
+            raise ValueError(f"{option} {shown} is a file, not a folder")
+        p.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(dir=p, prefix=".finray-probe-")
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise ValueError(f"{option} {shown}: the folder cannot be written ({exc.strerror or exc})") from None
