@@ -32,6 +32,10 @@ class FrameSpec:
     steps: int
 
 
+#: The most load steps a frame file may ask for (``finray sense --steps`` has the same limit).
+MAX_FRAME_STEPS = 10_000
+
+
 def _is_number(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
@@ -144,8 +148,9 @@ def parse_frame(data: dict) -> FrameSpec:
     kGA = _material(data, E, A)
     fixed, loads, c, values = _boundary(data, len(X))
     steps = data.get("steps", 10)
-    if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1:
-        raise ModelError(f"'steps' must be a positive integer, got {steps!r}")
+    if isinstance(steps, bool) or not isinstance(steps, int) or not 1 <= steps <= MAX_FRAME_STEPS:
+        raise ModelError(f"'steps' must be a positive integer of at most {MAX_FRAME_STEPS} (the limit), got "
+                         f"{steps!r:.40}")
     model = FrameModel(X=X, conn=conn, EA=E * A, EI=E * I, kGA=kGA, arm=None, cut=None, fixed=fixed)
     if np.any(loads[c] != 0):
         raise ModelError("a DOF is both loaded and prescribed")

@@ -177,7 +177,8 @@ def test_a_claim_held_by_a_live_run_is_waited_for_not_repeated(tmp_path, calls, 
             other.wait()
 
     try:
-        (tmp_path / f"{key}.claim").write_text(json.dumps({"pid": other.pid, "host": runner.socket.gethostname()}))
+        (tmp_path / f"{key}.claim").write_text(json.dumps({"pid": other.pid, "host": runner.socket.gethostname(),
+                                                           "run": "finray", "started": runner._process_start(other.pid)}))
         monkeypatch.setattr(runner.time, "sleep", deliver)
         got = runner.Runner(cache_dir=tmp_path, progress=False).run([DISP])[0]
     finally:

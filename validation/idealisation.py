@@ -28,8 +28,6 @@ import numpy as np
 
 from geometry import FinRayDesign
 
-from .cli_guard import Count
-
 __all__ = ["Spot", "SpotForces", "MeshSpec", "DESIGNS", "solve_spot", "ratio_table", "plot_ratios",
            "best_factor", "run_idealisation"]
 
@@ -282,12 +280,12 @@ def depth_scaling(cache_dir: Path, base: MeshSpec, node: int = 5, disps=(2e-3, 6
     return "\n".join(rows)
 
 
-def run_idealisation(out, quick: bool = False, mesh: MeshSpec | None = None) -> dict:
+def run_idealisation(out, quick: bool = False, mesh: MeshSpec | None = None, nodes=None) -> dict:
     """The whole study: 3D mesh convergence, the default design's spot table, other designs, depth scaling.
 
     Writes ``OUT/idealisation.md`` (tables) and ``OUT/idealisation.png`` (ratios) and returns
     ``{"markdown": ..., "figure": path, "converged": bool}``. ``quick``: the default design's
-    nodes 2, 5 and 8 only, no convergence, other designs or depth scaling.
+    nodes 2, 5 and 8 only (or ``nodes``), no convergence, other designs or depth scaling.
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -297,7 +295,7 @@ def run_idealisation(out, quick: bool = False, mesh: MeshSpec | None = None) -> 
     sections = [f"# 2D idealisation against the 3D reference\n\nIn-plane mesh {mesh.size * 1e3:g} mm for 2D and 3D; "
                 f"3D: {mesh.n_layer} quadratic-wedge layers over the half depth (grading {mesh.grading:g}), "
                 "displacement-loaded single pads, forces of the whole finger."]
-    spots = _default_spots("default", (2, 5, 8) if quick else (1, 2, 5, 8, 9))
+    spots = _default_spots("default", tuple(nodes) if nodes else (2, 5, 8) if quick else (1, 2, 5, 8, 9))
     others = [] if quick else _default_spots("thick walls (1.5 mm)", (2, 5, 8)) + _default_spots("narrow (b = 5 mm)", (2, 5, 8))
     results, fig = {}, out / "idealisation.png"
 
@@ -341,15 +339,35 @@ def register(subparsers) -> None:
                               description="Spot cases of the 3D reference against the 2D reference in plane stress and plane strain.")
     p.add_argument("--out", required=True, help="output directory (tables, figure, cache)")
     p.add_argument("--quick", action="store_true", help="default design, nodes 2, 5, 8 only")
-    p.add_argument("--layers", type=Count("--layers", 1, 16), default=MeshSpec.n_layer,
+    p.add_argument("--layers", type=int, default=MeshSpec.n_layer,
                    help="3D element layers over the half depth, 1..16")
+    p.add_argument("--nodes", default=None, help="with --quick: comma list of the default design's nodes "
+                                                  "(default 2,5,8; e.g. --nodes 5 --mesh-size 1mm --layers 1 for "
+                                                  "a quick check)")
+    p.add_argument("--mesh-size", default=None, help="in-plane element size of 2D and 3D, 0.25mm..1mm (default "
+                                                     "0.5mm)")
     p.set_defaults(func=_run)
 
 
 def _run(args) -> int:
-    if args.layers < 1:
-        raise ValueError(f"--layers must be at least 1, got {args.layers}")
-    res = run_idealisation(args.out, quick=args.quick, mesh=MeshSpec(n_layer=args.layers))
+    from geometry import parse_quantity
+
+    if not 1 <= args.layers <= 16:
+        raise ValueError(f"--layers must be at least 1 and at most 16 (the limit), got {args.layers}")
+    nodes = None
+    if args.nodes is not None:
+        if not args.quick:
+            raise ValueError("--nodes selects spots of --quick: give --quick too")
+        parts = [s.strip() for s in args.nodes.split(",")]
+        if not parts or not all(s.isdigit() and len(s) <= 3 for s in parts):
+            raise ValueError(f"--nodes must be a comma list of node labels, got {args.nodes[:40]!r}")
+        nodes = [DESIGNS["default"].check_label(int(s)) for s in parts]
+    size = MeshSpec.size
+    if args.mesh_size is not None:
+        size = parse_quantity(args.mesh_size, "m", "--mesh-size")
+        if not 0.25e-3 <= size <= 1e-3:
+            raise ValueError(f"--mesh-size must lie in 0.25mm..1mm (the limit), got {args.mesh_size}")
+    res = run_idealisation(args.out, quick=args.quick, mesh=MeshSpec(size=size, n_layer=args.layers), nodes=nodes)
     print(res["markdown"])
     print(f"figure: {res['figure']}")
     return 0 if res["converged"] else 1

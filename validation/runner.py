@@ -31,6 +31,7 @@ import hashlib
 import json
 import logging
 import os
+import shutil
 import socket
 import tempfile
 import time
@@ -80,8 +81,12 @@ def code_version(roots=None) -> str:
 
 
 def default_cache_dir() -> Path:
-    """``$FINRAY_CACHE`` if set, else ``~/.cache/finray``."""
-    return Path(os.environ.get("FINRAY_CACHE", Path.home() / ".cache" / "finray"))
+    """``$FINRAY_CACHE`` if set, else ``~/.cache/finray``; CacheDirError if ``FINRAY_CACHE`` is set but empty
+    (it would be the current folder)."""
+    env = os.environ.get("FINRAY_CACHE")
+    if env is not None and not env.strip():
+        raise CacheDirError("FINRAY_CACHE is set but empty: give a folder, or unset it for ~/.cache/finray")
+    return Path(env) if env is not None else Path.home() / ".cache" / "finray"
 
 
 class RunInterrupted(KeyboardInterrupt):
@@ -149,8 +154,19 @@ class CacheEntryError(ValueError):
     """A cache file that is damaged, truncated, foreign or of another layout (the message names the file)."""
 
 
-#: A claim older than this [s] whose owner cannot be checked (another host) is taken to be abandoned.
+#: A claim older than this [s] is taken to be abandoned (its owner on another host cannot be checked).
 CLAIM_STALE_S = 24 * 3600.0
+#: A claim file still empty or unreadable after this [s] was never completed: abandoned.
+CLAIM_WRITE_S = 10.0
+
+
+def _process_start(pid: int) -> str | None:
+    """The start time of process ``pid`` (Linux ``/proc/PID/stat`` field 22), None where unknown."""
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[19]
+    except (OSError, IndexError):
+        return None
 
 
 def _payload_digest(payload) -> str:
@@ -190,6 +206,7 @@ class DiskCache:
 
     def __init__(self, directory: str | Path | None):
         self.dir = None if directory is None else Path(directory)
+        self._why_abandoned = ""
         if self.dir is not None:
             if self.dir.exists() and not self.dir.is_dir():
                 raise CacheDirError(f"cache directory {self.dir} is a file, not a directory")
@@ -303,39 +320,58 @@ class DiskCache:
             except FileExistsError:
                 if self.claimed_by_other(key):
                     return False
+                log.warning("claim %s taken over: %s", path, self._why_abandoned)
                 path.unlink(missing_ok=True)  # abandoned: take it over
                 continue
             with os.fdopen(fd, "w") as fh:
-                json.dump({"pid": os.getpid(), "host": socket.gethostname()}, fh)
+                json.dump({"pid": os.getpid(), "host": socket.gethostname(), "run": "finray",
+                           "started": _process_start(os.getpid())}, fh)
             return True
         return False
 
     def claimed_by_other(self, key: str) -> bool:
-        """True while another live process holds the claim of ``key``."""
+        """True while another live finray run holds the claim of ``key``.
+
+        Abandoned (False, the reason in ``_why_abandoned``): a claim older than :data:`CLAIM_STALE_S`; one
+        still empty or unreadable after :data:`CLAIM_WRITE_S`; one that is not a finray claim; on this host,
+        one whose process has ended or is another process than the one that wrote it (its start time).
+        """
         if self.dir is None:
             return False
         path = self.dir / f"{key}.claim"
         try:
-            owner = json.loads(path.read_text())
             age = time.time() - path.stat().st_mtime
+            owner = json.loads(path.read_text())
         except FileNotFoundError:
             return False
         except (OSError, ValueError):
-            return True  # being written this instant
-        if not isinstance(owner, dict):
-            return False
+            self._why_abandoned = f"empty or unreadable for {age:.0f} s"
+            return age < CLAIM_WRITE_S  # being written this instant, or never completed
+        self._why_abandoned = self._abandoned(owner, age)
+        return not self._why_abandoned
+
+    @staticmethod
+    def _abandoned(owner, age: float) -> str:
+        """Why the claim ``owner`` (its JSON) of age ``age`` [s] is abandoned; "" if its run is live."""
+        if age >= CLAIM_STALE_S:
+            return f"older than {CLAIM_STALE_S / 3600:g} h"
+        if not isinstance(owner, dict) or owner.get("run") != "finray" or not isinstance(owner.get("pid"), int):
+            return "not a finray claim"
         if owner.get("host") != socket.gethostname():
-            return age < CLAIM_STALE_S
-        pid = owner.get("pid")
-        if pid == os.getpid() or not isinstance(pid, int):
-            return False
+            return ""
+        pid = owner["pid"]
+        if pid == os.getpid():
+            return "this process's own"
         try:
             os.kill(pid, 0)
         except ProcessLookupError:
-            return False
+            return f"process {pid} has ended"
         except PermissionError:
-            return True
-        return True
+            pass
+        started = _process_start(pid)
+        if started is not None and owner.get("started") != started:
+            return f"process {pid} is not the finray run that wrote it"
+        return ""
 
     def release(self, key: str) -> None:
         """Remove this process's claim of ``key`` (if it holds it)."""
@@ -349,6 +385,11 @@ class DiskCache:
             pass
 
     def _write(self, name: str, write) -> None:
+        """Write the entry ``name`` atomically (a temporary file renamed); a folder in its place is removed."""
+        target = self.dir / name
+        if target.is_dir() and not target.is_symlink():
+            log.warning("cache entry %s is a folder: removed and rewritten", target)
+            shutil.rmtree(target, ignore_errors=True)
         fd, tmp = tempfile.mkstemp(dir=self.dir, suffix=".tmp")
         try:
             with os.fdopen(fd, "wb") as fh:
