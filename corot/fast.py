@@ -472,7 +472,7 @@ def _band_work(n, kl):
 @numba.njit(cache=True)
 def path_kernel(
     dX, L0, beta0, cut, EA_l, Kb, ll, nh, ecc, has_ecc, dofs, KI, KS, pos, free_dofs, kl,
-    u0, c, v, F0, F1, n_inc, tol, atol, max_iter, max_correction, max_cutbacks, fac0, K0, Fint0,
+    u0, c, v, F0, F1, n_inc, tol, atol, max_iter, max_correction, max_cutbacks, fac0, K0, Fint0, budget,
 ):  # fmt: skip
     """The increments of :func:`corot.control.solve_path`, cut-backs included, in one call.
 
@@ -520,9 +520,11 @@ def path_kernel(
     # the path's rows grow by doubling up to n_inc + 64 increments (cut-backs): fresh arrays of 65 rows
     # cost a warm one-increment update about 10 % in page faults
     cap = n_inc
-    max_cap = n_inc + 64
-    K_e, K_eq, Q, Q_eq, F_int, F_eq, R, cmask = _element_work(n_e, n_dof)
-    C, C_eq, B, piv, x, dscale, urow, flags = _band_work(n, kl)
+    K_eq = np.empty((n_e, 6, 6))
+    Q_eq = np.empty((n_e, 3))
+    F_eq = np.empty(n_dof)
+    C_eq = np.empty(n * (kl + 1))
+    flags = np.zeros(2, dtype=np.int64)
     W = kl + 1
     # np.empty: only the rows of converged increments are written and read (zeroing 2 x 65 rows of
     # 660 DOFs cost about 30 µs of a warm update)
@@ -544,18 +546,50 @@ def path_kernel(
         C_eq[:] = fac0
     path_u[0] = u
     path_F[0] = F_eq
-    lam = 0.0
-    dlam = 1.0 / n_inc
-    inc = 0
-    streak = 0
-    cutbacks = 0
+    sc = np.array([0.0, 1.0 / n_inc])  # lam, dlam
+    si = np.array([0, 0, 0, 1 if eq_fac else 0, cap, 0], dtype=np.int64)  # inc, streak, cutbacks, eq_fac, cap, state
+    return _march(dX, L0, beta0, cut, EA_l, Kb, ll, nh, ecc, has_ecc, dofs, KI, KS, pos, free_dofs, kl,
+                  c, v, F0, F1, n_inc, tol, atol, max_iter, max_correction, max_cutbacks,
+                  u, uc0, K_eq, Q_eq, F_eq, C_eq, flags, path_lam, path_u, path_F, n_iter, hist, sc, si, budget)
+
+
+#: :func:`_march`'s state: still marching (``budget`` attempts spent; call :func:`path_resume`), or done
+MARCHING, DONE = 1, 0
+
+
+@numba.njit(cache=True)
+def _march(dX, L0, beta0, cut, EA_l, Kb, ll, nh, ecc, has_ecc, dofs, KI, KS, pos, free_dofs, kl,
+           c, v, F0, F1, n_inc, tol, atol, max_iter, max_correction, max_cutbacks,
+           u, uc0, K_eq, Q_eq, F_eq, C_eq, flags, path_lam, path_u, path_F, n_iter, hist, sc, si, budget):
+    """The increments of :func:`path_kernel` from the state it (or the last call) left, at most ``budget``
+    increment attempts (cut-backs count) per call, so that a long march returns to Python in bounded
+    chunks (Ctrl-C is honoured between them). Returns path_kernel's results and the state
+    (``u, uc0, F_eq, flags, sc, si``; ``si[5]`` is :data:`MARCHING` when the budget ran out first)."""
+    n_dof = len(u)
+    n_e = len(L0)
+    n = len(free_dofs)
+    max_cap = n_inc + 64
+    K_e, Q, F_int, R, cmask = np.empty((n_e, 6, 6)), np.empty((n_e, 3)), np.empty(n_dof), np.empty(n_dof), \
+        np.zeros(n_dof)
+    C, B, piv = np.empty(n * (kl + 1)), np.empty(n * (3 * kl + 1)), np.empty(n, dtype=np.int64)
+    x, dscale, urow = np.empty(n), np.empty(n), np.empty(2 * kl + 1)
+    lam, dlam = sc[0], sc[1]
+    inc, streak, cutbacks, eq_fac, cap = si[0], si[1], si[2], si[3] == 1, si[4]
     trial = u.copy()
     pred = u.copy()
     F_target = np.empty(n_dof)
+    spent = 0
+    ok_path = True
+    marching = False
     while lam < 1.0 - 1e-12:
+        if spent == budget:
+            marching = True
+            break
+        spent += 1
         if inc == cap:
             if cap == max_cap:
-                return False, inc, path_lam, path_u, path_F, n_iter, hist, C_eq, False, flags[1], K_eq, Q_eq
+                ok_path = False
+                break
             cap = min(2 * cap, max_cap)
             path_lam = _grow(path_lam, cap + 1)
             path_u = _grow(path_u, cap + 1)
@@ -592,7 +626,8 @@ def path_kernel(
             cutbacks += 1
             streak = 0
             if cutbacks > max_cutbacks:
-                return False, inc, path_lam, path_u, path_F, n_iter, hist, C_eq, False, flags[1], K_eq, Q_eq
+                ok_path = False
+                break
             dlam /= 2.0
             continue
         u[:] = trial
@@ -612,7 +647,10 @@ def path_kernel(
         if streak >= 2 and dlam < 1.0 / n_inc:
             dlam = min(2 * dlam, 1.0 / n_inc)
             streak = 0
-    return True, inc, path_lam, path_u, path_F, n_iter, hist, C_eq, eq_fac, flags[1], K_eq, Q_eq
+    sc[0], sc[1] = lam, dlam
+    si[0], si[1], si[2], si[3], si[4], si[5] = inc, streak, cutbacks, 1 if eq_fac else 0, cap, MARCHING if marching else DONE
+    return (ok_path, inc, path_lam, path_u, path_F, n_iter, hist, C_eq, eq_fac and ok_path, flags[1], K_eq, Q_eq,
+            u, uc0, F_eq, flags, sc, si)
 
 
 @numba.njit(cache=True)
@@ -668,16 +706,44 @@ def _newton(dX, L0, beta0, cut, EA_l, Kb, ll, nh, ecc, has_ecc, dofs, KI, KS, po
     return False
 
 
+#: Increment attempts of the first compiled chunk of a path (every path of the finger's CLI and sensor fits in
+#: one); later chunks are sized to take about :data:`CHUNK_S` each.
+CHUNK = 256
+#: The target time of one compiled chunk [s]: a long march returns to Python (and honours Ctrl-C) this often.
+CHUNK_S = 0.1
+
+
 def solve(fs: FastSystem, u0, c, v, F0, F1, n_inc, tol, atol, max_iter, max_correction, max_cutbacks, fac0=None,
           K0=None, Fint0=None):
-    """Run :func:`path_kernel` on a :class:`FastSystem`; the arguments are those of ``path_kernel``."""
-    return path_kernel(
-        fs.dX, fs.L0, fs.beta0, fs.cut, fs.EA_l, fs.Kb, fs.l, fs.nh, fs.ecc, fs.has_ecc, fs.dofs, _KI, _KS,
-        fs.pos, fs.free_dofs, fs.kl, u0, np.ascontiguousarray(c, dtype=np.int64), np.ascontiguousarray(v, dtype=float),
-        np.ascontiguousarray(F0, dtype=float), np.ascontiguousarray(F1, dtype=float), int(n_inc), float(tol), float(atol), int(max_iter),
-        float(max_correction), int(max_cutbacks), _EMPTY if fac0 is None else fac0,
-        _EMPTY3 if K0 is None else K0, _EMPTY if Fint0 is None else Fint0,
+    """Run :func:`path_kernel` on a :class:`FastSystem`; the arguments are those of ``path_kernel``.
+
+    The compiled march returns to Python after :data:`CHUNK` increment attempts and is resumed
+    (:func:`_march`) in chunks of about :data:`CHUNK_S` seconds, so Ctrl-C stops a long path within a
+    bounded time; the results are those of one uninterrupted march, bit for bit.
+    """
+    import time
+
+    consts = (fs.dX, fs.L0, fs.beta0, fs.cut, fs.EA_l, fs.Kb, fs.l, fs.nh, fs.ecc, fs.has_ecc, fs.dofs, _KI, _KS,
+              fs.pos, fs.free_dofs, fs.kl)
+    c = np.ascontiguousarray(c, dtype=np.int64)
+    v = np.ascontiguousarray(v, dtype=float)
+    F0 = np.ascontiguousarray(F0, dtype=float)
+    F1 = np.ascontiguousarray(F1, dtype=float)
+    rules = (int(n_inc), float(tol), float(atol), int(max_iter), float(max_correction), int(max_cutbacks))
+    budget = CHUNK
+    t0 = time.perf_counter()
+    out = path_kernel(
+        *consts, u0, c, v, F0, F1, *rules, _EMPTY if fac0 is None else fac0,
+        _EMPTY3 if K0 is None else K0, _EMPTY if Fint0 is None else Fint0, budget,
     )  # fmt: skip
+    while out[17][5] == MARCHING:
+        dt = time.perf_counter() - t0
+        budget = max(1, min(65536, int(budget * CHUNK_S / max(dt, 1e-6))))
+        t0 = time.perf_counter()
+        ok, inc, path_lam, path_u, path_F, n_iter, hist, C_eq, _, _, K_eq, Q_eq, u, uc0, F_eq, flags, sc, si = out
+        out = _march(*consts, c, v, F0, F1, *rules, u, uc0, K_eq, Q_eq, F_eq, C_eq, flags, path_lam, path_u, path_F,
+                     n_iter, hist, sc, si, budget)
+    return out[:12]
 
 
 _EMPTY = np.zeros(0)

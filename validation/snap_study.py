@@ -101,8 +101,9 @@ def _fmt(v) -> str:
     return " / ".join(f"{x:.4f}" for x in np.atleast_1d(v))
 
 
-def run_snap_study(out, quick: bool = False) -> list[str]:
-    """Solve the tip cases in both models, write ``out/snap.md`` and the figures; returns the report's lines."""
+def run_snap_study(out, quick: bool = False, cases=CASES) -> list[str]:
+    """Solve the tip cases (``cases``, default :data:`CASES`) in both models, write ``out/snap.md`` and the
+    figures; returns the report's lines."""
     import corot
     from geometry import FinRayDesign
     from reference_fem import build_mesh
@@ -116,7 +117,7 @@ def run_snap_study(out, quick: bool = False) -> list[str]:
              "Forces in N per node, pushes in mm; the rule is docs/snap.md.", "",
              "| nodes | model | snaps at [mm] | force before → after the snap | at 10 mm | stable |",
              "|---|---|---:|---|---|---|"]
-    for nodes in CASES:
+    for nodes in cases:
         name = "+".join(map(str, nodes))
         beam, bD, bF, d_snap, before = _beam(model, nodes)
         ref = _reference(mesh, nodes, D_END)
@@ -142,12 +143,15 @@ def register(sub) -> None:
     p = sub.add_parser("snap", help="the tip cases past their snap in the beam model and the reference")
     p.add_argument("--out", required=True, metavar="DIR")
     p.add_argument("--quick", action="store_true", help="the coarse reference mesh")
+    p.add_argument("--case", default=None, choices=["+".join(map(str, c)) for c in CASES],
+                   help="one tip case only (default all three; --quick --case 9 is the quickest run)")
     p.set_defaults(func=_run)
 
 
 def _run(args) -> int:
     try:
-        lines = run_snap_study(args.out, quick=args.quick)
+        cases = CASES if args.case is None else [c for c in CASES if "+".join(map(str, c)) == args.case]
+        lines = run_snap_study(args.out, quick=args.quick, cases=cases)
     except RuntimeError as exc:
         import sys
 
