@@ -713,6 +713,35 @@ CHUNK = 256
 CHUNK_S = 0.1
 
 
+class _DeferredInterrupt:
+    """While compiled code runs, Ctrl-C is recorded instead of raised (a KeyboardInterrupt raised in a numba
+    dispatcher's argument handling corrupts its call), and raised as KeyboardInterrupt between chunks or
+    at the end. Only in the main thread with Python's default SIGINT handler; elsewhere nothing changes."""
+
+    def __enter__(self):
+        import signal
+        import threading
+
+        self.hit = False
+        self.old = None
+        if threading.current_thread() is threading.main_thread() and \
+                signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+            self.old = signal.signal(signal.SIGINT, self._record)
+        return self
+
+    def _record(self, signum, frame):
+        self.hit = True
+
+    def __exit__(self, kind, exc, tb):
+        import signal
+
+        if self.old is not None:
+            signal.signal(signal.SIGINT, self.old)
+        if self.hit and kind is None:
+            raise KeyboardInterrupt
+        return False
+
+
 def solve(fs: FastSystem, u0, c, v, F0, F1, n_inc, tol, atol, max_iter, max_correction, max_cutbacks, fac0=None,
           K0=None, Fint0=None):
     """Run :func:`path_kernel` on a :class:`FastSystem`; the arguments are those of ``path_kernel``.
@@ -731,18 +760,19 @@ def solve(fs: FastSystem, u0, c, v, F0, F1, n_inc, tol, atol, max_iter, max_corr
     F1 = np.ascontiguousarray(F1, dtype=float)
     rules = (int(n_inc), float(tol), float(atol), int(max_iter), float(max_correction), int(max_cutbacks))
     budget = CHUNK
-    t0 = time.perf_counter()
-    out = path_kernel(
-        *consts, u0, c, v, F0, F1, *rules, _EMPTY if fac0 is None else fac0,
-        _EMPTY3 if K0 is None else K0, _EMPTY if Fint0 is None else Fint0, budget,
-    )  # fmt: skip
-    while out[17][5] == MARCHING:
-        dt = time.perf_counter() - t0
-        budget = max(1, min(65536, int(budget * CHUNK_S / max(dt, 1e-6))))
+    with _DeferredInterrupt() as ctrl_c:
         t0 = time.perf_counter()
-        ok, inc, path_lam, path_u, path_F, n_iter, hist, C_eq, _, _, K_eq, Q_eq, u, uc0, F_eq, flags, sc, si = out
-        out = _march(*consts, c, v, F0, F1, *rules, u, uc0, K_eq, Q_eq, F_eq, C_eq, flags, path_lam, path_u, path_F,
-                     n_iter, hist, sc, si, budget)
+        out = path_kernel(
+            *consts, u0, c, v, F0, F1, *rules, _EMPTY if fac0 is None else fac0,
+            _EMPTY3 if K0 is None else K0, _EMPTY if Fint0 is None else Fint0, budget,
+        )  # fmt: skip
+        while out[17][5] == MARCHING and not ctrl_c.hit:
+            dt = time.perf_counter() - t0
+            budget = max(1, min(65536, int(budget * CHUNK_S / max(dt, 1e-6))))
+            t0 = time.perf_counter()
+            ok, inc, path_lam, path_u, path_F, n_iter, hist, C_eq, _, _, K_eq, Q_eq, u, uc0, F_eq, flags, sc, si = out
+            out = _march(*consts, c, v, F0, F1, *rules, u, uc0, K_eq, Q_eq, F_eq, C_eq, flags, path_lam, path_u,
+                         path_F, n_iter, hist, sc, si, budget)
     return out[:12]
 
 

@@ -148,7 +148,30 @@ class BeamSpec:
         if not names & set(d):
             raise ModelError(f"a beam model specification needs fields of BeamSpec ({', '.join(sorted(names))}); "
                              f"this object has none (keys: {', '.join(sorted(d)) or 'none'})")
+        _check_json_types(d)
         return cls.from_dict(d)
+
+
+#: The JSON types of the fields of a spec file: a number is not a bool (JSON true is not 1), text is text.
+_NUMBER_FIELDS = {"mu": "a number (-) or null", "zone_factor": "a number (-)", "zone_root": "a number (-)"}
+
+
+def _check_json_types(d: dict) -> None:
+    """ModelError naming the field whose JSON value has the wrong type (the values are checked in BeamSpec)."""
+    for key, value in d.items():
+        if key in _NUMBER_FIELDS:
+            ok = (value is None and key == "mu") or (isinstance(value, (int, float)) and not isinstance(value, bool))
+            what = _NUMBER_FIELDS[key]
+        elif key == "mesh":
+            ok, what = isinstance(value, (str, int)) and not isinstance(value, bool), "'sparse', 'dense' or an integer"
+        elif key == "shear":
+            ok, what = isinstance(value, bool), "true or false"
+        elif key in ("length_model", "axial", "contact_point", "cut_tangent", "name", "joints", "source"):
+            ok, what = isinstance(value, str), "a string"
+        else:
+            continue
+        if not ok:
+            raise ModelError(f"{key} must be {what}, got {json.dumps(value)[:40]}")
 
 
 def load_spec(path) -> BeamSpec:

@@ -30,17 +30,15 @@ EXIT_INTERRUPTED = 130
 
 
 def one_line_errors(command: str):
-    """Decorate a subcommand: an OSError becomes a ValueError naming the file (exit 2 in ``main``), and
-    Ctrl-C prints one line (with what was saved, if the exception says) and returns 130."""
+    """Decorate a subcommand: an OSError becomes a ValueError naming the file (exit 2 in ``main``). Ctrl-C
+    and SIGTERM pass on to the CLI's error boundary (``validation.cli_guard.guarded``: one line with what
+    was saved, if the exception says, exit 130 or 143)."""
 
     def wrap(func):
         @functools.wraps(func)
         def run(args) -> int:
             try:
                 return func(args)
-            except KeyboardInterrupt as exc:
-                print(f"finray {command}: {str(exc) or 'interrupted (nothing saved)'}", file=sys.stderr)
-                return EXIT_INTERRUPTED
             except OSError as exc:
                 where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
                 raise ValueError(f"{where}{exc.strerror or exc}") from None
@@ -210,7 +208,7 @@ def run_convergence(args) -> int:
 
     design = _design(args)
     design.check_label(args.node)
-    sizes = [parse_quantity(s, "m", "--sizes") for s in args.sizes.split(",")] if args.sizes else None
+    sizes = None if args.sizes is None else [parse_quantity(s, "m", "--sizes") for s in args.sizes.split(",")]
     if sizes is not None and min(sizes) <= 0:
         raise ValueError(f"--sizes must be positive lengths (m), got {args.sizes}")
     study = mesh_convergence(

@@ -226,6 +226,20 @@ def _check_size(mesh_size) -> float:
     return value
 
 
+def _restore_signal_handlers() -> None:
+    """Python's handlers of SIGINT and SIGTERM put back at the C level: gmsh's initialisation replaces them
+    (a SIGTERM would end the process at once, without the run's cleanup). Main thread only."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        handler = signal.getsignal(sig)
+        if handler is not None:
+            signal.signal(sig, handler)
+
+
 class _Gmsh:
     """Initialise gmsh if needed (quiet, no signal handler: works off the main thread)."""
 
@@ -237,6 +251,7 @@ class _Gmsh:
         self.owner = not gmsh.isInitialized()
         if self.owner:
             gmsh.initialize(readConfigFiles=False, interruptible=False)
+            _restore_signal_handlers()
         gmsh.option.setNumber("General.Terminal", 0)
         gmsh.model.add("reference_fem")
         return gmsh

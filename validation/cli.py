@@ -33,8 +33,6 @@ import json
 import logging
 import sys
 
-import numpy as np
-
 from .cli_guard import Count, check_paths, guarded
 
 __all__ = ["main", "build_parser"]
@@ -234,6 +232,8 @@ MAX_FORCE_EBH = 1.0
 
 
 def _pairs(args, values, unit, name):
+    import numpy as np
+
     from geometry import parse_quantity
 
     if len(args.node) != len(values):
@@ -242,9 +242,11 @@ def _pairs(args, values, unit, name):
     return check_load(out, unit, f"--{name}", _design(args.design))
 
 
-def check_load(out, unit: str, name: str, design) -> np.ndarray:
-    """``out`` (pushes [m] or forces [N]) if each lies within what the finger can take: the one rule of
-    ``--disp``/``--force`` and of every ``--stream`` sample; CliError naming ``name`` otherwise."""
+def check_load(out, unit: str, name: str, design):
+    """``out`` (pushes [m] or forces [N]) as an array if each lies within what the finger can take: the one
+    rule of ``--disp``/``--force`` and of every ``--stream`` sample; CliError naming ``name`` otherwise."""
+    import numpy as np
+
     out = np.asarray(out, dtype=float)
     if not np.all(np.isfinite(out)):
         raise CliError(f"{name} must be finite numbers ({unit})")
@@ -417,6 +419,8 @@ def _run_estimate(args) -> int:
 
 def _frame(line: str, markers, design):
     """(disp (n, 2) [m], sigma (n, 2) [m] or None) of one stream line (see ``finray estimate --help``)."""
+    import numpy as np
+
     from corot.markers import check_mm
     from geometry.inputs import InputError, loads_json
 
@@ -498,19 +502,32 @@ def _run_solve(args) -> int:
 def main(argv=None) -> int:
     """Entry point; returns the exit code (0 ok, 1 not converged or the output lost, 2 bad input, 130 Ctrl-C,
     143 SIGTERM): the contract of :func:`validation.cli_guard.guarded`, kept for every command."""
+    import os
+
+    from .cli_guard import numba_cache_dir
+
     argv = sys.argv[1:] if argv is None else list(argv)
     command = next((a for a in argv if not a.startswith("-")), None)
-    parser = build_parser(light=command in LIGHT_COMMANDS)
-    from corot import ModelError
-    from geometry import DesignError
+    folder = numba_cache_dir()
+    if folder:
+        os.environ["NUMBA_CACHE_DIR"] = folder
 
     def run() -> int:
+        parser = build_parser(light=command in LIGHT_COMMANDS)
         args = parser.parse_args(argv)  # --help (0) or a one-line usage error (2): SystemExit
         logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING, format="%(name)s: %(message)s")
         check_paths(args)
         return args.func(args)
 
-    return guarded(command or "", run, (CliError, DesignError, ModelError, ValueError, KeyError))
+    return guarded(command or "", run, _bad_input_types)
+
+
+def _bad_input_types() -> tuple:
+    """The exception types that are bad input (exit 2), imported when an error needs them."""
+    from corot import ModelError
+    from geometry import DesignError
+
+    return CliError, DesignError, ModelError, ValueError, KeyError
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -126,12 +126,19 @@ def _silence_stdout() -> None:
 
 
 def _say(command: str, message: str) -> None:
+    """One line on stderr; a long quoted value is cut to its start, a line to at most 600 characters."""
     line = f"finray {command}: {message}".splitlines()[0] if message else f"finray {command}"
+    if len(line) > 600:
+        line = re.sub(r"'([^']{40})[^']{20,}'", "'\\1…'", line)
+        line = line if len(line) <= 600 else f"{line[:300]}…{line[-300:]}"
     try:
         sys.stderr.write(ascii_fallback(line, getattr(sys.stderr, "encoding", None)) + "\n")
         sys.stderr.flush()
     except (OSError, ValueError, AttributeError):
         pass
+
+
+_TERMINATED = [False]  # SIGTERM arrived during this run (a cleanup may re-raise it as another interrupt)
 
 
 @contextlib.contextmanager
@@ -144,6 +151,7 @@ def _signals():
         return
 
     def on_term(signum, frame):
+        _TERMINATED[0] = True
         raise Terminated("terminated (SIGTERM)")
 
     old = signal.signal(signal.SIGTERM, on_term)
@@ -153,12 +161,13 @@ def _signals():
         signal.signal(signal.SIGTERM, old)
 
 
-def guarded(command: str, run, bad_input: tuple) -> int:
-    """Run ``run()`` (returns the exit code) under the CLI's contract (see the module); ``bad_input``: the
-    exception types that are bad input (exit 2, their message)."""
+def guarded(command: str, run, bad_input) -> int:
+    """Run ``run()`` (returns the exit code) under the CLI's contract (see the module); ``bad_input()``:
+    the exception types that are bad input (exit 2, their message)."""
     from geometry.inputs import read_once
 
     _occupy_closed_fds()
+    _TERMINATED[0] = False
     out, err = sys.stdout, sys.stderr
     sys.stdout, sys.stderr = _Stream(out, "stdout"), _Stream(err, "stderr")
     try:
@@ -171,27 +180,41 @@ def guarded(command: str, run, bad_input: tuple) -> int:
         _silence_stdout()
         _say(command, f"error: {exc}")
         return EXIT_OUTPUT
-    except Terminated as exc:
-        _say(command, str(exc))
-        return EXIT_TERMINATED
-    except KeyboardInterrupt as exc:
+    except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM (Terminated, or what a cleanup made of it)
+        if _TERMINATED[0]:
+            text = str(exc) if isinstance(exc, Terminated) else f"terminated (SIGTERM): {exc}".rstrip(": ")
+            _say(command, text)
+            return EXIT_TERMINATED
         _say(command, str(exc) or "interrupted (Ctrl-C)")
         return EXIT_INTERRUPTED
     except SystemExit as exc:  # argparse inside a command, or sys.exit
         return int(exc.code or 0) if isinstance(exc.code, (int, type(None))) else 2
-    except bad_input as exc:
-        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        _say(command, f"error: {msg}")
-        return 2
     except (OSError, UnicodeError, RecursionError, MemoryError) as exc:
         _say(command, f"error: {_os_message(exc)}")
         return 2
     except Exception as exc:  # noqa: BLE001 - the boundary: one line, never a traceback
+        if isinstance(exc, bad_input()):
+            _say(command, f"error: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}")
+            return 2
+        if _interrupted(exc):  # Ctrl-C inside a library call that wrapped it (a numba dispatcher: SystemError)
+            _say(command, "interrupted (Ctrl-C)")
+            return EXIT_TERMINATED if _TERMINATED[0] else EXIT_INTERRUPTED
         log.debug("unexpected error", exc_info=True)
         _say(command, f"failed: {type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}")
         return 1
     finally:
         sys.stdout, sys.stderr = out, err
+
+
+def _interrupted(exc: BaseException) -> bool:
+    """True if a KeyboardInterrupt is among the causes of ``exc``."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False
 
 
 def _os_message(exc: BaseException) -> str:
@@ -205,6 +228,32 @@ def _os_message(exc: BaseException) -> str:
     if isinstance(exc, MemoryError):
         return "out of memory: the input asks for more work than this machine holds"
     return str(exc).splitlines()[0][:300]
+
+
+def _writable(path: Path) -> bool:
+    """True if ``path`` (or, if absent, its nearest existing folder) can be written."""
+    p = Path(path)
+    while not p.exists() and p != p.parent:
+        p = p.parent
+    return os.access(p, os.W_OK)
+
+
+def numba_cache_dir(writable=_writable) -> str | None:
+    """A temporary folder for numba's on-disk cache (``NUMBA_CACHE_DIR``) when it has no writable place:
+    neither next to the compiled modules (a read-only install) nor under ``~/.cache`` (no writable HOME),
+    where numba would raise at import. The compiled code is then cached for this run only. None when
+    numba has a place (or ``NUMBA_CACHE_DIR`` is set)."""
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return None
+    root = Path(__file__).resolve().parents[1]
+    if all(writable(root / pkg / "__pycache__") for pkg in ("corot", "reference_fem", "reference_fem/solid3d")):
+        return None
+    try:
+        if writable(Path.home() / ".cache"):
+            return None
+    except (RuntimeError, KeyError):  # no HOME and no passwd entry
+        pass
+    return tempfile.mkdtemp(prefix="finray-numba-")
 
 
 class Count:

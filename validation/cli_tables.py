@@ -63,6 +63,7 @@ def register(sub) -> None:
     c.add_argument("--family", action="store_true", help="fit the joint rule on the training designs of a design "
                                                           "file (the packaged model's constants)")
     c.add_argument("--designs", metavar="FILE", help="the design file of --family (default: the packaged family)")
+    c.add_argument("--cases", metavar="FILE", help="fit on table II of this case file (default: the paper's)")
     _run_options(c)
     c.set_defaults(func=run_calibrate)
 
@@ -134,7 +135,10 @@ def run_calibrate(args) -> int:
         return run_calibrate_family(args, config)
     if args.design:
         return run_calibrate_design(args, config)
-    rows = load_cases().table("II").rows
+    cases = load_cases(args.cases) if args.cases else load_cases()
+    if not any(t.id == "II" for t in cases.tables):
+        raise ValueError(f"--cases {args.cases}: calibrate fits on table II, and the case file has none")
+    rows = cases.table("II").rows
     disp = reference_by_displacement(config, rows)
     cals = calibrate(config.design, rows, disp, fit_E=args.fit_E)
     if args.write:

@@ -101,7 +101,7 @@ def _fmt(v) -> str:
     return " / ".join(f"{x:.4f}" for x in np.atleast_1d(v))
 
 
-def run_snap_study(out, quick: bool = False, cases=CASES) -> list[str]:
+def run_snap_study(out, quick: bool = False, cases=CASES, mesh_size: float | None = None) -> list[str]:
     """Solve the tip cases (``cases``, default :data:`CASES`) in both models, write ``out/snap.md`` and the
     figures; returns the report's lines."""
     import corot
@@ -111,9 +111,11 @@ def run_snap_study(out, quick: bool = False, cases=CASES) -> list[str]:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     model = corot.from_design(FinRayDesign())
-    mesh = build_mesh(quick=quick)
+    mesh = build_mesh(quick=quick) if mesh_size is None else build_mesh(mesh_size=mesh_size)
     lines = ["# The tip cases past their snap", "",
-             f"Beam model: {model.description}. Reference: {'quick' if quick else 'default'} mesh, pads. "
+             f"Beam model: {model.description}. Reference: "
+             f"{'quick' if quick and mesh_size is None else 'default' if mesh_size is None else f'{mesh_size * 1e3:g} mm'}"
+             " mesh, pads. "
              "Forces in N per node, pushes in mm; the rule is docs/snap.md.", "",
              "| nodes | model | snaps at [mm] | force before → after the snap | at 10 mm | stable |",
              "|---|---|---:|---|---|---|"]
@@ -143,6 +145,8 @@ def register(sub) -> None:
     p = sub.add_parser("snap", help="the tip cases past their snap in the beam model and the reference")
     p.add_argument("--out", required=True, metavar="DIR")
     p.add_argument("--quick", action="store_true", help="the coarse reference mesh")
+    p.add_argument("--mesh-size", default=None, help="the reference's element size, e.g. 1mm (one element "
+                                                     "through the walls: the quickest run; not with --quick)")
     p.add_argument("--case", default=None, choices=["+".join(map(str, c)) for c in CASES],
                    help="one tip case only (default all three; --quick --case 9 is the quickest run)")
     p.set_defaults(func=_run)
@@ -150,8 +154,13 @@ def register(sub) -> None:
 
 def _run(args) -> int:
     try:
+        from geometry import parse_quantity
+
         cases = CASES if args.case is None else [c for c in CASES if "+".join(map(str, c)) == args.case]
-        lines = run_snap_study(args.out, quick=args.quick, cases=cases)
+        size = None if args.mesh_size is None else parse_quantity(args.mesh_size, "m", "--mesh-size")
+        if size is not None and (args.quick or not 0.1e-3 <= size <= 1e-3):
+            raise ValueError(f"--mesh-size must lie in 0.1mm..1mm (the limit), without --quick; got {args.mesh_size}")
+        lines = run_snap_study(args.out, quick=args.quick, cases=cases, mesh_size=size)
     except RuntimeError as exc:
         import sys
 
