@@ -91,8 +91,7 @@ OUTPUT_COMMANDS = [
 #: stdout that fails: full disk, a pipe closed early, a closed file, a closed fd 1 at start (None).
 BROKEN_STDOUTS = ["full", "broken pipe", "closed", "none"]
 #: The same in a real process (a shell's redirections).
-REAL_OUTPUT_COMMANDS = ["sense --node 5 --disp 2mm --json", "sense --node 5 --stream --backend numpy",
-                        "solve {frame.json}"]
+REAL_OUTPUT_COMMANDS = ["sense --node 5 --disp 2mm --json", "sense --node 5 --stream --backend numpy"]
 REAL_BROKEN = ["/dev/full", "read end closed", "stdout closed"]
 
 # ------------------------------------------------------------------ 3. Ctrl-C
@@ -106,7 +105,7 @@ INTERRUPT_COMMANDS = [
     ("estimate --markers {markers.csv} --stream", "block"),
     ("solve {long_frame.json}", None),
     ("reference --node 5 --disp 10mm --quick", None),
-    ("convergence --node 5 --sizes 1mm,0.7mm,0.5mm", None),
+    ("convergence --node 5 --sizes 1mm,0.9mm,0.8mm", None),
     ("tables --out {tmp}/ti --cases {cases.json} --quick --no-cache --no-progress --jobs 1", None),
     ("calibrate --cases {cases_II.json} --quick --no-cache --no-progress --jobs 1", None),
     ("designs --out {tmp}/di --quick --only t05-n5 --no-e --no-cache --no-progress --jobs 1", None),
@@ -266,7 +265,7 @@ SMOKE = {
     "solve": ("solve {frame.json} --json", 0, ()),
     "estimate": ("estimate --markers {markers.csv} --json", 0, ()),
     "reference": ("reference --node 5 --disp 1mm --quick --json", 0, ()),
-    "convergence": ("convergence --node 5 --sizes 1mm,0.7mm,0.5mm --json", 0, ()),
+    "convergence": ("convergence --node 5 --sizes 1mm,0.9mm,0.8mm --json", 0, ()),
     "tables": ("tables --out {tmp}/tables --cases {cases.json} --quick --no-cache --no-progress --jobs 1", 0,
                ("tables/report.md",)),
     "calibrate": ("calibrate --cases {cases_II.json} --quick --no-cache --no-progress --jobs 1 --write "

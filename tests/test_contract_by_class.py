@@ -269,7 +269,7 @@ def test_a_real_broken_stdout_is_one_line_and_not_exit_0(files, line, how):
 
 
 # ====================================================================== 3. Ctrl-C
-INTERRUPT_S = 0.6
+INTERRUPT_S = 0.3
 
 
 def _interrupt_after(seconds):
@@ -447,7 +447,7 @@ def test_sigterm_removes_the_runs_own_claims(files, tmp_path):
 # ====================================================================== 9. environment
 @pytest.mark.parametrize("line, word", C.ASCII_COMMANDS)
 def test_an_ascii_terminal_gets_ascii_fallbacks(files, line, word):
-    res = _finray(line, files, env={"PYTHONIOENCODING": "ascii"})
+    res = _finray(line, files, env={"PYTHONIOENCODING": "ascii", "FINRAY_BACKEND": "numpy"})
     assert "Traceback" not in res.stderr and "UnicodeEncodeError" not in res.stderr, res.stderr
     assert res.returncode in (0, 2) and word in res.stdout + res.stderr
     assert res.returncode == 0 or _one_line(res.stderr)

@@ -319,12 +319,20 @@ def _check_output_file(path: str, option: str, endings, shown: str) -> None:
 
 
 def _check_output_dir(path: str, option: str, shown: str) -> None:
+    """ValueError naming ``option`` unless the folder ``path`` is, or can be made, a writable folder (probed
+    with a temporary file in it or in its nearest existing parent; nothing is left behind)."""
     p = Path(path)
     try:
         if p.exists() and not p.is_dir():
             raise ValueError(f"{option} {shown} is a file, not a folder")
-        p.mkdir(parents=True, exist_ok=True)
-        fd, probe = tempfile.mkstemp(dir=p, prefix=".finray-probe-")
+        if any(len(os.fsencode(part)) > 255 for part in p.parts):
+            raise OSError(36, "File name too long")
+        ancestor = p
+        while not ancestor.exists() and ancestor != ancestor.parent:
+            ancestor = ancestor.parent
+        if not ancestor.is_dir():
+            raise OSError(20, f"{ancestor.name} is not a folder")
+        fd, probe = tempfile.mkstemp(dir=ancestor, prefix=".finray-probe-")
         os.close(fd)
         os.unlink(probe)
     except OSError as exc:
