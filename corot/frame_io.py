@@ -10,7 +10,6 @@ Loads and prescribed values are reached together over the steps.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, replace
 from pathlib import Path
 

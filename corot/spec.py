@@ -177,8 +177,6 @@ def _check_json_types(d: dict) -> None:
 def load_spec(path) -> BeamSpec:
     """A beam model specification from a JSON file (``finray calibrate --write`` writes one); ModelError naming
     the file when it cannot be read or is not one."""
-    from pathlib import Path
-
     from geometry.inputs import InputError, loads_json, read_text
 
     try:

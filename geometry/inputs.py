@@ -18,6 +18,7 @@ their own error types with the same one-line message.
 
 from __future__ import annotations
 
+import argparse
 import contextlib
 import json
 import os
@@ -26,7 +27,7 @@ import stat
 
 import numpy as np
 
-__all__ = ["InputError", "read_text", "loads_json", "read_once", "show_path", "MAX_INPUT_BYTES",
+__all__ = ["InputError", "read_text", "loads_json", "read_once", "show_path", "Count", "MAX_INPUT_BYTES",
            "MAX_JSON_DEPTH", "MAX_INT_DIGITS"]
 
 #: The largest input file read [bytes] (16 MiB; the packaged files are a few kB).
@@ -122,3 +123,25 @@ def loads_json(text: str, source: str):
         raise InputError(f"{source} is not valid JSON: {exc}") from None
     except (ValueError, RecursionError) as exc:
         raise InputError(f"{source} is not valid JSON: {str(exc).splitlines()[0][:200]}") from None
+
+
+class Count:
+    """An argparse type: an integer option within ``lo..hi`` (its bound is stated in the error)."""
+
+    _INT = re.compile(r"^\s*[-+]?\d{1,18}\s*$")
+
+    def __init__(self, option: str, lo: int, hi: int):
+        self.option, self.lo, self.hi = option, lo, hi
+        self.__name__ = f"{option} count"
+
+    def __call__(self, text: str) -> int:
+        if not self._INT.match(text):
+            raise argparse.ArgumentTypeError(f"{self.option} must be an integer in {self.lo}..{self.hi}, got "
+                                             f"{text[:40]!r}")
+        v = int(text)
+        if v < self.lo:
+            raise argparse.ArgumentTypeError(f"{self.option} must be at least {self.lo} (an integer in "
+                                             f"{self.lo}..{self.hi}), got {v}")
+        if v > self.hi:
+            raise argparse.ArgumentTypeError(f"{self.option} must be at most {self.hi} (the limit), got {v}")
+        return v

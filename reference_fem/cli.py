@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from geometry.units import dumps_json, parse_quantity  # re-exported: one parser for every command
-from validation.cli_guard import Count
+from geometry.inputs import Count
 
 __all__ = ["register", "run_reference", "run_convergence", "parse_quantity", "one_line_errors",
            "check_output_file"]

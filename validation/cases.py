@@ -11,7 +11,6 @@ the same structure (displacements in mm)::
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from importlib import resources

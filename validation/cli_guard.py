@@ -21,7 +21,6 @@ option of one of these kinds to a command needs only its name in the list.
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import logging
 import os
@@ -31,6 +30,8 @@ import sys
 import tempfile
 import warnings
 from pathlib import Path
+
+from geometry.inputs import Count
 
 __all__ = ["guarded", "OutputError", "Count", "check_paths", "EXIT_OUTPUT", "EXIT_INTERRUPTED", "EXIT_TERMINATED",
            "INPUT_FILES", "OUTPUT_FILES", "OUTPUT_DIRS", "ascii_fallback"]
@@ -254,28 +255,6 @@ def numba_cache_dir(writable=_writable) -> str | None:
     except (RuntimeError, KeyError):  # no HOME and no passwd entry
         pass
     return tempfile.mkdtemp(prefix="finray-numba-")
-
-
-class Count:
-    """An argparse type: an integer option within ``lo..hi`` (its bound is stated in the error)."""
-
-    _INT = re.compile(r"^\s*[-+]?\d{1,18}\s*$")
-
-    def __init__(self, option: str, lo: int, hi: int):
-        self.option, self.lo, self.hi = option, lo, hi
-        self.__name__ = f"{option} count"
-
-    def __call__(self, text: str) -> int:
-        if not self._INT.match(text):
-            raise argparse.ArgumentTypeError(f"{self.option} must be an integer in {self.lo}..{self.hi}, got "
-                                             f"{text[:40]!r}")
-        v = int(text)
-        if v < self.lo:
-            raise argparse.ArgumentTypeError(f"{self.option} must be at least {self.lo} (an integer in "
-                                             f"{self.lo}..{self.hi}), got {v}")
-        if v > self.hi:
-            raise argparse.ArgumentTypeError(f"{self.option} must be at most {self.hi} (the limit), got {v}")
-        return v
 
 
 def check_paths(args) -> None:

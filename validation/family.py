@@ -20,7 +20,6 @@ columns of 5–25 % of the finger's width (2–10 mm on the 40 mm finger).
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
