@@ -10,7 +10,6 @@ Loads and prescribed values are reached together over the steps.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -30,6 +29,10 @@ class FrameSpec:
     controlled: np.ndarray  # (m,)
     values: np.ndarray  # (m,)
     steps: int
+
+
+#: The most load steps a frame file may ask for (``finray sense --steps`` has the same limit).
+MAX_FRAME_STEPS = 10_000
 
 
 def _is_number(v) -> bool:
@@ -144,8 +147,9 @@ def parse_frame(data: dict) -> FrameSpec:
     kGA = _material(data, E, A)
     fixed, loads, c, values = _boundary(data, len(X))
     steps = data.get("steps", 10)
-    if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1:
-        raise ModelError(f"'steps' must be a positive integer, got {steps!r}")
+    if isinstance(steps, bool) or not isinstance(steps, int) or not 1 <= steps <= MAX_FRAME_STEPS:
+        raise ModelError(f"'steps' must be a positive integer of at most {MAX_FRAME_STEPS} (the limit), got "
+                         f"{steps!r:.40}")
     model = FrameModel(X=X, conn=conn, EA=E * A, EI=E * I, kGA=kGA, arm=None, cut=None, fixed=fixed)
     if np.any(loads[c] != 0):
         raise ModelError("a DOF is both loaded and prescribed")
@@ -154,12 +158,12 @@ def parse_frame(data: dict) -> FrameSpec:
 
 def load_frame(path: str | Path) -> FrameSpec:
     """Read a frame JSON file."""
+    from geometry.inputs import InputError, loads_json, read_text
+
     try:
-        data = json.loads(Path(path).read_text())
-    except FileNotFoundError:
-        raise ModelError(f"frame file {path} does not exist") from None
-    except json.JSONDecodeError as exc:
-        raise ModelError(f"frame file {path} is not valid JSON: {exc}") from None
+        data = loads_json(read_text(path, "frame file"), f"frame file {path}")
+    except InputError as exc:
+        raise ModelError(str(exc)) from None
     try:
         return parse_frame(data)
     except (TypeError, ValueError) as exc:

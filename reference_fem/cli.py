@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from geometry.units import dumps_json, parse_quantity  # re-exported: one parser for every command
+from geometry.inputs import Count
 
 __all__ = ["register", "run_reference", "run_convergence", "parse_quantity", "one_line_errors",
            "check_output_file"]
@@ -29,17 +30,15 @@ EXIT_INTERRUPTED = 130
 
 
 def one_line_errors(command: str):
-    """Decorate a subcommand: an OSError becomes a ValueError naming the file (exit 2 in ``main``), and
-    Ctrl-C prints one line (with what was saved, if the exception says) and returns 130."""
+    """Decorate a subcommand: an OSError becomes a ValueError naming the file (exit 2 in ``main``). Ctrl-C
+    and SIGTERM pass on to the CLI's error boundary (``validation.cli_guard.guarded``: one line with what
+    was saved, if the exception says, exit 130 or 143)."""
 
     def wrap(func):
         @functools.wraps(func)
         def run(args) -> int:
             try:
                 return func(args)
-            except KeyboardInterrupt as exc:
-                print(f"finray {command}: {str(exc) or 'interrupted (nothing saved)'}", file=sys.stderr)
-                return EXIT_INTERRUPTED
             except OSError as exc:
                 where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
                 raise ValueError(f"{where}{exc.strerror or exc}") from None
@@ -94,7 +93,8 @@ def register(subparsers) -> None:
     p.add_argument("--plot", help="draw the deformed finger to this image file")
     p.add_argument("--3d", dest="solid3d", action="store_true",
                    help="the 3D solid: the finger extruded over its half depth (pads, neo-Hookean only)")
-    p.add_argument("--layers", type=int, default=2, help="with --3d: element layers over the half depth (default 2)")
+    p.add_argument("--layers", type=Count("--layers", 1, 16), default=2,
+                   help="with --3d: element layers over the half depth, 1..16 (default 2)")
     _add_common(p)
     p.set_defaults(func=run_reference, loads=None)
 
@@ -208,7 +208,7 @@ def run_convergence(args) -> int:
 
     design = _design(args)
     design.check_label(args.node)
-    sizes = [parse_quantity(s, "m", "--sizes") for s in args.sizes.split(",")] if args.sizes else None
+    sizes = None if args.sizes is None else [parse_quantity(s, "m", "--sizes") for s in args.sizes.split(",")]
     if sizes is not None and min(sizes) <= 0:
         raise ValueError(f"--sizes must be positive lengths (m), got {args.sizes}")
     study = mesh_convergence(
