@@ -166,7 +166,8 @@ class BeamSpec:
 
 
 #: The JSON types of the fields of a spec file: a number is not a bool (JSON true is not 1), text is text.
-_NUMBER_FIELDS = {"mu": "a number (-) or null", "zone_factor": "a number (-)", "zone_root": "a number (-)"}
+_NUMBER_FIELDS = {"mu": "a number (-) or null", "zone_factor": "a number (-)", "zone_root": "a number (-)",
+                  "joint_spring": "a number (-)"}
 
 
 def _check_json_types(d: dict) -> None:
@@ -179,7 +180,7 @@ def _check_json_types(d: dict) -> None:
             ok, what = isinstance(value, (str, int)) and not isinstance(value, bool), "'sparse', 'dense' or an integer"
         elif key == "shear":
             ok, what = isinstance(value, bool), "true or false"
-        elif key in ("length_model", "axial", "contact_point", "cut_tangent", "name", "joints", "source"):
+        elif key in ("length_model", "axial", "contact_point", "cut_tangent", "name", "joints", "source", "plane"):
             ok, what = isinstance(value, str), "a string"
         else:
             continue
