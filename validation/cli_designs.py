@@ -12,9 +12,11 @@ design, the summary and the figure (:mod:`validation.family_report`).
 from __future__ import annotations
 
 import dataclasses
+import json
 import logging
 import time
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -29,7 +31,9 @@ log = logging.getLogger(__name__)
 
 #: The comparison model: the packaged calibration before the joint rule (rigid zones of mu·R_node, mu
 #: fitted on Table II of the default design), everything else as the packaged default.
-OLD_RULE = {"joints": "radius", "mu": 0.39678090447739867, "name": "radius rule (mu = 0.397, Table II fit)"}
+#: The committed Table II fit of the radius rule (validation/data/calibration.json, its "best").
+_MU_II = json.loads(resources.files("validation").joinpath("data/calibration.json").read_text())["best"]["mu"]
+OLD_RULE = {"joints": "radius", "mu": _MU_II, "name": f"radius rule (mu = {_MU_II:.3f}, Table II fit)"}
 
 
 def register(sub, run_options) -> None:

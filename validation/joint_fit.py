@@ -230,7 +230,7 @@ def _result(spec, constants, targets, ref_ok) -> JointFit:
 #: Start of the root spring's constant κ in the "spring" fit (and its initial simplex step) [-].
 SPRING_START = 1.0
 
-#: Start of the radius rule's search in the drop count (the packaged Table II fit).
+#: Start of the radius rule's search in the drop count (the former packaged Table II fit, on plane stress).
 DEFAULT_MU = 0.39678090447739867
 
 
