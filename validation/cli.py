@@ -33,7 +33,7 @@ import json
 import logging
 import sys
 
-from .cli_guard import Count, check_paths, guarded
+from .cli_guard import check_paths, guarded  # the stdlib only: Ctrl-C while numpy loads is caught too
 
 __all__ = ["main", "build_parser"]
 
@@ -49,6 +49,8 @@ MAX_MESH = 100
 
 
 def _model_options(p: argparse.ArgumentParser) -> None:
+    from geometry.inputs import Count
+
     g = p.add_argument_group("beam model")
     g.add_argument("--design", metavar="FILE", help="design JSON (SI units); default: the paper's Table I finger")
     g.add_argument("--model", metavar="FILE.json", help="a beam model file (finray calibrate --design ... --write "

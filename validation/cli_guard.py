@@ -31,9 +31,7 @@ import tempfile
 import warnings
 from pathlib import Path
 
-from geometry.inputs import Count
-
-__all__ = ["guarded", "OutputError", "Count", "check_paths", "EXIT_OUTPUT", "EXIT_INTERRUPTED", "EXIT_TERMINATED",
+__all__ = ["guarded", "OutputError", "check_paths", "EXIT_OUTPUT", "EXIT_INTERRUPTED", "EXIT_TERMINATED",
            "INPUT_FILES", "OUTPUT_FILES", "OUTPUT_DIRS", "ascii_fallback"]
 
 log = logging.getLogger(__name__)

@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .cli_guard import Count
+from geometry.inputs import Count
 
 __all__ = ["StudyCase", "default_cases", "solve_case", "sample_field", "front_markers", "run_trials", "run_study",
            "register"]
