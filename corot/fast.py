@@ -747,8 +747,9 @@ def solve(fs: FastSystem, u0, c, v, F0, F1, n_inc, tol, atol, max_iter, max_corr
     """Run :func:`path_kernel` on a :class:`FastSystem`; the arguments are those of ``path_kernel``.
 
     The compiled march returns to Python after :data:`CHUNK` increment attempts and is resumed
-    (:func:`_march`) in chunks of about :data:`CHUNK_S` seconds, so Ctrl-C stops a long path within a
-    bounded time; the results are those of one uninterrupted march, bit for bit.
+    (:func:`_march`) in chunks of about :data:`CHUNK_S` seconds, Ctrl-C deferred to between chunks
+    (:class:`_DeferredInterrupt`), so Ctrl-C stops a long path within a bounded time; the results are
+    those of one uninterrupted march, bit for bit.
     """
     import time
 
@@ -760,12 +761,14 @@ def solve(fs: FastSystem, u0, c, v, F0, F1, n_inc, tol, atol, max_iter, max_corr
     F1 = np.ascontiguousarray(F1, dtype=float)
     rules = (int(n_inc), float(tol), float(atol), int(max_iter), float(max_correction), int(max_cutbacks))
     budget = CHUNK
-    with _DeferredInterrupt() as ctrl_c:
-        t0 = time.perf_counter()
-        out = path_kernel(
-            *consts, u0, c, v, F0, F1, *rules, _EMPTY if fac0 is None else fac0,
-            _EMPTY3 if K0 is None else K0, _EMPTY if Fint0 is None else Fint0, budget,
-        )  # fmt: skip
+    t0 = time.perf_counter()
+    out = path_kernel(
+        *consts, u0, c, v, F0, F1, *rules, _EMPTY if fac0 is None else fac0,
+        _EMPTY3 if K0 is None else K0, _EMPTY if Fint0 is None else Fint0, budget,
+    )  # fmt: skip
+    if out[17][5] != MARCHING:  # the one call of every short path: nothing more to pay
+        return out[:12]
+    with _DeferredInterrupt() as ctrl_c:  # a long march: Ctrl-C between its chunks
         while out[17][5] == MARCHING and not ctrl_c.hit:
             dt = time.perf_counter() - t0
             budget = max(1, min(65536, int(budget * CHUNK_S / max(dt, 1e-6))))

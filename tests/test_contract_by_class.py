@@ -325,6 +325,23 @@ def test_a_real_ctrl_c_is_one_line_and_exit_130(files, line, stdin):
     assert time.perf_counter() - t0 < 5 and "Traceback" not in err and _one_line(err), err
 
 
+def test_a_compiled_march_in_chunks_is_bit_identical_to_one_call(monkeypatch):
+    # every chunk one increment attempt (the resumed state carried between calls) against one call
+    import numpy as np
+
+    from corot import fast, from_design, sense
+    from geometry import FinRayDesign
+
+    model = from_design(FinRayDesign())
+    whole = sense(model, [9], [10e-3], backend="numba", n_inc=40)  # cut-backs and a snap on the way
+    monkeypatch.setattr(fast, "CHUNK", 1)
+    monkeypatch.setattr(fast, "CHUNK_S", 0.0)
+    chunked = sense(model, [9], [10e-3], backend="numba", n_inc=40)
+    for a, b in ((whole.solve.path_u, chunked.solve.path_u), (whole.forces_N, chunked.forces_N)):
+        assert np.array_equal(a, b)
+    assert whole.message == chunked.message
+
+
 # ====================================================================== 4. bounded work
 @pytest.mark.parametrize("line, stdin, word", C.BOUNDS, ids=[f"{i:02d}" for i in range(len(C.BOUNDS))])
 def test_every_amount_of_work_has_a_stated_bound(capsys, files, line, stdin, word):
@@ -512,7 +529,7 @@ def test_the_quickest_real_run_of_every_subcommand(capsys, files, tmp_path, comm
 def test_the_battery_has_at_least_250_cases():
     n = (len(C.INPUT_OPTIONS) * len(C.BAD_FILES) + len(C.OUTPUT_DIRS) * len(C.BAD_DIRS)
          + len(C.OUTPUT_FILES) * len(C.BAD_OUTPUT_FILES) + len(C.OUTPUT_COMMANDS) * len(C.BROKEN_STDOUTS)
-         + len(C.REAL_OUTPUT_COMMANDS) * len(C.REAL_BROKEN) + len(C.INTERRUPT_COMMANDS) + 3 + len(C.BOUNDS)
+         + len(C.REAL_OUTPUT_COMMANDS) * len(C.REAL_BROKEN) + len(C.INTERRUPT_COMMANDS) + 4 + len(C.BOUNDS)
          + len(C.STREAM_BOUNDS) + len(C.NAMES) + len(C.STRICT) + len(C.STRICT_STREAM) + len(C.READ_ONCE)
          + len(C.ABANDONED_CLAIMS) + 2 + len(C.CACHE_COMMANDS) + 1 + len(C.ASCII_COMMANDS) + 1 + len(C.FOREIGN) + 1
          + len(C.SMOKE))
