@@ -21,6 +21,7 @@ import subprocess
 import sys
 import threading
 import time
+import warnings
 from pathlib import Path
 
 import pytest
@@ -500,8 +501,11 @@ def test_numpy_warnings_never_reach_the_user(capsys, monkeypatch):
         return real(*a)
 
     monkeypatch.setattr(cli, "_exit_code", noisy)
-    code, out, err = _run(capsys, ["sense", "--node", "5", "--disp", "2mm"])
+    with warnings.catch_warnings(record=True) as shown:  # what a user's terminal would print
+        warnings.simplefilter("always")
+        code, out, err = _run(capsys, ["sense", "--node", "5", "--disp", "2mm"])
     assert code == 0 and err == ""
+    assert not [w for w in shown if issubclass(w.category, RuntimeWarning)], [str(w.message) for w in shown]
 
 
 # ====================================================================== 11. every subcommand runs
