@@ -32,8 +32,8 @@ from pathlib import Path
 import numpy as np
 
 from geometry.depth import DEFAULT_PLANE
+from geometry.inputs import Count
 
-from .cli_guard import Count
 from .depth_fit import idealisation_note
 
 __all__ = ["StudyCase", "default_cases", "solve_case", "sample_field", "front_markers", "run_trials", "run_study",
