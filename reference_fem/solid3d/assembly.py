@@ -22,6 +22,11 @@ import scipy.sparse as sp
 from .material import Solid3DState, neo_hookean_3d
 from .mesh import ExtrudedMesh
 
+try:  # optional: the compiled pattern and scatter (same results, faster)
+    from . import fast as _fast
+except ImportError:  # pragma: no cover - depends on the machine
+    _fast = None
+
 __all__ = ["Evaluation", "evaluate", "LowerPattern", "lower_pattern", "element_matvec", "generic_tangent",
            "neo_hookean_tangent"]
 
@@ -126,6 +131,9 @@ class LowerPattern:
     n_red: int
 
     def data(self, Ke: np.ndarray) -> np.ndarray:
+        """The CSC lower-triangle values (nnz,) [N/m] from element tangents Ke (n_elem, 54, 54)."""
+        if _fast is not None:
+            return _fast.scatter(self.slot, self.coef, self.src, Ke.reshape(-1), len(self.indices))
         return np.bincount(self.slot, weights=self.coef * Ke.ravel()[self.src], minlength=len(self.indices))
 
     def lower(self, data: np.ndarray) -> sp.csc_matrix:
@@ -139,12 +147,25 @@ class LowerPattern:
 def lower_pattern(edofs: np.ndarray, T: sp.csr_matrix, chunk: int = 1500) -> LowerPattern:
     """Precompute the lower-triangle pattern of Tᵀ K T for u = T q (T: n_dof × n_red).
 
-    Each full DOF maps to at most a few reduced unknowns (a pad x-DOF to u0 and ψ);
-    element entries are expanded through T in chunks of ``chunk`` elements to bound memory.
+    Each full DOF maps to at most a few reduced unknowns (a pad x-DOF to u0 and ψ).
+    With numba, compiled (``fast.py``); without, element entries are expanded through T
+    in chunks of ``chunk`` elements to bound memory. Both give the same pattern, entries
+    in the same order.
     """
     T = sp.csr_matrix(T)
     T.sort_indices()
     n_red = T.shape[1]
+    if _fast is not None:
+        rows, cols, src, coef = _fast.pattern_entries(np.ascontiguousarray(edofs, dtype=np.int64),
+                                                      T.indptr.astype(np.int64), T.indices.astype(np.int64),
+                                                      T.data.astype(np.float64))
+        indptr, indices, slot = _fast.compress_columns(rows, cols, n_red)
+        return LowerPattern(src=src, coef=coef, slot=slot, indptr=indptr, indices=indices, n_red=n_red)
+    return _lower_pattern_numpy(edofs, T, n_red, chunk)
+
+
+def _lower_pattern_numpy(edofs: np.ndarray, T: sp.csr_matrix, n_red: int, chunk: int) -> LowerPattern:
+    """``lower_pattern`` without numba: the entries' keys col·n_red + row made unique by sorting."""
     ne, nl = edofs.shape
     deg = np.diff(T.indptr)
     keys_all, src_all, coef_all = [], [], []
