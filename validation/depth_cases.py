@@ -49,6 +49,7 @@ DEPTH_TOL = 3e-3
 D_TRAIN = (2e-3, 6e-3, 10e-3)
 D_HELD = (3e-3, 6e-3, 9e-3)
 THICK = {"h_front": 1.5e-3, "h_back": 1.5e-3, "h_cross": 1.5e-3}
+KINDS = ("3d", "stress", "strain")
 THIN = {"h_front": 0.5e-3, "h_back": 0.5e-3, "h_cross": 0.5e-3}
 
 
@@ -180,12 +181,15 @@ def _key(case: DepthCase, mesh: MeshSpec3D) -> str:
     return hashlib.sha1(text.encode()).hexdigest()[:16]
 
 
-def _cached(case: DepthCase, mesh: MeshSpec3D, parts: Path | None) -> dict:
+def _cached(case: DepthCase, mesh: MeshSpec3D, parts: Path | None, solve: bool = True) -> dict:
     path = None if parts is None else parts / f"{_key(case, mesh)}.json"
     if path is not None and path.exists():
         rec = json.loads(path.read_text())
-        rec.update(label=case.label, set=case.set)  # a shared solve (b = 20 mm is the default design)
+        rec.update(label=case.label, set=case.set)
         return rec
+    if not solve:
+        return {"label": case.label, "set": case.set, "nodes": list(case.nodes), "disps_m": list(case.disps_m),
+                "overrides": dict(case.overrides), "n_layer": mesh.n_layer, "not_solved": "not solved in this run"}
     rec = solve_case(case, mesh)
     if path is not None:
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -193,7 +197,8 @@ def _cached(case: DepthCase, mesh: MeshSpec3D, parts: Path | None) -> dict:
     return rec
 
 
-def through_depth_check(case: DepthCase, base: MeshSpec3D, parts: Path | None, max_layer: int = 4) -> dict:
+def through_depth_check(case: DepthCase, base: MeshSpec3D, parts: Path | None, max_layer: int = 4,
+                        solve: bool = True) -> dict:
     """3D forces with n and n + 1 layers from base.n_layer up, until they agree within ``DEPTH_TOL``.
 
     Returns {"label", "b_m", "rows": [{"n_layer", "forces_N", "n_dof", "wall_time_s"}], "n_layer": the
@@ -201,7 +206,9 @@ def through_depth_check(case: DepthCase, base: MeshSpec3D, parts: Path | None, m
     """
     rows, chosen = [], None
     for n in range(base.n_layer, max_layer + 1):
-        rec = _cached(case, dataclasses.replace(base, n_layer=n), parts)["3d"]
+        rec = _cached(case, dataclasses.replace(base, n_layer=n), parts, solve).get("3d")
+        if rec is None:
+            break
         rows.append({"n_layer": n, "forces_N": rec["forces_N"], "n_dof": rec["n_dof"],
                      "wall_time_s": rec["wall_time_s"]})
         if len(rows) >= 2 and rows[-1]["forces_N"] is not None and rows[-2]["forces_N"] is not None:
@@ -213,8 +220,11 @@ def through_depth_check(case: DepthCase, base: MeshSpec3D, parts: Path | None, m
     return {"label": case.label, "b_m": case.design.b, "rows": rows, "n_layer": chosen}
 
 
-def build_dataset(out: Path, quick: bool = False, mesh: MeshSpec3D = MeshSpec3D()) -> dict:
+def build_dataset(out: Path, quick: bool = False, mesh: MeshSpec3D = MeshSpec3D(), solve: bool = True) -> dict:
     """Solve every case (``quick``: the default design's node 5 only) and write the dataset JSON to ``out``.
+
+    ``solve=False`` writes what ``OUT.parts/`` holds: a case not solved yet is a record with its label,
+    set and ``"not_solved"`` (no numbers), and is listed in the dataset's ``not_solved``.
 
     The deepest designs (b = 30 and 40 mm) get the layer count that ``through_depth_check`` finds on their
     node-6 case. Returns the dataset dict (``load_dataset`` reads it back).
@@ -223,19 +233,23 @@ def build_dataset(out: Path, quick: bool = False, mesh: MeshSpec3D = MeshSpec3D(
     parts = out.with_name(out.name + ".parts")
     t0 = time.perf_counter()
     cases = [c for c in all_cases() if c.label == "default node 5"] if quick else all_cases()
+    deep = (30e-3, 40e-3)
+    recs = {c: _cached(c, mesh, parts, solve) for c in cases if c.design.b not in deep}  # the cheap ones first
     checks, layers = [], {}
-    if not quick:
-        for b in (30e-3, 40e-3):
-            case = next(c for c in cases if c.design.b == b and c.nodes == (6,))
-            chk = through_depth_check(case, mesh, parts)
-            checks.append(chk)
-            layers[b] = chk["n_layer"] if chk["n_layer"] is not None else max(r["n_layer"] for r in chk["rows"])
-    records = [_cached(c, dataclasses.replace(mesh, n_layer=layers.get(c.design.b, mesh.n_layer)), parts)
-               for c in cases]
+    for b in () if quick else deep:
+        case = next(c for c in cases if c.design.b == b and c.nodes == (6,))
+        chk = through_depth_check(case, mesh, parts, solve=solve)
+        checks.append(chk)
+        layers[b] = chk["n_layer"] if chk["n_layer"] is not None else max(r["n_layer"] for r in chk["rows"])
+    recs.update({c: _cached(c, dataclasses.replace(mesh, n_layer=layers[c.design.b]), parts, solve)
+                 for c in cases if c.design.b in deep})
+    records = [recs[c] for c in cases]
+    missing = [r["label"] for r in records if "3d" not in r]
     data = {"format": FORMAT, "description": __doc__.split("\n\n")[0] + " " + _SETS, "units": _UNITS,
             "default_mesh": dataclasses.asdict(mesh), "max_step_m": MAX_STEP, "depth_tolerance": DEPTH_TOL,
             "through_depth": checks, "cases": records,
-            "total_3d_time_s": float(sum(r["3d"]["wall_time_s"] for r in records)),
+            "total_3d_time_s": float(sum(r["3d"]["wall_time_s"] for r in records if "3d" in r)),
+            "not_solved": missing,
             "run_wall_time_s": time.perf_counter() - t0}
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(data, indent=1) + "\n")
@@ -262,14 +276,16 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m validation.depth_cases", description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", default=str(DATA_FILE), help="the dataset JSON to write")
     ap.add_argument("--quick", action="store_true", help="the default design's node 5 only")
+    ap.add_argument("--cached-only", action="store_true", help="write the cases already solved, solve none")
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
     for name in ("reference_fem", "numba", "gmsh"):
         logging.getLogger(name).setLevel(logging.WARNING)
-    data = build_dataset(Path(args.out), quick=args.quick)
-    bad = [r["label"] for r in data["cases"] if any(r[k]["forces_N"] is None for k in ("3d", "stress", "strain"))]
+    data = build_dataset(Path(args.out), quick=args.quick, solve=not args.cached_only)
+    bad = [r["label"] for r in data["cases"] if "3d" in r and any(r[k]["forces_N"] is None for k in KINDS)]
     print(f"{len(data['cases'])} cases, 3D time {data['total_3d_time_s']:.0f} s, written to {args.out}"
-          + (f"; without numbers: {bad}" if bad else ""))
+          + (f"; without numbers: {bad}" if bad else "") + (f"; not solved: {data['not_solved']}"
+                                                               if data["not_solved"] else ""))
     return 0
 
 
