@@ -80,7 +80,9 @@ def whole_process(path: Path) -> dict:
     """The quick spot case in a fresh interpreter with ``path`` first on sys.path: its result and wall time [s]."""
     env = dict(os.environ, PYTHONPATH=str(path))
     t0 = time.perf_counter()
-    out = subprocess.run([sys.executable, "-c", _CASE], env=env, capture_output=True, text=True, check=True)
+    # cwd = path too: "python -c" puts the working directory before PYTHONPATH
+    out = subprocess.run([sys.executable, "-c", _CASE], env=env, cwd=str(path), capture_output=True, text=True,
+                         check=True)
     res = json.loads(out.stdout.strip().splitlines()[-1])
     res["whole_s"] = time.perf_counter() - t0
     return res

@@ -46,3 +46,17 @@ def test_negative_pivots_count_the_negative_eigenvalues(strip, method):
     assert f_pd.n_negative == 0 and f_pd.positive_definite
     rhs = np.random.default_rng(1).standard_normal(len(K))
     assert np.linalg.norm((K - shift * np.eye(len(K))) @ f(rhs) - rhs) <= 1e-8 * np.linalg.norm(rhs)
+
+
+def test_a_factor_overwritten_in_place_refuses_to_solve(strip):
+    pb = pad_problem(strip, [1])
+    Ke = evaluate(strip, np.zeros(strip.n_dof)).Ke
+    first = pb.factor("disp", Ke)
+    rhs = np.ones(pb.n_free("disp"))
+    x = first(rhs)
+    second = pb.factor("disp", 2 * Ke)
+    # CHOLMOD refactorises in place: the first factor would silently solve with 2K; it must raise instead
+    assert not first.current and second.current
+    with pytest.raises(RuntimeError, match="overwritten"):
+        first(rhs)
+    assert np.allclose(second(rhs), x / 2, rtol=1e-10)

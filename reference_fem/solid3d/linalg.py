@@ -61,8 +61,17 @@ class Factor:
     solve: object
     n_negative: int | None
     backend: str
+    owner: object = None
+    generation: int = 0
+
+    @property
+    def current(self) -> bool:
+        """False once its solver has factorised again (CHOLMOD's factor is overwritten in place)."""
+        return self.owner is None or self.owner.generation == self.generation
 
     def __call__(self, rhs: np.ndarray) -> np.ndarray:
+        if not self.current:
+            raise RuntimeError("this factor was overwritten by a later factorisation of its solver")
         return self.solve(rhs)
 
     @property
@@ -81,7 +90,8 @@ class SymmetricSolver:
     method : {"llt", "ldlt"}
         The CHOLMOD factorisation (module docstring).
 
-    A factorisation overwrites the previous one (in place): only the latest ``Factor`` solves.
+    A CHOLMOD factorisation overwrites the previous one in place (no copy of the 20 M-entry
+    factor): only the latest ``Factor`` solves, an earlier one raises (``Factor.current``).
     """
 
     def __init__(self, pattern: LowerPattern, use_cholmod: bool = True, method: str = "llt"):
@@ -92,6 +102,7 @@ class SymmetricSolver:
         self._symbolic = None
         self.use_cholmod = use_cholmod and analyze is not None
         self.last_backend = ""
+        self.generation = 0
 
     def factor(self, data: np.ndarray) -> Factor:
         """The factor of the matrix with lower-triangle values ``data`` (nnz,) [N/m]."""
@@ -110,18 +121,21 @@ class SymmetricSolver:
             with warnings.catch_warnings():
                 warnings.simplefilter("error")  # CHOLMOD warns on a zero pivot: treat it as a failure
                 self._symbolic.cholesky_inplace(Kl)
+                self.generation += 1
                 if self.method == "llt":
-                    return Factor(solve=self._symbolic.solve_A, n_negative=0, backend="cholmod-llt")
+                    return Factor(self._symbolic.solve_A, 0, "cholmod-llt", self, self.generation)
                 D = self._symbolic.D()
         except CholmodNotPositiveDefiniteError:
+            self.generation += 1
             log.info("tangent not positive definite: SuperLU instead of CHOLMOD LLᵀ")
             return None
         except (CholmodError, Warning) as exc:
+            self.generation += 1
             log.info("CHOLMOD LDLᵀ failed (%s): SuperLU instead", exc)
             return None
         if not np.all(np.isfinite(D)) or np.any(D == 0):
             return None
-        return Factor(solve=self._symbolic.solve_A, n_negative=int(np.count_nonzero(D < 0)), backend="cholmod-ldlt")
+        return Factor(self._symbolic.solve_A, int(np.count_nonzero(D < 0)), "cholmod-ldlt", self, self.generation)
 
 
 def _superlu(K) -> Factor:

@@ -253,7 +253,10 @@ def _march(pb, q, ev, st, c_start, c_target, cap, ctl: _Controls, log_steps: lis
     while s < 1.0 - 1e-12:
         s_new = min(1.0, s + ds)
         trial = c_target.copy() if s_new >= 1.0 - 1e-12 else c_start + s_new * (c_target - c_start)
-        st = start_point(pb, q, ctl.mode) if st is None else st  # kept through cut-backs
+        if st is None:
+            st = start_point(pb, q, ctl.mode)
+        elif not st.factor.current:  # a rejected substep refactorised in place: the start's tangent again
+            st = _Start(q=st.q, ev=st.ev, factor=pb.factor(ctl.mode, st.ev.Ke))
         out = _substep(pb, st, c_cur, trial, ctl)
         if out[0] is None:
             reason, cuts = out[1], cuts + 1
