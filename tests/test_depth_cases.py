@@ -4,14 +4,11 @@ the 3D finger lies strictly between plane stress and plane strain, and a shallow
 import numpy as np
 import pytest
 
-from validation.depth_cases import DepthCase, MeshSpec3D, load_dataset, solve_case
-
-COARSE = MeshSpec3D(size=1e-3, n_layer=1, grading=1.0)  # one element through the 1 mm walls, one layer over b/2
+from validation.depth_cases import DepthCase, MeshSpec3D, coarse_cell, load_dataset
 
 
 def _cell(b):
-    case = DepthCase(f"b = {b * 1e3:g} mm node 5", "training", (("b", b),), (5,), (2e-3,))
-    rec = solve_case(case, COARSE)
+    rec = coarse_cell(b=b, node=5, disp=2e-3)  # one element through the 1 mm walls, one layer over b/2
     f = {k: np.asarray(rec[k]["forces_N"])[0, 0] for k in ("3d", "stress", "strain")}
     assert rec["3d"]["converged"] and rec["3d"]["stable"] is True, rec["3d"]["message"]
     return f, rec
@@ -44,6 +41,8 @@ def test_bad_case_input_names_the_field():
         DepthCase("x", "fit", (), (5,), (2e-3,))
     with pytest.raises(ValueError, match="n_layer"):
         MeshSpec3D(n_layer=0)
+    with pytest.raises(ValueError, match="b must be a positive depth in m"):
+        coarse_cell(b=-1.0)
 
 
 def test_dataset_file_loads_and_every_case_says_why_it_has_no_numbers():

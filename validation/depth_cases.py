@@ -34,7 +34,7 @@ import numpy as np
 
 from geometry import FinRayDesign
 
-__all__ = ["DepthCase", "MeshSpec3D", "training_cases", "held_out_cases", "all_cases", "solve_case",
+__all__ = ["DepthCase", "MeshSpec3D", "COARSE", "coarse_cell", "training_cases", "held_out_cases", "all_cases", "solve_case",
            "through_depth_check", "build_dataset", "load_dataset", "DATA_FILE"]
 
 log = logging.getLogger(__name__)
@@ -174,6 +174,23 @@ def solve_case(case: DepthCase, mesh: MeshSpec3D = MeshSpec3D()) -> dict:
     rec["mesh"]["n_dof_2d"] = rec["stress"]["n_dof"]
     log.info("%s (%s): 3D %s N in %.0f s", case.label, case.set, rec["3d"]["forces_N"], rec["3d"]["wall_time_s"])
     return rec
+
+
+#: a coarse mesh for quick gates: one element through 1 mm walls, one layer over b/2 (about 22 k 3D DOFs)
+COARSE = MeshSpec3D(size=1e-3, n_layer=1, grading=1.0)
+
+
+def coarse_cell(b: float = 20e-3, node: int = 5, disp: float = 2e-3, overrides: dict | None = None) -> dict:
+    """One cell (one node, one waypoint) on ``COARSE``: the ``solve_case`` record, for a CI gate.
+
+    b : depth [m]; node : contact label; disp : pad displacement [m]; overrides : other design fields (SI).
+    """
+    if not (math.isfinite(b) and b > 0):
+        raise ValueError(f"b must be a positive depth in m, got {b!r}")
+    if not (math.isfinite(disp) and disp > 0):
+        raise ValueError(f"disp must be a positive pad displacement in m, got {disp!r}")
+    ov = dict(overrides or {}, b=b)
+    return solve_case(_case(f"coarse cell b = {b * 1e3:g} mm node {node}", "training", ov, [node], [disp]), COARSE)
 
 
 def _key(case: DepthCase, mesh: MeshSpec3D) -> str:
