@@ -27,6 +27,7 @@ Convergence: ‖r_free‖ <= atol + rtol·‖Tᵀ f_int‖.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import time
@@ -37,7 +38,7 @@ import scipy.sparse as sp
 
 from ..results import ReferenceResult
 from ..validity import max_log_strain
-from .assembly import Evaluation, element_matvec, evaluate, lower_pattern
+from .assembly import Evaluation, element_matvec, evaluate, lower_pattern, neo_hookean_tangent
 from .linalg import METHODS, Factor, SymmetricSolver
 from .material import von_mises_3d
 from .mesh import ExtrudedMesh
@@ -180,9 +181,14 @@ def _stale_iterations(rn: float, rn_prev: float, tol: float) -> float:
     return math.log(tol / rn) / math.log(rate) if rn > tol else 0.0
 
 
-def start_point(pb: PadProblem, q: np.ndarray, mode: str) -> _Start:
-    """The tangent at the converged state q factorised for ``mode``: a substep's predictor and its stability."""
-    ev = _evaluate(pb, q)
+def start_point(pb: PadProblem, q: np.ndarray, mode: str, ev: Evaluation | None = None) -> _Start:
+    """The tangent at the converged state q factorised for ``mode``: a substep's predictor and its stability.
+
+    ``ev``: the evaluation at q if already made (its F gives the tangent; no second residual).
+    """
+    if ev is not None and ev.Ke is None:
+        ev = dataclasses.replace(ev, Ke=neo_hookean_tangent(pb.mesh, ev.F, ev.state.J))
+    ev = _evaluate(pb, q) if ev is None else ev
     if ev is None:
         raise ValueError("the start state has an inverted element (det F <= 0)")
     return _Start(q=q, ev=ev, factor=pb.factor(mode, ev.Ke))
@@ -225,8 +231,9 @@ def _substep(pb: PadProblem, st: _Start, c_from, c_to, ctl: _Controls):
         if not math.isfinite(rn) or (n_fact > 4 and rn > rn_prev):
             return None, f"Newton diverging (residual {rn:.3g} N after {it} iterations)"
         if it == 1 or _stale_iterations(rn, rn_prev, tol) > _REFACTOR_COST:
-            ev_t = _evaluate(pb, q)
-            solve, n_fact = pb.factor(mode, ev_t.Ke), n_fact + 1
+            Ke = neo_hookean_tangent(pb.mesh, ev.F, ev.state.J)  # at the state just evaluated
+            solve, n_fact = pb.factor(mode, Ke), n_fact + 1
+            del Ke
         rn_prev = rn
         dq = solve(-r[:nf])
         q[:nf] += dq
@@ -254,7 +261,7 @@ def _march(pb, q, ev, st, c_start, c_target, cap, ctl: _Controls, log_steps: lis
         s_new = min(1.0, s + ds)
         trial = c_target.copy() if s_new >= 1.0 - 1e-12 else c_start + s_new * (c_target - c_start)
         if st is None:
-            st = start_point(pb, q, ctl.mode)
+            st = start_point(pb, q, ctl.mode, ev)
         elif not st.factor.current:  # a rejected substep refactorised in place: the start's tangent again
             st = _Start(q=st.q, ev=st.ev, factor=pb.factor(ctl.mode, st.ev.Ke))
         out = _substep(pb, st, c_cur, trial, ctl)
@@ -446,7 +453,7 @@ def _walk(pb: PadProblem, path: np.ndarray, ctl: _Controls) -> _Walk:
             w.messages = ("",) * j + (w.message,) * (n_way - j)
             break
         if mode == "disp" and ctl.stability:
-            st = start_point(pb, q, mode) if st is None else st
+            st = start_point(pb, q, mode, ev) if st is None else st
             w.n_negative[j] = st.factor.n_negative
         r = pb.Tt @ ev.f
         w.forces[j] = 2 * r[pb.i_u0]
