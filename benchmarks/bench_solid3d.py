@@ -19,6 +19,7 @@ import argparse
 import json
 import logging
 import os
+import resource
 import subprocess
 import sys
 import time
@@ -79,28 +80,35 @@ def blocks(m2, n: int, superlu: bool) -> str:
 def whole_process(path: Path) -> dict:
     """The quick spot case in a fresh interpreter with ``path`` first on sys.path: its result and wall time [s]."""
     env = dict(os.environ, PYTHONPATH=str(path))
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     # cwd = path too: "python -c" puts the working directory before PYTHONPATH
     out = subprocess.run([sys.executable, "-c", _CASE], env=env, cwd=str(path), capture_output=True, text=True,
                          check=True)
     res = json.loads(out.stdout.strip().splitlines()[-1])
     res["whole_s"] = time.perf_counter() - t0
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    res["cpu_s"] = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)  # less sensitive to other load
     return res
 
 
 def compare(ref: Path, rounds: int) -> None:
     """Alternate whole-process runs of the code under ``ref`` and of this tree; print each and the medians."""
     times = {"before": [], "after": []}
+    cpu = {"before": [], "after": []}
     F = {}
     for i in range(rounds):
         for name, path in (("before", ref), ("after", HERE)):
             r = whole_process(path)
             times[name].append(r["whole_s"])
+            cpu[name].append(r["cpu_s"])
             F[name] = r["F"]
-            print(f"round {i + 1} {name}: whole process {r['whole_s']:.1f} s (solve {r['solve_s']:.1f} s), "
+            print(f"round {i + 1} {name}: whole process {r['whole_s']:.1f} s (CPU {r['cpu_s']:.1f} s, solve "
+                  f"{r['solve_s']:.1f} s), "
                   f"F = {r['F']!r} N, stable = {r['stable']}", flush=True)
-    print(f"quick 3D spot case, median of {rounds}: before {np.median(times['before']):.1f} s, after "
-          f"{np.median(times['after']):.1f} s; forces differ by {abs(F['after'] / F['before'] - 1):.1e} (relative)")
+    print(f"quick 3D spot case, median of {rounds}: before {np.median(times['before']):.1f} s (CPU "
+          f"{np.median(cpu['before']):.1f} s), after {np.median(times['after']):.1f} s (CPU {np.median(cpu['after']):.1f}"
+          f" s); forces differ by {abs(F['after'] / F['before'] - 1):.1e} (relative)")
 
 
 def main():
