@@ -43,7 +43,7 @@ from reference_fem import build_mesh
 from reference_fem.solid3d import extrude, solve_solid3d
 t = time.perf_counter()
 m3 = extrude(build_mesh(FinRayDesign(), quick=True), n_layer=2)
-r = solve_solid3d(m3, [5], disp=[[2e-3]], keep_field=False)
+r = solve_solid3d(m3, [5], disp=[[2e-3]], keep_field=False{extra})
 print(json.dumps({"F": float(r.forces_N[0, 0]), "solve_s": r.wall_time_s, "stable": getattr(r, "stable", None)}))
 """
 
@@ -77,14 +77,17 @@ def blocks(m2, n: int, superlu: bool) -> str:
     return line
 
 
-def whole_process(path: Path) -> dict:
-    """The quick spot case in a fresh interpreter with ``path`` first on sys.path: its result and wall time [s]."""
+def whole_process(path: Path, extra: str = "") -> dict:
+    """The quick spot case in a fresh interpreter with ``path`` first on sys.path: its result and wall time [s].
+
+    ``extra``: more keyword arguments of ``solve_solid3d`` as source text (", stability=False").
+    """
     env = dict(os.environ, PYTHONPATH=str(path))
     r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     # cwd = path too: "python -c" puts the working directory before PYTHONPATH
-    out = subprocess.run([sys.executable, "-c", _CASE], env=env, cwd=str(path), capture_output=True, text=True,
-                         check=True)
+    code = _CASE.replace("{extra}", extra)
+    out = subprocess.run([sys.executable, "-c", code], env=env, cwd=str(path), capture_output=True, text=True, check=True)
     res = json.loads(out.stdout.strip().splitlines()[-1])
     res["whole_s"] = time.perf_counter() - t0
     r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -93,22 +96,22 @@ def whole_process(path: Path) -> dict:
 
 
 def compare(ref: Path, rounds: int) -> None:
-    """Alternate whole-process runs of the code under ``ref`` and of this tree; print each and the medians."""
-    times = {"before": [], "after": []}
-    cpu = {"before": [], "after": []}
-    F = {}
+    """Alternate whole-process runs of the code under ``ref`` and of this tree (with its stability verdict,
+    the default, and without); print each and the medians."""
+    runs = (("before", ref, ""), ("after", HERE, ""), ("after, stability=False", HERE, ", stability=False"))
+    times, cpu, F = ({name: [] for name, _, _ in runs} for _ in range(3))
     for i in range(rounds):
-        for name, path in (("before", ref), ("after", HERE)):
-            r = whole_process(path)
+        for name, path, extra in runs:
+            r = whole_process(path, extra)
             times[name].append(r["whole_s"])
             cpu[name].append(r["cpu_s"])
-            F[name] = r["F"]
+            F[name] = r["F"]  # the last round's
             print(f"round {i + 1} {name}: whole process {r['whole_s']:.1f} s (CPU {r['cpu_s']:.1f} s, solve "
                   f"{r['solve_s']:.1f} s), "
                   f"F = {r['F']!r} N, stable = {r['stable']}", flush=True)
-    print(f"quick 3D spot case, median of {rounds}: before {np.median(times['before']):.1f} s (CPU "
-          f"{np.median(cpu['before']):.1f} s), after {np.median(times['after']):.1f} s (CPU {np.median(cpu['after']):.1f}"
-          f" s); forces differ by {abs(F['after'] / F['before'] - 1):.1e} (relative)")
+    for name, _, _ in runs:
+        print(f"quick 3D spot case, {name}, median of {rounds}: whole process {np.median(times[name]):.1f} s "
+              f"(CPU {np.median(cpu[name]):.1f} s); force relative to before {F[name] / F['before'] - 1:+.1e}")
 
 
 def main():
