@@ -13,6 +13,16 @@ an earlier commit: ``git archive REV | tar -x -C DIR``) and of this tree,
 and prints both times and the forces' relative difference.
 
     python benchmarks/bench_solid3d.py [--layers 2 3] [--size 0.5mm] [--compare DIR --rounds 2]
+
+Measured (2 shared cores under other sessions' test suites, so wall times
+are 2-3x a quiet machine's; before = c6959fd, two alternating rounds):
+whole process before 47.3 / 56.2 s (CPU 19.4 / 19.8 s); after with the
+stability verdict 52.5 / 51.9 s (CPU 17.2 / 17.2 s); after without it (the
+default) 43.7 / 42.3 s (CPU 14.4 / 14.6 s); force 0.24155 N, equal to
+3.7e-12 relative. Building blocks in the same load: residual 0.58 s,
+residual + tangent 2.9 s, scatter 0.31 s, pattern 4.1 s, LDLᵀ factor 7.0 s,
+LLᵀ factor 6.8 s. A quiet run of the same case before the change took
+19.6 s (CPU 22.4 s).
 """
 
 import argparse
@@ -96,9 +106,9 @@ def whole_process(path: Path, extra: str = "") -> dict:
 
 
 def compare(ref: Path, rounds: int) -> None:
-    """Alternate whole-process runs of the code under ``ref`` and of this tree (with its stability verdict,
-    the default, and without); print each and the medians."""
-    runs = (("before", ref, ""), ("after", HERE, ""), ("after, stability=False", HERE, ", stability=False"))
+    """Alternate whole-process runs of the code under ``ref`` and of this tree (with the stability verdict
+    and without it, the default); print each and the medians."""
+    runs = (("before", ref, ""), ("after, stability=True", HERE, ", stability=True"), ("after (default)", HERE, ""))
     times, cpu, F = ({name: [] for name, _, _ in runs} for _ in range(3))
     for i in range(rounds):
         for name, path, extra in runs:

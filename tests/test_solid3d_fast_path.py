@@ -20,7 +20,8 @@ def strip():
 
 def test_fast_and_exact_inertia_paths_give_the_same_forces_and_verdict(strip):
     path = [[0.2e-3], [1e-3], [2e-3]]  # tip push to a third of the length: rotations of ~0.4 rad
-    res = {m: solve_solid3d(strip, [1], disp=path, problem=pad_problem(strip, [1], method=m)) for m in ("llt", "ldlt")}
+    res = {m: solve_solid3d(strip, [1], disp=path, problem=pad_problem(strip, [1], method=m), stability=True)
+           for m in ("llt", "ldlt")}
     for r in res.values():
         assert r.converged, r.message
     # the same equations to the same tolerance (rtol 1e-8 on the residual): forces agree far below that

@@ -151,7 +151,7 @@ def _three_d(m2, case: DepthCase, mesh: MeshSpec3D) -> dict:
     t0 = time.perf_counter()
     m3 = extrude(m2, mesh.n_layer, mesh.grading)
     disp = np.repeat(np.asarray(case.disps_m)[:, None], len(case.nodes), axis=1)
-    r = solve_solid3d(m3, list(case.nodes), disp=disp, keep_field=False, max_step=MAX_STEP)
+    r = solve_solid3d(m3, list(case.nodes), disp=disp, keep_field=False, max_step=MAX_STEP, stability=True)
     ok = bool(r.converged) and r.stable is True and "not positive definite" not in r.message
     reason = "" if ok else (r.message if not r.converged else f"not stable: {r.message}")
     return {"forces_N": r.forces_N.tolist() if ok else None, "converged": bool(r.converged), "stable": r.stable,

@@ -315,7 +315,7 @@ def solve_solid3d(
     max_correction: float = 1.0,
     keep_field: bool = True,
     problem: PadProblem | None = None,
-    stability: bool = True,
+    stability: bool = False,
 ) -> ReferenceResult:
     """Push pads of the extruded finger by force or displacement along waypoints.
 
@@ -341,8 +341,9 @@ def solve_solid3d(
         factorisations; its ``method`` chooses the factorisation).
     stability : bool
         Displacement control: factorise the free tangent at each reached waypoint's state
-        (the next substep's predictor reuses it; at the last waypoint it costs one
-        factorisation) and report whether it is positive definite.
+        (the next substep's predictor reuses it; at the last waypoint it costs one more
+        factorisation, about a sixth of a one-substep solve) and report whether it is
+        positive definite. Off by default, as before: ``stable`` is then None.
 
     Returns
     -------
