@@ -14,15 +14,16 @@ and prints both times and the forces' relative difference.
 
     python benchmarks/bench_solid3d.py [--layers 2 3] [--size 0.5mm] [--compare DIR --rounds 2]
 
-Measured (2 shared cores under other sessions' test suites, so wall times
-are 2-3x a quiet machine's; before = c6959fd, two alternating rounds):
-whole process before 47.3 / 56.2 s (CPU 19.4 / 19.8 s); after with the
-stability verdict 52.5 / 51.9 s (CPU 17.2 / 17.2 s); after without it (the
-default) 43.7 / 42.3 s (CPU 14.4 / 14.6 s); force 0.24155 N, equal to
-3.7e-12 relative. Building blocks in the same load: residual 0.58 s,
-residual + tangent 2.9 s, scatter 0.31 s, pattern 4.1 s, LDLᵀ factor 7.0 s,
-LLᵀ factor 6.8 s. A quiet run of the same case before the change took
-19.6 s (CPU 22.4 s).
+Measured, before = c6959fd, alternating whole-process runs on the 2 shared
+cores (wall, CPU in brackets). Lighter load (2 rounds): before 18.0 / 17.6 s
+(20.6 / 20.4 s); after with the stability verdict 15.1 / 14.8 s (16.7 /
+16.5 s); after without it, the default, 12.7 / 13.3 s (14.4 / 15.1 s).
+Heavy load (other sessions' test suites, 2 rounds): before 47.3 / 56.2 s
+(19.4 / 19.8 s); with the verdict 52.5 / 51.9 s (17.2 / 17.2 s); default
+43.7 / 42.3 s (14.4 / 14.6 s). Force 0.24155 N in all, after = before to
+3.7e-12 relative. Building blocks (lighter load): residual 0.19 s, residual
++ tangent 0.89 s, scatter 0.11 s, pattern 1.3 s, LDLᵀ analysis + factor
+2.6 s, factor 2.1 s; LLᵀ 2.9 s, 2.4 s.
 """
 
 import argparse
