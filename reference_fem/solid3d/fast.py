@@ -7,9 +7,9 @@ the same entries in the same order, so the same sums to round-off).
 
 Measured on the quick finger with 2 layers (7 954 wedges, 130 570 free
 unknowns, 10.6 M element entries kept): the pattern 2.7–3.9 s (numpy:
-np.unique of the keys) against 0.3–0.5 s here (a counting sort by column,
+np.unique of the keys) against 0.8–1.6 s here (a counting sort by column,
 then a sort of each column's rows); the scatter of one tangent 0.27 s
-(np.bincount) against 0.05 s. One shared core; timings vary 2× with the
+(np.bincount) against 0.06–0.11 s. One shared core; timings vary 2× with the
 machine's load.
 """
 

@@ -19,8 +19,8 @@ factorisation. Two CHOLMOD methods, the same verdict:
 
 On the quick finger (130 570 free unknowns, 6.6 M lower-triangle entries,
 20 M in the factor, 4 GFlop) with the reference BLAS that the system's
-CHOLMOD links, the numeric LDLᵀ takes 1.9–2.0 s and the supernodal LLᵀ
-2.3 s (one shared core; with OpenBLAS the supernodal one takes 1.2 s), so
+CHOLMOD links, the numeric LDLᵀ takes 1.9–2.1 s and the supernodal LLᵀ
+2.3–2.4 s (one shared core; with OpenBLAS the supernodal one takes 1.2 s), so
 ``solver.py`` uses ``"ldlt"``: the exact inertia costs nothing there.
 Without scikit-sparse, SuperLU does everything.
 """
