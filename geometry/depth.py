@@ -89,7 +89,8 @@ class DepthLaw:
 
 #: The packaged depth law (fitted on the training 3D spot cases of validation/data/depth_3d.json:
 #: validation/depth_fit.py, docs/idealisation.md).
-DEPTH_LAW = DepthLaw(c=4.42, p=1.487, source="preliminary fit")
+DEPTH_LAW = DepthLaw(c=4.4725, p=1.5735, source="validation/depth_fit.py on the training 3D cases of "
+                                                  "validation/data/depth_3d.json (validation/data/depth_law.json)")
 
 
 def strain_weight(plane: str, design, law: DepthLaw | None = None) -> float:

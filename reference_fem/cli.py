@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from geometry.units import dumps_json, parse_quantity  # re-exported: one parser for every command
+from geometry.depth import DEFAULT_PLANE, PLANES
 from geometry.inputs import Count
 
 __all__ = ["register", "run_reference", "run_convergence", "parse_quantity", "one_line_errors",
@@ -58,11 +59,20 @@ def check_output_file(path, option: str) -> None:
     if not p.parent.is_dir():
         raise ValueError(f"{option} {path}: folder {p.parent} does not exist")
 
+def _plane(args) -> str:
+    """The idealisation of ``--plane`` / ``--plane-strain`` (ValueError when they disagree)."""
+    if args.plane_strain and args.plane not in (None, "strain"):
+        raise ValueError(f"--plane-strain and --plane {args.plane} disagree: give one")
+    return "strain" if args.plane_strain else (args.plane or DEFAULT_PLANE)
+
+
 def _add_common(p: argparse.ArgumentParser) -> None:
     size = p.add_mutually_exclusive_group()
     size.add_argument("--mesh-size", help="element size, e.g. 0.25mm (default: wall thickness / 4)")
     size.add_argument("--quick", action="store_true", help="coarser mesh (wall thickness / 2)")
-    p.add_argument("--plane-strain", action="store_true", help="plane strain instead of plane stress")
+    p.add_argument("--plane", choices=PLANES, default=None,
+                   help="the 2D idealisation of the finger's depth: depth (default, geometry/depth.py), stress, strain")
+    p.add_argument("--plane-strain", action="store_true", help="the same as --plane strain")
     p.add_argument("--material", choices=["neo-hookean", "svk"], default="neo-hookean")
     p.add_argument("--contact", choices=["pad", "point"], default="pad")
     p.add_argument("--design", help="design JSON file (FinRayDesign fields, SI units)")
@@ -106,7 +116,8 @@ def register(subparsers) -> None:
     c.add_argument("--node", type=int, default=5)
     c.add_argument("--disp", default="10mm")
     c.add_argument("--sizes", help="comma-separated element sizes, e.g. 0.5mm,0.33mm,0.25mm (default h/2..h/8)")
-    c.add_argument("--plane-strain", action="store_true")
+    c.add_argument("--plane", choices=PLANES, default=None, help="depth (default), stress or strain")
+    c.add_argument("--plane-strain", action="store_true", help="the same as --plane strain")
     c.add_argument("--material", choices=["neo-hookean", "svk"], default="neo-hookean")
     c.add_argument("--contact", choices=["pad", "point"], default="pad")
     c.add_argument("--design", help="design JSON file")
@@ -151,7 +162,7 @@ def run_reference(args) -> int:
             nodes,
             **{kind: values},
             material=args.material,
-            plane="strain" if args.plane_strain else "stress",
+            plane=_plane(args),
         )
     if args.vtu:
         write_vtu(res, args.vtu)
@@ -194,8 +205,8 @@ def _solve_3d(args, mesh, nodes, kind, values):
     """``finray reference --3d``: the extruded solid (reference_fem.solid3d) on the same in-plane mesh."""
     from .solid3d import extrude, solve_solid3d
 
-    if args.plane_strain or args.material != "neo-hookean" or args.contact != "pad":
-        raise ValueError("--3d takes neither --plane-strain nor --material svk nor --contact point")
+    if args.plane_strain or args.plane is not None or args.material != "neo-hookean" or args.contact != "pad":
+        raise ValueError("--3d takes neither --plane nor --plane-strain nor --material svk nor --contact point")
     if args.layers < 1:
         raise ValueError(f"--layers must be at least 1, got {args.layers}")
     return solve_solid3d(extrude(mesh, n_layer=args.layers), nodes, **{kind: values})
@@ -217,7 +228,7 @@ def run_convergence(args) -> int:
         disp=parse_quantity(args.disp, "m", "--disp"),
         sizes=sizes,
         material=args.material,
-        plane="strain" if args.plane_strain else "stress",
+        plane=_plane(args),
         contact=args.contact,
     )
     if args.json:

@@ -21,6 +21,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from geometry import FinRayDesign
+from geometry.depth import DEFAULT_PLANE, plane_label
 
 from .mesh import build_mesh, default_mesh_size
 from .solver import solve_reference
@@ -76,7 +77,7 @@ class ConvergenceStudy:
         """A readable table."""
         lines = [
             f"node {self.node}, {self.disp * 1e3:.3g} mm, {self.material}, "
-            f"{'plane stress' if self.plane == 'stress' else 'plane strain'}, {self.contact} contact",
+            f"{plane_label(self.plane)}, {self.contact} contact",
             f"{'size [mm]':>10} {'DOFs':>8} {'elements':>9} {'force [N]':>12} {'rel. error':>11}",
         ]
         for h, n, e, f, r in zip(self.sizes, self.dofs, self.elements, self.forces_N, self.rel_errors):
@@ -140,7 +141,7 @@ def mesh_convergence(
     disp: float = 10e-3,
     sizes=None,
     material: str = "neo-hookean",
-    plane: str = "stress",
+    plane: str = DEFAULT_PLANE,
     contact: str = "pad",
     **solve_kwargs,
 ) -> ConvergenceStudy:

@@ -144,3 +144,14 @@ def test_the_depth_law_goes_from_plane_stress_to_plane_strain():
     assert "f = 0.5" in plane_label("depth", 0.5) and DEPTH_LAW.c > 0
     with pytest.raises(ValueError, match="plane"):
         strain_weight("membrane", d)
+
+
+def test_the_packaged_law_is_the_fit_on_the_3d_training_cases():
+    import json
+    from importlib import resources
+
+    fit = json.loads(resources.files("validation").joinpath("data/depth_law.json").read_text())
+    assert (DEPTH_LAW.c, DEPTH_LAW.p) == (fit["c"], fit["p"])
+    # the held-out 3D set the fit never saw: the targets at nodes 2-8
+    held = fit["sets"]["held-out"]
+    assert held["n"] >= 60 and held["max_abs_pct"] <= 2.0 and held["mean_abs_pct"] <= 1.0

@@ -42,6 +42,23 @@ def test_reference_json(capsys):
     assert data["forces_N"][0][0] > 0
 
 
+def test_reference_plane_option_names_the_idealisation_and_orders_the_forces(capsys):
+    # the default is the depth law (its f in the JSON); plane stress is softer and plane strain stiffer
+    out = {}
+    for extra in ([], ["--plane", "stress"], ["--plane-strain"]):
+        args = _parser().parse_args(["reference", "--node", "5", "--disp", "2mm", "--quick", "--json", *extra])
+        assert args.func(args) == 0
+        d = json.loads(capsys.readouterr().out)
+        out[d["idealisation"]] = (d["forces_N"][0][0], d["strain_weight"])
+    assert set(out) == {"depth", "stress", "strain"}
+    assert out["stress"][1] == 0.0 and out["strain"][1] == 1.0 and 0.0 < out["depth"][1] < 1.0
+    assert out["stress"][0] < out["depth"][0] < out["strain"][0]
+    args = _parser().parse_args(["reference", "--node", "5", "--disp", "2mm", "--quick", "--plane", "stress",
+                                 "--plane-strain"])
+    with pytest.raises(ValueError, match="disagree"):
+        args.func(args)
+
+
 def test_reference_bad_input_raises_one_line_errors():
     p = _parser()
     args = p.parse_args(["reference", "--node", "11", "--disp", "2mm", "--quick"])

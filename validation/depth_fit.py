@@ -245,7 +245,12 @@ def main(argv=None) -> int:
     p.add_argument("--write", action="store_true", help="write validation/data/depth_law.json and print the table")
     args = p.parse_args(argv)
     records = load_dataset(args.data)["cases"]
-    law, rms, mx = fit_law(weight_curves([r for r in records if r["set"] == "training"]))
+    curves = weight_curves([r for r in records if r["set"] == "training"])
+    law, _, _ = fit_law(curves)
+    # the packaged constants are the fit's to 4 decimals (geometry/depth.py): validated as packaged
+    law = DepthLaw(round(law.c, 4), round(law.p, 4), source=law.source)
+    e = _errors(law, curves)
+    rms, mx = 100 * float(np.sqrt(np.mean(e**2))), 100 * float(np.abs(e).max())
     cells = validate(law, records)
     print(report_markdown(law, rms, mx, cells))
     if args.write:
