@@ -130,7 +130,13 @@ def test_sense_is_finite_exact_and_closes_its_round_trip(case):
     event("round trip" if rises else "a force limit on the path")
     assume(rises)
     back = push(model, labels, res.forces_N, tol=TOL, backend="numpy")
-    assert back.converged, back.message
+    if not back.converged:
+        # rising forces rule out a limit point, not a bifurcation of the force-controlled path: a member
+        # that buckles in a mode orthogonal to the load (which displacement control of the contacts
+        # passes) stops force control at the singular point, and push must say so by name
+        assert "bifurcation" in back.message, back.message
+        event("a bifurcation under force control")
+        return
     assert np.all(np.isfinite(back.displacements_m))
     # the same equilibrium from the other side: the displacements agree to the Newton tolerance
     # amplified by the condition of the contact stiffness; 1e-6 relative leaves a factor 1e4 to TOL
