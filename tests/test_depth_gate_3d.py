@@ -1,12 +1,13 @@
 """CI gate: the default 2D idealisation (the depth law) stays within 2 % of the 3D solid.
 
-One cell on the quick in-plane mesh (0.5 mm), shared by the 2D reference and
-the extruded 3D solid (2 graded quadratic-wedge layers over the half depth):
-node 5 of the default 20 mm-deep finger pushed 4 mm, a held-out cell of the
-depth law's fit (validation/data/depth_3d.json). Sharing the in-plane mesh
-cancels its discretisation error, so the gap measures the idealisation. The
-gate must discriminate: plane stress, the former default, is more than 10 %
-softer than the 3D solid on the same cell.
+One cell on a coarse in-plane mesh (1 mm, one element through the walls),
+shared by the 2D reference and the extruded 3D solid (2 graded quadratic-wedge
+layers over the half depth, the dataset's through-depth resolution, within
+0.3 % of 4 layers): node 5 of the default 20 mm-deep finger pushed 4 mm, a
+push the depth law's fit never saw (validation/data/depth_3d.json). Sharing
+the in-plane mesh cancels its discretisation error, so the gap measures the
+idealisation. The gate must discriminate: plane stress, the former default,
+is more than 10 % softer than the 3D solid on the same cell.
 """
 
 import numpy as np
@@ -21,7 +22,7 @@ GATE = 0.02  # the issue's gate: the 2D default within 2 % of 3D (3D mesh error 
 
 @pytest.fixture(scope="module")
 def cell():
-    mesh = build_mesh(FinRayDesign(), quick=True)
+    mesh = build_mesh(FinRayDesign(), mesh_size=1e-3)
     path = [[4e-3]]
     r3 = solve_solid3d(extrude(mesh, n_layer=2), [5], disp=path, keep_field=False)
     assert r3.converged, r3.message
