@@ -341,10 +341,8 @@ def from_design(
     joints : "radius" or "solid", the rigid zones' rule (module docstring)
     zone_factor : rigid-zone factor of the ``"solid"`` rule [-]
     zone_root : root flexibility of the ``"solid"`` rule [-] (:func:`joint_arms`)
-    plane : the idealisation of the depth ("depth", "stress" or "strain"): the members' axial and
-        bending modulus is E·``geometry.depth.modulus_factor(f, nu)`` with the plane-strain weight f of
-        the design (``geometry.depth.strain_weight``), the same law as the continuum reference's; the
-        shear modulus stays E/(2(1 + ν)), which both plane laws share
+    plane : the idealisation of the depth ("depth", "stress" or "strain"), which sets the members'
+        modulus (:func:`_rigidities`)
 
     Raises
     ------
@@ -367,10 +365,7 @@ def from_design(
     mu = design.mu if spec.mu is None else spec.mu
     frame = beam_frame(design, spec.mesh)
     R_m = mu * design.R_node
-    A = design.b * frame.h
-    I = design.b * frame.h**3 / 12.0
-    G = design.E / (2.0 * (1.0 + design.nu))
-    E_eff = design.E * modulus_factor(strain_weight(spec.plane, design), design.nu)
+    EA, EI, kGA, E_eff = _rigidities(design, frame, spec)
     zeros = np.zeros((frame.n_elem, 2))
     arm, cut, X = zeros, zeros, frame.X
     if spec.length_model == "paper":
@@ -387,9 +382,9 @@ def from_design(
     model = FrameModel(
         X=X,
         conn=frame.conn,
-        EA=E_eff * A,
-        EI=E_eff * I,
-        kGA=KAPPA * G * A if spec.shear else None,
+        EA=EA,
+        EI=EI,
+        kGA=kGA,
         arm=arm,
         cut=cut,
         fixed=fixed,
@@ -405,6 +400,16 @@ def from_design(
         # the outer face of the front beam is at x = -h_front/2 (the finger lies at x > 0)
         model = add_contact_links(model, np.tile([-design.h_front / 2, 0.0], (len(frame.contact_nodes), 1)))
     return model
+
+
+def _rigidities(design, frame, spec):
+    """(EA, EI, κGA or None, E_eff) of ``frame``'s members [N, N·m², N, Pa]: E_eff = E·modulus_factor(f, ν)
+    with the design's plane-strain weight f under ``spec.plane`` (:mod:`geometry.depth`, the continuum
+    reference's law), and the shear modulus E/(2(1 + ν)), which both plane laws share."""
+    A = design.b * frame.h
+    E_eff = design.E * modulus_factor(strain_weight(spec.plane, design), design.nu)
+    G = design.E / (2.0 * (1.0 + design.nu))
+    return E_eff * A, E_eff * design.b * frame.h**3 / 12.0, (KAPPA * G * A if spec.shear else None), E_eff
 
 
 def root_compliance(design, frame, kappa: float, E_eff: float) -> np.ndarray | None:

@@ -198,9 +198,10 @@ def evaluate(
     if kernel == "numba":
         lam, mu = lame(E, nu)
         fe, Ke, P, J, lam3 = kernels.neo_hookean_elements(disc.B, u[disc.edofs], disc.dV, lam, mu, w, tangent)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            J2 = F[..., 0, 0] * F[..., 1, 1] - F[..., 0, 1] * F[..., 1, 0]
-            S33 = w * lam * np.log(J2)  # the depth average of S₃₃ (0 in plane stress)
+        S33 = np.zeros_like(J)  # the depth average of S₃₃: 0 in plane stress, w·λ ln J₂ otherwise
+        if w > 0.0:
+            with np.errstate(invalid="ignore", divide="ignore"):
+                S33 = w * lam * np.log(F[..., 0, 0] * F[..., 1, 1] - F[..., 0, 1] * F[..., 1, 0])
         state = MaterialState(P=P, A=None, J=J, lam3=lam3, S33=S33)
         fi = np.bincount(disc.edofs.ravel(), weights=fe.ravel(), minlength=disc.n_dof)
         return F, state, fi, Ke

@@ -25,6 +25,8 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import minimize_scalar
 
+from geometry.depth import DEFAULT_PLANE
+
 from .pipeline import ModelVariant
 
 __all__ = ["CANDIDATES", "Calibration", "calibrate", "default_beam_options", "single_node_forces", "mu_bound"]
@@ -60,7 +62,7 @@ class Calibration:
     axial: str = "linear"
     contact_point: str = "centre"
     mesh: str | int = "dense"
-    plane: str = "depth"
+    plane: str = DEFAULT_PLANE
 
     @property
     def name(self) -> str:
@@ -117,7 +119,7 @@ def single_node_forces(model, nodes, D_levels, n_inc_per_mm: float = 1.0) -> np.
 
 
 def calibrate(design, rows, disp_results, candidates=CANDIDATES, fit_E: bool = False, mesh=None,
-              fit_nodes=range(2, 9), plane: str = "depth") -> list:
+              fit_nodes=range(2, 9), plane: str = DEFAULT_PLANE) -> list:
     """Fit μ (and E) for each candidate on the single-node ``rows`` of ``fit_nodes``; best first.
 
     A candidate is (length model, shear[, axial law[, contact point[, mesh]]]);
@@ -167,7 +169,7 @@ def _force_errors(design, target: _Target, variant: ModelVariant, fit_E: bool) -
 
 
 def _fit_candidate(design, target: _Target, length_model, shear, axial, contact_point, mesh,
-                   fit_E: bool, plane: str = "depth") -> Calibration:
+                   fit_E: bool, plane: str = DEFAULT_PLANE) -> Calibration:
     """μ (and E) of one candidate by a bounded scalar search of the rms force error."""
     if length_model == "rigid":
         bound = mu_bound(design, "joint", mesh)

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from geometry.depth import strain_weight
+from geometry.depth import DEFAULT_PLANE, strain_weight
 
 from .cases import Row, Table
 from .metric import error_ratio, force_error
@@ -59,7 +59,7 @@ class ModelVariant:
     joints: str = "radius"
     zone_factor: float = 0.0
     zone_root: float = 0.0
-    plane: str = "depth"
+    plane: str = DEFAULT_PLANE
 
     @classmethod
     def from_dict(cls, d: dict) -> "ModelVariant":
@@ -99,7 +99,7 @@ class ModelVariant:
             s += f", {self.axial} axial law"
         if self.contact_point == "face":
             s += ", contact on the front face"
-        if self.plane != "depth":
+        if self.plane != DEFAULT_PLANE:
             s += f", modulus of plane {self.plane}"
         return s + (f", E x {self.E_scale:.4g}" if self.E_scale != 1.0 else "")
 
@@ -112,7 +112,7 @@ def short_name(variant: ModelVariant) -> str:
     s += "_shear" if variant.shear else ""
     s += "_nh" if variant.axial != "linear" else ""
     s += "_face" if variant.contact_point == "face" else ""
-    s += "" if variant.plane == "depth" else f"_{variant.plane}"
+    s += "" if variant.plane == DEFAULT_PLANE else f"_{variant.plane}"
     return s + (f"_E{variant.E_scale:.3g}" if variant.E_scale != 1.0 else "")
 
 
@@ -143,7 +143,7 @@ class RunConfig:
     quick: bool = False
     mesh_size: float | None = None
     material: str = "neo-hookean"
-    plane: str = "depth"
+    plane: str = DEFAULT_PLANE
     contact: str = "pad"
     rtol: float = 1e-6
     n_jobs: int = 1

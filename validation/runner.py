@@ -43,6 +43,8 @@ from pathlib import Path
 
 import numpy as np
 
+from geometry.depth import DEFAULT_PLANE
+
 from .records import ReferenceOutcome
 
 __all__ = ["ReferenceJob", "DiskCache", "CacheDirError", "CacheEntryError", "RunInterrupted", "SchedulerError",
@@ -120,7 +122,7 @@ class ReferenceJob:
     loading: str
     path: tuple
     material: str = "neo-hookean"
-    plane: str = "depth"
+    plane: str = DEFAULT_PLANE
     strain_weight: float | None = None  # the idealisation's plane-strain weight f (geometry.depth)
     contact: str = "point"
     rtol: float = 1e-6
