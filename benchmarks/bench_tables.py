@@ -19,10 +19,10 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 
 def main():
-    from validation.cli_tables import regenerate
-    from validation.layout import summary_table
-    from validation.markdown import summary_markdown
-    from validation.pipeline import RunConfig
+    from validation.studies.tables import regenerate
+    from validation.report.layout import summary_table
+    from validation.report.markdown import summary_markdown
+    from validation.run.pipeline import RunConfig
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")

@@ -23,7 +23,7 @@ def main(plot=None):
     back = sense(model, labels=[5], disp=[ux], tol=1e-10)
     print(f"sense {ux * 1e3:.4f} mm at node 5: {back.forces_N[0]:.6f} N")
     if plot:
-        from validation.figures import plot_finger
+        from validation.report.figures import plot_finger
 
         plot_finger(model, pushed.solve.u, pushed.labels, pushed.forces_N, plot, title="push 0.8 N at node 5")
     return pushed, back

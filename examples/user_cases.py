@@ -11,7 +11,7 @@ Run: python examples/user_cases.py
 from pathlib import Path
 
 from validation.cases import load_cases
-from validation.pipeline import ModelRun, ModelVariant, RunConfig, evaluate
+from validation.run.pipeline import ModelRun, ModelVariant, RunConfig, evaluate
 
 CASES = Path(__file__).with_name("cases_small.json")
 

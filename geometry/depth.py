@@ -17,7 +17,7 @@ s = H/(n + 1) the crossbeam spacing. ℓ is the length of a shell's edge zone,
 √(thickness × a length of the structure): within about ℓ of the joints a
 member's faces cannot take the anticlastic (plane-stress) shape, so a finger
 much deeper than ℓ is in plane strain. The law goes to 0 as b → 0 and to 1 as b → ∞; c and p are fitted once on 3D spot
-cases (validation/depth_fit.py, docs/idealisation.md). In small strain the mixed
+cases (validation/fit/depth_fit.py, docs/idealisation.md). In small strain the mixed
 energy's in-plane stiffness is C = (1 − f)·C_stress + f·C_strain, with
 
     C_stress = E/(1 − ν²)·[[1, ν], [ν, 1]],
@@ -88,8 +88,8 @@ class DepthLaw:
 
 
 #: The packaged depth law (fitted on the training 3D spot cases of validation/data/depth_3d.json:
-#: validation/depth_fit.py, docs/idealisation.md).
-DEPTH_LAW = DepthLaw(c=4.4725, p=1.5735, source="validation/depth_fit.py on the training 3D cases of "
+#: validation/fit/depth_fit.py, docs/idealisation.md).
+DEPTH_LAW = DepthLaw(c=4.4725, p=1.5735, source="validation/fit/depth_fit.py on the training 3D cases of "
                                                   "validation/data/depth_3d.json (validation/data/depth_law.json)")
 
 

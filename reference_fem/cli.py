@@ -32,7 +32,7 @@ EXIT_INTERRUPTED = 130
 
 def one_line_errors(command: str):
     """Decorate a subcommand: an OSError becomes a ValueError naming the file (exit 2 in ``main``). Ctrl-C
-    and SIGTERM pass on to the CLI's error boundary (``validation.cli_guard.guarded``: one line with what
+    and SIGTERM pass on to the CLI's error boundary (``validation.cli.guard.guarded``: one line with what
     was saved, if the exception says, exit 130 or 143)."""
 
     def wrap(func):

@@ -408,7 +408,7 @@ def solve_reference(
     force_limit : float, optional
         With ``start_states`` on a single pad: the largest force [N] the pad
         carries on the connected displacement path before its first fold
-        (``validation.runner.path_force_limit`` of a displacement solve that
+        (``validation.run.reference.path_force_limit`` of a displacement solve that
         passed a fold or stopped at one). A force waypoint beyond it has no
         equilibrium on the connected force path and is reported at once,
         without a search.

@@ -27,8 +27,8 @@ import shlex
 import numpy as np
 import pytest
 
-from validation import runner
-from validation.cli import main
+from validation.run import cache, executor
+from validation.cli.main import main
 
 _FRAME = {"nodes": [[0, 0], [0.5, 0], [1, 0]], "elements": [[0, 1], [1, 2]], "E": 2e11, "A": 1e-4, "I": 1e-8,
           "supports": [[0, [1, 1, 1]]], "loads": [[2, [0, -100, 0]]], "steps": 2}
@@ -365,7 +365,7 @@ def files(tmp_path_factory):
 
 @pytest.fixture(autouse=True)
 def _fast_scheduler_timeout(monkeypatch):
-    monkeypatch.setattr(runner, "SCHEDULER_TIMEOUT_S", 1.0)
+    monkeypatch.setattr(executor, "SCHEDULER_TIMEOUT_S", 1.0)
 
 
 def _argv(line: str, files: dict) -> list[str]:
@@ -487,7 +487,7 @@ API = [
     (lambda f: _solve(nodes=[12], disp=[1e-3]), "geometry.DesignError", "node label 12"),
     (lambda f: _solve(force=[0.1], guide_disp=[0.5]), "ValueError", "guide_disp of 0.5 m"),
     (lambda f: _solve(disp=[1e-3], max_step=float("nan")), "ValueError", "max_step must be a positive length"),
-    (lambda f: runner.DiskCache(f["a_file.txt"]), "validation.runner.CacheDirError", "is a file"),
+    (lambda f: cache.DiskCache(f["a_file.txt"]), "validation.run.cache.CacheDirError", "is a file"),
     (lambda f: _sense([12], [1e-3]), "corot.ModelError", "node label 12 does not exist"),
     (lambda f: _sense([3, 3], [1e-3, 1e-3]), "corot.ModelError", "repeated"),
     (lambda f: _push([3], [float("nan")]), "corot.ModelError", "finite numbers (N)"),
@@ -552,10 +552,10 @@ def test_reference_json_never_holds_nan(capsys, monkeypatch):
 def test_ctrl_c_in_tables_is_one_line_with_what_was_saved(capsys, files, monkeypatch):
     def interrupted(self, jobs, desc=""):
         self.n_saved = 3
-        raise runner.RunInterrupted(f"interrupted during {desc}: 3 reference result(s) of this run saved to "
+        raise executor.RunInterrupted(f"interrupted during {desc}: 3 reference result(s) of this run saved to "
                                     f"the cache {self.cache.dir}; run again to resume")
 
-    monkeypatch.setattr(runner.Runner, "run", interrupted)
+    monkeypatch.setattr(executor.Runner, "run", interrupted)
     argv = _argv(f"{TAB} --cases {{cases_user.json}} --quick", files)
     assert main(argv) == 130  # 128 + SIGINT, as a shell reports a command stopped by Ctrl-C
     err = capsys.readouterr().err

@@ -15,8 +15,8 @@ import sys
 import numpy as np
 import pytest
 
-from validation import runner
-from validation.pipeline import RunConfig
+from validation.run import cache, executor, jobs as keys, reference
+from validation.run.pipeline import RunConfig
 from validation.records import ReferenceOutcome
 
 CFG = RunConfig(quick=True)
@@ -35,20 +35,20 @@ def calls(monkeypatch):
                                waypoint_messages=("", ""))
         return out, (STATES.copy() if job.loading == "disp" else None)
 
-    monkeypatch.setattr(runner, "run_reference_job", fake)
+    monkeypatch.setattr(reference, "run_reference_job", fake)
     return made
 
 
 def _run(cache, jobs=(DISP,)):
-    return runner.run_jobs(list(jobs), cache_dir=cache, progress=False)
+    return executor.run_jobs(list(jobs), cache_dir=cache, progress=False)
 
 
 def _json(cache, job=DISP):
-    return cache / f"{job.key(runner.code_version())}.json"
+    return cache / f"{job.key(keys.code_version())}.json"
 
 
 def _states(cache):
-    return cache / f"{DISP.key(runner.code_version())}.states.npy"
+    return cache / f"{DISP.key(keys.code_version())}.states.npy"
 
 
 def _truncate(p):
@@ -68,7 +68,7 @@ def _edit_number(p):
 def _wrong_shape(p):
     env = json.loads(p.read_text())
     env["outcome"] = {"forces_N": "many", "displacements_m": [], "converged": "yes", "message": 3}
-    env["sha256"] = runner._payload_digest(env["outcome"])  # a consistent but malformed entry
+    env["sha256"] = cache._payload_digest(env["outcome"])  # a consistent but malformed entry
     p.write_text(json.dumps(env))
 
 
@@ -78,7 +78,7 @@ def _other_waypoints(p):
     env["outcome"]["displacements_m"] = [[1e-3]]
     env["outcome"]["n_reached"] = 1
     env["outcome"]["waypoint_messages"] = [""]
-    env["sha256"] = runner._payload_digest(env["outcome"])
+    env["sha256"] = cache._payload_digest(env["outcome"])
     p.write_text(json.dumps(env))
 
 
@@ -89,7 +89,7 @@ def _old_format(p):
 def _foreign(p):
     other = p.parent / "other"
     other.mkdir()
-    runner.DiskCache(other).put("0" * 32, ReferenceOutcome([[9.0], [9.0]], [[1e-3], [2e-3]], True, "foreign"))
+    cache.DiskCache(other).put("0" * 32, ReferenceOutcome([[9.0], [9.0]], [[1e-3], [2e-3]], True, "foreign"))
     shutil.copy(other / f"{'0' * 32}.json", p)  # another job's entry under this job's name
 
 
@@ -113,7 +113,7 @@ DAMAGE_JSON = [
 def test_a_damaged_result_file_is_recomputed_with_a_warning_naming_it(tmp_path, calls, caplog, damage, why):
     first = _run(tmp_path)[0]
     damage(_json(tmp_path))
-    with caplog.at_level(logging.WARNING, logger="validation.runner"):
+    with caplog.at_level(logging.WARNING, logger="validation.run.cache"):
         again = _run(tmp_path)[0]
     assert calls == ["disp", "disp"]  # computed again, not served
     assert again.to_json() == first.to_json()
@@ -152,19 +152,19 @@ DAMAGE_STATES = [
 def test_damaged_path_states_are_recomputed_before_a_force_job_uses_them(tmp_path, calls, caplog, damage, why):
     _run(tmp_path)
     damage(_states(tmp_path))
-    with caplog.at_level(logging.WARNING, logger="validation.runner"):
+    with caplog.at_level(logging.WARNING, logger="validation.run.cache"):
         _run(tmp_path, [FORCE])
     # the parent path is solved again (its damaged states never start a force job), then the force job
     assert calls == ["disp", "disp", "force"]
     assert any(str(_states(tmp_path)) in r.getMessage() and why in r.getMessage() for r in caplog.records)
-    assert np.array_equal(runner.DiskCache(tmp_path).get_states(DISP.key(runner.code_version())), STATES)
+    assert np.array_equal(cache.DiskCache(tmp_path).get_states(DISP.key(keys.code_version())), STATES)
 
 
 def test_a_claim_held_by_a_live_run_is_waited_for_not_repeated(tmp_path, calls, monkeypatch):
     # another run (a live process of this host) holds the claim of the job; while this run waits (its first
     # poll), the other delivers the result and ends: this run reads that result instead of computing it
-    cache = runner.DiskCache(tmp_path)
-    key = DISP.key(runner.code_version())
+    cache = cache.DiskCache(tmp_path)
+    key = DISP.key(keys.code_version())
     other = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
     theirs = ReferenceOutcome([[0.3], [0.4]], [[1e-3], [2e-3]], True, "from the other run", n_reached=2)
     polls = []
@@ -177,10 +177,10 @@ def test_a_claim_held_by_a_live_run_is_waited_for_not_repeated(tmp_path, calls, 
             other.wait()
 
     try:
-        (tmp_path / f"{key}.claim").write_text(json.dumps({"pid": other.pid, "host": runner.socket.gethostname(),
-                                                           "run": "finray", "started": runner._process_start(other.pid)}))
-        monkeypatch.setattr(runner.time, "sleep", deliver)
-        got = runner.Runner(cache_dir=tmp_path, progress=False).run([DISP])[0]
+        (tmp_path / f"{key}.claim").write_text(json.dumps({"pid": other.pid, "host": cache.socket.gethostname(),
+                                                           "run": "finray", "started": cache._process_start(other.pid)}))
+        monkeypatch.setattr(executor.time, "sleep", deliver)
+        got = executor.Runner(cache_dir=tmp_path, progress=False).run([DISP])[0]
     finally:
         other.kill()
     assert polls  # it waited for the claim
@@ -189,10 +189,10 @@ def test_a_claim_held_by_a_live_run_is_waited_for_not_repeated(tmp_path, calls, 
 
 
 def test_a_claim_of_a_dead_run_is_taken_over(tmp_path, calls):
-    key = DISP.key(runner.code_version())
+    key = DISP.key(keys.code_version())
     dead = subprocess.Popen([sys.executable, "-c", "pass"])
     dead.wait()
-    (tmp_path / f"{key}.claim").write_text(json.dumps({"pid": dead.pid, "host": runner.socket.gethostname()}))
+    (tmp_path / f"{key}.claim").write_text(json.dumps({"pid": dead.pid, "host": cache.socket.gethostname()}))
     _run(tmp_path)
     assert calls == ["disp"]
     assert not list(tmp_path.glob("*.claim"))  # released after the run
@@ -208,9 +208,9 @@ def test_ctrl_c_stops_the_run_and_says_what_was_saved(tmp_path, monkeypatch):
         done.append(job.nodes)
         return ReferenceOutcome([[0.1]], [[1e-3]], True, "stub", n_reached=1), np.zeros((1, 3))
 
-    monkeypatch.setattr(runner, "run_reference_job", fake)
-    with pytest.raises(runner.RunInterrupted) as info:
-        runner.run_jobs(jobs, cache_dir=tmp_path, progress=False, desc="reference by displacement")
+    monkeypatch.setattr(reference, "run_reference_job", fake)
+    with pytest.raises(executor.RunInterrupted) as info:
+        executor.run_jobs(jobs, cache_dir=tmp_path, progress=False, desc="reference by displacement")
     msg = str(info.value)
     assert "1 reference result(s) of this run saved" in msg and str(tmp_path) in msg and "2 of its 3" in msg
     assert not list(tmp_path.glob("*.claim")) and not list(tmp_path.glob("*.tmp"))

@@ -27,8 +27,8 @@ from pathlib import Path
 import pytest
 
 import _contract_cases as C
-from validation import runner
-from validation.cli import build_parser, main
+from validation.run import cache
+from validation.cli.main import build_parser, main
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
@@ -408,7 +408,7 @@ def processes():
 
 @pytest.mark.parametrize("kind, text, age", C.ABANDONED_CLAIMS, ids=[k for k, _, _ in C.ABANDONED_CLAIMS])
 def test_an_abandoned_claim_is_taken_over_with_a_warning(tmp_path, caplog, processes, kind, text, age):
-    cache = runner.DiskCache(tmp_path)
+    cache = cache.DiskCache(tmp_path)
     path = tmp_path / "k.claim"
     for name, value in processes.items():
         text = text.replace("{" + name + "}", value)
@@ -423,14 +423,14 @@ def test_an_abandoned_claim_is_taken_over_with_a_warning(tmp_path, caplog, proce
 def test_a_claim_of_a_live_finray_run_is_respected(tmp_path, processes):
     pid = int(processes["sleeper"])
     (tmp_path / "k.claim").write_text(json.dumps({"pid": pid, "host": processes["host"], "run": "finray",
-                                                  "started": runner._process_start(pid)}))
-    assert runner.DiskCache(tmp_path).claimed_by_other("k") and not runner.DiskCache(tmp_path).claim("k")
+                                                  "started": cache._process_start(pid)}))
+    assert cache.DiskCache(tmp_path).claimed_by_other("k") and not cache.DiskCache(tmp_path).claim("k")
 
 
 def test_a_folder_in_place_of_an_entry_is_recomputed(tmp_path, caplog):
     from validation.records import ReferenceOutcome
 
-    cache = runner.DiskCache(tmp_path)
+    cache = cache.DiskCache(tmp_path)
     (tmp_path / "k.json").mkdir()
     assert cache.get("k") is None
     value = ReferenceOutcome([[0.3]], [[1e-3]], True, "ok", n_reached=1)
@@ -472,7 +472,7 @@ def test_an_ascii_terminal_gets_ascii_fallbacks(files, line, word):
 
 
 def test_numba_caches_in_a_temporary_folder_when_nothing_is_writable(monkeypatch):
-    from validation import cli_guard
+    from validation.cli import guard as cli_guard
 
     monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
     folder = cli_guard.numba_cache_dir(writable=lambda path: False)
@@ -492,15 +492,15 @@ def test_inputs_that_would_reach_lapack_or_meshio_are_refused_first(capsys, file
 def test_numpy_warnings_never_reach_the_user(capsys, monkeypatch):
     import numpy as np
 
-    from validation import cli
+    from validation.cli import beam
 
-    real = cli._exit_code
+    real = beam._exit_code
 
     def noisy(*a):
         np.log(np.zeros(1))  # a RuntimeWarning inside a command
         return real(*a)
 
-    monkeypatch.setattr(cli, "_exit_code", noisy)
+    monkeypatch.setattr(beam, "_exit_code", noisy)
     with warnings.catch_warnings(record=True) as shown:  # what a user's terminal would print
         warnings.simplefilter("always")
         code, out, err = _run(capsys, ["sense", "--node", "5", "--disp", "2mm"])

@@ -15,8 +15,8 @@ import pytest
 from corot.spec import DEFAULT, load_spec
 from validation.cases import CaseError, Row
 from validation.family import design_cases, load_family
-from validation.cli import main
-from validation.joint_fit import DesignTarget, fitting_cells
+from validation.cli.main import main
+from validation.fit.joint_fit import DesignTarget, fitting_cells
 from validation.records import ReferenceOutcome
 
 #: Held-out designs of the CI gate: a joint geometry unlike the default's (crossbeams 1.5 mm) and another
@@ -126,7 +126,7 @@ def test_a_cell_between_the_two_models_snaps_is_na_in_the_report_not_a_force_err
     # the reference's path snaps at 9.9 mm and the new beam model's does not before 10 mm (its fold lies a
     # little farther): at 10 mm the two forces lie on different branches, 70 % apart, and compare nothing;
     # the old model has snapped there too, so its cell stays
-    from validation.family_report import cells_of
+    from validation.report.family import cells_of
 
     columns = tuple((2e-3 * k,) for k in range(1, 6))
     row = Row("II", "single", (8,), columns, False)

@@ -10,7 +10,7 @@ import pytest
 import corot
 from corot.estimate import MarkerEstimator
 from geometry import DesignError, FinRayDesign
-from validation.estimate_study import StudyCase, front_markers, sample_field, solve_case
+from validation.studies.markers import StudyCase, front_markers, sample_field, solve_case
 
 DESIGN = FinRayDesign()
 

@@ -11,8 +11,8 @@ import pytest
 from corot import BeamSpec, ModelError, from_design, sense
 from corot.spec import DEFAULT
 from geometry import FinRayDesign
-from validation.calibration import load_calibration
-from validation.cli import main
+from validation.fit.calibration import load_calibration
+from validation.cli.main import main
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -65,9 +65,9 @@ def test_models_and_results_print_short_summaries():
 
 
 def test_sense_imports_neither_the_reference_nor_the_optimisers():
-    code = ("import sys, io, contextlib; from validation.cli import main\n"
+    code = ("import sys, io, contextlib; from validation.cli.main import main\n"
             "with contextlib.redirect_stdout(io.StringIO()): main(['sense', '--node', '5', '--disp', '10mm', '--json'])\n"
-            "print([m for m in ('reference_fem', 'scipy.optimize', 'numba', 'scipy.sparse', 'validation.pipeline',"
+            "print([m for m in ('reference_fem', 'scipy.optimize', 'numba', 'scipy.sparse', 'validation.run.pipeline',"
             " 'matplotlib') if m in sys.modules])")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT,
                          env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"})
@@ -76,7 +76,7 @@ def test_sense_imports_neither_the_reference_nor_the_optimisers():
 
 
 def test_a_calibration_is_a_spec():
-    from validation.calibration import Calibration
+    from validation.fit.calibration import Calibration
 
     best = load_calibration()["best"]
     spec = Calibration(**best).spec()

@@ -71,7 +71,7 @@ def test_without_the_guards_newton_lands_on_a_distant_state_silently(mesh, tip_p
 
 
 def test_a_single_pad_force_beyond_the_folding_paths_largest_force_ends_at_once(mesh, tip_path):
-    from validation.runner import path_force_limit
+    from validation.run.reference import path_force_limit
 
     path = tip_path
     limit = path_force_limit(path)

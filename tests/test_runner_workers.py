@@ -15,7 +15,7 @@ pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR
 CHILD = textwrap.dedent("""
     import multiprocessing as mp, sys, time
     from concurrent.futures import ProcessPoolExecutor
-    from validation.runner import init_worker
+    from validation.run.executor import init_worker
 
     def work(x):
         time.sleep(60)
@@ -56,7 +56,7 @@ def test_workers_end_when_the_parent_is_killed(tmp_path):
 
 BLAS_CHILD = textwrap.dedent("""
     import ctypes, json, numpy
-    from validation.runner import init_worker
+    from validation.run.executor import init_worker
 
     def threads():
         libs = {ln.split()[-1] for ln in open("/proc/self/maps") if "openblas" in ln and ln.rstrip().endswith(".so")}

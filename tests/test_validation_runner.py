@@ -6,10 +6,10 @@ import os
 import numpy as np
 import pytest
 
-from validation import runner
+from validation.run import executor, jobs as keys, reference
 from validation.cases import CaseError, load_cases
 from validation.metric import error_ratio, force_error, summarise
-from validation.pipeline import ModelRun, ModelVariant, RunConfig, evaluate
+from validation.run.pipeline import ModelRun, ModelVariant, RunConfig, evaluate
 from validation.records import ReferenceOutcome
 
 
@@ -51,28 +51,28 @@ def small_job():
 
 
 def test_cache_makes_a_second_run_free_and_resumes_after_interruption(tmp_path, small_job, monkeypatch):
-    first = runner.run_jobs([small_job], cache_dir=tmp_path, progress=False)[0]
+    first = executor.run_jobs([small_job], cache_dir=tmp_path, progress=False)[0]
     assert first.converged and len(list(tmp_path.glob("*.json"))) == 1
     assert not list(tmp_path.glob("*.tmp"))  # written atomically
 
     def boom(job):
         raise AssertionError("a cached job was computed again")
 
-    monkeypatch.setattr(runner, "run_reference_job", boom)
-    again = runner.run_jobs([small_job], cache_dir=tmp_path, progress=False)[0]
+    monkeypatch.setattr(reference, "run_reference_job", boom)
+    again = executor.run_jobs([small_job], cache_dir=tmp_path, progress=False)[0]
     assert again.to_json() == first.to_json()
     # a different load case has a different key
     other = RunConfig(quick=True).job([5], "disp", [[1e-3], [2.5e-3]])
-    assert other.key(runner.code_version()) != small_job.key(runner.code_version())
+    assert other.key(keys.code_version()) != small_job.key(keys.code_version())
 
 
 def test_dask_cluster_gives_the_same_result_as_a_local_run(tmp_path, small_job):
     distributed = pytest.importorskip("distributed")
-    local = runner.run_jobs([small_job], cache_dir=None, progress=False)[0]
+    local = executor.run_jobs([small_job], cache_dir=None, progress=False)[0]
     force = RunConfig(quick=True).job([5], "force", local.forces_N * 1.01, start_disp=small_job.path)
-    local_f, _ = runner.run_reference_job(force)  # computes its own displacement path
+    local_f, _ = reference.run_reference_job(force)  # computes its own displacement path
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cl:
-        remote, remote_f = runner.run_jobs([small_job, force], scheduler=cl.scheduler_address, cache_dir=tmp_path,
+        remote, remote_f = executor.run_jobs([small_job, force], scheduler=cl.scheduler_address, cache_dir=tmp_path,
                                            progress=False)
     assert np.allclose(remote.forces_N, local.forces_N, rtol=1e-12)
     # the force job got the states of the path from the client (the worker shares no disk)
@@ -97,7 +97,7 @@ def test_a_force_beyond_the_references_path_is_named_in_the_na_reason(monkeypatc
                 out.append(ReferenceOutcome([[np.nan]] * n, [[np.nan]] * n, False, "stalled (stub)"))
         return out
 
-    monkeypatch.setattr(runner.Runner, "run", fake_run)
+    monkeypatch.setattr(executor.Runner, "run", fake_run)
     config = RunConfig(quick=True, progress=False)
     recs = evaluate(config, [Table("II", "", (row,))], [ModelRun(ModelVariant("m", length_model="rigid", mu=0.37))])
     assert len(recs) == len(row.columns)
@@ -126,7 +126,7 @@ def test_a_reference_state_beyond_its_validity_gives_no_error_and_says_why(monke
                                         max_strain=strains[:n], strain_at_m=[(1e-3, 2e-3)] * n))
         return out
 
-    monkeypatch.setattr(runner.Runner, "run", fake_run)
+    monkeypatch.setattr(executor.Runner, "run", fake_run)
     config = RunConfig(quick=True, progress=False)
     recs = evaluate(config, [Table("II", "", (row,))], [ModelRun(ModelVariant("m", length_model="rigid", mu=0.37))])
     assert np.all(np.isfinite([r.error_pct for r in recs[:-1]])) and not any(r.reason for r in recs[:-1])
@@ -140,18 +140,18 @@ def test_force_jobs_share_their_rows_displacement_path(tmp_path, monkeypatch):
 
     cfg = RunConfig(quick=True)
     D = [[1e-3], [2e-3]]
-    by_disp = runner.run_jobs([cfg.job([5], "disp", D)], cache_dir=None, progress=False)[0]
+    by_disp = executor.run_jobs([cfg.job([5], "disp", D)], cache_dir=None, progress=False)[0]
     F0 = by_disp.forces_N
     jobs = [cfg.job([5], "force", F0 * s, start_disp=D) for s in (1.02, 0.97)]
     calls = []
-    real = runner.run_reference_job
+    real = reference.run_reference_job
 
     def counting(job, *states, **kw):
         calls.append((job.loading, bool(states) and states[0] is not None))
         return real(job, *states, **kw)
 
-    monkeypatch.setattr(runner, "run_reference_job", counting)
-    got = runner.run_jobs(jobs, cache_dir=tmp_path, progress=False)
+    monkeypatch.setattr(reference, "run_reference_job", counting)
+    got = executor.run_jobs(jobs, cache_dir=tmp_path, progress=False)
     # one displacement path (the parent), then both force jobs started from its states
     assert calls == [("disp", False), ("force", True), ("force", True)]
     assert len(list(tmp_path.glob("*.states.npy"))) == 1
@@ -164,7 +164,7 @@ def test_force_jobs_share_their_rows_displacement_path(tmp_path, monkeypatch):
         assert np.allclose(g.displacements_m, guided.displacements_m, rtol=1e-6)
     # a new variant of the row in a new process: the states come from disk, no path is recomputed
     calls.clear()
-    runner.run_jobs([cfg.job([5], "force", F0 * 1.01, start_disp=D)], cache_dir=tmp_path, progress=False)
+    executor.run_jobs([cfg.job([5], "force", F0 * 1.01, start_disp=D)], cache_dir=tmp_path, progress=False)
     assert calls == [("force", True)]
 
 
@@ -181,25 +181,25 @@ def test_a_change_in_geometry_code_misses_the_cache(tmp_path, small_job, monkeyp
         src = os.path.dirname(pkg.__file__)
         roots.append(shutil.copytree(src, tmp_path / "code" / os.path.basename(src),
                                      ignore=shutil.ignore_patterns("__pycache__")))
-    monkeypatch.setattr(runner, "code_version", lambda real=runner.code_version: real(roots))
+    monkeypatch.setattr(keys, "code_version", lambda real=keys.code_version: real(roots))
     calls = []
 
     def fake(job, *args, **kw):  # a stand-in solve: only whether it runs matters here
         calls.append(job.loading)
         return ReferenceOutcome([[0.1], [0.2]], [[1e-3], [2e-3]], True, "stub"), np.zeros((2, 3))
 
-    monkeypatch.setattr(runner, "run_reference_job", fake)
+    monkeypatch.setattr(reference, "run_reference_job", fake)
     cache = tmp_path / "cache"
-    runner.run_jobs([small_job], cache_dir=cache, progress=False)
-    runner.run_jobs([small_job], cache_dir=cache, progress=False)
+    executor.run_jobs([small_job], cache_dir=cache, progress=False)
+    executor.run_jobs([small_job], cache_dir=cache, progress=False)
     assert calls == ["disp"]  # the second run is a cache hit
     with open(roots[0] / "frame.py", "a") as fh:
         fh.write("\n# a change in the beam frame's code\n")
-    runner.run_jobs([small_job], cache_dir=cache, progress=False)
+    executor.run_jobs([small_job], cache_dir=cache, progress=False)
     assert calls == ["disp", "disp"]
     # and the result format version is part of the key as well
-    monkeypatch.setattr(runner, "RESULT_FORMAT", runner.RESULT_FORMAT + 1)
-    runner.run_jobs([small_job], cache_dir=cache, progress=False)
+    monkeypatch.setattr(keys, "RESULT_FORMAT", keys.RESULT_FORMAT + 1)
+    executor.run_jobs([small_job], cache_dir=cache, progress=False)
     assert calls == ["disp", "disp", "disp"]
 
 
@@ -207,13 +207,13 @@ def test_the_runner_keeps_a_bounded_number_of_paths_in_memory(tmp_path, monkeypa
     def fake(job, *args, **kw):
         return ReferenceOutcome([[0.1]], [[1e-3]], True, "stub"), np.zeros((1, 3))
 
-    monkeypatch.setattr(runner, "run_reference_job", fake)
+    monkeypatch.setattr(reference, "run_reference_job", fake)
     cfg = RunConfig(quick=True)
-    r = runner.Runner(cache_dir=None, progress=False, max_states=2)
+    r = executor.Runner(cache_dir=None, progress=False, max_states=2)
     jobs = [cfg.job([k], "disp", [[1e-3]]) for k in (2, 3, 4)]
     r.run(jobs)
     assert len(r.states) == 2  # the least recently used path was dropped
-    version = runner.code_version()
+    version = keys.code_version()
     assert r.states_of(jobs[0], version) is None and r.states_of(jobs[2], version) is not None
 
 
@@ -221,7 +221,7 @@ def test_a_figures_reference_field_is_the_state_of_its_table_cell(tmp_path, monk
     # the deformed-shape figures start from the row's cached displacement path, as the table's force
     # job does: the same equilibrium (to Newton's tolerance), and no displacement path is solved again
     from validation.cases import Row, Table
-    from validation.pipeline import reference_fields
+    from validation.run.pipeline import reference_fields
 
     row = Row(table="T", group="single", nodes=(5,), columns=((1e-3,), (2e-3,)), excluded_from_average=False)
     config = RunConfig(quick=True, progress=False, cache_dir=tmp_path)
@@ -229,13 +229,13 @@ def test_a_figures_reference_field_is_the_state_of_its_table_cell(tmp_path, monk
     r = config.runner()
     records = evaluate(config, [Table("T", "", (row,))], [ModelRun(model)], runner=r)
     calls = []
-    real = runner.run_reference_job
+    real = reference.run_reference_job
 
     def counting(job, *args, **kw):
         calls.append(job.loading)
         return real(job, *args, **kw)
 
-    monkeypatch.setattr(runner, "run_reference_job", counting)
+    monkeypatch.setattr(reference, "run_reference_job", counting)
     ((_, j, beam, outcome),) = reference_fields(config, model, [row], [1], runner=r)
     assert calls == ["force"]
     assert outcome.converged and outcome.field is not None
@@ -248,8 +248,8 @@ def test_a_figures_reference_field_is_the_state_of_its_table_cell(tmp_path, monk
 
 
 def test_finray_tables_runs_the_calibrated_model_the_papers_mu_and_each_studys_variants():
-    from validation.calibration import Calibration
-    from validation.cli_tables import model_runs
+    from validation.fit.calibration import Calibration
+    from validation.studies.tables import model_runs
 
     cases = load_cases()
     cal = Calibration(length_model="rigid", shear=True, mu=0.4, E_scale=1.0, rms_force_error_pct=0.1,
@@ -272,14 +272,14 @@ def test_a_force_above_a_folding_paths_largest_force_is_na_at_once_also_from_the
     # force up to the fold bounds the force jobs
     cfg = RunConfig(quick=True)
     D = [[8e-3], [10e-3]]
-    parent = runner.run_jobs([cfg.job([9], "disp", D)], cache_dir=tmp_path, progress=False)[0]
+    parent = executor.run_jobs([cfg.job([9], "disp", D)], cache_dir=tmp_path, progress=False)[0]
     assert parent.converged and parent.stable and len(parent.snaps) == 1, parent.message
     assert parent.path_force_limit is not None
     assert parent.path_force_limit >= parent.snaps[0]["force_before_N"][0] - 1e-9
     assert parent.path_force_limit >= parent.forces_N[0, 0]
     above = [[parent.forces_N[0, 0]], [1.05 * parent.path_force_limit]]
     # a new Runner: the parent's states and its limit come from disk
-    got = runner.Runner(cache_dir=tmp_path, progress=False).run([cfg.job([9], "force", above, start_disp=D)])[0]
+    got = executor.Runner(cache_dir=tmp_path, progress=False).run([cfg.job([9], "force", above, start_disp=D)])[0]
     assert np.isfinite(got.forces_N[0, 0])  # the 8 mm force is found from its own state
     # the early verdict (solve_reference's force_limit), not the end of a search
     assert "no equilibrium on the connected path" in got.waypoint_message(1)

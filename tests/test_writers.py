@@ -2,7 +2,7 @@
 well-formed Markdown, LaTeX, CSV, JSON, figures and the report.
 
 Every expected statistic is computed here with numpy from the synthetic error ratios, independently of
-validation.metric and validation.layout.
+validation.metric and validation.report.layout.
 """
 
 import csv
@@ -13,7 +13,13 @@ import re
 import numpy as np
 import pytest
 
-from validation import figures, latex, layout, markdown, paper, records as rec_io, report
+from validation.report import figures as figures
+from validation.report import latex as latex
+from validation.report import layout as layout
+from validation.report import markdown as markdown
+from validation import paper
+from validation import records as rec_io
+from validation.report import outputs as report
 from validation.records import ErrorRecord
 
 NAN = float("nan")

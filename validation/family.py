@@ -28,7 +28,7 @@ import numpy as np
 
 from geometry.inputs import InputError, loads_json, read_text
 
-from .cases import CaseError, Row, Table
+from validation.cases import CaseError, Row, Table
 
 __all__ = ["FamilyDesign", "DesignFamily", "load_family", "design_cases", "SPLITS", "PUSH_FRACTIONS"]
 

@@ -42,7 +42,7 @@ def _frozen_array(a, ndim: int = 2) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class ReferenceOutcome:
-    """The result of one reference job (``validation.runner.ReferenceJob``).
+    """The result of one reference job (``validation.run.jobs.ReferenceJob``).
 
     Attributes
     ----------
@@ -297,7 +297,7 @@ def write_records_csv(records, path, paper_tables: dict | None = None) -> Path:
     ``paper_tables`` maps a study's table id to the paper table whose
     published values to join.
     """
-    from .paper import paper_error
+    from validation.paper import paper_error
 
     path = Path(path)
     keys = [f.name for f in fields(ErrorRecord)] + ["paper_error_pct"]

@@ -26,7 +26,7 @@ def plot_marker_case(mesh, model, design, cases, sol, path, n_markers: int = 12,
     from matplotlib.tri import Triangulation
     from reference_fem.assembly import discretise
 
-    from .estimate_study import front_markers, sample_field
+    from validation.studies.markers import front_markers, sample_field
 
     plt = _pyplot()
     picks = [c for c in cases if len(c.heights_m) == 1][len([c for c in cases if len(c.heights_m) == 1]) // 2:][:1]
@@ -78,7 +78,7 @@ def plot_marker_case(mesh, model, design, cases, sol, path, n_markers: int = 12,
 
 def plot_error_vs_noise(results, sigmas, counts, path) -> None:
     """RMS force error [%] and height error [mm] of single contacts against σ, one line per marker count."""
-    from .estimate_study import _summary
+    from validation.studies.markers import _summary
 
     plt = _pyplot()
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.8))

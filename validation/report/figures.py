@@ -118,7 +118,7 @@ def plot_error_lines(records, path, table: str = "II", models=None, method: str 
     max_per_panel : int
         Models drawn in one panel before each gets its own.
     """
-    from .paper import paper_errors
+    from validation.paper import paper_errors
 
     plt = _pyplot()
     sel, names = _select(records, table, models, method)

@@ -33,10 +33,11 @@ import numpy as np
 
 from geometry.depth import DEFAULT_PLANE, strain_weight
 
-from .cases import Row, Table
-from .metric import error_ratio, force_error
-from .records import BeamRow, ErrorRecord, ReferenceOutcome
-from .runner import ReferenceJob, Runner
+from validation.cases import Row, Table
+from validation.metric import error_ratio, force_error
+from validation.records import BeamRow, ErrorRecord, ReferenceOutcome
+from validation.run.jobs import ReferenceJob
+from validation.run.executor import Runner
 
 __all__ = ["ModelVariant", "ModelRun", "RunConfig", "beam_row", "reference_by_displacement", "plan_rows",
            "error_records", "evaluate", "reference_fields", "short_name"]

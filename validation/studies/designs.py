@@ -1,16 +1,15 @@
 """``finray designs``: the beam model against the reference over a family of designs.
 
 The steps (:func:`run_family`): the reference by displacement of every row
-of every design (:func:`validation.joint_fit.family_references`, one run of
+of every design (:func:`validation.fit.joint_fit.family_references`, one run of
 the cached, parallel or Dask runner), the beam forces of the model under
 test and of the comparison model, the reference loaded by the tested
 model's forces (one force job per row, started from the row's displacement
 path, as ``finray tables`` does) for the paper's e, then one table per
-design, the summary and the figure (:mod:`validation.family_report`).
+design, the summary and the figure (:mod:`validation.report.family`).
 """
 
 from __future__ import annotations
-
 import dataclasses
 import json
 import logging
@@ -18,36 +17,19 @@ import time
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-
 import numpy as np
-
-from reference_fem.cli import one_line_errors
-
-from .depth_fit import idealisation_note
-
-__all__ = ["register", "run_designs", "run_family", "FamilyResult", "OLD_RULE"]
+from validation.fit.depth_fit import idealisation_note
 
 log = logging.getLogger(__name__)
+
 
 #: The comparison model: the packaged calibration before the joint rule (rigid zones of mu·R_node, mu
 #: fitted on Table II of the default design), everything else as the packaged default.
 #: The committed Table II fit of the radius rule (validation/data/calibration.json, its "best").
 _MU_II = json.loads(resources.files("validation").joinpath("data/calibration.json").read_text())["best"]["mu"]
+
+
 OLD_RULE = {"joints": "radius", "mu": _MU_II, "name": f"radius rule (mu = {_MU_II:.3f}, Table II fit)"}
-
-
-def register(sub, run_options) -> None:
-    """Add the ``designs`` subcommand (``run_options`` adds the reference options shared with ``tables``)."""
-    d = sub.add_parser("designs", help="the beam model against the reference over a family of designs")
-    d.add_argument("--out", required=True, metavar="DIR", help="output folder")
-    d.add_argument("--designs", metavar="FILE", help="a design file of your own (same format as "
-                                                     "validation/data/designs.json; default: the packaged family)")
-    d.add_argument("--model", metavar="FILE.json", help="the beam model to test (a spec written by "
-                                                        "finray calibrate --write; default: the packaged one)")
-    d.add_argument("--only", default=None, help="comma list of design ids (default: every design of the file)")
-    d.add_argument("--no-e", action="store_true", help="force errors only (no reference force jobs for e)")
-    run_options(d, with_design=False)
-    d.set_defaults(func=run_designs)
 
 
 @dataclass(frozen=True)
@@ -64,7 +46,7 @@ def _beam_forces(spec, target):
     and False if it cannot be built), and the reason it cannot ("" if it can)."""
     from corot import ModelError
 
-    from .joint_fit import row_path
+    from validation.fit.joint_fit import row_path
 
     try:
         model = spec.build(target.design)
@@ -109,9 +91,9 @@ def _reference_under(config, targets, F_new, runner, with_e: bool):
 
 def run_family(config, family, spec, old_spec, out: Path, with_e: bool = True) -> FamilyResult:
     """Evaluate ``spec`` (and ``old_spec``'s forces) on every design of ``family``; write the report to ``out``."""
-    from . import family_report as fr
-    from .family import design_cases
-    from .joint_fit import family_references
+    from validation.report import family as fr
+    from validation.family import design_cases
+    from validation.fit.joint_fit import family_references
 
     t0 = time.perf_counter()
     runner = config.runner()
@@ -157,43 +139,3 @@ def _setup(config, spec, old_spec, family, timings) -> str:
         f"- new: {spec.describe()}" + (f" ({spec.source})" if spec.source else ""),
         f"- old: {old_spec.describe()}",
         "- timings [s]: " + ", ".join(f"{k} {v:.1f}" for k, v in timings.items())])
-
-
-def _select(family, only):
-    from .cases import CaseError
-    from .family import DesignFamily
-
-    if only is None:
-        return family
-    ids = [s.strip() for s in only.split(",") if s.strip()]
-    if not ids:
-        raise CaseError(f"--only needs at least one design id of {family.source}")
-    return DesignFamily(designs=tuple(family.get(i) for i in ids), source=family.source)
-
-
-@one_line_errors("designs")
-def run_designs(args) -> int:
-    """``finray designs``: evaluate, write the report, print the summary (exit 0)."""
-    from corot.spec import DEFAULT, load_spec
-
-    from .cli_tables import _config, _folder
-    from .family import load_family
-    from .family_report import _aggregate, _f
-
-    family = _select(load_family(args.designs), args.only)
-    args.design = None
-    config = _config(args)
-    spec = config.inherit(load_spec(args.model) if args.model else DEFAULT)
-    old_spec = config.inherit(DEFAULT.replace(**OLD_RULE))
-    out = _folder(args.out, "--out")
-    result = run_family(config, family, spec, old_spec, out, with_e=not args.no_e)
-    for s in result.summaries:
-        print(f"{s.split:<9} {s.design:<40} force new {_f(s.mean_force_new)}/{_f(s.max_force_new)} %, "
-              f"old {_f(s.mean_force_old)}/{_f(s.max_force_old)} %, e {_f(s.mean_e_new)}/{_f(s.max_e_new)} %")
-    for split in ("training", "held-out"):
-        agg = _aggregate(result.summaries, split)
-        if agg:
-            print(f"{split}: worst design mean |force error| {_f(agg['worst_mean_force_new'])} %, "
-                  f"max {_f(agg['worst_max_force_new'])} %")
-    print(f"\nwritten to {out}/summary.md in {result.timings['total_s']:.1f} s")
-    return 0

@@ -3,7 +3,7 @@
 :func:`table_layout` turns the error records of one table, model and method
 into blocks of lines of cells, each cell already formatted (a number, its
 paper value, the number of its N.A. note). A renderer only joins the cells
-in its own syntax (``validation.markdown``, ``validation.latex``).
+in its own syntax (``validation.report.markdown``, ``validation.report.latex``).
 :func:`summary_table` gives the statistics of every table, group, model and
 method.
 
@@ -29,8 +29,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .metric import summarise
-from .paper import paper_error, paper_summary, paper_table_of
+from validation.metric import summarise
+from validation.paper import paper_error, paper_summary, paper_table_of
 
 __all__ = ["METRICS", "EXCLUDED_NOTE", "Cell", "Line", "Block", "TableLayout", "table_layout", "summary_table",
            "fmt", "PARENTHESIS_NOTE", "STATS_NOTE"]

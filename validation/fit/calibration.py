@@ -27,7 +27,7 @@ from scipy.optimize import minimize_scalar
 
 from geometry.depth import DEFAULT_PLANE
 
-from .pipeline import ModelVariant
+from validation.run.pipeline import ModelVariant
 
 __all__ = ["CANDIDATES", "Calibration", "calibrate", "default_beam_options", "single_node_forces", "mu_bound"]
 

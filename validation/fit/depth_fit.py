@@ -1,11 +1,11 @@
 """The depth law's constants, fitted once on 3D spot cases and validated on held-out ones.
 
 Data: the 3D spot dataset (``validation/data/depth_3d.json``, made by
-``validation/depth_cases.py``): per case the 3D solid's pad forces and the
+``validation/studies/depth_cases.py``): per case the 3D solid's pad forces and the
 2D plane-stress and plane-strain forces on the same in-plane mesh. The law
 (``geometry.depth.DepthLaw``) is f = 1/(1 + (ℓ/b)^p), ℓ = c·√(h̄·s).
 
-Steps (``python -m validation.depth_fit [--write]``):
+Steps (``python -m validation.fit.depth_fit [--write]``):
 
 1. :func:`weight_curves`: for every training case, the 2D depth-aware
    force as a function of f, from solves at interior f and the dataset's
@@ -123,7 +123,7 @@ def fit_law(curves, start=(4.0, 1.5)) -> tuple[DepthLaw, float, float]:
     opt = minimize(rms, start, method="Nelder-Mead", options={"xatol": 1e-5, "fatol": 1e-9, "maxiter": 2000})
     if not opt.success:
         raise RuntimeError(f"the depth law's fit did not converge: {opt.message}")
-    law = DepthLaw(float(opt.x[0]), float(opt.x[1]), source="validation/depth_fit.py on the training 3D cases "
+    law = DepthLaw(float(opt.x[0]), float(opt.x[1]), source="validation/fit/depth_fit.py on the training 3D cases "
                                                             "of validation/data/depth_3d.json")
     e = _errors(law, curves)
     return law, 100 * float(np.sqrt(np.mean(e**2))), 100 * float(np.abs(e).max())
@@ -238,9 +238,9 @@ def idealisation_note(design: FinRayDesign, plane: str) -> str:
 
 
 def main(argv=None) -> int:
-    from .depth_cases import DATA_FILE, load_dataset
+    from validation.studies.depth_cases import DATA_FILE, load_dataset
 
-    p = argparse.ArgumentParser(prog="python -m validation.depth_fit", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="python -m validation.fit.depth_fit", description=__doc__.split("\n\n")[0])
     p.add_argument("--data", default=str(DATA_FILE), help="the 3D spot dataset (validation/data/depth_3d.json)")
     p.add_argument("--write", action="store_true", help="write validation/data/depth_law.json and print the table")
     args = p.parse_args(argv)

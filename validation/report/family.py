@@ -4,7 +4,7 @@ For every design of a family and every cell (a loaded node of one column of
 one row, :func:`validation.family.design_cases`) a :class:`DesignCell` holds
 the reference force F_ref(D), the force of the beam model under test
 (``new``) and of the model it is compared with (``old``), their force errors
-(:func:`validation.joint_fit.scaled_force_error`), and the paper's error
+(:func:`validation.fit.joint_fit.scaled_force_error`), and the paper's error
 ratio e = (u_ref − D)/D of the model under test, u_ref the reference's pad
 displacement under that model's forces. :func:`summarise_designs` gives per
 design the mean and max |force error| of both models and the mean and max
@@ -70,17 +70,17 @@ class DesignSummary:
 
 
 def cells_of(target, F_new, F_old, u_ref, e_reasons, snapped=None) -> list[DesignCell]:
-    """The cells of one design (a :class:`validation.joint_fit.DesignTarget`).
+    """The cells of one design (a :class:`validation.fit.joint_fit.DesignTarget`).
 
     ``F_new``, ``F_old``, ``u_ref`` are per row (n_col, n_node) arrays [N], [N], [m]; ``e_reasons`` per
     row the reason a column has no u_ref ("" where it has); ``snapped`` = (new, old), per row (n_col,)
-    bool, the columns each beam model reached through a snap (:func:`validation.joint_fit.row_path`).
+    bool, the columns each beam model reached through a snap (:func:`validation.fit.joint_fit.row_path`).
 
     A cell where a beam model and the reference lie on different sides of a snap (one has snapped, the
     other not yet) compares two branches, not two stiffnesses: that model's force error (and e) is N.A.
     there, with the reason, and stays out of the design's mean and max.
     """
-    from .joint_fit import reference_post_snap, scaled_force_error
+    from validation.fit.joint_fit import reference_post_snap, scaled_force_error
 
     out = []
     for r, row in enumerate(target.rows):

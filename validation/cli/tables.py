@@ -1,30 +1,18 @@
-"""``finray tables`` and ``finray calibrate``: regenerate the paper's tables against the reference."""
+"""``finray tables`` and ``finray calibrate``: the options, then the studies they run."""
 
 from __future__ import annotations
-
 import argparse
 import dataclasses
 import logging
-import time
-from dataclasses import dataclass
 from pathlib import Path
-
-import numpy as np
-
 from geometry.units import dumps_json
 from reference_fem.cli import check_output_file, one_line_errors
-
-from .depth_fit import idealisation_note
-from .report import MAIN, RunSummary, write_outputs
-
-__all__ = ["register", "run_tables", "run_calibrate", "regenerate", "model_runs", "TablesResult"]
+from validation.studies.tables import TABLE_IDS, regenerate
 
 log = logging.getLogger(__name__)
 
-TABLE_IDS = ("II", "III", "IV")
 
-
-def _run_options(p: argparse.ArgumentParser, with_design: bool = True) -> None:
+def run_options(p: argparse.ArgumentParser, with_design: bool = True) -> None:
     p.add_argument("--quick", action="store_true", help="coarse reference mesh (CI): within 2 %% of the mesh limit")
     p.add_argument("--mesh-size", default=None, help="reference target element size, e.g. 0.25mm")
     p.add_argument("--jobs", type=int, default=2, help="local worker processes (default 2)")
@@ -52,7 +40,7 @@ def register(sub) -> None:
     t.add_argument("--all-models", action="store_true",
                    help="run the held-out tables with every calibrated model, not only the best")
     t.add_argument("--gates", action="store_true", help="check the CI accuracy gates; exit 1 if one fails")
-    _run_options(t)
+    run_options(t)
     t.set_defaults(func=run_tables)
 
     c = sub.add_parser("calibrate", help="fit mu (and optionally E) per effective-length model on Table II; "
@@ -66,7 +54,7 @@ def register(sub) -> None:
                                                           "file (the packaged model's constants)")
     c.add_argument("--designs", metavar="FILE", help="the design file of --family (default: the packaged family)")
     c.add_argument("--cases", metavar="FILE", help="fit on table II of this case file (default: the paper's)")
-    _run_options(c)
+    run_options(c)
     c.set_defaults(func=run_calibrate)
 
 
@@ -90,8 +78,8 @@ def _config(args):
     """
     from geometry import FinRayDesign, parse_quantity
 
-    from .pipeline import RunConfig
-    from .runner import default_cache_dir
+    from validation.run.pipeline import RunConfig
+    from validation.run.cache import default_cache_dir
 
     design = FinRayDesign.load(args.design) if getattr(args, "design", None) else FinRayDesign()
     size = parse_quantity(args.mesh_size, "m", "--mesh-size") if args.mesh_size else None
@@ -124,9 +112,9 @@ def run_calibrate(args) -> int:
     With ``--design FILE``: refit the joint rule's constants on that design alone (the per-design
     fallback, :func:`run_calibrate_design`).
     """
-    from .calibration import calibrate, save_calibration
-    from .cases import load_cases
-    from .pipeline import reference_by_displacement
+    from validation.fit.calibration import calibrate, save_calibration
+    from validation.cases import load_cases
+    from validation.run.pipeline import reference_by_displacement
 
     check_output_file(args.write, "--write")
     if args.family and args.design:
@@ -169,8 +157,8 @@ def run_calibrate_family(args, config) -> int:
 
     from corot.spec import DEFAULT
 
-    from .family import design_cases, load_family
-    from .joint_fit import family_references, fit_joint_constants, fitting_cells
+    from validation.family import design_cases, load_family
+    from validation.fit.joint_fit import family_references, fit_joint_constants, fitting_cells
 
     family = load_family(args.designs)
     training = family.split("training")
@@ -187,7 +175,7 @@ def run_calibrate_family(args, config) -> int:
         f"{family.source}, {where}): rms force error {solid.rms_force_error_pct:.3g} % over {solid.n_cells} cells"))
     if args.write:
         data = {"model": spec.to_dict(), "reference": where, "plane": config.plane, "designs": family.source,
-                "cells": "single-node rows at 10 % and 25 % of the width (validation.joint_fit.fitting_cells)",
+                "cells": "single-node rows at 10 % and 25 % of the width (validation.fit.joint_fit.fitting_cells)",
                 "solid": solid.to_dict(), "radius": radius.to_dict(), "spring": spring.to_dict()}
         Path(args.write).write_text(json.dumps(data, indent=2) + "\n")
     print(f"joint rules fitted on {len(training)} training designs against the {where} ({solid.n_cells} cells)")
@@ -211,8 +199,8 @@ def run_calibrate_design(args, config) -> int:
 
     from corot.spec import DEFAULT
 
-    from .family import FamilyDesign, design_cases
-    from .joint_fit import fit_joint_constants, force_errors, family_references
+    from validation.family import FamilyDesign, design_cases
+    from validation.fit.joint_fit import fit_joint_constants, force_errors, family_references
 
     target = family_references(config, [FamilyDesign(args.design, "training", config.design, {})],
                                design_cases)[0]
@@ -244,148 +232,6 @@ def run_calibrate_design(args, config) -> int:
     return 0
 
 
-@dataclass(frozen=True)
-class TablesResult:
-    """What ``regenerate`` made: the records, the calibrations (best first), the main model's name, timings [s]."""
-
-    records: list
-    calibrations: list
-    main_model: str
-    timings: dict
-
-
-def model_runs(cases, only, calibrations, all_models=False) -> tuple[list, list]:
-    """The tables to evaluate and the model runs of ``finray tables``: ``(tables, runs)``.
-
-    The best calibrated model runs on the selected tables with both control
-    methods, the paper's μ with the exact one (and, with ``all_models``,
-    every other calibration); each selected study runs its own variants on
-    the rows it takes.
-    """
-    from .paper import PAPER_MODEL
-    from .pipeline import ModelRun, ModelVariant, short_name
-
-    tables = [t for t in cases.tables if t.id in only]
-    main = tuple(t.id for t in tables)
-    runs = []
-    if calibrations:
-        runs.append(ModelRun(calibrations[0].variant(), ("exact", "paper"), main, short=MAIN))
-    runs.append(ModelRun(ModelVariant(**PAPER_MODEL), ("exact",), main, short="paper_mu"))
-    if all_models:
-        runs += [ModelRun(c.variant(), ("exact",), main, short=short_name(c.variant())) for c in calibrations[1:]]
-    for study in cases.studies:
-        if study.id in only:
-            tables.append(cases.study_table(study.id))
-            runs += [ModelRun(v, ("exact",), (study.id,)) for v in map(ModelVariant.from_dict, study.variants)]
-    return tables, runs
-
-
-def regenerate(config, out: Path, only=None, cases=None, all_models=False) -> TablesResult:
-    """Compute the selected tables and studies (default all of ``cases``); write tables, figures and report.md.
-
-    The steps: the reference by displacement of every row, the calibration
-    on Table II (if the cases have one), :func:`validation.pipeline.evaluate`
-    of the model runs (:func:`model_runs`), the figures, the outputs
-    (:func:`validation.report.write_outputs`).
-    """
-    from .calibration import calibrate
-    from .cases import load_cases
-    from .pipeline import evaluate, reference_by_displacement
-
-    t0 = time.perf_counter()
-    cases = cases or load_cases()
-    only = tuple(only) if only is not None else tuple(t.id for t in cases.tables) + tuple(s.id for s in cases.studies)
-    runner = config.runner()
-    has_II = any(t.id == "II" for t in cases.tables)
-    tables, _ = model_runs(cases, only, [], all_models)
-    rows = [r for t in tables for r in t.rows] + (list(cases.table("II").rows) if has_II else [])
-    disp = reference_by_displacement(config, rows, runner)
-    t_disp = time.perf_counter() - t0
-    cals = calibrate(config.design, cases.table("II").rows, disp, plane=config.plane) if has_II else []
-    t_cal = time.perf_counter() - t0 - t_disp
-    tables, runs = model_runs(cases, only, cals, all_models)
-    records = evaluate(config, tables, runs, disp_results=disp, runner=runner)
-    t_eval = time.perf_counter() - t0 - t_disp - t_cal
-    figs = _figures(config, out, records, runs[0] if runs[0].short == MAIN else None, cases, runner)
-    timings = {"reference_by_displacement_s": t_disp, "calibration_s": t_cal,
-               "beam_models_and_reference_by_force_s": t_eval, "total_s": time.perf_counter() - t0}
-    write_outputs(out, records, RunSummary(_setup(config, runs, timings), _calibration_table(cals)), figs)
-    return TablesResult(records, cals, runs[0].variant.name, timings)
-
-
-def _setup(config, runs, timings) -> str:
-    ref = (f"{config.mesh_label()}: P2 triangles, total-Lagrangian {config.material}, "
-           f"plane {config.plane} (thickness b = {config.design.b * 1e3:g} mm), {config.contact} contact "
-           "(frictionless pads that translate and tilt)")
-    design = ", ".join(f"{k} = {v:g}" for k, v in config.design.to_dict().items())
-    models = "; ".join(f"{r.label}: {r.variant.name} ({r.variant.describe()})" for r in runs
-                       if r.short in (MAIN, "paper_mu"))
-    return (f"- design (SI): {design}\n- reference: {ref}\n- {idealisation_note(config.design, config.plane)}\n"
-            f"- beam models: {models} (the paper's mu: its per-element Eq. 6 is invalid on the dense mesh at "
-            "mu = 0.7, so the joint-only form)\n"
-            "- timings [s]: " + ", ".join(f"{k} {v:.1f}" for k, v in timings.items()))
-
-
-def _calibration_table(cals) -> str:
-    if not cals:
-        return ""
-    lines = ["| model | mu | rms force error [%] | max [%] |", "|---|---:|---:|---:|"]
-    return "\n".join(lines + [f"| {c.name} | {c.mu:.4f} | {c.rms_force_error_pct:.3f} | {c.max_force_error_pct:.3f} |"
-                              for c in cals])
-
-
-#: The cells drawn as deformed shapes (paper Figs. 6, 11-15): (nodes, push of each [m]).
-DEFORMED_CASES = (((5,), (10e-3,)), ((4, 5), (10e-3, 10e-3)), ((2, 5, 8), (6e-3, 6e-3, 6e-3)))
-
-
-def _figure_cell(cases, nodes, D):
-    """The row and column of ``cases`` that hold the push ``D`` of ``nodes`` (a one-column row if none)."""
-    from .cases import Row
-
-    for t in cases.tables:
-        for row in t.rows:
-            for j, col in enumerate(row.columns):
-                if row.nodes == nodes and np.allclose(col, D):
-                    return row, j
-    return Row(table="figure", group="figure", nodes=nodes, columns=(tuple(D),), excluded_from_average=False), 0
-
-
-def _figures(config, out, records, main_run, cases, runner) -> list[str]:
-    """The error-line figure of every table and the main model's deformed shapes (none without a main
-    model); their file names."""
-    from . import figures
-    from .pipeline import reference_fields
-
-    out.mkdir(parents=True, exist_ok=True)
-    names = []
-    studies = {s.id: s.rows_from for s in cases.studies}
-    for table in dict.fromkeys(r.table for r in records):
-        path = out / f"error_lines_{table}.png"
-        figures.plot_error_lines(records, path, table=table, title=f"Error ratio per node, {table}",
-                                 paper_table=studies.get(table))
-        names.append(path.name)
-    if main_run is None:
-        return names
-    model = main_run.variant.build(config.design)
-    cells = [_figure_cell(cases, nodes, D) for nodes, D in DEFORMED_CASES]
-    for row, j, s, res in reference_fields(config, main_run.variant, [c[0] for c in cells], [c[1] for c in cells],
-                                           runner):
-        if not res.converged or res.field is None:
-            log.warning("deformed-shape figure %s skipped: %s", row.name, res.message)
-            continue
-        D = np.asarray(row.columns[j])
-        name = "deformed_" + "_".join(map(str, row.nodes)) + ".png"
-        e = (res.displacements_m[-1] - D) / D * 100
-        figures.plot_deformed_overlay(
-            model, s.solve.u,
-            res.field["points"], res.field["triangles"], res.field["vertex_displacements"], out / name,
-            labels=list(row.nodes), forces=s.forces_N,
-            title=f"nodes {row.name} at {'/'.join(f'{d * 1e3:g}' for d in D)} mm: "
-                  f"e = {', '.join(f'{v:+.2f}' for v in e)} %")
-        names.append(name)
-    return names
-
-
 def _check_reach(cases, design, source) -> None:
     """ValueError naming the row if a case pushes a node further than the finger's width (the reference's
     limit, ``reference_fem.solver.load_limits``), before any job runs."""
@@ -405,10 +251,10 @@ def run_tables(args) -> int:
     file, ``--only``, ``--gates`` without a table it gates, ``--out`` and
     ``--cache`` that are files.
     """
-    from . import markdown
-    from .cases import load_cases
-    from .gates import check_gates, paper_reproduction_gate
-    from .layout import summary_table
+    from validation.report import markdown as markdown
+    from validation.cases import load_cases
+    from validation.gates import check_gates, paper_reproduction_gate
+    from validation.report.layout import summary_table
 
     cases = load_cases(args.cases) if args.cases else load_cases()
     known = [t.id for t in cases.tables] + [s.id for s in cases.studies]

@@ -36,6 +36,10 @@ __all__ = ["guarded", "OutputError", "check_paths", "EXIT_OUTPUT", "EXIT_INTERRU
 
 log = logging.getLogger(__name__)
 
+class CliError(Exception):
+    """A usage error reported as one line."""
+
+
 EXIT_INTERRUPTED = 130  # 128 + SIGINT
 EXIT_TERMINATED = 143  # 128 + SIGTERM
 #: Exit code when the output cannot be written (stdout full, closed, or a pipe closed early).

@@ -1,8 +1,8 @@
-"""LaTeX renderer of the shared table layout (``validation.layout``): a booktabs ``table``."""
+"""LaTeX renderer of the shared table layout (``validation.report.layout``): a booktabs ``table``."""
 
 from __future__ import annotations
 
-from .layout import EXCLUDED_NOTE, PARENTHESIS_NOTE, STATS_NOTE, Cell, TableLayout, table_layout
+from validation.report.layout import EXCLUDED_NOTE, PARENTHESIS_NOTE, STATS_NOTE, Cell, TableLayout, table_layout
 
 __all__ = ["render_table", "table_latex"]
 
@@ -108,5 +108,5 @@ def render_table(lay: TableLayout) -> str:
 
 def table_latex(records, table: str, model: str, method: str = "exact", metric: str = "error_pct",
                 paper_tables: dict | None = None) -> str:
-    """The table of :func:`validation.markdown.table_markdown` as LaTeX (:func:`render_table`)."""
+    """The table of :func:`validation.report.markdown.table_markdown` as LaTeX (:func:`render_table`)."""
     return render_table(table_layout(records, table, model, method, metric, paper_tables))

@@ -65,7 +65,7 @@ def family_references(config, designs, cases_of, runner=None) -> list[DesignTarg
 
     Parameters
     ----------
-    config : validation.pipeline.RunConfig
+    config : validation.run.pipeline.RunConfig
         The reference's mesh, material, idealisation (``plane``), contact, workers and cache; its design is
         replaced by each of ``designs``.
     designs : sequence of validation.family.FamilyDesign
@@ -164,7 +164,7 @@ def fitting_cells(targets, columns=FIT_COLUMNS, single_only: bool = True) -> lis
     """``targets`` reduced to the cells a fit uses: the single-node rows (``single_only``) at ``columns``,
     with F_ref NaN (left out of the fit) at the cells at or past the reference's first snap on that row
     (:func:`before_snap`)."""
-    from .cases import Row
+    from validation.cases import Row
 
     out = []
     for t in targets:

@@ -18,21 +18,19 @@ coarse one).
 """
 
 from __future__ import annotations
-
 from pathlib import Path
-
 import numpy as np
-
 from geometry import FinRayDesign
 from geometry.depth import DEFAULT_PLANE
-
-from .depth_fit import idealisation_note
-
-__all__ = ["CASES", "run_snap_study", "register"]
+from validation.fit.depth_fit import idealisation_note
 
 #: the tip cases: contact labels, all pushed to ``D_END`` [m]
 CASES = ((9,), (8, 9), (7, 8, 9))
+
+
 D_END = 10e-3
+
+
 #: [m] the "before" state: this far short of the beam model's snap displacement
 BEFORE = 0.1e-3
 
@@ -60,7 +58,7 @@ def _reference(mesh, nodes, d):
 
 
 def _plot_path(nodes, beam_D, beam_F, ref, path) -> None:
-    from .figures import _pyplot
+    from validation.report.figures import _pyplot
 
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6, 4))
@@ -82,7 +80,7 @@ def _plot_shapes(model, nodes, states, path) -> None:
     """``states``: ((title, beam u, reference result), ...) side by side."""
     import matplotlib.tri as mtri
 
-    from .figures import _pyplot, draw_frame
+    from validation.report.figures import _pyplot, draw_frame
 
     plt = _pyplot()
     fig, axes = plt.subplots(1, len(states), figsize=(4.2 * len(states), 6))
@@ -143,34 +141,3 @@ def run_snap_study(out, quick: bool = False, cases=CASES, mesh_size: float | Non
                                     ("10 mm, after the snap", beam.solve.u, ref)], out / f"snap_{name}_shapes.png")
     (out / "snap.md").write_text("\n".join(lines) + "\n")
     return lines
-
-
-def register(sub) -> None:
-    """``finray snap``: the study above."""
-    p = sub.add_parser("snap", help="the tip cases past their snap in the beam model and the reference")
-    p.add_argument("--out", required=True, metavar="DIR")
-    p.add_argument("--quick", action="store_true", help="the coarse reference mesh")
-    p.add_argument("--mesh-size", default=None, help="the reference's element size, e.g. 1mm (one element "
-                                                     "through the walls: the quickest run; not with --quick)")
-    p.add_argument("--case", default=None, choices=["+".join(map(str, c)) for c in CASES],
-                   help="one tip case only (default all three; --quick --case 9 is the quickest run)")
-    p.set_defaults(func=_run)
-
-
-def _run(args) -> int:
-    try:
-        from geometry import parse_quantity
-
-        cases = CASES if args.case is None else [c for c in CASES if "+".join(map(str, c)) == args.case]
-        size = None if args.mesh_size is None else parse_quantity(args.mesh_size, "m", "--mesh-size")
-        if size is not None and (args.quick or not 0.1e-3 <= size <= 1e-3):
-            raise ValueError(f"--mesh-size must lie in 0.1mm..1mm (the limit), without --quick; got {args.mesh_size}")
-        lines = run_snap_study(args.out, quick=args.quick, cases=cases, mesh_size=size)
-    except RuntimeError as exc:
-        import sys
-
-        print(f"finray snap: no solution: {exc}", file=sys.stderr)
-        return 1
-    print("\n".join(lines[4:]))
-    print(f"wrote {Path(args.out) / 'snap.md'}")
-    return 0

@@ -12,7 +12,7 @@ A case that does not converge, whose 3D state at a waypoint is not stable
 (free tangent not positive definite), or whose 2D path passed a snap is
 recorded with its reason and no numbers.
 
-    python -m validation.depth_cases --out validation/data/depth_3d.json [--quick]
+    python -m validation.studies.depth_cases --out validation/data/depth_3d.json [--quick]
 
 Each solved case is kept as JSON in ``OUT.parts/`` (key: design, nodes,
 waypoints, meshes, max step), so an interrupted run resumes.
@@ -290,7 +290,7 @@ def load_dataset(path: Path | str = DATA_FILE) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m validation.depth_cases", description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m validation.studies.depth_cases", description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", default=str(DATA_FILE), help="the dataset JSON to write")
     ap.add_argument("--quick", action="store_true", help="the default design's node 5 only")
     ap.add_argument("--cached-only", action="store_true", help="write the cases already solved, solve none")

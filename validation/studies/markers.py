@@ -21,25 +21,18 @@ right. Reference solves are cached as npz files under ``<out>/cache``.
 """
 
 from __future__ import annotations
-
 import hashlib
 import json
 import logging
 import time
 from dataclasses import dataclass
 from pathlib import Path
-
 import numpy as np
-
 from geometry.depth import DEFAULT_PLANE
-from geometry.inputs import Count
-
-from .depth_fit import idealisation_note
-
-__all__ = ["StudyCase", "default_cases", "solve_case", "sample_field", "front_markers", "run_trials", "run_study",
-           "register"]
+from validation.fit.depth_fit import idealisation_note
 
 log = logging.getLogger(__name__)
+
 
 CACHE_VERSION = 1
 
@@ -288,6 +281,8 @@ def _target_table(results, n_markers, sigma) -> list[str]:
 
 
 SIGMAS = (0.02e-3, 0.05e-3, 0.1e-3)  # marker noise levels [m]
+
+
 COUNTS = (6, 12, 24)  # markers on the front beam
 
 
@@ -351,7 +346,7 @@ def _write(out, results, sigmas, counts, cases, sol, mesh, model, design, t_ref,
                for p in (1, 2) for n in counts for s in sigmas}
     (out / "estimate.json").write_text(json.dumps({"quick": quick, "summary": summary}, indent=1, default=float))
     (out / "estimate_frames.json").write_text(json.dumps(results, default=_plain))
-    from .figures_estimate import plot_error_vs_noise, plot_marker_case
+    from validation.report.figures_markers import plot_error_vs_noise, plot_marker_case
 
     plot_error_vs_noise(results, sigmas, counts, out / "estimate_noise.png")
     plot_marker_case(mesh, model, design, cases, sol, out / "estimate_finger.png")
@@ -384,24 +379,3 @@ def write_report(out, quick: bool = False) -> None:
     n_trials = len(results[0]["trials"])
     _write(out, results, sigmas, counts, cases, sol, mesh, corot.from_design(design), design, float("nan"),
            float("nan"), quick, n_trials)
-
-
-def register(sub) -> None:
-    """``finray estimate-validate``: the study above."""
-    p = sub.add_parser("estimate-validate", help="validate the marker estimator against the continuum reference")
-    p.add_argument("--out", required=True, metavar="DIR")
-    p.add_argument("--quick", action="store_true", help="the quick mesh, fewer cases, noise levels and trials")
-    p.add_argument("--trials", type=Count("--trials", 1, 10_000), default=None,
-                   help="noisy frames per case and noise level, 1..10000")
-    p.add_argument("--seed", type=int, default=0)
-    p.set_defaults(func=_run)
-
-
-def _run(args) -> int:
-    if args.trials is not None and args.trials < 1:
-        from .cli import CliError
-
-        raise CliError(f"--trials must be a positive integer, got {args.trials}")
-    run_study(args.out, quick=args.quick, n_trials=args.trials, seed=args.seed)
-    print(f"wrote {Path(args.out) / 'estimate.md'}")
-    return 0

@@ -1,8 +1,8 @@
-"""Markdown renderer of the shared table layout (``validation.layout``) and of the summary."""
+"""Markdown renderer of the shared table layout (``validation.report.layout``) and of the summary."""
 
 from __future__ import annotations
 
-from .layout import EXCLUDED_NOTE, PARENTHESIS_NOTE, STATS_NOTE, Cell, TableLayout, fmt, table_layout
+from validation.report.layout import EXCLUDED_NOTE, PARENTHESIS_NOTE, STATS_NOTE, Cell, TableLayout, fmt, table_layout
 
 __all__ = ["render_table", "table_markdown", "summary_markdown", "reproduction_markdown"]
 
@@ -48,7 +48,7 @@ def render_table(lay: TableLayout) -> str:
 
 def table_markdown(records, table: str, model: str, method: str = "exact", metric: str = "error_pct",
                    paper_tables: dict | None = None) -> str:
-    """One table in the paper's layout, in Markdown (:func:`validation.layout.table_layout`).
+    """One table in the paper's layout, in Markdown (:func:`validation.report.layout.table_layout`).
 
     Unavailable cells print ``N.A.[n]`` with the reason as note n under the
     table; excluded rows carry a †; beside each number, in parentheses, the
@@ -58,7 +58,7 @@ def table_markdown(records, table: str, model: str, method: str = "exact", metri
 
 
 def summary_markdown(summary: list[dict]) -> str:
-    """Render :func:`validation.layout.summary_table` as a Markdown table (numbers in %)."""
+    """Render :func:`validation.report.layout.summary_table` as a Markdown table (numbers in %)."""
     heads = ["Table", "Group", "Model", "Method", "mean \\|e\\|", "SD", "max \\|e\\|", "n", "N.A.", "excluded",
              "mean \\|force error\\|", "paper mean \\|e\\| (published)", "paper mean \\|e\\| (its cells)"]
     out = ["| " + " | ".join(heads) + " |", "|" + "|".join([":---"] * 4 + ["---:"] * (len(heads) - 4)) + "|"]
