@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .design import FinRayDesign
+from geometry.design import DesignError
 
 __all__ = ["Member", "Pad", "ContinuumOutline", "continuum_outline"]
 
@@ -56,7 +57,6 @@ class ContinuumOutline:
         for p in self.pads:
             if p.label == label:
                 return p
-        from .design import DesignError
 
         raise DesignError(f"node label {label!r} does not exist: contact nodes are labelled 1..{len(self.pads)}")
 

@@ -32,6 +32,7 @@ import scipy.sparse as sp
 
 from .material import MaterialState, check_weight, lame, stress_and_tangent
 from .mesh import ReferenceMesh
+from reference_fem import kernels
 
 __all__ = ["Discretisation", "discretise", "Pattern", "make_pattern", "INTORDER"]
 
@@ -189,7 +190,6 @@ def evaluate(
     definition) or "numba" (``kernels``, neo-Hookean only; its state carries no
     A); default numba where available.
     """
-    from . import kernels
 
     w = check_weight(plane, f)
     if kernel is None:

@@ -23,6 +23,7 @@ import numpy as np
 
 from .arclength import ArcOptions, CriticalPoint, Snap, follow_path
 from .newton import NewtonOptions, Point, newton, start_point
+from geometry.outline import continuum_outline
 
 __all__ = ["Fold", "Substep", "MarchResult", "march", "fmt_load", "substep_of", "PadPath", "PadCritical",
            "PadSnap", "ARC_BUDGET"]
@@ -282,7 +283,6 @@ class PadPath:
         if design is None:  # a strip: its top end
             ref = [locs[:, 1].argmax()]
         else:
-            from geometry.outline import continuum_outline
 
             back = next(m for m in continuum_outline(design).members if m.family == "back")
             tip = np.asarray(design.tip, float)
@@ -303,7 +303,6 @@ class PadPath:
         design = self.problem.mesh.design
         if design is None:
             return at
-        from geometry.outline import continuum_outline
 
         best, name, n_cross = np.inf, "", 0
         for m in continuum_outline(design).members:

@@ -29,6 +29,7 @@ import numpy as np
 from geometry.inputs import InputError, loads_json, read_text
 
 from validation.cases import CaseError, Row, Table
+from geometry import DesignError, FinRayDesign
 
 __all__ = ["FamilyDesign", "DesignFamily", "load_family", "design_cases", "SPLITS", "PUSH_FRACTIONS"]
 
@@ -70,7 +71,6 @@ class DesignFamily:
 
 
 def _entry(e, i: int, base: dict, source: str) -> FamilyDesign:
-    from geometry import DesignError, FinRayDesign
 
     where = f"{source}: design {i + 1}"
     if not isinstance(e, dict):

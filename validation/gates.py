@@ -20,6 +20,7 @@ from importlib import resources
 import numpy as np
 
 from validation.metric import summarise
+from validation.paper import paper_reproduction
 
 __all__ = ["Gate", "load_thresholds", "check_gates", "paper_reproduction_gate"]
 
@@ -72,7 +73,6 @@ def check_gates(records, model: str, thresholds: dict | None = None, tables=("II
 def paper_reproduction_gate(records, thresholds: dict | None = None, model_short: str = "paper_mu") -> Gate:
     """The paper-reproduction gate on the records of the paper's model (``validation.paper.PAPER_MODEL``):
     mean |e_ours − e_paper| [percentage points] over Table II nodes 2–8, every one of those 35 cells needed."""
-    from validation.paper import paper_reproduction
 
     th = thresholds or load_thresholds()
     rep = paper_reproduction(records, model_short)

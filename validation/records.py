@@ -25,6 +25,8 @@ from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
+from reference_fem.validity import STRAIN_LIMIT, strain_message
+from validation.paper import paper_error
 
 __all__ = ["ReferenceOutcome", "BeamRow", "ErrorRecord", "write_records_csv", "write_records_json",
            "read_records_json"]
@@ -124,7 +126,6 @@ class ReferenceOutcome:
 
     def beyond_validity(self, j: int) -> str:
         """Why waypoint ``j``'s state lies beyond the material law's validity (``reference_fem.validity``), or ""."""
-        from reference_fem.validity import STRAIN_LIMIT, strain_message
 
         if j >= len(self.max_strain) or not self.max_strain[j] > STRAIN_LIMIT:
             return ""
@@ -297,7 +298,6 @@ def write_records_csv(records, path, paper_tables: dict | None = None) -> Path:
     ``paper_tables`` maps a study's table id to the paper table whose
     published values to join.
     """
-    from validation.paper import paper_error
 
     path = Path(path)
     keys = [f.name for f in fields(ErrorRecord)] + ["paper_error_pct"]

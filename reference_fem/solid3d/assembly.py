@@ -21,6 +21,7 @@ import scipy.sparse as sp
 
 from .material import Solid3DState, neo_hookean_3d
 from .mesh import ExtrudedMesh
+from reference_fem.material import lame
 
 try:  # optional: the compiled pattern and scatter (same results, faster)
     from . import fast as _fast
@@ -86,7 +87,6 @@ def neo_hookean_tangent(mesh: ExtrudedMesh, F: np.ndarray, J: np.ndarray) -> np.
     2 layers (7 954 wedges), measured on the same shared core; most of it is memory traffic
     of the (n_elem, 54, 54) result, hence the in-place sums.
     """
-    from ..material import lame
 
     lam, mu = lame(mesh.base.E, mesh.base.nu)
     ne, nq = mesh.dV.shape

@@ -42,6 +42,7 @@ from .assembly import Evaluation, element_matvec, evaluate, lower_pattern, neo_h
 from .linalg import METHODS, Factor, SymmetricSolver
 from .material import von_mises_3d
 from .mesh import ExtrudedMesh
+from reference_fem.solid3d.material import Solid3DState
 
 __all__ = ["PadProblem", "pad_problem", "solve_solid3d"]
 
@@ -468,6 +469,5 @@ def _walk(pb: PadProblem, path: np.ndarray, ctl: _Controls) -> _Walk:
 
 
 def _layer0(state, n_tri: int):
-    from .material import Solid3DState
 
     return Solid3DState(P=state.P[:n_tri], A=None, J=state.J[:n_tri])

@@ -39,24 +39,24 @@ def run_designs(args) -> int:
     """``finray designs``: evaluate, write the report, print the summary (exit 0)."""
     from corot.spec import DEFAULT, load_spec
 
-    from validation.cli.tables import _config, _folder
+    from validation.cli.tables import run_config, out_folder
     from validation.family import load_family
-    from validation.report.family import _aggregate, _f
+    from validation.report.family import aggregate, fmt
 
     family = _select(load_family(args.designs), args.only)
     args.design = None
-    config = _config(args)
+    config = run_config(args)
     spec = config.inherit(load_spec(args.model) if args.model else DEFAULT)
     old_spec = config.inherit(DEFAULT.replace(**OLD_RULE))
-    out = _folder(args.out, "--out")
+    out = out_folder(args.out, "--out")
     result = run_family(config, family, spec, old_spec, out, with_e=not args.no_e)
     for s in result.summaries:
-        print(f"{s.split:<9} {s.design:<40} force new {_f(s.mean_force_new)}/{_f(s.max_force_new)} %, "
-              f"old {_f(s.mean_force_old)}/{_f(s.max_force_old)} %, e {_f(s.mean_e_new)}/{_f(s.max_e_new)} %")
+        print(f"{s.split:<9} {s.design:<40} force new {fmt(s.mean_force_new)}/{fmt(s.max_force_new)} %, "
+              f"old {fmt(s.mean_force_old)}/{fmt(s.max_force_old)} %, e {fmt(s.mean_e_new)}/{fmt(s.max_e_new)} %")
     for split in ("training", "held-out"):
-        agg = _aggregate(result.summaries, split)
+        agg = aggregate(result.summaries, split)
         if agg:
-            print(f"{split}: worst design mean |force error| {_f(agg['worst_mean_force_new'])} %, "
-                  f"max {_f(agg['worst_max_force_new'])} %")
+            print(f"{split}: worst design mean |force error| {fmt(agg['worst_mean_force_new'])} %, "
+                  f"max {fmt(agg['worst_max_force_new'])} %")
     print(f"\nwritten to {out}/summary.md in {result.timings['total_s']:.1f} s")
     return 0

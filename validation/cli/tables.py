@@ -58,7 +58,7 @@ def register(sub) -> None:
     c.set_defaults(func=run_calibrate)
 
 
-def _folder(path, option: str) -> Path:
+def out_folder(path, option: str) -> Path:
     """``path`` as a folder to write into (created if absent); ValueError naming ``option`` if it cannot be."""
     p = Path(path)
     if p.exists() and not p.is_dir():
@@ -70,7 +70,7 @@ def _folder(path, option: str) -> Path:
     return p
 
 
-def _config(args):
+def run_config(args):
     """The RunConfig of the common options; ValueError naming the option when one is invalid.
 
     Checked before anything is computed: the design, ``--mesh-size``,
@@ -99,7 +99,7 @@ def _config(args):
         raise ValueError("--scheduler needs an address, e.g. tcp://host:8786")
     cache = None if args.no_cache else (args.cache or default_cache_dir())
     if cache is not None:
-        _folder(cache, "--cache" if args.cache else "the cache folder ($FINRAY_CACHE or ~/.cache/finray)")
+        out_folder(cache, "--cache" if args.cache else "the cache folder ($FINRAY_CACHE or ~/.cache/finray)")
     return RunConfig(design=design, quick=args.quick, mesh_size=size, n_jobs=args.jobs, scheduler=args.scheduler,
                      cache_dir=cache, progress=not args.no_progress, contact=args.contact,
                      plane=getattr(args, "plane", "depth"))
@@ -120,7 +120,7 @@ def run_calibrate(args) -> int:
     if args.family and args.design:
         raise ValueError("give --family (fit on a design file's training designs) or --design FILE (one design), "
                          "not both")
-    config = _config(args)
+    config = run_config(args)
     if args.family:
         return run_calibrate_family(args, config)
     if args.design:
@@ -268,9 +268,9 @@ def run_tables(args) -> int:
     if args.gates and not set(only or known) & set(TABLE_IDS):
         raise ValueError(f"--gates checks Tables {', '.join(TABLE_IDS)}, and none of them is selected "
                          f"({', '.join(only or known)}): nothing would be checked")
-    config = _config(args)
+    config = run_config(args)
     _check_reach(cases, config.design, args.cases or "cases.json")
-    out = _folder(args.out, "--out")
+    out = out_folder(args.out, "--out")
     result = regenerate(config, out, only=only, cases=cases, all_models=args.all_models)
     print(markdown.summary_markdown(summary_table(result.records)))
     print(f"\nwritten to {out}/report.md in {result.timings['total_s']:.1f} s")

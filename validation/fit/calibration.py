@@ -28,6 +28,9 @@ from scipy.optimize import minimize_scalar
 from geometry.depth import DEFAULT_PLANE
 
 from validation.run.pipeline import ModelVariant
+from corot import BeamSpec
+from geometry import beam_frame
+from corot import sense
 
 __all__ = ["CANDIDATES", "Calibration", "calibrate", "default_beam_options", "single_node_forces", "mu_bound"]
 
@@ -74,7 +77,6 @@ class Calibration:
 
     def spec(self):
         """This calibration as a :class:`corot.BeamSpec` (E_scale, if not 1, stays with the design)."""
-        from corot import BeamSpec
 
         return BeamSpec(mesh=self.mesh, length_model=self.length_model, mu=self.mu, shear=self.shear,
                         axial=self.axial, contact_point=self.contact_point, name=self.name, plane=self.plane)
@@ -87,7 +89,6 @@ class Calibration:
 
 def mu_bound(design, length_model: str, mesh="dense") -> float:
     """Largest μ for which every effective length stays positive (a 2 % margin)."""
-    from geometry import beam_frame
 
     frame = beam_frame(design, mesh)
     L0 = np.hypot(*(frame.X[frame.conn[:, 1]] - frame.X[frame.conn[:, 0]]).T)
@@ -99,7 +100,6 @@ def mu_bound(design, length_model: str, mesh="dense") -> float:
 
 def single_node_forces(model, nodes, D_levels, n_inc_per_mm: float = 1.0) -> np.ndarray:
     """Beam forces (len(nodes), len(D_levels)) [N] at the displacement levels, one path per node."""
-    from corot import sense
 
     D_levels = np.asarray(D_levels, float)
     D_max = D_levels.max()

@@ -33,6 +33,10 @@ import numpy as np
 
 from geometry import FinRayDesign
 from geometry.depth import DepthLaw
+from reference_fem import build_mesh
+from reference_fem import solve_reference
+from geometry.depth import DEPTH_LAW, plane_label, strain_weight
+from validation.studies.depth_cases import DATA_FILE, load_dataset
 
 __all__ = ["F_GRID", "WeightCurve", "weight_curves", "fit_law", "CellError", "validate", "report_markdown",
            "summary", "write", "LAW_FILE", "load_law_summary", "idealisation_note", "MESH_ERROR_NOTE"]
@@ -47,14 +51,12 @@ TARGET_NODES = frozenset(range(2, 9))
 
 
 def _mesh(design: FinRayDesign, size: float):
-    from reference_fem import build_mesh
 
     return build_mesh(design, mesh_size=size)
 
 
 def _depth_forces(record: dict, f: float, mesh=None) -> np.ndarray:
     """The 2D depth-aware forces (n_way, n_node) [N] of a dataset record at plane-strain weight f."""
-    from reference_fem import solve_reference
 
     design = FinRayDesign(**record["design"])
     mesh = mesh or _mesh(design, record["mesh"]["in_plane_size_m"])
@@ -221,7 +223,6 @@ MESH_ERROR_NOTE = ("mesh error: the default graded mesh's forces lie 0.2-0.3 % a
 def idealisation_note(design: FinRayDesign, plane: str) -> str:
     """A report header's line on the reference's idealisation, its f, its error against the 3D solid
     (the held-out 3D set of :data:`LAW_FILE`) and the mesh's error."""
-    from geometry.depth import DEPTH_LAW, plane_label, strain_weight
 
     f = strain_weight(plane, design)
     text = f"idealisation: {plane_label(plane, f)}"
@@ -238,7 +239,6 @@ def idealisation_note(design: FinRayDesign, plane: str) -> str:
 
 
 def main(argv=None) -> int:
-    from validation.studies.depth_cases import DATA_FILE, load_dataset
 
     p = argparse.ArgumentParser(prog="python -m validation.fit.depth_fit", description=__doc__.split("\n\n")[0])
     p.add_argument("--data", default=str(DATA_FILE), help="the 3D spot dataset (validation/data/depth_3d.json)")

@@ -19,6 +19,9 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import minimize, minimize_scalar
+from corot import sense
+from corot import ModelError
+from validation.cases import Row
 
 __all__ = ["DesignTarget", "JointFit", "family_references", "row_forces", "force_errors", "fit_joint_constants",
            "ZONE_BOUNDS", "scaled_force_error", "fitting_cells", "before_snap", "FIT_COLUMNS", "row_path",
@@ -96,7 +99,6 @@ def row_forces(model, row) -> np.ndarray:
 def row_path(model, row) -> tuple[np.ndarray, np.ndarray]:
     """(forces (n_col, n_node) [N], post_snap (n_col,) bool) of ``row`` as :func:`row_forces` reaches it:
     ``post_snap`` marks the columns whose state the beam model's path reached through a snap (docs/snap.md)."""
-    from corot import sense
 
     F = np.full((len(row.columns), len(row.nodes)), np.nan)
     post = np.zeros(len(row.columns), dtype=bool)
@@ -146,7 +148,6 @@ def force_errors(spec, target: DesignTarget) -> np.ndarray:
 
 def _pooled(spec, targets):
     """Force errors of ``spec`` pooled over ``targets``; a model that cannot be built gives None."""
-    from corot import ModelError
 
     try:
         return np.concatenate([force_errors(spec, t) for t in targets])
@@ -164,7 +165,6 @@ def fitting_cells(targets, columns=FIT_COLUMNS, single_only: bool = True) -> lis
     """``targets`` reduced to the cells a fit uses: the single-node rows (``single_only``) at ``columns``,
     with F_ref NaN (left out of the fit) at the cells at or past the reference's first snap on that row
     (:func:`before_snap`)."""
-    from validation.cases import Row
 
     out = []
     for t in targets:

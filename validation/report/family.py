@@ -20,6 +20,7 @@ from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 import numpy as np
+from validation.fit.joint_fit import reference_post_snap, scaled_force_error
 
 __all__ = ["DesignCell", "DesignSummary", "cells_of", "summarise_designs", "write_design_table",
            "write_summary", "write_cells_csv", "plot_errors_vs_parameters", "PARAMETERS"]
@@ -80,7 +81,6 @@ def cells_of(target, F_new, F_old, u_ref, e_reasons, snapped=None) -> list[Desig
     other not yet) compares two branches, not two stiffnesses: that model's force error (and e) is N.A.
     there, with the reason, and stays out of the design's mean and max.
     """
-    from validation.fit.joint_fit import reference_post_snap, scaled_force_error
 
     out = []
     for r, row in enumerate(target.rows):
@@ -138,7 +138,7 @@ def summarise_designs(cells, family) -> list[DesignSummary]:
     return out
 
 
-def _f(v: float, digits: int = 2) -> str:
+def fmt(v: float, digits: int = 2) -> str:
     return "N.A." if not math.isfinite(v) else f"{v:.{digits}f}"
 
 
@@ -156,9 +156,9 @@ def write_design_table(path, design_id: str, cells, new_label: str, old_label: s
         if c.reason:
             notes.append(c.reason)
             mark = f" ({len(notes)})"
-        lines.append(f"| {c.nodes} | {c.D_mm:g} | {c.node} | {_f(c.F_ref_N, 4)} | {_f(c.F_new_N, 4)} | "
-                     f"{_f(c.force_error_new_pct)} | {_f(c.F_old_N, 4)} | {_f(c.force_error_old_pct)} | "
-                     f"{_f(c.u_ref_mm, 4)} | {_f(c.e_new_pct)}{mark} |")
+        lines.append(f"| {c.nodes} | {c.D_mm:g} | {c.node} | {fmt(c.F_ref_N, 4)} | {fmt(c.F_new_N, 4)} | "
+                     f"{fmt(c.force_error_new_pct)} | {fmt(c.F_old_N, 4)} | {fmt(c.force_error_old_pct)} | "
+                     f"{fmt(c.u_ref_mm, 4)} | {fmt(c.e_new_pct)}{mark} |")
     if notes:
         lines += ["", "N.A. and marked cells:"] + [f"{k}. {n}" for k, n in enumerate(notes, start=1)]
     path = Path(path)
@@ -166,7 +166,7 @@ def write_design_table(path, design_id: str, cells, new_label: str, old_label: s
     return path
 
 
-def _aggregate(summaries, split: str) -> dict:
+def aggregate(summaries, split: str) -> dict:
     mine = [s for s in summaries if s.split == split]
     if not mine:
         return {}
@@ -196,12 +196,12 @@ def write_summary(out, summaries, setup: str) -> tuple[Path, Path]:
                   "|---|---|---:|---:|---:|---:|---:|---:|---:|"]
         for s in mine:
             lines.append(f"| [{s.design}]({s.design}.md) | {s.changes} | {s.n_available}/{s.n_cells} | "
-                         f"{_f(s.mean_force_new)} | {_f(s.max_force_new)} | {_f(s.mean_force_old)} | "
-                         f"{_f(s.max_force_old)} | {_f(s.mean_e_new)} | {_f(s.max_e_new)} |")
-        agg = _aggregate(summaries, split)
-        lines += ["", f"Worst design ({split}): mean |force error| {_f(agg['worst_mean_force_new'])} % new, "
-                      f"{_f(agg['worst_mean_force_old'])} % old; max {_f(agg['worst_max_force_new'])} % new, "
-                      f"{_f(agg['worst_max_force_old'])} % old.", ""]
+                         f"{fmt(s.mean_force_new)} | {fmt(s.max_force_new)} | {fmt(s.mean_force_old)} | "
+                         f"{fmt(s.max_force_old)} | {fmt(s.mean_e_new)} | {fmt(s.max_e_new)} |")
+        agg = aggregate(summaries, split)
+        lines += ["", f"Worst design ({split}): mean |force error| {fmt(agg['worst_mean_force_new'])} % new, "
+                      f"{fmt(agg['worst_mean_force_old'])} % old; max {fmt(agg['worst_max_force_new'])} % new, "
+                      f"{fmt(agg['worst_max_force_old'])} % old.", ""]
     lines += ["![error against each design parameter](errors_vs_parameters.png)", ""]
     md = out / "summary.md"
     md.write_text("\n".join(lines))
@@ -210,7 +210,7 @@ def write_summary(out, summaries, setup: str) -> tuple[Path, Path]:
         return None if isinstance(v, float) and not math.isfinite(v) else v
 
     data = {"designs": [{k: clean(v) for k, v in asdict(s).items()} for s in summaries],
-            "aggregate": {sp: {k: clean(v) for k, v in _aggregate(summaries, sp).items()} for sp in
+            "aggregate": {sp: {k: clean(v) for k, v in aggregate(summaries, sp).items()} for sp in
                           ("training", "held-out")}}
     js = out / "summary.json"
     js.write_text(json.dumps(data, indent=1, allow_nan=False) + "\n")

@@ -8,11 +8,12 @@ from __future__ import annotations
 import textwrap
 
 import numpy as np
+from validation.paper import paper_errors
 
 __all__ = ["draw_frame", "plot_finger", "plot_error_lines", "plot_deformed_overlay"]
 
 
-def _pyplot():
+def pyplot():
     import matplotlib
 
     matplotlib.use("Agg")
@@ -40,7 +41,7 @@ def plot_finger(model, u, labels, forces, path, title: str = "") -> None:
     u : (n_dof,) displacements [m, rad]
     labels : (k,) loaded contact labels; forces : (k,) x-forces on the finger [N]
     """
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(5, 7))
     draw_frame(ax, model, None, colors="0.75", linewidths=1.0, label="undeformed")
     X = draw_frame(ax, model, u, colors="C0", linewidths=1.8, label="deformed")
@@ -118,9 +119,8 @@ def plot_error_lines(records, path, table: str = "II", models=None, method: str 
     max_per_panel : int
         Models drawn in one panel before each gets its own.
     """
-    from validation.paper import paper_errors
 
-    plt = _pyplot()
+    plt = pyplot()
     sel, names = _select(records, table, models, method)
     columns = sorted({r.column for r in sel})
     cmap = plt.get_cmap("viridis")
@@ -199,7 +199,7 @@ def plot_deformed_overlay(model, u_beam, ref_points, ref_triangles, ref_vertex_d
     """
     import matplotlib.tri as mtri
 
-    plt = _pyplot()
+    plt = pyplot()
     P = np.asarray(ref_points, float)[:, :2]
     U = np.asarray(ref_vertex_displacements, float)[:, :2]
     T = np.asarray(ref_triangles, int)[:, :3]

@@ -38,6 +38,9 @@ from validation.metric import error_ratio, force_error
 from validation.records import BeamRow, ErrorRecord, ReferenceOutcome
 from validation.run.jobs import ReferenceJob
 from validation.run.executor import Runner
+from corot import from_design
+from geometry import FinRayDesign
+from corot import sense
 
 __all__ = ["ModelVariant", "ModelRun", "RunConfig", "beam_row", "reference_by_displacement", "plan_rows",
            "error_records", "evaluate", "reference_fields", "short_name"]
@@ -79,7 +82,6 @@ class ModelVariant:
 
     def build(self, design):
         """The ``corot.FrameModel`` of ``design``; raises ``corot.ModelError`` (a ValueError) if invalid."""
-        from corot import from_design
 
         if self.E_scale != 1.0:
             design = design.replace(E=design.E * self.E_scale)
@@ -155,7 +157,6 @@ class RunConfig:
 
     def __post_init__(self):
         if self.design is None:
-            from geometry import FinRayDesign
 
             object.__setattr__(self, "design", FinRayDesign())
 
@@ -191,7 +192,6 @@ class RunConfig:
 
 def beam_row(model, row: Row, method: str = "exact", n_inc: int = 10) -> BeamRow:
     """Co-rotational forces for every column of ``row`` (each column one displacement-controlled path)."""
-    from corot import sense
 
     n_col, k = len(row.columns), len(row.nodes)
     F = np.full((n_col, k), np.nan)
@@ -382,7 +382,6 @@ def reference_fields(config: RunConfig, variant: ModelVariant, rows, cases_at, r
         the force job starts from the row's cached displacement path, as the
         tables' jobs do, so the states are the tables' own.
     """
-    from corot import sense
 
     model = variant.build(config.design)
     picks, jobs = [], []

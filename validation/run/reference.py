@@ -14,14 +14,15 @@ from functools import lru_cache
 import numpy as np
 from validation.records import ReferenceOutcome
 from validation.run.jobs import ReferenceJob
+from geometry import FinRayDesign
+from reference_fem import build_mesh
+from reference_fem import solve_reference
 
 log = logging.getLogger(__name__)
 
 
 @lru_cache(maxsize=2)  # a worker process holds the meshes of at most two configurations
 def _mesh(design_json: str, quick: bool, mesh_size, contact: str):
-    from geometry import FinRayDesign
-    from reference_fem import build_mesh
 
     return build_mesh(FinRayDesign.from_dict(json.loads(design_json)), mesh_size=mesh_size, quick=quick,
                       contact=contact)
@@ -79,7 +80,6 @@ def run_reference_job(job: ReferenceJob, states=None, start_cache: dict | None =
     (``solve_reference(start_cache=...)``), ``force_limit`` is the parent's
     ``path_force_limit`` (a single-pad force beyond it is N.A. at once).
     """
-    from reference_fem import solve_reference
 
     mesh = _mesh_of(job)
     kw = dict(material=job.material, plane=job.plane, strain_weight=job.strain_weight if job.plane == "depth" else None,

@@ -33,6 +33,9 @@ from pathlib import Path
 import numpy as np
 
 from geometry import FinRayDesign
+from reference_fem import build_mesh
+from reference_fem import solve_reference
+from reference_fem.solid3d import extrude, solve_solid3d
 
 __all__ = ["DepthCase", "MeshSpec3D", "COARSE", "coarse_cell", "training_cases", "held_out_cases", "all_cases", "solve_case",
            "through_depth_check", "build_dataset", "load_dataset", "DATA_FILE"]
@@ -126,13 +129,11 @@ def all_cases() -> list[DepthCase]:
 
 
 def _mesh2d(design: FinRayDesign, size: float):
-    from reference_fem import build_mesh
 
     return build_mesh(design, mesh_size=size)
 
 
 def _two_d(m2, case: DepthCase, plane: str) -> dict:
-    from reference_fem import solve_reference
 
     disp = np.repeat(np.asarray(case.disps_m)[:, None], len(case.nodes), axis=1)
     t0 = time.perf_counter()
@@ -146,7 +147,6 @@ def _two_d(m2, case: DepthCase, plane: str) -> dict:
 
 
 def _three_d(m2, case: DepthCase, mesh: MeshSpec3D) -> dict:
-    from reference_fem.solid3d import extrude, solve_solid3d
 
     t0 = time.perf_counter()
     m3 = extrude(m2, mesh.n_layer, mesh.grading)

@@ -19,6 +19,11 @@ from importlib import resources
 from pathlib import Path
 import numpy as np
 from validation.fit.depth_fit import idealisation_note
+from corot import ModelError
+from validation.fit.joint_fit import row_path
+from validation.report import family as fr
+from validation.family import design_cases
+from validation.fit.joint_fit import family_references
 
 log = logging.getLogger(__name__)
 
@@ -44,9 +49,7 @@ class FamilyResult:
 def _beam_forces(spec, target):
     """Per row the forces (n_col, n_node) [N] and post-snap flags (n_col,) of the model ``spec`` builds (NaN
     and False if it cannot be built), and the reason it cannot ("" if it can)."""
-    from corot import ModelError
 
-    from validation.fit.joint_fit import row_path
 
     try:
         model = spec.build(target.design)
@@ -91,9 +94,6 @@ def _reference_under(config, targets, F_new, runner, with_e: bool):
 
 def run_family(config, family, spec, old_spec, out: Path, with_e: bool = True) -> FamilyResult:
     """Evaluate ``spec`` (and ``old_spec``'s forces) on every design of ``family``; write the report to ``out``."""
-    from validation.report import family as fr
-    from validation.family import design_cases
-    from validation.fit.joint_fit import family_references
 
     t0 = time.perf_counter()
     runner = config.runner()

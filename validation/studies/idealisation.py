@@ -24,6 +24,9 @@ from dataclasses import dataclass
 from pathlib import Path
 import numpy as np
 from geometry import FinRayDesign
+from reference_fem import build_mesh
+from reference_fem import solve_reference
+from reference_fem.solid3d import extrude, solve_solid3d
 
 log = logging.getLogger(__name__)
 
@@ -83,7 +86,6 @@ _MESHES: dict = {}  # (design key, size) -> 2D ReferenceMesh: one per design and
 
 
 def _mesh2d(design: FinRayDesign, size: float):
-    from reference_fem import build_mesh
 
     k = (_design_key(design), size)
     if k not in _MESHES:
@@ -101,8 +103,6 @@ def solve_spot(spot: Spot, kind: str, mesh: MeshSpec, cache_dir: Path | None = N
         d = json.loads(path.read_text())
         return SpotForces(spot, kind, np.array(d["forces_N"], dtype=float), d["converged"], d["message"],
                           d["wall_time_s"], d["n_dof"])
-    from reference_fem import solve_reference
-    from reference_fem.solid3d import extrude, solve_solid3d
 
     m2 = _mesh2d(design, mesh.size)
     disp = np.array(spot.disps_m)[:, None]

@@ -30,6 +30,15 @@ from pathlib import Path
 import numpy as np
 from geometry.depth import DEFAULT_PLANE
 from validation.fit.depth_fit import idealisation_note
+from reference_fem import PadAt, solve_reference
+from reference_fem.problem import pad_system
+from reference_fem.assembly import discretise
+from corot.markers import MarkerSet
+from corot.estimate import MarkerEstimator
+import corot
+from geometry import FinRayDesign
+from reference_fem import build_mesh
+from validation.report.figures_markers import plot_error_vs_noise, plot_marker_case
 
 log = logging.getLogger(__name__)
 
@@ -89,8 +98,6 @@ def solve_case(mesh, case: StudyCase, cache_dir=None) -> dict:
     Cached as ``<cache_dir>/<key>.npz`` (key: mesh, design, heights, path). A
     waypoint not reached has NaN forces and fields; ``message`` says why.
     """
-    from reference_fem import PadAt, solve_reference
-    from reference_fem.problem import pad_system
 
     path = None if cache_dir is None else Path(cache_dir) / f"{_key(mesh, case)}.npz"
     if path is not None and path.exists():
@@ -118,7 +125,6 @@ def sample_field(mesh, u: np.ndarray, points: np.ndarray) -> np.ndarray:
     Points on the boundary (a face marker) are moved 1e-4 of the mesh size into
     the solid along x or y as needed, so that the element search finds them.
     """
-    from reference_fem.assembly import discretise
 
     disc = discretise(mesh)
     pts = np.array(points, float)
@@ -130,7 +136,6 @@ def sample_field(mesh, u: np.ndarray, points: np.ndarray) -> np.ndarray:
 
 def front_markers(design, n: int, sigma: float, offset: float = 0.0):
     """``n`` markers evenly spaced on the front beam's centre line (or ``offset`` from it), 4 mm from its ends."""
-    from corot.markers import MarkerSet
 
     s = np.linspace(4e-3, design.height - 4e-3, n)
     return MarkerSet(member=("front",) * n, s_m=s, offset_m=np.full(n, offset), disp_m=np.zeros((n, 2)),
@@ -184,7 +189,6 @@ def _frames(mesh, design, cases, sol, n_markers):
 
 def _grid(model, design, frames, sigmas, n_trials, seed):
     """Every (marker count, σ, case, waypoint): the scores of its trials."""
-    from corot.estimate import MarkerEstimator
 
     results = []
     for n, rows in frames.items():
@@ -293,9 +297,6 @@ def run_study(out, quick: bool = False, n_trials: int | None = None, seed: int =
     ``sigmas`` [m] and ``counts`` default to ``SIGMAS`` and ``COUNTS`` (quick: two counts, 6 and 12); each
     (count, σ, frame) draws its own noise stream, so a part of the grid gives the numbers of the whole.
     """
-    import corot
-    from geometry import FinRayDesign
-    from reference_fem import build_mesh
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -346,7 +347,6 @@ def _write(out, results, sigmas, counts, cases, sol, mesh, model, design, t_ref,
                for p in (1, 2) for n in counts for s in sigmas}
     (out / "estimate.json").write_text(json.dumps({"quick": quick, "summary": summary}, indent=1, default=float))
     (out / "estimate_frames.json").write_text(json.dumps(results, default=_plain))
-    from validation.report.figures_markers import plot_error_vs_noise, plot_marker_case
 
     plot_error_vs_noise(results, sigmas, counts, out / "estimate_noise.png")
     plot_marker_case(mesh, model, design, cases, sol, out / "estimate_finger.png")
@@ -359,9 +359,6 @@ def _plain(x):
 
 def write_report(out, quick: bool = False) -> None:
     """Rewrite ``estimate.md`` and the figures of ``out`` from its ``estimate_frames.json`` (no new trials)."""
-    import corot
-    from geometry import FinRayDesign
-    from reference_fem import build_mesh
 
     out = Path(out)
     results = json.loads((out / "estimate_frames.json").read_text())

@@ -23,6 +23,11 @@ import numpy as np
 from geometry import FinRayDesign
 from geometry.depth import DEFAULT_PLANE
 from validation.fit.depth_fit import idealisation_note
+from corot import sense
+from reference_fem import solve_reference
+from validation.report.figures import pyplot, draw_frame
+import corot
+from reference_fem import build_mesh
 
 #: the tip cases: contact labels, all pushed to ``D_END`` [m]
 CASES = ((9,), (8, 9), (7, 8, 9))
@@ -36,7 +41,6 @@ BEFORE = 0.1e-3
 
 
 def _beam(model, nodes):
-    from corot import sense
 
     res = sense(model, list(nodes), [D_END] * len(nodes))
     if not res.converged or res.snap is None:
@@ -49,7 +53,6 @@ def _beam(model, nodes):
 
 
 def _reference(mesh, nodes, d):
-    from reference_fem import solve_reference
 
     res = solve_reference(mesh, list(nodes), disp=[[d] * len(nodes)])
     if not res.converged:
@@ -58,9 +61,8 @@ def _reference(mesh, nodes, d):
 
 
 def _plot_path(nodes, beam_D, beam_F, ref, path) -> None:
-    from validation.report.figures import _pyplot
 
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6, 4))
     for k, label in enumerate(nodes):
         ax.plot(beam_D[:, k] * 1e3, beam_F[:, k], "-", color=f"C{k}", lw=1.2, label=f"beam model, node {label}")
@@ -80,9 +82,8 @@ def _plot_shapes(model, nodes, states, path) -> None:
     """``states``: ((title, beam u, reference result), ...) side by side."""
     import matplotlib.tri as mtri
 
-    from validation.report.figures import _pyplot, draw_frame
 
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, len(states), figsize=(4.2 * len(states), 6))
     for ax, (title, u, ref) in zip(np.atleast_1d(axes), states):
         x = (ref.points[:, :2] + ref.vertex_displacements) * 1e3
@@ -107,8 +108,6 @@ def _fmt(v) -> str:
 def run_snap_study(out, quick: bool = False, cases=CASES, mesh_size: float | None = None) -> list[str]:
     """Solve the tip cases (``cases``, default :data:`CASES`) in both models, write ``out/snap.md`` and the
     figures; returns the report's lines."""
-    import corot
-    from reference_fem import build_mesh
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

@@ -13,6 +13,14 @@ from pathlib import Path
 import numpy as np
 from validation.fit.depth_fit import idealisation_note
 from validation.report.outputs import MAIN, RunSummary, write_outputs
+from validation.paper import PAPER_MODEL
+from validation.run.pipeline import ModelRun, ModelVariant, short_name
+from validation.fit.calibration import calibrate
+from validation.cases import load_cases
+from validation.run.pipeline import evaluate, reference_by_displacement
+from validation.cases import Row
+from validation.report import figures as figures
+from validation.run.pipeline import reference_fields
 
 log = logging.getLogger(__name__)
 
@@ -38,8 +46,6 @@ def model_runs(cases, only, calibrations, all_models=False) -> tuple[list, list]
     every other calibration); each selected study runs its own variants on
     the rows it takes.
     """
-    from validation.paper import PAPER_MODEL
-    from validation.run.pipeline import ModelRun, ModelVariant, short_name
 
     tables = [t for t in cases.tables if t.id in only]
     main = tuple(t.id for t in tables)
@@ -64,9 +70,6 @@ def regenerate(config, out: Path, only=None, cases=None, all_models=False) -> Ta
     of the model runs (:func:`model_runs`), the figures, the outputs
     (:func:`validation.report.outputs.write_outputs`).
     """
-    from validation.fit.calibration import calibrate
-    from validation.cases import load_cases
-    from validation.run.pipeline import evaluate, reference_by_displacement
 
     t0 = time.perf_counter()
     cases = cases or load_cases()
@@ -116,7 +119,6 @@ DEFORMED_CASES = (((5,), (10e-3,)), ((4, 5), (10e-3, 10e-3)), ((2, 5, 8), (6e-3,
 
 def _figure_cell(cases, nodes, D):
     """The row and column of ``cases`` that hold the push ``D`` of ``nodes`` (a one-column row if none)."""
-    from validation.cases import Row
 
     for t in cases.tables:
         for row in t.rows:
@@ -129,8 +131,6 @@ def _figure_cell(cases, nodes, D):
 def _figures(config, out, records, main_run, cases, runner) -> list[str]:
     """The error-line figure of every table and the main model's deformed shapes (none without a main
     model); their file names."""
-    from validation.report import figures as figures
-    from validation.run.pipeline import reference_fields
 
     out.mkdir(parents=True, exist_ok=True)
     names = []
