@@ -19,10 +19,10 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 
 def main():
-    from validation.studies.tables import regenerate
     from validation.report.layout import summary_table
     from validation.report.markdown import summary_markdown
     from validation.run.pipeline import RunConfig
+    from validation.studies.tables import regenerate
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")

@@ -17,7 +17,12 @@ import numpy as np
 from corot.markers import write_markers
 from geometry import FinRayDesign
 from reference_fem import build_mesh
-from validation.studies.markers import StudyCase, front_markers, sample_field, solve_case
+from validation.studies.markers import (
+    StudyCase,
+    front_markers,
+    sample_field,
+    solve_case,
+)
 
 HEIGHT, PUSH, SIGMA, SEED = 36e-3, 6e-3, 0.05e-3, 7
 

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
 from geometry.inputs import InputError, loads_json, read_text
 
 __all__ = ["DesignError", "FinRayDesign"]
@@ -214,7 +215,6 @@ class FinRayDesign:
     @classmethod
     def load(cls, path: str | Path) -> "FinRayDesign":
         """Read a design from a JSON file of field: value pairs (SI units)."""
-
         try:
             data = loads_json(read_text(path, "design file"), f"design file {path}")
         except InputError as exc:

@@ -13,8 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .design import FinRayDesign
 from geometry.design import DesignError
+
+from .design import FinRayDesign
 
 __all__ = ["Member", "Pad", "ContinuumOutline", "continuum_outline"]
 

@@ -31,11 +31,18 @@ f_int, K    internal force [N] and tangent stiffness [N/m]
 T           pad transformation u = T q
 """
 
+from .convergence import ConvergenceStudy, mesh_convergence
 from .material import cauchy_von_mises, lame, stress_and_tangent
-from .mesh import PadAt, ReferenceMesh, build_mesh, build_strip_mesh, default_mesh_size, write_mesh
+from .mesh import (
+    PadAt,
+    ReferenceMesh,
+    build_mesh,
+    build_strip_mesh,
+    default_mesh_size,
+    write_mesh,
+)
 from .results import ReferenceResult, plot_deformed, write_vtu
 from .solver import solve_reference, solve_strip
-from reference_fem import convergence
 
 __all__ = [
     "build_mesh",
@@ -55,11 +62,3 @@ __all__ = [
     "cauchy_von_mises",
     "lame",
 ]
-
-
-def __getattr__(name):
-    # the convergence study needs scipy.optimize (a large import): loaded when first used
-    if name in ("ConvergenceStudy", "mesh_convergence"):
-
-        return getattr(convergence, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -30,9 +30,10 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
+from reference_fem import kernels
+
 from .material import MaterialState, check_weight, lame, stress_and_tangent
 from .mesh import ReferenceMesh
-from reference_fem import kernels
 
 __all__ = ["Discretisation", "discretise", "Pattern", "make_pattern", "INTORDER"]
 
@@ -190,7 +191,6 @@ def evaluate(
     definition) or "numba" (``kernels``, neo-Hookean only; its state carries no
     A); default numba where available.
     """
-
     w = check_weight(plane, f)
     if kernel is None:
         kernel = "numba" if material == "neo-hookean" and kernels.available() else "numpy"

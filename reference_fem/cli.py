@@ -17,9 +17,12 @@ from pathlib import Path
 
 import numpy as np
 
-from geometry.units import dumps_json, parse_quantity  # re-exported: one parser for every command
 from geometry.depth import DEFAULT_PLANE, PLANES
 from geometry.inputs import Count
+from geometry.units import (  # re-exported: one parser for every command
+    dumps_json,
+    parse_quantity,
+)
 
 __all__ = ["register", "run_reference", "run_convergence", "parse_quantity", "one_line_errors",
            "check_output_file"]

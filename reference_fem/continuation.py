@@ -21,9 +21,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from geometry.outline import continuum_outline
+
 from .arclength import ArcOptions, CriticalPoint, Snap, follow_path
 from .newton import NewtonOptions, Point, newton, start_point
-from geometry.outline import continuum_outline
 
 __all__ = ["Fold", "Substep", "MarchResult", "march", "fmt_load", "substep_of", "PadPath", "PadCritical",
            "PadSnap", "ARC_BUDGET"]

@@ -18,13 +18,17 @@ import numpy as np
 import pytest
 
 from corot import sense
+from validation.cases import Table, load_cases
 from validation.fit.calibration import calibrate
-from validation.cases import load_cases
 from validation.gates import check_gates, load_thresholds, paper_reproduction_gate
 from validation.paper import PAPER_MODEL, paper_error
-from validation.run.pipeline import ModelVariant
-from validation.cases import Table
-from validation.run.pipeline import ModelRun, RunConfig, evaluate, reference_by_displacement
+from validation.run.pipeline import (
+    ModelRun,
+    ModelVariant,
+    RunConfig,
+    evaluate,
+    reference_by_displacement,
+)
 
 
 def _config(tmp_path_factory):

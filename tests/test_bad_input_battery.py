@@ -27,8 +27,8 @@ import shlex
 import numpy as np
 import pytest
 
-from validation.run import cache, executor
 from validation.cli.main import main
+from validation.run import cache, executor
 
 _FRAME = {"nodes": [[0, 0], [0.5, 0], [1, 0]], "elements": [[0, 1], [1, 2]], "E": 2e11, "A": 1e-4, "I": 1e-8,
           "supports": [[0, [1, 1, 1]]], "loads": [[2, [0, -100, 0]]], "steps": 2}

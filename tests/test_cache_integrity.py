@@ -15,9 +15,10 @@ import sys
 import numpy as np
 import pytest
 
-from validation.run import cache, executor, jobs as keys, reference
-from validation.run.pipeline import RunConfig
 from validation.records import ReferenceOutcome
+from validation.run import cache, executor, reference
+from validation.run import jobs as keys
+from validation.run.pipeline import RunConfig
 
 CFG = RunConfig(quick=True)
 DISP = CFG.job([5], "disp", [[1e-3], [2e-3]])
@@ -163,7 +164,7 @@ def test_damaged_path_states_are_recomputed_before_a_force_job_uses_them(tmp_pat
 def test_a_claim_held_by_a_live_run_is_waited_for_not_repeated(tmp_path, calls, monkeypatch):
     # another run (a live process of this host) holds the claim of the job; while this run waits (its first
     # poll), the other delivers the result and ends: this run reads that result instead of computing it
-    cache = cache.DiskCache(tmp_path)
+    store = cache.DiskCache(tmp_path)
     key = DISP.key(keys.code_version())
     other = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
     theirs = ReferenceOutcome([[0.3], [0.4]], [[1e-3], [2e-3]], True, "from the other run", n_reached=2)
@@ -172,7 +173,7 @@ def test_a_claim_held_by_a_live_run_is_waited_for_not_repeated(tmp_path, calls, 
     def deliver(seconds):
         polls.append(seconds)
         if len(polls) == 1:
-            cache.put(key, theirs, STATES)
+            store.put(key, theirs, STATES)
             other.kill()
             other.wait()
 

@@ -24,11 +24,11 @@ import time
 import warnings
 from pathlib import Path
 
+import _contract_cases as C
 import pytest
 
-import _contract_cases as C
-from validation.run import cache
 from validation.cli.main import build_parser, main
+from validation.run import cache
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
@@ -408,14 +408,14 @@ def processes():
 
 @pytest.mark.parametrize("kind, text, age", C.ABANDONED_CLAIMS, ids=[k for k, _, _ in C.ABANDONED_CLAIMS])
 def test_an_abandoned_claim_is_taken_over_with_a_warning(tmp_path, caplog, processes, kind, text, age):
-    cache = cache.DiskCache(tmp_path)
+    store = cache.DiskCache(tmp_path)
     path = tmp_path / "k.claim"
     for name, value in processes.items():
         text = text.replace("{" + name + "}", value)
     path.write_text(text)
     os.utime(path, (time.time() - age, time.time() - age))
-    assert not cache.claimed_by_other("k")
-    assert cache.claim("k")
+    assert not store.claimed_by_other("k")
+    assert store.claim("k")
     assert json.loads(path.read_text())["pid"] == os.getpid()
     assert any("taken over" in r.getMessage() for r in caplog.records)
 
@@ -430,12 +430,12 @@ def test_a_claim_of_a_live_finray_run_is_respected(tmp_path, processes):
 def test_a_folder_in_place_of_an_entry_is_recomputed(tmp_path, caplog):
     from validation.records import ReferenceOutcome
 
-    cache = cache.DiskCache(tmp_path)
+    store = cache.DiskCache(tmp_path)
     (tmp_path / "k.json").mkdir()
-    assert cache.get("k") is None
+    assert store.get("k") is None
     value = ReferenceOutcome([[0.3]], [[1e-3]], True, "ok", n_reached=1)
-    cache.put("k", value)
-    assert cache.get("k").message == "ok" and not list(tmp_path.glob("*.tmp"))
+    store.put("k", value)
+    assert store.get("k").message == "ok" and not list(tmp_path.glob("*.tmp"))
     assert any("folder" in r.getMessage() for r in caplog.records)
 
 

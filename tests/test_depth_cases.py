@@ -4,7 +4,12 @@ the 3D finger lies strictly between plane stress and plane strain, and a shallow
 import numpy as np
 import pytest
 
-from validation.studies.depth_cases import DepthCase, MeshSpec3D, coarse_cell, load_dataset
+from validation.studies.depth_cases import (
+    DepthCase,
+    MeshSpec3D,
+    coarse_cell,
+    load_dataset,
+)
 
 
 def _cell(b):

@@ -10,7 +10,12 @@ import pytest
 import corot
 from corot.estimate import MarkerEstimator
 from geometry import DesignError, FinRayDesign
-from validation.studies.markers import StudyCase, front_markers, sample_field, solve_case
+from validation.studies.markers import (
+    StudyCase,
+    front_markers,
+    sample_field,
+    solve_case,
+)
 
 DESIGN = FinRayDesign()
 

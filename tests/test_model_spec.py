@@ -11,8 +11,8 @@ import pytest
 from corot import BeamSpec, ModelError, from_design, sense
 from corot.spec import DEFAULT
 from geometry import FinRayDesign
-from validation.fit.calibration import load_calibration
 from validation.cli.main import main
+from validation.fit.calibration import load_calibration
 
 ROOT = Path(__file__).resolve().parents[1]
 

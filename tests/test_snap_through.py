@@ -15,8 +15,18 @@ import pytest
 from scipy.optimize import brentq
 from scipy.special import ellipe, ellipk
 
-from corot import FrameModel, FrameSpec, Sensor, assemble_sparse, assemble_vector, evaluate, from_design, sense
-from corot import solve_frame, solve_path
+from corot import (
+    FrameModel,
+    FrameSpec,
+    Sensor,
+    assemble_sparse,
+    assemble_vector,
+    evaluate,
+    from_design,
+    sense,
+    solve_frame,
+    solve_path,
+)
 from geometry import FinRayDesign
 
 # ---------------------------------------------------------------- von Mises truss with a spring in series

@@ -32,7 +32,12 @@ def test_reference_3d_rejects_plane_strain(capsys):
 
 
 def test_edge_layer_width_is_recovered_from_exact_mixes():
-    from validation.studies.idealisation import DESIGNS, Spot, SpotForces, edge_layer_width
+    from validation.studies.idealisation import (
+        DESIGNS,
+        Spot,
+        SpotForces,
+        edge_layer_width,
+    )
 
     delta = 1.7e-3  # [m]; the default design's b = 20 mm gives a plane-stress share 2δ/b = 0.17
     phi = 2 * delta / DESIGNS["default"].b

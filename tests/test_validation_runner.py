@@ -6,11 +6,12 @@ import os
 import numpy as np
 import pytest
 
-from validation.run import executor, jobs as keys, reference
 from validation.cases import CaseError, load_cases
 from validation.metric import error_ratio, force_error, summarise
-from validation.run.pipeline import ModelRun, ModelVariant, RunConfig, evaluate
 from validation.records import ReferenceOutcome
+from validation.run import executor, reference
+from validation.run import jobs as keys
+from validation.run.pipeline import ModelRun, ModelVariant, RunConfig, evaluate
 
 
 def test_error_ratio_is_the_papers_definition():

@@ -13,14 +13,14 @@ import re
 import numpy as np
 import pytest
 
+from validation import paper
+from validation import records as rec_io
+from validation.records import ErrorRecord
 from validation.report import figures as figures
 from validation.report import latex as latex
 from validation.report import layout as layout
 from validation.report import markdown as markdown
-from validation import paper
-from validation import records as rec_io
 from validation.report import outputs as report
-from validation.records import ErrorRecord
 
 NAN = float("nan")
 MODEL = "dense_mu&0.7"  # LaTeX specials on purpose

@@ -26,10 +26,9 @@ from pathlib import Path
 
 import numpy as np
 
-from geometry.inputs import InputError, loads_json, read_text
-
-from validation.cases import CaseError, Row, Table
 from geometry import DesignError, FinRayDesign
+from geometry.inputs import InputError, loads_json, read_text
+from validation.cases import CaseError, Row, Table
 
 __all__ = ["FamilyDesign", "DesignFamily", "load_family", "design_cases", "SPLITS", "PUSH_FRACTIONS"]
 

@@ -73,7 +73,6 @@ def check_gates(records, model: str, thresholds: dict | None = None, tables=("II
 def paper_reproduction_gate(records, thresholds: dict | None = None, model_short: str = "paper_mu") -> Gate:
     """The paper-reproduction gate on the records of the paper's model (``validation.paper.PAPER_MODEL``):
     mean |e_ours − e_paper| [percentage points] over Table II nodes 2–8, every one of those 35 cells needed."""
-
     th = thresholds or load_thresholds()
     rep = paper_reproduction(records, model_short)
     limit = th["paper_reproduction_max_pp"]

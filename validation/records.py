@@ -25,6 +25,7 @@ from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
+
 from reference_fem.validity import STRAIN_LIMIT, strain_message
 from validation.paper import paper_error
 
@@ -126,7 +127,6 @@ class ReferenceOutcome:
 
     def beyond_validity(self, j: int) -> str:
         """Why waypoint ``j``'s state lies beyond the material law's validity (``reference_fem.validity``), or ""."""
-
         if j >= len(self.max_strain) or not self.max_strain[j] > STRAIN_LIMIT:
             return ""
         return strain_message(self.max_strain[j], [1e3 * x for x in self.strain_at_m[j]])
@@ -298,7 +298,6 @@ def write_records_csv(records, path, paper_tables: dict | None = None) -> Path:
     ``paper_tables`` maps a study's table id to the paper table whose
     published values to join.
     """
-
     path = Path(path)
     keys = [f.name for f in fields(ErrorRecord)] + ["paper_error_pct"]
     with path.open("w", newline="", encoding="utf-8") as fh:

@@ -19,9 +19,10 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
+from reference_fem.material import lame
+
 from .material import Solid3DState, neo_hookean_3d
 from .mesh import ExtrudedMesh
-from reference_fem.material import lame
 
 try:  # optional: the compiled pattern and scatter (same results, faster)
     from . import fast as _fast
@@ -87,7 +88,6 @@ def neo_hookean_tangent(mesh: ExtrudedMesh, F: np.ndarray, J: np.ndarray) -> np.
     2 layers (7 954 wedges), measured on the same shared core; most of it is memory traffic
     of the (n_elem, 54, 54) result, hence the in-place sums.
     """
-
     lam, mu = lame(mesh.base.E, mesh.base.nu)
     ne, nq = mesh.dV.shape
     bad = ~(J > 0)  # inverted points: any finite tangent (the state is rejected by the solver)

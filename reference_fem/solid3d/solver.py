@@ -36,13 +36,20 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
+from reference_fem.solid3d.material import Solid3DState
+
 from ..results import ReferenceResult
 from ..validity import max_log_strain
-from .assembly import Evaluation, element_matvec, evaluate, lower_pattern, neo_hookean_tangent
+from .assembly import (
+    Evaluation,
+    element_matvec,
+    evaluate,
+    lower_pattern,
+    neo_hookean_tangent,
+)
 from .linalg import METHODS, Factor, SymmetricSolver
 from .material import von_mises_3d
 from .mesh import ExtrudedMesh
-from reference_fem.solid3d.material import Solid3DState
 
 __all__ = ["PadProblem", "pad_problem", "solve_solid3d"]
 

@@ -7,10 +7,12 @@ that they start fast. The beam-model options (``--design``, ``--model``,
 """
 
 from __future__ import annotations
+
 import argparse
 import json
 import logging
 import sys
+
 from validation.cli.guard import CliError
 
 log = logging.getLogger(__name__)

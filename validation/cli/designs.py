@@ -1,7 +1,9 @@
 """``finray designs``: the beam model against the reference over a family of designs."""
 
 from __future__ import annotations
+
 import logging
+
 from reference_fem.cli import one_line_errors
 from validation.studies.designs import OLD_RULE, run_family
 
@@ -38,8 +40,7 @@ def _select(family, only):
 def run_designs(args) -> int:
     """``finray designs``: evaluate, write the report, print the summary (exit 0)."""
     from corot.spec import DEFAULT, load_spec
-
-    from validation.cli.tables import run_config, out_folder
+    from validation.cli.tables import out_folder, run_config
     from validation.family import load_family
     from validation.report.family import aggregate, fmt
 

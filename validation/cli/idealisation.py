@@ -1,7 +1,9 @@
 """``finray idealisation``: the 2D idealisations against the 3D reference."""
 
 from __future__ import annotations
+
 import logging
+
 from validation.studies.idealisation import DESIGNS, MeshSpec, run_idealisation
 
 log = logging.getLogger(__name__)

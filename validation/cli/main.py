@@ -27,12 +27,19 @@ installed. ``--backend`` (or ``FINRAY_BACKEND``) overrides either choice.
 """
 
 from __future__ import annotations
+
 import argparse
 import logging
 import sys
-from validation.cli.guard import check_paths, guarded
-from validation.cli.beam import model_options, run_estimate, run_push, run_sense, run_solve
-from validation.cli.guard import CliError
+
+from validation.cli.beam import (
+    model_options,
+    run_estimate,
+    run_push,
+    run_sense,
+    run_solve,
+)
+from validation.cli.guard import CliError, check_paths, guarded
 
 log = logging.getLogger(__name__)
 

@@ -1,8 +1,10 @@
 """``finray estimate-validate``: the marker estimator against the continuum reference."""
 
 from __future__ import annotations
+
 import logging
 from pathlib import Path
+
 from geometry.inputs import Count
 from validation.studies.markers import run_study
 

@@ -1,8 +1,11 @@
 """``finray snap``: the tip cases past their snap in both models."""
 
 from __future__ import annotations
+
 from pathlib import Path
+
 from validation.studies.snap import CASES, run_snap_study
+
 
 def register(sub) -> None:
     """``finray snap``: the study above."""

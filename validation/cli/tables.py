@@ -1,10 +1,12 @@
 """``finray tables`` and ``finray calibrate``: the options, then the studies they run."""
 
 from __future__ import annotations
+
 import argparse
 import dataclasses
 import logging
 from pathlib import Path
+
 from geometry.units import dumps_json
 from reference_fem.cli import check_output_file, one_line_errors
 from validation.studies.tables import TABLE_IDS, regenerate
@@ -77,9 +79,8 @@ def run_config(args):
     ``--jobs``, and that ``--cache`` is (or can be made) a folder.
     """
     from geometry import FinRayDesign, parse_quantity
-
-    from validation.run.pipeline import RunConfig
     from validation.run.cache import default_cache_dir
+    from validation.run.pipeline import RunConfig
 
     design = FinRayDesign.load(args.design) if getattr(args, "design", None) else FinRayDesign()
     size = parse_quantity(args.mesh_size, "m", "--mesh-size") if args.mesh_size else None
@@ -112,8 +113,8 @@ def run_calibrate(args) -> int:
     With ``--design FILE``: refit the joint rule's constants on that design alone (the per-design
     fallback, :func:`run_calibrate_design`).
     """
-    from validation.fit.calibration import calibrate, save_calibration
     from validation.cases import load_cases
+    from validation.fit.calibration import calibrate, save_calibration
     from validation.run.pipeline import reference_by_displacement
 
     check_output_file(args.write, "--write")
@@ -156,9 +157,12 @@ def run_calibrate_family(args, config) -> int:
     import json
 
     from corot.spec import DEFAULT
-
     from validation.family import design_cases, load_family
-    from validation.fit.joint_fit import family_references, fit_joint_constants, fitting_cells
+    from validation.fit.joint_fit import (
+        family_references,
+        fit_joint_constants,
+        fitting_cells,
+    )
 
     family = load_family(args.designs)
     training = family.split("training")
@@ -198,9 +202,12 @@ def run_calibrate_design(args, config) -> int:
     import numpy as np
 
     from corot.spec import DEFAULT
-
     from validation.family import FamilyDesign, design_cases
-    from validation.fit.joint_fit import fit_joint_constants, force_errors, family_references
+    from validation.fit.joint_fit import (
+        family_references,
+        fit_joint_constants,
+        force_errors,
+    )
 
     target = family_references(config, [FamilyDesign(args.design, "training", config.design, {})],
                                design_cases)[0]
@@ -251,9 +258,9 @@ def run_tables(args) -> int:
     file, ``--only``, ``--gates`` without a table it gates, ``--out`` and
     ``--cache`` that are files.
     """
-    from validation.report import markdown as markdown
     from validation.cases import load_cases
     from validation.gates import check_gates, paper_reproduction_gate
+    from validation.report import markdown as markdown
     from validation.report.layout import summary_table
 
     cases = load_cases(args.cases) if args.cases else load_cases()

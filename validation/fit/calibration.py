@@ -25,12 +25,10 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from geometry.depth import DEFAULT_PLANE
-
-from validation.run.pipeline import ModelVariant
-from corot import BeamSpec
+from corot import BeamSpec, sense
 from geometry import beam_frame
-from corot import sense
+from geometry.depth import DEFAULT_PLANE
+from validation.run.pipeline import ModelVariant
 
 __all__ = ["CANDIDATES", "Calibration", "calibrate", "default_beam_options", "single_node_forces", "mu_bound"]
 
@@ -77,7 +75,6 @@ class Calibration:
 
     def spec(self):
         """This calibration as a :class:`corot.BeamSpec` (E_scale, if not 1, stays with the design)."""
-
         return BeamSpec(mesh=self.mesh, length_model=self.length_model, mu=self.mu, shear=self.shear,
                         axial=self.axial, contact_point=self.contact_point, name=self.name, plane=self.plane)
 
@@ -89,7 +86,6 @@ class Calibration:
 
 def mu_bound(design, length_model: str, mesh="dense") -> float:
     """Largest μ for which every effective length stays positive (a 2 % margin)."""
-
     frame = beam_frame(design, mesh)
     L0 = np.hypot(*(frame.X[frame.conn[:, 1]] - frame.X[frame.conn[:, 0]]).T)
     n_cut = np.full(len(L0), 2.0) if length_model == "paper" else frame.joint_end.sum(axis=1).astype(float)
@@ -100,7 +96,6 @@ def mu_bound(design, length_model: str, mesh="dense") -> float:
 
 def single_node_forces(model, nodes, D_levels, n_inc_per_mm: float = 1.0) -> np.ndarray:
     """Beam forces (len(nodes), len(D_levels)) [N] at the displacement levels, one path per node."""
-
     D_levels = np.asarray(D_levels, float)
     D_max = D_levels.max()
     n_inc = max(int(round(D_max * 1e3 * n_inc_per_mm)), 1)

@@ -32,10 +32,8 @@ from pathlib import Path
 import numpy as np
 
 from geometry import FinRayDesign
-from geometry.depth import DepthLaw
-from reference_fem import build_mesh
-from reference_fem import solve_reference
-from geometry.depth import DEPTH_LAW, plane_label, strain_weight
+from geometry.depth import DEPTH_LAW, DepthLaw, plane_label, strain_weight
+from reference_fem import build_mesh, solve_reference
 from validation.studies.depth_cases import DATA_FILE, load_dataset
 
 __all__ = ["F_GRID", "WeightCurve", "weight_curves", "fit_law", "CellError", "validate", "report_markdown",
@@ -57,7 +55,6 @@ def _mesh(design: FinRayDesign, size: float):
 
 def _depth_forces(record: dict, f: float, mesh=None) -> np.ndarray:
     """The 2D depth-aware forces (n_way, n_node) [N] of a dataset record at plane-strain weight f."""
-
     design = FinRayDesign(**record["design"])
     mesh = mesh or _mesh(design, record["mesh"]["in_plane_size_m"])
     disp = np.repeat(np.asarray(record["disps_m"])[:, None], len(record["nodes"]), axis=1)
@@ -115,7 +112,9 @@ def _errors(law: DepthLaw, curves) -> np.ndarray:
 def fit_law(curves, start=(4.0, 1.5)) -> tuple[DepthLaw, float, float]:
     """(c, p) minimising the rms relative force error of the curves' cells at nodes 2–8:
     (law, rms [%], max [%]). Raises RuntimeError if the search does not converge."""
-    from scipy.optimize import minimize  # not at import: the CLI's report headers import this module
+    from scipy.optimize import (
+        minimize,  # not at import: the CLI's report headers import this module
+    )
 
     def rms(x):
         if not np.all(np.asarray(x) > 0):
@@ -223,7 +222,6 @@ MESH_ERROR_NOTE = ("mesh error: the default graded mesh's forces lie 0.2-0.3 % a
 def idealisation_note(design: FinRayDesign, plane: str) -> str:
     """A report header's line on the reference's idealisation, its f, its error against the 3D solid
     (the held-out 3D set of :data:`LAW_FILE`) and the mesh's error."""
-
     f = strain_weight(plane, design)
     text = f"idealisation: {plane_label(plane, f)}"
     rec = load_law_summary()

@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import minimize, minimize_scalar
-from corot import sense
-from corot import ModelError
+
+from corot import ModelError, sense
 from validation.cases import Row
 
 __all__ = ["DesignTarget", "JointFit", "family_references", "row_forces", "force_errors", "fit_joint_constants",
@@ -99,7 +99,6 @@ def row_forces(model, row) -> np.ndarray:
 def row_path(model, row) -> tuple[np.ndarray, np.ndarray]:
     """(forces (n_col, n_node) [N], post_snap (n_col,) bool) of ``row`` as :func:`row_forces` reaches it:
     ``post_snap`` marks the columns whose state the beam model's path reached through a snap (docs/snap.md)."""
-
     F = np.full((len(row.columns), len(row.nodes)), np.nan)
     post = np.zeros(len(row.columns), dtype=bool)
     prev = None
@@ -148,7 +147,6 @@ def force_errors(spec, target: DesignTarget) -> np.ndarray:
 
 def _pooled(spec, targets):
     """Force errors of ``spec`` pooled over ``targets``; a model that cannot be built gives None."""
-
     try:
         return np.concatenate([force_errors(spec, t) for t in targets])
     except ModelError as exc:
@@ -165,7 +163,6 @@ def fitting_cells(targets, columns=FIT_COLUMNS, single_only: bool = True) -> lis
     """``targets`` reduced to the cells a fit uses: the single-node rows (``single_only``) at ``columns``,
     with F_ref NaN (left out of the fit) at the cells at or past the reference's first snap on that row
     (:func:`before_snap`)."""
-
     out = []
     for t in targets:
         keep = [(r, f, o) for r, f, o in zip(t.rows, t.F_ref, t.outcomes) if len(r.nodes) == 1 or not single_only]

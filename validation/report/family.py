@@ -20,6 +20,7 @@ from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 import numpy as np
+
 from validation.fit.joint_fit import reference_post_snap, scaled_force_error
 
 __all__ = ["DesignCell", "DesignSummary", "cells_of", "summarise_designs", "write_design_table",
@@ -81,7 +82,6 @@ def cells_of(target, F_new, F_old, u_ref, e_reasons, snapped=None) -> list[Desig
     other not yet) compares two branches, not two stiffnesses: that model's force error (and e) is N.A.
     there, with the reason, and stays out of the design's mean and max.
     """
-
     out = []
     for r, row in enumerate(target.rows):
         F_ref = target.F_ref[r]

@@ -8,6 +8,7 @@ from __future__ import annotations
 import textwrap
 
 import numpy as np
+
 from validation.paper import paper_errors
 
 __all__ = ["draw_frame", "plot_finger", "plot_error_lines", "plot_deformed_overlay"]
@@ -119,7 +120,6 @@ def plot_error_lines(records, path, table: str = "II", models=None, method: str 
     max_per_panel : int
         Models drawn in one panel before each gets its own.
     """
-
     plt = pyplot()
     sel, names = _select(records, table, models, method)
     columns = sorted({r.column for r in sel})

@@ -22,10 +22,10 @@ def _pyplot():
 def plot_marker_case(mesh, model, design, cases, sol, path, n_markers: int = 12, sigma: float = 0.05e-3,
                      seed: int = 1) -> None:
     """The deformed reference at the last waypoint of a single and of a pair case, markers, true and estimated contacts."""
-    from corot.estimate import MarkerEstimator
     from matplotlib.tri import Triangulation
-    from reference_fem.assembly import discretise
 
+    from corot.estimate import MarkerEstimator
+    from reference_fem.assembly import discretise
     from validation.studies.markers import front_markers, sample_field
 
     plt = _pyplot()

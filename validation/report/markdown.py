@@ -2,7 +2,15 @@
 
 from __future__ import annotations
 
-from validation.report.layout import EXCLUDED_NOTE, PARENTHESIS_NOTE, STATS_NOTE, Cell, TableLayout, fmt, table_layout
+from validation.report.layout import (
+    EXCLUDED_NOTE,
+    PARENTHESIS_NOTE,
+    STATS_NOTE,
+    Cell,
+    TableLayout,
+    fmt,
+    table_layout,
+)
 
 __all__ = ["render_table", "table_markdown", "summary_markdown", "reproduction_markdown"]
 

@@ -17,12 +17,11 @@ from pathlib import Path
 from urllib.parse import quote
 
 from geometry.units import dumps_json
-
+from validation.paper import paper_reproduction
+from validation.records import write_records_csv, write_records_json
 from validation.report import latex as latex
 from validation.report import markdown as markdown
 from validation.report.layout import summary_table
-from validation.paper import paper_reproduction
-from validation.records import write_records_csv, write_records_json
 
 __all__ = ["MAIN", "output_name", "write_report", "write_outputs", "RunSummary"]
 

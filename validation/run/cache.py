@@ -9,6 +9,7 @@ concurrent runs on one cache directory share the work.
 """
 
 from __future__ import annotations
+
 import hashlib
 import json
 import logging
@@ -18,7 +19,9 @@ import socket
 import tempfile
 import time
 from pathlib import Path
+
 import numpy as np
+
 from validation.records import ReferenceOutcome
 from validation.run import jobs as keys
 

@@ -9,15 +9,17 @@ thread each (:func:`init_worker`).
 """
 
 from __future__ import annotations
+
 import ctypes
 import logging
 import time
 from collections import OrderedDict
 from concurrent.futures import ProcessPoolExecutor, as_completed
+
 from validation.records import ReferenceOutcome
-from validation.run.cache import DiskCache
 from validation.run import jobs as keys
 from validation.run import reference
+from validation.run.cache import DiskCache
 from validation.run.jobs import ReferenceJob
 
 log = logging.getLogger(__name__)
@@ -318,7 +320,8 @@ class Runner:
 
     def _execute_dask(self, calls, done, fn) -> None:
         try:
-            from distributed import Client, as_completed as dask_completed
+            from distributed import Client
+            from distributed import as_completed as dask_completed
         except ImportError:
             raise SchedulerError("--scheduler needs dask.distributed (pip install 'finray[dask]')") from None
         try:

@@ -10,12 +10,14 @@ row, whose states start each force waypoint (``docs/architecture.md``).
 """
 
 from __future__ import annotations
+
 import dataclasses
 import hashlib
 import json
 import logging
 from dataclasses import dataclass
 from pathlib import Path
+
 from geometry.depth import DEFAULT_PLANE
 
 log = logging.getLogger(__name__)

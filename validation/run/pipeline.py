@@ -31,16 +31,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from corot import from_design, sense
+from geometry import FinRayDesign
 from geometry.depth import DEFAULT_PLANE, strain_weight
-
 from validation.cases import Row, Table
 from validation.metric import error_ratio, force_error
 from validation.records import BeamRow, ErrorRecord, ReferenceOutcome
-from validation.run.jobs import ReferenceJob
 from validation.run.executor import Runner
-from corot import from_design
-from geometry import FinRayDesign
-from corot import sense
+from validation.run.jobs import ReferenceJob
 
 __all__ = ["ModelVariant", "ModelRun", "RunConfig", "beam_row", "reference_by_displacement", "plan_rows",
            "error_records", "evaluate", "reference_fields", "short_name"]
@@ -82,7 +80,6 @@ class ModelVariant:
 
     def build(self, design):
         """The ``corot.FrameModel`` of ``design``; raises ``corot.ModelError`` (a ValueError) if invalid."""
-
         if self.E_scale != 1.0:
             design = design.replace(E=design.E * self.E_scale)
         joints = {} if self.joints == "radius" else dict(joints=self.joints, zone_factor=self.zone_factor,
@@ -192,7 +189,6 @@ class RunConfig:
 
 def beam_row(model, row: Row, method: str = "exact", n_inc: int = 10) -> BeamRow:
     """Co-rotational forces for every column of ``row`` (each column one displacement-controlled path)."""
-
     n_col, k = len(row.columns), len(row.nodes)
     F = np.full((n_col, k), np.nan)
     A = np.full((n_col, k), np.nan)
@@ -382,7 +378,6 @@ def reference_fields(config: RunConfig, variant: ModelVariant, rows, cases_at, r
         the force job starts from the row's cached displacement path, as the
         tables' jobs do, so the states are the tables' own.
     """
-
     model = variant.build(config.design)
     picks, jobs = [], []
     for row, j in zip(rows, cases_at):

@@ -8,15 +8,17 @@ meshes of at most two configurations.
 """
 
 from __future__ import annotations
+
 import json
 import logging
 from functools import lru_cache
+
 import numpy as np
+
+from geometry import FinRayDesign
+from reference_fem import build_mesh, solve_reference
 from validation.records import ReferenceOutcome
 from validation.run.jobs import ReferenceJob
-from geometry import FinRayDesign
-from reference_fem import build_mesh
-from reference_fem import solve_reference
 
 log = logging.getLogger(__name__)
 
@@ -80,7 +82,6 @@ def run_reference_job(job: ReferenceJob, states=None, start_cache: dict | None =
     (``solve_reference(start_cache=...)``), ``force_limit`` is the parent's
     ``path_force_limit`` (a single-pad force beyond it is N.A. at once).
     """
-
     mesh = _mesh_of(job)
     kw = dict(material=job.material, plane=job.plane, strain_weight=job.strain_weight if job.plane == "depth" else None,
               contact=job.contact, rtol=job.rtol, max_iter=job.max_iter,

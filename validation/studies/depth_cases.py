@@ -33,8 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from geometry import FinRayDesign
-from reference_fem import build_mesh
-from reference_fem import solve_reference
+from reference_fem import build_mesh, solve_reference
 from reference_fem.solid3d import extrude, solve_solid3d
 
 __all__ = ["DepthCase", "MeshSpec3D", "COARSE", "coarse_cell", "training_cases", "held_out_cases", "all_cases", "solve_case",

@@ -10,6 +10,7 @@ design, the summary and the figure (:mod:`validation.report.family`).
 """
 
 from __future__ import annotations
+
 import dataclasses
 import json
 import logging
@@ -17,13 +18,14 @@ import time
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
+
 import numpy as np
-from validation.fit.depth_fit import idealisation_note
+
 from corot import ModelError
-from validation.fit.joint_fit import row_path
-from validation.report import family as fr
 from validation.family import design_cases
-from validation.fit.joint_fit import family_references
+from validation.fit.depth_fit import idealisation_note
+from validation.fit.joint_fit import family_references, row_path
+from validation.report import family as fr
 
 log = logging.getLogger(__name__)
 
@@ -49,8 +51,6 @@ class FamilyResult:
 def _beam_forces(spec, target):
     """Per row the forces (n_col, n_node) [N] and post-snap flags (n_col,) of the model ``spec`` builds (NaN
     and False if it cannot be built), and the reason it cannot ("" if it can)."""
-
-
     try:
         model = spec.build(target.design)
     except ModelError as exc:
@@ -94,7 +94,6 @@ def _reference_under(config, targets, F_new, runner, with_e: bool):
 
 def run_family(config, family, spec, old_spec, out: Path, with_e: bool = True) -> FamilyResult:
     """Evaluate ``spec`` (and ``old_spec``'s forces) on every design of ``family``; write the report to ``out``."""
-
     t0 = time.perf_counter()
     runner = config.runner()
     targets = family_references(config, family.designs, design_cases, runner)

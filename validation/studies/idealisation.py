@@ -15,6 +15,7 @@ waypoints, model and mesh), so an interrupted study resumes.
 """
 
 from __future__ import annotations
+
 import dataclasses
 import hashlib
 import json
@@ -22,10 +23,11 @@ import logging
 import time
 from dataclasses import dataclass
 from pathlib import Path
+
 import numpy as np
+
 from geometry import FinRayDesign
-from reference_fem import build_mesh
-from reference_fem import solve_reference
+from reference_fem import build_mesh, solve_reference
 from reference_fem.solid3d import extrude, solve_solid3d
 
 log = logging.getLogger(__name__)

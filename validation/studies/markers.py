@@ -21,23 +21,25 @@ right. Reference solves are cached as npz files under ``<out>/cache``.
 """
 
 from __future__ import annotations
+
 import hashlib
 import json
 import logging
 import time
 from dataclasses import dataclass
 from pathlib import Path
+
 import numpy as np
-from geometry.depth import DEFAULT_PLANE
-from validation.fit.depth_fit import idealisation_note
-from reference_fem import PadAt, solve_reference
-from reference_fem.problem import pad_system
-from reference_fem.assembly import discretise
-from corot.markers import MarkerSet
-from corot.estimate import MarkerEstimator
+
 import corot
+from corot.estimate import MarkerEstimator
+from corot.markers import MarkerSet
 from geometry import FinRayDesign
-from reference_fem import build_mesh
+from geometry.depth import DEFAULT_PLANE
+from reference_fem import PadAt, build_mesh, solve_reference
+from reference_fem.assembly import discretise
+from reference_fem.problem import pad_system
+from validation.fit.depth_fit import idealisation_note
 from validation.report.figures_markers import plot_error_vs_noise, plot_marker_case
 
 log = logging.getLogger(__name__)
@@ -98,7 +100,6 @@ def solve_case(mesh, case: StudyCase, cache_dir=None) -> dict:
     Cached as ``<cache_dir>/<key>.npz`` (key: mesh, design, heights, path). A
     waypoint not reached has NaN forces and fields; ``message`` says why.
     """
-
     path = None if cache_dir is None else Path(cache_dir) / f"{_key(mesh, case)}.npz"
     if path is not None and path.exists():
         with np.load(path, allow_pickle=False) as z:
@@ -125,7 +126,6 @@ def sample_field(mesh, u: np.ndarray, points: np.ndarray) -> np.ndarray:
     Points on the boundary (a face marker) are moved 1e-4 of the mesh size into
     the solid along x or y as needed, so that the element search finds them.
     """
-
     disc = discretise(mesh)
     pts = np.array(points, float)
     on_face = np.abs(pts[:, 0] - mesh.x_face) < 1e-9
@@ -136,7 +136,6 @@ def sample_field(mesh, u: np.ndarray, points: np.ndarray) -> np.ndarray:
 
 def front_markers(design, n: int, sigma: float, offset: float = 0.0):
     """``n`` markers evenly spaced on the front beam's centre line (or ``offset`` from it), 4 mm from its ends."""
-
     s = np.linspace(4e-3, design.height - 4e-3, n)
     return MarkerSet(member=("front",) * n, s_m=s, offset_m=np.full(n, offset), disp_m=np.zeros((n, 2)),
                      sigma_m=np.full((n, 2), sigma), name=f"{n} front markers")
@@ -189,7 +188,6 @@ def _frames(mesh, design, cases, sol, n_markers):
 
 def _grid(model, design, frames, sigmas, n_trials, seed):
     """Every (marker count, σ, case, waypoint): the scores of its trials."""
-
     results = []
     for n, rows in frames.items():
         for sigma in sigmas:
@@ -297,7 +295,6 @@ def run_study(out, quick: bool = False, n_trials: int | None = None, seed: int =
     ``sigmas`` [m] and ``counts`` default to ``SIGMAS`` and ``COUNTS`` (quick: two counts, 6 and 12); each
     (count, σ, frame) draws its own noise stream, so a part of the grid gives the numbers of the whole.
     """
-
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     design = FinRayDesign()
@@ -359,7 +356,6 @@ def _plain(x):
 
 def write_report(out, quick: bool = False) -> None:
     """Rewrite ``estimate.md`` and the figures of ``out`` from its ``estimate_frames.json`` (no new trials)."""
-
     out = Path(out)
     results = json.loads((out / "estimate_frames.json").read_text())
     for r in results:

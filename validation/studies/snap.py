@@ -18,16 +18,18 @@ coarse one).
 """
 
 from __future__ import annotations
+
 from pathlib import Path
+
 import numpy as np
+
+import corot
+from corot import sense
 from geometry import FinRayDesign
 from geometry.depth import DEFAULT_PLANE
+from reference_fem import build_mesh, solve_reference
 from validation.fit.depth_fit import idealisation_note
-from corot import sense
-from reference_fem import solve_reference
-from validation.report.figures import pyplot, draw_frame
-import corot
-from reference_fem import build_mesh
+from validation.report.figures import draw_frame, pyplot
 
 #: the tip cases: contact labels, all pushed to ``D_END`` [m]
 CASES = ((9,), (8, 9), (7, 8, 9))
@@ -108,7 +110,6 @@ def _fmt(v) -> str:
 def run_snap_study(out, quick: bool = False, cases=CASES, mesh_size: float | None = None) -> list[str]:
     """Solve the tip cases (``cases``, default :data:`CASES`) in both models, write ``out/snap.md`` and the
     figures; returns the report's lines."""
-
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     model = corot.from_design(FinRayDesign())

@@ -6,21 +6,28 @@ error records → the report's outputs.
 """
 
 from __future__ import annotations
+
 import logging
 import time
 from dataclasses import dataclass
 from pathlib import Path
+
 import numpy as np
-from validation.fit.depth_fit import idealisation_note
-from validation.report.outputs import MAIN, RunSummary, write_outputs
-from validation.paper import PAPER_MODEL
-from validation.run.pipeline import ModelRun, ModelVariant, short_name
+
+from validation.cases import Row, load_cases
 from validation.fit.calibration import calibrate
-from validation.cases import load_cases
-from validation.run.pipeline import evaluate, reference_by_displacement
-from validation.cases import Row
+from validation.fit.depth_fit import idealisation_note
+from validation.paper import PAPER_MODEL
 from validation.report import figures as figures
-from validation.run.pipeline import reference_fields
+from validation.report.outputs import MAIN, RunSummary, write_outputs
+from validation.run.pipeline import (
+    ModelRun,
+    ModelVariant,
+    evaluate,
+    reference_by_displacement,
+    reference_fields,
+    short_name,
+)
 
 log = logging.getLogger(__name__)
 
@@ -46,7 +53,6 @@ def model_runs(cases, only, calibrations, all_models=False) -> tuple[list, list]
     every other calibration); each selected study runs its own variants on
     the rows it takes.
     """
-
     tables = [t for t in cases.tables if t.id in only]
     main = tuple(t.id for t in tables)
     runs = []
@@ -70,7 +76,6 @@ def regenerate(config, out: Path, only=None, cases=None, all_models=False) -> Ta
     of the model runs (:func:`model_runs`), the figures, the outputs
     (:func:`validation.report.outputs.write_outputs`).
     """
-
     t0 = time.perf_counter()
     cases = cases or load_cases()
     only = tuple(only) if only is not None else tuple(t.id for t in cases.tables) + tuple(s.id for s in cases.studies)
@@ -119,7 +124,6 @@ DEFORMED_CASES = (((5,), (10e-3,)), ((4, 5), (10e-3, 10e-3)), ((2, 5, 8), (6e-3,
 
 def _figure_cell(cases, nodes, D):
     """The row and column of ``cases`` that hold the push ``D`` of ``nodes`` (a one-column row if none)."""
-
     for t in cases.tables:
         for row in t.rows:
             for j, col in enumerate(row.columns):
@@ -131,7 +135,6 @@ def _figure_cell(cases, nodes, D):
 def _figures(config, out, records, main_run, cases, runner) -> list[str]:
     """The error-line figure of every table and the main model's deformed shapes (none without a main
     model); their file names."""
-
     out.mkdir(parents=True, exist_ok=True)
     names = []
     studies = {s.id: s.rows_from for s in cases.studies}
