@@ -362,6 +362,8 @@ def from_design(
         changes["joints"] = "radius"  # a node-radius factor is the radius rule's constant
     spec = DEFAULT if spec is None else spec
     spec = spec.replace(**changes) if changes else spec
+    if spec.E_scale != 1.0:  # a calibration that fitted the modulus
+        design = design.replace(E=design.E * spec.E_scale)
     mu = design.mu if spec.mu is None else spec.mu
     frame = beam_frame(design, spec.mesh)
     R_m = mu * design.R_node

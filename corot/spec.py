@@ -56,6 +56,8 @@ class BeamSpec:
     plane : the 2D idealisation of the finger's depth that sets the members' modulus,
         "depth" (the depth law's E_eff, :mod:`geometry.depth`), "stress" (E) or
         "strain" (E/(1 − ν²)); the continuum reference's ``--plane`` of the same name
+    E_scale : factor on the design's Young's modulus E [-] (1: the design's own; a calibration
+        that fits E sets it, ``finray calibrate --fit-E``)
     """
 
     mesh: str | int = "dense"
@@ -72,6 +74,7 @@ class BeamSpec:
     source: str = ""
     plane: str = DEFAULT_PLANE
     joint_spring: float = 0.0
+    E_scale: float = 1.0
 
     def __post_init__(self) -> None:
         mesh = self.mesh
@@ -98,6 +101,10 @@ class BeamSpec:
             if isinstance(zf, bool) or not isinstance(zf, (int, float, np.floating)) or not (np.isfinite(zf) and zf >= 0):
                 raise ModelError(f"{field} (a constant of the 'solid' joint rule, -) must be a number >= 0, got {zf!r}")
             object.__setattr__(self, field, float(zf))
+        es = self.E_scale
+        if isinstance(es, bool) or not isinstance(es, (int, float, np.floating)) or not (np.isfinite(es) and es > 0):
+            raise ModelError(f"E_scale (factor on the design's Young's modulus, -) must be a number > 0, got {es!r}")
+        object.__setattr__(self, "E_scale", float(es))
 
     def replace(self, **changes) -> "BeamSpec":
         """A copy with ``changes``; a changed spec loses its name unless one is given."""
@@ -130,6 +137,8 @@ class BeamSpec:
             s += ", the paper's Algorithm 2 tangent"
         s += {"depth": ", depth-aware modulus", "stress": ", modulus E (plane stress)",
               "strain": ", modulus E/(1 - nu^2) (plane strain)"}[self.plane]
+        if self.E_scale != 1.0:
+            s += f", E x {self.E_scale:.4g}"
         return (f"{self.name}: " if self.name else "") + s
 
     def __repr__(self) -> str:
@@ -167,7 +176,7 @@ class BeamSpec:
 
 #: The JSON types of the fields of a spec file: a number is not a bool (JSON true is not 1), text is text.
 _NUMBER_FIELDS = {"mu": "a number (-) or null", "zone_factor": "a number (-)", "zone_root": "a number (-)",
-                  "joint_spring": "a number (-)"}
+                  "joint_spring": "a number (-)", "E_scale": "a number (-)"}
 
 
 def _check_json_types(d: dict) -> None:

@@ -10,8 +10,9 @@ Run: python examples/user_cases.py
 
 from pathlib import Path
 
+from corot import BeamSpec
 from validation.cases import load_cases
-from validation.run.pipeline import ModelRun, ModelVariant, RunConfig, evaluate
+from validation.run.pipeline import ModelRun, RunConfig, evaluate
 
 CASES = Path(__file__).with_name("cases_small.json")
 
@@ -19,7 +20,7 @@ CASES = Path(__file__).with_name("cases_small.json")
 def main(cache_dir=None):
     cases = load_cases(CASES)
     config = RunConfig(quick=True, progress=False, cache_dir=cache_dir)
-    model = ModelVariant("rigid zones, mu = 0.387", mesh="dense", length_model="rigid", mu=0.387, shear=True)
+    model = BeamSpec(name="rigid zones, mu = 0.387", mesh="dense", length_model="rigid", mu=0.387, shear=True)
     records = evaluate(config, cases.tables, [ModelRun(model)])
     for r in records:
         print(f"node {r.node} at {r.case} mm: F = {r.F_corot_N:.4f} N, e = {r.error_pct:+.3f} %, "

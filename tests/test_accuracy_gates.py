@@ -24,7 +24,6 @@ from validation.gates import check_gates, load_thresholds, paper_reproduction_ga
 from validation.paper import PAPER_MODEL, paper_error
 from validation.run.pipeline import (
     ModelRun,
-    ModelVariant,
     RunConfig,
     evaluate,
     reference_by_displacement,
@@ -52,7 +51,7 @@ def table2(tmp_path_factory):
     rows = cases.table("II").rows
     disp = reference_by_displacement(config, rows)
     cals = calibrate(config.design, rows, disp)
-    best = cals[0].variant()
+    best = cals[0].spec()
     records = evaluate_rows(config, rows, [best], disp_results=disp)
     return dict(config=config, rows=rows, disp=disp, cals=cals, best=best, records=records)
 
@@ -108,7 +107,7 @@ def test_table_II_gate_fails_when_the_modulus_is_off_by_ten_percent(table2):
 def test_the_papers_model_against_our_reference_reproduces_its_errors_against_ansys(table2):
     # the paper's own model (its E, no depth law) against the depth-aware reference: its published e
     # (Table II, against Ansys) within the gate's mean difference, every cell of nodes 2-8 present
-    paper = ModelRun(ModelVariant(**PAPER_MODEL), short="paper_mu")
+    paper = ModelRun(PAPER_MODEL, short="paper_mu")
     records = evaluate(table2["config"], [Table("II", "", tuple(table2["rows"]))], [paper],
                        disp_results=table2["disp"])
     gate = paper_reproduction_gate(records)
@@ -166,7 +165,7 @@ def test_all_gates_on_tables_II_to_IV(tmp_path_factory):
     cases = load_cases()
     rows = [r for t in cases.tables for r in t.rows]
     disp = reference_by_displacement(config, rows)
-    best = calibrate(config.design, cases.table("II").rows, disp)[0].variant()
+    best = calibrate(config.design, cases.table("II").rows, disp)[0].spec()
     records = evaluate(config, cases.tables, [ModelRun(best)], disp_results=disp)
     gates = check_gates(records, best.name)
     assert all(g.passed for g in gates), "\n".join(g.line() for g in gates)

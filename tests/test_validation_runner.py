@@ -6,12 +6,13 @@ import os
 import numpy as np
 import pytest
 
+from corot import BeamSpec
 from validation.cases import CaseError, load_cases
 from validation.metric import error_ratio, force_error, summarise
 from validation.records import ReferenceOutcome
 from validation.run import executor, reference
 from validation.run import jobs as keys
-from validation.run.pipeline import ModelRun, ModelVariant, RunConfig, evaluate
+from validation.run.pipeline import ModelRun, RunConfig, evaluate
 
 
 def test_error_ratio_is_the_papers_definition():
@@ -100,7 +101,7 @@ def test_a_force_beyond_the_references_path_is_named_in_the_na_reason(monkeypatc
 
     monkeypatch.setattr(executor.Runner, "run", fake_run)
     config = RunConfig(quick=True, progress=False)
-    recs = evaluate(config, [Table("II", "", (row,))], [ModelRun(ModelVariant("m", length_model="rigid", mu=0.37))])
+    recs = evaluate(config, [Table("II", "", (row,))], [ModelRun(BeamSpec(name="m", length_model="rigid", mu=0.37))])
     assert len(recs) == len(row.columns)
     for r in recs:
         assert np.isnan(r.error_pct)
@@ -129,7 +130,7 @@ def test_a_reference_state_beyond_its_validity_gives_no_error_and_says_why(monke
 
     monkeypatch.setattr(executor.Runner, "run", fake_run)
     config = RunConfig(quick=True, progress=False)
-    recs = evaluate(config, [Table("II", "", (row,))], [ModelRun(ModelVariant("m", length_model="rigid", mu=0.37))])
+    recs = evaluate(config, [Table("II", "", (row,))], [ModelRun(BeamSpec(name="m", length_model="rigid", mu=0.37))])
     assert np.all(np.isfinite([r.error_pct for r in recs[:-1]])) and not any(r.reason for r in recs[:-1])
     last = recs[-1]
     assert np.isnan(last.error_pct) and np.isnan(last.force_error_pct)
@@ -226,7 +227,7 @@ def test_a_figures_reference_field_is_the_state_of_its_table_cell(tmp_path, monk
 
     row = Row(table="T", group="single", nodes=(5,), columns=((1e-3,), (2e-3,)), excluded_from_average=False)
     config = RunConfig(quick=True, progress=False, cache_dir=tmp_path)
-    model = ModelVariant("m", length_model="rigid", mu=0.37)
+    model = BeamSpec(name="m", length_model="rigid", mu=0.37)
     r = config.runner()
     records = evaluate(config, [Table("T", "", (row,))], [ModelRun(model)], runner=r)
     calls = []
@@ -259,8 +260,8 @@ def test_finray_tables_runs_the_calibrated_model_the_papers_mu_and_each_studys_v
     assert [t.id for t in tables] == ["II", "mesh"]
     assert tables[1].rows == cases.table("II").rows  # the study reuses Table II's rows under its own id
     main, paper_mu, *study = runs
-    assert (main.short, main.methods, main.tables, main.variant.mu) == ("calibrated", ("exact", "paper"), ("II",), 0.4)
-    assert (paper_mu.short, paper_mu.tables, paper_mu.variant.mu) == ("paper_mu", ("II",), 0.7)
+    assert (main.short, main.methods, main.tables, main.spec.mu) == ("calibrated", ("exact", "paper"), ("II",), 0.4)
+    assert (paper_mu.short, paper_mu.tables, paper_mu.spec.mu) == ("paper_mu", ("II",), 0.7)
     assert [r.label for r in study] == ["sparse_paper_mu1_stress", "dense_paper_mu0.5_stress"]  # the paper's E
     assert all(r.tables == ("mesh",) for r in study)
     # without a calibration (a case file without Table II) the paper's mu is the main model

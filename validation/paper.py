@@ -16,6 +16,8 @@ from importlib import resources
 
 import numpy as np
 
+from corot import BeamSpec
+
 __all__ = ["PAPER_MODEL", "paper_errors", "paper_summary", "paper_error", "paper_table_of", "Reproduction",
            "paper_reproduction"]
 
@@ -24,8 +26,8 @@ NAN = float("nan")
 #: The paper's dense beam model with its μ = 0.7 (Part II). Its per-element Eq. 6 removes whole
 #: elements of the dense mesh at that μ, so the joint-only form (``docs/formulas.md``, Eq. 6). Its
 #: members have the paper's E (Table I): the paper's model knows no depth law.
-PAPER_MODEL = dict(name="paper mu = 0.7 (joint-only Eq. 6)", mesh="dense", length_model="joint", mu=0.7,
-                   shear=False, plane="stress")
+PAPER_MODEL = BeamSpec(name="paper mu = 0.7 (joint-only Eq. 6)", mesh="dense", length_model="joint", mu=0.7,
+                       shear=False, plane="stress")
 
 
 def _read_data_csv(name: str) -> list[dict]:

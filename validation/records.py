@@ -178,6 +178,9 @@ class BeamRow:
         The state lies beyond a force limit point (``SenseResult.beyond_force_limit``).
     wall_time_s : float
         Time of the row's beam solves [s].
+    post_snap : (n_col,) bool
+        The column's state was reached through a snap of the beam model's path (docs/snap.md);
+        default none.
     """
 
     forces: np.ndarray
@@ -186,9 +189,12 @@ class BeamRow:
     messages: tuple
     beyond_limit: np.ndarray
     wall_time_s: float = 0.0
+    post_snap: np.ndarray | None = None
 
     def __post_init__(self):
-        for name in ("forces", "achieved", "converged", "beyond_limit"):
+        if self.post_snap is None:
+            object.__setattr__(self, "post_snap", np.zeros(len(self.converged), dtype=bool))
+        for name in ("forces", "achieved", "converged", "beyond_limit", "post_snap"):
             a = np.array(getattr(self, name))
             a.setflags(write=False)
             object.__setattr__(self, name, a)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import logging
 
 from reference_fem.cli import one_line_errors
-from validation.studies.designs import OLD_RULE, run_family
+from validation.studies.designs import old_rule, run_family
 
 log = logging.getLogger(__name__)
 
@@ -48,7 +48,7 @@ def run_designs(args) -> int:
     args.design = None
     config = run_config(args)
     spec = config.inherit(load_spec(args.model) if args.model else DEFAULT)
-    old_spec = config.inherit(DEFAULT.replace(**OLD_RULE))
+    old_spec = config.inherit(old_rule(DEFAULT))
     out = out_folder(args.out, "--out")
     result = run_family(config, family, spec, old_spec, out, with_e=not args.no_e)
     for s in result.summaries:

@@ -25,27 +25,25 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from corot import BeamSpec, sense
+from corot import BeamSpec
 from geometry import beam_frame
 from geometry.depth import DEFAULT_PLANE
-from validation.run.pipeline import ModelVariant
+from validation.run.beam import beam_row
 
-__all__ = ["CANDIDATES", "Calibration", "calibrate", "default_beam_options", "single_node_forces", "mu_bound"]
+__all__ = ["CANDIDATES", "Calibration", "calibrate", "mu_bound", "save_calibration",
+           "load_calibration"]
 
 log = logging.getLogger(__name__)
 
-# (length model, shear, axial law, contact point, beam mesh): the three effective-length models with and
-# without shear on the paper's dense mesh; rigid zones + shear with the neo-Hookean axial law, which
-# differs only at large member stretch; and that form pushed at the front face (where the reference's
-# pads are) on the dense mesh and on 6 elements per segment, where the beam model is mesh-converged
-# (README, "Beam models")
-CANDIDATES = tuple((lm, sh, "linear", "centre", "dense") for lm in ("paper", "joint", "rigid") for sh in (False, True)) + (
-    ("rigid", True, "neo-hookean", "centre", "dense"),
-    ("rigid", True, "neo-hookean", "face", "dense"),
-    ("rigid", True, "neo-hookean", "face", 6),
+# The candidates, each a BeamSpec whose μ is fitted: the three effective-length models with and without
+# shear on the paper's dense mesh; rigid zones + shear with the neo-Hookean axial law, which differs only
+# at large member stretch; and that form pushed at the front face (where the reference's pads are) on the
+# dense mesh and on 6 elements per segment, where the beam model is mesh-converged (docs/joints.md)
+CANDIDATES = tuple(BeamSpec(length_model=lm, shear=sh) for lm in ("paper", "joint", "rigid") for sh in (False, True)) + (
+    BeamSpec(length_model="rigid", shear=True, axial="neo-hookean"),
+    BeamSpec(length_model="rigid", shear=True, axial="neo-hookean", contact_point="face"),
+    BeamSpec(length_model="rigid", shear=True, axial="neo-hookean", contact_point="face", mesh=6),
 )
-FALLBACK = {"length_model": "rigid", "mu": 0.3, "shear": True, "axial": "linear", "contact_point": "centre",
-            "mesh": "dense"}
 
 
 @dataclass(frozen=True)
@@ -73,15 +71,11 @@ class Calibration:
         mesh = "" if self.mesh == "dense" else f", {self.mesh}" + ("" if isinstance(self.mesh, str) else " per segment")
         return f"{lm}{' + shear' if self.shear else ''}{ax}{face}{mesh} (calibrated)"
 
-    def spec(self):
-        """This calibration as a :class:`corot.BeamSpec` (E_scale, if not 1, stays with the design)."""
+    def spec(self) -> BeamSpec:
+        """This calibration as a :class:`corot.BeamSpec`, its fitted μ and E scale included."""
         return BeamSpec(mesh=self.mesh, length_model=self.length_model, mu=self.mu, shear=self.shear,
-                        axial=self.axial, contact_point=self.contact_point, name=self.name, plane=self.plane)
-
-    def variant(self, mesh=None) -> ModelVariant:
-        return ModelVariant(name=self.name, mesh=self.mesh if mesh is None else mesh, length_model=self.length_model,
-                            mu=self.mu, shear=self.shear, E_scale=self.E_scale, axial=self.axial,
-                            contact_point=self.contact_point, plane=self.plane)
+                        axial=self.axial, contact_point=self.contact_point, name=self.name, plane=self.plane,
+                        E_scale=self.E_scale)
 
 
 def mu_bound(design, length_model: str, mesh="dense") -> float:
@@ -94,31 +88,13 @@ def mu_bound(design, length_model: str, mesh="dense") -> float:
     return float(0.98 * limit.min())
 
 
-def single_node_forces(model, nodes, D_levels, n_inc_per_mm: float = 1.0) -> np.ndarray:
-    """Beam forces (len(nodes), len(D_levels)) [N] at the displacement levels, one path per node."""
-    D_levels = np.asarray(D_levels, float)
-    D_max = D_levels.max()
-    n_inc = max(int(round(D_max * 1e3 * n_inc_per_mm)), 1)
-    steps = D_levels / D_max * n_inc
-    if not np.allclose(steps, np.round(steps)):
-        raise ValueError("displacement levels must fall on the increments of one path")
-    out = np.full((len(nodes), len(D_levels)), np.nan)
-    for i, k in enumerate(nodes):
-        r = sense(model, [k], [D_max], n_inc=n_inc, tol=1e-9)
-        if r.converged and r.solve.n_inc == n_inc:
-            dof = 3 * model.contact_nodes[k - 1]
-            out[i] = r.solve.path_F[np.round(steps).astype(int), dof]
-        elif r.converged:  # cut-back changed the increments: solve each level on its own
-            out[i] = [sense(model, [k], [d], tol=1e-9).forces_N[0] for d in D_levels]
-    return out
-
-
 def calibrate(design, rows, disp_results, candidates=CANDIDATES, fit_E: bool = False, mesh=None,
               fit_nodes=range(2, 9), plane: str = DEFAULT_PLANE) -> list:
     """Fit μ (and E) for each candidate on the single-node ``rows`` of ``fit_nodes``; best first.
 
-    A candidate is (length model, shear[, axial law[, contact point[, mesh]]]);
-    ``mesh`` given here overrides the candidates' own. ``plane`` is the
+    A candidate is a :class:`corot.BeamSpec` whose ``mu`` is fitted (its
+    ``plane`` is replaced by ``plane``); ``mesh`` given here overrides the
+    candidates' own. ``plane`` is the
     idealisation of the reference the results come from, which the beam
     models inherit (their modulus, ``corot.model.from_design``).
 
@@ -132,13 +108,12 @@ def calibrate(design, rows, disp_results, candidates=CANDIDATES, fit_E: bool = F
     part vanishes (2 % margin, ``mu_bound``).
     """
     rows = [r for r in rows if len(r.nodes) == 1 and r.nodes[0] in set(fit_nodes)]
-    target = _Target(nodes=[r.nodes[0] for r in rows], D_levels=np.array([c[0] for c in rows[0].columns]),
-                     F_ref=np.array([disp_results[(r.nodes, r.columns)].forces_N[:, 0] for r in rows]))
+    target = _Target(rows=tuple(rows), F_ref=np.array([disp_results[(r.nodes, r.columns)].forces_N[:, 0]
+                                                       for r in rows]))
     out = []
-    for length_model, shear, *more in candidates:
-        axial, contact_point, c_mesh = (*more, *("linear", "centre", "dense")[len(more):])
-        c_mesh = c_mesh if mesh is None else mesh
-        cal = _fit_candidate(design, target, length_model, shear, axial, contact_point, c_mesh, fit_E, plane)
+    for candidate in candidates:
+        candidate = candidate.replace(plane=plane, **({} if mesh is None else {"mesh": mesh}))
+        cal = _fit_candidate(design, target, candidate, fit_E)
         log.info("calibrated %s: mu = %.4f, E x %.4f, rms %.3f %%", cal.name, cal.mu, cal.E_scale,
                  cal.rms_force_error_pct)
         out.append(cal)
@@ -147,44 +122,40 @@ def calibrate(design, rows, disp_results, candidates=CANDIDATES, fit_E: bool = F
 
 @dataclass(frozen=True)
 class _Target:
-    """The reference forces a calibration fits: F_ref (n_node, n_level) [N] at nodes × D_levels [m]."""
+    """The reference forces a calibration fits: F_ref (n_row, n_col) [N] of single-node ``rows``."""
 
-    nodes: list
-    D_levels: np.ndarray
+    rows: tuple
     F_ref: np.ndarray
 
 
-def _force_errors(design, target: _Target, variant: ModelVariant, fit_E: bool) -> tuple[np.ndarray, float]:
-    """Relative force errors [%] of ``variant`` over the finite reference forces, and the E scale
+def _force_errors(design, target: _Target, spec: BeamSpec, fit_E: bool) -> tuple[np.ndarray, float]:
+    """Relative force errors [%] of ``spec`` over the finite reference forces, and the E scale
     (the closed-form best with ``fit_E``, else 1)."""
-    F = single_node_forces(variant.build(design), target.nodes, target.D_levels)
+    model = spec.build(design)
+    F = np.array([beam_row(model, row).forces[:, 0] for row in target.rows])
     r = (F / target.F_ref)[np.isfinite(target.F_ref)]
     s = float(np.sum(r) / np.sum(r * r)) if fit_E else 1.0
     return (s * r - 1.0) * 100.0, s
 
 
-def _fit_candidate(design, target: _Target, length_model, shear, axial, contact_point, mesh,
-                   fit_E: bool, plane: str = DEFAULT_PLANE) -> Calibration:
+def _fit_candidate(design, target: _Target, candidate: BeamSpec, fit_E: bool) -> Calibration:
     """μ (and E) of one candidate by a bounded scalar search of the rms force error."""
-    if length_model == "rigid":
-        bound = mu_bound(design, "joint", mesh)
+    if candidate.length_model == "rigid":
+        bound = mu_bound(design, "joint", candidate.mesh)
     else:
-        bound = 0.75 * mu_bound(design, length_model, mesh)
-
-    def variant(mu):
-        return ModelVariant("fit", mesh, length_model, mu, shear, axial=axial, contact_point=contact_point,
-                            plane=plane)
+        bound = 0.75 * mu_bound(design, candidate.length_model, candidate.mesh)
 
     def objective(mu):
-        e, _ = _force_errors(design, target, variant(mu), fit_E)
+        e, _ = _force_errors(design, target, candidate.replace(mu=mu), fit_E)
         return float(np.sqrt(np.mean(e**2))) if np.all(np.isfinite(e)) else 1e6
 
     opt = minimize_scalar(objective, bounds=(0.0, bound), method="bounded", options={"xatol": 1e-4})
-    e, s = _force_errors(design, target, variant(opt.x), fit_E)
-    return Calibration(length_model=length_model, shear=shear, mu=float(opt.x), E_scale=s,
+    e, s = _force_errors(design, target, candidate.replace(mu=opt.x), fit_E)
+    return Calibration(length_model=candidate.length_model, shear=candidate.shear, mu=float(opt.x), E_scale=s,
                        rms_force_error_pct=float(np.sqrt(np.mean(e**2))),
                        max_force_error_pct=float(np.max(np.abs(e))), n_cases=int(np.isfinite(target.F_ref).sum()),
-                       mu_bound=bound, axial=axial, contact_point=contact_point, mesh=mesh, plane=plane)
+                       mu_bound=bound, axial=candidate.axial, contact_point=candidate.contact_point,
+                       mesh=candidate.mesh, plane=candidate.plane)
 
 
 def save_calibration(cals, path, meta: dict) -> None:
@@ -201,13 +172,3 @@ def load_calibration(path=None) -> dict | None:
     except (FileNotFoundError, OSError):
         return None
     return json.loads(text)
-
-
-def default_beam_options() -> dict:
-    """The beam model the CLI uses by default: the committed calibration's best, else a documented fallback."""
-    data = load_calibration()
-    if not data:
-        return dict(FALLBACK)
-    b = data["best"]
-    return {"length_model": b["length_model"], "mu": b["mu"], "shear": b["shear"], "axial": b.get("axial", "linear"),
-            "contact_point": b.get("contact_point", "centre"), "mesh": b.get("mesh", "dense")}

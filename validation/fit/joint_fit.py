@@ -20,11 +20,12 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import minimize, minimize_scalar
 
-from corot import ModelError, sense
+from corot import ModelError
 from validation.cases import Row
+from validation.run.beam import beam_row
 
-__all__ = ["DesignTarget", "JointFit", "family_references", "row_forces", "force_errors", "fit_joint_constants",
-           "ZONE_BOUNDS", "scaled_force_error", "fitting_cells", "before_snap", "FIT_COLUMNS", "row_path",
+__all__ = ["DesignTarget", "JointFit", "family_references", "force_errors", "fit_joint_constants",
+           "ZONE_BOUNDS", "scaled_force_error", "fitting_cells", "before_snap", "FIT_COLUMNS",
            "reference_post_snap"]
 
 log = logging.getLogger(__name__)
@@ -90,27 +91,6 @@ def family_references(config, designs, cases_of, runner=None) -> list[DesignTarg
     return targets
 
 
-def row_forces(model, row) -> np.ndarray:
-    """Beam forces (n_col, n_node) [N] of ``row``, its columns reached in turn (each warm-started from the last);
-    NaN from the first column that does not converge."""
-    return row_path(model, row)[0]
-
-
-def row_path(model, row) -> tuple[np.ndarray, np.ndarray]:
-    """(forces (n_col, n_node) [N], post_snap (n_col,) bool) of ``row`` as :func:`row_forces` reaches it:
-    ``post_snap`` marks the columns whose state the beam model's path reached through a snap (docs/snap.md)."""
-    F = np.full((len(row.columns), len(row.nodes)), np.nan)
-    post = np.zeros(len(row.columns), dtype=bool)
-    prev = None
-    for j, D in enumerate(row.columns):
-        r = sense(model, row.nodes, D, n_inc=2, start=prev, tol=1e-9)
-        if not r.converged:
-            log.info("beam model stops at %s column %d: %s", row.name, j, r.message)
-            break
-        F[j], post[j], prev = r.forces_N, bool(r.post_snap), r
-    return F, post
-
-
 def reference_post_snap(row, outcome) -> np.ndarray:
     """(n_col,) bool: the columns of ``row`` at or past the first snap of the reference's path (``outcome.snaps``;
     the row's pushes are proportional, so a column is past it when its displacements are at least as long)."""
@@ -141,7 +121,7 @@ def force_errors(spec, target: DesignTarget) -> np.ndarray:
     model = spec.build(target.design)
     out = []
     for row, F_ref in zip(target.rows, target.F_ref):
-        out.append(scaled_force_error(row_forces(model, row), F_ref).ravel())
+        out.append(scaled_force_error(beam_row(model, row).forces, F_ref).ravel())
     return np.concatenate(out)
 
 

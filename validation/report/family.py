@@ -76,7 +76,7 @@ def cells_of(target, F_new, F_old, u_ref, e_reasons, snapped=None) -> list[Desig
 
     ``F_new``, ``F_old``, ``u_ref`` are per row (n_col, n_node) arrays [N], [N], [m]; ``e_reasons`` per
     row the reason a column has no u_ref ("" where it has); ``snapped`` = (new, old), per row (n_col,)
-    bool, the columns each beam model reached through a snap (:func:`validation.fit.joint_fit.row_path`).
+    bool, the columns each beam model reached through a snap (:func:`validation.run.beam.beam_row`).
 
     A cell where a beam model and the reference lie on different sides of a snap (one has snapped, the
     other not yet) compares two branches, not two stiffnesses: that model's force error (and e) is N.A.

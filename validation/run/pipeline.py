@@ -6,7 +6,7 @@ over its displacement columns) and every beam model:
 
 1. :func:`reference_by_displacement` loads the reference by the row's
    displacements D (one path per row, shared by all models): F_ref(D);
-2. :func:`beam_row` turns each column's D into contact forces F with the
+2. :func:`validation.run.beam.beam_row` turns each column's D into contact forces F with the
    co-rotational model (paper Algorithm 4, exact or paper method);
 3. :func:`plan_rows` makes one reference force job per row and model, which
    starts each column from the reference's own equilibrium at D (the
@@ -31,89 +31,34 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from corot import from_design, sense
+from corot import BeamSpec
+
 from geometry import FinRayDesign
 from geometry.depth import DEFAULT_PLANE, strain_weight
 from validation.cases import Row, Table
 from validation.metric import error_ratio, force_error
 from validation.records import BeamRow, ErrorRecord, ReferenceOutcome
+from validation.run.beam import beam_path, beam_row
 from validation.run.executor import Runner
 from validation.run.jobs import ReferenceJob
 
-__all__ = ["ModelVariant", "ModelRun", "RunConfig", "beam_row", "reference_by_displacement", "plan_rows",
+__all__ = ["ModelRun", "RunConfig", "reference_by_displacement", "plan_rows",
            "error_records", "evaluate", "reference_fields", "short_name"]
 
 log = logging.getLogger(__name__)
 
 
-@dataclass(frozen=True)
-class ModelVariant:
-    """A co-rotational model choice; ``E_scale`` multiplies the design's E, ``mu`` is the node-radius factor."""
-
-    name: str
-    mesh: str | int = "dense"
-    length_model: str = "rigid"
-    mu: float = 0.3
-    shear: bool = True
-    E_scale: float = 1.0
-    axial: str = "linear"
-    contact_point: str = "centre"
-    joints: str = "radius"
-    zone_factor: float = 0.0
-    zone_root: float = 0.0
-    plane: str = DEFAULT_PLANE
-
-    @classmethod
-    def from_dict(cls, d: dict) -> "ModelVariant":
-        """A variant from a case file's study entry (unknown keys are ignored)."""
-        keys = ("name", "mesh", "length_model", "mu", "shear", "E_scale", "axial", "contact_point", "joints",
-                "zone_factor", "zone_root", "plane")
-        return cls(**{k: d[k] for k in keys if k in d})
-
-    @classmethod
-    def from_spec(cls, spec, name: str | None = None) -> "ModelVariant":
-        """The variant of a :class:`corot.BeamSpec` (its joint rule and constants included)."""
-        return cls(name=name or spec.name or "model", mesh=spec.mesh, length_model=spec.length_model,
-                   mu=spec.mu if spec.mu is not None else 0.7, shear=spec.shear, axial=spec.axial,
-                   contact_point=spec.contact_point, joints=spec.joints, zone_factor=spec.zone_factor,
-                   zone_root=spec.zone_root, plane=spec.plane)
-
-    def build(self, design):
-        """The ``corot.FrameModel`` of ``design``; raises ``corot.ModelError`` (a ValueError) if invalid."""
-        if self.E_scale != 1.0:
-            design = design.replace(E=design.E * self.E_scale)
-        joints = {} if self.joints == "radius" else dict(joints=self.joints, zone_factor=self.zone_factor,
-                                                           zone_root=self.zone_root)
-        return from_design(design, mesh=self.mesh, length_model=self.length_model, mu=self.mu, shear=self.shear,
-                           axial=self.axial, contact_point=self.contact_point, plane=self.plane, **joints)
-
-    def describe(self) -> str:
-        """A one-line description of the options, for captions and the report."""
-        form = {"paper": "per-element Eq. 6", "joint": "joint-only Eq. 6", "rigid": "rigid joint zones",
-                "none": "plain"}[self.length_model]
-        mesh = self.mesh if isinstance(self.mesh, str) else f"{self.mesh} elements per segment"
-        zones = f"mu = {self.mu:.4g}" if self.joints == "radius" or self.length_model != "rigid" else \
-            f"joint zones to the joint's solid, zone factor {self.zone_factor:.4g}, root {self.zone_root:.4g}"
-        s = f"{mesh}, {form}, {zones}, {'Timoshenko' if self.shear else 'Euler-Bernoulli'}"
-        if self.axial != "linear":
-            s += f", {self.axial} axial law"
-        if self.contact_point == "face":
-            s += ", contact on the front face"
-        if self.plane != DEFAULT_PLANE:
-            s += f", modulus of plane {self.plane}"
-        return s + (f", E x {self.E_scale:.4g}" if self.E_scale != 1.0 else "")
-
-
-def short_name(variant: ModelVariant) -> str:
-    """A short, stable label of a model for file names and legends: ``dense_joint_mu0.7``."""
-    s = f"{variant.mesh}_{variant.length_model}_mu{variant.mu:.3g}"
-    if variant.joints != "radius" and variant.length_model == "rigid":
-        s = f"{variant.mesh}_{variant.joints}_z{variant.zone_factor:.3g}_r{variant.zone_root:.3g}"
-    s += "_shear" if variant.shear else ""
-    s += "_nh" if variant.axial != "linear" else ""
-    s += "_face" if variant.contact_point == "face" else ""
-    s += "" if variant.plane == DEFAULT_PLANE else f"_{variant.plane}"
-    return s + (f"_E{variant.E_scale:.3g}" if variant.E_scale != 1.0 else "")
+def short_name(spec: BeamSpec) -> str:
+    """A short, stable label of a beam model for file names and legends: ``dense_joint_mu0.7``."""
+    mu = "design" if spec.mu is None else f"{spec.mu:.3g}"
+    s = f"{spec.mesh}_{spec.length_model}_mu{mu}"
+    if spec.joints != "radius" and spec.length_model == "rigid":
+        s = f"{spec.mesh}_{spec.joints}_z{spec.zone_factor:.3g}_r{spec.zone_root:.3g}"
+    s += "_shear" if spec.shear else ""
+    s += "_nh" if spec.axial != "linear" else ""
+    s += "_face" if spec.contact_point == "face" else ""
+    s += "" if spec.plane == DEFAULT_PLANE else f"_{spec.plane}"
+    return s + (f"_E{spec.E_scale:.3g}" if spec.E_scale != 1.0 else "")
 
 
 @dataclass(frozen=True)
@@ -124,15 +69,15 @@ class ModelRun:
     method runs on multi-node rows only: for one node it is the exact one.
     """
 
-    variant: ModelVariant
+    spec: BeamSpec
     methods: tuple = ("exact",)
     tables: tuple | None = None
     short: str = ""
 
     @property
     def label(self) -> str:
-        """``short`` if given, else :func:`short_name` of the variant."""
-        return self.short or short_name(self.variant)
+        """``short`` if given, else :func:`short_name` of the spec."""
+        return self.short or short_name(self.spec)
 
 
 @dataclass(frozen=True)
@@ -150,7 +95,6 @@ class RunConfig:
     scheduler: str | None = None
     cache_dir: object = None
     progress: bool = True
-    n_inc: int = 10
 
     def __post_init__(self):
         if self.design is None:
@@ -171,8 +115,8 @@ class RunConfig:
             keep_field=keep_field,
         )
 
-    def inherit(self, spec):
-        """``spec`` (a :class:`corot.BeamSpec` or :class:`ModelVariant`) with this reference's idealisation
+    def inherit(self, spec: BeamSpec) -> BeamSpec:
+        """``spec`` with this reference's idealisation
         of the depth (``plane``): a beam model compared with the reference inherits its modulus law."""
         return spec if spec.plane == self.plane else dataclasses.replace(spec, plane=self.plane)
 
@@ -185,25 +129,6 @@ class RunConfig:
         if self.mesh_size is not None:
             return f"mesh size {self.mesh_size * 1e3:g} mm"
         return "quick mesh" if self.quick else "default reference mesh"
-
-
-def beam_row(model, row: Row, method: str = "exact", n_inc: int = 10) -> BeamRow:
-    """Co-rotational forces for every column of ``row`` (each column one displacement-controlled path)."""
-    n_col, k = len(row.columns), len(row.nodes)
-    F = np.full((n_col, k), np.nan)
-    A = np.full((n_col, k), np.nan)
-    conv = np.zeros(n_col, bool)
-    lim = np.zeros(n_col, bool)
-    msgs = []
-    t0 = time.perf_counter()
-    for j, D in enumerate(row.columns):
-        r = sense(model, row.nodes, D, method=method, n_inc=n_inc, tol=1e-9)
-        conv[j] = r.converged
-        msgs.append(r.message)
-        if r.converged:
-            F[j], A[j] = r.forces_N, r.achieved_m
-            lim[j] = r.beyond_force_limit()
-    return BeamRow(F, A, conv, tuple(msgs), lim, time.perf_counter() - t0)
 
 
 def _row_key(row: Row) -> tuple:
@@ -243,7 +168,7 @@ def plan_rows(config: RunConfig, cases, models) -> tuple[list, list]:
     plans, jobs = [], []
     for run in models:
         try:
-            model, model_error = run.variant.build(config.design), None
+            model, model_error = run.spec.build(config.design), None
         except ValueError as exc:
             model, model_error = None, str(exc)
         for table in cases:
@@ -256,7 +181,7 @@ def plan_rows(config: RunConfig, cases, models) -> tuple[list, list]:
                     if model is None:
                         plans.append(_Plan(table, row, run, method, None, model_error, None))
                         continue
-                    beam = beam_row(model, row, method, config.n_inc)
+                    beam = beam_row(model, row, method)
                     n_ok, job_index = beam.n_leading_converged(), None
                     if n_ok:
                         jobs.append(config.job(row.nodes, "force", beam.forces[:n_ok], start_disp=row.columns))
@@ -295,7 +220,7 @@ def _reason(plan: _Plan, fres: ReferenceOutcome | None, dres: ReferenceOutcome, 
 
 def error_records(plan: _Plan, fres: ReferenceOutcome | None, dres: ReferenceOutcome) -> list[ErrorRecord]:
     """The records of one plan from its force job's outcome ``fres`` and its row's displacement outcome."""
-    row, beam, variant = plan.row, plan.beam, plan.run.variant
+    row, beam, spec = plan.row, plan.beam, plan.run.spec
     F_ref = dres.forces_N
     u_ref = np.full((len(row.columns), len(row.nodes)), np.nan)
     if fres is not None:
@@ -309,8 +234,8 @@ def error_records(plan: _Plan, fres: ReferenceOutcome | None, dres: ReferenceOut
             F_r = float(F_ref[j, i]) if j < len(F_ref) and not dres.beyond_validity(j) else np.nan
             out.append(ErrorRecord(
                 table=plan.table.id, group=row.group, nodes=row.name, case=row.column_label(j), column=j,
-                node=int(node), D_mm=d * 1e3, model=variant.name, model_short=plan.run.label,
-                model_description=variant.describe(), method=plan.method, F_corot_N=F_c,
+                node=int(node), D_mm=d * 1e3, model=spec.name, model_short=plan.run.label,
+                model_description=spec.describe(), method=plan.method, F_corot_N=F_c,
                 achieved_mm=float(beam.achieved[j, i]) * 1e3 if beam is not None else np.nan,
                 u_ref_mm=float(u_ref[j, i]) * 1e3,
                 error_pct=float(error_ratio(u_ref[j, i], d)) if not cell_reason else np.nan,
@@ -361,7 +286,7 @@ def evaluate(config: RunConfig, cases, models, disp_results: dict | None = None,
     return out
 
 
-def reference_fields(config: RunConfig, variant: ModelVariant, rows, cases_at, runner: Runner | None = None):
+def reference_fields(config: RunConfig, spec: BeamSpec, rows, cases_at, runner: Runner | None = None):
     """The reference's deformed field under the beam forces of chosen cells, for figures.
 
     Parameters
@@ -378,12 +303,13 @@ def reference_fields(config: RunConfig, variant: ModelVariant, rows, cases_at, r
         the force job starts from the row's cached displacement path, as the
         tables' jobs do, so the states are the tables' own.
     """
-    model = variant.build(config.design)
+    model = spec.build(config.design)
     picks, jobs = [], []
     for row, j in zip(rows, cases_at):
-        s = sense(model, row.nodes, row.columns[j], n_inc=config.n_inc, tol=1e-9)
-        if not s.converged:
-            log.warning("deformed-shape figure %s skipped: %s", row.name, s.message)
+        s = next((r for i, r in enumerate(beam_path(model, row)) if i == j), None)  # the cell's own state
+        if s is None or not s.converged:
+            log.warning("deformed-shape figure %s skipped: %s", row.name,
+                        s.message if s else "the push stopped before this column")
             continue
         picks.append((row, j, s))
         jobs.append(config.job(row.nodes, "force", [s.forces_N], start_disp=row.columns, waypoints=[j],

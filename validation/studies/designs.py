@@ -12,31 +12,29 @@ design, the summary and the figure (:mod:`validation.report.family`).
 from __future__ import annotations
 
 import dataclasses
-import json
 import logging
 import time
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
-from corot import ModelError
+from corot import BeamSpec, ModelError
 from validation.family import design_cases
+from validation.fit.calibration import load_calibration
 from validation.fit.depth_fit import idealisation_note
-from validation.fit.joint_fit import family_references, row_path
+from validation.fit.joint_fit import family_references
+from validation.run.beam import beam_row
 from validation.report import family as fr
 
 log = logging.getLogger(__name__)
 
 
-#: The comparison model: the packaged calibration before the joint rule (rigid zones of mu·R_node, mu
-#: fitted on Table II of the default design), everything else as the packaged default.
-#: The committed Table II fit of the radius rule (validation/data/calibration.json, its "best").
-_MU_II = json.loads(resources.files("validation").joinpath("data/calibration.json").read_text())["best"]["mu"]
-
-
-OLD_RULE = {"joints": "radius", "mu": _MU_II, "name": f"radius rule (mu = {_MU_II:.3f}, Table II fit)"}
+def old_rule(spec: BeamSpec) -> BeamSpec:
+    """The comparison model: ``spec`` with the rule before the joint rule, rigid zones of μ·R_node with μ
+    the committed Table II fit of the radius rule (``validation/data/calibration.json``, its "best")."""
+    mu = load_calibration()["best"]["mu"]
+    return spec.replace(joints="radius", mu=mu, name=f"radius rule (mu = {mu:.3f}, Table II fit)")
 
 
 @dataclass(frozen=True)
@@ -56,8 +54,8 @@ def _beam_forces(spec, target):
     except ModelError as exc:
         return ([np.full((len(r.columns), len(r.nodes)), np.nan) for r in target.rows],
                 [np.zeros(len(r.columns), dtype=bool) for r in target.rows], str(exc))
-    paths = [row_path(model, row) for row in target.rows]
-    return [F for F, _ in paths], [p for _, p in paths], ""
+    rows = [beam_row(model, row) for row in target.rows]
+    return [b.forces for b in rows], [b.post_snap for b in rows], ""
 
 
 def _reference_under(config, targets, F_new, runner, with_e: bool):

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from corot import BeamSpec
 from validation.cases import Row, load_cases
 from validation.fit.calibration import calibrate
 from validation.fit.depth_fit import idealisation_note
@@ -22,7 +23,6 @@ from validation.report import figures as figures
 from validation.report.outputs import MAIN, RunSummary, write_outputs
 from validation.run.pipeline import (
     ModelRun,
-    ModelVariant,
     evaluate,
     reference_by_displacement,
     reference_fields,
@@ -57,14 +57,14 @@ def model_runs(cases, only, calibrations, all_models=False) -> tuple[list, list]
     main = tuple(t.id for t in tables)
     runs = []
     if calibrations:
-        runs.append(ModelRun(calibrations[0].variant(), ("exact", "paper"), main, short=MAIN))
-    runs.append(ModelRun(ModelVariant(**PAPER_MODEL), ("exact",), main, short="paper_mu"))
+        runs.append(ModelRun(calibrations[0].spec(), ("exact", "paper"), main, short=MAIN))
+    runs.append(ModelRun(PAPER_MODEL, ("exact",), main, short="paper_mu"))
     if all_models:
-        runs += [ModelRun(c.variant(), ("exact",), main, short=short_name(c.variant())) for c in calibrations[1:]]
+        runs += [ModelRun(c.spec(), ("exact",), main, short=short_name(c.spec())) for c in calibrations[1:]]
     for study in cases.studies:
         if study.id in only:
             tables.append(cases.study_table(study.id))
-            runs += [ModelRun(v, ("exact",), (study.id,)) for v in map(ModelVariant.from_dict, study.variants)]
+            runs += [ModelRun(v, ("exact",), (study.id,)) for v in map(BeamSpec.from_dict, study.variants)]
     return tables, runs
 
 
@@ -94,7 +94,7 @@ def regenerate(config, out: Path, only=None, cases=None, all_models=False) -> Ta
     timings = {"reference_by_displacement_s": t_disp, "calibration_s": t_cal,
                "beam_models_and_reference_by_force_s": t_eval, "total_s": time.perf_counter() - t0}
     write_outputs(out, records, RunSummary(_setup(config, runs, timings), _calibration_table(cals)), figs)
-    return TablesResult(records, cals, runs[0].variant.name, timings)
+    return TablesResult(records, cals, runs[0].spec.name, timings)
 
 
 def _setup(config, runs, timings) -> str:
@@ -102,7 +102,7 @@ def _setup(config, runs, timings) -> str:
            f"plane {config.plane} (thickness b = {config.design.b * 1e3:g} mm), {config.contact} contact "
            "(frictionless pads that translate and tilt)")
     design = ", ".join(f"{k} = {v:g}" for k, v in config.design.to_dict().items())
-    models = "; ".join(f"{r.label}: {r.variant.name} ({r.variant.describe()})" for r in runs
+    models = "; ".join(f"{r.label}: {r.spec.name} ({r.spec.describe()})" for r in runs
                        if r.short in (MAIN, "paper_mu"))
     return (f"- design (SI): {design}\n- reference: {ref}\n- {idealisation_note(config.design, config.plane)}\n"
             f"- beam models: {models} (the paper's mu: its per-element Eq. 6 is invalid on the dense mesh at "
@@ -145,9 +145,9 @@ def _figures(config, out, records, main_run, cases, runner) -> list[str]:
         names.append(path.name)
     if main_run is None:
         return names
-    model = main_run.variant.build(config.design)
+    model = main_run.spec.build(config.design)
     cells = [_figure_cell(cases, nodes, D) for nodes, D in DEFORMED_CASES]
-    for row, j, s, res in reference_fields(config, main_run.variant, [c[0] for c in cells], [c[1] for c in cells],
+    for row, j, s, res in reference_fields(config, main_run.spec, [c[0] for c in cells], [c[1] for c in cells],
                                            runner):
         if not res.converged or res.field is None:
             log.warning("deformed-shape figure %s skipped: %s", row.name, res.message)
