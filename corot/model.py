@@ -331,7 +331,7 @@ def from_design(
     mesh : "sparse" (30 nodes / 38 elements), "dense" (68 / 76) or elements per segment
     length_model : "paper", "joint", "rigid" or "none" (module docstring)
     mu : node-radius modification factor of the ``"radius"`` rule and of Eq. 6;
-        ``design.mu`` when the spec's is None. Giving ``mu`` alone selects
+        the paper's 0.7 when the spec's is None. Giving ``mu`` alone selects
         the ``"radius"`` rule.
     shear : Timoshenko shear flexibility
     axial : "linear" (Hooke) or "neo-hookean" axial law (module docstring)
@@ -352,7 +352,7 @@ def from_design(
     """
     from geometry import beam_frame
 
-    from .spec import DEFAULT
+    from .spec import DEFAULT, PAPER_MU
 
     changes = {k: v for k, v in dict(mesh=mesh, length_model=length_model, mu=mu, shear=shear, axial=axial,
                                      cut_tangent=cut_tangent, contact_point=contact_point, joints=joints,
@@ -364,7 +364,7 @@ def from_design(
     spec = spec.replace(**changes) if changes else spec
     if spec.E_scale != 1.0:  # a calibration that fitted the modulus
         design = design.replace(E=design.E * spec.E_scale)
-    mu = design.mu if spec.mu is None else spec.mu
+    mu = PAPER_MU if spec.mu is None else spec.mu
     frame = beam_frame(design, spec.mesh)
     R_m = mu * design.R_node
     EA, EI, kGA, E_eff = _rigidities(design, frame, spec)

@@ -25,9 +25,12 @@ from geometry.depth import DEFAULT_PLANE, PLANES
 
 from .model import AXIAL_LAWS, CONTACT_POINTS, JOINT_RULES, LENGTH_MODELS, ModelError
 
-__all__ = ["BeamSpec", "DEFAULT", "default_spec", "load_spec"]
+__all__ = ["BeamSpec", "DEFAULT", "PAPER_MU", "default_spec", "load_spec", "save_spec"]
 
 _MESHES = ("sparse", "dense")
+
+#: The paper's node-radius modification factor μ (Part II) [-], that of a spec whose ``mu`` is None.
+PAPER_MU = 0.7
 
 
 @dataclass(frozen=True)
@@ -38,7 +41,8 @@ class BeamSpec:
     ----------
     mesh : "sparse", "dense" or elements per segment (int >= 1)
     length_model : "paper", "joint", "rigid" or "none"
-    mu : node-radius modification factor [-], or None for the design's own ``mu``
+    mu : node-radius modification factor [-], R_m = mu·R_node (paper Eq. 6), or None for the paper's
+        :data:`PAPER_MU`
     shear : Timoshenko shear flexibility
     axial : "linear" or "neo-hookean"
     contact_point : "centre" or "face"
@@ -123,7 +127,7 @@ class BeamSpec:
         form = {"paper": "per-element Eq. 6", "joint": "joint-only Eq. 6", "rigid": "rigid joint zones",
                 "none": "plain elements"}[self.length_model]
         mesh = self.mesh if isinstance(self.mesh, str) else f"{self.mesh} elements per segment"
-        mu = "the design's mu" if self.mu is None else f"mu = {self.mu:.4g}"
+        mu = f"the paper's mu = {PAPER_MU:g}" if self.mu is None else f"mu = {self.mu:.4g}"
         if self.length_model == "rigid" and self.joints == "solid":
             form, mu = "rigid joint zones to the joint's solid", f"zone factor {self.zone_factor:.4g}"
             mu += f", root {self.zone_root:.4g}"
@@ -210,6 +214,16 @@ def load_spec(path) -> BeamSpec:
         return BeamSpec.from_json(json.dumps(d))
     except (ModelError, TypeError) as exc:
         raise ModelError(f"model file {path}: {exc}") from None
+
+
+def save_spec(spec: BeamSpec, path, **meta) -> None:
+    """Write ``spec`` as a model file, ``{"model": {...the fields of BeamSpec...}, **meta}`` (JSON), the one
+    layout every fit writes (``meta``: how it was made); :func:`load_spec` reads it back."""
+    from pathlib import Path
+
+    if "model" in meta:
+        raise ValueError("meta must not hold a 'model' entry: it is the spec's")
+    Path(path).write_text(json.dumps({"model": spec.to_dict(), **meta}, indent=2) + "\n")
 
 
 def default_spec() -> BeamSpec:

@@ -2,8 +2,8 @@
 
 Glossary (SI units): W width [m], H height [m], n crossbeams, b out-of-plane
 width [m], h thickness [m], E Young's modulus [Pa], nu Poisson's ratio,
-R_node joint radius [m], mu node-radius factor (R_m = mu·R_node), alpha
-crossbeam inclination [rad].
+R_node joint radius [m], alpha crossbeam inclination [rad]. (The node-radius
+factor μ is an option of the beam model, ``corot.BeamSpec.mu``, not of the design.)
 """
 
 from .design import DesignError, FinRayDesign

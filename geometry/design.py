@@ -14,7 +14,6 @@ b           out-of-plane width of every member [m]
 h_*         in-plane thickness of the front, back and cross members [m]
 E, nu       Young's modulus [Pa] and Poisson's ratio [-]
 R_node      physical joint (node) radius [m]
-mu          node-radius modification factor, R_m = mu·R_node (paper Eq. 6) [-]
 alpha       crossbeam inclination [rad], positive rising from front to back
 """
 
@@ -52,7 +51,6 @@ _UNITS = {
     "E": "Pa",
     "nu": "-",
     "R_node": "m",
-    "mu": "-",
     "alpha": "rad",
 }
 
@@ -79,8 +77,6 @@ class FinRayDesign:
         shear-flexible beam option.
     R_node : float
         Physical joint radius [m] (Table I: 0.75 mm).
-    mu : float
-        Node-radius modification factor [-]; R_m = mu·R_node (paper Eq. 6).
     alpha : float
         Crossbeam inclination [rad]; 0 is horizontal.
     """
@@ -95,7 +91,6 @@ class FinRayDesign:
     E: float = 2e7
     nu: float = 0.4
     R_node: float = 0.75e-3
-    mu: float = 0.7
     alpha: float = 0.0
 
     def __post_init__(self) -> None:
@@ -115,8 +110,6 @@ class FinRayDesign:
             raise DesignError(f"n_crossbeams must lie in 1..{MAX_CROSSBEAMS} (-), got {self.n_crossbeams}")
         if not (math.isfinite(self.nu) and -1.0 < self.nu < 0.5):
             raise DesignError(f"nu (Poisson's ratio, -) must lie in (-1, 0.5), got {self.nu!r}")
-        if not (math.isfinite(self.mu) and self.mu >= 0):
-            raise DesignError(f"mu (node-radius modification factor, -) must be >= 0, got {self.mu!r}")
         if not (math.isfinite(self.alpha) and abs(self.alpha) < math.pi / 2):
             raise DesignError(f"alpha (crossbeam inclination, rad) must lie in (-pi/2, pi/2), got {self.alpha!r}")
         ends = self._crossbeam_ends_unchecked()
@@ -195,6 +188,9 @@ class FinRayDesign:
         if not isinstance(data, dict):
             raise DesignError(f"a design is an object of field: value pairs, got a {type(data).__name__}")
         known = {f.name for f in dataclasses.fields(cls)}
+        if "mu" in data:
+            raise DesignError("mu (the node-radius modification factor, -) is not a design field: it is an option "
+                              "of the beam model (a model file's \"mu\", or --mu)")
         unknown = sorted(set(data) - known)
         if unknown:
             raise DesignError(f"unknown design field(s) {unknown}; known fields: {sorted(known)}")

@@ -156,7 +156,7 @@ CLI = [
     ("convergence --node 5 --design {nu_str.json}", 2, "nu must be a number"),
     ("sense --node 5 --disp 2mm --design {E_bool.json}", 2, "E must be a number in Pa"),
     (f"{REF} --disp 2mm --design {{E_bool.json}}", 2, "a bool"),
-    ("sense --node 5 --disp 2mm --design {mu_null.json}", 2, "mu must be a number"),
+    ("sense --node 5 --disp 2mm --design {mu_null.json}", 2, "is not a design field"),
     (f"{REF} --disp 2mm --design {{width_nan.json}}", 2, "width must be a finite number in m"),
     (f"{TAB} --design {{height_inf.json}}", 2, "height must be a finite number in m"),
     ("sense --node 5 --disp 2mm --design {b_list.json}", 2, "b must be a number in m"),

@@ -70,7 +70,7 @@ def beam_spec(args):
         changes["mesh"] = _mesh_option(args.mesh)
     if args.length_model is not None and args.length_model != base.length_model:
         changes["length_model"] = args.length_model
-        changes["mu"] = None  # another length model: the design's own mu, unless --mu
+        changes["mu"] = None  # another length model: the paper's mu, unless --mu
     if args.mu is not None:
         changes["mu"] = args.mu
         changes["joints"] = "radius"  # a node-radius factor is the radius rule's constant

@@ -7,6 +7,7 @@ import dataclasses
 import logging
 from pathlib import Path
 
+from corot.spec import save_spec
 from geometry.units import dumps_json
 from reference_fem.cli import check_output_file, one_line_errors
 from validation.studies.tables import TABLE_IDS, regenerate
@@ -154,7 +155,6 @@ def run_calibrate_family(args, config) -> int:
     designs of a design file (default the packaged family, ``validation/data/designs.json``), the radius
     rule's mu refitted on them for comparison; with ``--write``, the file the packaged default model is
     copied from (``validation/data/joint_rule.json``)."""
-    import json
 
     from corot.spec import DEFAULT
     from validation.family import design_cases, load_family
@@ -178,10 +178,9 @@ def run_calibrate_family(args, config) -> int:
         f"validation/data/joint_rule.json (finray calibrate --family on the {len(training)} training designs of "
         f"{family.source}, {where}): rms force error {solid.rms_force_error_pct:.3g} % over {solid.n_cells} cells"))
     if args.write:
-        data = {"model": spec.to_dict(), "reference": where, "plane": config.plane, "designs": family.source,
-                "cells": "single-node rows at 10 % and 25 % of the width (validation.fit.joint_fit.fitting_cells)",
-                "solid": solid.to_dict(), "radius": radius.to_dict(), "spring": spring.to_dict()}
-        Path(args.write).write_text(json.dumps(data, indent=2) + "\n")
+        save_spec(spec, args.write, reference=where, plane=config.plane, designs=family.source,
+                  cells="single-node rows at 10 % and 25 % of the width (validation.fit.joint_fit.fitting_cells)",
+                  solid=solid.to_dict(), radius=radius.to_dict(), spring=spring.to_dict())
     print(f"joint rules fitted on {len(training)} training designs against the {where} ({solid.n_cells} cells)")
     print(f"solid   zone_factor {solid.constants[0]:.4f}, zone_root {solid.constants[1]:.4f}: "
           f"rms {solid.rms_force_error_pct:.3f} %, max {solid.max_force_error_pct:.3f} %")
@@ -197,7 +196,6 @@ def run_calibrate_design(args, config) -> int:
     """``finray calibrate --design FILE``: the packaged model's force errors on the design's cases
     (``validation.family.design_cases``), the joint rule's constants refitted on them, and, with
     ``--write``, the refitted model as a spec file for ``--model`` (and ``corot.spec.load_spec``)."""
-    import json
 
     import numpy as np
 
@@ -219,12 +217,11 @@ def run_calibrate_design(args, config) -> int:
                             source=f"finray calibrate --design {args.design} ({where}): rms force error "
                                    f"{fit.rms_force_error_pct:.3g} % over {fit.n_cells} cells")
     if args.write:
-        data = {**spec.to_dict(), "calibration": {
+        save_spec(spec, args.write, calibration={
             "design": config.design.to_dict(), "reference": where, "plane": config.plane,
             "packaged": {"rms_force_error_pct": float(np.sqrt(np.nanmean(e0**2))),
                          "max_force_error_pct": float(np.nanmax(np.abs(e0)))},
-            "refitted": fit.to_dict()}}
-        Path(args.write).write_text(json.dumps(data, indent=2) + "\n")
+            "refitted": fit.to_dict()})
     if args.json:
         print(dumps_json({"packaged_rms_pct": float(np.sqrt(np.nanmean(e0**2))),
                           "packaged_max_pct": float(np.nanmax(np.abs(e0))), **fit.to_dict()}, indent=2))

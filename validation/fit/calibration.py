@@ -26,12 +26,13 @@ import numpy as np
 from scipy.optimize import minimize_scalar
 
 from corot import BeamSpec
+from corot.spec import save_spec
 from geometry import beam_frame
 from geometry.depth import DEFAULT_PLANE
 from validation.run.beam import beam_row
 
 __all__ = ["CANDIDATES", "Calibration", "calibrate", "mu_bound", "save_calibration",
-           "load_calibration"]
+           "load_calibration", "calibration_spec"]
 
 log = logging.getLogger(__name__)
 
@@ -159,9 +160,9 @@ def _fit_candidate(design, target: _Target, candidate: BeamSpec, fit_E: bool) ->
 
 
 def save_calibration(cals, path, meta: dict) -> None:
-    """Write calibrations (best first) and ``meta`` as JSON (the format of ``validation/data/calibration.json``)."""
-    data = {"best": asdict(cals[0]), "all": [asdict(c) for c in cals], **meta}
-    Path(path).write_text(json.dumps(data, indent=2) + "\n")
+    """Write calibrations (best first) and ``meta`` as a model file (:func:`corot.spec.save_spec`): the best
+    one's spec as its model, every calibration's fit beside (``validation/data/calibration.json``)."""
+    save_spec(cals[0].spec(), path, best=asdict(cals[0]), all=[asdict(c) for c in cals], **meta)
 
 
 def load_calibration(path=None) -> dict | None:
@@ -172,3 +173,8 @@ def load_calibration(path=None) -> dict | None:
     except (FileNotFoundError, OSError):
         return None
     return json.loads(text)
+
+
+def calibration_spec() -> BeamSpec:
+    """The committed calibration's best model (``validation/data/calibration.json``, its "model")."""
+    return BeamSpec.from_json(resources.files("validation").joinpath("data/calibration.json").read_text())

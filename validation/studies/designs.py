@@ -21,7 +21,7 @@ import numpy as np
 
 from corot import BeamSpec, ModelError
 from validation.family import design_cases
-from validation.fit.calibration import load_calibration
+from validation.fit.calibration import calibration_spec
 from validation.fit.depth_fit import idealisation_note
 from validation.fit.joint_fit import family_references
 from validation.run.beam import beam_row
@@ -33,7 +33,7 @@ log = logging.getLogger(__name__)
 def old_rule(spec: BeamSpec) -> BeamSpec:
     """The comparison model: ``spec`` with the rule before the joint rule, rigid zones of μ·R_node with μ
     the committed Table II fit of the radius rule (``validation/data/calibration.json``, its "best")."""
-    mu = load_calibration()["best"]["mu"]
+    mu = calibration_spec().mu
     return spec.replace(joints="radius", mu=mu, name=f"radius rule (mu = {mu:.3f}, Table II fit)")
 
 
