@@ -108,10 +108,11 @@ class Discretisation:
 
 
 def discretise(mesh: ReferenceMesh) -> Discretisation:
-    """Build (and cache on the mesh) the P2 discretisation of ``mesh``."""
-    cache = mesh._cache
-    if "disc" in cache:
-        return cache["disc"]
+    """The P2 discretisation of ``mesh`` (built once, kept on the mesh: ``ReferenceMesh.memo``)."""
+    return mesh.memo("disc", lambda: _discretisation(mesh))
+
+
+def _discretisation(mesh: ReferenceMesh) -> Discretisation:
     from skfem import Basis, ElementTriP2
 
     basis = Basis(mesh.skfem_mesh(), ElementTriP2(), intorder=INTORDER)
@@ -129,7 +130,6 @@ def discretise(mesh: ReferenceMesh) -> Discretisation:
         G=G, dV=dV, edofs=edofs, doflocs=basis.doflocs.T.copy(), n_s=int(basis.N), basis=basis,
         B=B.reshape(ne, 4 * nq, 12),
     )
-    cache["disc"] = disc
     return disc
 
 

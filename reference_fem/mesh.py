@@ -187,27 +187,44 @@ class ReferenceMesh:
                               f"{hi * 1e3:.4g} mm")
         return pad
 
-    def skfem_mesh(self):
-        """The skfem ``MeshTri`` with named boundaries (``mesh.boundaries``), cached."""
-        if "mesh" not in self._cache:
-            from skfem import MeshTri
+    #: Derived objects a mesh keeps (its skfem mesh, pad systems, step scales): at most this many, the least
+    #: recently used dropped first.
+    MEMO_SIZE = 32
 
-            m = MeshTri(self.points.T.copy(), self.triangles.T.copy(), sort_t=False)
-            facets = m.facets  # (2, n_facet), sorted vertex pairs
-            n = self.n_vertex
-            keys = facets[0].astype(np.int64) * n + facets[1]
-            order = np.argsort(keys)
-            named = {}
-            for name, edges in self.boundaries.items():
-                e = np.sort(np.asarray(edges, dtype=np.int64), axis=1)
-                k = e[:, 0] * n + e[:, 1]
-                pos = np.searchsorted(keys, k, sorter=order)
-                idx = order[np.clip(pos, 0, len(order) - 1)]
-                if not np.all(keys[idx] == k):
-                    raise RuntimeError(f"boundary {name!r}: edges not found among mesh facets")
-                named[name] = np.sort(idx)
-            self._cache["mesh"] = m.with_boundaries(named)
-        return self._cache["mesh"]
+    def memo(self, key, make):
+        """``make()``, kept on this mesh under ``key`` (bounded by :data:`MEMO_SIZE`, least recently used
+        dropped; never pickled with the mesh)."""
+        if key in self._cache:
+            value = self._cache.pop(key)
+        else:
+            value = make()
+            while len(self._cache) >= self.MEMO_SIZE:
+                self._cache.pop(next(iter(self._cache)))
+        self._cache[key] = value  # the most recently used last
+        return value
+
+    def skfem_mesh(self):
+        """The skfem ``MeshTri`` with named boundaries (``mesh.boundaries``), kept (:meth:`memo`)."""
+        return self.memo("mesh", self._make_skfem_mesh)
+
+    def _make_skfem_mesh(self):
+        from skfem import MeshTri
+
+        m = MeshTri(self.points.T.copy(), self.triangles.T.copy(), sort_t=False)
+        facets = m.facets  # (2, n_facet), sorted vertex pairs
+        n = self.n_vertex
+        keys = facets[0].astype(np.int64) * n + facets[1]
+        order = np.argsort(keys)
+        named = {}
+        for name, edges in self.boundaries.items():
+            e = np.sort(np.asarray(edges, dtype=np.int64), axis=1)
+            k = e[:, 0] * n + e[:, 1]
+            pos = np.searchsorted(keys, k, sorter=order)
+            idx = order[np.clip(pos, 0, len(order) - 1)]
+            if not np.all(keys[idx] == k):
+                raise RuntimeError(f"boundary {name!r}: edges not found among mesh facets")
+            named[name] = np.sort(idx)
+        return m.with_boundaries(named)
 
 
 def default_mesh_size(design: FinRayDesign, quick: bool = False) -> float:

@@ -132,9 +132,8 @@ def _pad_key(k):
 def pad_system(mesh: ReferenceMesh, labels, contact: str) -> PadSystem:
     """The PadSystem of ``mesh`` for these loaded labels and contact model, kept in the mesh's cache."""
     key = ("pads", tuple(_pad_key(k) for k in labels), contact)
-    if key not in mesh._cache:
-        mesh._cache[key] = PadSystem(mesh, [PadAt(k[1]) if isinstance(k, tuple) else k for k in key[1]], contact)
-    return mesh._cache[key]
+    return mesh.memo(key, lambda: PadSystem(mesh, [PadAt(k[1]) if isinstance(k, tuple) else k for k in key[1]],
+                                            contact))
 
 
 @dataclass(frozen=True, eq=False)

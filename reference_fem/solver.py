@@ -142,12 +142,14 @@ def _force_step_cap(problem: PadProblem, max_step: float) -> float:
     """The force equivalent [N] of ``max_step`` from the initial compliance ∂u0/∂F (kept per mesh and pads)."""
     mesh = problem.mesh
     key = ("compliance", tuple(problem.labels), problem.contact, problem.material, problem.plane, problem.f)
-    if key not in mesh._cache:
+
+    def compliance():
         p0 = start_point(problem, problem.zero_state())
         rhs = np.zeros((problem.pads.n_red, problem.m))
         rhs[problem.i_u0, np.arange(problem.m)] = 1.0
-        mesh._cache[key] = float(np.abs(p0.factor("force").solve(rhs)[problem.i_u0]).sum(axis=1).max())
-    return max_step / mesh._cache[key]
+        return float(np.abs(p0.factor("force").solve(rhs)[problem.i_u0]).sum(axis=1).max())
+
+    return max_step / mesh.memo(key, compliance)
 
 
 def _plain(problem, rec, path, loading, opts, cap, kw) -> str:

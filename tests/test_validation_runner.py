@@ -170,9 +170,11 @@ def test_force_jobs_share_their_rows_displacement_path(tmp_path, monkeypatch):
     assert calls == [("force", True)]
 
 
-def test_a_change_in_geometry_code_misses_the_cache(tmp_path, small_job, monkeypatch):
+@pytest.mark.parametrize("edited", ["geometry/frame.py", "reference_fem/solver.py", "reference_fem/solid3d/solver.py"])
+def test_a_change_in_the_references_code_misses_the_cache(tmp_path, small_job, monkeypatch, edited):
     # the key covers the code that determines a result: copies of geometry/ and reference_fem/ stand in
-    # for the installed packages, and one line added to a geometry module must make the cached result stale
+    # for the installed packages, and one line added to any module of them, a subpackage's included, must
+    # make the cached result stale
     import shutil
 
     import geometry
@@ -195,8 +197,8 @@ def test_a_change_in_geometry_code_misses_the_cache(tmp_path, small_job, monkeyp
     executor.run_jobs([small_job], cache_dir=cache, progress=False)
     executor.run_jobs([small_job], cache_dir=cache, progress=False)
     assert calls == ["disp"]  # the second run is a cache hit
-    with open(roots[0] / "frame.py", "a") as fh:
-        fh.write("\n# a change in the beam frame's code\n")
+    with open(tmp_path / "code" / edited, "a") as fh:
+        fh.write("\n# a change in the code\n")
     executor.run_jobs([small_job], cache_dir=cache, progress=False)
     assert calls == ["disp", "disp"]
     # and the result format version is part of the key as well
