@@ -157,31 +157,17 @@ def run_calibrate_family(args, config) -> int:
     copied from (``validation/data/joint_rule.json``)."""
 
     from corot.spec import DEFAULT
-    from validation.family import design_cases, load_family
-    from validation.fit.joint_fit import (
-        family_references,
-        fit_joint_constants,
-        fitting_cells,
-    )
+    from validation.family import load_family
+    from validation.fit.joint_fit import fit_family_rules
 
     family = load_family(args.designs)
-    training = family.split("training")
-    if not training:
-        raise ValueError(f"{family.source} has no training designs (split 'training') to fit on")
-    targets = fitting_cells(family_references(config, training, design_cases))
-    base = config.inherit(DEFAULT)
-    solid = fit_joint_constants(targets, base, "solid")
-    radius = fit_joint_constants(targets, base, "radius")
-    spring = fit_joint_constants(targets, base, "spring", start=solid.constants)
-    where = f"{config.mesh_label()}, plane {config.plane}, {config.contact} contact"
-    spec = solid.spec.replace(name="calibrated default", source=(
-        f"validation/data/joint_rule.json (finray calibrate --family on the {len(training)} training designs of "
-        f"{family.source}, {where}): rms force error {solid.rms_force_error_pct:.3g} % over {solid.n_cells} cells"))
+    rules = fit_family_rules(config, family, DEFAULT)
+    solid, radius, spring, where = rules.solid, rules.radius, rules.spring, rules.where
     if args.write:
-        save_spec(spec, args.write, reference=where, plane=config.plane, designs=family.source,
+        save_spec(rules.spec, args.write, reference=where, plane=config.plane, designs=family.source,
                   cells="single-node rows at 10 % and 25 % of the width (validation.fit.joint_fit.fitting_cells)",
                   solid=solid.to_dict(), radius=radius.to_dict(), spring=spring.to_dict())
-    print(f"joint rules fitted on {len(training)} training designs against the {where} ({solid.n_cells} cells)")
+    print(f"joint rules fitted on {rules.n_training} training designs against the {where} ({solid.n_cells} cells)")
     print(f"solid   zone_factor {solid.constants[0]:.4f}, zone_root {solid.constants[1]:.4f}: "
           f"rms {solid.rms_force_error_pct:.3f} %, max {solid.max_force_error_pct:.3f} %")
     print(f"radius  mu {radius.constants[0]:.4f}: rms {radius.rms_force_error_pct:.3f} %, "

@@ -22,9 +22,10 @@ from scipy.optimize import minimize, minimize_scalar
 
 from corot import ModelError
 from validation.cases import Row
+from validation.family import design_cases
 from validation.run.beam import beam_row
 
-__all__ = ["DesignTarget", "JointFit", "family_references", "force_errors", "fit_joint_constants",
+__all__ = ["DesignTarget", "JointFit", "FamilyRules", "fit_family_rules", "family_references", "force_errors", "fit_joint_constants",
            "ZONE_BOUNDS", "scaled_force_error", "fitting_cells", "before_snap", "FIT_COLUMNS",
            "reference_post_snap"]
 
@@ -248,3 +249,38 @@ def fit_joint_constants(targets, base_spec, joints: str = "solid", start=(1.2, 1
     log.info("%s rule fitted: %s, rms %.3f %% (%d evaluations)", joints, ", ".join(f"{v:.4f}" for v in x),
              opt.fun, opt.nfev)
     return _result(spec_of(x), x, targets, ref_ok)
+
+
+@dataclass(frozen=True)
+class FamilyRules:
+    """The joint rules fitted on the training designs of a family (:func:`fit_family_rules`).
+
+    ``spec`` is the "solid" rule's model, named and sourced as the packaged default is;
+    ``where`` names the reference (mesh, idealisation, contact) the cells come from.
+    """
+
+    solid: JointFit
+    radius: JointFit
+    spring: JointFit
+    spec: object  # corot.BeamSpec
+    where: str
+    n_training: int
+
+
+def fit_family_rules(config, family, base_spec) -> FamilyRules:
+    """The joint rule's constants ("solid"), the radius rule's μ and the root-spring rule ("spring") fitted
+    on the single-node cells (:func:`fitting_cells`) of ``family``'s training designs against the reference
+    of ``config``, each rule a change of ``base_spec`` (with the reference's idealisation)."""
+    training = family.split("training")
+    if not training:
+        raise ValueError(f"{family.source} has no training designs (split 'training') to fit on")
+    targets = fitting_cells(family_references(config, training, design_cases))
+    base = config.inherit(base_spec)
+    solid = fit_joint_constants(targets, base, "solid")
+    radius = fit_joint_constants(targets, base, "radius")
+    spring = fit_joint_constants(targets, base, "spring", start=solid.constants)
+    where = f"{config.mesh_label()}, plane {config.plane}, {config.contact} contact"
+    spec = solid.spec.replace(name="calibrated default", source=(
+        f"validation/data/joint_rule.json (finray calibrate --family on the {len(training)} training designs of "
+        f"{family.source}, {where}): rms force error {solid.rms_force_error_pct:.3g} % over {solid.n_cells} cells"))
+    return FamilyRules(solid, radius, spring, spec, where, len(training))
