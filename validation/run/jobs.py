@@ -62,7 +62,9 @@ class ReferenceJob:
     A force job with ``start_disp`` (the displacement rows of its parent)
     starts waypoint j from the parent's state at row ``waypoints[j]``
     (default j). ``keep_field`` keeps the displacement field of the last
-    reached waypoint in the outcome (for figures).
+    reached waypoint in the outcome (for figures). With ``layers`` the job
+    is a displacement path of the 3D solid (``reference_fem.solid3d``): the
+    2D mesh extruded through the depth, no ``plane``.
     """
 
     design: dict
@@ -82,6 +84,8 @@ class ReferenceJob:
     start_disp: tuple | None = None
     waypoints: tuple | None = None
     keep_field: bool = False
+    layers: int | None = None  # None: the 2D reference; n: the 3D solid, n element layers over b/2
+    grading: float = 3.0  # the 3D layers' grading towards the faces (reference_fem.solid3d.extrude)
 
     def key(self, version: str) -> str:
         """Cache key of this job's result under code ``version``."""

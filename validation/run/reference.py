@@ -17,6 +17,7 @@ import numpy as np
 
 from geometry import FinRayDesign
 from reference_fem import build_mesh, solve_reference
+from reference_fem.solid3d import extrude, solve_solid3d
 from validation.records import ReferenceOutcome
 from validation.run.jobs import ReferenceJob
 
@@ -32,6 +33,22 @@ def _mesh(design_json: str, quick: bool, mesh_size, contact: str):
 
 def _mesh_of(job: ReferenceJob):
     return _mesh(json.dumps(job.design, sort_keys=True), job.quick, job.mesh_size, job.contact)
+
+
+@lru_cache(maxsize=1)  # a worker holds the extruded mesh of one configuration
+def _solid(design_json: str, quick: bool, mesh_size, contact: str, layers: int, grading: float):
+    return extrude(_mesh(design_json, quick, mesh_size, contact), layers, grading)
+
+
+def _run_solid3d(job: ReferenceJob):
+    """A displacement path of the 3D solid: ``(outcome, None)``."""
+    if job.loading != "disp" or job.start_disp is not None:
+        raise ValueError("a 3D job (layers) is a displacement path: loading 'disp', no start_disp")
+    mesh = _solid(json.dumps(job.design, sort_keys=True), job.quick, job.mesh_size, job.contact, job.layers,
+                  job.grading)
+    res = solve_solid3d(mesh, list(job.nodes), disp=np.asarray(job.path, float), rtol=job.rtol,
+                        max_iter=job.max_iter, max_cutbacks=job.max_cutbacks, keep_field=job.keep_field)
+    return _outcome(res, job.keep_field), None
 
 
 def _outcome(res, keep_field: bool) -> ReferenceOutcome:
@@ -82,6 +99,8 @@ def run_reference_job(job: ReferenceJob, states=None, start_cache: dict | None =
     (``solve_reference(start_cache=...)``), ``force_limit`` is the parent's
     ``path_force_limit`` (a single-pad force beyond it is N.A. at once).
     """
+    if job.layers is not None:
+        return _run_solid3d(job)
     mesh = _mesh_of(job)
     kw = dict(material=job.material, plane=job.plane, strain_weight=job.strain_weight if job.plane == "depth" else None,
               contact=job.contact, rtol=job.rtol, max_iter=job.max_iter,

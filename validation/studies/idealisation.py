@@ -10,15 +10,15 @@ with E·s) gives exactly s times the forces (the neo-Hookean law is
 homogeneous of degree one in E at fixed ν), so the best single factor s over
 the cases, and what error it leaves, is read from the same ratios.
 
-Every solve is cached as JSON under ``OUT/cache`` (key: design, node,
-waypoints, model and mesh), so an interrupted study resumes.
+Every solve is a reference job (:func:`spot_job`) run by the runner and cached
+under ``OUT/cache`` in the one reference cache (``validation.run.cache``: its key
+holds the design, node, waypoints, model, mesh and the code), so an interrupted
+study resumes.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import hashlib
-import json
 import logging
 import time
 from dataclasses import dataclass
@@ -27,8 +27,11 @@ from pathlib import Path
 import numpy as np
 
 from geometry import FinRayDesign
-from reference_fem import build_mesh, solve_reference
-from reference_fem.solid3d import extrude, solve_solid3d
+from reference_fem.solid3d.solver import DEFAULT_MAX_ITER as SOLID_MAX_ITER
+from reference_fem.solid3d.solver import DEFAULT_RTOL as SOLID_RTOL
+from reference_fem.solver import DEFAULT_MAX_ITER, DEFAULT_RTOL
+from validation.run.executor import Runner
+from validation.run.jobs import ReferenceJob
 
 log = logging.getLogger(__name__)
 
@@ -74,54 +77,38 @@ class SpotForces:
     n_dof: int
 
 
-def _design_key(design: FinRayDesign) -> str:
-    """A stable text key of ``design`` (its fields, sorted) for the study's cache."""
-    return json.dumps(design.to_dict(), sort_keys=True)
+def spot_job(spot: Spot, kind: str, mesh: MeshSpec, design: FinRayDesign | None = None) -> ReferenceJob:
+    """The reference job of one spot case and model ("stress", "strain" or "3d"): a displacement path of the
+    2D reference or of the 3D solid on the same in-plane mesh, each with its solver's default settings."""
+    design = DESIGNS[spot.design] if design is None else design
+    common = dict(design=design.to_dict(), quick=False, mesh_size=mesh.size, nodes=(spot.node,), loading="disp",
+                  path=tuple((d,) for d in spot.disps_m), contact="pad")
+    if kind == "3d":
+        return ReferenceJob(**common, layers=mesh.n_layer, grading=mesh.grading, rtol=SOLID_RTOL,
+                            max_iter=SOLID_MAX_ITER, max_cutbacks=6)
+    return ReferenceJob(**common, plane=kind, rtol=DEFAULT_RTOL, max_iter=DEFAULT_MAX_ITER, max_cutbacks=12,
+                        max_substeps=200)
 
 
-def _key(design: FinRayDesign, spot: Spot, kind: str, mesh: MeshSpec) -> str:
-    text = json.dumps([_design_key(design), spot.node, list(spot.disps_m), kind, dataclasses.asdict(mesh)], sort_keys=True)
-    return hashlib.sha1(text.encode()).hexdigest()[:16]
-
-
-_MESHES: dict = {}  # (design key, size) -> 2D ReferenceMesh: one per design and size, for this process
-
-
-def _mesh2d(design: FinRayDesign, size: float):
-
-    k = (_design_key(design), size)
-    if k not in _MESHES:
-        _MESHES.clear()  # bounded: the study runs design by design
-        _MESHES[k] = build_mesh(design, mesh_size=size)
-    return _MESHES[k]
+def solve_spots(cases, mesh: MeshSpec, cache_dir: Path | None = None, n_jobs: int = 1) -> dict:
+    """``{(spot, kind): SpotForces}`` of ``cases`` [(spot, kind, design or None)], run by the runner (cached
+    in ``cache_dir``, the one reference cache, ``validation.run.cache.DiskCache``)."""
+    cases = list(cases)
+    jobs = [spot_job(spot, kind, mesh, design) for spot, kind, design in cases]
+    outcomes = Runner(n_jobs, cache_dir=cache_dir, progress=False).run(jobs, desc="idealisation")
+    out = {}
+    for (spot, kind, _), o in zip(cases, outcomes):
+        out[spot, kind] = SpotForces(spot, kind, np.asarray(o.forces_N, float)[:, 0].copy(), bool(o.converged),
+                                     o.message, float(o.wall_time_s), int(o.n_dof))
+        log.info("%s node %d %s: %s (%.0f s)", spot.design, spot.node, kind, out[spot, kind].forces_N,
+                 o.wall_time_s)
+    return out
 
 
 def solve_spot(spot: Spot, kind: str, mesh: MeshSpec, cache_dir: Path | None = None,
                design: FinRayDesign | None = None) -> SpotForces:
-    """Solve one spot case with one model ("stress", "strain" or "3d"), from the cache if there."""
-    design = DESIGNS[spot.design] if design is None else design
-    path = None if cache_dir is None else Path(cache_dir) / f"{_key(design, spot, kind, mesh)}.json"
-    if path is not None and path.exists():
-        d = json.loads(path.read_text())
-        return SpotForces(spot, kind, np.array(d["forces_N"], dtype=float), d["converged"], d["message"],
-                          d["wall_time_s"], d["n_dof"])
-
-    m2 = _mesh2d(design, mesh.size)
-    disp = np.array(spot.disps_m)[:, None]
-    t0 = time.perf_counter()
-    if kind == "3d":
-        res = solve_solid3d(extrude(m2, mesh.n_layer, mesh.grading), [spot.node], disp=disp, keep_field=False)
-    else:
-        res = solve_reference(m2, [spot.node], disp=disp, plane=kind, keep_field=False)
-    out = SpotForces(spot, kind, res.forces_N[:, 0].copy(), bool(res.converged), res.message,
-                     time.perf_counter() - t0, int(res.n_dof))
-    log.info("%s node %d %s: %s (%.0f s)", spot.design, spot.node, kind, out.forces_N, out.wall_time_s)
-    if path is not None:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps({"forces_N": [None if not np.isfinite(f) else float(f) for f in out.forces_N],
-                                    "converged": out.converged, "message": out.message,
-                                    "wall_time_s": out.wall_time_s, "n_dof": out.n_dof}))
-    return out
+    """One spot case with one model ("stress", "strain" or "3d"), from the cache if there (:func:`solve_spots`)."""
+    return solve_spots([(spot, kind, design)], mesh, cache_dir)[spot, kind]
 
 
 def _ratios(results: dict, spots) -> tuple[np.ndarray, np.ndarray]:
@@ -300,9 +287,7 @@ def run_idealisation(out, quick: bool = False, mesh: MeshSpec | None = None, nod
 
     def stage(done_spots, extra=()):
         """Solve ``done_spots`` (cached), then rewrite the report so far: an interrupted study keeps its tables."""
-        for sp in done_spots:
-            for k in KINDS:
-                results[sp, k] = solve_spot(sp, k, mesh, cache)
+        results.update(solve_spots([(sp, k, None) for sp in done_spots for k in KINDS], mesh, cache))
         solved = [sp for sp in spots + others if (sp, "3d") in results]
         plot_ratios(results, solved, fig)
         body = sections + ["## Forces and ratios\n\n" + ratio_table(results, solved)] + list(extra)
