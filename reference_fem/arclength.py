@@ -70,21 +70,21 @@ log = logging.getLogger(__name__)
 class ArcOptions:
     """Step control of ``follow_path`` (lengths in the scaled space of x and α·λ).
 
-    ds0 : first step length
-    ds_min : below this a rejected step is not halved again: the branch is lost
-    ds_max : the largest step
-    ds_locate : a step across which the inertia changes is shortened (a secant on the lowest eigenvalue
-        of the free tangent) until it is no longer than this (default: no locating): a critical point
-        is never passed by a large step, and its kind (dλ/ds changing sign or not) is read off
-        tangents close to it
-    angle_target, angle_max : [rad] between successive tangents: the steps aim at the first, a step
-        turning by more than the second is rejected
-    max_correction : reject a step whose corrector moves further than this times ds from the predictor
-    max_iter : corrector iterations
-    max_steps : accepted steps (with ``budget`` the stated arc-length budget)
-    budget : total arc length allowed, as a multiple of α·|1 − λ₀| (the straight path's λ part)
-    eps : the imperfection's size ε (see the module docstring)
-    max_restarts : bifurcations resolved by an imperfection before giving up
+    - ds0 : first step length
+    - ds_min : below this a rejected step is not halved again: the branch is lost
+    - ds_max : the largest step
+    - ds_locate : a step across which the inertia changes is shortened (a secant on the lowest eigenvalue
+      of the free tangent) until it is no longer than this (default: no locating): a critical point
+      is never passed by a large step, and its kind (dλ/ds changing sign or not) is read off
+      tangents close to it
+    - angle_target, angle_max : [rad] between successive tangents: the steps aim at the first, a step
+      turning by more than the second is rejected
+    - max_correction : reject a step whose corrector moves further than this times ds from the predictor
+    - max_iter : corrector iterations
+    - max_steps : accepted steps (with ``budget`` the stated arc-length budget)
+    - budget : total arc length allowed, as a multiple of α·|1 − λ₀| (the straight path's λ part)
+    - eps : the imperfection's size ε (see the module docstring)
+    - max_restarts : bifurcations resolved by an imperfection before giving up
     """
 
     ds0: float

@@ -79,13 +79,13 @@ def start_point(problem: PadProblem, q: np.ndarray) -> Point | None:
 class NewtonOptions:
     """Tolerances and guards.
 
-    rtol, atol : convergence ‖r_free‖ <= atol + rtol·‖Tᵀ f_int‖ [N]
-    max_iter : iterations before giving up
-    max_correction : displacement control: reject when the corrections move the
-        free unknowns further than this times the predictor step
-    inertia_guard : displacement control: reject when an iterate's tangent has
-        more negative eigenvalues than the start's
-    max_step : [m] the largest pad displacement change per substep (used by the stepping)
+    - rtol, atol : convergence ‖r_free‖ <= atol + rtol·‖Tᵀ f_int‖ [N]
+    - max_iter : iterations before giving up
+    - max_correction : displacement control: reject when the corrections move the
+      free unknowns further than this times the predictor step
+    - inertia_guard : displacement control: reject when an iterate's tangent has
+      more negative eigenvalues than the start's
+    - max_step : [m] the largest pad displacement change per substep (used by the stepping)
     """
 
     rtol: float

@@ -9,16 +9,16 @@ method.
 
 Glossary
 --------
-e : error ratio (u_ref − D)/D × 100 [%] (``docs/metric.md``), signed per node.
-|e| : its magnitude. Every mean and SD here is of |e| over the finite
-    values, the SD a population SD, as the paper prints them
-    (:func:`validation.metric.summarise`). NaN is "not available", never 0.
-row : one node group ("2+3") over its displacement columns ("2/2", "4/4", ...).
-group : a block of rows ("single", "two-adjacent", ...), in case-file order.
-excluded row : a row the paper leaves out of its averages (Table II nodes 1
-    and 9, Table III pair 8+9). Its own row mean and SD are printed; it is
-    left out of column means, group means and the summary.
-paper value : the paper's published number for the same cell.
+- e : error ratio (u_ref − D)/D × 100 [%] (``docs/metric.md``), signed per node.
+- |e| : its magnitude. Every mean and SD here is of |e| over the finite
+  values, the SD a population SD, as the paper prints them
+  (:func:`validation.metric.summarise`). NaN is "not available", never 0.
+- row : one node group ("2+3") over its displacement columns ("2/2", "4/4", ...).
+- group : a block of rows ("single", "two-adjacent", ...), in case-file order.
+- excluded row : a row the paper leaves out of its averages (Table II nodes 1
+  and 9, Table III pair 8+9). Its own row mean and SD are printed; it is
+  left out of column means, group means and the summary.
+- paper value : the paper's published number for the same cell.
 """
 
 from __future__ import annotations

@@ -80,7 +80,9 @@ def neo_hookean_tangent(mesh: ExtrudedMesh, F: np.ndarray, J: np.ndarray) -> np.
 
     With g_ai = H_iJ ∂N_a/∂X_J (H = F⁻ᵀ) the tangent A = λ H⊗H + μ' H_iL H_kJ + μ δ_ik δ_JL
     (material.py, μ' = μ − λ ln J) contracts to
+
         K[a i, b k] = Σ_q dV (λ g_ai g_bk + μ' g_ak g_bi + μ δ_ik ∇N_a·∇N_b),
+
     three batched products with the quadrature points as the inner dimension: 1.1–2.7 s
     against 2.4–5 s for ``generic_tangent`` (plus 0.7 s for A itself) on the quick finger with
     2 layers (7 954 wedges), measured on the same shared core; most of it is memory traffic

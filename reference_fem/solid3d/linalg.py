@@ -53,6 +53,8 @@ except ImportError:  # pragma: no cover - depends on the machine
 class Factor:
     """A factorised symmetric matrix: ``factor(rhs)`` solves, rhs of shape (n,) or (n, k).
 
+    Attributes
+    ----------
     n_negative : int or None
         Negative eigenvalues of the matrix (0: positive definite; None: unknown).
     backend : {"cholmod-llt", "cholmod-ldlt", "superlu"}

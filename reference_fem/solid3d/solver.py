@@ -1,7 +1,7 @@
 """Pads spanning the depth, supports, Newton with substeps, and ``solve_solid3d``.
 
 Unknowns (u = T q, as in the 2D reference's ``solver.py``)
----------------------------------------------------------
+----------------------------------------------------------
 Every x-DOF on pad k, on every node plane through the depth, follows the
 rigid pad: u_x = u0_k + φ_k (Y − y0_k), ψ_k = φ_k·R_node; its y- and
 z-DOFs are free (frictionless). The pad tilts about the depth axis only:
