@@ -47,6 +47,13 @@ def test_push_example_draws_the_finger(tmp_path):
     assert (tmp_path / "finger.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.mark.parametrize("name", ["stream_sensor", "snap_through"])
+def test_sensor_examples_draw_their_forces(name, tmp_path):
+    # the figures of the docs' gallery (docs/conf.py runs every example whose main takes a plot file)
+    load(name).main(plot=tmp_path / "f.png")
+    assert (tmp_path / "f.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
 def test_frame_file_example_matches_the_cantilever_formula():
     tip = load("solve_frame_file").main()
     P, L, E, I = 1.0, 1.0, 2e11, 1e-8  # examples/cantilever.json
