@@ -1,12 +1,15 @@
-"""The documentation site builds with warnings as errors, and the README stays a front page.
+"""The documentation site builds with warnings as errors, the README stays a front page, and the pages
+name only modules and objects that exist.
 
 The build (``docs/conf.py``: Sphinx, MyST, numpydoc, furo; ``pip install -e ".[docs]"``) takes one to
 two minutes on 2 cores, so it runs with ``--runslow``; without the docs extra it is skipped. The
 front-page checks are quick and always run.
 """
 
+import importlib
 import os
 import pkgutil
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -64,3 +67,34 @@ def test_every_site_page_is_in_the_toctree():
     entries = {line.strip() for line in index.splitlines()}
     pages = {p.stem for p in (ROOT / "docs").glob("*.md")} - {"index"}
     assert pages <= entries, sorted(pages - entries)
+
+
+#: a dotted name of the packages in a page: ``corot.spec.load_spec``, ``validation.depth_fit``, ``reference_fem.PadAt``
+DOTTED = re.compile(r"(?<![\w./-])((?:%s)(?:\.[A-Za-z_]\w*)+)" % "|".join(PACKAGES))
+
+
+def _resolves(name):
+    """Import the longest module prefix of ``name`` and look the rest up as attributes."""
+    parts = name.split(".")
+    for k in range(len(parts), 0, -1):
+        try:
+            obj = importlib.import_module(".".join(parts[:k]))
+        except ImportError:
+            continue
+        try:
+            for part in parts[k:]:
+                obj = getattr(obj, part)
+        except AttributeError:
+            return False
+        return True
+    return False
+
+
+def test_every_module_and_object_the_pages_name_exists():
+    # tests/test_cited_paths_exist.py checks paths (docs/metric.md); this checks dotted names
+    # (`python -m validation.depth_fit`, `corot.spec.load_spec`), which a module moved into a room breaks
+    pages = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+    cited = {(page.name, name) for page in pages for name in DOTTED.findall(page.read_text(encoding="utf-8"))}
+    assert len(cited) > 30  # the scan finds the names at all (the pages name more than that)
+    missing = sorted(f"{page} names {name}" for page, name in cited if not _resolves(name))
+    assert not missing, "\n".join(missing)
