@@ -1,4 +1,4 @@
-"""Generic planar frames from a JSON file (documented in the README).
+"""Generic planar frames from a JSON file (documented in docs/usage.md).
 
 ``{"nodes": [[x, y], ...], "elements": [[i, j], ...], "E": ..., "A": ...,
 "I": ... (each a number or one per element), "supports": [[node, [fx, fy, fr]], ...]

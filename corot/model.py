@@ -34,7 +34,7 @@ the centre line through exact rigid offsets, no stiff link element).
 Where the front beam turns by θ, a push at the face moves the centre line by
 (h/2)(1 − cos θ) less and adds a moment (h/2)·sin θ·F about the node: small
 at the soft nodes, but it carries the base segment's large rotation at
-node 1 correctly (README, "Beam models"). It is where a real object (and
+node 1 correctly (docs/models.md). It is where a real object (and
 the continuum reference's pad) touches the finger.
 
 Axial laws (``axial``): ``"linear"`` (Hooke, N = EA·ε, the paper's) or

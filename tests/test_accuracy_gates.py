@@ -30,7 +30,7 @@ from validation.pipeline import ModelRun, RunConfig, evaluate, reference_by_disp
 def _config(tmp_path_factory):
     # FINRAY_TEST_CACHE reuses reference results between local runs; CI starts empty.
     # Pads, as in the tables: a point load is not mesh-converged at large forces (at nodes 1+2+3 pushed
-    # 10 mm its quick-mesh path folds at 8.47 mm, while the pads' path passes; README, Known limits)
+    # 10 mm its quick-mesh path folds at 8.47 mm, while the pads' path passes; docs/accuracy.md, Known limits)
     cache = os.environ.get("FINRAY_TEST_CACHE") or tmp_path_factory.mktemp("cache")
     return RunConfig(quick=True, n_jobs=2, progress=False, cache_dir=cache, contact="pad")
 

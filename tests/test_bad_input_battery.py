@@ -4,7 +4,7 @@ Each case is data: the input (a command line, or a call of the public API),
 the expected outcome (exit code 2 for bad input, 1 for no solution, or the
 exception type) and a word that the one-line message must contain (the
 field, the file, the option or the unit). The claim of every CLI case is
-the contract of ``finray`` (README, "Bad input prints one line and exits 2;
+the contract of ``finray`` (README and docs/usage.md, "Bad input prints one line and exits 2;
 non-convergence prints why and exits 1"): the exit code, the word, one line,
 no traceback. Nothing wrong exits 0.
 

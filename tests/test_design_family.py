@@ -2,7 +2,7 @@
 
 The gate runs the continuum reference cold (no cache) on the quick mesh for two held-out designs and
 checks the packaged beam model's force errors against it; ``finray designs --out DIR`` runs the whole
-family on the default mesh (README, "Accuracy on a new design").
+family on the default mesh (docs/accuracy.md, "Accuracy on a new design").
 """
 
 import json

@@ -108,7 +108,7 @@ def test_any_beam_mesh_builds_and_the_forces_converge(design):
     # the old model could not be built at 6 elements per segment on the last two (a rigid zone longer than
     # an element of the top crossbeam), nor the default at 8. With the zones spanning elements every mesh
     # builds; forces at 6, 8 and 12 elements per segment agree to 0.1 % (nodes 2-8 are mesh-converged to
-    # that from 3 elements per segment, README "Beam models")
+    # that from 3 elements per segment, docs/models.md)
     forces = []
     for mesh in (1, 6, 8, 12):
         model = from_design(design, mesh=mesh)

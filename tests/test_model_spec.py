@@ -28,7 +28,7 @@ def test_the_packaged_default_is_the_calibrations_best_with_the_family_joint_rul
 
 
 def test_from_design_and_the_cli_give_the_same_finger(capsys):
-    # the README's example, in Python and on the command line
+    # the example of docs/models.md, in Python and on the command line
     model = from_design(FinRayDesign())
     assert model.spec == DEFAULT
     f_py = sense(model, [5], [6e-3]).forces_N[0]

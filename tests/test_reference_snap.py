@@ -200,7 +200,7 @@ def test_the_quick_tip_case_lands_on_a_stable_post_snap_state_and_reports_the_sn
     assert r.displacements_m[0, 0] == pytest.approx(10e-3, abs=1e-12)  # prescribed
     assert r.stable is True
     # the first critical point is the fold a little past 9 mm where the stable path is lost (0 → 1
-    # negative pivots, dλ/ds turning): the README's 9.02–9.04 mm on every mesh with pads
+    # negative pivots, dλ/ds turning): docs/accuracy.md's 9.02–9.04 mm on every mesh with pads
     first = r.critical_points[0]
     assert first.kind == "limit" and (first.n_negative_before, first.n_negative_after) == (0, 1)
     assert 8.9e-3 < first.disp_m[0] < 9.2e-3
