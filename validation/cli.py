@@ -159,6 +159,9 @@ def build_parser(light: bool = False) -> argparse.ArgumentParser:
 
     estimate_study.register(sub)
     snap_study.register(sub)
+    from . import cli_grasp
+
+    cli_grasp.register(sub)
     return parser
 
 

@@ -39,7 +39,6 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
-import scipy.sparse as sp
 
 from .boundary import ContactBoundary
 from .obstacles import Pose, spatial_gap
@@ -140,8 +139,8 @@ def point_traction(law: ContactLaw, obstacle, pose: Pose, x: np.ndarray, state: 
 
 def contact_force(boundary: ContactBoundary, law: ContactLaw, obstacle, pose: Pose, state: ContactState,
                   u: np.ndarray, n_dof: int, tangent: bool = True):
-    """The contact force on the finger f_c (n_dof,) [N], K_c = −∂f_c/∂u (n_dof, n_dof) csr [N/m] (or None),
-    and the :class:`PointTraction` at the current field u."""
+    """The contact force on the finger f_c (n_dof,) [N], the facet tangents K_c = −∂f_c/∂u (n_f, 6, 6) [N/m] on
+    ``boundary.dofs()`` (or None), and the :class:`PointTraction` at the current field u."""
     x = boundary.positions(u).reshape(-1, 2)
     pt = point_traction(law, obstacle, pose, x, state)
     nf, ng = boundary.w.shape
@@ -154,11 +153,7 @@ def contact_force(boundary: ContactBoundary, law: ContactLaw, obstacle, pose: Po
         return f_c, None, pt
     dt = pt.dt.reshape(nf, ng, 2, 2) * W[..., None]
     Ke = -np.einsum("qa,qb,fqik->faibk", boundary.N, boundary.N, dt).reshape(nf, 6, 6)
-    active = np.any(pt.p.reshape(nf, ng) > 0, axis=1)
-    r = np.repeat(dofs[active], 6, axis=1).ravel()
-    c = np.tile(dofs[active], (1, 6)).ravel()
-    K = sp.csr_matrix((Ke[active].ravel(), (r, c)), shape=(n_dof, n_dof))
-    return f_c, K, pt
+    return f_c, Ke, pt
 
 
 def advanced(state: ContactState, boundary: ContactBoundary, pt: PointTraction, u: np.ndarray, pose: Pose,

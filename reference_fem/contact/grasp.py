@@ -95,10 +95,14 @@ class GraspProblem:
     material, plane, strain_weight : as ``solve_reference``
     boundary : ContactBoundary, optional (default: the front face, ``boundary.contact_boundary``)
     options : GraspOptions
+    fixed : dict, optional
+        Named boundaries and the displacement components held at zero there (0: x, 1: y); default
+        ``{"base": (0, 1)}``, the clamp (a block's patch test puts rollers on two faces).
     """
 
     def __init__(self, mesh: ReferenceMesh, obstacle, mu_f: float, material: str, plane: str,
-                 options: GraspOptions, boundary: ContactBoundary | None = None, strain_weight: float | None = None):
+                 options: GraspOptions, boundary: ContactBoundary | None = None, strain_weight: float | None = None,
+                 fixed: dict | None = None):
         if material not in MATERIALS:
             raise ValueError(f"material must be one of {MATERIALS}, got {material!r}")
         self.mesh, self.obstacle, self.material, self.plane = mesh, obstacle, material, plane
@@ -106,7 +110,9 @@ class GraspProblem:
         self.disc = discretise(mesh)
         self.boundary = contact_boundary(mesh) if boundary is None else boundary
         base = self.disc.boundary_dofs(mesh, "base")
-        clamped = np.concatenate([2 * base, 2 * base + 1])
+        fixed = {"base": (0, 1)} if fixed is None else fixed
+        clamped = np.concatenate([2 * self.disc.boundary_dofs(mesh, name) + i for name, comps in fixed.items()
+                                  for i in comps])
         self.free = np.setdiff1d(np.arange(self.disc.n_dof), clamped)
         self.base_s = base
         n_free = len(self.free)
@@ -121,6 +127,33 @@ class GraspProblem:
         self.options = options
         self.gap_tol = 1e-4 * self.h_c if options.gap_tol is None else float(options.gap_tol)
         self.atol = 1e-12 * mesh.E * mesh.b * self.h_c if options.atol is None else float(options.atol)
+        self._layout()
+        self._solver = SymmetricSolver()
+
+    def _layout(self) -> None:
+        """One sparsity pattern for K_int + K_c with every contact facet in it (active or not), so that the
+        symmetric factorisation is analysed once per grasp: the slots of both parts in that pattern."""
+        n_free = len(self.free)
+        red = np.full(self.disc.n_dof, -1, dtype=np.int64)
+        red[self.free] = np.arange(n_free)
+        dofs = red[self.boundary.dofs()]
+        r = np.repeat(dofs, 6, axis=1).ravel()
+        c = np.tile(dofs, (1, 6)).ravel()
+        self._kc_keep = (r >= 0) & (c >= 0)
+        pat = self.pattern
+        rows_int = np.repeat(np.arange(n_free), np.diff(pat.indptr))
+        keys = np.concatenate([rows_int * n_free + pat.indices, r[self._kc_keep] * n_free + c[self._kc_keep]])
+        ukeys, inv = np.unique(keys, return_inverse=True)
+        self._slot_int = inv[: len(pat.indices)]
+        self._slot_c = inv[len(pat.indices):]
+        self._indices = (ukeys % n_free).astype(np.int32)
+        self._indptr = np.concatenate([[0], np.cumsum(np.bincount(ukeys // n_free, minlength=n_free))]).astype(np.int32)
+
+    def _tangent(self, Ke, Ke_c) -> sp.csr_matrix:
+        n = len(self.free)
+        data = np.bincount(self._slot_int, weights=self.pattern.matrix(Ke).data, minlength=len(self._indices))
+        data += np.bincount(self._slot_c, weights=Ke_c.ravel()[self._kc_keep], minlength=len(self._indices))
+        return sp.csr_matrix((data, self._indices, self._indptr), shape=(n, n))
 
     def residual(self, u, pose: Pose, state: ContactState, tangent: bool = True):
         """(r_free (n_free,) [N], K_free csr [N/m] or None, PointTraction, f_int) at u; None if an element inverts."""
@@ -131,16 +164,13 @@ class GraspProblem:
             return None
         f_c, K_c, pt = contact_force(self.boundary, self.law, self.obstacle, pose, state, u, self.disc.n_dof, tangent)
         r = (f_int - f_c)[self.free]
-        K = None
-        if tangent:
-            K = self.pattern.matrix(Ke) + K_c[self.free][:, self.free]
+        K = self._tangent(Ke, K_c) if tangent else None
         return r, K, pt, (f_int, f_c, F, mstate)
 
     def factor(self, K):
         """A solve with K: LDLᵀ with its negative pivot count when frictionless (symmetric), else LU."""
         if self.law.mu_f == 0.0:
-            K = sp.csr_matrix(0.5 * (K + K.T))
-            return SymmetricSolver().factor(K)
+            return self._solver.factor(K)
         lu = spla.splu(sp.csc_matrix(K))
         return _LU(lu.solve)
 
@@ -293,7 +323,7 @@ def _check_waypoints(waypoints) -> np.ndarray:
 def solve_grasp(mesh: ReferenceMesh, obstacle, pose0: Pose, waypoints, mu_f: float = 0.0,
                 material: str = "neo-hookean", plane: str | None = None, options: GraspOptions | None = None,
                 boundary: ContactBoundary | None = None, strain_weight: float | None = None,
-                keep_fields: bool = True) -> GraspResult:
+                keep_fields: bool = True, fixed: dict | None = None) -> GraspResult:
     """Move a rigid ``obstacle`` from ``pose0`` through ``waypoints`` into the finger (or a block) and follow the
     contact, frictional (``mu_f`` > 0) or not.
 
@@ -311,6 +341,7 @@ def solve_grasp(mesh: ReferenceMesh, obstacle, pose0: Pose, waypoints, mu_f: flo
     material, plane, strain_weight : as ``solve_reference`` (plane default "depth" on a finger, "stress" else)
     options : GraspOptions
     keep_fields : keep the displacement field at every waypoint
+    fixed : the supports, as ``GraspProblem`` (default: the base clamped)
 
     Returns
     -------
@@ -321,7 +352,8 @@ def solve_grasp(mesh: ReferenceMesh, obstacle, pose0: Pose, waypoints, mu_f: flo
     w = _check_waypoints(waypoints)
     if plane is None:
         plane = "depth" if mesh.design is not None else "stress"
-    pb = GraspProblem(mesh, obstacle, mu_f, material, plane, options or GraspOptions(), boundary, strain_weight)
+    pb = GraspProblem(mesh, obstacle, mu_f, material, plane, options or GraspOptions(), boundary, strain_weight,
+                      fixed)
     records: list[StepRecord] = []
     way: list = []
     message = _march(pb, pose0, w, records, way)

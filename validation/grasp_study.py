@@ -1,0 +1,289 @@
+"""The sensor on a grasp, the paper's way: a rigid object pressed into the reference, its contact nodes' displacements
+fed to the beam model, and the forces compared.
+
+For one :class:`GraspCase` (object, radius, height, indentations, μ_f):
+
+1. the reference grasp (``reference_fem.contact.solve_grasp``): the object is placed against the front face at
+   the height and pushed in +x to each indentation; the truth is the resultant contact force on the finger
+   (normal F_x, tangential F_y) and its point of action (the normal force's centroid height);
+2. the contact nodes a user of the paper's method would choose (:func:`chosen_nodes`): every labelled contact
+   node whose height lies in the contact patch widened by a quarter pitch, else the single node nearest the
+   point of action. A patch that covers two or more nodes is taken as **several contacts**, one per node,
+   each prescribed with its own displacement (no distributed load);
+3. the reference displacement of the front face at each chosen node's height (``estimate_study.sample_field``)
+   is prescribed at that node of the packaged beam model (``corot.spec.DEFAULT``): u_x only when frictionless
+   (the node slides, ``corot.sense``), u_x and u_y with friction (both components prescribed, so the beam model
+   returns a tangential force too);
+4. errors: total normal force (relative), tangential force (relative to the reference normal force) and the
+   resultant's height (beam: Σ F_k y_k / Σ F_k) [mm].
+
+``finray grasp`` runs one case; ``finray grasp --out DIR`` the study (:func:`study_cases`), writing
+``grasp.md``, ``grasp.json`` and figures. Reference solves are cached as JSON in ``<cache>/grasp/`` keyed by the
+case, the mesh and ``runner.code_version()`` (the code of ``geometry`` and ``reference_fem``).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import math
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from corot.control import solve_displacement_control
+from corot.finger import sense
+from corot.spec import DEFAULT
+from geometry.frame import beam_frame
+from reference_fem.contact import make_obstacle, place_against, plot_grasp, solve_grasp, write_grasp_vtu
+from reference_fem.contact.grasp import GraspProblem, GraspOptions
+from reference_fem.mesh import build_mesh
+
+from .estimate_study import sample_field
+from .runner import code_version, default_cache_dir
+
+__all__ = ["GraspCase", "reference_grasp", "displaced_finger", "DisplacedFinger", "chosen_nodes", "beam_forces",
+           "evaluate_case", "study_cases", "run_study"]
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class GraspCase:
+    """One grasp: ``shape`` ("cylinder", "plate", "box"), ``radius_m`` (cylinder or box edge), contact height
+    ``height_m`` on the front face, indentations ``indent_m`` (waypoints, +x into the finger), ``mu_f``."""
+
+    shape: str
+    radius_m: float | None
+    height_m: float
+    indent_m: tuple
+    mu_f: float = 0.0
+    quick: bool = False
+
+    def __post_init__(self) -> None:
+        make_obstacle(self.shape, self.radius_m)  # checks the shape and radius
+        if not (math.isfinite(self.height_m) and self.height_m > 0):
+            raise ValueError(f"height must be a positive height on the front face in m, got {self.height_m!r}")
+        ind = tuple(float(v) for v in self.indent_m)
+        if not ind or not all(math.isfinite(v) and 0 < v < 0.02 for v in ind):
+            raise ValueError(f"indentations must be in (0, 20) mm, in m, got {self.indent_m!r}")
+        object.__setattr__(self, "indent_m", ind)
+        if not (math.isfinite(self.mu_f) and 0 <= self.mu_f <= 2):
+            raise ValueError(f"mu_f must be a friction coefficient in [0, 2], got {self.mu_f!r}")
+
+    @property
+    def label(self) -> str:
+        r = "" if self.radius_m is None else f" r={self.radius_m * 1e3:g}mm"
+        return f"{self.shape}{r} at {self.height_m * 1e3:.4g}mm, mu_f={self.mu_f:g}"
+
+
+def _mesh(design, quick: bool):
+    return build_mesh(design, quick=quick)
+
+
+def _key(design, case: GraspCase, mesh) -> str:
+    d = {"case": asdict(case), "design": design.to_dict(), "n_vertex": mesh.n_vertex, "code": code_version()}
+    return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:24]
+
+
+def reference_grasp(design, case: GraspCase, mesh=None):
+    """The reference ``GraspResult`` of ``case`` on ``design`` (``mesh`` default: the case's quick or default mesh)."""
+    mesh = _mesh(design, case.quick) if mesh is None else mesh
+    ob = make_obstacle(case.shape, case.radius_m)
+    pb_boundary = GraspProblem(mesh, ob, case.mu_f, "neo-hookean", "depth", GraspOptions()).boundary
+    lo, hi = 0.5 * design.crossbeam_spacing, float(design.height - design.R_node)
+    if not lo <= case.height_m <= hi:
+        raise ValueError(f"height {case.height_m * 1e3:.4g} mm is off the straight front face "
+                         f"({lo * 1e3:.4g}..{hi * 1e3:.4g} mm)")
+    pose0 = place_against(pb_boundary, ob, case.height_m, x_face=mesh.x_face)
+    way = [[d, 0.0] for d in case.indent_m]
+    return solve_grasp(mesh, ob, pose0, way, mu_f=case.mu_f, boundary=pb_boundary)
+
+
+@dataclass(frozen=True, eq=False)
+class DisplacedFinger:
+    """The reference finger displaced by a grasp at one waypoint: ``sample(points)`` gives the displacement
+    (n, 2) [m] at material points (n, 2) [m] of the solid (e.g. on the members' centre lines), from the P2 field."""
+
+    mesh: object
+    u: np.ndarray
+    force_N: np.ndarray
+    action_y_m: float
+
+    def sample(self, points) -> np.ndarray:
+        return sample_field(self.mesh, self.u, np.asarray(points, float))
+
+
+def displaced_finger(design, case: GraspCase, j: int = -1, mesh=None) -> DisplacedFinger:
+    """The :class:`DisplacedFinger` of ``case`` at waypoint j (for markers sampled anywhere on the side face)."""
+    mesh = _mesh(design, case.quick) if mesh is None else mesh
+    res = reference_grasp(design, case, mesh)
+    if not res.converged:
+        raise RuntimeError(f"the reference grasp {case.label} did not converge: {res.message}")
+    return DisplacedFinger(mesh=mesh, u=res.u[j], force_N=res.force_N[j], action_y_m=float(res.action_s_m[j]))
+
+
+def chosen_nodes(design, patch_m, action_m: float) -> np.ndarray:
+    """Contact labels (1-based) in the patch widened by a quarter pitch, else the one nearest the point of action."""
+    pitch = design.crossbeam_spacing
+    y = _node_heights(design)
+    inside = np.flatnonzero((y >= patch_m[0] - pitch / 4) & (y <= patch_m[1] + pitch / 4))
+    if len(inside) == 0:
+        inside = np.array([int(np.argmin(np.abs(y - action_m)))])
+    return inside + 1
+
+
+def _node_heights(design) -> np.ndarray:
+    frame = beam_frame(design)
+    return np.asarray(frame.X[frame.contact_nodes, 1], float)
+
+
+def beam_forces(model, labels, disp_xy: np.ndarray, mu_f: float):
+    """Beam forces (k, 2) [N] at contact nodes ``labels`` prescribed u_x (frictionless) or u_x and u_y (friction),
+    or None with the message when the beam model does not converge."""
+    if mu_f == 0.0:
+        r = sense(model, labels, disp_xy[:, 0], n_inc=4)
+        if not r.converged:
+            return None, r.message
+        return np.column_stack([r.forces_N, np.zeros(len(labels))]), r.message
+    dofs = 3 * np.asarray(model.contact_nodes)[np.asarray(labels) - 1][:, None] + np.arange(2)
+    res = solve_displacement_control(model, dofs.ravel(), disp_xy.ravel(), n_inc=4)
+    if not res.converged:
+        return None, res.message
+    return res.F_ext[dofs], res.message
+
+
+def evaluate_case(design, case: GraspCase, mesh=None, model=None, cache_dir=None, out_dir=None) -> dict:
+    """Reference grasp and the paper's way at every waypoint of ``case``: a JSON-ready record (cached)."""
+    mesh = _mesh(design, case.quick) if mesh is None else mesh
+    path = None
+    if cache_dir is not None:
+        path = Path(cache_dir) / "grasp" / f"{_key(design, case, mesh)}.json"
+        if path.exists() and out_dir is None:
+            try:
+                return json.loads(path.read_text())
+            except (OSError, ValueError):
+                log.warning("grasp cache entry %s unreadable: computing it again", path)
+    model = DEFAULT.build(design) if model is None else model
+    res = reference_grasp(design, case, mesh)
+    rows = [_row(design, mesh, model, res, j, case.mu_f) for j in range(len(case.indent_m))]
+    rec = {"case": asdict(case), "label": case.label, "converged": bool(res.converged), "message": res.message,
+           "wall_time_s": res.wall_time_s, "rows": rows}
+    if out_dir is not None and res.converged:
+        stem = Path(out_dir) / _stem(case)
+        plot_grasp(res, f"{stem}.png")
+        write_grasp_vtu(res, f"{stem}.vtu")
+        rec["figure"] = f"{_stem(case)}.png"
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(".tmp")
+        tmp.write_text(json.dumps(rec))
+        tmp.replace(path)
+    return rec
+
+
+def _stem(case: GraspCase) -> str:
+    r = "" if case.radius_m is None else f"_r{case.radius_m * 1e3:g}"
+    return f"grasp_{case.shape}{r}_y{case.height_m * 1e3:.4g}_mu{case.mu_f:g}"
+
+
+def _row(design, mesh, model, res, j: int, mu_f: float) -> dict:
+    F = res.force_N[j]
+    row = {"indent_m": float(res.waypoints[j, 0]), "F_ref_N": [float(F[0]), float(F[1])],
+           "action_ref_m": float(res.action_s_m[j]), "patch_m": [float(v) for v in res.patch_m[j]]}
+    if not np.all(np.isfinite(F)):
+        row["reason"] = "reference waypoint not reached"
+        return row
+    labels = chosen_nodes(design, res.patch_m[j], res.action_s_m[j])
+    y = _node_heights(design)[labels - 1]
+    pts = np.column_stack([np.full(len(y), mesh.x_face), y])
+    d = sample_field(mesh, res.u[j], pts)
+    Fb, msg = beam_forces(model, labels, d, mu_f)
+    row.update(nodes=[int(k) for k in labels], disp_m=d.tolist())
+    if Fb is None:
+        row["reason"] = f"beam model: {msg}"
+        return row
+    tot = Fb.sum(axis=0)
+    row.update(F_beam_N=Fb.tolist(), normal_err=float(tot[0] / F[0] - 1.0), tangential_err=float((tot[1] - F[1]) / F[0]),
+               action_beam_m=float((Fb[:, 0] * y).sum() / tot[0]))
+    row["action_err_mm"] = (row["action_beam_m"] - row["action_ref_m"]) * 1e3
+    return row
+
+
+def study_cases(design, quick: bool = True) -> list[GraspCase]:
+    """The study's subset of the issue's table (about 10 minutes on the quick mesh on 2 cores): cylinder r = 15 mm
+    frictionless at nodes 3, 4.5, 6 and 7 pushed 2–8 mm; r = 5 and 40 mm at node 5; a plate and a box corner
+    (edge radius 2 mm) at node 5; r = 15 mm at node 4 with μ_f = 0.3 and 0.8."""
+    p = design.crossbeam_spacing
+    push = (2e-3, 4e-3, 6e-3, 8e-3)
+    cases = [GraspCase("cylinder", 15e-3, h * p, push, 0.0, quick) for h in (3, 4.5, 6, 7)]
+    cases += [GraspCase("cylinder", r, 5 * p, push[:3], 0.0, quick) for r in (5e-3, 40e-3)]
+    cases += [GraspCase("plate", None, 5 * p, (2e-3, 4e-3), 0.0, quick),
+              GraspCase("box", 2e-3, 5 * p, push[:3], 0.0, quick)]
+    cases += [GraspCase("cylinder", 15e-3, 4 * p, push[:3], mu, quick) for mu in (0.3, 0.8)]
+    return cases
+
+
+def _fmt_row(rec: dict, r: dict) -> str:
+    c = rec["case"]
+    rad = "–" if c["radius_m"] is None else f"{c['radius_m'] * 1e3:g}"
+    head = (f"| {c['shape']} | {rad} | {c['height_m'] * 1e3:.4g} | {c['mu_f']:g} | {r['indent_m'] * 1e3:g} | "
+            f"{r['F_ref_N'][0]:.4f} | {r['F_ref_N'][1]:.4f} | ")
+    if "normal_err" not in r:
+        return head + f"{r.get('reason', '')} | | | | |"
+    nodes = ",".join(str(k) for k in r["nodes"])
+    return head + (f"{nodes} | {100 * r['normal_err']:+.2f} | {100 * r['tangential_err']:+.2f} | "
+                   f"{r['action_err_mm']:+.2f} | {(r['patch_m'][1] - r['patch_m'][0]) * 1e3:.2f} |")
+
+
+def write_table(records: list, out: Path, wall: float) -> Path:
+    """``grasp.md`` (the table, a summary of the targets, the figures) and ``grasp.json`` in ``out``."""
+    lines = ["# The sensor on a grasp, the paper's way", "",
+             "Reference: rigid object pressed into the continuum finger (penalty + Uzawa contact, Coulomb friction); "
+             "beam model (packaged default) from the reference displacements of the contact nodes nearest the patch "
+             "(several contacts when the patch covers several nodes). Errors: normal force (relative), tangential "
+             "force (relative to the normal force), resultant height [mm].", "",
+             "| object | r [mm] | height [mm] | mu_f | indent [mm] | F_n ref [N] | F_t ref [N] | nodes | "
+             "normal err [%] | tangential err [% of F_n] | height err [mm] | patch [mm] |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    errs, terrs = [], []
+    for rec in records:
+        for r in rec["rows"]:
+            lines.append(_fmt_row(rec, r))
+            if "normal_err" in r and rec["case"]["shape"] == "cylinder" and rec["case"]["radius_m"] == 15e-3:
+                (errs if rec["case"]["mu_f"] == 0 else terrs).append(r)
+    lines += [""]
+    if errs:
+        e = np.array([abs(r["normal_err"]) for r in errs])
+        lines.append(f"Frictionless cylinder r = 15 mm: largest |normal error| {100 * e.max():.2f} % over {len(e)} "
+                     f"waypoints (target 5 %).")
+    if terrs:
+        t = np.array([abs(r["tangential_err"]) for r in terrs])
+        lines.append(f"Frictional cylinder r = 15 mm: largest |tangential error| {t.max():.3f} x F_n over {len(t)} "
+                     "waypoints (target 0.1).")
+    bad = [rec["label"] + ": " + rec["message"] for rec in records if not rec["converged"]]
+    lines += [f"Not converged: {'; '.join(bad)}" if bad else "Every reference grasp converged.",
+              f"Wall time {wall:.0f} s.", ""]
+    lines += [f"![{rec['label']}]({rec['figure']})" for rec in records if rec.get("figure")]
+    out = Path(out)
+    (out / "grasp.md").write_text("\n".join(lines) + "\n")
+    (out / "grasp.json").write_text(json.dumps(records, indent=1))
+    return out / "grasp.md"
+
+
+def run_study(out, design, quick: bool = True, cache_dir=None) -> Path:
+    """Every case of :func:`study_cases`, the table and one figure and VTU per case in ``out``."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    mesh = _mesh(design, quick)
+    model = DEFAULT.build(design)
+    cache_dir = default_cache_dir() if cache_dir is None else cache_dir
+    records = []
+    for case in study_cases(design, quick):
+        log.info("grasp study: %s", case.label)
+        records.append(evaluate_case(design, case, mesh, model, cache_dir, out_dir=out))
+    return write_table(records, out, time.perf_counter() - t0)
