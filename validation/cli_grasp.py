@@ -28,11 +28,10 @@ def register(sub) -> None:
 def _case(args, design):
     from geometry import parse_quantity
 
-    from .cli import CliError
     from .grasp_study import GraspCase
 
     if args.height is not None and args.node is not None:
-        raise CliError("give --height or --node, not both")
+        raise ValueError("give --height or --node, not both")
     if args.node is not None:
         height = args.node * design.crossbeam_spacing
     else:
@@ -43,10 +42,11 @@ def _case(args, design):
 
 
 def _run(args) -> int:
-    from .cli import _design
+    from geometry import FinRayDesign
+
     from .grasp_study import evaluate_case, run_study
 
-    design = _design(args.design)
+    design = FinRayDesign.load(args.design) if args.design else FinRayDesign()
     if args.out is not None:
         path = run_study(args.out, design, quick=True)
         print(f"wrote {path}")

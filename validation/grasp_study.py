@@ -62,6 +62,7 @@ class GraspCase:
     indent_m: tuple
     mu_f: float = 0.0
     quick: bool = False
+    angle_rad: float = 0.0
 
     def __post_init__(self) -> None:
         make_obstacle(self.shape, self.radius_m)  # checks the shape and radius
@@ -77,7 +78,8 @@ class GraspCase:
     @property
     def label(self) -> str:
         r = "" if self.radius_m is None else f" r={self.radius_m * 1e3:g}mm"
-        return f"{self.shape}{r} at {self.height_m * 1e3:.4g}mm, mu_f={self.mu_f:g}"
+        tilt = f", tilted {math.degrees(self.angle_rad):g} deg" if self.angle_rad else ""
+        return f"{self.shape}{r} at {self.height_m * 1e3:.4g}mm{tilt}, mu_f={self.mu_f:g}"
 
 
 def _mesh(design, quick: bool):
@@ -98,7 +100,7 @@ def reference_grasp(design, case: GraspCase, mesh=None):
     if not lo <= case.height_m <= hi:
         raise ValueError(f"height {case.height_m * 1e3:.4g} mm is off the straight front face "
                          f"({lo * 1e3:.4g}..{hi * 1e3:.4g} mm)")
-    pose0 = place_against(pb_boundary, ob, case.height_m, x_face=mesh.x_face)
+    pose0 = place_against(pb_boundary, ob, case.height_m, case.angle_rad, x_face=mesh.x_face)
     way = [[d, 0.0] for d in case.indent_m]
     return solve_grasp(mesh, ob, pose0, way, mu_f=case.mu_f, boundary=pb_boundary)
 
@@ -156,27 +158,34 @@ def beam_forces(model, labels, disp_xy: np.ndarray, mu_f: float):
     return res.F_ext[dofs], res.message
 
 
-def evaluate_case(design, case: GraspCase, mesh=None, model=None, cache_dir=None, out_dir=None) -> dict:
-    """Reference grasp and the paper's way at every waypoint of ``case``: a JSON-ready record (cached)."""
-    mesh = _mesh(design, case.quick) if mesh is None else mesh
+def reference_record(design, case: GraspCase, mesh, cache_dir=None, out_dir=None) -> dict:
+    """The reference side of ``case``, JSON-ready and cached: per waypoint the resultant, its point of action, the
+    patch and the face displacement (u_x, u_y) at every contact node's height. With ``out_dir`` the figure and
+    VTU of the last waypoint are written there (the grasp is solved again if they are missing)."""
     path = None
     if cache_dir is not None:
         path = Path(cache_dir) / "grasp" / f"{_key(design, case, mesh)}.json"
-        if path.exists() and out_dir is None:
+        figure_missing = out_dir is not None and not (Path(out_dir) / f"{_stem(case)}.png").exists()
+        if path.exists() and not figure_missing:
             try:
                 return json.loads(path.read_text())
             except (OSError, ValueError):
                 log.warning("grasp cache entry %s unreadable: computing it again", path)
-    model = DEFAULT.build(design) if model is None else model
     res = reference_grasp(design, case, mesh)
-    rows = [_row(design, mesh, model, res, j, case.mu_f) for j in range(len(case.indent_m))]
+    y = _node_heights(design)
+    pts = np.column_stack([np.full(len(y), mesh.x_face), y])
+    ways = []
+    for j in range(len(case.indent_m)):
+        ok = bool(np.all(np.isfinite(res.force_N[j])))
+        ways.append({"indent_m": case.indent_m[j], "F_ref_N": [float(v) for v in res.force_N[j]],
+                     "action_ref_m": float(res.action_s_m[j]), "patch_m": [float(v) for v in res.patch_m[j]],
+                     "node_disp_m": sample_field(mesh, res.u[j], pts).tolist() if ok else None})
     rec = {"case": asdict(case), "label": case.label, "converged": bool(res.converged), "message": res.message,
-           "wall_time_s": res.wall_time_s, "rows": rows}
+           "wall_time_s": res.wall_time_s, "waypoints": ways}
     if out_dir is not None and res.converged:
         stem = Path(out_dir) / _stem(case)
         plot_grasp(res, f"{stem}.png")
         write_grasp_vtu(res, f"{stem}.vtu")
-        rec["figure"] = f"{_stem(case)}.png"
     if path is not None:
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_suffix(".tmp")
@@ -185,43 +194,60 @@ def evaluate_case(design, case: GraspCase, mesh=None, model=None, cache_dir=None
     return rec
 
 
+def evaluate_case(design, case: GraspCase, mesh=None, model=None, cache_dir=None, out_dir=None) -> dict:
+    """Reference grasp (cached, :func:`reference_record`) and the paper's way at every waypoint of ``case``."""
+    mesh = _mesh(design, case.quick) if mesh is None else mesh
+    model = DEFAULT.build(design) if model is None else model
+    rec = dict(reference_record(design, case, mesh, cache_dir, out_dir))
+    rec["rows"] = [_row(design, model, w, case.mu_f) for w in rec["waypoints"]]
+    if out_dir is not None and (Path(out_dir) / f"{_stem(case)}.png").exists():
+        rec["figure"] = f"{_stem(case)}.png"
+    return rec
+
+
 def _stem(case: GraspCase) -> str:
     r = "" if case.radius_m is None else f"_r{case.radius_m * 1e3:g}"
     return f"grasp_{case.shape}{r}_y{case.height_m * 1e3:.4g}_mu{case.mu_f:g}"
 
 
-def _row(design, mesh, model, res, j: int, mu_f: float) -> dict:
-    F = res.force_N[j]
-    row = {"indent_m": float(res.waypoints[j, 0]), "F_ref_N": [float(F[0]), float(F[1])],
-           "action_ref_m": float(res.action_s_m[j]), "patch_m": [float(v) for v in res.patch_m[j]]}
-    if not np.all(np.isfinite(F)):
+def _row(design, model, way: dict, mu_f: float) -> dict:
+    """The beam model's answer at one waypoint: the paper's way (u_x; u_x and u_y with friction) and, beside it,
+    u_x and u_y prescribed also when frictionless (``*_xy``)."""
+    F = np.asarray(way["F_ref_N"])
+    row = {k: way[k] for k in ("indent_m", "F_ref_N", "action_ref_m", "patch_m")}
+    if way["node_disp_m"] is None:
         row["reason"] = "reference waypoint not reached"
         return row
-    labels = chosen_nodes(design, res.patch_m[j], res.action_s_m[j])
+    labels = chosen_nodes(design, way["patch_m"], way["action_ref_m"])
     y = _node_heights(design)[labels - 1]
-    pts = np.column_stack([np.full(len(y), mesh.x_face), y])
-    d = sample_field(mesh, res.u[j], pts)
-    Fb, msg = beam_forces(model, labels, d, mu_f)
+    d = np.asarray(way["node_disp_m"])[labels - 1]
     row.update(nodes=[int(k) for k in labels], disp_m=d.tolist())
-    if Fb is None:
-        row["reason"] = f"beam model: {msg}"
-        return row
-    tot = Fb.sum(axis=0)
-    row.update(F_beam_N=Fb.tolist(), normal_err=float(tot[0] / F[0] - 1.0), tangential_err=float((tot[1] - F[1]) / F[0]),
-               action_beam_m=float((Fb[:, 0] * y).sum() / tot[0]))
-    row["action_err_mm"] = (row["action_beam_m"] - row["action_ref_m"]) * 1e3
+    for suffix, mu in (("", mu_f), ("_xy", max(mu_f, 1.0))):
+        Fb, msg = beam_forces(model, labels, d, mu)
+        if Fb is None:
+            row["reason" + suffix] = f"beam model: {msg}"
+            continue
+        tot = Fb.sum(axis=0)
+        row["F_beam_N" + suffix] = Fb.tolist()
+        row["normal_err" + suffix] = float(tot[0] / F[0] - 1.0)
+        row["tangential_err" + suffix] = float((tot[1] - F[1]) / F[0])
+        row["action_err_mm" + suffix] = float(((Fb[:, 0] * y).sum() / tot[0] - way["action_ref_m"]) * 1e3)
     return row
 
 
 def study_cases(design, quick: bool = True) -> list[GraspCase]:
-    """The study's subset of the issue's table (about 10 minutes on the quick mesh on 2 cores): cylinder r = 15 mm
-    frictionless at nodes 3, 4.5, 6 and 7 pushed 2–8 mm; r = 5 and 40 mm at node 5; a plate and a box corner
-    (edge radius 2 mm) at node 5; r = 15 mm at node 4 with μ_f = 0.3 and 0.8."""
+    """The study's subset of the issue's table (about 5 minutes on the quick mesh on a loaded 2-core machine):
+    cylinder r = 15 mm frictionless at nodes 3, 4.5, 6 and 7 pushed 2–8 mm; r = 5 and 40 mm at node 5; a box
+    corner (edge radius 2 mm) at node 5; a plate tilted 10° (its face leaning away from the base, so that it
+    meets the top of the front face first); r = 15 mm at node 4 with μ_f = 0.3 and 0.8.
+
+    A plate parallel to the face is not in the study: it presses the clamped root of the front beam too,
+    where the face cannot move, and Newton does not converge there."""
     p = design.crossbeam_spacing
     push = (2e-3, 4e-3, 6e-3, 8e-3)
     cases = [GraspCase("cylinder", 15e-3, h * p, push, 0.0, quick) for h in (3, 4.5, 6, 7)]
     cases += [GraspCase("cylinder", r, 5 * p, push[:3], 0.0, quick) for r in (5e-3, 40e-3)]
-    cases += [GraspCase("plate", None, 5 * p, (2e-3, 4e-3), 0.0, quick),
+    cases += [GraspCase("plate", None, 8 * p, (2e-3, 4e-3, 6e-3), 0.0, quick, math.radians(-10.0)),
               GraspCase("box", 2e-3, 5 * p, push[:3], 0.0, quick)]
     cases += [GraspCase("cylinder", 15e-3, 4 * p, push[:3], mu, quick) for mu in (0.3, 0.8)]
     return cases
@@ -233,10 +259,11 @@ def _fmt_row(rec: dict, r: dict) -> str:
     head = (f"| {c['shape']} | {rad} | {c['height_m'] * 1e3:.4g} | {c['mu_f']:g} | {r['indent_m'] * 1e3:g} | "
             f"{r['F_ref_N'][0]:.4f} | {r['F_ref_N'][1]:.4f} | ")
     if "normal_err" not in r:
-        return head + f"{r.get('reason', '')} | | | | |"
+        return head + f"{r.get('reason', '')} | | | | | |"
     nodes = ",".join(str(k) for k in r["nodes"])
     return head + (f"{nodes} | {100 * r['normal_err']:+.2f} | {100 * r['tangential_err']:+.2f} | "
-                   f"{r['action_err_mm']:+.2f} | {(r['patch_m'][1] - r['patch_m'][0]) * 1e3:.2f} |")
+                   f"{r['action_err_mm']:+.2f} | {(r['patch_m'][1] - r['patch_m'][0]) * 1e3:.2f} | "
+                   + (f"{100 * r['normal_err_xy']:+.2f} |" if "normal_err_xy" in r else "– |"))
 
 
 def write_table(records: list, out: Path, wall: float) -> Path:
@@ -247,14 +274,17 @@ def write_table(records: list, out: Path, wall: float) -> Path:
              "(several contacts when the patch covers several nodes). Errors: normal force (relative), tangential "
              "force (relative to the normal force), resultant height [mm].", "",
              "| object | r [mm] | height [mm] | mu_f | indent [mm] | F_n ref [N] | F_t ref [N] | nodes | "
-             "normal err [%] | tangential err [% of F_n] | height err [mm] | patch [mm] |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    errs, terrs = [], []
+             "normal err [%] | tangential err [% of F_n] | height err [mm] | patch [mm] | normal err, u_x and u_y "
+             "[%] |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    errs, terrs, xy = [], [], []
     for rec in records:
         for r in rec["rows"]:
             lines.append(_fmt_row(rec, r))
             if "normal_err" in r and rec["case"]["shape"] == "cylinder" and rec["case"]["radius_m"] == 15e-3:
                 (errs if rec["case"]["mu_f"] == 0 else terrs).append(r)
+            if "normal_err_xy" in r and rec["case"]["mu_f"] == 0 and rec["case"]["radius_m"] == 15e-3:
+                xy.append(r)
     lines += [""]
     if errs:
         e = np.array([abs(r["normal_err"]) for r in errs])
@@ -264,6 +294,10 @@ def write_table(records: list, out: Path, wall: float) -> Path:
         t = np.array([abs(r["tangential_err"]) for r in terrs])
         lines.append(f"Frictional cylinder r = 15 mm: largest |tangential error| {t.max():.3f} x F_n over {len(t)} "
                      "waypoints (target 0.1).")
+    if xy:
+        e = np.array([abs(r["normal_err_xy"]) for r in xy])
+        lines.append(f"Beside it, frictionless cylinder r = 15 mm with u_x and u_y prescribed at the nodes: largest "
+                     f"|normal error| {100 * e.max():.2f} %.")
     bad = [rec["label"] + ": " + rec["message"] for rec in records if not rec["converged"]]
     lines += [f"Not converged: {'; '.join(bad)}" if bad else "Every reference grasp converged.",
               f"Wall time {wall:.0f} s.", ""]
@@ -274,7 +308,7 @@ def write_table(records: list, out: Path, wall: float) -> Path:
     return out / "grasp.md"
 
 
-def run_study(out, design, quick: bool = True, cache_dir=None) -> Path:
+def run_study(out, design, quick: bool = True, cache_dir=None) -> Path:  # noqa: D401
     """Every case of :func:`study_cases`, the table and one figure and VTU per case in ``out``."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

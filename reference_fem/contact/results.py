@@ -14,9 +14,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..results import _nan_list
+from .obstacles import Pose
 
 __all__ = ["StepRecord", "step_record", "GraspResult", "write_grasp_vtu", "plot_grasp"]
+
+
+def _nan_list(a):
+    """Nested lists with NaN and infinities as None (valid JSON)."""
+    a = np.asarray(a, dtype=float)
+    if a.ndim == 0:
+        return float(a) if math.isfinite(float(a)) else None
+    return [_nan_list(x) for x in a]
 
 
 @dataclass(frozen=True)
@@ -202,8 +210,6 @@ def plot_grasp(res: GraspResult, path, j: int = -1) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib.tri import Triangulation
-
-    from .obstacles import Pose
 
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(10, 6), gridspec_kw={"width_ratios": [1.1, 1]})
     d = res.vertex_displacements(j)
