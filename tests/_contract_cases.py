@@ -29,6 +29,7 @@ INPUT_OPTIONS = [
     "calibrate --no-progress --cases {f}",
     "solve {f}",
     "estimate --markers {f}",
+    "grasp --quick --design {f}",
 ]
 
 #: Bad input files: (kind, the file, a word of the one-line message).
@@ -49,6 +50,7 @@ OUTPUT_DIRS = [
     "snap --out {f} --quick",
     "idealisation --out {f} --quick",
     "estimate-validate --out {f} --quick",
+    "grasp --out {f}",
     "tables --out {f} --no-progress",
     "designs --out {f} --no-progress",
 ]
@@ -278,4 +280,5 @@ SMOKE = {
 #: Subcommands whose quickest real run is a test elsewhere in the default suite (module, test function).
 SMOKE_ELSEWHERE = {
     "designs": ("test_design_family", "test_held_out_gate_on_the_quick_mesh"),
+    "grasp": ("test_grasp_gate", "test_grasp_cli_runs_and_converges"),
 }

@@ -51,7 +51,9 @@ def _run(args) -> int:
         path = run_study(args.out, design, quick=True)
         print(f"wrote {path}")
         return 0
-    rec = evaluate_case(design, _case(args, design))
+    from .runner import default_cache_dir
+
+    rec = evaluate_case(design, _case(args, design), cache_dir=default_cache_dir())
     if args.json:
         json.dump(rec, sys.stdout, indent=1)
         print()

@@ -86,8 +86,13 @@ def _mesh(design, quick: bool):
     return build_mesh(design, quick=quick)
 
 
+#: version of the cached reference record's layout (:func:`reference_record`); part of the key
+RECORD_FORMAT = 1
+
+
 def _key(design, case: GraspCase, mesh) -> str:
-    d = {"case": asdict(case), "design": design.to_dict(), "n_vertex": mesh.n_vertex, "code": code_version()}
+    d = {"format": RECORD_FORMAT, "case": asdict(case), "design": design.to_dict(), "n_vertex": mesh.n_vertex,
+         "code": code_version()}
     return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:24]
 
 
