@@ -44,3 +44,26 @@ def test_grasp_bad_input_exits_2(capsys):
     assert main(["grasp", "--quick", "--indent", "40mm"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "indent" in err[0]
+
+
+def test_displaced_finger_touches_the_cylinder(grasp_record):
+    """``displaced_finger`` (markers sampled anywhere on the side face): at the contact's point of action the
+    displaced front face lies on the cylinder's surface (within the contact's penetration tolerance, 1 µm),
+    and at node 4 it agrees with the displacement the gate fed the beam model."""
+    import numpy as np
+
+    from geometry import FinRayDesign
+    from reference_fem.contact import Cylinder, contact_boundary, place_against
+    from validation.grasp_study import GraspCase, displaced_finger
+
+    _, rec = grasp_record
+    design = FinRayDesign()
+    case = GraspCase("cylinder", 15e-3, 4 * design.crossbeam_spacing, (4e-3,), 0.0, quick=True)
+    fin = displaced_finger(design, case)
+    y_c = fin.action_y_m
+    X = np.array([[fin.mesh.x_face, y_c], [fin.mesh.x_face, 4 * design.crossbeam_spacing]])
+    x = X + fin.sample(X)
+    pose = place_against(contact_boundary(fin.mesh), Cylinder(15e-3), case.height_m, x_face=fin.mesh.x_face)
+    centre = np.asarray(pose.c) + np.array([4e-3, 0.0])
+    assert abs(np.linalg.norm(x[0] - centre) - 15e-3) < 1e-6
+    assert np.allclose(x[1] - X[1], rec["rows"][0]["disp_m"][0], atol=1e-12)
