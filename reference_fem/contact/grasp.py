@@ -50,7 +50,7 @@ __all__ = ["GraspOptions", "GraspProblem", "solve_grasp", "place_against", "DEFA
 log = logging.getLogger(__name__)
 
 #: the penalty ε_N = κ E*/h_c (h_c the contact facets' median length, E* = E/(1−ν²)); with the
-#: Uzawa augmentations the answer does not depend on it (tests/test_contact_penalty_converges.py)
+#: Uzawa augmentations the answer does not depend on it (tests/test_contact_hertz.py, run with --runslow)
 DEFAULT_KAPPA = 10.0
 
 
