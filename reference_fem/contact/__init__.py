@@ -2,7 +2,8 @@
 
 An obstacle (cylinder of radius r, flat plate, box corner with a rounded
 edge: ``obstacles``) is placed against the front face and moved by
-displacement along waypoints of its pose (``grasp.solve_grasp``). Contact is
+displacement along waypoints of its pose (``grasp.solve_grasp``), or by force along a direction
+(``force.solve_grasp_force``). Contact is
 with any facet of the front face (``boundary``), evaluated at Gauss points
 of the P2 facets: penalty with Uzawa augmentations normal to the obstacle,
 Coulomb friction by return mapping along it, with the consistent tangent
@@ -26,6 +27,7 @@ s       arc length along the contact boundary (the reference height on the strai
 """
 
 from .boundary import ContactBoundary, boundary_edges, contact_boundary, front_face_edges
+from .force import solve_grasp_force
 from .forms import ContactLaw, ContactState, contact_force, initial_state, point_traction
 from .grasp import DEFAULT_KAPPA, GraspOptions, GraspProblem, place_against, solve_grasp
 from .obstacles import SHAPES, BoxCorner, Cylinder, Plate, Pose, make_obstacle, spatial_gap
@@ -33,5 +35,5 @@ from .results import GraspResult, plot_grasp, write_grasp_vtu
 
 __all__ = ["ContactBoundary", "boundary_edges", "contact_boundary", "front_face_edges", "ContactLaw", "ContactState",
            "contact_force", "initial_state", "point_traction", "DEFAULT_KAPPA", "GraspOptions", "GraspProblem",
-           "place_against", "solve_grasp", "SHAPES", "BoxCorner", "Cylinder", "Plate", "Pose", "make_obstacle",
+           "place_against", "solve_grasp", "solve_grasp_force", "SHAPES", "BoxCorner", "Cylinder", "Plate", "Pose", "make_obstacle",
            "spatial_gap", "GraspResult", "plot_grasp", "write_grasp_vtu"]
