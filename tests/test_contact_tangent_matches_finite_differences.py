@@ -8,7 +8,7 @@ import pytest
 from reference_fem.contact import (BoxCorner, Cylinder, GraspOptions, GraspProblem, Plate, Pose, contact_boundary,
                                    place_against, spatial_gap)
 from reference_fem.contact.blocks import build_block_mesh
-from reference_fem.contact.forms import advanced, initial_state
+from reference_fem.contact.forms import initial_state
 from reference_fem.contact.grasp import _substep
 
 
@@ -42,7 +42,7 @@ def test_frictional_contact_tangent_matches_finite_differences():
     rng = np.random.default_rng(0)
     u = u.copy()
     u[pb.free] += 1e-9 * rng.standard_normal(len(pb.free))
-    r, K, pt, _ = pb.residual(u, pose, state)
+    _, K, pt, _ = pb.residual(u, pose, state)
     act = pt.p > 0
     assert np.count_nonzero(pt.stick) > 0 and np.count_nonzero(act & ~pt.stick) > 0
     v = rng.standard_normal(len(pb.free))

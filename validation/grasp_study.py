@@ -39,7 +39,7 @@ from corot.finger import sense
 from corot.spec import DEFAULT
 from geometry.frame import beam_frame
 from reference_fem.contact import make_obstacle, place_against, plot_grasp, solve_grasp, write_grasp_vtu
-from reference_fem.contact.grasp import GraspProblem, GraspOptions
+from reference_fem.contact.grasp import GraspOptions, GraspProblem
 from reference_fem.mesh import build_mesh
 
 from .estimate_study import sample_field
@@ -241,21 +241,52 @@ def _row(design, model, way: dict, mu_f: float) -> dict:
 
 
 def study_cases(design, quick: bool = True) -> list[GraspCase]:
-    """The study's subset of the issue's table (about 5 minutes on the quick mesh on a loaded 2-core machine):
-    cylinder r = 15 mm frictionless at nodes 3, 4.5, 6 and 7 pushed 2–8 mm; r = 5 and 40 mm at node 5; a box
-    corner (edge radius 2 mm) at node 5; a plate tilted 10° (its face leaning away from the base, so that it
-    meets the top of the front face first); r = 15 mm at node 4 with μ_f = 0.3 and 0.8.
+    """The study's subset of the issue's table (about 10 minutes on the quick mesh on this 2-core machine):
+
+    - cylinder r = 15 mm, frictionless, at nodes 2–8 and midway between nodes 3–7, pushed 2–10 mm;
+    - r = 5 and 40 mm and a box corner (edge radius 2 mm) at nodes 3, 5 and 7, 2–8 mm;
+    - a plate tilted 10° (its face leaning away from the base, so that it meets the top of the face first);
+    - r = 15 mm with μ_f = 0.3, 0.5 and 0.8 at nodes 4 and 6, 2–8 mm.
 
     A plate parallel to the face is not in the study: it presses the clamped root of the front beam too,
     where the face cannot move, and Newton does not converge there."""
     p = design.crossbeam_spacing
     push = (2e-3, 4e-3, 6e-3, 8e-3)
-    cases = [GraspCase("cylinder", 15e-3, h * p, push, 0.0, quick) for h in (3, 4.5, 6, 7)]
-    cases += [GraspCase("cylinder", r, 5 * p, push[:3], 0.0, quick) for r in (5e-3, 40e-3)]
-    cases += [GraspCase("plate", None, 8 * p, (2e-3, 4e-3, 6e-3), 0.0, quick, math.radians(-10.0)),
-              GraspCase("box", 2e-3, 5 * p, push[:3], 0.0, quick)]
-    cases += [GraspCase("cylinder", 15e-3, 4 * p, push[:3], mu, quick) for mu in (0.3, 0.8)]
+    heights = (2, 3, 3.5, 4, 4.5, 5, 5.5, 6, 6.5, 7, 8)
+    cases = [GraspCase("cylinder", 15e-3, h * p, push + (10e-3,), 0.0, quick) for h in heights]
+    cases += [GraspCase(shape, r, h * p, push, 0.0, quick) for shape, r in (("cylinder", 5e-3), ("cylinder", 40e-3),
+                                                                        ("box", 2e-3)) for h in (3, 5, 7)]
+    cases.append(GraspCase("plate", None, 8 * p, (2e-3, 4e-3, 6e-3), 0.0, quick, math.radians(-10.0)))
+    cases += [GraspCase("cylinder", 15e-3, h * p, push, mu, quick) for mu in (0.3, 0.5, 0.8) for h in (4, 6)]
     return cases
+
+
+def _summary(records: list, pitch: float) -> list[str]:
+    """The targets of issue #24 that the table measures, one line each (``pitch``: the crossbeam spacing [m])."""
+    def rows(pick):
+        return [r for rec in records for r in rec["rows"] if "normal_err" in r and pick(rec["case"], r)]
+
+    def r15(c):
+        return c["shape"] == "cylinder" and c["radius_m"] == 15e-3
+
+    out = []
+    sel = rows(lambda c, r: r15(c) and c["mu_f"] == 0 and 3 * pitch - 1e-9 <= c["height_m"] <= 7 * pitch + 1e-9
+               and r["indent_m"] <= 8e-3 + 1e-12)
+    if sel:
+        e = np.array([abs(r["normal_err"]) for r in sel])
+        out.append(f"Frictionless cylinder r = 15 mm, nodes 3–7 and between, 2–8 mm: |normal error| largest "
+                   f"{100 * e.max():.2f} %, {np.count_nonzero(e < 0.05)} of {len(e)} waypoints within 5 % (target: all).")
+    sel = rows(lambda c, r: r15(c) and c["mu_f"] == 0.5)
+    if sel:
+        t = np.array([abs(r["tangential_err"]) for r in sel])
+        out.append(f"Friction mu_f = 0.5 (cylinder r = 15 mm): |tangential error| largest {t.max():.3f} x F_n, "
+                   f"{np.count_nonzero(t <= 0.1)} of {len(t)} waypoints within 0.1 x F_n (target: all).")
+    sel = rows(lambda c, r: r15(c) and c["mu_f"] == 0 and "normal_err_xy" in r)
+    if sel:
+        e = np.array([abs(r["normal_err_xy"]) for r in sel])
+        out.append(f"Beside it, frictionless r = 15 mm with u_x and u_y prescribed: |normal error| largest "
+                   f"{100 * e.max():.2f} %.")
+    return out
 
 
 def _fmt_row(rec: dict, r: dict) -> str:
@@ -271,7 +302,7 @@ def _fmt_row(rec: dict, r: dict) -> str:
                    + (f"{100 * r['normal_err_xy']:+.2f} |" if "normal_err_xy" in r else "– |"))
 
 
-def write_table(records: list, out: Path, wall: float) -> Path:
+def write_table(records: list, out: Path, wall: float, pitch: float) -> Path:
     """``grasp.md`` (the table, a summary of the targets, the figures) and ``grasp.json`` in ``out``."""
     lines = ["# The sensor on a grasp, the paper's way", "",
              "Reference: rigid object pressed into the continuum finger (penalty + Uzawa contact, Coulomb friction); "
@@ -282,27 +313,9 @@ def write_table(records: list, out: Path, wall: float) -> Path:
              "normal err [%] | tangential err [% of F_n] | height err [mm] | patch [mm] | normal err, u_x and u_y "
              "[%] |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    errs, terrs, xy = [], [], []
     for rec in records:
-        for r in rec["rows"]:
-            lines.append(_fmt_row(rec, r))
-            if "normal_err" in r and rec["case"]["shape"] == "cylinder" and rec["case"]["radius_m"] == 15e-3:
-                (errs if rec["case"]["mu_f"] == 0 else terrs).append(r)
-            if "normal_err_xy" in r and rec["case"]["mu_f"] == 0 and rec["case"]["radius_m"] == 15e-3:
-                xy.append(r)
-    lines += [""]
-    if errs:
-        e = np.array([abs(r["normal_err"]) for r in errs])
-        lines.append(f"Frictionless cylinder r = 15 mm: largest |normal error| {100 * e.max():.2f} % over {len(e)} "
-                     f"waypoints (target 5 %).")
-    if terrs:
-        t = np.array([abs(r["tangential_err"]) for r in terrs])
-        lines.append(f"Frictional cylinder r = 15 mm: largest |tangential error| {t.max():.3f} x F_n over {len(t)} "
-                     "waypoints (target 0.1).")
-    if xy:
-        e = np.array([abs(r["normal_err_xy"]) for r in xy])
-        lines.append(f"Beside it, frictionless cylinder r = 15 mm with u_x and u_y prescribed at the nodes: largest "
-                     f"|normal error| {100 * e.max():.2f} %.")
+        lines += [_fmt_row(rec, r) for r in rec["rows"]]
+    lines += [""] + _summary(records, pitch)
     bad = [rec["label"] + ": " + rec["message"] for rec in records if not rec["converged"]]
     lines += [f"Not converged: {'; '.join(bad)}" if bad else "Every reference grasp converged.",
               f"Wall time {wall:.0f} s.", ""]
@@ -313,7 +326,7 @@ def write_table(records: list, out: Path, wall: float) -> Path:
     return out / "grasp.md"
 
 
-def run_study(out, design, quick: bool = True, cache_dir=None) -> Path:  # noqa: D401
+def run_study(out, design, quick: bool = True, cache_dir=None) -> Path:
     """Every case of :func:`study_cases`, the table and one figure and VTU per case in ``out``."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -325,4 +338,4 @@ def run_study(out, design, quick: bool = True, cache_dir=None) -> Path:  # noqa:
     for case in study_cases(design, quick):
         log.info("grasp study: %s", case.label)
         records.append(evaluate_case(design, case, mesh, model, cache_dir, out_dir=out))
-    return write_table(records, out, time.perf_counter() - t0)
+    return write_table(records, out, time.perf_counter() - t0, design.crossbeam_spacing)

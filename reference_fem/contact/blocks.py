@@ -20,7 +20,7 @@ __all__ = ["build_block_mesh"]
 def _edges(gmsh, lookup, curves):
     out = []
     for c in curves:
-        etypes, _, enodes = gmsh.model.mesh.getElements(1, c)
+        _, _, enodes = gmsh.model.mesh.getElements(1, c)
         for en in enodes:
             out.append(lookup[en.astype(np.int64)].reshape(-1, 2))
     return np.vstack(out)

@@ -123,7 +123,7 @@ def solve_grasp_force(mesh, obstacle, pose0: Pose, forces, angle: float = 0.0, m
                     break
                 dF *= 0.5
                 continue
-            u, tau, pt, state, its, n_aug, extra, K = out
+            u, tau, pt, state, its, n_aug, extra, _ = out
             records.append(step_record(pb, (tau * d[0], tau * d[1], 0.0), j, pt, extra, its, n_aug, None))
             F_now, cuts = F_next, 0
         if message:

@@ -241,7 +241,7 @@ def _substep(pb: GraspProblem, u0, pose: Pose, state: ContactState):
         out = _newton(pb, u0, pose, trial)
         if isinstance(out, str):
             return out
-        u, pt, it, rn, extra, K = out
+        u, pt, it, _, extra, K = out
         its += it
         pen = float(max(0.0, -pt.g.min()))
         if pen <= pb.gap_tol or k == pb.options.max_uzawa:
