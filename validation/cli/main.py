@@ -119,13 +119,14 @@ def build_parser(light: bool = False) -> argparse.ArgumentParser:
     if register is not None:
         register(sub)
 
-    from validation.cli import designs, idealisation, markers, snap, tables
+    from validation.cli import designs, grasp, idealisation, markers, snap, tables
 
     tables.register(sub)
     designs.register(sub, tables.run_options)
     idealisation.register(sub)
     markers.register(sub)
     snap.register(sub)
+    grasp.register(sub)
     return parser
 
 
