@@ -161,10 +161,33 @@ class DiskCache:
             states = np.ascontiguousarray(states, float)
             self._write(f"{key}.states.npy", lambda fh: np.save(fh, states, allow_pickle=False))
             meta = {"shape": list(states.shape), "sha256": hashlib.sha256(states.tobytes()).hexdigest()}
-        payload = value.to_json()
-        env = {"key": key, "format": keys.RESULT_FORMAT, "sha256": _payload_digest(payload), "states": meta,
+        self._put_payload(key, value.to_json(), meta)
+
+    def _put_payload(self, key: str, payload, states_meta) -> None:
+        env = {"key": key, "format": keys.RESULT_FORMAT, "sha256": _payload_digest(payload), "states": states_meta,
                "outcome": payload}
         self._write(f"{key}.json", lambda fh: fh.write(json.dumps(env).encode()))
+
+    def get_record(self, key: str) -> dict | None:
+        """A study's own JSON record under ``key`` (a result that is not a reference job's outcome, e.g. a
+        grasp), checked as every entry is (key, format, checksum); None if absent or damaged (then a warning
+        names the file)."""
+        if self.dir is None:
+            return None
+        try:
+            env = self._entry(key)
+        except CacheEntryError as exc:
+            log.warning("cache entry %s ignored and recomputed: %s", self.dir / f"{key}.json", exc)
+            return None
+        if env is not None and not isinstance(env["outcome"], dict):
+            log.warning("cache entry %s ignored and recomputed: not a record", self.dir / f"{key}.json")
+            return None
+        return None if env is None else env["outcome"]
+
+    def put_record(self, key: str, record: dict) -> None:
+        """Cache a study's own JSON-ready ``record`` under ``key`` (atomically, with its checksum)."""
+        if self.dir is not None:
+            self._put_payload(key, record, None)
 
     def get_states(self, key: str) -> np.ndarray | None:
         """The states array of a displacement job, or None (absent, or damaged: then a warning names the file).

@@ -18,8 +18,9 @@ For one :class:`GraspCase` (object, radius, height, indentations, μ_f):
    resultant's height (beam: Σ F_k y_k / Σ F_k) [mm].
 
 ``finray grasp`` runs one case; ``finray grasp --out DIR`` the study (:func:`study_cases`), writing
-``grasp.md``, ``grasp.json`` and figures. Reference solves are cached as JSON in ``<cache>/grasp/`` keyed by the
-case, the mesh and ``runner.code_version()`` (the code of ``geometry`` and ``reference_fem``).
+``grasp.md``, ``grasp.json`` and figures. Reference solves are records of the one reference cache
+(``validation.run.cache.DiskCache``) keyed by the case, the mesh and ``code_version()`` (the code of
+``geometry`` and ``reference_fem``).
 """
 
 from __future__ import annotations
@@ -38,13 +39,18 @@ from corot.control import solve_displacement_control
 from corot.finger import sense
 from corot.spec import DEFAULT
 from geometry.frame import beam_frame
-from reference_fem.contact import make_obstacle, place_against, plot_grasp, solve_grasp, write_grasp_vtu
+from reference_fem.contact import (
+    make_obstacle,
+    place_against,
+    plot_grasp,
+    solve_grasp,
+    write_grasp_vtu,
+)
 from reference_fem.contact.grasp import GraspOptions, GraspProblem
 from reference_fem.mesh import build_mesh
-
-from validation.studies.markers import sample_field
-from validation.run.cache import default_cache_dir
+from validation.run.cache import DiskCache, default_cache_dir
 from validation.run.jobs import code_version
+from validation.studies.markers import sample_field
 
 __all__ = ["GraspCase", "reference_grasp", "displaced_finger", "DisplacedFinger", "chosen_nodes", "beam_forces",
            "evaluate_case", "study_cases", "run_study"]
@@ -168,15 +174,11 @@ def reference_record(design, case: GraspCase, mesh, cache_dir=None, out_dir=None
     """The reference side of ``case``, JSON-ready and cached: per waypoint the resultant, its point of action, the
     patch and the face displacement (u_x, u_y) at every contact node's height. With ``out_dir`` the figure and
     VTU of the last waypoint are written there (the grasp is solved again if they are missing)."""
-    path = None
-    if cache_dir is not None:
-        path = Path(cache_dir) / "grasp" / f"{_key(design, case, mesh)}.json"
-        figure_missing = out_dir is not None and not (Path(out_dir) / f"{_stem(case)}.png").exists()
-        if path.exists() and not figure_missing:
-            try:
-                return json.loads(path.read_text())
-            except (OSError, ValueError):
-                log.warning("grasp cache entry %s unreadable: computing it again", path)
+    cache, key = DiskCache(cache_dir), _key(design, case, mesh)
+    figure_missing = out_dir is not None and not (Path(out_dir) / f"{_stem(case)}.png").exists()
+    hit = None if figure_missing else cache.get_record(key)
+    if hit is not None:
+        return hit
     res = reference_grasp(design, case, mesh)
     y = _node_heights(design)
     pts = np.column_stack([np.full(len(y), mesh.x_face), y])
@@ -192,11 +194,7 @@ def reference_record(design, case: GraspCase, mesh, cache_dir=None, out_dir=None
         stem = Path(out_dir) / _stem(case)
         plot_grasp(res, f"{stem}.png")
         write_grasp_vtu(res, f"{stem}.vtu")
-    if path is not None:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(".tmp")
-        tmp.write_text(json.dumps(rec))
-        tmp.replace(path)
+    cache.put_record(key, rec)
     return rec
 
 
