@@ -27,7 +27,7 @@ import shlex
 import numpy as np
 import pytest
 
-from validation.cli.main import main
+from validation.cli import main
 from validation.run import cache, executor
 
 _FRAME = {"nodes": [[0, 0], [0.5, 0], [1, 0]], "elements": [[0, 1], [1, 2]], "E": 2e11, "A": 1e-4, "I": 1e-8,

@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from validation.cli.main import main
+from validation.cli import main
 
 ARGS = ["--length-model", "rigid", "--mu", "0.4"]
 

@@ -27,7 +27,7 @@ from pathlib import Path
 import _contract_cases as C
 import pytest
 
-from validation.cli.main import build_parser, main
+from validation.cli.app import build_parser, main
 from validation.run import cache
 
 ROOT = Path(__file__).resolve().parents[1]

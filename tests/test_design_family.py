@@ -14,7 +14,7 @@ import pytest
 
 from corot.spec import DEFAULT, load_spec
 from validation.cases import CaseError, Row
-from validation.cli.main import main
+from validation.cli import main
 from validation.family import design_cases, load_family
 from validation.fit.joint_fit import DesignTarget, fitting_cells
 from validation.records import ReferenceOutcome

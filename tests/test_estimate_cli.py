@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from validation.cli.main import main
+from validation.cli import main
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "markers_36mm.csv"
 

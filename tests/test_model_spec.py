@@ -11,7 +11,7 @@ import pytest
 from corot import BeamSpec, ModelError, from_design, sense
 from corot.spec import DEFAULT
 from geometry import FinRayDesign
-from validation.cli.main import main
+from validation.cli import main
 from validation.fit.calibration import load_calibration
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -65,7 +65,7 @@ def test_models_and_results_print_short_summaries():
 
 
 def test_sense_imports_neither_the_reference_nor_the_optimisers():
-    code = ("import sys, io, contextlib; from validation.cli.main import main\n"
+    code = ("import sys, io, contextlib; from validation.cli.app import main\n"
             "with contextlib.redirect_stdout(io.StringIO()): main(['sense', '--node', '5', '--disp', '10mm', '--json'])\n"
             "print([m for m in ('reference_fem', 'scipy.optimize', 'numba', 'scipy.sparse', 'validation.run.pipeline',"
             " 'matplotlib') if m in sys.modules])")

@@ -247,7 +247,7 @@ def test_the_cli_prints_the_snap_and_one_line_when_there_is_no_solution(monkeypa
     import json
 
     import corot
-    from validation.cli.main import main
+    from validation.cli import main
 
     case = ["sense", "--node", "8", "--node", "9", "--disp", "10mm", "--disp", "10mm", "--backend", "numba"]
     assert main(case) == 0

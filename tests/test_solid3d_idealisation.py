@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from validation.cli import main as cli
+from validation import cli
 from validation.studies.idealisation import best_factor
 
 

@@ -1,5 +1,5 @@
 import sys
 
-from validation.cli.main import main
+from validation.cli import main
 
 sys.exit(main())
