@@ -40,8 +40,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .assembly import SingularTangent, assemble_vector, evaluate, matvec_elements
+from .path import Loading, Newton, PathProblem
 
-__all__ = ["CriticalPoint", "Snap", "DEFAULT_EPS", "follow"]
+__all__ = ["CriticalPoint", "Snap", "DEFAULT_EPS", "ArcBudget", "Outcome", "follow"]
 
 log = logging.getLogger(__name__)
 
@@ -155,7 +156,10 @@ class _Point:
 class _Path:
     """The equilibrium path of one displacement-controlled case in (u_f, λ): residual, corrector, tangent."""
 
-    def __init__(self, model, system, c, uc0, v, F0, F1, tol, atol, max_iter):
+    def __init__(self, problem: PathProblem, loading: Loading, newton: Newton, uc0: np.ndarray):
+        model, system = problem.model, problem.system
+        c, v, F0, F1 = loading.c, loading.v, loading.F0, loading.F1
+        tol, atol, max_iter = newton.tol, newton.atol, newton.max_iter
         self.model, self.system = model, system
         self.c, self.uc0, self.v = c, uc0, v
         self.free = np.zeros(model.n_dof, bool)
@@ -394,24 +398,42 @@ class Outcome:
     imperfection: np.ndarray
 
 
-def follow(model, system, start_u, c, uc0, v, F0, F1, tol, atol, max_iter, eps=DEFAULT_EPS, ds_max=0.02,
-           max_steps=600, max_arc=20.0, max_restarts=6) -> Outcome:
-    """Follow the path from the stable equilibrium ``start_u`` (at λ = 0 of u_c0 → v) to a stable λ = 1.
+@dataclass(frozen=True)
+class ArcBudget:
+    """The steps and budget of :func:`follow`.
 
-    Parameters
+    Attributes
     ----------
-    model, system : FrameModel and the BandedSystem of its free DOFs
-    start_u : (n_dof,) a stable equilibrium on the path (its controlled values at some λ in [0, 1))
-    c, uc0, v : (m,) controlled DOFs, their values at λ = 0 and at λ = 1 [m, rad]
-    F0, F1 : (n_dof,) applied loads at λ = 0 and λ = 1 [N, N·m]
-    tol, atol, max_iter : Newton controls (as in :func:`corot.control.solve_path`)
-    eps : imperfection factor ε (docs/snap.md)
     ds_max : largest arc-length step (s = 1: the motion of a unit λ at the start state, or of a tenth of
         the frame's size if the prescribed displacement is shorter)
     max_steps, max_arc : the budget: steps and total arc length; beyond either, non-convergence
     max_restarts : re-followings after bifurcations
     """
-    p = _Path(model, system, c, uc0, v, F0, F1, tol, atol, max_iter)
+
+    ds_max: float = 0.02
+    max_steps: int = 600
+    max_arc: float = 20.0
+    max_restarts: int = 6
+
+
+def follow(problem: PathProblem, loading: Loading, newton: Newton, start_u: np.ndarray, uc0: np.ndarray,
+           eps: float = DEFAULT_EPS, budget: ArcBudget = ArcBudget()) -> Outcome:
+    """Follow the path from the stable equilibrium ``start_u`` (at λ = 0 of u_c0 → v) to a stable λ = 1.
+
+    Parameters
+    ----------
+    problem : the model and the banded system of its free DOFs (:class:`corot.path.PathProblem`)
+    loading : the controlled DOFs ``c`` (m,), their values ``v`` at λ = 1 [m, rad], the applied loads
+        ``F0``, ``F1`` (n_dof,) at λ = 0 and λ = 1 [N, N·m]
+    newton : Newton controls ``tol``, ``atol``, ``max_iter`` (as in :func:`corot.control.solve_path`)
+    start_u : (n_dof,) a stable equilibrium on the path (its controlled values at some λ in [0, 1))
+    uc0 : (m,) the controlled values at λ = 0 [m, rad]
+    eps : imperfection factor ε (docs/snap.md)
+    budget : steps and budget (:class:`ArcBudget`)
+    """
+    model, c, v = problem.model, loading.c, loading.v
+    ds_max, max_steps, max_arc, max_restarts = budget.ds_max, budget.max_steps, budget.max_arc, budget.max_restarts
+    p = _Path(problem, loading, newton, uc0)
     D = v - uc0
     if not np.any(D):
         return Outcome(False, "the prescribed values are those of the start state: no path to follow", [], (), None,

@@ -228,8 +228,10 @@ _K_PATTERN = [
     [(2, -1), (1, -1), (4, -1), (2, 1), (1, 1), (6, -1)],  # 4
     [(5, -1), (6, 1), (9, 1), (5, 1), (6, -1), (8, 1)],  # 5
 ]
-_K_INDEX = np.array([[e[0] for e in row] for row in _K_PATTERN]).ravel()
-_K_SIGN = np.array([[e[1] for e in row] for row in _K_PATTERN], dtype=float).ravel()
+#: (36,) the closed-form tangent pattern, flattened: K[i, j] = K_SIGN[6i + j] · vals[K_INDEX[6i + j]]
+#: (the compiled kernel, :mod:`corot.fast`, assembles the same pattern)
+K_INDEX = np.array([[e[0] for e in row] for row in _K_PATTERN]).ravel()
+K_SIGN = np.array([[e[1] for e in row] for row in _K_PATTERN], dtype=float).ravel()
 
 
 
@@ -322,5 +324,5 @@ def _beam_state(ec: ElementConstants, p: np.ndarray, tangent: bool = True) -> El
         vals[:, 0], vals[:, 1], vals[:, 2] = qxx, qyy, qxy
         vals[:, 3], vals[:, 4], vals[:, 5], vals[:, 6] = s * h1, c * h1, s * h2, c * h2
         vals[:, 7], vals[:, 8], vals[:, 9] = k11, k22, k12
-        K = (vals[:, _K_INDEX] * _K_SIGN).reshape(-1, 6, 6)
+        K = (vals[:, K_INDEX] * K_SIGN).reshape(-1, 6, 6)
     return ElementState(L=L, c=c, s=s, theta_l=theta, q_l=q, F_int=F, K_t=K)

@@ -55,10 +55,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from geometry import FinRayDesign
+
 from .assembly import SingularTangent, evaluate
-from .control import _system, solve_path
-from .markers import MarkerMap, MarkerSet, check_on_design, locate, marker_kinematics, point_load
+from .control import solve_path
+from .markers import (MarkerMap, MarkerSet, beam_ends, check_on_design, locate, marker_kinematics, member_elements,
+                      point_load)
 from .model import FrameModel, ModelError
+from .path import PathProblem
 
 __all__ = ["Estimate", "MarkerEstimator", "estimate_contacts", "MAX_CONDITION", "ALPHA"]
 
@@ -210,8 +214,6 @@ class MarkerEstimator:
 
     def __init__(self, model: FrameModel, markers: MarkerSet, design=None, max_contacts: int = 3,
                  friction: bool = False, min_separation: float = 3e-3, backend: str = "auto", max_iter: int = 60):
-        from geometry import FinRayDesign
-
         if isinstance(max_contacts, bool) or not isinstance(max_contacts, (int, np.integer)) or \
                 not 0 <= max_contacts <= 3:
             raise ModelError(f"max_contacts must be 0, 1, 2 or 3, got {max_contacts!r}")
@@ -230,7 +232,7 @@ class MarkerEstimator:
         d = self.design
         self.y_range = (float(d.R_node), float(d.height - d.R_node))
         self.max_height_sigma = 0.5 * float(d.crossbeam_spacing)
-        self._system = _system(model, ~model.fixed)
+        self._system = PathProblem.of(model).system
         self._front = _FrontFace(model, self.design)
         self._scan = None
         self._load_cache: dict = {}
@@ -598,10 +600,8 @@ class _FrontFace:
     """Fast lookup of the front face's material points at heights y (the contact points)."""
 
     def __init__(self, model: FrameModel, design):
-        from .markers import _beam_ends, _member_elements
-
-        es = _member_elements(model, "front")
-        ends = _beam_ends(model)[es]
+        es = member_elements(model, "front")
+        ends = beam_ends(model)[es]
         order = np.argsort(ends[:, 0, 1])
         self.elem = es[order]
         self.ya, self.yb = ends[order, 0, 1], ends[order, 1, 1]

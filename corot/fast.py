@@ -17,7 +17,7 @@ and reports failure; :func:`corot.control.solve_path` then reruns the whole
 path with the numpy code, so cut-backs and failure messages are exactly
 those of the numpy path.
 
-This module imports numba at import time; :mod:`corot.control` imports it
+This module imports numba at import time; :func:`corot.backend.fast_module` imports it
 only when numba is installed (``pip install finray[fast]``).
 
 Glossary as in :mod:`corot.element`: L0, L chord lengths [m]; β0 initial
@@ -28,13 +28,16 @@ load level of the path (0..1).
 from __future__ import annotations
 
 import math
+import signal
+import threading
+import time
 
 import numba
 import numpy as np
 
-from .element import _K_INDEX, _K_SIGN
+from .element import K_INDEX, K_SIGN
 
-__all__ = ["FastSystem", "prepare", "path_kernel", "max_strain"]
+__all__ = ["FastSystem", "path_kernel", "solve", "max_strain"]
 
 
 class FastSystem:
@@ -48,6 +51,8 @@ class FastSystem:
     """
 
     def __init__(self, model, system):
+        """The arrays of ``system`` (:class:`corot.assembly.BandedSystem`) of ``model``; held by the
+        :class:`corot.path.PathProblem` of that free-DOF set."""
         ec = model.constants
         self.free_dofs = np.ascontiguousarray(system.free_dofs, dtype=np.int64)
         self.pos = np.full(model.n_dof, -1, dtype=np.int64)
@@ -71,24 +76,12 @@ class FastSystem:
         self.has_ecc = np.ascontiguousarray(np.any(self.ecc != 0, axis=1))
 
 
-def prepare(model, system) -> FastSystem:
-    """The :class:`FastSystem` of ``system``, cached on the model like the banded system."""
-    cache = model.__dict__.setdefault("_fast_cache", {})
-    key = id(system)
-    fs = cache.get(key)
-    if fs is None or fs[0] is not system:
-        if len(cache) > 64:
-            cache.clear()
-        fs = cache[key] = (system, FastSystem(model, system))
-    return fs[1]
-
-
 # a Cholesky pivot below this fraction of its diagonal entry counts as zero: K_ff is (numerically)
 # singular or indefinite, and the pivoting LU decides (4500·ε: a condition beyond 1e12 leaves no digits)
 SINGULAR_PIVOT = 1e-12
 
-_KI = np.ascontiguousarray(_K_INDEX, dtype=np.int64)
-_KS = np.ascontiguousarray(_K_SIGN, dtype=float)
+_KI = np.ascontiguousarray(K_INDEX, dtype=np.int64)
+_KS = np.ascontiguousarray(K_SIGN, dtype=float)
 
 
 @numba.njit(cache=True)
@@ -719,9 +712,6 @@ class _DeferredInterrupt:
     at the end. Only in the main thread with Python's default SIGINT handler; elsewhere nothing changes."""
 
     def __enter__(self):
-        import signal
-        import threading
-
         self.hit = False
         self.old = None
         if threading.current_thread() is threading.main_thread() and \
@@ -733,8 +723,6 @@ class _DeferredInterrupt:
         self.hit = True
 
     def __exit__(self, kind, exc, tb):
-        import signal
-
         if self.old is not None:
             signal.signal(signal.SIGINT, self.old)
         if self.hit and kind is None:
@@ -742,9 +730,14 @@ class _DeferredInterrupt:
         return False
 
 
-def solve(fs: FastSystem, u0, c, v, F0, F1, n_inc, tol, atol, max_iter, max_correction, max_cutbacks, fac0=None,
-          K0=None, Fint0=None):
-    """Run :func:`path_kernel` on a :class:`FastSystem`; the arguments are those of ``path_kernel``.
+def solve(fs: FastSystem, u0, loading, newton, n_inc, warm=None):
+    """Run :func:`path_kernel` on a :class:`FastSystem` from ``u0`` (n_dof,).
+
+    ``loading`` (:class:`corot.path.Loading`: ``c``, ``v``, ``F0``, ``F1``) and
+    ``newton`` (:class:`corot.path.Newton`: ``tol``, ``atol``, ``max_iter``,
+    ``max_correction``, ``max_cutbacks``) are those of ``path_kernel``;
+    ``warm`` = (fac0, K0, Fint0), any of them None, its warm start. Returns the
+    first twelve outputs of ``path_kernel``.
 
     The compiled march returns to Python after :data:`CHUNK` increment attempts and is resumed
     (:func:`_march`) in chunks of about :data:`CHUNK_S` seconds, Ctrl-C deferred to between chunks
@@ -755,11 +748,13 @@ def solve(fs: FastSystem, u0, c, v, F0, F1, n_inc, tol, atol, max_iter, max_corr
 
     consts = (fs.dX, fs.L0, fs.beta0, fs.cut, fs.EA_l, fs.Kb, fs.l, fs.nh, fs.ecc, fs.has_ecc, fs.dofs, _KI, _KS,
               fs.pos, fs.free_dofs, fs.kl)
-    c = np.ascontiguousarray(c, dtype=np.int64)
-    v = np.ascontiguousarray(v, dtype=float)
-    F0 = np.ascontiguousarray(F0, dtype=float)
-    F1 = np.ascontiguousarray(F1, dtype=float)
-    rules = (int(n_inc), float(tol), float(atol), int(max_iter), float(max_correction), int(max_cutbacks))
+    fac0, K0, Fint0 = (None, None, None) if warm is None else warm
+    c = np.ascontiguousarray(loading.c, dtype=np.int64)
+    v = np.ascontiguousarray(loading.v, dtype=float)
+    F0 = np.ascontiguousarray(loading.F0, dtype=float)
+    F1 = np.ascontiguousarray(loading.F1, dtype=float)
+    rules = (int(n_inc), float(newton.tol), float(newton.atol), int(newton.max_iter), float(newton.max_correction),
+             int(newton.max_cutbacks))
     budget = CHUNK
     t0 = time.perf_counter()
     out = path_kernel(

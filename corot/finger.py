@@ -15,16 +15,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .assembly import evaluate, matvec_elements
 from .control import solve_displacement_control, solve_force_control
 from .model import FrameModel, ModelError
+from .path import PathProblem
 from .results import SolveResult
+from .validity import strain_check
 
-__all__ = ["SenseResult", "PushResult", "sense", "push", "contact_dofs"]
+__all__ = ["SenseResult", "PushResult", "sense", "push", "contact_dofs", "check_labels", "label_dofs", "CONTACTS"]
 
 CONTACTS = ("sliding", "sticking")
 
 
-def _labels(model: FrameModel, labels) -> np.ndarray:
+def check_labels(model: FrameModel, labels) -> np.ndarray:
+    """The contact labels ``labels`` (k,) as int64, checked: integers 1..n, none repeated."""
     labels = np.atleast_1d(np.asarray(labels))
     if labels.dtype.kind not in "iuf":  # True is not label 1, nor "5" label 5
         raise ModelError(f"node labels must be integers, got {labels.tolist()!r:.60}")
@@ -43,10 +47,11 @@ def _labels(model: FrameModel, labels) -> np.ndarray:
 
 def contact_dofs(model: FrameModel, labels) -> np.ndarray:
     """(k, 2) global (ux, uy) DOF indices of contact labels."""
-    return _dofs(model, _labels(model, labels))
+    return label_dofs(model, check_labels(model, labels))
 
 
-def _dofs(model: FrameModel, labels: np.ndarray) -> np.ndarray:
+def label_dofs(model: FrameModel, labels: np.ndarray) -> np.ndarray:
+    """(k, 2) global (ux, uy) DOF indices of checked contact labels (:func:`check_labels`)."""
     return 3 * model.contact_nodes[labels - 1][:, None] + np.arange(2)
 
 
@@ -127,21 +132,15 @@ class SenseResult:
         the same forces the finger would snap (force control finds another
         branch or none). Useful too as the plant gain of a force controller.
         """
-        from .assembly import evaluate, matvec_elements
-        from .control import _system
-
         if self.model is None:
             raise ModelError("this result carries no model")
         model = self.model
         c = contact_dofs(model, self.labels)[:, 0]
-        controlled = self.solve.controlled
-        free = ~model.fixed
-        free[controlled] = False
         K_e = evaluate(model, self.solve.u).K_t
         unit = np.zeros((model.n_dof, len(c)))  # unit vectors of the contact DOFs
         unit[c, np.arange(len(c))] = 1.0
         KE = np.column_stack([matvec_elements(model, K_e, unit[:, j]) for j in range(len(c))])
-        X = _system(model, free).solve(K_e, KE)
+        X = PathProblem.of(model, self.solve.controlled).system.solve(K_e, KE)
         KX = np.column_stack([matvec_elements(model, K_e, X[:, j]) for j in range(len(c))])
         S = KE[c] - KX[c]
         return 0.5 * (S + S.T)
@@ -200,7 +199,7 @@ def sense(
     (a warm start, as in a control loop); the increments then run from its
     equilibrium to the new displacements.
     """
-    labels = _labels(model, labels)
+    labels = check_labels(model, labels)
     disp = np.atleast_1d(np.asarray(disp, dtype=float))
     if disp.shape != labels.shape:
         raise ModelError(f"{len(labels)} node labels but {disp.size} displacements (m)")
@@ -208,7 +207,7 @@ def sense(
         raise ModelError("contact displacements must be finite numbers (m)")
     if contact not in CONTACTS:
         raise ModelError(f"contact must be one of {CONTACTS}, got {contact!r}")
-    dofs = _dofs(model, labels)
+    dofs = label_dofs(model, labels)
     u0 = None
     if start is not None:
         if not np.array_equal(start.labels, labels) or start.contact != contact:
@@ -293,8 +292,6 @@ class PushResult:
 def _strain(model: FrameModel | None, res: SolveResult):
     if model is None:
         raise ModelError("this result carries no model")
-    from .validity import strain_check
-
     return res.strain if res.strain is not None else strain_check(model, res.u)
 
 
@@ -304,7 +301,7 @@ def push(model: FrameModel, labels, forces, n_inc: int = 10, tangential=None, **
     ``tangential``: y-forces [N] at the same points (for instance the
     ``tangential_N`` of a sticking-contact :func:`sense`), zero by default.
     """
-    labels = _labels(model, labels)
+    labels = check_labels(model, labels)
     forces = np.atleast_1d(np.asarray(forces, dtype=float))
     if forces.shape != labels.shape:
         raise ModelError(f"{len(labels)} node labels but {forces.size} forces (N)")
@@ -313,7 +310,7 @@ def push(model: FrameModel, labels, forces, n_inc: int = 10, tangential=None, **
     tang = np.zeros(len(labels)) if tangential is None else np.atleast_1d(np.asarray(tangential, dtype=float))
     if tang.shape != labels.shape or not np.all(np.isfinite(tang)):
         raise ModelError(f"tangential forces must be {len(labels)} finite numbers (N), one per node label")
-    dofs = _dofs(model, labels)
+    dofs = label_dofs(model, labels)
     F = np.zeros(model.n_dof)
     F[dofs[:, 0]] = forces
     F[dofs[:, 1]] = tang

@@ -15,9 +15,12 @@ from pathlib import Path
 
 import numpy as np
 
+from geometry.inputs import InputError, loads_json, read_text
+
 from .control import solve_path
 from .model import KAPPA, FrameModel, ModelError
 from .results import SolveResult
+from .validity import strain_check
 
 __all__ = ["FrameSpec", "load_frame", "parse_frame", "solve_frame"]
 
@@ -158,8 +161,6 @@ def parse_frame(data: dict) -> FrameSpec:
 
 def load_frame(path: str | Path) -> FrameSpec:
     """Read a frame JSON file."""
-    from geometry.inputs import InputError, loads_json, read_text
-
     try:
         data = loads_json(read_text(path, "frame file"), f"frame file {path}")
     except InputError as exc:
@@ -178,8 +179,6 @@ def solve_frame(spec: FrameSpec, **kw) -> SolveResult:
     The result carries the largest member strain of its last equilibrium against the model's
     validity (``strain``, :mod:`corot.validity`).
     """
-    from .validity import strain_check
-
     res = solve_path(spec.model, loads=spec.loads, controlled=spec.controlled, values=spec.values,
                      n_inc=spec.steps, **kw)
     return replace(res, strain=strain_check(spec.model, res.u))

@@ -36,6 +36,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from geometry.outline import continuum_outline
+
 __all__ = ["solid_lengths", "face_exits", "face_exit", "disc_exit"]
 
 #: Scan points along a member's axis before the bisection that locates the exit to round-off.
@@ -134,8 +136,6 @@ def solid_lengths(design, frame) -> np.ndarray:
 def face_exits(design, frame) -> np.ndarray:
     """(n_elem, 2, 2) [m]: at each joint end of ``frame`` (``design`` on any mesh), where each of the
     member's two faces (left, right of its axis) leaves the joint's solid (:func:`face_exit`); 0 off joints."""
-    from geometry import continuum_outline
-
     outline = continuum_outline(design)
     strips = [(np.asarray(m.start, float), np.asarray(m.end, float), m.h) for m in outline.members]
     far_away = _rectangle((1e3, 1e3), (1e3 + 1.0, 1e3), 1e-3)  # pads the strip lists to one length

@@ -42,10 +42,13 @@ from pathlib import Path
 
 import numpy as np
 
+from geometry.design import FinRayDesign
+from geometry.inputs import InputError, loads_json, read_text
+
 from .model import FrameModel, ModelError
 
 __all__ = ["MarkerSet", "MarkerMap", "read_markers", "write_markers", "member_lines", "locate",
-           "marker_kinematics", "point_load", "front_face_point"]
+           "marker_kinematics", "point_load", "front_face_point", "beam_ends", "member_elements"]
 
 
 def _member_name(name: str, n_cross: int) -> str:
@@ -272,11 +275,7 @@ def read_markers(path, design=None) -> MarkerSet:
     ModelError naming the file, the marker (line or index) and the field;
     FileNotFoundError.
     """
-    from geometry import FinRayDesign
-
     design = FinRayDesign() if design is None else design
-    from geometry.inputs import InputError, read_text
-
     path = Path(path)
     try:
         text = read_text(path, "marker file")
@@ -297,8 +296,6 @@ def read_markers(path, design=None) -> MarkerSet:
 
 def _parse(text: str, path: Path):
     """The marker records of a file and where each is (for messages)."""
-    from geometry.inputs import InputError, loads_json
-
     if path.suffix.lower() == ".json":
         try:
             d = loads_json(text, path.name)
@@ -371,7 +368,7 @@ class MarkerMap:
     dofs: np.ndarray
 
 
-def _beam_ends(model: FrameModel):
+def beam_ends(model: FrameModel):
     """(n_elem, 2, 2) undeformed beam end points (nodes plus rigid offsets) [m]."""
     ends = model.X[model.conn].copy()
     if model.offset is not None:
@@ -379,7 +376,8 @@ def _beam_ends(model: FrameModel):
     return ends
 
 
-def _member_elements(model: FrameModel, name: str) -> np.ndarray:
+def member_elements(model: FrameModel, name: str) -> np.ndarray:
+    """Indices of the elements of member ``name`` ("front", "back", "cross1", ...) of a finger model."""
     if not model.member:
         raise ModelError("this model names no members (a generic frame): markers need a finger model")
     head = {"front": "front beam", "back": "back beam"}.get(name, name.replace("cross", "crossbeam"))
@@ -392,13 +390,13 @@ def _member_elements(model: FrameModel, name: str) -> np.ndarray:
 def locate(model: FrameModel, markers: MarkerSet, design) -> MarkerMap:
     """The element and chord place of every marker of ``markers`` in ``model`` (built from ``design``)."""
     lines = member_lines(design)
-    ends = _beam_ends(model)
+    ends = beam_ends(model)
     elem, xi, o = np.empty(markers.n, np.int64), np.empty(markers.n), np.empty((markers.n, 2))
     for i, (m, s, off) in enumerate(zip(markers.member, markers.s_m, markers.offset_m)):
         name = _member_name(m, design.n_crossbeams)
         a, b, _ = lines[name]
         t = (b - a) / np.linalg.norm(b - a)
-        es = _member_elements(model, name)
+        es = member_elements(model, name)
         sa, sb = (ends[es, 0] - a) @ t, (ends[es, 1] - a) @ t
         lo, hi = np.minimum(sa, sb), np.maximum(sa, sb)
         tol = 1e-9 * float(np.linalg.norm(b - a))

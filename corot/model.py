@@ -54,9 +54,10 @@ from functools import cached_property, lru_cache
 import numpy as np
 
 from geometry.depth import modulus_factor, strain_weight
-from geometry.frame import CROSS
+from geometry.frame import CROSS, beam_frame
 
 from .element import ElementConstants, element_constants
+from .joints import solid_lengths
 
 __all__ = ["ModelError", "FrameModel", "from_design", "add_contact_links", "LENGTH_MODELS", "AXIAL_LAWS",
            "CONTACT_POINTS", "KAPPA", "JOINT_RULES", "joint_arms", "root_compliance"]
@@ -261,6 +262,14 @@ class FrameModel:
         return (3 * self.conn[:, :, None] + np.arange(3)).reshape(-1, 6)
 
     @cached_property
+    def section_factors(self) -> tuple[np.ndarray, np.ndarray]:
+        """(1/EA [1/N], c/EI [1/(N·m)]) per element, c = √(3·EI/EA) the half-depth of the rectangle with the
+        element's EA and EI [m] (the strain measure of :mod:`corot.validity`)."""
+        EA = np.broadcast_to(np.asarray(self.EA, dtype=float), (self.n_elem,))
+        EI = np.broadcast_to(np.asarray(self.EI, dtype=float), (self.n_elem,))
+        return 1.0 / EA, np.sqrt(3.0 * EI / EA) / EI
+
+    @cached_property
     def dof_order(self) -> np.ndarray:
         """A bandwidth-reducing DOF ordering (reverse Cuthill–McKee on the nodes, :func:`node_order`)."""
         return (3 * node_order(self.n_node, self.conn)[:, None] + np.arange(3)).ravel()
@@ -350,9 +359,7 @@ def from_design(
         When a member is not longer than its two rigid zones (the message
         names it, its zones and what to change).
     """
-    from geometry import beam_frame
-
-    from .spec import DEFAULT
+    from .spec import DEFAULT  # late: corot.spec imports this module (BeamSpec.build)
 
     changes = {k: v for k, v in dict(mesh=mesh, length_model=length_model, mu=mu, shear=shear, axial=axial,
                                      cut_tangent=cut_tangent, contact_point=contact_point, joints=joints,
@@ -457,10 +464,6 @@ def joint_arms(design, frame, mesh, joints: str, mu: float, zone_factor: float, 
 @lru_cache(maxsize=32)  # a fit builds the models of a few designs many times over
 def _solid_lengths(design, mesh) -> np.ndarray:
     """:func:`corot.joints.solid_lengths` of ``design`` on its beam frame of ``mesh`` (read-only)."""
-    from geometry import beam_frame
-
-    from .joints import solid_lengths
-
     out = solid_lengths(design, beam_frame(design, mesh))
     out.setflags(write=False)
     return out

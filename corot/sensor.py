@@ -21,9 +21,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .control import DEFAULT_TOL, WarmFactor, _fast_module, _is_stable, _system, _tolerances, _use_fast, solve_path
-from .finger import CONTACTS, _dofs, _labels
+from .backend import fast_module, use_fast
+from .control import solve_path
+from .finger import CONTACTS, check_labels, label_dofs
 from .model import FrameModel, ModelError
+from .path import DEFAULT_TOL, Loading, Newton, PathProblem, WarmFactor
 from .validity import check_at, section_factors, strain_check
 
 __all__ = ["Sensor", "Reading"]
@@ -120,21 +122,21 @@ class Sensor:
         if isinstance(n_inc, bool) or not isinstance(n_inc, (int, np.integer)) or n_inc < 1:
             raise ModelError(f"n_inc (increments per update) must be a positive integer, got {n_inc!r}")
         self.model = model
-        self.labels = _labels(model, labels)
+        self.labels = check_labels(model, labels)
         self.contact = contact
-        dofs = _dofs(model, self.labels)
+        dofs = label_dofs(model, self.labels)
         self._x = dofs[:, 0]
         self._y = dofs[:, 1]
         self._c = np.ascontiguousarray(dofs[:, 0] if contact == "sliding" else dofs.ravel(), dtype=np.int64)
-        self._opts = dict(n_inc=int(n_inc), tol=float(tol), max_iter=int(max_iter),
-                          max_correction=float(max_correction), max_cutbacks=int(max_cutbacks))
-        self._atol = _tolerances(model, tol, atol)
+        self._n_inc = int(n_inc)
+        # the problem's system is the one solve_path finds for these controls: its warm factors fit both
+        self._problem = PathProblem.of(model, self._c)
+        self._newton = Newton(tol=float(tol), atol=self._problem.tolerance(atol), max_iter=int(max_iter),
+                              max_correction=float(max_correction), max_cutbacks=int(max_cutbacks))
         self._backend = backend
-        self._fast = _use_fast(backend) and not model.fd_tangent
-        free = ~model.fixed
-        free[self._c] = False
-        self._system = _system(model, free)
-        self._fs = _fast_module().prepare(model, self._system) if self._fast else None
+        self._fast = use_fast(backend) and not model.fd_tangent
+        if self._fast:
+            self._problem = PathProblem.of(model, self._c, compiled=True)
         self._zero = np.zeros(model.n_dof)
         self.reset()
 
@@ -157,7 +159,6 @@ class Sensor:
         if not np.all(np.isfinite(d)):
             raise ModelError("contact displacements must be finite numbers (m)")
         v = d if self.contact == "sliding" else np.column_stack([d, self.u[self._y]]).ravel()
-        o = self._opts
         if self._fast:
             f = self._factor if self._factor is not None and self._factor.kind == "numba" else None
             K0, F0 = (None, None) if f is None else f.state_at(self.u)
@@ -165,13 +166,16 @@ class Sensor:
                 v, None if f is None else f.C, K0, F0)
             if ok:
                 self.u = path_u[n_done].copy()
-                self._factor = WarmFactor(self._system, C, "numba", self.u, K_eq, path_F[n_done]) if fac_ok else None
+                self._factor = WarmFactor(self._problem.system, C, "numba", self.u, K_eq, path_F[n_done]) \
+                    if fac_ok else None
                 # a rejected trial increment can count an indefinite factorisation: then check the state itself
-                stable = n_indef == 0 or _is_stable(self._system, self.u, self.model, self._factor)
+                stable = n_indef == 0 or self._problem.is_stable(self.u, self._factor)
                 return self._reading(d, path_F[n_done], True, False, stable, "converged",
                                      int(n_iter[:n_done].sum()), q_l=q_eq)
-        res = solve_path(self.model, controlled=self._c, values=v, u0=self.u, atol=self._atol,
-                         backend=self._backend, factor=self._factor, **o)
+        o = self._newton
+        res = solve_path(self.model, controlled=self._c, values=v, u0=self.u, atol=o.atol, backend=self._backend,
+                         factor=self._factor, n_inc=self._n_inc, tol=o.tol, max_iter=o.max_iter,
+                         max_correction=o.max_correction, max_cutbacks=o.max_cutbacks)
         if not res.converged:
             # the state stays at the last equilibrium of the sample before (the next one continues from there)
             return self._reading(d, None, False, False, res.n_indefinite == 0, res.message,
@@ -186,9 +190,9 @@ class Sensor:
                              int(res.n_iter.sum()), res.critical_points)
 
     def _fs_solve(self, v, fac0, K0, F0):
-        o = self._opts
-        return _fast_module().solve(self._fs, self.u, self._c, v, self._zero, self._zero, o["n_inc"], o["tol"],
-                                    self._atol, o["max_iter"], o["max_correction"], o["max_cutbacks"], fac0, K0, F0)
+        """One compiled update (:func:`corot.fast.solve`) from the sensor's state to the controlled values ``v``."""
+        return fast_module().solve(self._problem.fast, self.u, Loading(self._c, v, self._zero, self._zero),
+                                   self._newton, self._n_inc, (fac0, K0, F0))
 
     def _reading(self, d, F, converged, snapped, stable, message, n_iter, critical_points=(), q_l=None) -> Reading:
         """The Reading of the state; ``q_l`` the local forces there where the compiled kernel returned them."""
@@ -196,7 +200,7 @@ class Sensor:
         tang = None if F is None else (F[self._y].copy() if self.contact == "sticking" else np.zeros(len(d)))
         strain = None
         if converged and q_l is not None:  # the compiled kernel's local forces at the state
-            strain = check_at(self.model, *_fast_module().max_strain(q_l, *section_factors(self.model)))
+            strain = check_at(self.model, *fast_module().max_strain(q_l, *section_factors(self.model)))
         elif converged:
             strain = strain_check(self.model, self.u)
         return Reading(labels=self.labels, displacements_m=d, forces_N=forces, tangential_N=tang,

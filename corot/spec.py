@@ -22,6 +22,7 @@ from importlib import resources
 import numpy as np
 
 from geometry.depth import DEFAULT_PLANE, PLANES
+from geometry.inputs import InputError, loads_json, read_text
 
 from .model import AXIAL_LAWS, CONTACT_POINTS, JOINT_RULES, LENGTH_MODELS, ModelError
 
@@ -191,8 +192,6 @@ def _check_json_types(d: dict) -> None:
 def load_spec(path) -> BeamSpec:
     """A beam model specification from a JSON file (``finray calibrate --write`` writes one); ModelError naming
     the file when it cannot be read or is not one."""
-    from geometry.inputs import InputError, loads_json, read_text
-
     try:
         d = loads_json(read_text(path, "model file"), f"model file {path}")
     except InputError as exc:

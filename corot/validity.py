@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .assembly import evaluate
 from .model import FrameModel
 
 __all__ = ["STRAIN_LIMIT", "StrainCheck", "strain_check", "element_strains", "section_factors", "check_at"]
@@ -84,8 +85,6 @@ def element_strains(model: FrameModel, u: np.ndarray, q_l: np.ndarray | None = N
     equilibrium); else they are evaluated here.
     """
     if q_l is None:
-        from .assembly import evaluate
-
         q_l = evaluate(model, np.asarray(u, dtype=float), tangent=False).q_l
     inv_EA, c_EI = section_factors(model)
     a = np.abs(q_l)
@@ -94,13 +93,9 @@ def element_strains(model: FrameModel, u: np.ndarray, q_l: np.ndarray | None = N
 
 def section_factors(model: FrameModel):
     """(1/EA [1/N], c/EI [1/(N·m)]) per element, c = √(3·EI/EA) the equivalent rectangle's half-depth [m];
-    kept on the (immutable) model: a streaming sensor checks every sample."""
-    cached = model.__dict__.get("_strain_factors")
-    if cached is None:
-        EA = np.broadcast_to(np.asarray(model.EA, dtype=float), (model.n_elem,))
-        EI = np.broadcast_to(np.asarray(model.EI, dtype=float), (model.n_elem,))
-        cached = model.__dict__["_strain_factors"] = (1.0 / EA, np.sqrt(3.0 * EI / EA) / EI)
-    return cached
+    kept on the (immutable) model (:attr:`corot.model.FrameModel.section_factors`): a streaming sensor
+    checks every sample."""
+    return model.section_factors
 
 
 def strain_check(model: FrameModel, u: np.ndarray, limit: float = STRAIN_LIMIT,

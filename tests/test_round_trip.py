@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from corot import ToleranceWarning, from_design, push, sense
-from corot.control import _noise_floor
+from corot.path import noise_floor as _noise_floor
 from geometry import FinRayDesign
 
 D = 6e-3  # below every contact point's force limit (the tip's is at 9.07 mm), so force control returns D
