@@ -18,7 +18,7 @@ import numpy as np
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 from corot import Sensor, evaluate, from_design, sense  # noqa: E402
-from corot.control import _system  # noqa: E402
+from corot.path import PathProblem  # noqa: E402
 from geometry import FinRayDesign  # noqa: E402
 
 
@@ -96,7 +96,7 @@ def bench(model):
     u[model.fixed] = 0
     t_eval, _ = best_of(lambda: evaluate(model, u), number=200)
     st = evaluate(model, u)
-    system = _system(model, ~model.fixed)
+    system = PathProblem.of(model).system
     t_solve, _ = best_of(lambda: system.solve(st.K_t, u), number=200)
     print(f"element evaluation (F_int and K_t of {model.n_elem} elements): {t_eval * 1e6:8.1f} us")
     print(f"banded assemble + solve ({system.n} unknowns, bandwidth {system.kl}): {t_solve * 1e6:8.1f} us")
