@@ -41,9 +41,9 @@ def main(argv=None) -> None:
                 r = solve_reference(mesh, nodes, disp=path, keep_field=False)
                 cpu, wall = time.process_time() - c0, time.perf_counter() - w0
                 sn = r.snaps[0] if r.snaps else None
-                fold = f"{sn.from_disp_m[0] * 1e3:.4f}" if sn else "-"
-                before = _fmt(sn.force_before_N) if sn else "-"
-                after = _fmt(sn.force_after_N) if sn else "-"
+                fold = f"{sn.displacement_from[0] * 1e3:.4f}" if sn else "-"
+                before = _fmt(sn.reactions_before) if sn else "-"
+                after = _fmt(sn.reactions_after) if sn else "-"
                 end = _fmt(r.forces_N[-1]) if r.converged else r.message[:60]
                 print(f"{name:8} {'+'.join(map(str, nodes)):7} {label:9} {'yes' if r.converged else 'no':3} {fold:>10} "
                       f"{before:>22} {after:>22} {end:>22} {str(r.stable):6} {len(r.critical_points):4d} "

@@ -39,6 +39,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from geometry.critical import Snap
+
 from .assembly import SingularTangent, assemble_vector, evaluate, matvec_elements
 from .path import Loading, Newton, PathProblem
 
@@ -98,46 +100,6 @@ class CriticalPoint:
         return {"kind": self.kind, "lam": self.lam, "displacement": self.displacement.tolist(),
                 "reactions": self.reactions.tolist(), "members": list(self.members),
                 "n_negative": list(self.n_negative), "alignment": self.alignment}
-
-
-@dataclass(frozen=True)
-class Snap:
-    """The snap of a displacement-controlled path: from the limit point where it lost stability to the
-    stable state it lands on.
-
-    Attributes
-    ----------
-    displacement_from : (m,) controlled values at the limit point (where the finger snaps) [m or rad]
-    displacement_to : (m,) controlled values of the stable state reported as "after": the same as
-        ``displacement_from`` when the stable branch reaches back to it, else its first stable point
-    reactions_before, reactions_after : (m,) forces at the controlled DOFs [N or N·m]
-    force_drop : (m,) reactions_before − reactions_after
-    """
-
-    displacement_from: np.ndarray
-    displacement_to: np.ndarray
-    reactions_before: np.ndarray
-    reactions_after: np.ndarray
-    controlled: np.ndarray = field(repr=False)
-
-    @property
-    def force_drop(self) -> np.ndarray:
-        return self.reactions_before - self.reactions_after
-
-    def describe(self) -> str:
-        to = "" if np.allclose(self.displacement_to, self.displacement_from, rtol=0, atol=1e-12) else \
-            f" (the stable branch first at {_fmt(self.displacement_to, self.controlled)})"
-        return (f"snapped at {_fmt(self.displacement_from, self.controlled)}: reactions "
-                f"{np.round(self.reactions_before, 4).tolist()} -> {np.round(self.reactions_after, 4).tolist()}"
-                f"{to}, drop {np.round(self.force_drop, 4).tolist()}")
-
-    def __repr__(self) -> str:
-        return f"Snap({self.describe()})"
-
-    def to_json(self) -> dict:
-        return {"displacement_from": self.displacement_from.tolist(), "displacement_to": self.displacement_to.tolist(),
-                "reactions_before": self.reactions_before.tolist(), "reactions_after": self.reactions_after.tolist(),
-                "force_drop": self.force_drop.tolist()}
 
 
 @dataclass(eq=False)
@@ -604,7 +566,8 @@ def _land(p, A, B, lam):
 
 def _snap(c, p, before, after) -> Snap:
     return Snap(displacement_from=p.uc(before.lam), displacement_to=after.u[c].copy(),
-                reactions_before=before.F_int[c].copy(), reactions_after=after.F_int[c].copy(), controlled=c)
+                reactions_before=before.F_int[c].copy(), reactions_after=after.F_int[c].copy(),
+                lam_from=float(before.lam), lam_to=float(after.lam), controlled=c)
 
 
 def _locate(p, model, A, B, ds):

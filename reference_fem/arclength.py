@@ -61,6 +61,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from geometry.critical import Snap
+
 __all__ = ["ArcOptions", "CriticalPoint", "Snap", "PathResult", "follow_path", "lowest_mode"]
 
 log = logging.getLogger(__name__)
@@ -113,23 +115,6 @@ class CriticalPoint:
     n_negative_after: int
     reaction: tuple
     where: str = ""
-
-
-@dataclass(frozen=True)
-class Snap:
-    """The snap under control of λ: at the first limit point where the path loses stability (λ there,
-    reactions before) to the first stable state on the path at that λ again (reactions after; λ_to
-    differs from λ_from only when the path is not stable where it passes λ_from again)."""
-
-    lam_from: float
-    lam_to: float
-    reaction_before: tuple
-    reaction_after: tuple
-
-    @property
-    def drop(self) -> tuple:
-        """Reaction before minus after, per controlled reaction."""
-        return tuple(float(a - b) for a, b in zip(self.reaction_before, self.reaction_after))
 
 
 @dataclass(frozen=True, eq=False)
@@ -478,5 +463,12 @@ def _snap_to(system, frm: CriticalPoint, a, b, ya, yb, alpha, f, opts) -> Snap:
     if a.factor.n_negative == 0 and (lam_a - frm.lam) * (lam_b - frm.lam) <= 0 and lam_a != lam_b:
         st = _land(system, a, b, lam_a, lam_b, f, opts, lam=frm.lam)
         if st is not None:
-            return Snap(frm.lam, frm.lam, frm.reaction, tuple(float(v) for v in st.reaction))
-    return Snap(frm.lam, float(lam_b), frm.reaction, tuple(float(v) for v in b.reaction))
+            return _snap(frm, frm.lam, st)
+    return _snap(frm, float(lam_b), b)
+
+
+def _snap(frm: CriticalPoint, lam_to: float, after) -> Snap:
+    """The :class:`geometry.critical.Snap` from the limit point ``frm`` to the state ``after`` at ``lam_to``, in
+    λ (a caller that knows the controlled displacements at λ fills them in)."""
+    return Snap(displacement_from=None, displacement_to=None, reactions_before=frm.reaction,
+                reactions_after=tuple(float(v) for v in after.reaction), lam_from=frm.lam, lam_to=lam_to)

@@ -16,16 +16,19 @@ failure, with a ``Fold`` naming the first limit point if one was passed.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from .arclength import ArcOptions, CriticalPoint, Snap, follow_path
+from geometry.critical import Snap
+
+from .arclength import ArcOptions, CriticalPoint, follow_path
 from .newton import NewtonOptions, Point, newton, start_point
 
 __all__ = ["Fold", "Substep", "MarchResult", "march", "fmt_load", "substep_of", "PadPath", "PadCritical",
-           "PadSnap", "ARC_BUDGET"]
+           "describe_snap", "ARC_BUDGET"]
 
 log = logging.getLogger(__name__)
 
@@ -84,7 +87,7 @@ class MarchResult:
     passed a fold of the path but could not follow it to the target;
     ``passed_folds`` are the pad loads of the limit points it passed,
     ``critical`` every critical point passed (``PadCritical``), ``snap`` the
-    snap (``PadSnap``) if the path lost stability at a limit point.
+    snap (:class:`geometry.critical.Snap`) if the path lost stability at a limit point.
     """
 
     point: Point
@@ -97,7 +100,7 @@ class MarchResult:
     n_arc_steps: int = 0
     passed_folds: tuple = ()
     critical: tuple = ()
-    snap: "PadSnap | None" = None
+    snap: "Snap | None" = None
 
 
 def substep_of(point: Point, load, it: int, rn: float) -> Substep:
@@ -189,28 +192,12 @@ class PadCritical:
                 f" negative pivots {self.n_negative_before} → {self.n_negative_after}; mode largest {self.where})")
 
 
-@dataclass(frozen=True)
-class PadSnap:
-    """The snap of a displacement-controlled pad path: at pad displacements ``from_disp_m`` [m] the
-    finger leaves the stable branch (pad forces ``force_before_N`` [N]) for the stable state on the
-    path at ``to_disp_m`` (equal to ``from_disp_m`` unless the path is unstable where it passes them
-    again), pad forces ``force_after_N``."""
-
-    from_disp_m: tuple
-    to_disp_m: tuple
-    force_before_N: tuple
-    force_after_N: tuple
-
-    @property
-    def drop_N(self) -> tuple:
-        """Pad force before minus after [N]."""
-        return tuple(float(a - b) for a, b in zip(self.force_before_N, self.force_after_N))
-
-    def describe(self) -> str:
-        f = lambda v: ", ".join(f"{x:.4g} N" for x in v)  # noqa: E731
-        return (f"snap at {fmt_load(self.from_disp_m, 'disp')} from {f(self.force_before_N)} to "
-                f"{f(self.force_after_N)}" + ("" if self.to_disp_m == self.from_disp_m else
-                                              f" (stable at {fmt_load(self.to_disp_m, 'disp')})"))
+def describe_snap(sn: Snap) -> str:
+    """The reference's sentence for the snap ``sn`` of a pad path (pad displacements, pad forces)."""
+    f = lambda v: ", ".join(f"{x:.4g} N" for x in v)  # noqa: E731
+    same = np.array_equal(sn.displacement_to, sn.displacement_from)
+    return (f"snap at {fmt_load(sn.displacement_from, 'disp')} from {f(sn.reactions_before)} to "
+            f"{f(sn.reactions_after)}" + ("" if same else f" (stable at {fmt_load(sn.displacement_to, 'disp')})"))
 
 
 class _PadState:
@@ -319,11 +306,12 @@ class PadPath:
         return PadCritical(cp.kind, tuple(float(v) for v in self.load(cp.lam)), cp.reaction,
                            cp.n_negative_before, cp.n_negative_after, cp.where)
 
-    def snap(self, sn: Snap | None) -> PadSnap | None:
+    def snap(self, sn: Snap | None) -> Snap | None:
+        """``sn`` (in λ) with the pad displacements at its two states."""
         if sn is None:
             return None
-        return PadSnap(tuple(float(v) for v in self.load(sn.lam_from)), tuple(float(v) for v in self.load(sn.lam_to)),
-                       sn.reaction_before, sn.reaction_after)
+        return dataclasses.replace(sn, displacement_from=tuple(float(v) for v in self.load(sn.lam_from)),
+                                   displacement_to=tuple(float(v) for v in self.load(sn.lam_to)))
 
 
 def _per_m(point: Point, delta) -> float:
@@ -357,7 +345,7 @@ class _Arc:
     fold: Fold | None = None
     passed: tuple = ()
     critical: tuple = ()
-    snap: PadSnap | None = None
+    snap: Snap | None = None
 
 
 def arc_through(start: Point, load0, delta, s0: float, opts: NewtonOptions, subs: list,

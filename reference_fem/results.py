@@ -108,7 +108,7 @@ class ReferenceResult:
         order: kind ("limit" or "bifurcation"), pad displacements [m] and
         forces [N] there, negative pivots of the free tangent before and
         after, and where the critical mode is largest.
-    snaps : tuple of continuation.PadSnap
+    snaps : tuple of geometry.critical.Snap
         The snaps of the path: from which pad displacements and forces the
         finger leaves the stable branch, to which stable forces [N], and the
         force drop (one per fold where the stable path was lost).
@@ -214,9 +214,10 @@ class ReferenceResult:
             "critical_points": [{"kind": c.kind, "disp_m": list(c.disp_m), "force_N": list(c.force_N),
                                  "n_negative_before": c.n_negative_before, "n_negative_after": c.n_negative_after,
                                  "where": c.where} for c in self.critical_points],
-            "snaps": [{"from_disp_m": list(s.from_disp_m), "to_disp_m": list(s.to_disp_m),
-                       "force_before_N": list(s.force_before_N), "force_after_N": list(s.force_after_N),
-                       "drop_N": list(s.drop_N)} for s in self.snaps],
+            # the pad layout of geometry.critical.Snap (Snap.from_json reads it back)
+            "snaps": [{"from_disp_m": s.displacement_from.tolist(), "to_disp_m": s.displacement_to.tolist(),
+                       "force_before_N": s.reactions_before.tolist(), "force_after_N": s.reactions_after.tolist(),
+                       "drop_N": s.force_drop.tolist()} for s in self.snaps],
             "stable": self.stable,
             "max_log_strain": _nan_list(np.asarray(self.max_strain, dtype=float)),
             "strain_at_m": _nan_list(np.asarray(self.strain_at_m, dtype=float)),

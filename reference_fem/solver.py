@@ -22,7 +22,7 @@ import numpy as np
 
 from geometry.depth import DEFAULT_PLANE, plane_label
 
-from .continuation import MarchResult, fmt_load, march, substep_of
+from .continuation import MarchResult, describe_snap, fmt_load, march, substep_of
 from .material import cauchy_von_mises
 from .mesh import ReferenceMesh, build_strip_mesh
 from .newton import NewtonOptions, Point, newton, start_point
@@ -519,7 +519,7 @@ def _result(problem, rec, path, loading, message, keep_field, wall, sequential) 
             message += (f"; arc length passed {len(rec.critical)} critical point(s): "
                         + "; ".join(c.describe() for c in rec.critical))
         if rec.snaps:
-            message += "; " + "; ".join(sn.describe() for sn in rec.snaps)
+            message += "; " + "; ".join(describe_snap(sn) for sn in rec.snaps)
     stable = None
     if loading == "disp" and rec.last is not None and n_reached:
         n_neg = rec.last.n_negative("disp")

@@ -94,8 +94,8 @@ def _check_against_closed_form(res):
                       -K_SPRING * D * lam_lim[0]])
     real = np.sort(roots[np.abs(roots.imag) < 1e-8].real)
     R_after = ShallowTruss().P(real[-1])  # the far (post-snap) root
-    assert snap.reaction_after[0] == pytest.approx(R_after, abs=1e-5)
-    assert snap.drop[0] == pytest.approx(R_lim[0] - R_after, abs=2e-5)
+    assert snap.reactions_after[0] == pytest.approx(R_after, abs=1e-5)
+    assert snap.force_drop[0] == pytest.approx(R_lim[0] - R_after, abs=2e-5)
 
 
 def test_limit_points_and_the_post_snap_state_match_the_closed_form():
@@ -208,7 +208,7 @@ def test_the_quick_tip_case_lands_on_a_stable_post_snap_state_and_reports_the_sn
     assert r.critical_points[-1].n_negative_after == 0
     assert len(r.snaps) == 1
     snap = r.snaps[0]
-    assert snap.from_disp_m == first.disp_m and snap.drop_N[0] > 0
+    assert np.array_equal(snap.displacement_from, first.disp_m) and snap.force_drop[0] > 0
     # independently of the solver's own factorisation: the landed state is in equilibrium and its free
     # tangent, factorised by SuperLU with diagonal pivots, has no negative pivot
     pb = PadProblem(mesh, [9], "pad", "neo-hookean", r.plane, backend="superlu")

@@ -133,8 +133,8 @@ def run_snap_study(out, quick: bool = False, cases=CASES, mesh_size: float | Non
         lines.append(f"| {name} | beam | {d_snap * 1e3:.3f} | {_fmt(s.reactions_before)} → {_fmt(s.reactions_after)} "
                      f"| {_fmt(beam.forces_N)} | {beam.stable} |")
         rs = ref.snaps[0] if ref.snaps else None
-        snap_ref = "—" if rs is None else f"{max(rs.from_disp_m) * 1e3:.3f}"
-        jump = "—" if rs is None else f"{_fmt(rs.force_before_N)} → {_fmt(rs.force_after_N)}"
+        snap_ref = "—" if rs is None else f"{max(rs.displacement_from) * 1e3:.3f}"
+        jump = "—" if rs is None else f"{_fmt(rs.reactions_before)} → {_fmt(rs.reactions_after)}"
         lines.append(f"| {name} | reference | {snap_ref} | {jump} | {_fmt(ref.forces_N[-1])} | {ref.stable} |")
         diff = (beam.forces_N - ref.forces_N[-1]) / np.max(np.abs(ref.forces_N[-1]))
         lines.append(f"| {name} | (beam − ref) / max ref | | | {' / '.join(f'{x:+.2%}' for x in diff)} | |")

@@ -1,0 +1,93 @@
+"""The snap of a displacement-controlled path: one record for both models' continuation.
+
+The beam model (:mod:`corot.continuation`) and the continuum reference
+(:mod:`reference_fem.arclength`, :mod:`reference_fem.continuation`) follow a
+displacement-controlled path through its critical points (docs/snap.md).
+Where the path loses stability at a limit point and lands on a stable state
+again, both report the same :class:`Snap`: the controlled displacements
+where it snaps and where the stable branch is reached, and the forces at the
+controlled DOFs (the beam model's reactions, the reference's pad forces)
+before and after. The record lives here, beside the design, so that neither
+model imports the other; reports read it by attribute and write it with
+:meth:`Snap.to_json` (read back by :meth:`Snap.from_json`).
+
+Units: displacements [m] (a controlled rotation [rad]), forces [N] (a moment [N·m]).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["Snap"]
+
+
+def _fmt(values, dofs) -> str:
+    """Controlled values in mm (translations: ``dofs`` None or none of them a rotation) or SI, for messages."""
+    values = np.asarray(values, float)
+    if dofs is None or (len(dofs) and np.all(np.asarray(dofs) % 3 != 2)):
+        return "[" + ", ".join(f"{x * 1e3:.4f}" for x in values) + "] mm"
+    return "[" + ", ".join(f"{x:.6g}" for x in values) + "]"
+
+
+@dataclass(frozen=True, eq=False)
+class Snap:
+    """The snap of a displacement-controlled path: from the limit point where it lost stability to the
+    stable state it lands on.
+
+    Attributes
+    ----------
+    displacement_from : (m,) controlled values at the limit point (where the finger snaps) [m or rad]
+    displacement_to : (m,) controlled values of the stable state reported as "after": the same as
+        ``displacement_from`` when the stable branch reaches back to it, else its first stable point
+    reactions_before, reactions_after : (m,) forces at the controlled DOFs (or pads) [N or N·m]
+    lam_from, lam_to : the path parameter λ at the two states [-] (NaN where not known)
+    controlled : (m,) the controlled DOF indices (3·node + dof) of a beam-model path, for the units of
+        :meth:`describe`; None: translations (pads)
+    force_drop : (m,) reactions_before − reactions_after
+    """
+
+    displacement_from: np.ndarray | None
+    displacement_to: np.ndarray | None
+    reactions_before: np.ndarray
+    reactions_after: np.ndarray
+    lam_from: float = float("nan")
+    lam_to: float = float("nan")
+    controlled: np.ndarray | None = field(default=None, repr=False)
+
+    def __post_init__(self):
+        for name in ("displacement_from", "displacement_to", "reactions_before", "reactions_after"):
+            value = getattr(self, name)
+            if value is not None:
+                object.__setattr__(self, name, np.asarray(value, dtype=float))
+
+    @property
+    def force_drop(self) -> np.ndarray:
+        return self.reactions_before - self.reactions_after
+
+    def describe(self) -> str:
+        to = "" if np.allclose(self.displacement_to, self.displacement_from, rtol=0, atol=1e-12) else \
+            f" (the stable branch first at {_fmt(self.displacement_to, self.controlled)})"
+        return (f"snapped at {_fmt(self.displacement_from, self.controlled)}: reactions "
+                f"{np.round(self.reactions_before, 4).tolist()} -> {np.round(self.reactions_after, 4).tolist()}"
+                f"{to}, drop {np.round(self.force_drop, 4).tolist()}")
+
+    def __repr__(self) -> str:
+        return f"Snap({self.describe()})"
+
+    def to_json(self) -> dict:
+        return {"displacement_from": self.displacement_from.tolist(), "displacement_to": self.displacement_to.tolist(),
+                "reactions_before": self.reactions_before.tolist(), "reactions_after": self.reactions_after.tolist(),
+                "force_drop": self.force_drop.tolist()}
+
+    @classmethod
+    def from_json(cls, d: dict) -> Snap:
+        """The record of :meth:`to_json`'s layout, or of the reference's pad layout (``from_disp_m``,
+        ``to_disp_m``, ``force_before_N``, ``force_after_N``: :meth:`reference_fem.ReferenceResult.to_json`);
+        ``force_drop`` / ``drop_N`` is derived, not read."""
+        if "from_disp_m" in d:
+            return cls(displacement_from=d["from_disp_m"], displacement_to=d["to_disp_m"],
+                       reactions_before=d["force_before_N"], reactions_after=d["force_after_N"])
+        return cls(displacement_from=d["displacement_from"], displacement_to=d["displacement_to"],
+                   reactions_before=d["reactions_before"], reactions_after=d["reactions_after"])
