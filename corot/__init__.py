@@ -23,11 +23,11 @@ from .estimate import Estimate, MarkerEstimator, estimate_contacts
 from .finger import PushResult, SenseResult, contact_dofs, push, sense
 from .frame_io import FrameSpec, load_frame, solve_frame
 from .markers import MarkerSet, read_markers, write_markers
-from .model import AXIAL_LAWS, CONTACT_POINTS, KAPPA, LENGTH_MODELS, FrameModel, ModelError, add_contact_links, from_design
+from .model import AXIAL_LAWS, CONTACT_POINTS, KAPPA, LENGTH_MODELS, FrameModel, ModelError, add_contact_links
 from .results import SolveResult
 from .sensor import Reading, Sensor
 from .spec import DEFAULT as DEFAULT_SPEC
-from .spec import BeamSpec
+from .spec import BeamSpec, from_design
 
 __all__ = [
     "BandedSystem",

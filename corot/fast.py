@@ -652,7 +652,7 @@ def _newton(dX, L0, beta0, cut, EA_l, Kb, ll, nh, ecc, has_ecc, dofs, KI, KS, po
     """Newton correctors from the predictor ``trial`` (updated in place); True once the residual is converged.
 
     The convergence test and the divergence and stall rules of
-    :func:`corot.control._newton_increment`; ``hist`` receives the residual
+    :func:`corot.stepping.newton_increment`; ``hist`` receives the residual
     norms, ``n_iter[0]`` the number of correctors. Every corrector factors
     the tangent at its iterate (full Newton): reusing the previous factor
     (modified Newton) was measured slower on the calibrated finger, whose

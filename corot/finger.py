@@ -99,7 +99,7 @@ class SenseResult:
 
     @property
     def snap(self):
-        """The snap (:class:`corot.continuation.Snap`) that brought the finger to its branch, or None."""
+        """The snap (:class:`geometry.critical.Snap`) that brought the finger to its branch, or None."""
         return self.solve.snap
 
     @property

@@ -1,4 +1,4 @@
-"""A planar frame model for the co-rotational solver, and its construction from a finger design.
+"""A planar frame model for the co-rotational solver, and its construction from a finger design (:func:`build_model`).
 
 Effective-length models (``length_model``), with R_m = mu·R_node:
 
@@ -310,48 +310,10 @@ def node_order(n_node: int, conn: np.ndarray) -> np.ndarray:
     return np.asarray(order[::-1], dtype=np.int64)
 
 
-def from_design(
-    design,
-    mesh: str | int | None = None,
-    length_model: str | None = None,
-    mu: float | None = None,
-    shear: bool | None = None,
-    axial: str | None = None,
-    cut_tangent: str | None = None,
-    contact_point: str | None = None,
-    spec=None,
-    joints: str | None = None,
-    zone_factor: float | None = None,
-    zone_root: float | None = None,
-    plane: str | None = None,
-) -> FrameModel:
-    """Build the beam model of a :class:`geometry.FinRayDesign`.
-
-    Every option not given is taken from ``spec`` (a :class:`corot.spec.BeamSpec`),
-    by default the packaged calibrated model ``corot.spec.DEFAULT`` (6
-    elements per segment, rigid joint zones by the ``"solid"`` rule, shear,
-    the neo-Hookean axial law, face contact): ``from_design(design)`` is the
-    finger of ``finray sense``. The model's ``spec`` and ``description`` say
-    which it is.
-
-    Parameters
-    ----------
-    design : geometry.FinRayDesign
-    mesh : "sparse" (30 nodes / 38 elements), "dense" (68 / 76) or elements per segment
-    length_model : "paper", "joint", "rigid" or "none" (module docstring)
-    mu : node-radius modification factor of the ``"radius"`` rule and of Eq. 6;
-        ``design.mu`` when the spec's is None. Giving ``mu`` alone selects
-        the ``"radius"`` rule.
-    shear : Timoshenko shear flexibility
-    axial : "linear" (Hooke) or "neo-hookean" axial law (module docstring)
-    cut_tangent : "exact" or "paper" (see :class:`FrameModel`)
-    contact_point : "centre" (the front beam's node) or "face" (its outer face, module docstring)
-    spec : the BeamSpec the other options change
-    joints : "radius" or "solid", the rigid zones' rule (module docstring)
-    zone_factor : rigid-zone factor of the ``"solid"`` rule [-]
-    zone_root : root flexibility of the ``"solid"`` rule [-] (:func:`joint_arms`)
-    plane : the idealisation of the depth ("depth", "stress" or "strain"), which sets the members'
-        modulus (:func:`_rigidities`)
+def build_model(design, spec) -> FrameModel:
+    """The :class:`FrameModel` of ``design`` (a :class:`geometry.FinRayDesign`) by every option of ``spec``
+    (a :class:`corot.spec.BeamSpec`; the module docstring says what they mean). The front door, with the
+    packaged default and option changes, is :func:`corot.spec.from_design`.
 
     Raises
     ------
@@ -359,16 +321,6 @@ def from_design(
         When a member is not longer than its two rigid zones (the message
         names it, its zones and what to change).
     """
-    from .spec import DEFAULT  # late: corot.spec imports this module (BeamSpec.build)
-
-    changes = {k: v for k, v in dict(mesh=mesh, length_model=length_model, mu=mu, shear=shear, axial=axial,
-                                     cut_tangent=cut_tangent, contact_point=contact_point, joints=joints,
-                                     zone_factor=zone_factor, zone_root=zone_root, plane=plane).items()
-               if v is not None}
-    if "mu" in changes and not {"joints", "zone_factor", "zone_root"} & set(changes):
-        changes["joints"] = "radius"  # a node-radius factor is the radius rule's constant
-    spec = DEFAULT if spec is None else spec
-    spec = spec.replace(**changes) if changes else spec
     mu = design.mu if spec.mu is None else spec.mu
     frame = beam_frame(design, spec.mesh)
     R_m = mu * design.R_node

@@ -38,14 +38,14 @@ class SolveResult:
         positive definite (Cholesky failed, LU used): zero along a path
         that stayed stable under its control
     factor : the last Cholesky factor of the compiled path
-        (:class:`corot.control.WarmFactor`) for a warm start, or None
+        (:class:`corot.path.WarmFactor`) for a warm start, or None
     strain : :class:`corot.validity.StrainCheck` of the last equilibrium (the
         largest member strain against the model's validity), where the caller
         computed it (:func:`corot.solve_frame` does), else None
     critical_points : the critical points the displacement-controlled path
         passed (:class:`corot.continuation.CriticalPoint`: kind, load level,
         controlled displacement, members holding the mode), docs/snap.md
-    snap : the snap (:class:`corot.continuation.Snap`: from which controlled
+    snap : the snap (:class:`geometry.critical.Snap`: from which controlled
         displacement, reactions before and after, the force drop), or None
         when the path reached its end without one
     stable : the reported state is stable under its control (K_ff positive

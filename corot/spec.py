@@ -24,16 +24,16 @@ import numpy as np
 from geometry.depth import DEFAULT_PLANE, PLANES
 from geometry.inputs import InputError, loads_json, read_text
 
-from .model import AXIAL_LAWS, CONTACT_POINTS, JOINT_RULES, LENGTH_MODELS, ModelError
+from .model import AXIAL_LAWS, CONTACT_POINTS, JOINT_RULES, LENGTH_MODELS, FrameModel, ModelError, build_model
 
-__all__ = ["BeamSpec", "DEFAULT", "default_spec", "load_spec"]
+__all__ = ["BeamSpec", "DEFAULT", "default_spec", "load_spec", "from_design"]
 
 _MESHES = ("sparse", "dense")
 
 
 @dataclass(frozen=True)
 class BeamSpec:
-    """The options of a finger's beam model (see :func:`corot.model.from_design` for their meaning).
+    """The options of a finger's beam model (see :func:`from_design` and :mod:`corot.model` for their meaning).
 
     Attributes
     ----------
@@ -108,9 +108,7 @@ class BeamSpec:
 
     def build(self, design):
         """The :class:`corot.model.FrameModel` of ``design`` (a :class:`geometry.FinRayDesign`)."""
-        from .model import from_design
-
-        return from_design(design, spec=self)
+        return build_model(design, self)
 
     def describe(self) -> str:
         """One line naming every option (μ as given; None: the design's)."""
@@ -209,3 +207,63 @@ def default_spec() -> BeamSpec:
 
 
 DEFAULT = default_spec()
+
+
+def from_design(
+    design,
+    mesh: str | int | None = None,
+    length_model: str | None = None,
+    mu: float | None = None,
+    shear: bool | None = None,
+    axial: str | None = None,
+    cut_tangent: str | None = None,
+    contact_point: str | None = None,
+    spec=None,
+    joints: str | None = None,
+    zone_factor: float | None = None,
+    zone_root: float | None = None,
+    plane: str | None = None,
+) -> FrameModel:
+    """Build the beam model of a :class:`geometry.FinRayDesign`.
+
+    Every option not given is taken from ``spec`` (a :class:`corot.spec.BeamSpec`),
+    by default the packaged calibrated model ``corot.spec.DEFAULT`` (6
+    elements per segment, rigid joint zones by the ``"solid"`` rule, shear,
+    the neo-Hookean axial law, face contact): ``from_design(design)`` is the
+    finger of ``finray sense``. The model's ``spec`` and ``description`` say
+    which it is.
+
+    Parameters
+    ----------
+    design : geometry.FinRayDesign
+    mesh : "sparse" (30 nodes / 38 elements), "dense" (68 / 76) or elements per segment
+    length_model : "paper", "joint", "rigid" or "none" (module docstring)
+    mu : node-radius modification factor of the ``"radius"`` rule and of Eq. 6;
+        ``design.mu`` when the spec's is None. Giving ``mu`` alone selects
+        the ``"radius"`` rule.
+    shear : Timoshenko shear flexibility
+    axial : "linear" (Hooke) or "neo-hookean" axial law (module docstring)
+    cut_tangent : "exact" or "paper" (see :class:`FrameModel`)
+    contact_point : "centre" (the front beam's node) or "face" (its outer face, module docstring)
+    spec : the BeamSpec the other options change
+    joints : "radius" or "solid", the rigid zones' rule (module docstring)
+    zone_factor : rigid-zone factor of the ``"solid"`` rule [-]
+    zone_root : root flexibility of the ``"solid"`` rule [-] (:func:`joint_arms`)
+    plane : the idealisation of the depth ("depth", "stress" or "strain"), which sets the members'
+        modulus (:func:`_rigidities`)
+
+    Raises
+    ------
+    ModelError
+        When a member is not longer than its two rigid zones (the message
+        names it, its zones and what to change).
+    """
+    changes = {k: v for k, v in dict(mesh=mesh, length_model=length_model, mu=mu, shear=shear, axial=axial,
+                                     cut_tangent=cut_tangent, contact_point=contact_point, joints=joints,
+                                     zone_factor=zone_factor, zone_root=zone_root, plane=plane).items()
+               if v is not None}
+    if "mu" in changes and not {"joints", "zone_factor", "zone_root"} & set(changes):
+        changes["joints"] = "radius"  # a node-radius factor is the radius rule's constant
+    spec = DEFAULT if spec is None else spec
+    spec = spec.replace(**changes) if changes else spec
+    return build_model(design, spec)

@@ -214,10 +214,7 @@ class ReferenceResult:
             "critical_points": [{"kind": c.kind, "disp_m": list(c.disp_m), "force_N": list(c.force_N),
                                  "n_negative_before": c.n_negative_before, "n_negative_after": c.n_negative_after,
                                  "where": c.where} for c in self.critical_points],
-            # the pad layout of geometry.critical.Snap (Snap.from_json reads it back)
-            "snaps": [{"from_disp_m": s.displacement_from.tolist(), "to_disp_m": s.displacement_to.tolist(),
-                       "force_before_N": s.reactions_before.tolist(), "force_after_N": s.reactions_after.tolist(),
-                       "drop_N": s.force_drop.tolist()} for s in self.snaps],
+            "snaps": [s.to_json() for s in self.snaps],  # geometry.critical.Snap.from_json reads them back
             "stable": self.stable,
             "max_log_strain": _nan_list(np.asarray(self.max_strain, dtype=float)),
             "strain_at_m": _nan_list(np.asarray(self.strain_at_m, dtype=float)),

@@ -68,7 +68,7 @@ def test_the_tip_path_folds_where_the_beam_model_buckles(table2):
     # same push, independently: the two must agree
     ref = next(v for k, v in table2["disp"].items() if k[0] == (9,))
     assert ref.converged and ref.stable and ref.snaps, ref.message
-    D_ref = ref.snaps[0]["from_disp_m"][0]
+    D_ref = ref.snaps[0].displacement_from[0]
     model = table2["best"].build(table2["config"].design)
     beam = sense(model, [9], [10e-3], n_inc=20)
     if model.fd_tangent:  # literal Eq. 6 cuts: no strain energy, not continued past the singular point

@@ -275,7 +275,7 @@ def test_a_force_above_a_folding_paths_largest_force_is_na_at_once_also_from_the
     parent = runner.run_jobs([cfg.job([9], "disp", D)], cache_dir=tmp_path, progress=False)[0]
     assert parent.converged and parent.stable and len(parent.snaps) == 1, parent.message
     assert parent.path_force_limit is not None
-    assert parent.path_force_limit >= parent.snaps[0]["force_before_N"][0] - 1e-9
+    assert parent.path_force_limit >= parent.snaps[0].reactions_before[0] - 1e-9
     assert parent.path_force_limit >= parent.forces_N[0, 0]
     above = [[parent.forces_N[0, 0]], [1.05 * parent.path_force_limit]]
     # a new Runner: the parent's states and its limit come from disk

@@ -125,7 +125,7 @@ def calibrate(design, rows, disp_results, candidates=CANDIDATES, fit_E: bool = F
     A candidate is (length model, shear[, axial law[, contact point[, mesh]]]);
     ``mesh`` given here overrides the candidates' own. ``plane`` is the
     idealisation of the reference the results come from, which the beam
-    models inherit (their modulus, ``corot.model.from_design``).
+    models inherit (their modulus, ``corot.from_design``).
 
     The default fits on nodes 2–8, the nodes the paper averages: node 1 is
     dominated by stretching of the 8 mm base segment (a 10 mm push stretches

@@ -116,7 +116,7 @@ def reference_post_snap(row, outcome) -> np.ndarray:
     snaps = getattr(outcome, "snaps", ()) or ()
     if not snaps:
         return np.zeros(len(row.columns), dtype=bool)
-    first = min(float(np.linalg.norm(s["from_disp_m"])) for s in snaps)
+    first = min(float(np.linalg.norm(s.displacement_from)) for s in snaps)
     return np.linalg.norm(np.asarray(row.columns, float), axis=1) >= first * (1.0 - 1e-9)
 
 

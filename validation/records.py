@@ -26,6 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
+from geometry.critical import Snap
+
 __all__ = ["ReferenceOutcome", "BeamRow", "ErrorRecord", "write_records_csv", "write_records_json",
            "read_records_json"]
 
@@ -79,9 +81,10 @@ class ReferenceOutcome:
         A displacement path's critical points passed by arc length
         (``ReferenceResult.to_json()["critical_points"]``: kind, disp_m,
         force_N, negative pivots before and after, where).
-    snaps : tuple of dict
-        Its snaps (``ReferenceResult.to_json()["snaps"]``: from_disp_m,
-        to_disp_m, force_before_N, force_after_N, drop_N).
+    snaps : tuple of geometry.critical.Snap
+        Its snaps (pad displacements ``displacement_from``, ``displacement_to`` [m], pad forces
+        ``reactions_before``, ``reactions_after`` [N], ``force_drop``); given as records or as their JSON
+        (``ReferenceResult.to_json()["snaps"]``).
     stable : bool or None
         Displacement path: whether the state at the last reached waypoint is
         stable (free tangent positive definite); None otherwise.
@@ -115,7 +118,7 @@ class ReferenceOutcome:
         object.__setattr__(self, "max_strain", tuple(float(v) for v in self.max_strain))
         object.__setattr__(self, "strain_at_m", tuple(tuple(float(x) for x in p) for p in self.strain_at_m))
         object.__setattr__(self, "critical_points", tuple(dict(c) for c in self.critical_points))
-        object.__setattr__(self, "snaps", tuple(dict(c) for c in self.snaps))
+        object.__setattr__(self, "snaps", tuple(s if isinstance(s, Snap) else Snap.from_json(s) for s in self.snaps))
         object.__setattr__(self, "forces_N", _frozen_array(self.forces_N))
         object.__setattr__(self, "displacements_m", _frozen_array(self.displacements_m))
         object.__setattr__(self, "waypoint_messages", tuple(self.waypoint_messages))
@@ -143,7 +146,7 @@ class ReferenceOutcome:
         d["displacements_m"] = self.displacements_m.tolist()
         d["waypoint_messages"] = list(self.waypoint_messages)
         d["critical_points"] = [dict(c) for c in self.critical_points]
-        d["snaps"] = [dict(c) for c in self.snaps]
+        d["snaps"] = [s.to_json() for s in self.snaps]
         d["farthest_abs_load"] = None if self.farthest_abs_load is None else list(self.farthest_abs_load)
         d["max_strain"] = list(self.max_strain)
         d["strain_at_m"] = [list(p) for p in self.strain_at_m]
