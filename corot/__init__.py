@@ -24,6 +24,7 @@ from .finger import PushResult, SenseResult, contact_dofs, push, sense
 from .frame_io import FrameSpec, load_frame, solve_frame
 from .markers import MarkerSet, read_markers, write_markers
 from .model import AXIAL_LAWS, CONTACT_POINTS, KAPPA, LENGTH_MODELS, FrameModel, ModelError, add_contact_links
+from .path import PathProblem
 from .results import SolveResult
 from .sensor import Reading, Sensor
 from .spec import DEFAULT as DEFAULT_SPEC
@@ -60,6 +61,7 @@ __all__ = [
     "KAPPA",
     "LENGTH_MODELS",
     "SolveResult",
+    "PathProblem",
     "Sensor",
     "Reading",
     "MarkerSet",
