@@ -39,9 +39,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .assembly import SingularTangent, assemble_vector, evaluate, matvec_elements
+from geometry.critical import Snap
 
-__all__ = ["CriticalPoint", "Snap", "DEFAULT_EPS", "follow"]
+from .assembly import SingularTangent, assemble_vector, evaluate, matvec_elements
+from .path import Loading, Newton, PathProblem
+
+__all__ = ["CriticalPoint", "Snap", "DEFAULT_EPS", "ArcBudget", "Outcome", "follow"]
 
 log = logging.getLogger(__name__)
 
@@ -99,46 +102,6 @@ class CriticalPoint:
                 "n_negative": list(self.n_negative), "alignment": self.alignment}
 
 
-@dataclass(frozen=True)
-class Snap:
-    """The snap of a displacement-controlled path: from the limit point where it lost stability to the
-    stable state it lands on.
-
-    Attributes
-    ----------
-    displacement_from : (m,) controlled values at the limit point (where the finger snaps) [m or rad]
-    displacement_to : (m,) controlled values of the stable state reported as "after": the same as
-        ``displacement_from`` when the stable branch reaches back to it, else its first stable point
-    reactions_before, reactions_after : (m,) forces at the controlled DOFs [N or N·m]
-    force_drop : (m,) reactions_before − reactions_after
-    """
-
-    displacement_from: np.ndarray
-    displacement_to: np.ndarray
-    reactions_before: np.ndarray
-    reactions_after: np.ndarray
-    controlled: np.ndarray = field(repr=False)
-
-    @property
-    def force_drop(self) -> np.ndarray:
-        return self.reactions_before - self.reactions_after
-
-    def describe(self) -> str:
-        to = "" if np.allclose(self.displacement_to, self.displacement_from, rtol=0, atol=1e-12) else \
-            f" (the stable branch first at {_fmt(self.displacement_to, self.controlled)})"
-        return (f"snapped at {_fmt(self.displacement_from, self.controlled)}: reactions "
-                f"{np.round(self.reactions_before, 4).tolist()} -> {np.round(self.reactions_after, 4).tolist()}"
-                f"{to}, drop {np.round(self.force_drop, 4).tolist()}")
-
-    def __repr__(self) -> str:
-        return f"Snap({self.describe()})"
-
-    def to_json(self) -> dict:
-        return {"displacement_from": self.displacement_from.tolist(), "displacement_to": self.displacement_to.tolist(),
-                "reactions_before": self.reactions_before.tolist(), "reactions_after": self.reactions_after.tolist(),
-                "force_drop": self.force_drop.tolist()}
-
-
 @dataclass(eq=False)
 class _Point:
     u: np.ndarray
@@ -155,7 +118,10 @@ class _Point:
 class _Path:
     """The equilibrium path of one displacement-controlled case in (u_f, λ): residual, corrector, tangent."""
 
-    def __init__(self, model, system, c, uc0, v, F0, F1, tol, atol, max_iter):
+    def __init__(self, problem: PathProblem, loading: Loading, newton: Newton, uc0: np.ndarray):
+        model, system = problem.model, problem.system
+        c, v, F0, F1 = loading.c, loading.v, loading.F0, loading.F1
+        tol, atol, max_iter = newton.tol, newton.atol, newton.max_iter
         self.model, self.system = model, system
         self.c, self.uc0, self.v = c, uc0, v
         self.free = np.zeros(model.n_dof, bool)
@@ -394,24 +360,42 @@ class Outcome:
     imperfection: np.ndarray
 
 
-def follow(model, system, start_u, c, uc0, v, F0, F1, tol, atol, max_iter, eps=DEFAULT_EPS, ds_max=0.02,
-           max_steps=600, max_arc=20.0, max_restarts=6) -> Outcome:
-    """Follow the path from the stable equilibrium ``start_u`` (at λ = 0 of u_c0 → v) to a stable λ = 1.
+@dataclass(frozen=True)
+class ArcBudget:
+    """The steps and budget of :func:`follow`.
 
-    Parameters
+    Attributes
     ----------
-    model, system : FrameModel and the BandedSystem of its free DOFs
-    start_u : (n_dof,) a stable equilibrium on the path (its controlled values at some λ in [0, 1))
-    c, uc0, v : (m,) controlled DOFs, their values at λ = 0 and at λ = 1 [m, rad]
-    F0, F1 : (n_dof,) applied loads at λ = 0 and λ = 1 [N, N·m]
-    tol, atol, max_iter : Newton controls (as in :func:`corot.control.solve_path`)
-    eps : imperfection factor ε (docs/snap.md)
     ds_max : largest arc-length step (s = 1: the motion of a unit λ at the start state, or of a tenth of
         the frame's size if the prescribed displacement is shorter)
     max_steps, max_arc : the budget: steps and total arc length; beyond either, non-convergence
     max_restarts : re-followings after bifurcations
     """
-    p = _Path(model, system, c, uc0, v, F0, F1, tol, atol, max_iter)
+
+    ds_max: float = 0.02
+    max_steps: int = 600
+    max_arc: float = 20.0
+    max_restarts: int = 6
+
+
+def follow(problem: PathProblem, loading: Loading, newton: Newton, start_u: np.ndarray, uc0: np.ndarray,
+           eps: float = DEFAULT_EPS, budget: ArcBudget = ArcBudget()) -> Outcome:
+    """Follow the path from the stable equilibrium ``start_u`` (at λ = 0 of u_c0 → v) to a stable λ = 1.
+
+    Parameters
+    ----------
+    problem : the model and the banded system of its free DOFs (:class:`corot.path.PathProblem`)
+    loading : the controlled DOFs ``c`` (m,), their values ``v`` at λ = 1 [m, rad], the applied loads
+        ``F0``, ``F1`` (n_dof,) at λ = 0 and λ = 1 [N, N·m]
+    newton : Newton controls ``tol``, ``atol``, ``max_iter`` (as in :func:`corot.control.solve_path`)
+    start_u : (n_dof,) a stable equilibrium on the path (its controlled values at some λ in [0, 1))
+    uc0 : (m,) the controlled values at λ = 0 [m, rad]
+    eps : imperfection factor ε (docs/snap.md)
+    budget : steps and budget (:class:`ArcBudget`)
+    """
+    model, c, v = problem.model, loading.c, loading.v
+    ds_max, max_steps, max_arc, max_restarts = budget.ds_max, budget.max_steps, budget.max_arc, budget.max_restarts
+    p = _Path(problem, loading, newton, uc0)
     D = v - uc0
     if not np.any(D):
         return Outcome(False, "the prescribed values are those of the start state: no path to follow", [], (), None,
@@ -582,7 +566,8 @@ def _land(p, A, B, lam):
 
 def _snap(c, p, before, after) -> Snap:
     return Snap(displacement_from=p.uc(before.lam), displacement_to=after.u[c].copy(),
-                reactions_before=before.F_int[c].copy(), reactions_after=after.F_int[c].copy(), controlled=c)
+                reactions_before=before.F_int[c].copy(), reactions_after=after.F_int[c].copy(),
+                lam_from=float(before.lam), lam_to=float(after.lam), controlled=c)
 
 
 def _locate(p, model, A, B, ds):

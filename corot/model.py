@@ -1,4 +1,4 @@
-"""A planar frame model for the co-rotational solver, and its construction from a finger design.
+"""A planar frame model for the co-rotational solver, and its construction from a finger design (:func:`build_model`).
 
 Effective-length models (``length_model``), with R_m = mu·R_node:
 
@@ -34,7 +34,7 @@ the centre line through exact rigid offsets, no stiff link element).
 Where the front beam turns by θ, a push at the face moves the centre line by
 (h/2)(1 − cos θ) less and adds a moment (h/2)·sin θ·F about the node: small
 at the soft nodes, but it carries the base segment's large rotation at
-node 1 correctly (docs/models.md). It is where a real object (and
+node 1 correctly (README, "Beam models"). It is where a real object (and
 the continuum reference's pad) touches the finger.
 
 Axial laws (``axial``): ``"linear"`` (Hooke, N = EA·ε, the paper's) or
@@ -54,14 +54,18 @@ from functools import cached_property, lru_cache
 import numpy as np
 
 from geometry.depth import modulus_factor, strain_weight
-from geometry.frame import CROSS
+from geometry.frame import CROSS, beam_frame
 
 from .element import ElementConstants, element_constants
+from .joints import solid_lengths
 
-__all__ = ["ModelError", "FrameModel", "from_design", "add_contact_links", "LENGTH_MODELS", "AXIAL_LAWS",
+__all__ = ["ModelError", "FrameModel", "build_model", "PAPER_MU", "add_contact_links", "LENGTH_MODELS", "AXIAL_LAWS",
            "CONTACT_POINTS", "KAPPA", "JOINT_RULES", "joint_arms", "root_compliance"]
 
 LENGTH_MODELS = ("paper", "joint", "rigid", "none")
+
+#: The paper's node-radius modification factor μ (Part II) [-], that of a spec whose ``mu`` is None.
+PAPER_MU = 0.7
 JOINT_RULES = ("radius", "solid")
 AXIAL_LAWS = ("linear", "neo-hookean")
 CONTACT_POINTS = ("centre", "face")
@@ -261,6 +265,14 @@ class FrameModel:
         return (3 * self.conn[:, :, None] + np.arange(3)).reshape(-1, 6)
 
     @cached_property
+    def section_factors(self) -> tuple[np.ndarray, np.ndarray]:
+        """(1/EA [1/N], c/EI [1/(N·m)]) per element, c = √(3·EI/EA) the half-depth of the rectangle with the
+        element's EA and EI [m] (the strain measure of :mod:`corot.validity`)."""
+        EA = np.broadcast_to(np.asarray(self.EA, dtype=float), (self.n_elem,))
+        EI = np.broadcast_to(np.asarray(self.EI, dtype=float), (self.n_elem,))
+        return 1.0 / EA, np.sqrt(3.0 * EI / EA) / EI
+
+    @cached_property
     def dof_order(self) -> np.ndarray:
         """A bandwidth-reducing DOF ordering (reverse Cuthill–McKee on the nodes, :func:`node_order`)."""
         return (3 * node_order(self.n_node, self.conn)[:, None] + np.arange(3)).ravel()
@@ -301,48 +313,10 @@ def node_order(n_node: int, conn: np.ndarray) -> np.ndarray:
     return np.asarray(order[::-1], dtype=np.int64)
 
 
-def from_design(
-    design,
-    mesh: str | int | None = None,
-    length_model: str | None = None,
-    mu: float | None = None,
-    shear: bool | None = None,
-    axial: str | None = None,
-    cut_tangent: str | None = None,
-    contact_point: str | None = None,
-    spec=None,
-    joints: str | None = None,
-    zone_factor: float | None = None,
-    zone_root: float | None = None,
-    plane: str | None = None,
-) -> FrameModel:
-    """Build the beam model of a :class:`geometry.FinRayDesign`.
-
-    Every option not given is taken from ``spec`` (a :class:`corot.spec.BeamSpec`),
-    by default the packaged calibrated model ``corot.spec.DEFAULT`` (6
-    elements per segment, rigid joint zones by the ``"solid"`` rule, shear,
-    the neo-Hookean axial law, face contact): ``from_design(design)`` is the
-    finger of ``finray sense``. The model's ``spec`` and ``description`` say
-    which it is.
-
-    Parameters
-    ----------
-    design : geometry.FinRayDesign
-    mesh : "sparse" (30 nodes / 38 elements), "dense" (68 / 76) or elements per segment
-    length_model : "paper", "joint", "rigid" or "none" (module docstring)
-    mu : node-radius modification factor of the ``"radius"`` rule and of Eq. 6;
-        the paper's 0.7 when the spec's is None. Giving ``mu`` alone selects
-        the ``"radius"`` rule.
-    shear : Timoshenko shear flexibility
-    axial : "linear" (Hooke) or "neo-hookean" axial law (module docstring)
-    cut_tangent : "exact" or "paper" (see :class:`FrameModel`)
-    contact_point : "centre" (the front beam's node) or "face" (its outer face, module docstring)
-    spec : the BeamSpec the other options change
-    joints : "radius" or "solid", the rigid zones' rule (module docstring)
-    zone_factor : rigid-zone factor of the ``"solid"`` rule [-]
-    zone_root : root flexibility of the ``"solid"`` rule [-] (:func:`joint_arms`)
-    plane : the idealisation of the depth ("depth", "stress" or "strain"), which sets the members'
-        modulus (:func:`_rigidities`)
+def build_model(design, spec) -> FrameModel:
+    """The :class:`FrameModel` of ``design`` (a :class:`geometry.FinRayDesign`) by every option of ``spec``
+    (a :class:`corot.spec.BeamSpec`; the module docstring says what they mean). The front door, with the
+    packaged default and option changes, is :func:`corot.spec.from_design`.
 
     Raises
     ------
@@ -350,18 +324,6 @@ def from_design(
         When a member is not longer than its two rigid zones (the message
         names it, its zones and what to change).
     """
-    from geometry import beam_frame
-
-    from .spec import DEFAULT, PAPER_MU
-
-    changes = {k: v for k, v in dict(mesh=mesh, length_model=length_model, mu=mu, shear=shear, axial=axial,
-                                     cut_tangent=cut_tangent, contact_point=contact_point, joints=joints,
-                                     zone_factor=zone_factor, zone_root=zone_root, plane=plane).items()
-               if v is not None}
-    if "mu" in changes and not {"joints", "zone_factor", "zone_root"} & set(changes):
-        changes["joints"] = "radius"  # a node-radius factor is the radius rule's constant
-    spec = DEFAULT if spec is None else spec
-    spec = spec.replace(**changes) if changes else spec
     if spec.E_scale != 1.0:  # a calibration that fitted the modulus
         design = design.replace(E=design.E * spec.E_scale)
     mu = PAPER_MU if spec.mu is None else spec.mu
@@ -459,10 +421,6 @@ def joint_arms(design, frame, mesh, joints: str, mu: float, zone_factor: float, 
 @lru_cache(maxsize=32)  # a fit builds the models of a few designs many times over
 def _solid_lengths(design, mesh) -> np.ndarray:
     """:func:`corot.joints.solid_lengths` of ``design`` on its beam frame of ``mesh`` (read-only)."""
-    from geometry import beam_frame
-
-    from .joints import solid_lengths
-
     out = solid_lengths(design, beam_frame(design, mesh))
     out.setflags(write=False)
     return out
