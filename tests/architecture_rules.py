@@ -10,7 +10,8 @@ The rules (docs/architecture.md, "Rules the layout keeps"):
 - **private cross-module imports**: ``from pkg.mod import _name`` of another module, or
   ``mod._name`` read from a project module imported by name;
 - **project imports inside functions**, outside the CLI's command dispatch (the ``cli`` modules,
-  where a late import keeps ``finray sense`` starting fast);
+  where a late import keeps ``finray sense`` starting fast) and but for the modules that wrap an optional
+  heavy dependency (``LATE_MODULES``);
 - **long functions**: functions with more than ``MAX_FUNCTION_LINES`` lines (blank lines and the
   docstring not counted, comments counted);
 - **large validation modules**: modules under ``validation/`` longer than ``MAX_VALIDATION_LINES``.
@@ -28,6 +29,9 @@ ROOT = Path(__file__).resolve().parent.parent
 PACKAGES = ("geometry", "corot", "reference_fem", "validation")
 MAX_FUNCTION_LINES = 100
 MAX_VALIDATION_LINES = 400
+#: Project modules that exist to wrap an optional heavy dependency, imported late on purpose: corot's
+#: numba kernels (``finray sense`` starts without numba).
+LATE_MODULES = {"corot.fast"}
 
 
 @dataclass(frozen=True)
@@ -174,7 +178,7 @@ def function_imports(modules: dict[str, Module]) -> list[str]:
         if module.is_cli:
             continue
         for node, target, _, in_function in _imports(module, modules):
-            if in_function:
+            if in_function and target not in LATE_MODULES:
                 out.append(f"{module.path.relative_to(ROOT)}:{node.lineno} {target}")
     return sorted(set(out))
 
