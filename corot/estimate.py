@@ -37,7 +37,8 @@ contact's force is below ``FORCE_SIGNIFICANCE`` (3) standard deviations, or
 when a height's standard deviation exceeds half the crossbeam spacing (the
 markers cannot say which segment is touched, e.g. a few markers near the
 base). In the contact-count criterion an undetermined fit with k + 1
-contacts stops the count at k; if no contact is inconsistent with the data
+contacts stops the count at k, and a fit that does not converge is passed
+over (the count tries k + 2 against k, with the χ² drop of two contacts); if no contact is inconsistent with the data
 and one contact is undetermined, the frame is refused.
 
 Cold starts scan contact heights with the unloaded finger's linear
@@ -315,6 +316,53 @@ class MarkerEstimator:
         dx = np.einsum("nij,njp->nip", Jx, dudp[self.mm.dofs])  # (n, 2, n_p)
         return r, (dx / sigma[:, :, None]).reshape(2 * n, -1)
 
+    def sensitivity(self, forces_N, heights_m, tangential_N=None, sigma_m=None, n_inc: int = 8):
+        """The whitened Jacobian of the markers' displacements with respect to the contacts, at their equilibrium.
+
+        Parameters
+        ----------
+        forces_N, heights_m : (k,) normal forces [N] and heights on the face [m] of k >= 1 contacts
+        tangential_N : (k,) tangential forces [N] (with ``friction=True``; default zeros)
+        sigma_m : (n, 2) marker standard deviations [m] (default: the marker set's)
+        n_inc : load increments of the forward solve from the unloaded finger
+
+        Returns
+        -------
+        J : (2n, n_p) ∂(x_i/σ_i)/∂p, rows (marker, component) in order, columns [F_1..F_k, y_1..y_k,
+            (T_1..T_k)] per [N, m, N]; the Fisher information of the contacts is JᵀJ, the Cramér–Rao
+            bound of their covariance (JᵀJ)⁻¹ (the covariance the estimator reports at these contacts)
+
+        Raises
+        ------
+        ModelError if the beam model does not reach the contacts' equilibrium, or its tangent is singular there.
+        """
+        F = np.atleast_1d(np.asarray(forces_N, float))
+        y = np.atleast_1d(np.asarray(heights_m, float))
+        k = len(F)
+        T = np.zeros(k) if tangential_N is None else np.atleast_1d(np.asarray(tangential_N, float))
+        if k < 1 or y.shape != (k,) or T.shape != (k,) or not np.all(np.isfinite(np.r_[F, y, T])):
+            raise ModelError(f"sensitivity needs k >= 1 finite forces (N), heights (m) and tangential forces (N) "
+                             f"of one shape, got {F.shape}, {y.shape}, {T.shape}")
+        lo, hi = self.y_range
+        if np.any((y < lo) | (y > hi)):
+            raise ModelError(f"contact heights must lie on the face, {lo * 1e3:g}..{hi * 1e3:g} mm, got "
+                             f"{np.round(y * 1e3, 3).tolist()} mm")
+        if np.any(T != 0) and not self.friction:
+            raise ModelError("tangential forces need an estimator with friction=True")
+        p = np.concatenate([F, y * 1e3] + ([T] if self.friction else []))
+        sigma = self.markers.sigma_m if sigma_m is None else np.broadcast_to(np.asarray(sigma_m, float),
+                                                                              (self.markers.n, 2))
+        sol, why = self._solve(p, k, None, n_inc)
+        if sol is None:
+            raise ModelError(f"the beam model does not reach the contacts {np.round(F, 4).tolist()} N at "
+                             f"{np.round(y * 1e3, 2).tolist()} mm: {why}")
+        _, J = self._residual(sol[0], np.zeros((self.markers.n, 2)), np.asarray(sigma), True, p, k, sol[2])
+        if J is None:
+            raise ModelError("the beam model's tangent is singular at the contacts' equilibrium")
+        J = J.copy()
+        J[:, k:2 * k] *= 1e3  # per mm -> per m
+        return J
+
     # ------------------------------------------------------------------ one fit
     def _fit(self, k, p0, disp, sigma, start: _Fit | None) -> _Fit:
         """Levenberg-Marquardt from p0 (k contacts), the beam model warm-started from ``start``."""
@@ -343,18 +391,16 @@ class MarkerEstimator:
             if state.J is None:
                 return self._failed(k, p, "not converged", "the tangent is singular at the fit's equilibrium")
             A, g = state.J.T @ state.J, state.J.T @ state.r
-            try:
-                step_gn = np.linalg.lstsq(A, -g, rcond=None)[0]
-            except np.linalg.LinAlgError:
-                step_gn = np.zeros_like(g)
-            if float(-g @ step_gn) < CONVERGED_DECREMENT:
+            if self._decrement(state.p, k, A, g) < CONVERGED_DECREMENT:
                 state.n_iter = it - 1
                 return self._check(state)
             accepted = False
+            M = self._active_map(state.p, k, A, g)  # the step moves the unknowns free of their bounds only
+            Ar, gr = M.T @ A @ M, M.T @ g
             for _ in range(12):
-                D = np.diag(np.maximum(np.diag(A), 1e-12))
+                D = np.diag(np.maximum(np.diag(Ar), 1e-12))
                 try:
-                    step = np.linalg.solve(A + lam * D, -g)
+                    step = M @ np.linalg.solve(Ar + lam * D, -gr)
                 except np.linalg.LinAlgError:
                     lam *= 10
                     continue
@@ -376,6 +422,50 @@ class MarkerEstimator:
         state.n_iter = self.max_iter
         return self._failed(k, state.p, "not converged", f"no convergence in {self.max_iter} Levenberg-Marquardt "
                             f"iterations (chi2 = {state.chi2:.6g})")
+
+    def _active_map(self, p, k, A, g) -> np.ndarray:
+        """M (n_p, n_q): the unknowns free of the bounds of :meth:`_clip` that the Gauss-Newton step presses
+        on, p = p₀ + M q. A force held at 0 leaves (with its tangential force, then 0 too), a height at an end
+        of the face leaves, and a tangential force held at ±F is tied to its force (T = ±F)."""
+        n_p = len(p)
+        try:
+            step = np.linalg.lstsq(A, -g, rcond=None)[0]
+        except np.linalg.LinAlgError:
+            return np.eye(n_p)
+        lo, hi = self.y_range[0] * 1e3, self.y_range[1] * 1e3
+        keep, tie = np.ones(n_p, bool), {}
+        for i in range(k):
+            if p[i] <= 0.0 and step[i] < 0:
+                keep[i] = False
+                if self.friction:
+                    keep[2 * k + i] = False
+            y = p[k + i]
+            if (y <= lo and step[k + i] < 0) or (y >= hi and step[k + i] > 0):
+                keep[k + i] = False
+            if self.friction and keep[i]:
+                j = 2 * k + i
+                sgn = 1.0 if p[j] >= p[i] else -1.0 if p[j] <= -p[i] else 0.0
+                if sgn and sgn * (step[j] - sgn * step[i]) > 0:
+                    keep[j], tie[i] = False, (j, sgn)
+        cols = np.flatnonzero(keep)
+        M = np.zeros((n_p, len(cols)))
+        for c, i in enumerate(cols):
+            M[i, c] = 1.0
+            if i in tie:
+                M[tie[i][0], c] = tie[i][1]
+        return M
+
+    def _decrement(self, p, k, A, g) -> float:
+        """The Gauss-Newton χ² decrement over the unknowns free of the bounds (:meth:`_active_map`): at a
+        bound the minimum on the bounds is reached when the free unknowns' decrement vanishes."""
+        M = self._active_map(p, k, A, g)
+        if M.shape[1] == 0:
+            return 0.0
+        gr = M.T @ g
+        try:
+            return float(gr @ np.linalg.lstsq(M.T @ A @ M, gr, rcond=None)[0])
+        except np.linalg.LinAlgError:
+            return 0.0
 
     def _clip(self, p, k):
         """Project p onto its bounds: heights on the face, normal forces >= 0 (a contact only pushes), |T| <= F."""
@@ -432,7 +522,7 @@ class MarkerEstimator:
             # no step lowers chi2 any more although the Gauss-Newton decrement is not yet negligible: accepted
             # only if the decrement is below 1e-6 of chi2 (round-off of the forward solves)
             A, g = J.T @ J, J.T @ fit.r
-            dec = float(g @ np.linalg.lstsq(A, g, rcond=None)[0])
+            dec = self._decrement(fit.p, fit.k, A, g)
             if dec > 1e-6 * max(fit.chi2, 1.0):
                 fit.status = "not converged"
                 fit.message = f"the fit stalled with a Gauss-Newton decrement of {dec:.3g} (chi2 = {fit.chi2:.6g})"
@@ -549,11 +639,13 @@ class MarkerEstimator:
             if k in tried and _better(tried[k], fit):
                 fit = tried[k]
             tried[k] = fit
+            if fit.status == "not converged" and k < self.max_contacts:
+                continue  # no evidence either way (a k-contact model can stall on k + 1 contacts' data): try k + 1
             if fit.status != "ok":
                 if current.k == 0 and fit.status == "undetermined":
                     return fit  # there is a load (no contact is inconsistent) but the markers cannot place it
                 break
-            if current.chi2 - fit.chi2 < _chi2_ppf(1 - ALPHA, self._n_per()):
+            if current.chi2 - fit.chi2 < _chi2_ppf(1 - ALPHA, self._n_per() * (k - current.k)):
                 break
             current = fit
         return current

@@ -88,6 +88,33 @@ def test_estimate_validate_quick_writes_the_report(capsys, tmp_path):
     code, out, _ = run(capsys, ["estimate-validate", "--out", str(tmp_path), "--quick", "--trials", "2"])
     assert code == 0 and "estimate.md" in out
     md = (tmp_path / "estimate.md").read_text()
-    assert "## One contact" in md and "## Two contacts" in md and "| 12 | 0.05 |" in md
+    assert "## One contact" in md and "## Two contacts" in md and "| front | 12 | 0.05 |" in md
+    assert "| side | 12 | 0.05 |" in md and "## The targets" in md
     for name in ("estimate_finger.png", "estimate_noise.png"):
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_place_writes_a_side_face_layout_the_estimator_reads(capsys, tmp_path):
+    from corot.markers import read_markers
+
+    out = tmp_path / "layout.csv"
+    code, text, _ = run(capsys, ["estimate", "--place", "6", "--layout", str(out), "--sigma", "0.1mm"])
+    assert code == 0 and "wrote" in text and "6 markers" in text
+    ms = read_markers(out)
+    assert ms.n == 6 and len(set(ms.member)) > 1 and np.allclose(ms.sigma_m, 1e-4) and not ms.disp_m.any()
+    code, text, _ = run(capsys, ["estimate", "--markers", str(out), "--json"])  # the unloaded frame: no contact
+    assert code == 0 and json.loads(text)["n_contacts"] == 0
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--place", "6"], "--layout"),
+    (["--place", "6", "--layout", "x.txt"], ".csv"),
+    (["--place", "70", "--layout", "x.csv"], "--place"),
+    (["--place", "6", "--layout", "x.csv", "--sigma", "0mm"], "--sigma"),
+    (["--place", "6", "--layout", "x.csv", "--markers", str(EXAMPLE)], "--markers"),
+    ([], "--markers"),
+])
+def test_place_bad_input_is_one_line_exit_2(capsys, tmp_path, monkeypatch, argv, words):
+    monkeypatch.chdir(tmp_path)
+    code, _, err = run(capsys, ["estimate"] + argv)
+    assert code == 2 and words in err and len(err.strip().splitlines()) == 1

@@ -6,6 +6,7 @@
     finray solve frame.json [--json]
     finray estimate --markers FILE [--json]   (contacts from marker displacements)
     finray estimate --markers FILE --stream   (one JSON frame of marker observations per stdin line)
+    finray estimate --place N --layout FILE.csv  (N markers on the side face placed by the estimator's covariance)
     finray estimate-validate --out DIR [--quick]
     finray snap --out DIR [--quick]           (the tip cases past their snap, both models)
     finray reference --node 5 --disp 10mm [--quick] [--json]
@@ -127,10 +128,18 @@ def build_parser(light: bool = False) -> argparse.ArgumentParser:
     f.add_argument("--json", action="store_true")
     f.set_defaults(func=_run_solve)
 
+    from geometry.inputs import Count
+
     e = sub.add_parser("estimate", help="contact forces and heights on the front face from marker observations")
-    e.add_argument("--markers", required=True, metavar="FILE",
+    e.add_argument("--markers", metavar="FILE",
                    help="marker file (CSV or JSON, mm): the material points, their observed positions or "
                         "displacements and standard deviations (docs/markers.md)")
+    e.add_argument("--place", type=Count("--place", 2, 60), default=None, metavar="N",
+                   help="instead of estimating: choose N markers (2..60) on the centre lines of all members by the "
+                        "estimator's covariance (A-optimal at one and two contacts) and write them to --layout")
+    e.add_argument("--layout", metavar="FILE.csv", help="with --place: the marker file to write (CSV, zero "
+                   "displacements)")
+    e.add_argument("--sigma", default="0.05mm", help="with --place: the markers' standard deviation (default 0.05mm)")
     e.add_argument("--stream", action="store_true",
                    help="read one JSON object per stdin line, {\"disp_mm\": [[ux, uy], ...]} or {\"pos_mm\": "
                         "[[x, y], ...]} for the file's markers (optionally \"sigma_mm\"), write one JSON line per "
@@ -386,10 +395,17 @@ def _run_stream(args) -> int:
 
 
 def _run_estimate(args) -> int:
-    """``estimate``: one frame from the marker file, or ``--stream`` frames from stdin (exit 1 if one failed)."""
+    """``estimate``: one frame from the marker file, or ``--stream`` frames from stdin (exit 1 if one failed);
+    ``--place N``: a marker layout."""
     from corot.estimate import MarkerEstimator
     from corot.markers import read_markers
 
+    if args.place is not None:
+        return _run_place(args)
+    if args.markers is None:
+        raise CliError("give --markers FILE (a marker file to estimate from) or --place N --layout FILE.csv")
+    if args.layout is not None:
+        raise CliError("--layout goes with --place N (a marker layout to write)")
     design = _design(args.design)
     markers = read_markers(args.markers, design)
     model = beam_model(args, design)
@@ -417,6 +433,33 @@ def _run_estimate(args) -> int:
     else:
         print(f"{res.status.upper()}: {res.message}")
     return 0 if res.ok else 1
+
+
+def _run_place(args) -> int:
+    """``estimate --place N --layout FILE.csv``: the layout of :func:`corot.placement.place_markers`."""
+    import numpy as np
+
+    from corot.markers import SIGMA_MM_RANGE, write_markers
+    from corot.placement import place_markers
+    from geometry import parse_quantity
+
+    if args.markers is not None or args.stream:
+        raise CliError("--place N writes a marker layout: it takes no --markers or --stream")
+    if args.layout is None:
+        raise CliError("--place N needs --layout FILE.csv (the marker file to write)")
+    sigma = parse_quantity(args.sigma, "m", "--sigma")
+    lo, hi = SIGMA_MM_RANGE
+    if not lo <= sigma * 1e3 <= hi:
+        raise CliError(f"--sigma (a standard deviation) must lie in {lo:g}..{hi:g} mm, got {args.sigma}")
+    design = _design(args.design)
+    model = beam_model(args, design)
+    pl = place_markers(model, design, args.place, sigma=sigma, friction=args.friction)
+    write_markers(pl.markers, args.layout)
+    per = ", ".join(f"{m} {k}" for m, k in pl.members().items())
+    print(f"wrote {args.layout}: {args.place} markers ({per}); criterion {pl.criterion:.4g} (mean squared standard "
+          f"deviation in units of the targets); at sigma = {sigma * 1e3:g} mm the largest force deviation over "
+          f"{len(pl.loads)} representative loads is {100 * float(np.nanmax(pl.force_sigma)):.2f} % (Cramér-Rao)")
+    return 0
 
 
 def _frame(line: str, markers, design):

@@ -35,6 +35,11 @@ from geometry.depth import DEFAULT_PLANE
 from geometry.inputs import Count
 
 from .depth_fit import idealisation_note
+from .estimate_friction import beam_model_sampler
+from .estimate_layouts import calibration_cases, front_markers, marker_layouts, model_error_map
+from .estimate_targets import layouts_section, targets_section
+from .estimate_targets import select as _select
+from .estimate_targets import summarise as _summary
 
 __all__ = ["StudyCase", "default_cases", "solve_case", "sample_field", "front_markers", "run_trials", "run_study",
            "register"]
@@ -135,15 +140,6 @@ def sample_field(mesh, u: np.ndarray, points: np.ndarray) -> np.ndarray:
     return np.column_stack([P @ u[0::2], P @ u[1::2]])
 
 
-def front_markers(design, n: int, sigma: float, offset: float = 0.0):
-    """``n`` markers evenly spaced on the front beam's centre line (or ``offset`` from it), 4 mm from its ends."""
-    from corot.markers import MarkerSet
-
-    s = np.linspace(4e-3, design.height - 4e-3, n)
-    return MarkerSet(member=("front",) * n, s_m=s, offset_m=np.full(n, offset), disp_m=np.zeros((n, 2)),
-                     sigma_m=np.full((n, 2), sigma), name=f"{n} front markers")
-
-
 def run_trials(estimator, clean: np.ndarray, sigma: float, n_trials: int, rng) -> list:
     """``n_trials`` noisy frames of the clean marker displacements (n, 2) [m], one after another (warm)."""
     out = []
@@ -171,11 +167,10 @@ def _score(est, f_true, y_true) -> dict:
     return rec
 
 
-def _frames(mesh, design, cases, sol, n_markers):
-    """Clean marker frames per (case, waypoint) for each marker count: dict n -> list of (case, j, clean, F, y)."""
+def _frames(mesh, design, cases, sol, layouts):
+    """Clean marker frames per (case, waypoint) for each layout: dict (layout, n) -> list of (case, j, clean, F, y)."""
     out = {}
-    for n in n_markers:
-        ms = front_markers(design, n, 1.0)
+    for key, ms in layouts.items():
         X = ms.material_points(design)
         rows = []
         for c in cases:
@@ -185,81 +180,49 @@ def _frames(mesh, design, cases, sol, n_markers):
                     continue
                 rows.append((c, j, sample_field(mesh, s["u"][j], X), s["forces"][j], np.array(c.heights_m),
                              float(np.max(s["disp"][j]) * 1e3)))
-        out[n] = rows
+        out[key] = rows
     return out
 
 
-def _grid(model, design, frames, sigmas, n_trials, seed):
-    """Every (marker count, σ, case, waypoint): the scores of its trials."""
+def _grid(model, design, frames, sigmas, n_trials, seed, layouts):
+    """Every (layout, σ, case, waypoint): the scores of its trials."""
     from corot.estimate import MarkerEstimator
 
     results = []
-    for n, rows in frames.items():
+    for (layout, n), rows in frames.items():
         for sigma in sigmas:
-            est = MarkerEstimator(model, front_markers(design, n, sigma), design)
+            ms = layouts[(layout, n)]
+            ms = ms.with_observations(ms.disp_m, np.full((ms.n, 2), sigma))
+            est = MarkerEstimator(model, ms, design)
             for i, (c, j, clean, F, y, push_mm) in enumerate(rows):
-                # one noise stream per marker count, noise level and frame: a part of the grid run alone
-                # draws the same noise as the whole grid
-                rng = np.random.default_rng([seed, n, round(sigma * 1e9), i])
+                # one noise stream per layout, noise level and frame: a part of the grid run alone draws the
+                # same noise as the whole grid (the front layouts' streams are those of the front-only study)
+                rng = np.random.default_rng([seed, n, round(sigma * 1e9), i] + ([] if layout == "front" else [1]))
                 est.reset()
                 clean_est = est.update(clean)  # the noise-free frame: the model's own error
                 trials = run_trials(est, clean, sigma, n_trials, rng)
-                results.append(dict(n=n, sigma=sigma, case=c.name, pairs=len(c.heights_m), way=j,
+                results.append(dict(layout=layout, n=n, sigma=sigma, case=c.name, pairs=len(c.heights_m), way=j,
                                     push_mm=push_mm, F=F.tolist(), y=y.tolist(),
                                     clean=_score(clean_est, F, y), trials=[_score(t, F, y) for t in trials]))
     return results
 
 
-def _summary(rows) -> dict:
-    """Aggregate scores of trials: RMS and max errors, coverage, contact-count rate, timings."""
-    tr = [t for r in rows for t in r["trials"]]
-    good = [t for t in tr if t["count_ok"]]
-    if not good:
-        return {"n": len(tr), "count_rate": 0.0}
-    fe = np.concatenate([t["f_err"] for t in good])
-    ye = np.concatenate([t["y_err"] for t in good])
-    fc = np.concatenate([t["f_cov"] for t in good])
-    yc = np.concatenate([t["y_cov"] for t in good])
-    clean = [r["clean"] for r in rows if r["clean"]["count_ok"]]
-    cfe = np.concatenate([c["f_err"] for c in clean]) if clean else np.array([np.nan])
-    cye = np.concatenate([c["y_err"] for c in clean]) if clean else np.array([np.nan])
-    times = np.array([t["time"] for t in tr])
-    f_tol = 0.02 if rows[0]["pairs"] == 1 else 0.05  # the issue's targets: 2 % (one contact), 5 % (two)
-    within = [t["count_ok"] and bool(np.all(np.abs(t["f_err"]) <= f_tol) and np.all(np.abs(t["y_err"]) <= 1e-3))
-              for t in tr]
-    return {"n": len(tr), "count_rate": len(good) / len(tr), "f_rms": float(np.sqrt(np.mean(fe**2))),
-            "within": float(np.mean(within)), "f_p95": float(np.percentile(np.abs(fe), 95)),
-            "y_p95": float(np.percentile(np.abs(ye), 95)),
-            "f_max": float(np.abs(fe).max()), "y_rms": float(np.sqrt(np.mean(ye**2))), "y_max": float(np.abs(ye).max()),
-            "f_cov": float(fc.mean()), "y_cov": float(yc.mean()),
-            "f_sig": float(np.median(np.concatenate([t["f_sig"] for t in good]))),
-            "clean_f_max": _nanmax(cfe), "clean_y_max": _nanmax(cye),
-            "consistent": float(np.mean([t["consistent"] for t in tr])),
-            "t_median_ms": float(np.median(times) * 1e3), "t_p95_ms": float(np.percentile(times, 95) * 1e3)}
-
-
-def _nanmax(a) -> float:
-    """Largest |a| over its finite entries, NaN when there are none (no noise-free frame found the count)."""
-    a = np.abs(np.asarray(a, float))
-    return float(a[np.isfinite(a)].max()) if np.isfinite(a).any() else float("nan")
-
-
-def _table(results, sigmas, counts, pairs: int) -> list[str]:
+def _table(results, sigmas, keys, pairs: int) -> list[str]:
     tol = "2 %" if pairs == 1 else "5 %"
-    lines = ["| markers | σ [mm] | frames | right count | force RMS [%] | force p95 / max [%] | height RMS [mm] | "
+    lines = ["| layout | markers | σ [mm] | frames | right count | force RMS [%] | force p95 / max [%] | height RMS [mm] | "
              f"height p95 / max [mm] | within {tol} and 1 mm | 1σ covers F | 1σ covers y | χ² consistent | "
-             "noise-free max F [%] / y [mm] | frame median / p95 [ms] |", "|" + "---:|" * 14]
-    for n in counts:
+             "noise-free max F [%] / y [mm] | frame median / p95 [ms] |", "|---|" + "---:|" * 14]
+    for layout, n in keys:
         for s in sigmas:
-            rows = [r for r in results if r["n"] == n and r["sigma"] == s and r["pairs"] == pairs]
+            rows = _select(results, (layout, n), s, pairs)
             if not rows:
                 continue
             m = _summary(rows)
             if "f_rms" not in m:
-                lines.append(f"| {n} | {s * 1e3:g} | {m['n']} | 0 % | | | | | | | | | | |")
+                lines.append(f"| {layout} | {n} | {s * 1e3:g} | {m['n']} | 0 % | | | | | | | | | | |")
                 continue
             lines.append(
-                f"| {n} | {s * 1e3:g} | {m['n']} | {100 * m['count_rate']:.1f} % | {100 * m['f_rms']:.2f} | "
+                f"| {layout} | {n} | {s * 1e3:g} | {m['n']} | {100 * m['count_rate']:.1f} % | {100 * m['f_rms']:.2f} | "
                 f"{100 * m['f_p95']:.2f} / {100 * m['f_max']:.2f} | {m['y_rms'] * 1e3:.3f} | "
                 f"{m['y_p95'] * 1e3:.3f} / {m['y_max'] * 1e3:.3f} | {100 * m['within']:.1f} % | {100 * m['f_cov']:.1f} % | "
                 f"{100 * m['y_cov']:.1f} % | {100 * m['consistent']:.1f} % | {100 * m['clean_f_max']:.2f} / "
@@ -267,12 +230,12 @@ def _table(results, sigmas, counts, pairs: int) -> list[str]:
     return lines
 
 
-def _target_table(results, n_markers, sigma) -> list[str]:
+def _target_table(results, key, sigma) -> list[str]:
     """Per case at the target's markers and noise: largest force and height errors over pushes 4-10 mm."""
     lines = ["| case | pushes [mm] | frames | right count | force RMS / max [%] | height RMS / max [mm] | "
              "within target | 1σ covers F | 1σ covers y | noise-free max F [%] / y [mm] |",
              "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
-    sel = [r for r in results if r["n"] == n_markers and r["sigma"] == sigma and r["push_mm"] >= 4 - 1e-6]
+    sel = [r for r in _select(results, key, sigma) if r["push_mm"] >= 4 - 1e-6]
     for case in dict.fromkeys(r["case"] for r in sel):
         rows = [r for r in sel if r["case"] == case]
         m = _summary(rows)
@@ -289,14 +252,20 @@ def _target_table(results, n_markers, sigma) -> list[str]:
 
 SIGMAS = (0.02e-3, 0.05e-3, 0.1e-3)  # marker noise levels [m]
 COUNTS = (6, 12, 24)  # markers on the front beam
+SIDE_COUNTS = (12, 24)  # markers placed on the whole side face by the estimator's covariance
+ME_COUNTS = ()  # the same, weighed by the beam model's error against the reference (estimate_layouts.py): no
+# better than "side" (pairs, 24 markers, 640 frames: 71.7 % of frames with each force within 5 %, side 74.1 %)
 
 
 def run_study(out, quick: bool = False, n_trials: int | None = None, seed: int = 0, mesh=None, sigmas=None,
-              counts=None) -> dict:
+              counts=None, side_counts=None, me_counts=None, cases=None) -> dict:
     """Solve the cases, run the trials, write ``estimate.md``, ``estimate.json`` and figures into ``out``.
 
-    ``sigmas`` [m] and ``counts`` default to ``SIGMAS`` and ``COUNTS`` (quick: two counts, 6 and 12); each
-    (count, σ, frame) draws its own noise stream, so a part of the grid gives the numbers of the whole.
+    ``sigmas`` [m], ``counts`` (front layouts), ``side_counts`` and ``me_counts`` (placed side-face layouts,
+    :mod:`validation.estimate_layouts`) default to ``SIGMAS``, ``COUNTS``, ``SIDE_COUNTS`` and ``ME_COUNTS``
+    (quick: front 6 and 12, side 12, no side-me); ``cases`` to
+    :func:`default_cases`. Each (layout, σ, frame) draws its own noise stream, so a part of the grid gives
+    the numbers of the whole.
     """
     import corot
     from geometry import FinRayDesign
@@ -307,53 +276,78 @@ def run_study(out, quick: bool = False, n_trials: int | None = None, seed: int =
     design = FinRayDesign()
     mesh = build_mesh(design, quick=quick) if mesh is None else mesh
     model = corot.from_design(design)
-    cases = default_cases(design, quick)
+    cases = default_cases(design, quick) if cases is None else list(cases)
     t0 = time.perf_counter()
     sol = {c.name: solve_case(mesh, c, out / "cache") for c in cases}
     t_ref = time.perf_counter() - t0
     sigmas = list(SIGMAS if sigmas is None else sigmas)
     counts = list((COUNTS[:2] if quick else COUNTS) if counts is None else counts)
+    side_counts = list((SIDE_COUNTS[:1] if quick else SIDE_COUNTS) if side_counts is None else side_counts)
+    me_counts = list((() if quick else ME_COUNTS) if me_counts is None else me_counts)
     n_trials = (4 if quick else 10) if n_trials is None else int(n_trials)
-    frames = _frames(mesh, design, cases, sol, counts)
+    layouts = study_layouts(mesh, model, design, (counts, side_counts, me_counts), out / "cache")
+    frames = _frames(mesh, design, cases, sol, layouts)
     t1 = time.perf_counter()
-    results = _grid(model, design, frames, sigmas, n_trials, seed)
+    results = _grid(model, design, frames, sigmas, n_trials, seed, layouts)
     t_est = time.perf_counter() - t1
-    _write(out, results, sigmas, counts, cases, sol, mesh, model, design, t_ref, t_est, quick, n_trials)
-    return {"results": results, "sigmas": sigmas, "counts": counts}
+    keys = list(layouts)
+    _write(out, results, sigmas, layouts, cases, sol, mesh, model, design, t_ref, t_est, quick, n_trials)
+    return {"results": results, "sigmas": sigmas, "keys": keys, "layouts": layouts}
 
 
-def _write(out, results, sigmas, counts, cases, sol, mesh, model, design, t_ref, t_est, quick, n_trials):
+def study_layouts(mesh, model, design, counts, cache_dir) -> dict:
+    """The layouts of :func:`validation.estimate_layouts.marker_layouts` for ``counts`` = (front, side, side-me
+    counts), side-me with the beam model's error map from the calibration cases solved on ``mesh`` (cached in
+    ``cache_dir``)."""
+    from corot.placement import candidate_points
+
+    front, side, me = counts
+    if not me:
+        return marker_layouts(model, design, front, side)
+    calib = [(c, solve_case(mesh, c, cache_dir)) for c in calibration_cases(design, StudyCase)]
+    err = model_error_map(mesh, model, design, candidate_points(design), calib, sample_field,
+                          lambda truth: beam_model_sampler(model, design, truth))
+    return marker_layouts(model, design, front, side, me, err)
+
+
+def _write(out, results, sigmas, layouts, cases, sol, mesh, model, design, t_ref, t_est, quick, n_trials):
+    keys = list(layouts)
     unreached = [f"{c.name}: {sol[c.name]['message']}" for c in cases
                  if not np.all(np.isfinite(sol[c.name]["forces"]))]
     md = ["# Contacts from markers against the continuum reference", "",
           f"Reference: {mesh.label}, {mesh.n_vertex} vertices, P2, pads centred at the given heights "
           f"(displacement-controlled; true force = pad reaction, true height = pad centre). Beam model: "
-          f"{model.description}. Markers evenly spaced on the front beam's centre line from 4 to "
-          f"{(design.height - 4e-3) * 1e3:g} mm; {n_trials} noisy frames per case, waypoint and noise level, "
+          f"{model.description}. Layouts: \"front\", markers evenly spaced on the front beam's centre line from 4 "
+          f"to {(design.height - 4e-3) * 1e3:g} mm; \"side\", markers on the centre lines of all members (front, "
+          "back and crossbeams) placed by the estimator's covariance (`corot/placement.py`, listed below); "
+          f"{n_trials} noisy frames per case, waypoint and noise level, "
           "each warm-started from the frame before (the first from a noise-free frame)."
           + (f" Reference solves {t_ref:.1f} s (cached), estimation {t_est:.1f} s." if np.isfinite(t_est) else ""),
           "", f"Reference {idealisation_note(design, DEFAULT_PLANE)}.", "",
-          "## One contact (pads at nodes 2-8 and midway), pushes 2-10 mm", ""]
-    md += _table(results, sigmas, counts, 1)
+          ""]
+    md += targets_section(results, keys, 0.05e-3)
+    md += ["", "## One contact (pads at nodes 2-8 and midway), pushes 2-10 mm", ""]
+    md += _table(results, sigmas, keys, 1)
     md += ["", "## Two contacts at least 20 mm apart (force-controlled pads, 0.2/0.2 to 0.8/0.6 N)", ""]
-    md += _table(results, sigmas, counts, 2)
-    target_n, target_s = 12, 0.05e-3
-    md += ["", f"## Per case: {target_n} markers, σ = {target_s * 1e3:g} mm, pushes of 4 mm and more (largest "
-           "pad displacement)", ""]
-    md += _target_table(results, target_n, target_s)
+    md += _table(results, sigmas, keys, 2)
+    target_s = 0.05e-3
+    for key in [k for k in (("front", 12), ("side", 24), ("side", 12)) if k in keys][:2]:
+        md += ["", f"## Per case: {key[0]} layout, {key[1]} markers, σ = {target_s * 1e3:g} mm, pushes of 4 mm and "
+               "more (largest pad displacement)", ""]
+        md += _target_table(results, key, target_s)
+    md += layouts_section(design, keys, layouts)
     if unreached:
         md += ["", "Waypoints the reference did not reach (left out):", ""] + [f"- {u}" for u in unreached]
     md += ["", "Figures: `estimate_finger.png` (the deformed reference with the markers, true and estimated "
            "contacts), `estimate_noise.png` (errors against noise)."]
     (out / "estimate.md").write_text("\n".join(md) + "\n")
-    summary = {f"{p}:{n}:{s * 1e3:g}": _summary([r for r in results if r["n"] == n and r["sigma"] == s
-                                                 and r["pairs"] == p])
-               for p in (1, 2) for n in counts for s in sigmas}
+    summary = {f"{p}:{lay}:{n}:{s * 1e3:g}": _summary(_select(results, (lay, n), s, p))
+               for p in (1, 2) for lay, n in keys for s in sigmas}
     (out / "estimate.json").write_text(json.dumps({"quick": quick, "summary": summary}, indent=1, default=float))
     (out / "estimate_frames.json").write_text(json.dumps(results, default=_plain))
     from .figures_estimate import plot_error_vs_noise, plot_marker_case
 
-    plot_error_vs_noise(results, sigmas, counts, out / "estimate_noise.png")
+    plot_error_vs_noise(results, sigmas, keys, out / "estimate_noise.png")
     plot_marker_case(mesh, model, design, cases, sol, out / "estimate_finger.png")
 
 
@@ -380,9 +374,13 @@ def write_report(out, quick: bool = False) -> None:
     cases = default_cases(design, quick)
     sol = {c.name: solve_case(mesh, c, out / "cache") for c in cases}
     sigmas = sorted({r["sigma"] for r in results})
-    counts = sorted({r["n"] for r in results})
+    keys = list(dict.fromkeys((r.get("layout", "front"), r["n"]) for r in results))
+    model = corot.from_design(design)
+    layouts = study_layouts(mesh, model, design, [sorted({n for lay, n in keys if lay == name})
+                                                  for name in ("front", "side", "side-me")], out / "cache")
+    layouts = {k: layouts[k] for k in keys}
     n_trials = len(results[0]["trials"])
-    _write(out, results, sigmas, counts, cases, sol, mesh, corot.from_design(design), design, float("nan"),
+    _write(out, results, sigmas, layouts, cases, sol, mesh, model, design, float("nan"),
            float("nan"), quick, n_trials)
 
 

@@ -76,21 +76,21 @@ def plot_marker_case(mesh, model, design, cases, sol, path, n_markers: int = 12,
     plt.close(fig)
 
 
-def plot_error_vs_noise(results, sigmas, counts, path) -> None:
-    """RMS force error [%] and height error [mm] of single contacts against σ, one line per marker count."""
-    from .estimate_study import _summary
+def plot_error_vs_noise(results, sigmas, keys, path) -> None:
+    """RMS force error [%] and height error [mm] against σ, one line per layout (layout, n markers) and contact
+    count."""
+    from .estimate_targets import select, summarise
 
     plt = _pyplot()
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.8))
-    for ci, n in enumerate(counts):
+    for ci, (layout, n) in enumerate(keys):
         for pairs, style in ((1, "-o"), (2, "--s")):
-            m = [_summary([r for r in results if r["n"] == n and r["sigma"] == s and r["pairs"] == pairs])
-                 for s in sigmas]
+            m = [summarise(select(results, (layout, n), s, pairs)) for s in sigmas]
             ok = [i for i, x in enumerate(m) if "f_rms" in x]
             if not ok:
                 continue
             sx = [sigmas[i] * 1e3 for i in ok]
-            lab = f"{n} markers, {'one contact' if pairs == 1 else 'two contacts'}"
+            lab = f"{layout} {n}, {'one contact' if pairs == 1 else 'two contacts'}"
             a1.plot(sx, [100 * m[i]["f_rms"] for i in ok], style, color=f"C{ci}", label=lab)
             a2.plot(sx, [m[i]["y_rms"] * 1e3 for i in ok], style, color=f"C{ci}", label=lab)
     for a, lab in ((a1, "force error, RMS [%]"), (a2, "height error, RMS [mm]")):
