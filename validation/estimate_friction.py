@@ -68,6 +68,7 @@ class FrictionFrames:
     f_err : (n_frames, k) (F_est − F) / F [-]
     y_err : (n_frames, k) y_est − y [m]
     t_cov : (n_frames, k) the reported 1σ of T covers the truth
+    t_sig : (n_frames, k) the reported standard deviation of T over F [-]
     messages : the estimates' messages
     """
 
@@ -77,6 +78,7 @@ class FrictionFrames:
     f_err: np.ndarray
     y_err: np.ndarray
     t_cov: np.ndarray
+    t_sig: np.ndarray
     messages: tuple = field(repr=False)
 
     def within(self, limit: float = T_TARGET) -> float:
@@ -99,7 +101,8 @@ def beam_model_sampler(model, design, truth: ContactTruth, n_inc: int = 10):
     """The beam model under the true contacts as dead point forces at the front face's material points (the
     consistent load of :func:`corot.markers.point_load`), and a sampler of its marker displacements.
 
-    Raises ModelError if the force-controlled path does not converge.
+    Raises ModelError if the force-controlled path does not converge or snaps (a frame past a snap is not the
+    loaded finger's connected state).
     """
     fm = front_face_point(model, design, truth.heights_m)
     B, _ = point_load(model, fm)
@@ -107,8 +110,9 @@ def beam_model_sampler(model, design, truth: ContactTruth, n_inc: int = 10):
     f = np.column_stack([truth.normal_N, truth.tangential_N])
     np.add.at(F, fm.dofs, np.einsum("kij,ki->kj", B, f))
     res = solve_path(model, loads=F, n_inc=n_inc)
-    if not res.converged:
-        raise ModelError(f"the beam model under {truth}: {res.message}")
+    if not res.converged or res.snaps:
+        raise ModelError(f"the beam model under {truth} {'snaps' if res.converged else 'does not converge'}: "
+                         f"{res.message}")
 
     def sample(markers: MarkerSet) -> np.ndarray:
         x, _ = marker_kinematics(model, locate(model, markers, design), res.u, jacobian=False)
@@ -133,7 +137,7 @@ def friction_frames(sample, truth: ContactTruth, markers: MarkerSet, model, desi
     k = len(truth.normal_N)
     order_t = np.argsort(truth.heights_m)
     Ft, Tt, yt = (np.asarray(v, float)[order_t] for v in (truth.normal_N, truth.tangential_N, truth.heights_m))
-    rows = {n: np.full((n_frames, k), np.nan) for n in ("t", "f", "y")}
+    rows = {n: np.full((n_frames, k), np.nan) for n in ("t", "f", "y", "s")}
     cov = np.zeros((n_frames, k), bool)
     ok = np.zeros(n_frames, bool)
     msgs = []
@@ -147,8 +151,9 @@ def friction_frames(sample, truth: ContactTruth, markers: MarkerSet, model, desi
         rows["t"][i] = (e.tangential_N[o] - Tt) / Ft
         rows["f"][i] = (e.forces_N[o] - Ft) / Ft
         rows["y"][i] = e.heights_m[o] - yt
+        rows["s"][i] = e.tangential_sigma_N[o] / Ft
         cov[i] = np.abs(e.tangential_N[o] - Tt) <= e.tangential_sigma_N[o]
-    return FrictionFrames(truth, ok, rows["t"], rows["f"], rows["y"], cov, tuple(msgs))
+    return FrictionFrames(truth, ok, rows["t"], rows["f"], rows["y"], cov, rows["s"], tuple(msgs))
 
 
 def friction_cases(design, mu: float = 0.5) -> list[ContactTruth]:
@@ -167,11 +172,11 @@ def friction_cases(design, mu: float = 0.5) -> list[ContactTruth]:
 
 
 def friction_study(model, design, layouts: dict, mu: float = 0.5, n_frames: int = 10, sigma: float = 0.05e-3,
-                   seed: int = 0) -> dict:
-    """The beam-model consistency check of :func:`friction_cases` per layout (name -> MarkerSet): per layout and
-    contact count, the RMS and largest |T error| / F, the share of frames within ``T_TARGET`` and the 1σ
-    coverage of T."""
-    cases = friction_cases(design, mu)
+                   seed: int = 0, cases=None) -> dict:
+    """The beam-model consistency check of ``cases`` (default :func:`friction_cases`) per layout (name ->
+    MarkerSet): per layout and contact count, the RMS and largest |T error| / F, the share of frames within
+    ``T_TARGET`` and the 1σ coverage of T."""
+    cases = friction_cases(design, mu) if cases is None else list(cases)
     out = {}
     for name, ms in layouts.items():
         ms = ms.with_observations(np.zeros((ms.n, 2)), np.full((ms.n, 2), sigma))
@@ -180,6 +185,8 @@ def friction_study(model, design, layouts: dict, mu: float = 0.5, n_frames: int 
                                [seed, i], est) for i, c in enumerate(cases)]
         for k in (1, 2):
             sel = [r for r in res if len(r.truth.normal_N) == k]
+            if not sel:
+                continue
             t = np.concatenate([r.t_err[r.count_ok].ravel() for r in sel])
             out[(name, k)] = {
                 "frames": int(sum(len(r.count_ok) for r in sel)),
