@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+from corot.placement import candidate_points
 from geometry.depth import DEFAULT_PLANE
 from geometry.inputs import Count
 
@@ -299,8 +300,6 @@ def study_layouts(mesh, model, design, counts, cache_dir) -> dict:
     """The layouts of :func:`validation.estimate_layouts.marker_layouts` for ``counts`` = (front, side, side-me
     counts), side-me with the beam model's error map from the calibration cases solved on ``mesh`` (cached in
     ``cache_dir``)."""
-    from corot.placement import candidate_points
-
     front, side, me = counts
     if not me:
         return marker_layouts(model, design, front, side)

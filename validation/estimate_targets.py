@@ -69,10 +69,6 @@ def select(results, key, sigma, pairs=None) -> list:
             and (pairs is None or r["pairs"] == pairs)]
 
 
-def _mark(ok: bool) -> str:
-    return "yes" if ok else "**no**"
-
-
 def targets_section(results, keys, sigma) -> list[str]:
     """Markdown: every layout at noise ``sigma`` [m] against the issue's targets (module docstring)."""
     lines = ["## The targets at σ = %g mm, every layout measured in the same run" % (sigma * 1e3), "",
@@ -81,19 +77,22 @@ def targets_section(results, keys, sigma) -> list[str]:
              "RMS error (the target: 3 %) and the share of frames with the height within 1 mm.", "",
              "| layout | markers | two: each force within 5 % | two: 1σ covers F | two: right count | "
              "two: force RMS [%] | one: force RMS [%] | one: height RMS / max [mm] | one: height within 1 mm | "
-             "targets met |", "|---|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
+             "targets missed |", "|---|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
     for key in keys:
         two, one = summarise(select(results, key, sigma, 2)), summarise(select(results, key, sigma, 1))
         if "f_rms" not in two or "f_rms" not in one:
             lines.append(f"| {key[0]} | {key[1]} | no frame with the right count | | | | | | | |")
             continue
         lo, hi = TARGETS["pair_cover"]
-        met = (two["within_f"] >= TARGETS["pair_within_5"] and lo <= two["f_cov"] <= hi
-               and one["f_rms"] <= TARGETS["single_f_rms"] and one["y_max"] <= TARGETS["single_y"])
+        missed = [name for name, ok in (("two: 80 %", two["within_f"] >= TARGETS["pair_within_5"]),
+                                        ("two: coverage", lo <= two["f_cov"] <= hi),
+                                        ("one: force RMS", one["f_rms"] <= TARGETS["single_f_rms"]),
+                                        ("one: every height within 1 mm", one["y_max"] <= TARGETS["single_y"]))
+                  if not ok]
         lines.append(f"| {key[0]} | {key[1]} | {100 * two['within_f']:.1f} % | {100 * two['f_cov']:.1f} % | "
                      f"{100 * two['count_rate']:.1f} % | {100 * two['f_rms']:.2f} | {100 * one['f_rms']:.2f} | "
                      f"{one['y_rms'] * 1e3:.3f} / {one['y_max'] * 1e3:.3f} | {100 * one['within_y']:.1f} % | "
-                     f"{_mark(met)} |")
+                     f"{', '.join(missed) or 'none'} |")
     return lines + [""]
 
 
