@@ -63,3 +63,12 @@ def test_frames_of_a_sampler_of_points_are_scored_against_the_truth(model):
     res_t = friction_frames(sample, ContactTruth((0.5,), (0.4,), (28.4e-3,)), ms, model, DESIGN, n_frames=1,
                             sigma=sigma)
     assert res_t.within() == 0.0 and abs(res_t.t_err[0, 0] + 0.4) < 4 * res_t.t_sig[0, 0]  # a wrong truth is seen
+
+
+def test_the_grasp_hook_reads_a_displaced_finger_by_points():
+    from validation.estimate_friction import friction_on_grasp
+
+    # an undisplaced finger is no contact: the frames have the wrong count for a truth of one contact
+    res = friction_on_grasp(lambda pts: np.zeros((len(pts), 2)), ContactTruth((0.5,), (0.2,), (36e-3,)),
+                            n_markers=12, n_frames=2)
+    assert res.count_ok.shape == (2,) and not res.count_ok.any() and res.within() == 0.0

@@ -27,13 +27,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from corot import solve_path
+from corot import from_design, solve_path
 from corot.estimate import MarkerEstimator
 from corot.markers import MarkerSet, front_face_point, locate, marker_kinematics, point_load
 from corot.model import ModelError
+from corot.placement import place_markers
 
 __all__ = ["ContactTruth", "FrictionFrames", "friction_frames", "points_sampler", "beam_model_sampler",
-           "friction_study", "T_TARGET"]
+           "friction_on_grasp", "friction_study", "T_TARGET"]
 
 #: The issue's target: the tangential force's error at most this fraction of the normal force.
 T_TARGET = 0.1
@@ -154,6 +155,24 @@ def friction_frames(sample, truth: ContactTruth, markers: MarkerSet, model, desi
         rows["s"][i] = e.tangential_sigma_N[o] / Ft
         cov[i] = np.abs(e.tangential_N[o] - Tt) <= e.tangential_sigma_N[o]
     return FrictionFrames(truth, ok, rows["t"], rows["f"], rows["y"], cov, rows["s"], tuple(msgs))
+
+
+def friction_on_grasp(displacement_at, truth: ContactTruth, design=None, n_markers: int = 24,
+                      sigma: float = 0.05e-3, n_frames: int = 10, seed=0) -> FrictionFrames:
+    """The hook for the frictional reference: its displaced finger, sampled at undeformed points
+    (``displacement_at(points (n, 2) [m]) -> (n, 2) [m]``), seen by ``n_markers`` side-face markers placed with
+    friction (:func:`corot.placement.place_markers`), ``n_frames`` noisy frames at ``sigma`` [m], scored against
+    the reference's resultant normal and tangential forces and their points of action (``truth``).
+
+    ``result.within()`` is the share of frames meeting the issue's target (|T error| <= 0.1 F).
+    """
+    from geometry import FinRayDesign
+
+    design = FinRayDesign() if design is None else design
+    model = from_design(design)
+    markers = place_markers(model, design, n_markers, sigma=sigma, friction=True).markers
+    return friction_frames(points_sampler(displacement_at, design), truth, markers, model, design, n_frames, sigma,
+                           seed)
 
 
 def friction_cases(design, mu: float = 0.5) -> list[ContactTruth]:
