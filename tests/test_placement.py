@@ -87,7 +87,7 @@ def test_placement_beats_evenly_spaced_front_markers_on_held_out_loads(model):
         J = fd_jacobian(model, both, np.array(F), np.array(y))
         tr_placed.append(scaled_trace(J[:2 * n], F))
         tr_front.append(scaled_trace(J[2 * n:], F))
-    # measured: 2.1 against 2.6 on average (the covariance's trace lower by a fifth); the margin of 10 % is
+    # measured: 2.55 against 3.37 on average (the trace lower by a quarter); the margin of 10 % is
     # far above the finite differences' error (1e-4 of a derivative)
     assert np.mean(tr_placed) < 0.9 * np.mean(tr_front)
 
