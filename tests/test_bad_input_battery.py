@@ -397,7 +397,7 @@ def _mesh():
     return _mesh.value
 
 
-def _design(**kw):
+def load_design(**kw):
     from geometry import FinRayDesign
 
     return FinRayDesign(**kw)
@@ -430,7 +430,7 @@ def _from_dict(d):
 def _sense(labels, disp, **kw):
     from corot import from_design, sense
 
-    return sense(from_design(_design(), mesh="sparse", length_model="rigid", mu=0.4), labels, disp, **kw)
+    return sense(from_design(load_design(), mesh="sparse", length_model="rigid", mu=0.4), labels, disp, **kw)
 
 
 def _frame_model(**kw):
@@ -444,7 +444,7 @@ def _frame_model(**kw):
 def _push(labels, forces):
     from corot import from_design, push
 
-    return push(from_design(_design(), mesh="sparse", length_model="rigid", mu=0.4), labels, forces)
+    return push(from_design(load_design(), mesh="sparse", length_model="rigid", mu=0.4), labels, forces)
 
 
 def _exc(name):
@@ -457,18 +457,18 @@ def _exc(name):
 
 #: (call, exception, a word of its message). ``call`` takes the files fixture.
 API = [
-    (lambda f: _design(nu="0.3"), "geometry.DesignError", "nu must be a number in -"),
-    (lambda f: _design(E=True), "geometry.DesignError", "E must be a number in Pa"),
-    (lambda f: _design(width=float("nan")), "geometry.DesignError", "width must be a finite number in m"),
-    (lambda f: _design(n_crossbeams=True), "geometry.DesignError", "n_crossbeams"),
-    (lambda f: _design(n_crossbeams=9.0), "geometry.DesignError", "n_crossbeams must be an integer"),
-    (lambda f: _design(alpha=float("inf")), "geometry.DesignError", "alpha"),
+    (lambda f: load_design(nu="0.3"), "geometry.DesignError", "nu must be a number in -"),
+    (lambda f: load_design(E=True), "geometry.DesignError", "E must be a number in Pa"),
+    (lambda f: load_design(width=float("nan")), "geometry.DesignError", "width must be a finite number in m"),
+    (lambda f: load_design(n_crossbeams=True), "geometry.DesignError", "n_crossbeams"),
+    (lambda f: load_design(n_crossbeams=9.0), "geometry.DesignError", "n_crossbeams must be an integer"),
+    (lambda f: load_design(alpha=float("inf")), "geometry.DesignError", "alpha"),
     (lambda f: _from_dict({"nu": "0.3"}), "geometry.DesignError", "nu"),
     (lambda f: _from_dict({"n_crossbeams": float("nan")}), "geometry.DesignError", "n_crossbeams"),
     (lambda f: _from_dict(["nu"]), "geometry.DesignError", "field: value pairs"),
     (lambda f: _from_dict({"shape": 1}), "geometry.DesignError", "unknown design field"),
-    (lambda f: _design().check_label(True), "geometry.DesignError", "node label True"),
-    (lambda f: _design().check_label(5.0), "geometry.DesignError", "node label 5.0"),
+    (lambda f: load_design().check_label(True), "geometry.DesignError", "node label True"),
+    (lambda f: load_design().check_label(5.0), "geometry.DesignError", "node label 5.0"),
     (lambda f: _quantity("10 mm"), "geometry.QuantityError", "without a space"),
     (lambda f: _quantity("2N"), "geometry.QuantityError", "not a unit of m"),
     (lambda f: _quantity(float("nan")), "geometry.QuantityError", "finite"),

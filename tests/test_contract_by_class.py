@@ -494,13 +494,13 @@ def test_numpy_warnings_never_reach_the_user(capsys, monkeypatch):
 
     from validation.cli import beam
 
-    real = beam._exit_code
+    real = beam.exit_code
 
     def noisy(*a):
         np.log(np.zeros(1))  # a RuntimeWarning inside a command
         return real(*a)
 
-    monkeypatch.setattr(beam, "_exit_code", noisy)
+    monkeypatch.setattr(beam, "exit_code", noisy)
     with warnings.catch_warnings(record=True) as shown:  # what a user's terminal would print
         warnings.simplefilter("always")
         code, out, err = _run(capsys, ["sense", "--node", "5", "--disp", "2mm"])

@@ -6,6 +6,7 @@
     finray solve frame.json [--json]
     finray estimate --markers FILE [--json]   (contacts from marker displacements)
     finray estimate --markers FILE --stream   (one JSON frame of marker observations per stdin line)
+    finray estimate --place N --layout FILE.csv  (N markers on the side face placed by the estimator's covariance)
     finray estimate-validate --out DIR [--quick]
     finray snap --out DIR [--quick]           (the tip cases past their snap, both models)
     finray reference --node 5 --disp 10mm [--quick] [--json]
@@ -32,13 +33,8 @@ import argparse
 import logging
 import sys
 
-from validation.cli.beam import (
-    model_options,
-    run_estimate,
-    run_push,
-    run_sense,
-    run_solve,
-)
+from validation.cli.beam import model_options, run_push, run_sense, run_solve
+from validation.cli.estimate import run_estimate
 from validation.cli.guard import CliError, check_paths, guarded
 
 log = logging.getLogger(__name__)
@@ -96,10 +92,18 @@ def build_parser(light: bool = False) -> argparse.ArgumentParser:
     f.add_argument("--json", action="store_true")
     f.set_defaults(func=run_solve)
 
+    from geometry.inputs import Count
+
     e = sub.add_parser("estimate", help="contact forces and heights on the front face from marker observations")
-    e.add_argument("--markers", required=True, metavar="FILE",
+    e.add_argument("--markers", metavar="FILE",
                    help="marker file (CSV or JSON, mm): the material points, their observed positions or "
                         "displacements and standard deviations (docs/markers.md)")
+    e.add_argument("--place", type=Count("--place", 2, 60), default=None, metavar="N",
+                   help="instead of estimating: choose N markers (2..60) on the centre lines of all members by the "
+                        "estimator's covariance (A-optimal at one and two contacts) and write them to --layout")
+    e.add_argument("--layout", metavar="FILE.csv", help="with --place: the marker file to write (CSV, zero "
+                   "displacements)")
+    e.add_argument("--sigma", default="0.05mm", help="with --place: the markers' standard deviation (default 0.05mm)")
     e.add_argument("--stream", action="store_true",
                    help="read one JSON object per stdin line, {\"disp_mm\": [[ux, uy], ...]} or {\"pos_mm\": "
                         "[[x, y], ...]} for the file's markers (optionally \"sigma_mm\"), write one JSON line per "

@@ -53,7 +53,7 @@ def model_options(p: argparse.ArgumentParser) -> None:
                    help="solver backend (default: numpy for one call, the compiled one for --stream)")
 
 
-def _design(path):
+def load_design(path):
     from geometry import FinRayDesign
 
     return FinRayDesign.load(path) if path else FinRayDesign()
@@ -99,10 +99,10 @@ def _mesh_option(text: str):
 
 def beam_model(args, design=None):
     """The co-rotational model selected by the CLI options (the packaged calibrated default)."""
-    return beam_spec(args).build(design or _design(args.design))
+    return beam_spec(args).build(design or load_design(args.design))
 
 
-def _backend(args, stream: bool = False) -> str:
+def backend_of(args, stream: bool = False) -> str:
     import os
 
     if args.backend is not None:
@@ -112,7 +112,7 @@ def _backend(args, stream: bool = False) -> str:
     return "auto" if stream else "numpy"
 
 
-def _model_json(model) -> dict:
+def model_json(model) -> dict:
     return {"model": model.description, "model_spec": None if model.spec is None else model.spec.to_dict()}
 
 
@@ -129,7 +129,7 @@ def _pairs(args, values, unit, name):
     if len(args.node) != len(values):
         raise CliError(f"give one {name} per --node ({len(args.node)} nodes, {len(values)} values)")
     out = np.array([parse_quantity(v, unit, f"--{name}") for v in values])
-    return check_load(out, unit, f"--{name}", _design(args.design))
+    return check_load(out, unit, f"--{name}", load_design(args.design))
 
 
 def check_load(out, unit: str, name: str, design):
@@ -162,7 +162,7 @@ def run_sense(args) -> int:
     model = beam_model(args)
     disp = _pairs(args, args.disp, "m", "disp")
     kw = {} if args.steps is None else {"n_inc": args.steps}
-    res = sense(model, args.node, disp, contact=args.contact, method=args.method, backend=_backend(args), **kw)
+    res = sense(model, args.node, disp, contact=args.contact, method=args.method, backend=backend_of(args), **kw)
     if args.plot:
         from validation.report.figures import plot_finger
 
@@ -170,7 +170,7 @@ def run_sense(args) -> int:
                     title=f"sense: {model.description}")
     if args.json:
         out = res.to_json()
-        out.update(_model_json(model))
+        out.update(model_json(model))
         print(json.dumps(out, indent=2))
     elif not res.converged:  # no value to print: one line, where and why
         print(f"finray sense: no solution: {res.message}", file=sys.stderr)
@@ -187,10 +187,10 @@ def run_sense(args) -> int:
         print(f"state {'stable' if res.stable else 'NOT STABLE'} with the contact displacements held")
         print("converged by arc length through the critical points above" if res.critical_points
               else f"converged: {res.message}")
-    return _exit_code(res.converged, res.strain)
+    return exit_code(res.converged, res.strain)
 
 
-def _exit_code(converged: bool, strain) -> int:
+def exit_code(converged: bool, strain) -> int:
     """0 for a converged state within the beam model's validity; 1 (with one line on stderr) otherwise."""
     if not converged:
         return 1
@@ -206,14 +206,14 @@ def run_push(args) -> int:
     model = beam_model(args)
     forces = _pairs(args, args.force, "N", "force")
     kw = {} if args.steps is None else {"n_inc": args.steps}
-    res = push(model, args.node, forces, backend=_backend(args), **kw)
+    res = push(model, args.node, forces, backend=backend_of(args), **kw)
     if args.plot:
         from validation.report.figures import plot_finger
 
         plot_finger(model, res.solve.u, res.labels, res.forces_N, args.plot, title=f"push: {model.description}")
     if args.json:
         out = res.to_json()
-        out.update(_model_json(model))
+        out.update(model_json(model))
         print(json.dumps(out, indent=2))
     else:
         print(f"model: {model.description}")
@@ -223,7 +223,7 @@ def run_push(args) -> int:
         tx, ty = res.tip_displacement_m
         print(f" tip {'':>10} {tx * 1e3:>10.4f} {ty * 1e3:>10.4f}")
         print(f"{'converged' if res.converged else 'NOT CONVERGED'}: {res.message}")
-    return _exit_code(res.converged, res.strain)
+    return exit_code(res.converged, res.strain)
 
 
 def _stream_sample(line: str, n: int, design=None) -> list:
@@ -252,10 +252,10 @@ def _run_stream(args) -> int:
 
     if args.disp:
         raise CliError("--stream reads the displacements from stdin: leave out --disp")
-    design = _design(args.design)
+    design = load_design(args.design)
     model = beam_model(args, design)
     kw = {} if args.steps is None else {"n_inc": args.steps}
-    sensor = Sensor(model, args.node, contact=args.contact, backend=_backend(args, stream=True), **kw)
+    sensor = Sensor(model, args.node, contact=args.contact, backend=backend_of(args, stream=True), **kw)
     code = 0
     for k, line in enumerate(sys.stdin, start=1):
         if not line.strip():
@@ -268,98 +268,6 @@ def _run_stream(args) -> int:
             out = {"sample": k, "error": str(exc), "converged": False}
             code = 2
         out["sample"] = k
-        sys.stdout.write(json.dumps(out) + "\n")
-        sys.stdout.flush()
-    return code
-
-
-def run_estimate(args) -> int:
-    """``estimate``: one frame from the marker file, or ``--stream`` frames from stdin (exit 1 if one failed)."""
-    from corot.estimate import MarkerEstimator
-    from corot.markers import read_markers
-
-    design = _design(args.design)
-    markers = read_markers(args.markers, design)
-    model = beam_model(args, design)
-    est = MarkerEstimator(model, markers, design, max_contacts=args.max_contacts, friction=args.friction,
-                          backend=_backend(args, stream=args.stream))
-    if args.stream:
-        return _run_estimate_stream(est, markers, design)
-    res = est.update(markers.disp_m, markers.sigma_m)
-    if args.json:
-        out = res.to_json()
-        out.update(_model_json(model))
-        out["markers"] = markers.n
-        print(json.dumps(out, indent=2))
-    elif res.ok:
-        print(f"model: {model.description}; {markers.n} markers ({markers.name})")
-        print(f"{'contact':>7} {'force [N]':>10} {'± 1σ':>8} {'height [mm]':>12} {'± 1σ':>8}"
-              + (f" {'tangential [N]':>15} {'± 1σ':>8}" if args.friction else ""))
-        for i in range(res.n_contacts):
-            line = (f"{i + 1:>7} {res.forces_N[i]:>10.5f} {res.force_sigma_N[i]:>8.5f} {res.heights_m[i] * 1e3:>12.3f}"
-                    f" {res.height_sigma_m[i] * 1e3:>8.3f}")
-            if args.friction:
-                line += f" {res.tangential_N[i]:>15.5f} {res.tangential_sigma_N[i]:>8.5f}"
-            print(line)
-        print(res.message)
-    else:
-        print(f"{res.status.upper()}: {res.message}")
-    return 0 if res.ok else 1
-
-
-def _frame(line: str, markers, design):
-    """(disp (n, 2) [m], sigma (n, 2) [m] or None) of one stream line (see ``finray estimate --help``)."""
-    import numpy as np
-
-    from corot.markers import check_mm
-    from geometry.inputs import InputError, loads_json
-
-    n = markers.n
-    try:
-        d = loads_json(line, "the line")
-    except InputError as exc:
-        raise CliError(str(exc)) from None
-    if not isinstance(d, dict) or (("disp_mm" in d) == ("pos_mm" in d)):
-        raise CliError("a frame must be a JSON object with disp_mm or pos_mm: [[ux, uy], ...] in mm, one pair per "
-                       "marker")
-    key = "disp_mm" if "disp_mm" in d else "pos_mm"
-    v = d[key]
-    if not (isinstance(v, list) and len(v) == n and all(isinstance(p, list) and len(p) == 2 for p in v)):
-        raise CliError(f"{key} must be a list of {n} [x, y] pairs of numbers (mm), one per marker of {markers.name}")
-    v = np.array([[check_mm(x, key, f"marker {i + 1}") for x in p] for i, p in enumerate(v)], dtype=float) * 1e-3
-    if v.shape != (n, 2) or not np.all(np.isfinite(v)):
-        raise CliError(f"{key} must be {n} finite [x, y] pairs (mm), one per marker of {markers.name}, got shape "
-                       f"{v.shape}")
-    if key == "pos_mm":
-        v = v - markers.material_points(design)
-    sigma = None
-    if "sigma_mm" in d:
-        s = d["sigma_mm"]
-        flat = s if isinstance(s, list) else [s]
-        flat = [y for x in flat for y in (x if isinstance(x, list) else [x])]
-        vals = [check_mm(x, "sigma_mm", "the frame") for x in flat]
-        try:
-            sigma = np.broadcast_to(np.reshape(np.array(vals, dtype=float), np.shape(s)) * 1e-3, (n, 2)).copy()
-        except ValueError:
-            raise CliError(f"sigma_mm must be a number, or one or two per marker (mm), for {n} markers") from None
-    return v, sigma
-
-
-def _run_estimate_stream(est, markers, design) -> int:
-    from corot import ModelError
-
-    code = 0
-    for k, line in enumerate(sys.stdin, start=1):
-        if not line.strip():
-            continue
-        try:
-            disp, sigma = _frame(line, markers, design)
-            out = est.update(disp, sigma).to_json()
-            code = max(code, 0 if out["status"] == "ok" else 1)
-        except (CliError, ModelError) as exc:
-            out = {"frame": k, "status": "bad input", "error": str(exc)}
-            code = 2
-        out["frame"] = k
         sys.stdout.write(json.dumps(out) + "\n")
         sys.stdout.flush()
     return code
@@ -386,4 +294,4 @@ def run_solve(args) -> int:
         for i, (d, r) in enumerate(zip(disp, reac)):
             print(f"{i:>4} " + " ".join(f"{v:>12.5g}" for v in (*d, *r)))
         print(f"{'converged' if res.converged else 'NOT CONVERGED'}: {res.message}")
-    return _exit_code(res.converged, res.strain)
+    return exit_code(res.converged, res.strain)

@@ -27,7 +27,6 @@ def register(sub) -> None:
 
 def _case(args, design):
     from geometry import parse_quantity
-
     from validation.studies.grasp import GraspCase
 
     if args.height is not None and args.node is not None:
@@ -43,7 +42,6 @@ def _case(args, design):
 
 def _run(args) -> int:
     from geometry import FinRayDesign
-
     from validation.studies.grasp import evaluate_case, run_study
 
     design = FinRayDesign.load(args.design) if args.design else FinRayDesign()

@@ -24,8 +24,8 @@ from validation.family import design_cases
 from validation.fit.calibration import calibration_spec
 from validation.fit.depth_fit import idealisation_note
 from validation.fit.joint_fit import family_references
-from validation.run.beam import beam_row
 from validation.report import family as fr
+from validation.run.beam import beam_row
 
 log = logging.getLogger(__name__)
 

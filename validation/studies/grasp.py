@@ -10,7 +10,7 @@ For one :class:`GraspCase` (object, radius, height, indentations, μ_f):
    node whose height lies in the contact patch widened by a quarter pitch, else the single node nearest the
    point of action. A patch that covers two or more nodes is taken as **several contacts**, one per node,
    each prescribed with its own displacement (no distributed load);
-3. the reference displacement of the front face at each chosen node's height (``estimate_study.sample_field``)
+3. the reference displacement of the front face at each chosen node's height (``validation.studies.marker_layouts.sample_field``)
    is prescribed at that node of the packaged beam model (``corot.spec.DEFAULT``): u_x only when frictionless
    (the node slides, ``corot.sense``), u_x and u_y with friction (both components prescribed, so the beam model
    returns a tangential force too);
@@ -50,7 +50,7 @@ from reference_fem.contact.grasp import GraspOptions, GraspProblem
 from reference_fem.mesh import build_mesh
 from validation.run.cache import DiskCache, default_cache_dir
 from validation.run.jobs import code_version
-from validation.studies.markers import sample_field
+from validation.studies.marker_layouts import sample_field
 
 __all__ = ["GraspCase", "reference_grasp", "displaced_finger", "DisplacedFinger", "chosen_nodes", "beam_forces",
            "evaluate_case", "study_cases", "run_study"]
