@@ -62,7 +62,6 @@ def designs(draw):
         E=draw(st.floats(1e7, 5e7)),
         nu=draw(st.floats(0.3, 0.45)),
         R_node=draw(st.floats(0.4 * mm, 0.9 * mm)),
-        mu=draw(st.floats(0.2, 0.6)),
         alpha=draw(st.floats(-0.2, 0.2)),
     )
     try:
