@@ -48,4 +48,4 @@ def test_each_counter_finds_what_breaks_its_rule(tmp_path, monkeypatch):
     assert [s.split()[1] for s in rules.private_imports(mods)] == ["validation.b._hidden"]
     assert [s.split()[1] for s in rules.function_imports(mods)] == ["validation.c"]  # not the CLI's
     assert [s.split()[1] for s in rules.long_functions(mods)] == ["g"]
-    assert [s.split()[0] for s in rules.large_validation_modules(mods)] == ["validation/c.py"]
+    assert [s.split()[0] for s in rules.large_validation_modules(mods)] == [str(Path("validation", "c.py"))]

@@ -13,10 +13,15 @@ TOP = ("docs", "geometry", "corot", "reference_fem", "validation", "benchmarks",
 CITATION = re.compile(r"(?<![\w./-])((?:%s)/[\w./-]*\w\.(?:py|md|json|csv|txt|toml))" % "|".join(TOP))
 
 
+#: What the documentation build writes (docs/conf.py): neither a source nor a path that must exist before it.
+BUILT = ("docs/_generated/", "docs/_build/")
+
+
 def _sources():
     for folder in TOP:
-        yield from (ROOT / folder).rglob("*.py")
-        yield from (ROOT / folder).rglob("*.md")
+        for path in [*(ROOT / folder).rglob("*.py"), *(ROOT / folder).rglob("*.md")]:
+            if not path.relative_to(ROOT).as_posix().startswith(BUILT):
+                yield path
     yield ROOT / "README.md"
 
 
@@ -26,7 +31,7 @@ def test_every_cited_path_exists():
     for src in _sources():
         for path in CITATION.findall(src.read_text(encoding="utf-8")):
             n += 1
-            if not (ROOT / path).exists():
+            if not (ROOT / path).exists() and not path.startswith(BUILT):
                 missing.append(f"{src.relative_to(ROOT)} cites {path}")
     assert n > 20  # the scan finds the citations at all (the docs alone cite more than that)
     assert not missing, "\n".join(missing)

@@ -478,6 +478,9 @@ def test_numba_caches_in_a_temporary_folder_when_nothing_is_writable(monkeypatch
     folder = cli_guard.numba_cache_dir(writable=lambda path: False)
     assert folder is not None and Path(folder).is_dir() and os.access(folder, os.W_OK)
     assert cli_guard.numba_cache_dir(writable=lambda path: True) is None
+    asked = []
+    cli_guard.numba_cache_dir(writable=lambda path: asked.append(path) or True)
+    assert asked and all(p.parent.is_dir() for p in asked), asked  # it asks about the packages' own folders
 
 
 # ====================================================================== 10. nothing foreign in the output

@@ -248,7 +248,7 @@ def numba_cache_dir(writable=_writable) -> str | None:
     numba has a place (or ``NUMBA_CACHE_DIR`` is set)."""
     if os.environ.get("NUMBA_CACHE_DIR"):
         return None
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[2]  # the folder that holds the packages
     if all(writable(root / pkg / "__pycache__") for pkg in ("corot", "reference_fem", "reference_fem/solid3d")):
         return None
     try:

@@ -41,7 +41,7 @@ __all__ = ["F_GRID", "WeightCurve", "weight_curves", "fit_law", "CellError", "va
 
 log = logging.getLogger(__name__)
 
-LAW_FILE = Path(__file__).parent / "data" / "depth_law.json"
+LAW_FILE = Path(__file__).resolve().parents[1] / "data" / "depth_law.json"
 #: the weights solved for the interpolation in f, besides the dataset's f = 0 and f = 1
 F_GRID = (0.25, 0.5, 0.75)
 #: nodes whose cells the fit and the targets count (the paper's averaged nodes)

@@ -41,7 +41,7 @@ __all__ = ["DepthCase", "MeshSpec3D", "COARSE", "coarse_cell", "training_cases",
 
 log = logging.getLogger(__name__)
 
-DATA_FILE = Path(__file__).parent / "data" / "depth_3d.json"
+DATA_FILE = Path(__file__).resolve().parents[1] / "data" / "depth_3d.json"
 FORMAT = 1
 #: displacement substeps of at most 3 mm: the waypoints 3, 6, 9 mm are single substeps; the
 #: converged state at a waypoint does not depend on it (same tolerance)
