@@ -50,10 +50,18 @@ from reference_fem.contact.grasp import GraspOptions, GraspProblem
 from reference_fem.mesh import build_mesh
 from validation.run.cache import DiskCache, default_cache_dir
 from validation.run.jobs import code_version
+from validation.studies.grasp_markers import (
+    MARKER_HEADER,
+    fmt_marker_cells,
+    grasp_layouts,
+    marker_rows,
+    marker_summary,
+    wants_markers,
+)
 from validation.studies.marker_layouts import sample_field
 
 __all__ = ["GraspCase", "reference_grasp", "displaced_finger", "DisplacedFinger", "chosen_nodes", "beam_forces",
-           "evaluate_case", "study_cases", "run_study"]
+           "evaluate_case", "evaluate_markers", "study_cases", "run_study"]
 
 log = logging.getLogger(__name__)
 
@@ -97,9 +105,11 @@ def _mesh(design, quick: bool):
 RECORD_FORMAT = 1
 
 
-def _key(design, case: GraspCase, mesh) -> str:
+def _key(design, case: GraspCase, mesh, points=None) -> str:
     d = {"format": RECORD_FORMAT, "case": asdict(case), "design": design.to_dict(), "n_vertex": mesh.n_vertex,
          "code": code_version()}
+    if points is not None:
+        d["points"] = np.round(np.asarray(points, float), 12).tolist()
     return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:24]
 
 
@@ -170,11 +180,13 @@ def beam_forces(model, labels, disp_xy: np.ndarray, mu_f: float):
     return res.F_ext[dofs], res.message
 
 
-def reference_record(design, case: GraspCase, mesh, cache_dir=None, out_dir=None) -> dict:
+def reference_record(design, case: GraspCase, mesh, cache_dir=None, out_dir=None, points=None) -> dict:
     """The reference side of ``case``, JSON-ready and cached: per waypoint the resultant, its point of action, the
     patch and the face displacement (u_x, u_y) at every contact node's height. With ``out_dir`` the figure and
-    VTU of the last waypoint are written there (the grasp is solved again if they are missing)."""
-    cache, key = DiskCache(cache_dir), _key(design, case, mesh)
+    VTU of the last waypoint are written there (the grasp is solved again if they are missing). With ``points``
+    (n, 2) [m] (material points, e.g. markers) each waypoint also holds the displacement there,
+    ``points_disp_m`` (n, 2) [m]; the points are part of the record's key."""
+    cache, key = DiskCache(cache_dir), _key(design, case, mesh, points)
     figure_missing = out_dir is not None and not (Path(out_dir) / f"{_stem(case)}.png").exists()
     hit = None if figure_missing else cache.get_record(key)
     if hit is not None:
@@ -188,6 +200,8 @@ def reference_record(design, case: GraspCase, mesh, cache_dir=None, out_dir=None
         ways.append({"indent_m": case.indent_m[j], "F_ref_N": [float(v) for v in res.force_N[j]],
                      "action_ref_m": float(res.action_s_m[j]), "patch_m": [float(v) for v in res.patch_m[j]],
                      "node_disp_m": sample_field(mesh, res.u[j], pts).tolist() if ok else None})
+        if points is not None:
+            ways[-1]["points_disp_m"] = sample_field(mesh, res.u[j], np.asarray(points, float)).tolist() if ok else None
     rec = {"case": asdict(case), "label": case.label, "converged": bool(res.converged), "message": res.message,
            "wall_time_s": res.wall_time_s, "waypoints": ways}
     if out_dir is not None and res.converged:
@@ -198,14 +212,32 @@ def reference_record(design, case: GraspCase, mesh, cache_dir=None, out_dir=None
     return rec
 
 
-def evaluate_case(design, case: GraspCase, mesh=None, model=None, cache_dir=None, out_dir=None) -> dict:
-    """Reference grasp (cached, :func:`reference_record`) and the paper's way at every waypoint of ``case``."""
+def evaluate_case(design, case: GraspCase, mesh=None, model=None, cache_dir=None, out_dir=None, points=None) -> dict:
+    """Reference grasp (cached, :func:`reference_record`, with the displacements at ``points`` if given) and the
+    paper's way at every waypoint of ``case``."""
     mesh = _mesh(design, case.quick) if mesh is None else mesh
     model = DEFAULT.build(design) if model is None else model
-    rec = dict(reference_record(design, case, mesh, cache_dir, out_dir))
+    rec = dict(reference_record(design, case, mesh, cache_dir, out_dir, points))
     rec["rows"] = [_row(design, model, w, case.mu_f) for w in rec["waypoints"]]
     if out_dir is not None and (Path(out_dir) / f"{_stem(case)}.png").exists():
         rec["figure"] = f"{_stem(case)}.png"
+    return rec
+
+
+def evaluate_markers(design, case: GraspCase, mesh=None, model=None, cache_dir=None, out_dir=None, layouts=None,
+                     seed=0) -> dict:
+    """:func:`evaluate_case` and, beside the paper's way, the marker way (``validation.studies.grasp_markers``):
+    24 side-face markers (``layouts``: {friction: MarkerSet}, default placed here, friction-aware when μ_f > 0),
+    10 noisy frames per waypoint at σ = 0.05 mm (seeded by ``seed``), in ``rec["markers"]`` (one per waypoint)."""
+    mesh = _mesh(design, case.quick) if mesh is None else mesh
+    model = DEFAULT.build(design) if model is None else model
+    friction = case.mu_f > 0
+    layouts = grasp_layouts(model, design, (friction,)) if layouts is None else layouts
+    markers = layouts[friction]
+    rec = evaluate_case(design, case, mesh, model, cache_dir, out_dir, points=markers.material_points(design))
+    rec["markers"] = marker_rows(model, design, markers, rec, seed)
+    rec["marker_layout"] = {"member": list(markers.member), "s_m": [float(v) for v in markers.s_m],
+                            "offset_m": [float(v) for v in markers.offset_m]}
     return rec
 
 
@@ -307,14 +339,20 @@ def write_table(records: list, out: Path, wall: float, pitch: float) -> Path:
              "Reference: rigid object pressed into the continuum finger (penalty + Uzawa contact, Coulomb friction); "
              "beam model (packaged default) from the reference displacements of the contact nodes nearest the patch "
              "(several contacts when the patch covers several nodes). Errors: normal force (relative), tangential "
-             "force (relative to the normal force), resultant height [mm].", "",
+             "force (relative to the normal force), resultant height [mm]. Beside it (cylinder r = 15 mm, frictionless at "
+             "nodes 3–7 and between, and mu_f = 0.5), the marker estimator on 24 side-face markers placed by its "
+             "covariance (friction-aware with friction), 10 noisy frames per waypoint at σ = 0.05 mm: the same "
+             "errors per frame, their RMS and largest over the frames that are ok.", "",
              "| object | r [mm] | height [mm] | mu_f | indent [mm] | F_n ref [N] | F_t ref [N] | nodes | "
              "normal err [%] | tangential err [% of F_n] | height err [mm] | patch [mm] | normal err, u_x and u_y "
              "[%] |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines[-2] += " " + " | ".join(MARKER_HEADER) + " |"
+    lines[-1] += "---|" * len(MARKER_HEADER)
     for rec in records:
-        lines += [_fmt_row(rec, r) for r in rec["rows"]]
-    lines += [""] + _summary(records, pitch)
+        marks = rec.get("markers") or [None] * len(rec["rows"])
+        lines += [_fmt_row(rec, r) + fmt_marker_cells(m) for r, m in zip(rec["rows"], marks)]
+    lines += [""] + _summary(records, pitch) + marker_summary(records)
     bad = [rec["label"] + ": " + rec["message"] for rec in records if not rec["converged"]]
     lines += [f"Not converged: {'; '.join(bad)}" if bad else "Every reference grasp converged.",
               f"Wall time {wall:.0f} s.", ""]
@@ -325,16 +363,24 @@ def write_table(records: list, out: Path, wall: float, pitch: float) -> Path:
     return out / "grasp.md"
 
 
-def run_study(out, design, quick: bool = True, cache_dir=None) -> Path:
-    """Every case of :func:`study_cases`, the table and one figure and VTU per case in ``out``."""
+def run_study(out, design, quick: bool = True, cache_dir=None, cases=None) -> Path:
+    """Every case of :func:`study_cases` (or ``cases``), the table and one figure and VTU per case in ``out``; the
+    marker way (:func:`evaluate_markers`) on the cases of ``grasp_markers.wants_markers``."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     mesh = _mesh(design, quick)
     model = DEFAULT.build(design)
     cache_dir = default_cache_dir() if cache_dir is None else cache_dir
+    cases = study_cases(design, quick) if cases is None else list(cases)
+    pitch = design.crossbeam_spacing
+    marked = [wants_markers(asdict(c), pitch) for c in cases]
+    layouts = grasp_layouts(model, design, sorted({c.mu_f > 0 for c, m in zip(cases, marked) if m}))
     records = []
-    for case in study_cases(design, quick):
+    for case, m in zip(cases, marked):
         log.info("grasp study: %s", case.label)
-        records.append(evaluate_case(design, case, mesh, model, cache_dir, out_dir=out))
+        if m:
+            records.append(evaluate_markers(design, case, mesh, model, cache_dir, out, layouts, seed=len(records)))
+        else:
+            records.append(evaluate_case(design, case, mesh, model, cache_dir, out_dir=out))
     return write_table(records, out, time.perf_counter() - t0, design.crossbeam_spacing)
