@@ -37,7 +37,8 @@ N_FRAMES = 10
 
 #: table columns of the marker way (one cell each, :func:`fmt_marker_cells`)
 MARKER_HEADER = ("markers (24, σ = 0.05 mm): ok frames", "normal err RMS [%]", "normal err max [%]",
-                 "height err max [mm]", "tangential err max [% of F_n]")
+                 "height err max [mm]", "tangential err max [% of F_n]",
+                 "noise-free frame: normal [%] / height [mm] / tangential [% of F_n] err", "reported 1σ of T [% of F_n]")
 
 
 def grasp_layouts(model, design, frictions=(False, True)) -> dict:
@@ -81,10 +82,12 @@ def _aggregate(frames: list, n: int) -> dict:
 def marker_rows(model, design, markers, rec: dict, seed=0) -> list[dict]:
     """Per waypoint of the reference record ``rec`` (with ``points_disp_m`` at ``markers``' material points), the
     marker way's scores over :data:`N_FRAMES` noisy frames (:func:`_aggregate` keys: frames, frames_ok, normal_rms,
-    normal_max, height_mm_rms, height_mm_max, tangential_rms, tangential_max, n_contacts; and the frames' messages
-    where a frame failed)."""
+    normal_max, height_mm_rms, height_mm_max, tangential_rms, tangential_max, n_contacts; the frames' messages
+    where a frame failed, ``failed``; with friction the mean reported 1σ of ΣT over F_x,ref, ``tangential_sigma``;
+    and the scores of the noise-free frame by a separate estimator, ``noise_free``: the bias without the noise)."""
     friction = rec["case"]["mu_f"] > 0
     est = MarkerEstimator(model, markers, design, friction=friction)
+    clean_est = MarkerEstimator(model, markers, design, friction=friction)
     rng = np.random.default_rng(seed)
     sig = np.full((markers.n, 2), SIGMA_M)
     rows = []
@@ -98,14 +101,20 @@ def marker_rows(model, design, markers, rec: dict, seed=0) -> list[dict]:
         if clean.shape != (markers.n, 2):
             raise ValueError(f"the record's marker displacements have shape {clean.shape}, the layout {markers.n} "
                              f"markers: the record was sampled at other points")
-        F_ref, frames, failed = np.asarray(way["F_ref_N"], float), [], []
+        F_ref, frames, failed, sig_t = np.asarray(way["F_ref_N"], float), [], [], []
         for _ in range(N_FRAMES):
             e = est.update(clean + rng.normal(0.0, SIGMA_M, clean.shape), sig)
             if e.ok and e.n_contacts > 0:
                 frames.append(_score(e, F_ref, way["action_ref_m"]))
+                sig_t.append(float(np.sqrt(np.sum(e.tangential_sigma_N**2))) / F_ref[0])
             else:
                 failed.append(e.message)
         row = _aggregate(frames, N_FRAMES)
+        if friction and sig_t:
+            row["tangential_sigma"] = float(np.mean(sig_t))
+        e0 = clean_est.update(clean, sig)  # its own estimator: the noisy stream is not warm-started from it
+        if e0.ok and e0.n_contacts > 0:
+            row["noise_free"] = _score(e0, F_ref, way["action_ref_m"])
         if failed:
             row["failed"] = failed
         rows.append(row)
@@ -115,11 +124,14 @@ def marker_rows(model, design, markers, rec: dict, seed=0) -> list[dict]:
 def fmt_marker_cells(m: dict | None) -> str:
     """The marker way's cells of one table row (blank where the study did not run it)."""
     if m is None:
-        return " | | | | |"
+        return " |" * len(MARKER_HEADER)
     if "frames_ok" not in m or m["frames_ok"] == 0:
-        return f" {m.get('reason', 'no frame ok')} | | | | |"
+        return f" {m.get('reason', 'no frame ok')} |" + " |" * (len(MARKER_HEADER) - 1)
+    c = m.get("noise_free")
+    clean = "–" if c is None else f"{100 * c['normal']:+.2f} / {c['height_mm']:+.2f} / {100 * c['tangential']:+.2f}"
+    sig_t = f"{100 * m['tangential_sigma']:.1f}" if "tangential_sigma" in m else "–"
     return (f" {m['frames_ok']}/{m['frames']} | {100 * m['normal_rms']:.2f} | {100 * m['normal_max']:.2f} | "
-            f"{m['height_mm_max']:.2f} | {100 * m['tangential_max']:.2f} |")
+            f"{m['height_mm_max']:.2f} | {100 * m['tangential_max']:.2f} | {clean} | {sig_t} |")
 
 
 def marker_summary(records: list) -> list[str]:
@@ -142,7 +154,10 @@ def marker_summary(records: list) -> list[str]:
     sel = rows(lambda mu: mu == 0.5)
     if sel:
         t = np.array([m["tangential_max"] for _, m in sel])
+        c = np.array([abs(m["noise_free"]["tangential"]) for _, m in sel if "noise_free" in m])
+        s = np.array([m.get("tangential_sigma", np.nan) for _, m in sel])
         out.append(f"Markers with friction, mu_f = 0.5: |tangential error| largest {t.max():.3f} x F_n, "
                    f"{np.count_nonzero(t <= 0.1)} of {len(t)} waypoints within 0.1 x F_n in every frame "
-                   f"(target: all).")
+                   f"(target: all); on the noise-free frames largest {c.max() if len(c) else np.nan:.3f} x F_n; "
+                   f"the estimator's reported 1σ of T {np.nanmin(s):.3f}..{np.nanmax(s):.3f} x F_n.")
     return out
