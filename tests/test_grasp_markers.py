@@ -12,6 +12,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from corot.markers import MarkerSet
 from corot.spec import DEFAULT
 from geometry import FinRayDesign
 from validation.studies.grasp import GraspCase, evaluate_markers, write_table
@@ -46,8 +47,6 @@ def test_marker_columns_in_the_table(marker_record, tmp_path):
 
 def test_record_sampled_elsewhere_is_refused(marker_record):
     design, rec = marker_record
-    from corot.markers import MarkerSet
-
     other = MarkerSet(member=("front",) * 3, s_m=np.array([0.02, 0.04, 0.06]), offset_m=np.zeros(3),
                       disp_m=np.zeros((3, 2)), sigma_m=np.full((3, 2), 0.05e-3))
     with pytest.raises(ValueError, match="other points"):
