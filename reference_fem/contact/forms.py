@@ -2,6 +2,8 @@
 
 Normal part: penalty with augmented-Lagrangian (Uzawa) updates
 ---------------------------------------------------------------
+The pressure [Pa] (force per reference area)::
+
     p = ⟨λ_N − ε_N g⟩₊                              pressure [Pa] (force per reference area)
 
 with g the obstacle's signed distance of the point's current position x,
@@ -12,11 +14,11 @@ tends to zero whatever ε_N (Wriggers 2006, Computational Contact Mechanics,
 §6.3; Simo & Laursen 1992).
 
 Tangential part: Coulomb friction by return mapping
---------------------------------------------------
+---------------------------------------------------
 The point's previous converged position, carried with the obstacle's rigid
 motion to the new pose, is x̃ = c' + R' Rᵀ (x_old − c). Its slip increment
 along the tangent τ = (−n_y, n_x) is Δg_T = τ·(x − x̃), and with the
-tangential traction t_old of the last step (a force per area along τ)
+tangential traction t_old of the last step (a force per area along τ)::
 
     t_tr = t_old − ε_T Δg_T                         (elastic predictor, stick)
     t_T  = t_tr                    if |t_tr| <= μ_f p  (stick)
@@ -24,7 +26,7 @@ tangential traction t_old of the last step (a force per area along τ)
 
 (Wriggers 2006, §5.2 and Eq. 10.35 for the 2D return map). The traction on
 the finger is t = p n + t_T τ [Pa], and the contact force on its DOFs is
-f_c = Σ_gp w N_a t. Its consistent tangent uses ∂t/∂x (2×2 per point):
+f_c = Σ_gp w N_a t. Its consistent tangent uses ∂t/∂x (2×2 per point)::
 
     ∂(p n)/∂x   = −ε_N n nᵀ + p H                    (H = ∂n/∂x, the obstacle's curvature)
     ∂t_tr/∂x    = −ε_T (τ + (J H)ᵀ (x − x̃))ᵀ,  J the 90° rotation (∂τ/∂x = J H)

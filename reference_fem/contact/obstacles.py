@@ -2,7 +2,7 @@
 
 Each shape is written in its own body frame (ξ, η) and placed by a
 :class:`Pose` (translation c [m], rotation θ [rad]): x = c + R(θ) ξ. For a
-point x of the finger's boundary the obstacle gives
+point x of the finger's boundary the obstacle gives::
 
     g(x)   signed distance to its surface [m]: > 0 outside, < 0 inside (penetration)
     n(x)   the unit outward normal at the closest surface point, n = ∇g [-]
@@ -17,9 +17,11 @@ exact (the closest point of a convex set is unique).
 
 Shapes, in the body frame
 -------------------------
-``Cylinder(radius)``      a disc of radius r centred at the origin.
-``Plate()``               the half plane ξ <= 0, face ξ = 0, outward normal +ξ.
-``BoxCorner(radius)``     a right-angled box corner whose bisector is +ξ, its rounded edge's
+::
+
+    Cylinder(radius)      a disc of radius r centred at the origin.
+    Plate()               the half plane ξ <= 0, face ξ = 0, outward normal +ξ.
+    BoxCorner(radius)     a right-angled box corner whose bisector is +ξ, its rounded edge's
                           apex at the origin (the box fills ξ <= 0 between the faces at ±45°).
 """
 
