@@ -187,9 +187,11 @@ class ReferenceMesh:
                               f"{hi * 1e3:.4g} mm")
         return pad
 
-    #: Derived objects a mesh keeps (its skfem mesh, pad systems, step scales): at most this many, the least
-    #: recently used dropped first.
-    MEMO_SIZE = 32
+    #: Derived objects a mesh keeps (its skfem mesh and P2 discretisation, a pad system with its symbolic
+    #: factorisation per loaded pad set, step scales): at most this many, the least recently used dropped
+    #: first. A study's worker meets a few dozen pad sets per mesh (Tables II-IV: about 40 keys), which the
+    #: bound must hold, or every job re-analyses its pads.
+    MEMO_SIZE = 256
 
     def memo(self, key, make):
         """``make()``, kept on this mesh under ``key`` (bounded by :data:`MEMO_SIZE`, least recently used
