@@ -39,7 +39,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from geometry.critical import Snap
+from geometry.critical import Snap, format_controlled
 
 from .assembly import SingularTangent, assemble_vector, evaluate, matvec_elements
 from .path import Loading, Newton, PathProblem
@@ -50,14 +50,6 @@ log = logging.getLogger(__name__)
 
 DEFAULT_EPS = 1e-4  # the imperfection factor ε of docs/snap.md
 MAX_TURN = np.cos(np.radians(20.0))  # a step whose tangent turns by more is cut back
-
-
-def _fmt(values, dofs) -> str:
-    """Controlled values in mm (translations) or SI, for messages."""
-    values = np.asarray(values, float)
-    if len(dofs) and np.all(np.asarray(dofs) % 3 != 2):
-        return "[" + ", ".join(f"{x * 1e3:.4f}" for x in values) + "] mm"
-    return "[" + ", ".join(f"{x:.6g}" for x in values) + "]"
 
 
 @dataclass(frozen=True)
@@ -90,7 +82,7 @@ class CriticalPoint:
 
     def describe(self) -> str:
         return (f"{'limit point' if self.kind == 'limit' else 'bifurcation'} at "
-                f"{_fmt(self.displacement, self.controlled)} (lambda = {self.lam:.6g}, reactions "
+                f"{format_controlled(self.displacement, self.controlled)} (lambda = {self.lam:.6g}, reactions "
                 f"{np.round(self.reactions, 4).tolist()}), mode in {', '.join(self.members)}")
 
     def __repr__(self) -> str:
@@ -464,7 +456,7 @@ class _Walk:
     def fail(self, why) -> Outcome:
         last, c = self.points[-1][1], self.p.c
         return Outcome(False, f"{why}; the path was followed to lambda = {last.lam:.6g} "
-                              f"({_fmt(self.p.uc(last.lam), c)}, {last.n_neg} negative eigenvalues)",
+                              f"({format_controlled(self.p.uc(last.lam), c)}, {last.n_neg} negative eigenvalues)",
                        [P for _, P in self.points], tuple(cp for _, cp in self.cps), self.snap, False, self.p.f)
 
     def restart(self, A, cp, before, eps, max_restarts):

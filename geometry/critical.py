@@ -20,10 +20,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Snap"]
+__all__ = ["format_controlled", "Snap"]
 
 
-def _fmt(values, dofs) -> str:
+def format_controlled(values, dofs) -> str:
     """Controlled values in mm (translations: ``dofs`` None or none of them a rotation) or SI, for messages."""
     values = np.asarray(values, float)
     if dofs is None or (len(dofs) and np.all(np.asarray(dofs) % 3 != 2)):
@@ -68,8 +68,8 @@ class Snap:
 
     def describe(self) -> str:
         to = "" if np.allclose(self.displacement_to, self.displacement_from, rtol=0, atol=1e-12) else \
-            f" (the stable branch first at {_fmt(self.displacement_to, self.controlled)})"
-        return (f"snapped at {_fmt(self.displacement_from, self.controlled)}: reactions "
+            f" (the stable branch first at {format_controlled(self.displacement_to, self.controlled)})"
+        return (f"snapped at {format_controlled(self.displacement_from, self.controlled)}: reactions "
                 f"{np.round(self.reactions_before, 4).tolist()} -> {np.round(self.reactions_after, 4).tolist()}"
                 f"{to}, drop {np.round(self.force_drop, 4).tolist()}")
 
