@@ -54,6 +54,17 @@ def code_version(roots=None) -> str:
     return h.hexdigest()[:16]
 
 
+def record_key(payload: dict, n_hex: int = 32) -> str:
+    """Cache key of a study's own record: ``payload`` (JSON-ready: the case, the mesh, the study's format)
+    with the :func:`code_version` of the code that produced it.
+
+    Every cache outside :class:`ReferenceJob` (the marker study's fields, the 3D dataset's parts, the grasp
+    records) is keyed here, so that no cached result outlives the code that produced it.
+    """
+    blob = json.dumps({"payload": payload, "code": code_version()}, sort_keys=True, default=float)
+    return hashlib.sha256(blob.encode()).hexdigest()[:n_hex]
+
+
 @dataclass(frozen=True)
 class ReferenceJob:
     """One reference path.

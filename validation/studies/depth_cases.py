@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import hashlib
 import json
 import logging
 import math
@@ -35,6 +34,7 @@ import numpy as np
 from geometry import FinRayDesign
 from reference_fem import build_mesh, solve_reference
 from reference_fem.solid3d import extrude, solve_solid3d
+from validation.run.jobs import record_key
 
 __all__ = ["DepthCase", "MeshSpec3D", "COARSE", "coarse_cell", "training_cases", "held_out_cases", "all_cases", "solve_case",
            "through_depth_check", "build_dataset", "load_dataset", "DATA_FILE"]
@@ -193,8 +193,8 @@ def coarse_cell(b: float = 20e-3, node: int = 5, disp: float = 2e-3, overrides: 
 
 
 def _key(case: DepthCase, mesh: MeshSpec3D) -> str:
-    text = json.dumps([case.overrides, case.nodes, case.disps_m, dataclasses.asdict(mesh), MAX_STEP, FORMAT])
-    return hashlib.sha1(text.encode()).hexdigest()[:16]
+    return record_key({"case": [case.overrides, case.nodes, case.disps_m], "mesh": dataclasses.asdict(mesh),
+                       "max_step": MAX_STEP, "format": FORMAT}, 16)
 
 
 def _cached(case: DepthCase, mesh: MeshSpec3D, parts: Path | None, solve: bool = True) -> dict:

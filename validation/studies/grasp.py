@@ -25,7 +25,6 @@ For one :class:`GraspCase` (object, radius, height, indentations, μ_f):
 
 from __future__ import annotations
 
-import hashlib
 import json
 import logging
 import math
@@ -49,7 +48,7 @@ from reference_fem.contact import (
 from reference_fem.contact.grasp import GraspOptions, GraspProblem
 from reference_fem.mesh import build_mesh
 from validation.run.cache import DiskCache, default_cache_dir
-from validation.run.jobs import code_version
+from validation.run.jobs import record_key
 from validation.studies.grasp_markers import (
     MARKER_HEADER,
     fmt_marker_cells,
@@ -106,11 +105,10 @@ RECORD_FORMAT = 1
 
 
 def _key(design, case: GraspCase, mesh, points=None) -> str:
-    d = {"format": RECORD_FORMAT, "case": asdict(case), "design": design.to_dict(), "n_vertex": mesh.n_vertex,
-         "code": code_version()}
+    d = {"format": RECORD_FORMAT, "case": asdict(case), "design": design.to_dict(), "n_vertex": mesh.n_vertex}
     if points is not None:
         d["points"] = np.round(np.asarray(points, float), 12).tolist()
-    return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:24]
+    return record_key(d, 24)
 
 
 def reference_grasp(design, case: GraspCase, mesh=None):

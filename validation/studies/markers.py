@@ -22,7 +22,6 @@ right. Reference solves are cached as npz files under ``<out>/cache``.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import logging
 import time
@@ -39,6 +38,7 @@ from geometry.depth import DEFAULT_PLANE
 from reference_fem import PadAt, build_mesh, solve_reference
 from reference_fem.problem import pad_system
 from validation.fit.depth_fit import idealisation_note
+from validation.run.jobs import record_key
 from validation.report.figures_markers import plot_error_vs_noise, plot_marker_case
 from validation.report.marker_targets import (
     layouts_section,
@@ -104,7 +104,7 @@ def _key(mesh, case: StudyCase) -> str:
          "h": list(case.heights_m), "disp": list(case.load), "pts": float(np.round(mesh.points.sum(), 12))}
     if case.loading != "disp":
         d["loading"] = case.loading
-    return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:20]
+    return record_key(d, 20)
 
 
 def solve_case(mesh, case: StudyCase, cache_dir=None) -> dict:
