@@ -270,7 +270,32 @@ def test_a_real_broken_stdout_is_one_line_and_not_exit_0(files, line, how):
 
 
 # ====================================================================== 3. Ctrl-C
-INTERRUPT_S = 0.3
+INTERRUPT_S = 0.3  # the in-process commands below run for minutes: a Ctrl-C at 0.3 s lands inside their work
+
+
+@pytest.fixture
+def sigint_raises():
+    """Ctrl-C raises KeyboardInterrupt in this process during the test, also when the suite was started with
+    SIGINT ignored (under nohup, or from a script in the background, where it is inherited as ignored)."""
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
+class _CtrlCOnRead(io.StringIO):
+    """A stdin that is pressed Ctrl-C the moment the command waits on it (its first read): the readiness
+    signal is the read itself, not a guessed delay."""
+
+    def _wait(self, *_args):
+        signal.raise_signal(signal.SIGINT)  # the handler raises KeyboardInterrupt here
+        raise AssertionError("Ctrl-C did not interrupt the read")
+
+    read = readline = __next__ = _wait
+
+    def __iter__(self):
+        return self
 
 
 def _interrupt_after(seconds):
@@ -281,49 +306,67 @@ def _interrupt_after(seconds):
 
 
 @pytest.mark.parametrize("line, stdin", C.INTERRUPT_COMMANDS)
-def test_ctrl_c_is_one_line_and_exit_130(capsys, files, line, stdin):
+def test_ctrl_c_is_one_line_and_exit_130(capsys, files, sigint_raises, line, stdin):
     if "numba" in line:  # compiled (or its cache loaded) before the clock starts
         assert main(["sense", "--node", "5", "--disp", "1mm", "--backend", "numba"]) == 0
-    r = w = None
+    timer = None
     if stdin == "block":
-        r, w = os.pipe()
-        stdin = os.fdopen(r, "r")
-    timer = _interrupt_after(INTERRUPT_S)
+        stdin = _CtrlCOnRead()
+    else:
+        timer = _interrupt_after(INTERRUPT_S)
     t0 = time.perf_counter()
     try:
         code, out, err = _run(capsys, _argv(line, files), stdin=stdin)
     finally:
-        timer.cancel()
-        if w is not None:
-            os.close(w)
-            stdin.close()
+        if timer is not None:
+            timer.cancel()
     stopped = time.perf_counter() - t0
     assert code == 130, (code, err[-500:])
     assert "Traceback" not in err and _one_line(err), err
     assert stopped < INTERRUPT_S + 10, stopped  # at once, not at the end of the work
 
 
-@pytest.mark.parametrize("line, stdin", [
-    ("sense --node 5 --stream", "block"),  # waiting on stdin
-    ("solve {long_frame.json}", None),  # a long frame (it used to end in a segfault)
-    ("sense --node 5 --stream --backend numba --steps 10000", "[0.01]\n"),  # a long compiled march
+def _sigint_default() -> None:  # in the child, before exec: Ctrl-C is not inherited as ignored
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def _wait_for_stage(p, ready: Path, stage: str, limit_s: float = 120.0) -> None:
+    """Until the command has written ``stage`` to its readiness file (``validation.cli.guard.ready``)."""
+    deadline = time.monotonic() + limit_s
+    while not (ready.exists() and stage in ready.read_text().split("\n")):
+        if p.poll() is not None:
+            pytest.fail(f"the command ended (exit {p.returncode}) before it reached {stage!r}")
+        if time.monotonic() > deadline:
+            p.kill()
+            pytest.fail(f"the command did not reach {stage!r} within {limit_s:g} s")
+        time.sleep(0.02)  # a poll interval: the outcome is decided by the stage, not by this
+
+
+@pytest.mark.parametrize("line, stdin, stage", [
+    ("sense --node 5 --stream", "block", "stdin"),  # waiting on stdin
+    ("solve {long_frame.json}", None, "solve"),  # a long frame (it used to end in a segfault)
+    ("sense --node 5 --stream --backend numba --steps 10000", "[0.01]\n", "sample 1"),  # a long compiled march
 ])
-def test_a_real_ctrl_c_is_one_line_and_exit_130(files, line, stdin):
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+def test_a_real_ctrl_c_is_one_line_and_exit_130(files, tmp_path, line, stdin, stage):
+    ready = tmp_path / "ready"
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "FINRAY_READY_FILE": str(ready)}
     p = subprocess.Popen([sys.executable, "-m", "validation", *_argv(line, files)], stdin=subprocess.PIPE,
-                         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env, text=True)
-    if stdin not in ("block", None):
-        p.stdin.write(stdin)
-        p.stdin.flush()
-    time.sleep(2.0)
-    p.send_signal(signal.SIGINT)
-    t0 = time.perf_counter()
+                         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env, text=True,
+                         preexec_fn=_sigint_default)
     try:
-        _, err = p.communicate(timeout=15)
+        if stdin not in ("block", None):
+            p.stdin.write(stdin)
+            p.stdin.flush()
+        _wait_for_stage(p, ready, stage)
+        p.send_signal(signal.SIGINT)
+        t0 = time.perf_counter()
+        _, err = p.communicate(timeout=60)
+        stopped = time.perf_counter() - t0
     finally:
         p.kill()
     assert p.returncode == 130, (p.returncode, err)
-    assert time.perf_counter() - t0 < 5 and "Traceback" not in err and _one_line(err), err
+    assert stopped < 10, stopped  # at once: the work it interrupts lasts minutes
+    assert "Traceback" not in err and _one_line(err), err
 
 
 def test_a_compiled_march_in_chunks_is_bit_identical_to_one_call(monkeypatch):
@@ -451,11 +494,10 @@ def test_sigterm_removes_the_runs_own_claims(files, tmp_path):
     p = subprocess.Popen([sys.executable, "-m", "validation", *_argv(
         "tables --out {tmp}/tt --cases {cases.json} --quick --no-progress --jobs 1 --cache " + str(cache), files)],
         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env, text=True)
-    for _ in range(200):  # until it holds its claims
-        if list(cache.glob("*.claim")):
-            break
-        time.sleep(0.05)
-    assert list(cache.glob("*.claim"))
+    deadline = time.monotonic() + 120
+    while not list(cache.glob("*.claim")):  # the readiness signal: it holds its claims
+        assert p.poll() is None and time.monotonic() < deadline, "the run ended or took no claim within 120 s"
+        time.sleep(0.02)  # a poll interval, not a decision
     p.send_signal(signal.SIGTERM)
     _, err = p.communicate(timeout=30)
     assert p.returncode == 143 and _one_line(err) and "Traceback" not in err, err

@@ -13,19 +13,18 @@ import pytest
 pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux only")
 
 CHILD = textwrap.dedent("""
-    import multiprocessing as mp, sys, time
+    import multiprocessing as mp, os, sys, time
     from concurrent.futures import ProcessPoolExecutor
     from validation.run.executor import init_worker
 
     def work(x):
+        print(os.getpid(), flush=True)  # the readiness signal: this worker is computing
         time.sleep(60)
 
     if __name__ == "__main__":
         with ProcessPoolExecutor(2, mp_context=mp.get_context("spawn"), initializer=init_worker) as pool:
             futures = [pool.submit(work, i) for i in range(2)]
-            time.sleep(4)
-            print(" ".join(str(p) for p in pool._processes), flush=True)
-            time.sleep(60)
+            time.sleep(120)
 """)
 
 
@@ -44,13 +43,15 @@ def test_workers_end_when_the_parent_is_killed(tmp_path):
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     proc = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True, cwd=root,
                             env={**os.environ, "PYTHONPATH": root})
-    pids = [int(p) for p in proc.stdout.readline().split()]
-    assert len(pids) == 2 and all(_alive(p) for p in pids)
-    proc.send_signal(signal.SIGKILL)  # no clean shutdown of the pool
-    proc.wait()
-    deadline = time.time() + 10
-    while time.time() < deadline and any(_alive(p) for p in pids):
-        time.sleep(0.2)
+    try:
+        pids = [int(proc.stdout.readline()) for _ in range(2)]  # each worker says when it computes
+        assert len(set(pids)) == 2 and all(_alive(p) for p in pids)
+    finally:
+        proc.send_signal(signal.SIGKILL)  # no clean shutdown of the pool
+        proc.wait()
+    deadline = time.monotonic() + 60  # PR_SET_PDEATHSIG acts at once; the bound only keeps a failure finite
+    while time.monotonic() < deadline and any(_alive(p) for p in pids):
+        time.sleep(0.02)
     assert not any(_alive(p) for p in pids)
 
 

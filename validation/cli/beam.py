@@ -13,7 +13,7 @@ import json
 import logging
 import sys
 
-from validation.cli.guard import CliError
+from validation.cli.guard import CliError, ready
 
 log = logging.getLogger(__name__)
 
@@ -257,9 +257,11 @@ def _run_stream(args) -> int:
     kw = {} if args.steps is None else {"n_inc": args.steps}
     sensor = Sensor(model, args.node, contact=args.contact, backend=backend_of(args, stream=True), **kw)
     code = 0
+    ready("stdin")
     for k, line in enumerate(sys.stdin, start=1):
         if not line.strip():
             continue
+        ready(f"sample {k}")
         try:
             reading = sensor.update(_stream_sample(line, len(sensor.labels), design))
             out = reading.to_json()
@@ -277,6 +279,7 @@ def run_solve(args) -> int:
     from corot import load_frame, solve_frame
 
     spec = load_frame(args.frame)
+    ready("solve")
     res = solve_frame(spec)
     disp = res.u.reshape(-1, 3)
     reac = res.F_ext.reshape(-1, 3).copy()

@@ -9,7 +9,7 @@ import logging
 import sys
 
 from validation.cli.beam import backend_of, beam_model, load_design, model_json
-from validation.cli.guard import CliError
+from validation.cli.guard import CliError, ready
 
 log = logging.getLogger(__name__)
 
@@ -124,9 +124,11 @@ def _run_estimate_stream(est, markers, design) -> int:
     from corot import ModelError
 
     code = 0
+    ready("stdin")
     for k, line in enumerate(sys.stdin, start=1):
         if not line.strip():
             continue
+        ready(f"frame {k}")
         try:
             disp, sigma = _frame(line, markers, design)
             out = est.update(disp, sigma).to_json()

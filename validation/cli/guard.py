@@ -32,7 +32,7 @@ import warnings
 from pathlib import Path
 
 __all__ = ["guarded", "OutputError", "check_paths", "EXIT_OUTPUT", "EXIT_INTERRUPTED", "EXIT_TERMINATED",
-           "INPUT_FILES", "OUTPUT_FILES", "OUTPUT_DIRS", "ascii_fallback"]
+           "INPUT_FILES", "OUTPUT_FILES", "OUTPUT_DIRS", "ascii_fallback", "ready", "READY_ENV"]
 
 log = logging.getLogger(__name__)
 
@@ -207,6 +207,27 @@ def guarded(command: str, run, bad_input) -> int:
         return 1
     finally:
         sys.stdout, sys.stderr = out, err
+
+
+#: Environment variable naming a file to which :func:`ready` appends the stage a command has reached.
+READY_ENV = "FINRAY_READY_FILE"
+
+
+def ready(stage: str) -> None:
+    """Append ``stage`` (one line) to the file named by ``$FINRAY_READY_FILE``, if set; else nothing.
+
+    A readiness signal for whoever drives the command (the suite's signal tests send Ctrl-C when the command
+    says it is waiting on stdin or has started its work, instead of after a guessed sleep). A file that cannot
+    be written is ignored: the signal is an aid, never a failure of the command.
+    """
+    path = os.environ.get(READY_ENV)
+    if not path:
+        return
+    try:
+        with open(path, "a", encoding="utf-8") as fh:
+            fh.write(stage + "\n")
+    except OSError:
+        pass
 
 
 def _interrupted(exc: BaseException) -> bool:

@@ -230,20 +230,25 @@ class DiskCache:
         if self.dir is None:
             return True
         path = self.dir / f"{key}.claim"
-        for _ in range(2):
-            try:
-                fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
-            except FileExistsError:
-                if self.claimed_by_other(key):
-                    return False
-                log.warning("claim %s taken over: %s", path, self._why_abandoned)
-                path.unlink(missing_ok=True)  # abandoned: take it over
-                continue
+        # the claim is written whole to a temporary file and linked into place (atomic and exclusive), so that
+        # it is never seen empty, and an interrupt leaves either no claim or a complete one its owner releases
+        fd, tmp = tempfile.mkstemp(dir=self.dir, suffix=".tmp")
+        try:
             with os.fdopen(fd, "w") as fh:
                 json.dump({"pid": os.getpid(), "host": socket.gethostname(), "run": "finray",
                            "started": _process_start(os.getpid())}, fh)
-            return True
-        return False
+            for _ in range(2):
+                try:
+                    os.link(tmp, path)
+                    return True
+                except FileExistsError:
+                    if self.claimed_by_other(key):
+                        return False
+                    log.warning("claim %s taken over: %s", path, self._why_abandoned)
+                    path.unlink(missing_ok=True)  # abandoned: take it over
+            return False
+        finally:
+            Path(tmp).unlink(missing_ok=True)
 
     def claimed_by_other(self, key: str) -> bool:
         """True while another live finray run holds the claim of ``key``.

@@ -170,9 +170,9 @@ class Runner:
                 twins[k] = [i]
                 todo.append(i)
         log.info("%d jobs: %d cached, %d to run", len(jobs), len(jobs) - sum(map(len, twins.values())), len(todo))
-        mine, theirs, claimed = self._claim(jobs, todo, version)
-        saved = [0]
-        try:
+        saved, claimed, theirs = [0], [], []
+        try:  # the claims inside: an interrupt while claiming releases what this run holds
+            mine, theirs = self._claim(jobs, todo, version, claimed)
             self._run_todo(jobs, mine, results, version, desc, saved)
         except KeyboardInterrupt:
             if self.cache.dir is None:
@@ -191,23 +191,28 @@ class Runner:
                 results[i] = results[idx[0]]
         return results
 
-    def _claim(self, jobs, todo, version):
-        """Split ``todo`` into this run's jobs and those another run holds (the job or its missing parent)."""
-        mine, theirs, claimed = [], [], []
+    def _claim(self, jobs, todo, version, claimed: list):
+        """Split ``todo`` into this run's jobs and those another run holds (the job or its missing parent).
+
+        Each key is appended to ``claimed`` before it is claimed, so that the caller releases every claim this
+        run may hold even if an interrupt lands inside ``DiskCache.claim`` (a release is a no-op for a claim
+        of another process)."""
+        mine, theirs = [], []
         for i in todo:
             k = jobs[i].key(version)
             par = jobs[i].parent()
             blocked = par is not None and self.cache.claimed_by_other(par.key(version)) \
                 and self.states_of(par, version) is None
+            if not blocked:
+                claimed.append(k)
             if blocked or not self.cache.claim(k):
                 theirs.append(i)
             else:
                 mine.append(i)
-                claimed.append(k)
         if theirs:
             log.warning("%d job(s) are being computed by another run on the cache %s: this run waits for them",
                         len(theirs), self.cache.dir)
-        return mine, theirs, claimed
+        return mine, theirs
 
     def _run_todo(self, jobs, todo, results, version, desc, saved) -> None:
         if not todo:
