@@ -3,11 +3,12 @@
 The beam model is calibrated here against the reference (Table II force
 errors, nodes 2-8, by displacement loading), then evaluated with the
 paper's displacement metric (the reference loaded by the beam forces). The
-Table II gate, the held-out Table III gate and the exact multi-node reach
-run in the default suite, and so does Table IV's mean over the cells that
-converge (its gate also asks for all of them); the Table II gate must fail
-for a model whose modulus is off by 10 %. The full gates over Tables II-IV
-run with ``--runslow``, every cell included: past the tip's critical
+Table II gate, the held-out Table III gate, Table IV's mean over all 75
+cells and the exact multi-node reach run in the default suite; the Table II
+gate must fail for a model whose modulus is 1 % too high (and, with
+``--runslow``, 1 % too low, or whose node-radius factor is 5 % off: the
+thresholds are regression bounds about 3x the measured means). The full
+gates over Tables II-IV run with ``--runslow``: past the tip's critical
 points both models give the state after the snap (docs/snap.md).
 """
 
@@ -18,6 +19,7 @@ import numpy as np
 import pytest
 
 from corot import sense
+from corot.spec import PAPER_MU
 from validation.cases import Table, load_cases
 from validation.fit.calibration import calibrate
 from validation.gates import check_gates, load_thresholds, paper_reproduction_gate
@@ -95,13 +97,29 @@ def test_table_II_gate_holds_for_the_calibrated_model(table2):
     assert gate.passed, gate.line()
 
 
-def test_table_II_gate_fails_when_the_modulus_is_off_by_ten_percent(table2):
-    stiff = dataclasses.replace(table2["best"], name="E + 10 %", E_scale=1.1)
-    records = evaluate_rows(table2["config"], table2["rows"], [stiff], disp_results=table2["disp"])
-    gate = _gate(records, stiff.name, "Table II mean |e| [%]")
-    assert not gate.passed
-    # a 10 % stiffer model overestimates the forces by 10 %, so the reference moves about 10 % too far
-    assert 7.0 < gate.value < 11.0
+def _negative_control(table2, name, **changes):
+    model = dataclasses.replace(table2["best"], name=name, **changes)
+    records = evaluate_rows(table2["config"], table2["rows"], [model], disp_results=table2["disp"])
+    return _gate(records, model.name, "Table II mean |e| [%]")
+
+
+def test_table_II_gate_fails_when_the_modulus_is_off_by_one_percent(table2):
+    gate = _negative_control(table2, "E + 1 %", E_scale=1.01 * table2["best"].E_scale)
+    assert not gate.passed, gate.line()
+    # a 1 % stiffer model overestimates the forces by 1 %, so the reference, loaded by them, moves about
+    # 1 % too far (by 1 %/(dlnF/dlnu); the finger's path stiffens mildly with the push)
+    assert 0.5 < gate.value < 1.5, gate.line()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name, changes", [("E - 1 %", {"E_scale": 0.99}), ("mu + 5 %", {"mu": 1.05}),
+                                           ("mu - 5 %", {"mu": 0.95})])
+def test_table_II_gate_fails_for_each_realistic_negative_control(table2, name, changes):
+    best = table2["best"]
+    base = {"E_scale": best.E_scale, "mu": PAPER_MU if best.mu is None else best.mu}
+    scaled = {k: v * base[k] for k, v in changes.items()}
+    gate = _negative_control(table2, name, **scaled)
+    assert not gate.passed, gate.line()
 
 
 def test_the_papers_model_against_our_reference_reproduces_its_errors_against_ansys(table2):
@@ -139,22 +157,18 @@ def test_exact_multi_node_control_reaches_its_prescribed_displacements(table2, t
     assert reach[0].passed, reach[0].line()
 
 
-def test_table_IV_mean_over_its_converged_cells_holds_for_the_calibrated_model(table2):
-    # held out from the calibration like Table III; the gate itself also requires every cell, which
-    # fails at 7+8+9 @ 10 mm (test_all_gates_on_tables_II_to_IV): here the accuracy of the cells that
-    # exist, and that every missing one says why (a named singular point of the beam model's path)
+def test_table_IV_gate_holds_over_all_75_cells_for_the_calibrated_model(table2):
+    # held out from the calibration like Table III: every cell present (the three tip cells past the
+    # snap, docs/snap.md), none excused
     rows = load_cases().table("IV").rows
     config = table2["config"]
     disp = reference_by_displacement(config, rows)
     records = [r for r in evaluate_rows(config, rows, [table2["best"]], disp_results=disp)
                if not r.excluded_from_average]
     errors = np.array([r.error_pct for r in records], float)
-    ok = np.isfinite(errors)
-    assert ok.sum() >= 0.9 * len(errors)
-    assert np.mean(np.abs(errors[ok])) <= load_thresholds()["table_mean_abs_error_max_pct"]["IV"]
-    for r in records:
-        if not np.isfinite(r.error_pct):
-            assert "bifurcation" in r.reason or "limit point" in r.reason, r.reason
+    missing = [f"{r.nodes} @ {r.case} mm: {r.reason}" for r in records if not np.isfinite(r.error_pct)]
+    assert len(errors) == 75 and not missing, missing  # 75 of 75 cells, the tip's past their snap
+    assert np.mean(np.abs(errors)) <= load_thresholds()["table_mean_abs_error_max_pct"]["IV"]
 
 
 @pytest.mark.slow
