@@ -155,3 +155,29 @@ def test_the_packaged_law_is_the_fit_on_the_3d_training_cases():
     # the held-out 3D set the fit never saw: the issue's targets at nodes 2-8
     held = fit["sets"]["held-out"]
     assert held["n"] >= 60 and held["max_abs_pct"] <= 2.0 and held["mean_abs_pct"] <= 1.0
+
+
+@pytest.mark.parametrize("label", ["b = 30 mm node 4", "walls 1.5 mm node 7", "default nodes 3 + 6"])
+def test_the_law_holds_on_held_out_3d_cells_recomputed_here(label):
+    """The depth-aware 2D reference at the law's f, solved here, against the 3D solid's forces of the packaged
+    dataset on held-out cells the fit never saw (another depth, other walls, two pads): within the 2 % target
+    (the law's stated held-out maximum) at every waypoint, and closer than both plane stress and plane strain."""
+    import json
+    from importlib import resources
+
+    from reference_fem import build_mesh, solve_reference
+
+    data = json.loads(resources.files("validation").joinpath("data/depth_3d.json").read_text())
+    rec = next(r for r in data["cases"] if r["label"] == label)
+    assert rec["set"] == "held-out"
+    design = FinRayDesign.from_dict(rec["design"])
+    mesh = build_mesh(design, mesh_size=rec["mesh"]["in_plane_size_m"])
+    disp = np.repeat(np.asarray(rec["disps_m"])[:, None], len(rec["nodes"]), axis=1)
+    res = solve_reference(mesh, list(rec["nodes"]), disp=disp, plane="depth", keep_field=False,
+                          max_step=rec["mesh"]["max_step_m"])
+    assert res.converged, res.message
+    F2, F3 = np.asarray(res.forces_N), np.asarray(rec["3d"]["forces_N"])
+    err = np.abs(F2 / F3 - 1)
+    assert err.max() <= 0.02, err
+    for bound in ("stress", "strain"):  # the law does better than either idealisation it blends
+        assert err.mean() < np.abs(np.asarray(rec[bound]["forces_N"]) / F3 - 1).mean(), bound
