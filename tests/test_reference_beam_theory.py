@@ -84,5 +84,6 @@ def test_large_deflection_matches_elastica():
     for Pi, u in zip(P, res.displacements_m[:, 0]):
         u_ela, theta = _elastica_face_deflection(Pi, a, h / 2)
         assert theta > 0.4  # large rotation indeed
-        # 2 %: shear and stretch of the continuum at L/h = 40 are ~0.1 %
-        assert u == pytest.approx(u_ela, rel=2e-2)
+        # 0.2 %: the continuum's shear and stretch at L/h = 40 are ~0.1 % of the deflection (measured
+        # differences 0.01-0.04 %); a tolerance near the effect, so that a 1 % error in the solid fails
+        assert u == pytest.approx(u_ela, rel=2e-3)

@@ -68,7 +68,10 @@ def test_point_contact_is_softer_than_a_pad_at_the_base(quick_mesh):
     pad = solve_reference(quick_mesh, [5], disp=[2e-3])
     assert point.converged and pad.converged
     assert math.isnan(point.tilts_rad[0, 0])
-    assert point.forces_N[0, 0] == pytest.approx(pad.forces_N[0, 0], rel=0.05)
+    # softer, as the name says, and by the pad's width alone: a tilting 1.5 mm pad stiffens the face by a
+    # fraction of a per cent (measured 0.3 % at node 5, 2 mm)
+    softening = 1 - point.forces_N[0, 0] / pad.forces_N[0, 0]
+    assert 0 < softening < 0.01, softening
 
 
 def test_unknown_node_label_raises_design_error(quick_mesh):
