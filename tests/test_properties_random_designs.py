@@ -116,6 +116,7 @@ def test_sense_is_finite_exact_and_closes_its_round_trip(case):
     model = _model(design, opts)
     res = sense(model, labels, disp, tol=TOL, backend="numpy")
     event("converged" if res.converged else "not converged")
+    DRAWS["sense"].append(bool(res.converged))
     if not res.converged:
         assert res.message  # never a silent failure
         return
@@ -140,6 +141,22 @@ def test_sense_is_finite_exact_and_closes_its_round_trip(case):
     # the same equilibrium from the other side: the displacements agree to the Newton tolerance
     # amplified by the condition of the contact stiffness; 1e-6 relative leaves a factor 1e4 to TOL
     np.testing.assert_allclose(back.displacements_m[:, 0], disp, rtol=1e-6)
+
+
+#: converged or not, per draw of the round-trip property (read by the test that bounds the failures)
+DRAWS = {"sense": []}
+#: at most this fraction of the draws may end unconverged (with a message): pushes of at most 4 mm on
+#: valid designs should nearly always converge, so a solver that fails every draw with a message fails here
+MAX_FAILED_FRACTION = 0.05
+
+
+def test_few_draws_fail_to_converge():
+    """A solver that gives up on every draw (with a message) passes the property above: bound how often."""
+    draws = DRAWS["sense"]
+    if not draws:
+        pytest.skip("the property test did not run in this process (it runs first in this file)")
+    failed = draws.count(False) / len(draws)
+    assert len(draws) >= 50 and failed <= MAX_FAILED_FRACTION, (len(draws), failed)
 
 
 @SETTINGS
