@@ -6,8 +6,15 @@ def pytest_addoption(parser):
     parser.addoption("--runslow", action="store_true", default=False, help="run the long studies marked slow")
 
 
+#: per-test limit [s] of a long study (``--runslow``); the default tests have pyproject's ``timeout``
+SLOW_TIMEOUT_S = 2400
+
+
 def pytest_collection_modifyitems(config, items):
     if config.getoption("--runslow"):
+        for item in items:  # a long study gets a longer limit, never none (pytest-timeout)
+            if "slow" in item.keywords and item.get_closest_marker("timeout") is None:
+                item.add_marker(pytest.mark.timeout(SLOW_TIMEOUT_S))
         return
     skip = pytest.mark.skip(reason="long study: run with --runslow")
     for item in items:
