@@ -7,8 +7,10 @@
    (over a narrow field k3 trades with k1, k2 and the principal point without improving the fit).
 3. The finger plane: a view of the same board lying in the finger's side plane (or glued to the
    finger's fixed base in that plane) with its first inner corner at ``plane_origin_mm`` of the
-   finger's frame and its x axis turned by ``plane_angle_deg`` from the finger's x; ``cv2.solvePnP``
-   with the calibrated intrinsics gives the plane's pose.
+   finger's frame and its axes along two of the finger's (``axes``, e.g. "+x,-y"); ``cv2.solvePnP``
+   with the calibrated intrinsics gives the plane's pose. The board's first inner corner is the one
+   whose outer diagonal square is black (OpenCV may list the corners turned by 180°: the order is
+   fixed by the squares' colours, which needs one odd and one even count of inner corners).
 
 The reprojection errors are RMS over all corners [px] (``reprojection_rms_px``) and over the plane
 view's corners (``plane_rms_px``).
@@ -26,7 +28,7 @@ from corot.model import ModelError
 from .detect import to_gray
 from .model import Camera
 
-__all__ = ["Board", "Calibration", "find_corners", "calibrate", "plane_pose"]
+__all__ = ["Board", "Calibration", "find_corners", "calibrate", "plane_pose", "plane_axes"]
 
 
 @dataclass(frozen=True)
@@ -115,17 +117,50 @@ def calibrate(images, board: Board, fix_k3: bool = True) -> Calibration:
                        float(rms), tuple(per), len(pts))
 
 
-def plane_pose(camera: Camera, image, board: Board, plane_origin_mm=(0.0, 0.0), plane_angle_deg: float = 0.0):
-    """``camera`` with the finger plane's pose from a view of ``board`` lying in that plane (module docstring);
-    ModelError if its corners are not found or the image is not the camera's size."""
+def _first_corner_at_black(image, board: Board, c: np.ndarray) -> np.ndarray:
+    """The corners in the board's order: OpenCV may return them turned by 180°; the first inner corner is the one
+    whose outer diagonal square is black (cols + rows odd: the last one's is then white)."""
+    import cv2
+
+    if (board.cols + board.rows) % 2 == 0:
+        raise ModelError(f"--board {board.cols}x{board.rows}: the plane's board needs one odd and one even count of "
+                         "inner corners (else its orientation is ambiguous)")
+    H, _ = cv2.findHomography(board.corners()[:, :2], c)
+    s = board.square_mm
+    probe = np.array([[-0.5 * s, -0.5 * s], [(board.cols - 0.5) * s, (board.rows - 0.5) * s]])
+    q = cv2.perspectiveTransform(probe.reshape(-1, 1, 2), H).reshape(-1, 2)
+    g = to_gray(image)
+    h, w = g.shape
+    iq = np.clip(np.round(q).astype(int), 0, [w - 1, h - 1])
+    first, last = g[iq[0, 1], iq[0, 0]], g[iq[1, 1], iq[1, 0]]
+    return c if first <= last else c[::-1].copy()
+
+
+def plane_axes(text: str) -> np.ndarray:
+    """The finger-plane directions (2, 2) (columns) of the board's x and y axes from "+x,-y" style text (the board's
+    x along the finger's +x, its y along the finger's -y); ModelError unless two perpendicular axes."""
+    names = {"+x": (1.0, 0.0), "x": (1.0, 0.0), "-x": (-1.0, 0.0), "+y": (0.0, 1.0), "y": (0.0, 1.0),
+             "-y": (0.0, -1.0)}
+    parts = [p.strip().lower() for p in str(text).split(",")]
+    if len(parts) != 2 or any(p not in names for p in parts) or parts[0][-1] == parts[1][-1]:
+        raise ModelError(f"--plane-axes must name the finger's directions of the board's x and y axes, e.g. +x,-y or "
+                         f"+y,+x, got {text!r}")
+    return np.array([names[parts[0]], names[parts[1]]]).T
+
+
+def plane_pose(camera: Camera, image, board: Board, plane_origin_mm=(0.0, 0.0), axes="+x,-y"):
+    """``camera`` with the finger plane's pose from a view of ``board`` lying in that plane (module docstring):
+    its first inner corner at ``plane_origin_mm`` of the finger's frame, its axes along the finger's ``axes``
+    (:func:`plane_axes`; the default +x,-y: the board read from the face that the finger's z leaves); ModelError
+    if its corners are not found or the image is not the camera's size."""
     import cv2
 
     camera.check_image(np.shape(image), "the plane image")
     c = find_corners(image, board)
     if c is None:
         raise ModelError(f"--plane-image: the board's {board.cols}x{board.rows} inner corners are not found")
-    th = math.radians(plane_angle_deg)
-    R2 = np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
+    c = _first_corner_at_black(image, board, c)
+    R2 = plane_axes(axes) if isinstance(axes, str) else np.asarray(axes, float)
     P = board.corners()
     X = np.column_stack([P[:, :2] @ R2.T + np.asarray(plane_origin_mm, float), np.zeros(len(P))])
     ok, rvec, tvec = cv2.solvePnP(X, c, camera.K, camera.dist, flags=cv2.SOLVEPNP_ITERATIVE)

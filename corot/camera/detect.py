@@ -10,11 +10,11 @@ Detection (:func:`detect_dots`) of dark dots on the finger's light face:
 3. connected components of the thresholded image, kept when their area lies in
    [``min_area_px``, ``max_area_px``], their bounding box's aspect is at most 3 and they fill at
    least 40 % of it (a dot, not the corner of a gap or an edge of the object);
-4. the centre: the intensity-weighted centroid of d over the component dilated by 2 px, the
-   weights d − ½·threshold clipped at 0 (a symmetric dot gives a symmetric weight: no bias from the
+4. the centre: the intensity-weighted centroid of d over the component's bounding box grown by
+   2 px (without the pixels of other components), the weights d − ½·threshold clipped at 0 (a symmetric dot gives a symmetric weight: no bias from the
    clipping; the half threshold keeps the noise of the surrounding face out). Its standard deviation
    per axis, σ_px = σ_n·sqrt(Σ (x − x̄)²)/Σ w over the weighted pixels, with σ_n the image noise
-   (the median absolute deviation of the image minus its 3 × 3 median, × 1.4826).
+   (1.4826 × the median absolute deviation of the image minus its 3 × 3 median).
 
 Measured on renders (``benchmarks/bench_camera.py``, docs/camera.md): this centroid against an
 ellipse fit of the component's outline (``cv2.fitEllipse``), the centroid was the more accurate.
@@ -65,10 +65,12 @@ def to_gray(image) -> np.ndarray:
 
 
 def _noise(g: np.ndarray) -> float:
+    """The image noise [grey levels]: 1.4826 × the median absolute deviation of the image minus its 3 × 3 median,
+    on every 4th row and column (the median of a quarter of a megapixel costs more than the detection)."""
     import cv2
 
     m = cv2.medianBlur(np.clip(g, 0, 255).astype(np.uint8), 3).astype(np.float32)
-    r = g - m
+    r = (g - m)[1:-1:4, 1:-1:4].ravel()
     return float(1.4826 * np.median(np.abs(r - np.median(r))))
 
 
@@ -83,19 +85,21 @@ def detect_dots(image, kernel_px: int = 9, threshold: float = 0.35, min_area_px:
     disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k))
     d = cv2.morphologyEx(g, cv2.MORPH_CLOSE, disc) - g
     sig_n = _noise(g)
-    peak = float(cv2.GaussianBlur(d, (0, 0), 1.0).max())
+    peak = float(cv2.blur(d, (3, 3)).max())
     T = max(threshold * peak, 5.0 * sig_n, 1e-6)
     n, labels, stats, _ = cv2.connectedComponentsWithStats((d > T).astype(np.uint8), connectivity=8)
+    x0, y0, bw, bh, a = (stats[1:, c] for c in range(5))
+    keep = np.flatnonzero((a >= min_area_px) & (a <= max_area_px) & (np.maximum(bw, bh) <= 3 * np.minimum(bw, bh))
+                          & (a >= 0.4 * bw * bh)) + 1
     uv, sd, area, depth = [], [], [], []
     h, w = g.shape
-    grow = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (5, 5))
-    for i in range(1, n):
+    for i in keep:
         x0, y0, bw, bh, a = stats[i]
-        if not min_area_px <= a <= max_area_px or max(bw, bh) > 3 * min(bw, bh) or a < 0.4 * bw * bh:
-            continue
-        xa, ya, xb, yb = max(x0 - 3, 0), max(y0 - 3, 0), min(x0 + bw + 3, w), min(y0 + bh + 3, h)
-        mask = cv2.dilate((labels[ya:yb, xa:xb] == i).astype(np.uint8), grow) > 0
-        wt = np.where(mask, np.clip(d[ya:yb, xa:xb] - 0.5 * T, 0.0, None), 0.0).astype(np.float64)
+        xa, ya, xb, yb = max(x0 - 2, 0), max(y0 - 2, 0), min(x0 + bw + 2, w), min(y0 + bh + 2, h)
+        lab = labels[ya:yb, xa:xb]
+        win = d[ya:yb, xa:xb]
+        # the component and the face around it (2 px), not a neighbouring component
+        wt = np.where((lab == i) | (lab == 0), np.clip(win - 0.5 * T, 0.0, None), 0.0).astype(np.float64)
         s = wt.sum()
         if s <= 0:
             continue
@@ -105,7 +109,7 @@ def detect_dots(image, kernel_px: int = 9, threshold: float = 0.35, min_area_px:
         uv.append((cx, cy))
         sd.append((sig_n * np.sqrt(((xx[on] - cx) ** 2).sum()) / s, sig_n * np.sqrt(((yy[on] - cy) ** 2).sum()) / s))
         area.append(float(a))
-        depth.append(float(d[ya:yb, xa:xb][mask].max()))
+        depth.append(float(win.max()))
     return Dots(np.array(uv, float).reshape(-1, 2), np.array(sd, float).reshape(-1, 2), np.array(area, float),
                 np.array(depth, float), sig_n)
 

@@ -28,11 +28,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from corot.camera import Camera
+from corot.camera import Camera, rodrigues
 from corot.camera.calibrate import Board
 from validation.studies.marker_layouts import sample_field
 
-__all__ = ["Look", "FingerScene", "true_camera", "board_poses", "render_board", "render_finger",
+__all__ = ["Look", "board_in_plane", "FingerScene", "true_camera", "board_poses", "render_board", "render_finger",
            "occluder_disc", "finger_scene", "CLEAN", "NOISY", "SUPERSAMPLE"]
 
 SUPERSAMPLE = 4
@@ -132,6 +132,18 @@ def board_poses(camera: Camera, board: Board, n: int = 12, distance_mm: float = 
         if np.all(uv > 8) and np.all(uv < [w - 9, h - 9]):
             poses.append((_rvec(R), t))
     return poses
+
+
+def board_in_plane(camera: Camera, origin_mm, axes: np.ndarray):
+    """The pose (rvec, tvec) [rad, mm] of a board lying in the finger plane: its first inner corner at ``origin_mm``,
+    its x and y axes along the finger-plane directions ``axes`` (2, 2) (columns), its face toward the camera."""
+    A = np.eye(3)
+    A[:2, :2] = axes
+    A[2, 2] = np.linalg.det(axes)  # the board's z: a proper rotation from the board to the finger's frame
+    R = rodrigues(camera.rvec)
+    if (R @ A)[2, 2] < 0:
+        raise ValueError("board_in_plane: with these axes the board faces away from the camera")
+    return _rvec(R @ A), R @ np.array([origin_mm[0], origin_mm[1], 0.0]) + camera.tvec_mm
 
 
 def _to_canvas(uv: np.ndarray) -> np.ndarray:
