@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from corot.estimate import MarkerEstimator
+from corot.markers import front_face_point, marker_kinematics
 from corot.model import ModelError
 
 from .detect import detect_dots, to_gray
@@ -218,6 +219,14 @@ class See:
             status, msg = e.status, e.message
         return CameraReading(self.n_frame, status, msg, e, n_used, hidden, int(self.markers.n - n_used - hidden),
                              x, s, m.uv, time.perf_counter() - t0)
+
+    def contact_points_mm(self, estimate) -> np.ndarray:
+        """The estimate's contact points on the deformed front face (k, 2) [mm] (the beam model's equilibrium)."""
+        if estimate is None or not estimate.ok or estimate.n_contacts == 0:
+            return np.zeros((0, 2))
+        mm = front_face_point(self.model, self.design, estimate.heights_m)
+        x, _ = marker_kinematics(self.model, mm, estimate.u, jacobian=False)
+        return x * 1e3
 
     def run(self, frames):
         """Readings of an iterable of images, one after another (warm)."""

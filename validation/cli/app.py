@@ -8,6 +8,9 @@
     finray estimate --markers FILE --stream   (one JSON frame of marker observations per stdin line)
     finray estimate --place N --layout FILE.csv  (N markers on the side face placed by the estimator's covariance)
     finray estimate-validate --out DIR [--quick]
+    finray see VIDEO|IMAGES... --camera CAM.json --layout L.csv [--annotate OUT.mp4]  (forces from camera frames)
+    finray camera calibrate IMAGES... --board 9x6 --square 5mm --plane-image P.png --write CAM.json
+    finray camera render --out DIR            (synthetic calibration views, a layout and a grasp video)
     finray snap --out DIR [--quick]           (the tip cases past their snap, both models)
     finray reference --node 5 --disp 10mm [--quick] [--json]
     finray convergence --node 5 [--quick]
@@ -114,6 +117,9 @@ def build_parser(light: bool = False) -> argparse.ArgumentParser:
     model_options(e)
     e.set_defaults(func=run_estimate)
 
+    from validation.cli import camera
+
+    camera.register(sub)  # see, camera: corot and OpenCV only (the render command imports the studies when run)
     if light:
         return parser
     try:
@@ -134,7 +140,7 @@ def build_parser(light: bool = False) -> argparse.ArgumentParser:
     return parser
 
 
-LIGHT_COMMANDS = ("sense", "push", "solve", "estimate")
+LIGHT_COMMANDS = ("sense", "push", "solve", "estimate", "see", "camera")
 
 
 def main(argv=None) -> int:

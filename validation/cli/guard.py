@@ -50,7 +50,8 @@ INPUT_FILES = {"design": "design file", "model": "model file", "markers": "marke
                "designs": "design file", "frame": "frame file"}
 #: Output file options and the file name endings each accepts (None: any).
 _IMAGES = (".png", ".pdf", ".svg", ".jpg", ".jpeg", ".eps", ".ps", ".tif", ".tiff", ".webp")
-OUTPUT_FILES = {"plot": _IMAGES, "vtu": (".vtu",), "write": (".json",), "layout": (".csv",)}
+OUTPUT_FILES = {"plot": _IMAGES, "vtu": (".vtu",), "write": (".json",), "layout": (".csv",),
+                "annotate": (".mp4", ".avi")}
 #: Output folder options.
 OUTPUT_DIRS = ("out",)
 
