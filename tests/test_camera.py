@@ -107,7 +107,8 @@ def test_pad_end_to_end_within_the_targets(calibrated, mesh, layout, tmp_path):
     assert s["scored_ok"] == s["scored"] == 2
     assert s["force_rms"] <= 0.015  # issue #31: one contact within 1.5 % RMS
     assert s["height_max_mm"] <= 0.5  # issue #31: height within 0.5 mm
-    assert s["identity_errors"] == 0  # every matched dot within 1 px of its own true centre
+    assert s["identity_errors"] == 0  # every matched dot nearest its own true centre
+    assert s["px_rms"] <= 0.2  # the dots used: the issue's centroid target with noise and blur
     # beside it, the estimator fed the reference's exact marker displacements: the beam model's own error, which
     # the camera's cannot undercut by more than its noise (0.01 mm on a 0.05 mm sigma: a few tenths of a percent)
     ex = exact_positions(DEFAULT.build(DESIGN), layout, DESIGN, [r for r in rows if r["waypoint"] >= 0], s["mm_rms"])

@@ -142,3 +142,19 @@ def test_snap_through_example_flags_the_sample_that_crosses_the_fold(capsys):
     cold = sense(from_design(FinRayDesign()), [8, 9], [10e-3, 10e-3])
     np.testing.assert_allclose(readings[-1].forces_N, cold.forces_N, rtol=1e-8)  # two paths, round-off apart
     assert "snapped at" in capsys.readouterr().out
+
+
+@pytest.mark.slow
+def test_camera_example_turns_a_rendered_grasp_video_into_forces(tmp_path):
+    """examples/camera_grasp.py: the reference grasp's normal force at its six waypoints from the video alone."""
+    pytest.importorskip("cv2")
+    import cv2
+
+    errors, readings, video = load("camera_grasp").main(tmp_path / "ex", frames=31)
+    f = np.array([e[0] for e in errors])
+    h = np.array([e[1] for e in errors])
+    assert len(f) == 6 and np.all(np.isfinite(f))
+    assert np.sqrt(np.mean(f**2)) <= 0.015  # issue #31: one contact within 1.5 % RMS of the reference's force
+    assert np.abs(h).max() <= 0.5  # issue #31: height within 0.5 mm of the reference's point of action
+    cap = cv2.VideoCapture(str(video))
+    assert cap.read()[0] and len(readings) == 31

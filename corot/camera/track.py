@@ -11,7 +11,7 @@ Tests (stated):
 
 - the gate: a dot farther from its prediction than ``gate`` times the distance from that prediction
   to the nearest other prediction is not matched (no assignment can reach a neighbour's dot);
-- the area test: a matched dot's area over its expected area (π r² |det J|, J the camera's
+- the area test: a matched dot's area over its expected area (π r² abs(det J), J the camera's
   Jacobian at the dot, px/mm) is compared with the median ratio of the frame's matches; more than
   ``area_tolerance`` away (a dot partly hidden by the object's edge, a merged blob) it is dropped;
 - after the estimate, the outlier test of :mod:`corot.camera.pipeline` (the marker's χ² of its

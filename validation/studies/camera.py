@@ -28,12 +28,12 @@ import numpy as np
 from corot.camera.calibrate import Board, calibrate, plane_axes, plane_pose
 from corot.estimate import MarkerEstimator
 from validation.run.jobs import code_version
-from validation.studies.camera_render import (NOISY, board_in_plane, board_poses, finger_scene, occluder_disc, render_board,
+from validation.studies.camera_render import (NOISY, SceneMaker, board_in_plane, board_poses, occluder_disc, render_board,
                                              render_finger, true_camera)
 from validation.studies.grasp import GraspCase, reference_grasp
 from validation.studies.markers import StudyCase, solve_case
 
-__all__ = ["BOARD", "calibration_views", "rendered_calibration", "pad_reference", "grasp_reference",
+__all__ = ["BOARD", "evaluate_sequence", "calibration_views", "rendered_calibration", "pad_reference", "grasp_reference",
            "sequence", "hide_fraction", "run_stream", "exact_positions", "summarise"]
 
 BOARD = Board(9, 6, 5.0)
@@ -100,10 +100,12 @@ def grasp_reference(design, mesh, case: GraspCase, cache_dir=None) -> dict:
 
 
 def sequence(ref: dict, n_frames: int):
-    """``n_frames`` frames from the unloaded finger through the waypoints (module docstring): a list of
+    """``n_frames`` frames from the unloaded finger through the waypoints (module docstring), every waypoint a frame
+    ((n_frames − 1) // n_way frames apart), the frames left over holding the last waypoint: a list of
     (u (n_dof,) or None, F_ref [N], y_ref [m], waypoint index or -1 between waypoints)."""
     n_way = len(ref["F"])
-    t = np.linspace(0.0, n_way, n_frames)  # 0: unloaded, j + 1: waypoint j
+    k = max(1, (n_frames - 1) // n_way)  # frames per waypoint: each waypoint is a frame, the rest hold the last
+    t = np.minimum(np.arange(n_frames) / k, n_way)  # 0: unloaded, j + 1: waypoint j
     out = []
     for tk in t:
         j = int(np.floor(tk))
@@ -130,24 +132,26 @@ def hide_fraction(markers, design, centre_mm, fraction: float) -> float:
 def run_stream(see, truth_camera, mesh, markers, design, frames, look=NOISY, occluder=None, seed: int = 0,
                keep_images: bool = False):
     """Render each frame of ``frames`` (:func:`sequence`) through ``truth_camera`` and feed it to ``see``: per frame a
-    dict (reference, estimate, dots used, identity errors, pixel and plane errors) and, with ``keep_images``, the
-    images. ``occluder``: None or (centre_mm (2,), radius_mm) of a disc moving with the load (x + the push)."""
+    dict (reference, estimate, dots used, identity errors: matched detections nearer another dot's true centre than
+    their own, pixel and plane errors of the dots used) and, with ``keep_images``, the
+    images. ``occluder``: None or (centre_mm (2,), radius_mm) of a disc in front of the face."""
     rows, images = [], []
     X = markers.material_points(design) * 1e3
+    maker = SceneMaker(mesh, markers, design)
+    occ = None if occluder is None else occluder_disc(occluder[0], occluder[1])
     for k, (u, F, y, way) in enumerate(frames):
-        occ = None
-        if occluder is not None:
-            occ = occluder_disc(occluder[0], occluder[1])
-        scene = finger_scene(mesh, u, markers, design, occluder=occ)
+        scene = maker.scene(u, occ)
         img, uv_true = render_finger(truth_camera, scene, look, seed=seed + k)
         r = see.update(img)
         vis = np.isfinite(r.uv[:, 0])
         used = np.isfinite(r.x_mm[:, 0])
-        px = r.uv[vis] - uv_true[vis]
+        # identity: each matched detection is nearest to its own dot's true centre among all the dots' centres
+        near = np.argmin(np.linalg.norm(r.uv[vis, None, :] - uv_true[None, :, :], axis=2), axis=1)
+        px = r.uv[used] - uv_true[used]
         mm = r.x_mm[used] - scene.dots[used]
         row = {"frame": k, "waypoint": way, "F_ref": float(F), "y_ref": float(y), "status": r.status,
                "dots": r.n_dots, "hidden": r.n_hidden, "rejected": r.n_rejected, "time_s": r.wall_time_s,
-               "identity_errors": int(np.count_nonzero(np.linalg.norm(px, axis=1) > 1.0)),
+               "identity_errors": int(np.count_nonzero(near != np.flatnonzero(vis))),
                "px_err": px, "mm_err": mm, "disp_mm": scene.dots - X, "used": used}
         if r.ok and r.estimate.n_contacts == 1:
             row.update(F=float(r.estimate.forces_N[0]), y=float(r.estimate.heights_m[0]),
@@ -197,3 +201,26 @@ def summarise(rows: list, min_force_N: float = 0.05) -> dict:
             "dots_min": int(min(r["dots"] for r in rows)) if rows else 0,
             "hidden_max": int(max(r["hidden"] for r in rows)) if rows else 0,
             "frame_time_median_s": float(np.median(t)) if len(t) else None}
+
+
+def evaluate_sequence(truth, camera, mesh, markers, design, model, ref: dict, n_frames: int, occluder=None,
+                      look=NOISY, seed: int = 0, backend: str = "auto") -> dict:
+    """One reference sequence through the pipeline (a fresh :class:`corot.camera.pipeline.See` on ``camera``, the
+    frames rendered by ``truth``): :func:`summarise`'s figures, and the error budget's other column, the estimator
+    fed the exact marker displacements of the scored frames (noise-free and with the camera's measured σ)."""
+    from corot.camera.pipeline import See
+
+    see = See(camera, markers, model, design, backend=backend)
+    rows, _ = run_stream(see, truth, mesh, markers, design, sequence(ref, n_frames), look, occluder, seed)
+    s = summarise(rows)
+    scored = [r for r in rows if r["waypoint"] >= 0 and r["F_ref"] >= 0.05]
+    ex = exact_positions(model, markers, design, scored, s["mm_rms"] or 0.01, seed)
+    for name in ("exact", "exact_noisy"):
+        f = np.array([e[name][0] for e in ex if name in e])
+        h = np.array([e[name][1] for e in ex if name in e]) * 1e3
+        s[name + "_force_rms"] = float(np.sqrt(np.mean(f**2))) if len(f) else None
+        s[name + "_height_max_mm"] = float(np.abs(h).max()) if len(h) else None
+    s["label"] = ref["label"]
+    s["force_sigma_rel"] = float(np.mean([r["F_sigma"] / r["F"] for r in scored if "F" in r and r["F"] > 0])) \
+        if any("F" in r for r in scored) else None
+    return s

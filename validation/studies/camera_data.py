@@ -29,7 +29,7 @@ from reference_fem import build_mesh
 from validation.run.cache import default_cache_dir
 from validation.studies.camera import (PLANE_ORIGIN_MM, calibration_views, grasp_reference, hide_fraction,
                                        pad_reference, sequence)
-from validation.studies.camera_render import NOISY, finger_scene, occluder_disc, render_finger, true_camera
+from validation.studies.camera_render import NOISY, SceneMaker, occluder_disc, render_finger, true_camera
 from validation.studies.grasp import GraspCase
 
 __all__ = ["write_dataset", "reference_of", "layout_of", "occluder_of"]
@@ -84,8 +84,9 @@ def write_dataset(out, size=(640, 480), n_frames: int = 60, case: str = "grasp",
     occ = occluder_of(markers, design, ref, occlude)
     writer = cv2.VideoWriter(str(out / "sequence.mp4"), cv2.VideoWriter_fourcc(*"mp4v"), 30.0, tuple(size), False)
     rows = []
+    maker = SceneMaker(mesh, markers, design)
     for k, (u, F, y, way) in enumerate(sequence(ref, n_frames)):
-        scene = finger_scene(mesh, u, markers, design, occluder=None if occ is None else occluder_disc(*occ))
+        scene = maker.scene(u, None if occ is None else occluder_disc(*occ))
         img, _ = render_finger(truth, scene, NOISY, seed=k)
         cv2.imwrite(str(out / "frames" / f"frame_{k:04d}.png"), img)
         writer.write(img)

@@ -30,10 +30,10 @@ import numpy as np
 
 from corot.camera import Camera, rodrigues
 from corot.camera.calibrate import Board
-from validation.studies.marker_layouts import sample_field
+from reference_fem.assembly import discretise
 
 __all__ = ["Look", "board_in_plane", "FingerScene", "true_camera", "board_poses", "render_board", "render_finger",
-           "occluder_disc", "finger_scene", "CLEAN", "NOISY", "SUPERSAMPLE"]
+           "occluder_disc", "finger_scene", "SceneMaker", "CLEAN", "NOISY", "SUPERSAMPLE"]
 
 SUPERSAMPLE = 4
 SHIFT = 6  # sub-pixel bits of the canvas's polygon vertices (1/64 canvas px)
@@ -284,23 +284,35 @@ def occluder_disc(centre_mm, radius_mm: float, n: int = 96) -> np.ndarray:
 
 
 
-def finger_scene(mesh, u, markers, design, radius_mm: float = 0.35, occluder=None, h_mm: float = 0.1) -> FingerScene:
-    """The :class:`FingerScene` of the reference's P2 displacement ``u`` (n_dof,) [m] on ``mesh`` (None: the
-    unloaded finger) with dots of ``radius_mm`` at ``markers``' material points; F by central differences of the
-    field ``h_mm`` either side of each dot (inside the member: the dots sit on its centre line)."""
-    X = markers.material_points(design)
-    V = np.asarray(mesh.points, float)
-    if u is None:
-        dV, dX, F = np.zeros_like(V), np.zeros_like(X), np.broadcast_to(np.eye(2), (len(X), 2, 2)).copy()
-    else:
-        dV = sample_field(mesh, u, V)
-        dX = sample_field(mesh, u, X)
-        h = h_mm * 1e-3
-        F = np.empty((len(X), 2, 2))
-        for c in range(2):
-            e = np.zeros(2)
-            e[c] = h
-            F[:, :, c] = (sample_field(mesh, u, X + e) - sample_field(mesh, u, X - e)) / (2 * h)
-        F += np.eye(2)
-    return FingerScene(vertices=(V + dV) * 1e3, triangles=np.asarray(mesh.triangles, int), dots=(X + dX) * 1e3, F=F,
-                       radius_mm=float(radius_mm), occluder=occluder)
+class SceneMaker:
+    """Scenes of one mesh and layout for many fields: the P2 field's probes at the mesh vertices, the dots and the
+    dots ± ``h_mm`` (for F) built once (``basis.probes``, as :func:`validation.studies.marker_layouts.sample_field`,
+    face points moved 1e-4 of the mesh size into the solid), each scene then a few sparse products."""
+
+    def __init__(self, mesh, markers, design, radius_mm: float = 0.35, h_mm: float = 0.1):
+        self.mesh, self.radius_mm, self.h = mesh, float(radius_mm), h_mm * 1e-3
+        self.V = np.asarray(mesh.points, float)
+        self.X = markers.material_points(design)
+        e = np.eye(2) * self.h
+        pts = [self.V, self.X] + [self.X + s * e[c] for c in range(2) for s in (1, -1)]
+        self.split = np.cumsum([len(p) for p in pts])[:-1]
+        allp = np.concatenate(pts)
+        allp[np.abs(allp[:, 0] - mesh.x_face) < 1e-9, 0] += 1e-4 * mesh.mesh_size
+        self.P = discretise(mesh).basis.probes(allp.T)
+
+    def scene(self, u, occluder=None) -> FingerScene:
+        """The :class:`FingerScene` of the P2 displacement ``u`` (n_dof,) [m] (None: the unloaded finger)."""
+        n = len(self.X)
+        if u is None:
+            dV, dX, F = np.zeros_like(self.V), np.zeros_like(self.X), np.broadcast_to(np.eye(2), (n, 2, 2)).copy()
+        else:
+            d = np.column_stack([self.P @ u[0::2], self.P @ u[1::2]])
+            dV, dX, xp, xm, yp, ym = np.split(d, self.split)
+            F = np.eye(2) + np.stack([(xp - xm), (yp - ym)], axis=2) / (2 * self.h)
+        return FingerScene(vertices=(self.V + dV) * 1e3, triangles=np.asarray(self.mesh.triangles, int),
+                           dots=(self.X + dX) * 1e3, F=F, radius_mm=self.radius_mm, occluder=occluder)
+
+
+def finger_scene(mesh, u, markers, design, radius_mm: float = 0.35, occluder=None) -> FingerScene:
+    """One :class:`FingerScene` (:meth:`SceneMaker.scene`): dots of ``radius_mm`` at ``markers``' material points."""
+    return SceneMaker(mesh, markers, design, radius_mm).scene(u, occluder)
