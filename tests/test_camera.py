@@ -21,7 +21,8 @@ from reference_fem import build_mesh  # noqa: E402
 from validation.studies.camera import (exact_positions, pad_reference, rendered_calibration, run_stream,  # noqa: E402
                                        sequence, summarise)
 from validation.studies.camera_data import layout_of  # noqa: E402
-from validation.studies.camera_render import CLEAN, NOISY, finger_scene, render_finger, true_camera  # noqa: E402
+from validation.studies.camera_render import (CLEAN, NOISY, SceneMaker, finger_scene, render_finger,  # noqa: E402
+                                             true_camera)
 
 DESIGN = FinRayDesign()
 
@@ -96,11 +97,16 @@ def test_assignment_by_hand():
     assert match(P[:2], np.array([[4.0, 0.0]]), 5.0).tolist() == [0, -1]
 
 
-def test_pad_end_to_end_within_the_targets(calibrated, mesh, layout, tmp_path):
+@pytest.fixture(scope="module")
+def pad(mesh, tmp_path_factory):
+    return pad_reference(mesh, 0.036, (2e-3, 4e-3), cache_dir=tmp_path_factory.mktemp("pad"))
+
+
+def test_pad_end_to_end_within_the_targets(calibrated, mesh, layout, pad):
     """A pad at 36 mm pushed 2 and 4 mm (the reference's forces 0.24 and 0.47 N), 9 noisy 640x480 frames from the
     unloaded finger on, seen by the camera calibrated on rendered targets."""
     truth, cam, _ = calibrated
-    ref = pad_reference(mesh, 0.036, (2e-3, 4e-3), cache_dir=tmp_path)
+    ref = pad
     see = See(cam, layout, DEFAULT.build(DESIGN), DESIGN, backend="numpy")
     rows, _ = run_stream(see, truth, mesh, layout, DESIGN, sequence(ref, 9), NOISY)
     s = summarise(rows)
@@ -114,3 +120,35 @@ def test_pad_end_to_end_within_the_targets(calibrated, mesh, layout, tmp_path):
     ex = exact_positions(DEFAULT.build(DESIGN), layout, DESIGN, [r for r in rows if r["waypoint"] >= 0], s["mm_rms"])
     f_exact = np.sqrt(np.mean([e["exact"][0] ** 2 for e in ex]))
     assert abs(s["force_rms"] - f_exact) <= 0.005
+
+
+def test_tare_removes_the_prints_misplacement(calibrated, mesh, layout, pad):
+    """Dots printed up to 0.15 mm along and 0.1 mm across their members off the layout's points (seeded): measured
+    from the layout, a dot's displacement is off by its misplacement; measured from a tare image of the unloaded
+    finger, by the camera's noise only (the truth: the printed points' own displacements in the reference)."""
+    from dataclasses import replace
+
+    truth, cam, _ = calibrated
+    rng = np.random.default_rng(5)
+    printed = replace(layout, s_m=layout.s_m + rng.uniform(-0.15e-3, 0.15e-3, layout.n),
+                      offset_m=layout.offset_m + rng.uniform(-0.1e-3, 0.1e-3, layout.n))
+    maker = SceneMaker(mesh, printed, DESIGN)
+    unloaded, _ = render_finger(truth, maker.scene(None), NOISY, seed=1)
+    scene = maker.scene(pad["u"][-1])
+    loaded, _ = render_finger(truth, scene, NOISY, seed=2)
+    d_true = scene.dots - printed.material_points(DESIGN) * 1e3
+    X = layout.material_points(DESIGN) * 1e3
+    rms = []
+    for tare in (False, True):
+        see = See(cam, layout, DEFAULT.build(DESIGN), DESIGN, backend="numpy")
+        if tare:
+            assert see.tare(unloaded) >= 20
+        r = see.update(loaded)
+        assert r.ok and r.estimate.n_contacts == 1
+        used = np.isfinite(r.x_mm[:, 0])
+        e = (r.x_mm - X - see.offset_mm - d_true)[used]
+        rms.append(np.sqrt(np.mean(e**2)))
+        if tare:  # and the force, within issue #31's target
+            assert abs(r.estimate.forces_N[0] / pad["F"][-1] - 1) <= 0.015
+    assert rms[0] >= 0.04  # the misplacement (uniform: about 0.06 mm RMS per axis)
+    assert rms[1] <= 0.02  # the camera's noise (0.01 mm measured) and its calibration, no misplacement

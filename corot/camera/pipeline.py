@@ -21,6 +21,8 @@ Per frame (:meth:`See.update`):
    match): a loaded first frame, or a jump between frames, is found from the dots that moved least.
 
 A frame with fewer than ``min_dots`` dots is a reading with status "too few dots" and no numbers.
+:meth:`See.tare` takes an image of the unloaded finger as the dots' printed places (their displacements are
+then measured from there, not from the layout's points).
 """
 
 from __future__ import annotations
@@ -131,8 +133,24 @@ class See:
         self.kernel_px = max(5, int(math.ceil(4.0 * r_px + 2)) | 1)  # twice a dot's diameter and a pixel each side
         self.max_area_px = 4.0 * float(np.max(self.tracker.expected_area)) + 20.0
         self.X_m = markers.material_points(design)
+        self.offset_mm = np.zeros((markers.n, 2))  # each dot's printed place minus the layout's (:meth:`tare`)
         self._estimators: OrderedDict = OrderedDict()
         self.n_frame = 0
+
+    def tare(self, image) -> int:
+        """Take ``image`` as the unloaded finger: each dot found there is where it was printed, and later frames'
+        displacements are measured from there (removing the print's misplacement and a slightly wrong plane pose
+        at once; a dot not found keeps the layout's point). Returns the dots found."""
+        g = to_gray(image)
+        self.camera.check_image(g.shape, "the tare image")
+        self.tracker.reset()
+        m = self.tracker.match(detect_dots(g, kernel_px=self.kernel_px, max_area_px=self.max_area_px))
+        x, _ = self._observe(m)
+        vis = m.visible
+        self.offset_mm[:] = 0.0
+        self.offset_mm[vis] = x[vis] - self.X_m[vis] * 1e3
+        self.reset()
+        return int(vis.sum())
 
     def reset(self) -> None:
         self.tracker.reset()
@@ -172,10 +190,11 @@ class See:
         vis = visible.copy()
         for _ in range(self.options.max_outliers + 1):
             est = self._estimator(vis)
-            e = est.update((x_mm[vis] - self.X_m[vis] * 1e3) * 1e-3, s_mm[vis] * 1e-3)
+            d_mm = x_mm[vis] - self.X_m[vis] * 1e3 - self.offset_mm[vis]
+            e = est.update(d_mm * 1e-3, s_mm[vis] * 1e-3)
             if not e.ok or vis.sum() <= self.options.min_dots:
                 return e, vis
-            r = ((x_mm[vis] * 1e-3 - self.X_m[vis] - e.fitted_disp_m) / (s_mm[vis] * 1e-3))
+            r = (d_mm * 1e-3 - e.fitted_disp_m) / (s_mm[vis] * 1e-3)
             chi = (r**2).sum(axis=1)
             worst = int(np.argmax(chi))
             if chi[worst] <= OUTLIER_CHI2:

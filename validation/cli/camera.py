@@ -59,6 +59,9 @@ def run_see(args) -> int:
     first, frames = open_frames(args.sources)
     camera.check_image(first.shape, f"the first frame of {args.sources[0]}")
     see = See(camera, layout, beam_model(args, design), design, opts, backend=backend_of(args, stream=True))
+    if args.tare is not None:
+        tare, _ = open_frames([args.tare])
+        see.tare(tare)
     ann = None if args.annotate is None else Annotator(args.annotate, camera, design, fps=args.fps)
     code, done = 0, False
     try:
@@ -148,6 +151,8 @@ def register(sub) -> None:
     s.add_argument("--layout", dest="see_layout", required=True, metavar="L.csv",
                    help="the printed dots' marker file (finray estimate --place N --layout L.csv)")
     s.add_argument("--annotate", metavar="OUT.mp4", help="write the frames with the dots and the force arrows")
+    s.add_argument("--tare", metavar="IMAGE", help="an image of the unloaded finger: the dots' printed places, "
+                   "from which displacements are measured (default: the layout's points)")
     s.add_argument("--fps", type=float, default=30.0, help="frame rate of --annotate (default 30)")
     s.add_argument("--dot-radius", default="0.35mm", help="the printed dots' radius (default 0.35mm)")
     s.add_argument("--min-dots", type=Count("--min-dots", 3, 60), default=6,
