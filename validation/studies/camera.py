@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from corot.camera.calibrate import Board, calibrate, plane_axes, plane_pose
+from corot.camera.pipeline import See
 from corot.estimate import MarkerEstimator
 from validation.run.jobs import code_version
 from validation.studies.camera_render import (NOISY, SceneMaker, board_in_plane, board_poses, occluder_disc, render_board,
@@ -208,8 +209,6 @@ def evaluate_sequence(truth, camera, mesh, markers, design, model, ref: dict, n_
     """One reference sequence through the pipeline (a fresh :class:`corot.camera.pipeline.See` on ``camera``, the
     frames rendered by ``truth``): :func:`summarise`'s figures, and the error budget's other column, the estimator
     fed the exact marker displacements of the scored frames (noise-free and with the camera's measured σ)."""
-    from corot.camera.pipeline import See
-
     see = See(camera, markers, model, design, backend=backend)
     rows, _ = run_stream(see, truth, mesh, markers, design, sequence(ref, n_frames), look, occluder, seed)
     s = summarise(rows)
