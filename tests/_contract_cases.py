@@ -30,6 +30,9 @@ INPUT_OPTIONS = [
     "solve {f}",
     "estimate --markers {f}",
     "grasp --quick --design {f}",
+    "see {a_file.txt} --camera {cam.json} --layout {markers.csv} --design {f}",
+    "see {a_file.txt} --camera {f} --layout {markers.csv}",
+    "see {a_file.txt} --camera {cam.json} --layout {f}",
 ]
 
 #: Bad input files: (kind, the file, a word of the one-line message).
@@ -51,6 +54,7 @@ OUTPUT_DIRS = [
     "idealisation --out {f} --quick",
     "estimate-validate --out {f} --quick",
     "grasp --out {f}",
+    "camera render --out {f}",
     "tables --out {f} --no-progress",
     "designs --out {f} --no-progress",
 ]
@@ -67,6 +71,8 @@ OUTPUT_FILES = [
     ("reference --node 5 --disp 2mm --quick --plot {f}", ".png"),
     ("reference --node 5 --disp 2mm --quick --vtu {f}", ".vtu"),
     ("calibrate --no-progress --write {f}", ".json"),
+    ("see {a_file.txt} --camera {cam.json} --layout {markers.csv} --annotate {f}", ".mp4"),
+    ("camera calibrate {a_file.txt} --write {f}", ".json"),
 ]
 BAD_OUTPUT_FILES = [
     ("a folder", "{a_folder}"),

@@ -34,6 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from corot.model import ModelError
+from geometry.inputs import InputError, loads_json, read_text
 
 __all__ = ["Camera", "load_camera", "save_camera", "rodrigues", "CAMERA_FORMAT"]
 
@@ -205,9 +206,9 @@ def save_camera(camera: Camera, path) -> None:
 def load_camera(path) -> Camera:
     """A camera file (module docstring) -> Camera; ModelError naming the file and the field when it is not one."""
     try:
-        d = json.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ModelError(f"--camera {path}: cannot read a camera file ({type(exc).__name__}: {exc})") from None
+        d = loads_json(read_text(path, "camera file"), f"camera file {path}")
+    except InputError as exc:
+        raise ModelError(f"--camera: {exc}") from None
     if not isinstance(d, dict) or d.get("format") != CAMERA_FORMAT:
         raise ModelError(f"--camera {path}: not a camera file (no \"format\": \"{CAMERA_FORMAT}\"); write one with "
                          f"finray camera calibrate")
