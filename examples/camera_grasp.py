@@ -1,6 +1,6 @@
 """From camera images to contact forces, end to end on synthetic data (docs/camera.md).
 
-1. ``finray camera render``: a rendered data set, as a user's camera would give it: 12 views of a 9 x 6
+1. ``finray camera render``: a rendered data set, as a user's camera would give it: 24 views of a 9 x 6
    chessboard (5 mm squares), the board lying in the finger's side plane, a 24-dot layout and a video of a
    cylinder (r = 15 mm) pressed 1..6 mm into the continuum reference finger at node 4 (noise, blur, an
    illumination gradient, JPEG), with the reference's forces in truth.csv;

@@ -44,3 +44,10 @@ def test_200_frames_with_30_percent_hidden_keep_every_identity(setup):
     assert s["identity_errors"] == 0  # issue #31: identity never lost over a 200-frame grasp sequence
     assert s["scored_ok"] == s["scored"]
     assert s["force_max"] <= 0.03  # issue #31: with 30 % of the dots hidden, within 3 %
+
+
+@pytest.mark.slow
+def test_24_views_recover_every_intrinsic_within_half_a_percent():
+    _, _, rep = rendered_calibration((640, 480), n_views=24)
+    assert rep["reprojection_rms_px"] <= 0.1  # issue #31's targets
+    assert max(abs(rep[k]) for k in ("fx_rel", "fy_rel", "cx_rel", "cy_rel")) <= 0.005

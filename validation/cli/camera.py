@@ -131,6 +131,8 @@ def run_render(args) -> int:
     size = _size(args.size, "--size")
     if not 2 <= args.frames <= 2000:
         raise CliError(f"--frames must lie in 2..2000, got {args.frames}")
+    if not 3 <= args.views <= 60:
+        raise CliError(f"--views must lie in 3..60, got {args.views}")
     if not 0 <= args.occlude <= 0.6:
         raise CliError(f"--occlude must be a fraction of the dots in 0..0.6, got {args.occlude}")
     out = write_dataset(args.out, size=size, n_frames=args.frames, case=args.case, occlude=args.occlude,
@@ -180,7 +182,8 @@ def register(sub) -> None:
     r.add_argument("--out", required=True, metavar="DIR")
     r.add_argument("--size", default="640x480", help="image size WIDTHxHEIGHT (default 640x480)")
     r.add_argument("--frames", type=int, default=60, help="frames of the sequence (default 60)")
-    r.add_argument("--views", type=int, default=12, help="calibration views (default 12)")
+    r.add_argument("--views", type=int, default=24, help="calibration views (default 24: with 12 the principal point "
+                   "is found within about 0.55 %%, with 24 within 0.45 %%, docs/camera.md)")
     r.add_argument("--case", default="grasp", choices=["grasp", "pad"],
                    help="a cylinder r = 15 mm pressed 6 mm at node 4, or a pad at node 4.5 pushed 4 mm")
     r.add_argument("--occlude", type=float, default=0.0, help="fraction of the dots an object in front hides")

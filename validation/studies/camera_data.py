@@ -2,7 +2,7 @@
 
 ``write_dataset(out)`` writes into ``out``:
 
-- ``calib/view_NN.png``: views of the 9 × 6 chessboard (5 mm squares) through the renderer's camera
+- ``calib/view_NN.png``: ``n_views`` views of the 9 × 6 chessboard (5 mm squares) through the renderer's camera
   (:func:`validation.studies.camera_render.true_camera`), and ``calib/plane.png``, the board lying in the
   finger plane at ``PLANE_ORIGIN_MM`` with axes ``+x,-y`` (``validation.studies.camera``);
 - ``layout.csv``: 24 dots placed by the estimator's covariance (``corot.placement.place_markers``, σ = 0.05 mm);
@@ -63,7 +63,7 @@ def occluder_of(markers, design, ref, fraction: float):
 
 
 def write_dataset(out, size=(640, 480), n_frames: int = 60, case: str = "grasp", occlude: float = 0.0,
-                  n_views: int = 12, cache_dir=None) -> dict:
+                  n_views: int = 24, cache_dir=None) -> dict:
     """Write the data set of the module docstring into ``out``; returns its files and the case's label."""
     import cv2
 
