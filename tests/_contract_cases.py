@@ -287,4 +287,6 @@ SMOKE = {
 SMOKE_ELSEWHERE = {
     "designs": ("test_design_family", "test_held_out_gate_on_the_quick_mesh"),
     "grasp": ("test_grasp_gate", "test_grasp_cli_runs_and_converges"),
+    "see": ("test_camera_cli", "test_see_images_one_json_line_per_frame_and_an_annotated_video"),
+    "camera": ("test_camera_cli", "test_camera_calibrate_writes_a_camera_file"),
 }
