@@ -35,8 +35,7 @@ from validation.run.cache import default_cache_dir  # noqa: E402
 from validation.studies.camera import (evaluate_sequence, pad_reference, rendered_calibration,  # noqa: E402
                                        sequence)
 from validation.studies.camera_data import layout_of, occluder_of, reference_of  # noqa: E402
-from validation.studies.camera_render import (CLEAN, NOISY, SceneMaker, occluder_disc, render_finger,  # noqa: E402
-                                             true_camera)
+from validation.studies.camera_render import CLEAN, NOISY, SceneMaker, render_finger, true_camera  # noqa: E402
 
 
 def ellipse_centres(img, kernel_px, uv_near):
@@ -82,7 +81,8 @@ def calibration(quick):
         print(f"   {size[0]}x{size[1]}, {n} views: reprojection {rep['reprojection_rms_px']:.4f} px RMS (plane view "
               f"{rep['plane_rms_px']:.4f}); fx {100 * rep['fx_rel']:+.3f} %, fy {100 * rep['fy_rel']:+.3f} %, cx "
               f"{100 * rep['cx_rel']:+.3f} %, cy {100 * rep['cy_rel']:+.3f} %; pixel -> plane "
-              f"{rep['plane_map_rms_mm']:.4f} mm RMS, {rep['plane_map_max_mm']:.4f} max ({time.perf_counter() - t:.0f} s)")
+              f"{rep['plane_map_rms_mm']:.4f} mm RMS, {rep['plane_map_max_mm']:.4f} max "
+              f"({time.perf_counter() - t:.0f} s)")
     return cams
 
 

@@ -11,8 +11,9 @@ Detection (:func:`detect_dots`) of dark dots on the finger's light face:
    [``min_area_px``, ``max_area_px``], their bounding box's aspect is at most 3 and they fill at
    least 40 % of it (a dot, not the corner of a gap or an edge of the object);
 4. the centre: the intensity-weighted centroid of d over the component's bounding box grown by
-   2 px (without the pixels of other components), the weights d − ½·threshold clipped at 0 (a symmetric dot gives a symmetric weight: no bias from the
-   clipping; the half threshold keeps the noise of the surrounding face out). Its standard deviation
+   2 px (without the pixels of other components), the weights d − ½·threshold clipped at 0 (a
+   symmetric dot gives a symmetric weight: no bias from the clipping; the half threshold keeps the
+   noise of the surrounding face out). Its standard deviation
    per axis, σ_px = σ_n·sqrt(Σ (x − x̄)²)/Σ w over the weighted pixels, with σ_n the image noise
    (1.4826 × the median absolute deviation of the image minus its 3 × 3 median).
 

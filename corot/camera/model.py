@@ -100,7 +100,8 @@ class Camera:
         if (self.rvec is None) != (self.tvec_mm is None):
             raise ModelError("camera plane needs both rvec (rad) and tvec_mm (mm), or neither")
         if self.tvec_mm is not None and self.tvec_mm[2] <= 0:
-            raise ModelError(f"camera plane must lie in front of the camera (tvec_mm z > 0), got {self.tvec_mm[2]:g} mm")
+            raise ModelError(f"camera plane must lie in front of the camera (tvec_mm z > 0), got "
+                             f"{self.tvec_mm[2]:g} mm")
 
     @property
     def has_plane(self) -> bool:
@@ -216,7 +217,8 @@ def load_camera(path) -> Camera:
         plane = d.get("plane")
         nan = float("nan")
         return Camera(K=d["K"], dist=d["dist"], image_size=tuple(d["image_size"]),
-                      rvec=None if plane is None else plane["rvec"], tvec_mm=None if plane is None else plane["tvec_mm"],
+                      rvec=None if plane is None else plane["rvec"],
+                      tvec_mm=None if plane is None else plane["tvec_mm"],
                       reprojection_rms_px=nan if d.get("reprojection_rms_px") is None else d["reprojection_rms_px"],
                       plane_rms_px=nan if d.get("plane_rms_px") is None else d["plane_rms_px"])
     except KeyError as exc:

@@ -29,12 +29,14 @@ from corot.camera.calibrate import Board, calibrate, plane_axes, plane_pose
 from corot.camera.pipeline import See
 from corot.estimate import MarkerEstimator
 from validation.run.jobs import code_version
-from validation.studies.camera_render import (NOISY, SceneMaker, board_in_plane, board_poses, occluder_disc, render_board,
+from validation.studies.camera_render import (NOISY, SceneMaker, board_in_plane, board_poses, occluder_disc,
+                                             render_board,
                                              render_finger, true_camera)
 from validation.studies.grasp import GraspCase, reference_grasp
 from validation.studies.markers import StudyCase, solve_case
 
-__all__ = ["BOARD", "evaluate_sequence", "calibration_views", "rendered_calibration", "pad_reference", "grasp_reference",
+__all__ = ["BOARD", "evaluate_sequence", "calibration_views", "rendered_calibration", "pad_reference",
+           "grasp_reference",
            "sequence", "hide_fraction", "run_stream", "exact_positions", "summarise"]
 
 BOARD = Board(9, 6, 5.0)

@@ -112,22 +112,23 @@ def true_camera(size=(1280, 960), distance_mm: float = 250.0, field_mm: float = 
     return Camera(K=K, dist=[-0.12, 0.08, 6e-4, -4e-4, 0.0], image_size=(w, h), rvec=_rvec(R), tvec_mm=t)
 
 
-def board_poses(camera: Camera, board: Board, n: int = 12, distance_mm: float = 250.0, max_tilt_deg: float = 40.0) -> list:
+def board_poses(camera: Camera, board: Board, n: int = 12, distance_mm: float = 250.0,
+                max_tilt_deg: float = 40.0) -> list:
     """``n`` deterministic poses (rvec, tvec) of the board that keep it inside the image: tilted up to ±max_tilt_deg
     about two axes, at 85..115 % of ``distance_mm``, spread over the field."""
     c = board.corners()
     mid = c.mean(axis=0)
     rng = np.random.default_rng(1234)
     poses = []
-    fx, cx, cy = camera.K[0, 0], camera.K[0, 2], camera.K[1, 2]
+    fx = camera.K[0, 0]
     w, h = camera.image_size
     while len(poses) < n:
         R = _rot("x", rng.uniform(-max_tilt_deg, max_tilt_deg)) @ _rot("y", rng.uniform(-max_tilt_deg, max_tilt_deg))
         z = distance_mm * rng.uniform(0.85, 1.15)
         du, dv = rng.uniform(-0.22, 0.22) * w, rng.uniform(-0.2, 0.2) * h
-        t = np.array([(cx + du - cx) * z / fx, dv * z / fx, z]) - R @ mid
-        outline = np.array([[-2, -2, 0], [board.cols + 1, -2, 0], [board.cols + 1, board.rows + 1, 0], [-2, board.rows + 1, 0]],
-                           float) * board.square_mm
+        t = np.array([du * z / fx, dv * z / fx, z]) - R @ mid  # the board's middle du, dv px off the centre
+        c1, r1 = board.cols + 1, board.rows + 1
+        outline = np.array([[-2, -2, 0], [c1, -2, 0], [c1, r1, 0], [-2, r1, 0]], float) * board.square_mm
         uv = camera.project_points(outline, _rvec(R), t)
         if np.all(uv > 8) and np.all(uv < [w - 9, h - 9]):
             poses.append((_rvec(R), t))
