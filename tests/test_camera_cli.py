@@ -58,6 +58,7 @@ def test_see_images_one_json_line_per_frame_and_an_annotated_video(capsys, files
         # the unloaded finger: no contact, and the dots all but the ones the detection cannot separate
         assert d["status"] == "ok" and d["n_contacts"] == 0 and d["dots_used"] >= 20
         assert d["dots_used"] + d["dots_hidden"] + d["dots_rejected"] == 24
+        assert len(d["pos_mm"]) == 24 and sum(p is not None for p in d["pos_mm"]) == d["dots_used"]
     cap = cv2.VideoCapture(str(files / "a.mp4"))
     n = 0
     while cap.read()[0]:

@@ -104,6 +104,11 @@ class CameraReading:
         ej = e.to_json() if e is not None else {}
         for k in keys:
             out[k] = ej.get(k)
+        def pairs(a):
+            return [None if not np.all(np.isfinite(p)) else [round(float(p[0]), 5), round(float(p[1]), 5)] for p in a]
+
+        out["pos_mm"] = pairs(self.x_mm)  # the observed positions in the finger plane, null where not used
+        out["sigma_mm"] = pairs(self.sigma_mm)
         out["wall_time_s"] = float(self.wall_time_s)
         return out
 
