@@ -9,6 +9,13 @@ OpenCV (``opencv-python-headless``, the ``camera`` extra) is imported inside the
 ``import corot.camera`` and a projection (:class:`Camera`) work without it.
 """
 
+from .calibrate import Board, Calibration, calibrate, find_corners, plane_pose
+from .detect import Dots, detect_dots, match
+from .frames import Annotator, open_frames
 from .model import CAMERA_FORMAT, Camera, load_camera, rodrigues, save_camera
+from .pipeline import CameraReading, See, SeeOptions
+from .track import Tracker
 
-__all__ = ["Camera", "load_camera", "save_camera", "rodrigues", "CAMERA_FORMAT"]
+__all__ = ["Camera", "load_camera", "save_camera", "rodrigues", "CAMERA_FORMAT", "Board", "Calibration",
+           "calibrate", "find_corners", "plane_pose", "Dots", "detect_dots", "match", "Tracker", "See", "SeeOptions",
+           "CameraReading", "open_frames", "Annotator"]
