@@ -30,6 +30,9 @@ INPUT_OPTIONS = [
     "solve {f}",
     "estimate --markers {f}",
     "grasp --quick --design {f}",
+    "see {a_file.txt} --camera {cam.json} --layout {markers.csv} --design {f}",
+    "see {a_file.txt} --camera {f} --layout {markers.csv}",
+    "see {a_file.txt} --camera {cam.json} --layout {f}",
 ]
 
 #: Bad input files: (kind, the file, a word of the one-line message).
@@ -51,6 +54,7 @@ OUTPUT_DIRS = [
     "idealisation --out {f} --quick",
     "estimate-validate --out {f} --quick",
     "grasp --out {f}",
+    "camera render --out {f}",
     "tables --out {f} --no-progress",
     "designs --out {f} --no-progress",
 ]
@@ -67,6 +71,8 @@ OUTPUT_FILES = [
     ("reference --node 5 --disp 2mm --quick --plot {f}", ".png"),
     ("reference --node 5 --disp 2mm --quick --vtu {f}", ".vtu"),
     ("calibrate --no-progress --write {f}", ".json"),
+    ("see {a_file.txt} --camera {cam.json} --layout {markers.csv} --annotate {f}", ".mp4"),
+    ("camera calibrate {a_file.txt} --write {f}", ".json"),
 ]
 BAD_OUTPUT_FILES = [
     ("a folder", "{a_folder}"),
@@ -281,4 +287,6 @@ SMOKE = {
 SMOKE_ELSEWHERE = {
     "designs": ("test_design_family", "test_held_out_gate_on_the_quick_mesh"),
     "grasp": ("test_grasp_gate", "test_grasp_cli_runs_and_converges"),
+    "see": ("test_camera_cli", "test_see_images_one_json_line_per_frame_and_an_annotated_video"),
+    "camera": ("test_camera_cli", "test_camera_calibrate_writes_a_camera_file"),
 }
