@@ -6,10 +6,9 @@ For one :class:`GraspCase` (object, radius, height, indentations, μ_f):
 1. the reference grasp (``reference_fem.contact.solve_grasp``): the object is placed against the front face at
    the height and pushed in +x to each indentation; the truth is the resultant contact force on the finger
    (normal F_x, tangential F_y) and its point of action (the normal force's centroid height);
-2. the contact nodes a user of the paper's method would choose (:func:`chosen_nodes`): every labelled contact
-   node whose height lies in the contact patch widened by a quarter pitch, else the single node nearest the
-   point of action. A patch that covers two or more nodes is taken as **several contacts**, one per node,
-   each prescribed with its own displacement (no distributed load);
+2. the contact nodes a user of the paper's method would choose (:func:`chosen_nodes`): by default the nodes in
+   the patch, else the two that bracket it (``rule="nearest"``: the nodes in the patch widened by a quarter pitch,
+   else the one nearest the point of action), each prescribed with its own displacement (no distributed load);
 3. the reference displacement of the front face at each chosen node's height (``validation.studies.marker_layouts.sample_field``)
    is prescribed at that node of the packaged beam model (``corot.spec.DEFAULT``): u_x only when frictionless
    (the node slides, ``corot.sense``), u_x and u_y with friction (both components prescribed, so the beam model
@@ -150,11 +149,22 @@ def displaced_finger(design, case: GraspCase, j: int = -1, mesh=None) -> Displac
     return DisplacedFinger(mesh=mesh, u=res.u[j], force_N=res.force_N[j], action_y_m=float(res.action_s_m[j]))
 
 
-def chosen_nodes(design, patch_m, action_m: float) -> np.ndarray:
-    """Contact labels (1-based) in the patch widened by a quarter pitch, else the one nearest the point of action."""
-    pitch = design.crossbeam_spacing
+#: the paper's way's node rules: "bracket" (default) and "nearest" (:func:`chosen_nodes`)
+NODE_RULES = ("bracket", "nearest")
+BRACKET_TOL_M = 0.5e-3  # a patch this close to a node is read at that node: the height target (0.5 mm) itself
+
+
+def chosen_nodes(design, patch_m, action_m: float, rule: str = "bracket") -> np.ndarray:
+    """Contact labels (1-based) of the paper's way. ``"bracket"``: the nodes in the patch widened by
+    :data:`BRACKET_TOL_M`, else the two nodes that bracket it (one at the ends of the face); ``"nearest"``: the
+    nodes in the patch widened by a quarter pitch, else the one nearest the point of action."""
+    if rule not in NODE_RULES:
+        raise ValueError(f"node rule must be one of {NODE_RULES}, got {rule!r}")
     y = _node_heights(design)
-    inside = np.flatnonzero((y >= patch_m[0] - pitch / 4) & (y <= patch_m[1] + pitch / 4))
+    tol = BRACKET_TOL_M if rule == "bracket" else design.crossbeam_spacing / 4
+    inside = np.flatnonzero((y >= patch_m[0] - tol) & (y <= patch_m[1] + tol))
+    if len(inside) == 0 and rule == "bracket":
+        inside = np.r_[np.flatnonzero(y < patch_m[0])[-1:], np.flatnonzero(y > patch_m[1])[:1]].astype(int)
     if len(inside) == 0:
         inside = np.array([int(np.argmin(np.abs(y - action_m)))])
     return inside + 1
@@ -212,13 +222,15 @@ def reference_record(design, case: GraspCase, mesh, cache_dir=None, out_dir=None
     return rec
 
 
-def evaluate_case(design, case: GraspCase, mesh=None, model=None, cache_dir=None, out_dir=None, points=None) -> dict:
+def evaluate_case(design, case: GraspCase, mesh=None, model=None, cache_dir=None, out_dir=None, points=None,
+                  rule: str = "bracket") -> dict:
     """Reference grasp (cached, :func:`reference_record`, with the displacements at ``points`` if given) and the
-    paper's way at every waypoint of ``case``."""
+    paper's way at every waypoint of ``case`` (its nodes by ``rule``, :func:`chosen_nodes`)."""
     mesh = _mesh(design, case.quick) if mesh is None else mesh
     model = DEFAULT.build(design) if model is None else model
     rec = dict(reference_record(design, case, mesh, cache_dir, out_dir, points))
-    rec["rows"] = [_row(design, model, w, case.mu_f) for w in rec["waypoints"]]
+    rec["rows"] = [_row(design, model, w, case.mu_f, rule) for w in rec["waypoints"]]
+    rec["node_rule"] = rule
     if out_dir is not None and (Path(out_dir) / f"{_stem(case)}.png").exists():
         rec["figure"] = f"{_stem(case)}.png"
     return rec
@@ -246,7 +258,7 @@ def _stem(case: GraspCase) -> str:
     return f"grasp_{case.shape}{r}_y{case.height_m * 1e3:.4g}_mu{case.mu_f:g}"
 
 
-def _row(design, model, way: dict, mu_f: float) -> dict:
+def _row(design, model, way: dict, mu_f: float, rule: str = "bracket") -> dict:
     """The beam model's answer at one waypoint: the paper's way (u_x; u_x and u_y with friction) and, beside it,
     u_x and u_y prescribed also when frictionless (``*_xy``)."""
     F = np.asarray(way["F_ref_N"])
@@ -254,7 +266,7 @@ def _row(design, model, way: dict, mu_f: float) -> dict:
     if way["node_disp_m"] is None:
         row["reason"] = "reference waypoint not reached"
         return row
-    labels = chosen_nodes(design, way["patch_m"], way["action_ref_m"])
+    labels = chosen_nodes(design, way["patch_m"], way["action_ref_m"], rule)
     y = _node_heights(design)[labels - 1]
     d = np.asarray(way["node_disp_m"])[labels - 1]
     row.update(nodes=[int(k) for k in labels], disp_m=d.tolist())
@@ -337,8 +349,8 @@ def write_table(records: list, out: Path, wall: float, pitch: float) -> Path:
     """``grasp.md`` (the table, a summary of the targets, the figures) and ``grasp.json`` in ``out``."""
     lines = ["# The sensor on a grasp, the paper's way", "",
              "Reference: rigid object pressed into the continuum finger (penalty + Uzawa contact, Coulomb friction); "
-             "beam model (packaged default) from the reference displacements of the contact nodes nearest the patch "
-             "(several contacts when the patch covers several nodes). Errors: normal force (relative), tangential "
+             "beam model (packaged default) from the reference displacements of the contact nodes in the patch, "
+             "else the two bracketing it (several contacts when the patch covers several nodes). Errors: normal force (relative), tangential "
              "force (relative to the normal force), resultant height [mm]. Beside it (cylinder r = 15 mm, frictionless at "
              "nodes 3–7 and between, and mu_f = 0.5), the marker estimator on 24 side-face markers placed by its "
              "covariance (friction-aware with friction), 10 noisy frames per waypoint at σ = 0.05 mm: the same "
@@ -363,9 +375,9 @@ def write_table(records: list, out: Path, wall: float, pitch: float) -> Path:
     return out / "grasp.md"
 
 
-def run_study(out, design, quick: bool = True, cache_dir=None, cases=None) -> Path:
-    """Every case of :func:`study_cases` (or ``cases``), the table and one figure and VTU per case in ``out``; the
-    marker way (:func:`evaluate_markers`) on the cases of ``grasp_markers.wants_markers``."""
+def run_study(out, design, quick: bool = True, cache_dir=None, cases=None, rule: str = "bracket") -> Path:
+    """Every case of :func:`study_cases` (or ``cases``), the table and one figure and VTU per case in ``out`` (the
+    paper's way's nodes by ``rule``); the marker way (:func:`evaluate_markers`) on ``grasp_markers.wants_markers``."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
@@ -382,5 +394,5 @@ def run_study(out, design, quick: bool = True, cache_dir=None, cases=None) -> Pa
         if m:
             records.append(evaluate_markers(design, case, mesh, model, cache_dir, out, layouts, seed=len(records)))
         else:
-            records.append(evaluate_case(design, case, mesh, model, cache_dir, out_dir=out))
+            records.append(evaluate_case(design, case, mesh, model, cache_dir, out_dir=out, rule=rule))
     return write_table(records, out, time.perf_counter() - t0, design.crossbeam_spacing)
