@@ -294,6 +294,32 @@ class PatchEstimator:
             keep[3] = False
         return keep
 
+    def displacements(self, load: PatchLoad) -> np.ndarray:
+        """The markers' displacements (n, 2) [m] under ``load`` in this model (follower directions): noise-free
+        data of the model itself, e.g. for a Monte Carlo of the fit."""
+        sol = self._solve(self._clip(self._params(load)), None)
+        if sol is None:
+            raise ModelError(f"the beam model does not reach {load}")
+        x, _ = marker_kinematics(self.model, self.mm, sol[0], jacobian=False)
+        return x - self.X
+
+    def bound(self, load: PatchLoad, sigma_m) -> np.ndarray:
+        """The Cramér–Rao bound (JᵀJ)⁻¹ of this model's free unknowns at ``load`` [N, m, m², N] (free: F, y_c, and
+        e with ``patch``, T with ``friction``), markers of deviations ``sigma_m`` (n, 2) [m]."""
+        p = self._clip(self._params(load))
+        sol = self._solve(p, None)
+        if sol is None:
+            raise ModelError(f"the beam model does not reach {load}")
+        sigma = np.broadcast_to(np.asarray(sigma_m, float), (self.markers.n, 2))
+        _, Jx = self._residual(sol[0], np.zeros((self.markers.n, 2)), sigma)
+        J = self._jacobian(sol, p, Jx, sigma)[:, self._free()]
+        scale = np.array([1.0, 1e-3, 1e-6, 1.0])[self._free()]
+        return np.linalg.inv(J.T @ J) * np.outer(scale, scale)
+
+    @staticmethod
+    def _params(load: PatchLoad) -> np.ndarray:
+        return np.array([load.force_N, load.centroid_m * 1e3, (load.half_width_m * 1e3) ** 2, load.tangential_N])
+
     # ------------------------------------------------------------------ the fit
     def fit(self, disp_m, sigma_m, start: PatchLoad | None = None) -> PatchFit:
         """Fit one frame (displacements (n, 2) [m], deviations (n, 2) [m]) from ``start`` (default: the last
@@ -305,7 +331,7 @@ class PatchEstimator:
                              "deviations (m)")
         warm = None if self._warm is None else self._warm[1]  # the last equilibrium, whatever the start
         if start is not None:
-            p = np.array([start.force_N, start.centroid_m * 1e3, (start.half_width_m * 1e3) ** 2, start.tangential_N])
+            p = self._params(start)
         elif self._warm is not None:
             p = self._warm[0].copy()
         else:
