@@ -10,13 +10,15 @@ or an elliptic patch, frictionless or frictional (the load follows the deformed 
    quantile of χ²₁ (false-flag rate α on frictionless data, ``tests/test_grasp_reading.py``);
 3. **friction, excluded**: where it is not detected, the frictionless reading is taken only if the data exclude
    a friction that would bias it by more than :data:`BIAS_TOLERANCE` (1 %) of the grip force, an equivalence
-   test at level α: |F₁ − F₀| + z₁₋α·√(σ₁² − σ₀²) <= 1 % F₀ (F₀, σ₀ frictionless, F₁, σ₁ frictional; the
-   difference's deviation is Hausman's). Otherwise the frictional reading is the grip force, flagged "friction
+   test at level α: |F₁ − F₀| + z₁₋α·√(σ₁² − σ₀²) <= 1 % F₀ (F₀, σ₀ the frictionless grip force and its 1σ,
+   F₁, σ₁ the frictional; the difference's deviation is Hausman's). Otherwise the frictional reading is the grip force, flagged "friction
    not excluded": a frictional grasp is never read as frictionless unless the markers show its friction does not
    matter. ``friction="none"`` (a contact known frictionless) or ``"always"`` overrides the choice.
 
-The grip force is the chosen fit's normal resultant F [N] with its 1σ from the fit's covariance (the
-estimator's own Cramér–Rao bound at the estimate). A chosen fit whose χ² is above its (1 − α) quantile is
+The grip force is the x component of the chosen fit's resultant (in the finger's undeformed axes: across the
+face, into the finger; the patch's normal and tangential forces turned with the face) [N] with its 1σ from the
+fit's covariance (the estimator's own Cramér–Rao bound at the estimate); the tangential force is its y
+component (along the fingers). A chosen fit whose χ² is above its (1 − α) quantile is
 flagged "not consistent" (a second contact, or a larger noise).
 
 :func:`read_two_fingers` composes two readings (each in its finger's own frame, x into the finger, y along it
@@ -55,9 +57,10 @@ class GraspReading:
     """One finger's grasp from one frame of markers.
 
     status : "ok" or why not; model : "point" or "patch"; frictional : the frictional fit was used
-    grip_force_N, grip_sigma_N : the normal resultant on the finger (+x into it) and its 1σ [N]
+    grip_force_N, grip_sigma_N : the resultant on the finger across the undeformed face (+x into it) and its 1σ [N]
     centroid_m, half_width_m : where it acts and the patch's half-width (0 for a point) [m]
-    tangential_N, tangential_sigma_N : the tangential resultant (+y) and its 1σ [N] (0 frictionless)
+    tangential_N, tangential_sigma_N : the resultant along the undeformed face (+y) and its 1σ [N]
+    normal_N, along_N : the fitted patch's normal and tangential resultants (turned with the face) [N]
     tests : the statistics of the choice (module docstring): extent_dchi2, extent_threshold, friction_dchi2,
         friction_threshold, friction_detected, equivalence_bound_N (|F₁ − F₀| + z·√(σ₁² − σ₀²)), friction_excluded
     flags : what a user must know ("friction detected", "friction not excluded", "not consistent", ...)
@@ -79,6 +82,8 @@ class GraspReading:
     tests: dict
     flags: tuple
     fits: dict
+    normal_N: float = float("nan")
+    along_N: float = float("nan")
 
     @property
     def ok(self) -> bool:
@@ -136,8 +141,8 @@ class GraspReader:
             start = PatchLoad(float(e.forces_N[0]), float(e.heights_m[0]))
         fits = {k: est.fit(disp_m, sigma, start) for k, est in self._est.items()}
         reading = self._choose(fits)
-        self._last = PatchLoad(reading.grip_force_N, reading.centroid_m, reading.half_width_m,
-                               reading.tangential_N) if reading.ok else None
+        self._last = PatchLoad(reading.normal_N, reading.centroid_m, reading.half_width_m,
+                               reading.along_N) if reading.ok else None
         return reading
 
     def _choose(self, fits: dict) -> GraspReading:
@@ -156,10 +161,10 @@ class GraspReader:
         flags = []
         excluded = False
         if f0.ok and f1.ok:
-            bound = abs(f1.load.force_N - f0.load.force_N) + _z(1 - ALPHA) * math.sqrt(
-                max(f1.force_sigma_N**2 - f0.force_sigma_N**2, 0.0))
+            bound = abs(f1.resultant_N[0] - f0.resultant_N[0]) + _z(1 - ALPHA) * math.sqrt(
+                max(f1.resultant_cov[0, 0] - f0.resultant_cov[0, 0], 0.0))
             tests["equivalence_bound_N"] = bound
-            excluded = bool(bound <= BIAS_TOLERANCE * f0.load.force_N)
+            excluded = bool(bound <= BIAS_TOLERANCE * f0.resultant_N[0])
         tests["friction_excluded"] = excluded
         if self.friction == "none":
             use = False
@@ -175,18 +180,20 @@ class GraspReader:
             flags.append("friction detected")
         elif self.friction == "auto" and use:
             flags.append("friction not excluded: frictional reading (a frictionless one could be biased by up to "
-                         f"{100 * tests['equivalence_bound_N'] / max(f0.load.force_N, 1e-300):.1f} %)"
+                         f"{100 * tests['equivalence_bound_N'] / max(f0.resultant_N[0], 1e-300):.1f} %)"
                          if f0.ok else "friction not excluded: frictional reading")
         elif self.friction == "none" and not excluded and f1.ok:
             flags.append("friction not excluded (read frictionless as told)")
         if chosen.chi2 > chi2_ppf(1 - ALPHA, chosen.dof):
             flags.append(f"not consistent with the noise (chi2 = {chosen.chi2:.4g} for {chosen.dof} dof)")
         ld = chosen.load
-        msg = (f"{'patch' if patch else 'point'}{', frictional' if use else ', frictionless'}: F = {ld.force_N:.4f} "
-               f"± {chosen.force_sigma_N:.4f} N at {ld.centroid_m * 1e3:.2f} mm")
-        return GraspReading("ok", msg, "patch" if patch else "point", use, ld.force_N, chosen.force_sigma_N,
-                            ld.centroid_m, ld.half_width_m, ld.tangential_N, chosen.tangential_sigma_N, chosen.chi2,
-                            chosen.dof, tests, tuple(flags), named)
+        msg = (f"{'patch' if patch else 'point'}{', frictional' if use else ', frictionless'}: F_x = "
+               f"{chosen.resultant_N[0]:.4f} ± {math.sqrt(chosen.resultant_cov[0, 0]):.4f} N at "
+               f"{ld.centroid_m * 1e3:.2f} mm")
+        R, RC = chosen.resultant_N, chosen.resultant_cov
+        return GraspReading("ok", msg, "patch" if patch else "point", use, float(R[0]), math.sqrt(RC[0, 0]),
+                            ld.centroid_m, ld.half_width_m, float(R[1]), math.sqrt(RC[1, 1]), chosen.chi2,
+                            chosen.dof, tests, tuple(flags), named, ld.force_N, ld.tangential_N)
 
 
 def _lr(small: PatchFit, big: PatchFit, threshold: float, tests: dict, name: str) -> bool:

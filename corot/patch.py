@@ -15,7 +15,7 @@ The load follows the deformed face: at a face point rotated by φ (the outer-fac
 normal force acts along n = (cos φ, sin φ) (into the finger) and the tangential one along t = (−sin φ, cos φ).
 A frictionless object pushes along the deformed normal; a dead x load would read the normal's turn (2–3 % of
 F_n on the grasps) as a tangential force, and a frictionless fit would be biased by it. Each forward solve
-iterates the directions to 1e-9 rad (two or three warm solves); the Jacobian holds them fixed (it drops the
+iterates the directions to 1e-7 rad (two or three warm solves); the Jacobian holds them fixed (it drops the
 load's turn with the face, a relative error of the order of φ in the covariance).
 
 The patch is integrated by :data:`N_QUAD` Gauss–Chebyshev points of the second kind, exact for the elliptic
@@ -49,7 +49,7 @@ __all__ = ["N_QUAD", "PatchLoad", "PatchFit", "PatchEstimator", "patch_points", 
 
 N_QUAD = 8  # Gauss–Chebyshev points over a patch
 CONVERGED_DECREMENT = 1e-10  # Gauss–Newton χ² decrement at which a fit has converged (as corot.estimate)
-PHI_TOL = 1e-9  # the load directions' fixed point [rad]
+PHI_TOL = 1e-7  # the load directions' fixed point [rad]: a turn δ moves the load by F·δ, 1e-7 of it
 STALL_DECREMENT = 1e-3  # a stalled fit is accepted below it: its remaining step is under 0.03 standard deviations
 # (the forward solves' round-off and the Jacobian's fixed directions stop the line search there)
 E_STEP = 0.02  # finite-difference step of the extent e [mm²] (the load is linear in e to leading order)
@@ -109,6 +109,9 @@ class PatchFit:
     names : the unknowns of ``covariance`` ("force", "centroid", "extent", "tangential")
     chi2, dof, p_value : χ² of the fit, 2n − (unknowns), P(χ²_dof > chi2)
     force_sigma_N, tangential_sigma_N : 1σ of F and T (T's is 0 without friction)
+    resultant_N, resultant_cov : (2,) the load's resultant in the finger's undeformed axes (x across the face into
+        the finger, y along it) [N] (F and T turned with the face), and its (2, 2) covariance [N²] (through F
+        and T at the fitted turn)
     """
 
     status: str
@@ -126,6 +129,8 @@ class PatchFit:
     n_iter: int
     u: np.ndarray = field(repr=False)
     wall_time_s: float = 0.0
+    resultant_N: np.ndarray = field(default_factory=lambda: np.full(2, np.nan), repr=False)
+    resultant_cov: np.ndarray = field(default_factory=lambda: np.full((2, 2), np.nan), repr=False)
 
     @property
     def ok(self) -> bool:
@@ -197,9 +202,11 @@ class PatchEstimator:
     def _phi(self, geo, u):
         """The face's rotation at the patch points (the outer-face offset's turn) [rad]."""
         _, _, face, centre, *_ = geo
-        xf, _ = marker_kinematics(self.model, face, u, jacobian=False)
-        xc, _ = marker_kinematics(self.model, centre, u, jacobian=False)
-        v = xf - xc  # was (−h/2, 0)
+        both = MarkerMap(np.r_[face.elem, centre.elem], np.r_[face.xi, centre.xi], np.r_[face.o, centre.o],
+                         np.r_[face.dofs, centre.dofs])
+        x, _ = marker_kinematics(self.model, both, u, jacobian=False)
+        n = len(face.xi)
+        v = x[:n] - x[n:]  # was (−h/2, 0)
         return np.arctan2(-v[:, 1], -v[:, 0])
 
     def _load(self, p, phi, geo=None):
@@ -405,9 +412,18 @@ class PatchEstimator:
         status, msg = "ok", f"chi2 = {chi2:.4g} for {dof} dof"
         if "force" not in sd or not load.force_N > 3.0 * sd["force"]:
             status, msg = "undetermined", f"the force {load.force_N:.4g} N is not significant (3 sigma)"
+        w, phi = sol[4][1], sol[3]
+        c, s = float(w @ np.cos(phi)), float(w @ np.sin(phi))
+        G = np.zeros((2, len(ix)))  # ∂(R_x, R_y)/∂(free unknowns) through F and T
+        for j, name in enumerate(names):
+            if name == "force":
+                G[:, j] = (c, s)
+            elif name == "tangential":
+                G[:, j] = (-s, c)
+        R = np.array([c * p[0] - s * p[3], s * p[0] + c * p[3]])
         return PatchFit(status, msg, self.patch, self.friction, load if status == "ok" else None, C, names, chi2,
                         dof, chi2_sf(chi2, dof), float(sd.get("force", np.inf)), float(sd.get("tangential", 0.0)),
-                        n_iter, sol[0], time.perf_counter() - t0)
+                        n_iter, sol[0], time.perf_counter() - t0, R, G @ C @ G.T)
 
     def _failed(self, status, message, t0) -> PatchFit:
         self._warm = None

@@ -105,15 +105,18 @@ def test_friction_false_flags_and_bound_against_monte_carlo(finger):
 
 def test_reader_on_its_own_model(finger):
     """A frictional point load (T = 0.3 F) of the model itself, noise-free: the reader detects friction and
-    reads the grip force and the tangential force back (to 1e-4 of F: the fit converges to round-off)."""
+    reads the normal and tangential forces back (to 1e-4 of F: the fit converges to round-off)."""
     design, model, markers = finger
     truth = PatchLoad(0.8, 0.044, 0.0, 0.24)
     clean = PatchEstimator(model, markers, design, patch=False, friction=True).displacements(truth)
     r = GraspReader(model, markers, design).update(clean, np.full((24, 2), SIGMA))
     assert r.ok, r.message
     assert r.frictional
-    assert r.grip_force_N == pytest.approx(0.8, rel=1e-4)
-    assert r.tangential_N == pytest.approx(0.24, abs=1e-4)
+    assert r.normal_N == pytest.approx(0.8, rel=1e-4)
+    assert r.along_N == pytest.approx(0.24, abs=1e-4)
+    # the grip force is the resultant in the undeformed axes: a point's F and T turned by the face, |R| kept
+    assert math.hypot(r.grip_force_N, r.tangential_N) == pytest.approx(math.hypot(0.8, 0.24), rel=1e-4)
+    assert r.grip_force_N != pytest.approx(0.8, rel=1e-3)  # the face turns under this load (by 0.7°: R_x is 0.4 % below F)
     assert r.to_json()["grip_force_N"] == pytest.approx(r.grip_force_N)
 
 
@@ -144,3 +147,15 @@ def test_bracketing_nodes_by_hand():
     assert chosen_nodes(d, (0.0036, 0.0040), 0.0038).tolist() == [1]  # below node 1: the root is no node
     with pytest.raises(ValueError, match="node rule"):
         chosen_nodes(d, (0.03, 0.031), 0.0305, rule="middle")
+
+
+@pytest.mark.slow
+def test_grasp_sense_cli_writes_the_study(tmp_path):
+    """``finray grasp --sense --out DIR`` on the held-out grasps (reference solves of several minutes): the table
+    has a row per waypoint, every row with frames read."""
+    from validation.cli import main
+
+    assert main(["grasp", "--sense", "--out", str(tmp_path), "--frames", "2"]) == 0
+    rows = [ln for ln in (tmp_path / "grasp_sense.md").read_text().splitlines() if ln.startswith("| ")]
+    assert len(rows) == 1 + 9  # the header and the nine waypoints of held_out_cases
+    assert all("no frame ok" not in ln for ln in rows)

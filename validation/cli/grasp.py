@@ -21,6 +21,11 @@ def register(sub) -> None:
     p.add_argument("--quick", action="store_true", help="the quick reference mesh")
     p.add_argument("--json", action="store_true", help="print the record as JSON")
     p.add_argument("--out", default=None, metavar="DIR", help="run the grasp study and write DIR/grasp.md")
+    p.add_argument("--nodes", default="bracket", choices=("bracket", "nearest"),
+                   help="the paper's way's nodes: those bracketing the patch (default) or the nearest (the old rule)")
+    p.add_argument("--sense", action="store_true", help="with --out DIR: read the grip force from 24 markers on the "
+                                                         "held-out grasps (issue #30), DIR/grasp_sense.md")
+    p.add_argument("--frames", type=int, default=20, help="noisy frames per waypoint for --sense (default 20)")
     p.add_argument("--design", default=None, help="design JSON (default: the paper's finger)")
     p.set_defaults(func=_run)
 
@@ -45,13 +50,17 @@ def _run(args) -> int:
     from validation.studies.grasp import evaluate_case, run_study
 
     design = FinRayDesign.load(args.design) if args.design else FinRayDesign()
+    if args.sense:
+        if args.out is None:
+            raise ValueError("--sense needs --out DIR (the folder of grasp_sense.md)")
+        return _sense(args, design)
     if args.out is not None:
-        path = run_study(args.out, design, quick=True)
+        path = run_study(args.out, design, quick=True, rule=args.nodes)
         print(f"wrote {path}")
         return 0
     from validation.run.cache import default_cache_dir
 
-    rec = evaluate_case(design, _case(args, design), cache_dir=default_cache_dir())
+    rec = evaluate_case(design, _case(args, design), cache_dir=default_cache_dir(), rule=args.nodes)
     if args.json:
         json.dump(rec, sys.stdout, indent=1)
         print()
@@ -69,4 +78,17 @@ def _run(args) -> int:
         else:
             line += f"; {r.get('reason', '')}"
         print(line)
+    return 0
+
+
+def _sense(args, design) -> int:
+    from corot.spec import DEFAULT
+    from validation.run.cache import default_cache_dir
+    from validation.studies.grasp_sense import run_sense_study
+
+    if not 1 <= args.frames <= 1000:
+        raise ValueError(f"--frames must be 1..1000 noisy frames per waypoint, got {args.frames}")
+    path = run_sense_study(args.out, design, DEFAULT.build(design), n_frames=args.frames,
+                           cache_dir=default_cache_dir())
+    print(f"wrote {path}")
     return 0
