@@ -6,9 +6,9 @@ For one :class:`GraspCase` (object, radius, height, indentations, μ_f):
 1. the reference grasp (``reference_fem.contact.solve_grasp``): the object is placed against the front face at
    the height and pushed in +x to each indentation; the truth is the resultant contact force on the finger
    (normal F_x, tangential F_y) and its point of action (the normal force's centroid height);
-2. the contact nodes a user of the paper's method would choose (:func:`chosen_nodes`): by default the nodes in
-   the patch, else the two that bracket it (``rule="nearest"``: the nodes in the patch widened by a quarter pitch,
-   else the one nearest the point of action), each prescribed with its own displacement (no distributed load);
+2. the contact nodes a user of the paper's method would choose (:func:`chosen_nodes`): by default the two that
+   bracket the point of action, or the node at it (``rule="nearest"``: the nodes in the patch widened by a quarter
+   pitch, else the one nearest the point of action), each prescribed with its own displacement (no distributed load);
 3. the reference displacement of the front face at each chosen node's height (``validation.studies.marker_layouts.sample_field``)
    is prescribed at that node of the packaged beam model (``corot.spec.DEFAULT``): u_x only when frictionless
    (the node slides, ``corot.sense``), u_x and u_y with friction (both components prescribed, so the beam model
@@ -151,20 +151,21 @@ def displaced_finger(design, case: GraspCase, j: int = -1, mesh=None) -> Displac
 
 #: the paper's way's node rules: "bracket" (default) and "nearest" (:func:`chosen_nodes`)
 NODE_RULES = ("bracket", "nearest")
-BRACKET_TOL_M = 0.5e-3  # a patch this close to a node is read at that node: the height target (0.5 mm) itself
+BRACKET_TOL_M = 0.5e-3  # a point of action this close to a node is read at that node: the height target itself
 
 
 def chosen_nodes(design, patch_m, action_m: float, rule: str = "bracket") -> np.ndarray:
-    """Contact labels (1-based) of the paper's way. ``"bracket"``: the nodes in the patch widened by
-    :data:`BRACKET_TOL_M`, else the two nodes that bracket it (one at the ends of the face); ``"nearest"``: the
-    nodes in the patch widened by a quarter pitch, else the one nearest the point of action."""
+    """Contact labels (1-based) of the paper's way. ``"bracket"``: the node within :data:`BRACKET_TOL_M` of the
+    point of action, else the two nodes that bracket it (one at the ends of the face); ``"nearest"``: the nodes
+    in the patch widened by a quarter pitch, else the one nearest the point of action."""
     if rule not in NODE_RULES:
         raise ValueError(f"node rule must be one of {NODE_RULES}, got {rule!r}")
     y = _node_heights(design)
-    tol = BRACKET_TOL_M if rule == "bracket" else design.crossbeam_spacing / 4
-    inside = np.flatnonzero((y >= patch_m[0] - tol) & (y <= patch_m[1] + tol))
-    if len(inside) == 0 and rule == "bracket":
-        inside = np.r_[np.flatnonzero(y < patch_m[0])[-1:], np.flatnonzero(y > patch_m[1])[:1]].astype(int)
+    if rule == "bracket":
+        at = np.flatnonzero(np.abs(y - action_m) <= BRACKET_TOL_M)
+        return (at if len(at) else np.r_[np.flatnonzero(y < action_m)[-1:], np.flatnonzero(y > action_m)[:1]]) + 1
+    pitch = design.crossbeam_spacing
+    inside = np.flatnonzero((y >= patch_m[0] - pitch / 4) & (y <= patch_m[1] + pitch / 4))
     if len(inside) == 0:
         inside = np.array([int(np.argmin(np.abs(y - action_m)))])
     return inside + 1
@@ -349,8 +350,8 @@ def write_table(records: list, out: Path, wall: float, pitch: float) -> Path:
     """``grasp.md`` (the table, a summary of the targets, the figures) and ``grasp.json`` in ``out``."""
     lines = ["# The sensor on a grasp, the paper's way", "",
              "Reference: rigid object pressed into the continuum finger (penalty + Uzawa contact, Coulomb friction); "
-             "beam model (packaged default) from the reference displacements of the contact nodes in the patch, "
-             "else the two bracketing it (several contacts when the patch covers several nodes). Errors: normal force (relative), tangential "
+             "beam model (packaged default) from the reference displacements of the two contact nodes bracketing "
+             "the point of action, or the node at it (within 0.5 mm). Errors: normal force (relative), tangential "
              "force (relative to the normal force), resultant height [mm]. Beside it (cylinder r = 15 mm, frictionless at "
              "nodes 3–7 and between, and mu_f = 0.5), the marker estimator on 24 side-face markers placed by its "
              "covariance (friction-aware with friction), 10 noisy frames per waypoint at σ = 0.05 mm: the same "
