@@ -159,3 +159,13 @@ def test_grasp_sense_cli_writes_the_study(tmp_path):
     rows = [ln for ln in (tmp_path / "grasp_sense.md").read_text().splitlines() if ln.startswith("| ")]
     assert len(rows) == 1 + 9  # the header and the nine waypoints of held_out_cases
     assert all("no frame ok" not in ln for ln in rows)
+
+
+@pytest.mark.parametrize("argv, word", [(["grasp", "--sense"], "--out"),
+                                        (["grasp", "--sense", "--out", "{tmp}", "--frames", "0"], "--frames")])
+def test_grasp_sense_bad_input_exits_2(argv, word, tmp_path, capsys):
+    from validation.cli import main
+
+    assert main([a.replace("{tmp}", str(tmp_path)) for a in argv]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and word in err[0]
