@@ -233,11 +233,9 @@ class PatchEstimator:
             q = p.copy()
             q[2] = p[2] + E_STEP
             g2 = self._geometry(q)
-            D[:, 2] = (self._load(q, self._phi_like(g2, phi), g2) - self._load(p, phi, geo)) / E_STEP
+            # the directions held fixed across the finite difference (the same points, moved apart)
+            D[:, 2] = (self._load(q, phi, g2) - self._load(p, phi, geo)) / E_STEP
         return D
-
-    def _phi_like(self, geo, phi):
-        return phi  # the directions held fixed across the extent's finite difference (same points' order)
 
     # ------------------------------------------------------------------ forward solve and residual
     def _solve(self, p, start):
