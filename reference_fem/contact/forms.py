@@ -56,11 +56,13 @@ class ContactLaw:
 
     eps_N, eps_T : normal and tangential penalty [Pa/m]
     mu_f : Coulomb friction coefficient [-] (0: frictionless)
+    rough_m : width δ [m] of a rough surface's exponential onset of pressure (0: the sharp penalty ramp)
     """
 
     eps_N: float
     eps_T: float
     mu_f: float = 0.0
+    rough_m: float = 0.0
 
     def __post_init__(self) -> None:
         for name, v, unit in (("eps_N", self.eps_N, "Pa/m"), ("eps_T", self.eps_T, "Pa/m")):
@@ -68,6 +70,8 @@ class ContactLaw:
                 raise ValueError(f"{name} must be a positive penalty in {unit}, got {v!r}")
         if not (math.isfinite(self.mu_f) and self.mu_f >= 0):
             raise ValueError(f"mu_f must be a friction coefficient >= 0 (dimensionless), got {self.mu_f!r}")
+        if not (math.isfinite(self.rough_m) and self.rough_m >= 0):
+            raise ValueError(f"rough_m must be a length >= 0 in m, got {self.rough_m!r}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -97,7 +101,8 @@ class PointTraction:
     """The traction at the points (flattened, n = n_f·n_gp).
 
     g (n,) gap [m]; n, tau (n, 2); p (n,) pressure [Pa]; t_T (n,) tangential traction along tau [Pa];
-    t (n, 2) traction on the finger [Pa]; dt (n, 2, 2) ∂t/∂x [Pa/m]; stick (n,) bool (active, not slipping)
+    t (n, 2) traction on the finger [Pa]; dt (n, 2, 2) ∂t/∂x [Pa/m]; stick (n,) bool (active, not slipping);
+    touch (n,) bool: in contact, p_tr = λ_N − ε_N g > 0 (with a rough law p > 0 also a little outside it)
     """
 
     g: np.ndarray
@@ -108,6 +113,7 @@ class PointTraction:
     t: np.ndarray
     dt: np.ndarray
     stick: np.ndarray
+    touch: np.ndarray
 
 
 def point_traction(law: ContactLaw, obstacle, pose: Pose, x: np.ndarray, state: ContactState) -> PointTraction:
@@ -115,9 +121,16 @@ def point_traction(law: ContactLaw, obstacle, pose: Pose, x: np.ndarray, state: 
     g, n, H = spatial_gap(obstacle, pose, x)
     lam = state.lam_N.ravel()
     p_tr = lam - law.eps_N * g
-    act = p_tr > 0
-    p = np.where(act, p_tr, 0.0)
-    dp = np.where(act[:, None], -law.eps_N * n, 0.0)  # ∂p/∂x (n, 2)
+    if law.rough_m > 0:  # p = w ln(1 + exp(p_tr / w)), w = ε_N δ: C¹, and p_tr above a few w unchanged
+        w = law.eps_N * law.rough_m
+        z = p_tr / w
+        p = w * np.logaddexp(0.0, z)
+        dp = -law.eps_N * (0.5 * (1.0 + np.tanh(0.5 * z)))[:, None] * n
+        act = p > 1e-300
+    else:
+        act = p_tr > 0
+        p = np.where(act, p_tr, 0.0)
+        dp = np.where(act[:, None], -law.eps_N * n, 0.0)  # ∂p/∂x (n, 2)
     dt = p[:, None, None] * H + n[:, :, None] * dp[:, None, :]
     tau = n @ _J.T
     JH = _J[None] @ H
@@ -136,7 +149,7 @@ def point_traction(law: ContactLaw, obstacle, pose: Pose, x: np.ndarray, state: 
         dtT = np.where(stick[:, None], dtr, np.where(slip[:, None], law.mu_f * sgn[:, None] * dp, 0.0))
         dt = dt + tau[:, :, None] * dtT[:, None, :] + tT[:, None, None] * JH
     t = p[:, None] * n + tT[:, None] * tau
-    return PointTraction(g=g, n=n, tau=tau, p=p, t_T=tT, t=t, dt=dt, stick=stick)
+    return PointTraction(g=g, n=n, tau=tau, p=p, t_T=tT, t=t, dt=dt, stick=stick & (p_tr > 0), touch=p_tr > 0)
 
 
 def contact_force(boundary: ContactBoundary, law: ContactLaw, obstacle, pose: Pose, state: ContactState,

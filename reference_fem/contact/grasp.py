@@ -64,6 +64,8 @@ class GraspOptions:
     max_step : largest obstacle translation per substep [m]
     rtol, atol : Newton stops at ‖r‖ <= atol + rtol·‖f_c‖ [N] (atol default 1e-12·E·b·h_c)
     max_iter, max_cutbacks : Newton iterations per solve, halvings of a substep
+    rough_m : width δ [m] of the pressure's exponential onset (``forms``: a rough surface); 0 the sharp penalty
+        ramp; None 1e-4·h_c (what a flat object flush with the face needs, ``gripper``)
     """
 
     kappa: float = DEFAULT_KAPPA
@@ -74,6 +76,7 @@ class GraspOptions:
     atol: float | None = None
     max_iter: int = 30
     max_cutbacks: int = 8
+    rough_m: float | None = 0.0
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.kappa) and self.kappa > 0):
@@ -82,6 +85,8 @@ class GraspOptions:
             raise ValueError(f"max_step must be a positive length in m, got {self.max_step!r}")
         if self.max_uzawa < 0:
             raise ValueError(f"max_uzawa must be >= 0, got {self.max_uzawa!r}")
+        if self.rough_m is not None and not (math.isfinite(self.rough_m) and self.rough_m >= 0):
+            raise ValueError(f"rough_m must be a length >= 0 in m (or None), got {self.rough_m!r}")
 
 
 class GraspProblem:
@@ -123,7 +128,8 @@ class GraspProblem:
         self.h_c = float(np.median(seg))
         E_star = mesh.E / (1.0 - mesh.nu ** 2)
         eps = options.kappa * E_star / self.h_c
-        self.law = ContactLaw(eps_N=eps, eps_T=eps, mu_f=float(mu_f))
+        rough = 1e-4 * self.h_c if options.rough_m is None else float(options.rough_m)
+        self.law = ContactLaw(eps_N=eps, eps_T=eps, mu_f=float(mu_f), rough_m=rough)
         self.options = options
         self.gap_tol = 1e-4 * self.h_c if options.gap_tol is None else float(options.gap_tol)
         self.atol = 1e-12 * mesh.E * mesh.b * self.h_c if options.atol is None else float(options.atol)

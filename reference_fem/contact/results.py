@@ -4,7 +4,7 @@ Conventions: forces are those the obstacle exerts on the finger [N], x
 (normal to the front face, into the finger) and y (along it, up). The point
 of action is the reference height Y [m] (the arc length s on a straight face)
 at which the normal force's moment balances: Y_c = Σ w p_x s / Σ w p_x. The
-patch is the s-range [m] of the Gauss points in contact (p > 0).
+patch is the s-range [m] of the Gauss points in contact (``PointTraction.touch``: p > 0 on the sharp law).
 """
 
 from __future__ import annotations
@@ -51,7 +51,7 @@ def _resultants(pb, pt):
     s = pb.boundary.s.ravel()
     F = (w[:, None] * pt.t).sum(axis=0)
     fx = w * pt.t[:, 0]
-    act = pt.p > 0
+    act = pt.touch
     y_c = float((fx * s).sum() / fx.sum()) if act.any() and abs(fx.sum()) > 0 else math.nan
     patch = (float(s[act].min()), float(s[act].max())) if act.any() else (math.nan, math.nan)
     return F, y_c, patch
@@ -62,7 +62,7 @@ def step_record(pb, off, j, pt, extra, its, n_aug, n_neg) -> StepRecord:
     F, y_c, patch = _resultants(pb, pt)
     f_int = extra[0]
     base = (float(f_int[2 * pb.base_s].sum()), float(f_int[2 * pb.base_s + 1].sum()))
-    act = pt.p > 0
+    act = pt.touch
     return StepRecord(offset=tuple(float(v) for v in off), waypoint=int(j), force_N=(float(F[0]), float(F[1])),
                       action_s_m=y_c, patch_m=patch, max_penetration_m=float(max(0.0, -pt.g.min())),
                       iterations=int(its), n_uzawa=int(n_aug), n_negative=None if n_neg is None else int(n_neg),
