@@ -1,0 +1,363 @@
+"""The load path of a beam-model grasp: close the gripper on the held object, release it, pull it out.
+
+1. **close**: both bases travel towards the centre line by ``stroke`` (displacement control, in
+   ``n_close`` increments, halved on a failure); the object is held at its start pose meanwhile (its
+   reaction is the load that held it);
+2. **release**: the pose becomes unknown, in equilibrium with the contact and the external load
+   (the case's ``load_N``, e.g. its weight). A frictionless cylinder keeps its rotation held: nothing
+   determines it;
+3. **pull** (optional): the object's c_y is driven out of the gripper (+y) in steps, c_x and θ free,
+   the pull force is the reaction on c_y. The pull-out force is the largest force held on that path:
+   the path stops once the force has fallen ``drop`` below its peak (past slip), and the states after
+   the peak are flagged past slip.
+
+Every equilibrium is Newton (:class:`corot.grasp.system.GraspSystem`) with Uzawa augmentations
+λ_N ← p until the largest penetration is at most ``gap_tol``; then the contact history advances.
+The penalty is ε_N = ε_T = κ E b / h_front (the finger's depth modulus over its front-beam
+thickness); with the augmentations the answer does not depend on κ (tests/test_beam_grasp.py).
+"""
+
+from __future__ import annotations
+
+import functools
+import logging
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from geometry.obstacles import Cylinder, Pose
+
+from ..assembly import SingularTangent
+from ..spec import DEFAULT, BeamSpec, build_model
+from .face import contact_face
+from .law import BeamContactLaw, ContactHistory
+from .results import BeamGraspResult, FingerContact, PullPath, finger_contact
+from .system import GraspSystem, make_part
+
+__all__ = ["BeamGraspControls", "BeamGraspCase", "BeamPushResult", "build_system", "solve_beam_grasp",
+           "solve_beam_push", "equilibrium"]
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class BeamGraspControls:
+    """Settings of a beam-model grasp.
+
+    kappa : penalty factor, ε_N = ε_T = κ E b / h_front [-]
+    max_uzawa : augmentations per equilibrium (0: pure penalty)
+    gap_tol : largest penetration accepted [m] (None: 1e-3 h_front)
+    n_gp, n_tip : Gauss points per front element, points on the rounded tip
+    n_close : closing increments; pull_step_m, max_pull_m : first pull step and the longest pull [m]
+    drop : fall of the pull force below its peak that ends the pull [-]
+    rtol, atol : Newton stops at ‖r‖ <= atol + rtol·(Σ|contact force| + |load|) [N]
+    max_iter, max_cutbacks : Newton iterations per equilibrium, halvings of a step
+    spec : the beam model (corot.BeamSpec; None: the packaged default, corot.DEFAULT_SPEC)
+    """
+
+    kappa: float = 1.0
+    max_uzawa: int = 6
+    gap_tol: float | None = None
+    n_gp: int = 3
+    n_tip: int = 4
+    n_close: int = 3
+    pull_step_m: float = 0.5e-3
+    max_pull_m: float = 30e-3
+    drop: float = 0.02
+    rtol: float = 1e-9
+    atol: float = 1e-10
+    max_iter: int = 30
+    max_cutbacks: int = 8
+    spec: BeamSpec | None = None
+
+    def __post_init__(self) -> None:
+        for name, unit in (("kappa", "-"), ("pull_step_m", "m"), ("max_pull_m", "m"), ("drop", "-"),
+                           ("rtol", "-"), ("atol", "N")):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v > 0):
+                raise ValueError(f"controls {name} must be a positive number ({unit}), got {v!r}")
+        if self.gap_tol is not None and not (math.isfinite(self.gap_tol) and self.gap_tol > 0):
+            raise ValueError(f"controls gap_tol must be a positive length in m, got {self.gap_tol!r}")
+        for name in ("max_uzawa", "n_gp", "n_tip", "n_close", "max_iter", "max_cutbacks"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < (0 if name in ("max_uzawa", "n_tip",
+                                                                                   "max_cutbacks") else 1):
+                raise ValueError(f"controls {name} must be a whole number (count), got {v!r}")
+
+
+@dataclass(frozen=True)
+class BeamGraspCase:
+    """One grasp: each base's travel ``stroke_m`` [m], the object's start ``pose`` in the gripper's world
+    frame (held there while closing), friction ``mu_f`` [-], the external load on the object after release
+    ``load_N`` (F_x [N], F_y [N], M [N·m], at its body origin: e.g. (0, −m g, 0)), and whether to ``pull``."""
+
+    stroke_m: float
+    pose: Pose
+    mu_f: float = 0.0
+    load_N: tuple = (0.0, 0.0, 0.0)
+    pull: bool = True
+
+    def __post_init__(self) -> None:
+        s = self.stroke_m
+        if isinstance(s, bool) or not isinstance(s, (int, float)) or not (math.isfinite(s) and s >= 0):
+            raise ValueError(f"case stroke_m must be a length >= 0 in m, got {s!r}")
+        if not isinstance(self.pose, Pose):
+            raise ValueError(f"case pose must be a geometry.obstacles.Pose, got {type(self.pose).__name__}")
+        if isinstance(self.mu_f, bool) or not (math.isfinite(self.mu_f) and self.mu_f >= 0):
+            raise ValueError(f"case mu_f must be a friction coefficient >= 0 (-), got {self.mu_f!r}")
+        load = np.asarray(self.load_N, float).ravel()
+        if load.shape != (3,) or not np.all(np.isfinite(load)):
+            raise ValueError(f"case load_N must be 3 finite numbers (N, N, N·m), got {self.load_N!r}")
+        object.__setattr__(self, "load_N", tuple(load.tolist()))
+
+
+@functools.lru_cache(maxsize=16)
+def _part(side: str, design, spec: BeamSpec, n_gp: int, n_tip: int):
+    model = build_model(design, spec)
+    return make_part(side, model, contact_face(model, design, n_gp, n_tip))
+
+
+def build_system(gripper, obstacle, mu_f: float, controls: BeamGraspControls, design=None):
+    """The :class:`GraspSystem` of ``gripper`` (a geometry.gripper.Gripper), or of one finger of ``design`` in
+    its own frame when ``gripper`` is None, with the law's penalty ε_N [N/m²] and the gap tolerance [m]."""
+    spec = DEFAULT if controls.spec is None else controls.spec
+    if gripper is None:
+        sides, designs = ("single",), (design,)
+    else:
+        sides = ("right", "left")
+        designs = tuple(gripper.design(s) for s in sides)
+    parts = [_part(s, d, spec, controls.n_gp, controls.n_tip) for s, d in zip(sides, designs)]
+    d0 = designs[0]
+    eps = controls.kappa * d0.E * d0.b / d0.h_front
+    law = BeamContactLaw(eps_N=eps, eps_T=eps, mu_f=float(mu_f))
+    gap_tol = 1e-3 * d0.h_front if controls.gap_tol is None else controls.gap_tol
+    return GraspSystem(parts, gripper, obstacle, law), eps, gap_tol
+
+
+@dataclass
+class _State:
+    us: list
+    q: np.ndarray
+    hists: list
+    ev: object = None
+
+
+def _newton(sysm: GraspSystem, st: _State, stroke, load, q_free, ctl: BeamGraspControls):
+    """Newton from ``st`` (its histories held): (us, q, evaluation, iterations) or the reason it failed."""
+    us, q = [u.copy() for u in st.us], st.q.copy()
+    ev = sysm.evaluate(us, q, stroke, st.hists, load)
+    rn0 = None
+    for it in range(1, ctl.max_iter + 1):
+        rn = sysm.residual_norm(ev, q_free)
+        if not math.isfinite(rn):
+            return f"non-finite residual in Newton iteration {it} (an element inverted?)"
+        scale = sum(float((p.face.w[:, None] * np.abs(t.t)).sum()) for p, t in zip(sysm.parts, ev.tractions))
+        if rn <= ctl.atol + ctl.rtol * (scale + float(np.abs(load).sum())):
+            return us, q, ev, it
+        rn0 = rn if rn0 is None else rn0
+        if it >= 8 and rn > 1e3 * rn0:
+            return f"Newton diverging: residual {rn:.3e} N in iteration {it}"
+        try:
+            dus, dq = sysm.correction(ev, q_free)
+        except SingularTangent as exc:
+            return str(exc)
+        for _ in range(6):  # a correction that more than doubles the residual is halved
+            t_us = [u + du for u, du in zip(us, dus)]
+            t_q = q + dq
+            t_ev = sysm.evaluate(t_us, t_q, stroke, st.hists, load)
+            if sysm.residual_norm(t_ev, q_free) <= 2.0 * rn:
+                break
+            dus, dq = [0.5 * du for du in dus], 0.5 * dq
+        us, q, ev = t_us, t_q, t_ev
+    return f"Newton did not converge in {ctl.max_iter} iterations (residual {rn:.3e} N)"
+
+
+def equilibrium(sysm: GraspSystem, st: _State, stroke, load, q_free, ctl, gap_tol):
+    """Newton with Uzawa augmentations from ``st``: (new _State with advanced history, iterations,
+    augmentations) or the reason it failed."""
+    trial, its = st, 0
+    for k in range(ctl.max_uzawa + 1):
+        out = _newton(sysm, trial, stroke, load, q_free, ctl)
+        if isinstance(out, str):
+            return out
+        us, q, ev, it = out
+        its += it
+        pen = max(float(max(0.0, -t.g[t.active].min())) if t.active.any() else 0.0 for t in ev.tractions)
+        if pen <= gap_tol or k == ctl.max_uzawa:
+            break
+        trial = _State(us, q, [h.augmented(t.p) for h, t in zip(trial.hists, ev.tractions)])
+    hists = [h.advanced(t, xi, ctl.max_uzawa > 0) for h, t, xi in zip(trial.hists, ev.tractions, ev.xi)]
+    return _State(us, q, hists, ev), its, k
+
+
+def _start(sysm: GraspSystem, q0: np.ndarray, stroke: float) -> _State:
+    us = [np.zeros(p.model.n_dof) for p in sysm.parts]
+    ev = sysm.evaluate(us, q0, stroke, [ContactHistory.start(np.zeros((p.face.n, 2))) for p in sysm.parts],
+                       np.zeros(3), tangent=False)
+    return _State(us, q0.copy(), [ContactHistory.start(xi) for xi in ev.xi])
+
+
+class _Counter:
+    def __init__(self):
+        self.iters = self.uzawa = 0
+
+    def add(self, out):
+        self.iters += out[1]
+        self.uzawa += out[2]
+        return out[0]
+
+
+def _march(sysm, st, path, q_free, load, ctl, gap_tol, count, what: str):
+    """Follow ``path(s)`` -> (stroke, q) for s from 0 to 1 in ``ctl.n_close`` steps, halved on a failure:
+    the final _State or the reason."""
+    s, h, cuts = 0.0, 1.0 / ctl.n_close, 0
+    while s < 1.0 - 1e-12:
+        s_new = min(1.0, s + h)
+        stroke, q = path(s_new)
+        trial = _State(st.us, np.where(q_free, st.q, q), st.hists)
+        out = equilibrium(sysm, trial, stroke, load, q_free, ctl, gap_tol)
+        if isinstance(out, str):
+            cuts += 1
+            if cuts > ctl.max_cutbacks:
+                return f"{what} stopped at {s:.4g} of the way after {ctl.max_cutbacks} halvings: {out}"
+            h *= 0.5
+            continue
+        st, s, cuts = count.add(out), s_new, 0
+        h = min(2 * h, 1.0 / ctl.n_close) if out[1] <= 6 * (out[2] + 1) else h
+    return st
+
+
+def _contacts(sysm: GraspSystem, st: _State, stroke: float) -> tuple:
+    R = Pose((0.0, 0.0), st.q[2]).R
+    return tuple(finger_contact(p.side, sysm.placement(k, stroke)[0], p.face, st.ev.tractions[k], st.ev.x[k], R)
+                 for k, p in enumerate(sysm.parts))
+
+
+def _pull(sysm, st, stroke, ctl, gap_tol, count, free):
+    """The displacement-controlled pull from the grasp ``st``: (PullPath, pull-out [N] or None, message)."""
+    q_free = free & np.array([True, False, True])
+    travel, force, sticks, past = [0.0], [float(-st.ev.f_q[1])], [_n_stick(st)], [False]
+    y0, y, h, peak, cuts = st.q[1], 0.0, ctl.pull_step_m, 0, 0
+    while y < ctl.max_pull_m - 1e-12:
+        y_new = min(ctl.max_pull_m, y + h)
+        q = st.q.copy()
+        q[1] = y0 + y_new
+        out = equilibrium(sysm, _State(st.us, q, st.hists), stroke, np.zeros(3), q_free, ctl, gap_tol)
+        if isinstance(out, str):
+            cuts += 1
+            if cuts > ctl.max_cutbacks:
+                msg = f"the pull stopped at {y * 1e3:.4g} mm: {out}"
+                return _pull_result(travel, force, sticks, past, peak, msg, ended=False)
+            h *= 0.5
+            continue
+        st, y, cuts = count.add(out), y_new, 0
+        travel.append(y)
+        force.append(float(-st.ev.f_q[1]))  # the reaction on the held c_y: the pull [N]
+        sticks.append(_n_stick(st))
+        if force[-1] > force[peak]:
+            peak = len(force) - 1
+        past.append(force[-1] < force[peak])
+        if force[peak] > 0 and force[-1] < (1.0 - ctl.drop) * force[peak]:
+            return _pull_result(travel, force, sticks, past, peak, "", ended=True)
+        if not any(t.active.any() for t in st.ev.tractions):
+            return _pull_result(travel, force, sticks, past, peak, "", ended=True)
+        if out[1] <= 5 * (out[2] + 1):
+            h = min(1.5 * h, 4 * ctl.pull_step_m)
+    msg = f"no pull-out within the longest pull, {ctl.max_pull_m * 1e3:.4g} mm: the force was still rising"
+    return _pull_result(travel, force, sticks, past, peak, msg, ended=False)
+
+
+def _n_stick(st: _State) -> int:
+    return int(sum(int(t.stick.sum()) for t in st.ev.tractions))
+
+
+def _pull_result(travel, force, sticks, past, peak, msg, ended: bool):
+    path = PullPath(travel_m=tuple(travel), force_N=tuple(force), n_stick=tuple(sticks), past_slip=tuple(past))
+    if ended and peak > 0:
+        return path, force[peak], (f"pulled out at {travel[peak] * 1e3:.4g} mm of travel; past it the force "
+                                   f"fell below the peak (slip)")
+    if ended:
+        return path, None, "no load held: the pull force fell from the start (the object slides out)"
+    return path, None, msg or "the pull did not reach a peak"
+
+
+def solve_beam_grasp(gripper, obstacle, case: BeamGraspCase, controls: BeamGraspControls | None = None
+                     ) -> BeamGraspResult:
+    """A grasp in the beam model: the two fingers of ``gripper`` (geometry.gripper.Gripper) close by
+    ``case.stroke_m`` on ``obstacle`` (a geometry.obstacles shape) held at ``case.pose``, release it under
+    ``case.load_N`` and, with ``case.pull``, pull it out along +y (module docstring).
+
+    Returns a :class:`BeamGraspResult`; ``converged=False`` with a message saying where and why."""
+    t0 = time.perf_counter()
+    ctl = BeamGraspControls() if controls is None else controls
+    sysm, eps, gap_tol = build_system(gripper, obstacle, case.mu_f, ctl)
+    q0 = np.array([*case.pose.c, case.pose.theta])
+    count = _Counter()
+    held = np.zeros(3, bool)
+    st = _march(sysm, _start(sysm, q0, 0.0), lambda s: (s * case.stroke_m, q0), held, np.zeros(3), ctl, gap_tol,
+                count, "closing")
+    free = np.array([True, True, not (isinstance(obstacle, Cylinder) and case.mu_f == 0.0)])
+    hold, pull, pull_out, pull_msg = (math.nan,) * 3, None, None, "no pull asked"
+    if not isinstance(st, str):
+        hold = tuple(float(v) for v in -st.ev.f_q)
+        out = equilibrium(sysm, st, case.stroke_m, np.asarray(case.load_N), free, ctl, gap_tol)
+        st = out if isinstance(out, str) else count.add(out)
+    if isinstance(st, str):
+        return _failed(case, eps, ctl, gap_tol, st, hold, count, t0)
+    if case.pull:
+        pull, pull_out, pull_msg = _pull(sysm, st, case.stroke_m, ctl, gap_tol, count, free)
+    fingers = _contacts(sysm, st, case.stroke_m)
+    grip = 0.5 * sum(abs(f.force_world_N[0]) for f in fingers)
+    return BeamGraspResult(converged=True, message="", stroke_m=case.stroke_m, mu_f=case.mu_f, eps_N=eps,
+                           kappa=ctl.kappa, gap_tol=gap_tol, fingers=fingers, pose=tuple(st.q.tolist()),
+                           grip_force_N=grip, hold_N=hold, pull=pull, pull_out_N=pull_out, pull_message=pull_msg,
+                           n_iter=count.iters, n_uzawa=count.uzawa, wall_time_s=time.perf_counter() - t0)
+
+
+def _failed(case, eps, ctl, gap_tol, message, hold, count, t0) -> BeamGraspResult:
+    return BeamGraspResult(converged=False, message=message, stroke_m=case.stroke_m, mu_f=case.mu_f, eps_N=eps,
+                           kappa=ctl.kappa, gap_tol=gap_tol, fingers=(), pose=(math.nan,) * 3, grip_force_N=None,
+                           hold_N=hold, pull=None, pull_out_N=None, pull_message="the grasp did not converge",
+                           n_iter=count.iters, n_uzawa=count.uzawa, wall_time_s=time.perf_counter() - t0)
+
+
+@dataclass(frozen=True)
+class BeamPushResult:
+    """One finger met by an object moved along a prescribed path (the continuum reference's
+    ``reference_fem.contact.solve_grasp`` in the beam model): a FingerContact per waypoint reached."""
+
+    contacts: tuple
+    converged: bool
+    message: str
+    eps_N: float
+    n_iter: int
+    n_uzawa: int
+    wall_time_s: float
+
+
+def solve_beam_push(design, obstacle, pose0: Pose, waypoints, mu_f: float = 0.0,
+                    controls: BeamGraspControls | None = None) -> BeamPushResult:
+    """Move ``obstacle`` from ``pose0`` (in the finger's frame) through ``waypoints`` (n_way, 3): offsets
+    (dx [m], dy [m], dθ [rad]) from ``pose0``, each reached in ``controls.n_close`` steps (halved on a
+    failure), against one beam finger of ``design``."""
+    t0 = time.perf_counter()
+    ctl = BeamGraspControls() if controls is None else controls
+    w = np.atleast_2d(np.asarray(waypoints, float))
+    if w.shape[1] == 2:
+        w = np.column_stack([w, np.zeros(len(w))])
+    sysm, eps, gap_tol = build_system(None, obstacle, mu_f, ctl, design=design)
+    q0 = np.array([*pose0.c, pose0.theta])
+    st, here, count, contacts = _start(sysm, q0, 0.0), np.zeros(3), _Counter(), []
+    held = np.zeros(3, bool)
+    for j, target in enumerate(w):
+        a = here.copy()
+        out = _march(sysm, st, lambda s, a=a, b=target: (0.0, q0 + a + s * (b - a)), held, np.zeros(3), ctl,
+                     gap_tol, count, f"waypoint {j + 1}")
+        if isinstance(out, str):
+            return BeamPushResult(tuple(contacts), False, out, eps, count.iters, count.uzawa,
+                                  time.perf_counter() - t0)
+        st, here = out, target
+        contacts.append(_contacts(sysm, st, 0.0)[0])
+    return BeamPushResult(tuple(contacts), True, "", eps, count.iters, count.uzawa, time.perf_counter() - t0)

@@ -1,0 +1,169 @@
+"""The outcome of a beam-model grasp: each finger's contact, the object's pose, the pull-out force; strict JSON.
+
+Conventions: forces on a finger are those the object exerts on it [N]. A finger's resultant is given
+in its own frame (x normal to the front face, into the finger; y along it, up: the continuum
+reference's convention, ``reference_fem.contact.results``) and in the world frame of the gripper. The
+point of action is the height along the face s [m] at which the normal force's moment balances,
+s_c = Σ w t_x s / Σ w t_x (the reference's definition); the patch is the s-range of the points in
+contact. The grip force is the mean of the two fingers' forces across the gripper, ½ (|F_x,right| +
+|F_x,left|) [N] (equal at equilibrium without a sideways load). The pull-out force is the largest pull
+along the fingers (+y, out of the gripper) that the grasp held on a displacement-controlled pull; a
+state past it is reported as past slip, never with a held force.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["FingerContact", "PullPath", "BeamGraspResult", "finger_contact", "strict"]
+
+
+def strict(x):
+    """``x`` (numbers, arrays, tuples, dicts) as JSON values with non-finite numbers as None."""
+    if isinstance(x, dict):
+        return {k: strict(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple, np.ndarray)):
+        return [strict(v) for v in (x.tolist() if isinstance(x, np.ndarray) else x)]
+    if isinstance(x, (bool, np.bool_)):
+        return bool(x)
+    if isinstance(x, (int, np.integer)):
+        return int(x)
+    if isinstance(x, (float, np.floating)):
+        return float(x) if math.isfinite(float(x)) else None
+    return x
+
+
+@dataclass(frozen=True)
+class FingerContact:
+    """One finger's contact at a state.
+
+    side : "right", "left" (or "single", one finger in its own frame)
+    force_local_N : (2,) resultant on the finger in its frame (x into the finger, y up) [N]
+    force_world_N : (2,) the same in the world frame [N]
+    normal_N, tangential_N : Σ w p and Σ w t_T, the normal and tangential resultants along the object's
+        normal and tangent [N]
+    action_s_m : point of action, height along the face [m] (None without contact)
+    action_world_m : (2,) the face point at that height in the world frame [m] (None without contact)
+    patch_m : (s_min, s_max) of the points in contact [m] (None without contact)
+    n_active, n_stick : points in contact, of them sticking
+    max_penetration_m : largest penetration of a face point into the object [m]
+    """
+
+    side: str
+    force_local_N: tuple
+    force_world_N: tuple
+    normal_N: float
+    tangential_N: float
+    action_s_m: float | None
+    action_world_m: tuple | None
+    patch_m: tuple | None
+    n_active: int
+    n_stick: int
+    max_penetration_m: float
+
+    def to_json(self) -> dict:
+        return strict({"side": self.side, "force_local_N": self.force_local_N, "force_world_N": self.force_world_N,
+                       "normal_N": self.normal_N, "tangential_N": self.tangential_N,
+                       "action_s_m": self.action_s_m, "action_world_m": self.action_world_m,
+                       "patch_m": self.patch_m, "n_active": self.n_active, "n_stick": self.n_stick,
+                       "max_penetration_m": self.max_penetration_m})
+
+
+def finger_contact(side: str, sig: float, face, tr, x_world, R) -> FingerContact:
+    """The :class:`FingerContact` of a finger (mirror sign ``sig``) from its traction ``tr`` (body frame) at
+    face points ``x_world`` (n, 2), the object's rotation ``R``."""
+    w = face.w
+    t_w = tr.t @ R.T
+    F_w = (w[:, None] * t_w).sum(axis=0)
+    F_loc = np.array([sig * F_w[0], F_w[1]])
+    act = tr.active
+    fx = w * sig * t_w[:, 0]
+    if act.any() and abs(fx.sum()) > 0:
+        s_c = float((fx * face.s).sum() / fx.sum())
+        xa = np.array([np.interp(s_c, face.s, x_world[:, 0]), np.interp(s_c, face.s, x_world[:, 1])])
+        patch = (float(face.s[act].min()), float(face.s[act].max()))
+    else:
+        s_c, xa, patch = None, None, None
+    return FingerContact(side=side, force_local_N=tuple(F_loc.tolist()), force_world_N=tuple(F_w.tolist()),
+                         normal_N=float((w * tr.p).sum()), tangential_N=float((w * tr.t_T).sum()),
+                         action_s_m=s_c, action_world_m=None if xa is None else tuple(xa.tolist()),
+                         patch_m=patch, n_active=int(act.sum()), n_stick=int(tr.stick.sum()),
+                         max_penetration_m=float(max(0.0, -tr.g[act].min())) if act.any() else 0.0)
+
+
+@dataclass(frozen=True)
+class PullPath:
+    """The displacement-controlled pull: object travel along +y [m], the pull force held there [N]
+    (the reaction on the held component), its sticking points, and whether the state lies past the
+    pull-out (the force has passed its peak)."""
+
+    travel_m: tuple
+    force_N: tuple
+    n_stick: tuple
+    past_slip: tuple
+
+    def to_json(self) -> dict:
+        # a state past slip holds no load: its force is the sliding resistance, reported as such
+        return strict({"travel_m": self.travel_m, "force_N": self.force_N, "n_stick": self.n_stick,
+                       "past_slip": self.past_slip})
+
+
+@dataclass(frozen=True)
+class BeamGraspResult:
+    """Outcome of :func:`corot.grasp.solve_beam_grasp`.
+
+    Attributes
+    ----------
+    converged, message : the grasp (closing and release) reached equilibrium; why not otherwise
+    stroke_m : each base's travel reached [m]; mu_f [-]; eps_N [N/m²], kappa [-], gap_tol [m] : the law
+    fingers : tuple of FingerContact at the grasp (closed, object released under its load)
+    pose : (c_x [m], c_y [m], θ [rad]) of the object at the grasp
+    grip_force_N : ½ (|F_x,right| + |F_x,left|) [N] at the grasp, None if not converged
+    hold_N : (3,) load [N, N, N·m] that held the object at its start pose at the end of closing
+    pull : PullPath or None (no pull asked, or the grasp failed)
+    pull_out_N : the largest pull held [N], None when not found (``pull_message`` says why)
+    pull_message : where the pull-out was found, or why not
+    n_iter : Newton iterations in all; n_uzawa : augmentations in all; wall_time_s
+    """
+
+    converged: bool
+    message: str
+    stroke_m: float
+    mu_f: float
+    eps_N: float
+    kappa: float
+    gap_tol: float
+    fingers: tuple
+    pose: tuple
+    grip_force_N: float | None
+    hold_N: tuple
+    pull: PullPath | None
+    pull_out_N: float | None
+    pull_message: str
+    n_iter: int
+    n_uzawa: int
+    wall_time_s: float
+
+    def __post_init__(self) -> None:
+        if self.converged and self.grip_force_N is None:
+            raise ValueError("a converged grasp must carry its grip force (N)")
+
+    def finger(self, side: str) -> FingerContact:
+        for f in self.fingers:
+            if f.side == side:
+                return f
+        raise KeyError(f"no finger on side {side!r}")
+
+    def to_json(self) -> dict:
+        """A dict that a strict JSON parser accepts (no NaN: None, with the messages saying why)."""
+        return strict({"model": "beam", "converged": self.converged, "message": self.message,
+                       "stroke_m": self.stroke_m, "mu_f": self.mu_f, "eps_N_N_per_m2": self.eps_N,
+                       "kappa": self.kappa, "gap_tol_m": self.gap_tol,
+                       "fingers": [f.to_json() for f in self.fingers], "pose": self.pose,
+                       "grip_force_N": self.grip_force_N, "hold_N": self.hold_N,
+                       "pull": None if self.pull is None else self.pull.to_json(),
+                       "pull_out_N": self.pull_out_N, "pull_message": self.pull_message,
+                       "n_iter": self.n_iter, "n_uzawa": self.n_uzawa, "wall_time_s": self.wall_time_s})
