@@ -119,9 +119,10 @@ def _part(side: str, design, spec: BeamSpec, n_gp: int, n_tip: int):
     return make_part(side, model, contact_face(model, design, n_gp, n_tip))
 
 
-def build_system(gripper, obstacle, mu_f: float, controls: BeamGraspControls, design=None):
+def build_system(gripper, obstacle, mu_f: float, controls: BeamGraspControls, design=None, face=None):
     """The :class:`GraspSystem` of ``gripper`` (a geometry.gripper.Gripper), or of one finger of ``design`` in
-    its own frame when ``gripper`` is None, with the law's penalty ε_N [N/m²] and the gap tolerance [m]."""
+    its own frame when ``gripper`` is None (its contact points ``face``, default :func:`contact_face`), with
+    the law's penalty ε_N [N/m²] and the gap tolerance [m]."""
     spec = DEFAULT if controls.spec is None else controls.spec
     if gripper is None:
         sides, designs = ("single",), (design,)
@@ -129,6 +130,10 @@ def build_system(gripper, obstacle, mu_f: float, controls: BeamGraspControls, de
         sides = ("right", "left")
         designs = tuple(gripper.design(s) for s in sides)
     parts = [_part(s, d, spec, controls.n_gp, controls.n_tip) for s, d in zip(sides, designs)]
+    if face is not None:
+        if gripper is not None:
+            raise ValueError("a face of one's own is for one finger (gripper None)")
+        parts = [make_part("single", parts[0].model, face)]
     d0 = designs[0]
     eps = controls.kappa * d0.E * d0.b / d0.h_front
     law = BeamContactLaw(eps_N=eps, eps_T=eps, mu_f=float(mu_f))
@@ -326,38 +331,42 @@ def _failed(case, eps, ctl, gap_tol, message, hold, count, t0) -> BeamGraspResul
 @dataclass(frozen=True)
 class BeamPushResult:
     """One finger met by an object moved along a prescribed path (the continuum reference's
-    ``reference_fem.contact.solve_grasp`` in the beam model): a FingerContact per waypoint reached."""
+    ``reference_fem.contact.solve_grasp`` in the beam model): a FingerContact and the finger's displacements
+    u (n_dof,) [m, rad] per waypoint reached."""
 
     contacts: tuple
     converged: bool
     message: str
     eps_N: float
+    u: tuple
     n_iter: int
     n_uzawa: int
     wall_time_s: float
 
 
 def solve_beam_push(design, obstacle, pose0: Pose, waypoints, mu_f: float = 0.0,
-                    controls: BeamGraspControls | None = None) -> BeamPushResult:
+                    controls: BeamGraspControls | None = None, face=None) -> BeamPushResult:
     """Move ``obstacle`` from ``pose0`` (in the finger's frame) through ``waypoints`` (n_way, 3): offsets
     (dx [m], dy [m], dθ [rad]) from ``pose0``, each reached in ``controls.n_close`` steps (halved on a
-    failure), against one beam finger of ``design``."""
+    failure), against one beam finger of ``design`` (its contact points ``face``, default :func:`contact_face`)."""
     t0 = time.perf_counter()
     ctl = BeamGraspControls() if controls is None else controls
     w = np.atleast_2d(np.asarray(waypoints, float))
     if w.shape[1] == 2:
         w = np.column_stack([w, np.zeros(len(w))])
-    sysm, eps, gap_tol = build_system(None, obstacle, mu_f, ctl, design=design)
+    sysm, eps, gap_tol = build_system(None, obstacle, mu_f, ctl, design=design, face=face)
     q0 = np.array([*pose0.c, pose0.theta])
-    st, here, count, contacts = _start(sysm, q0, 0.0), np.zeros(3), _Counter(), []
+    st, here, count, contacts, states = _start(sysm, q0, 0.0), np.zeros(3), _Counter(), [], []
     held = np.zeros(3, bool)
     for j, target in enumerate(w):
         a = here.copy()
         out = _march(sysm, st, lambda s, a=a, b=target: (0.0, q0 + a + s * (b - a)), held, np.zeros(3), ctl,
                      gap_tol, count, f"waypoint {j + 1}")
         if isinstance(out, str):
-            return BeamPushResult(tuple(contacts), False, out, eps, count.iters, count.uzawa,
+            return BeamPushResult(tuple(contacts), False, out, eps, tuple(states), count.iters, count.uzawa,
                                   time.perf_counter() - t0)
         st, here = out, target
         contacts.append(_contacts(sysm, st, 0.0)[0])
-    return BeamPushResult(tuple(contacts), True, "", eps, count.iters, count.uzawa, time.perf_counter() - t0)
+        states.append(st.us[0].copy())
+    return BeamPushResult(tuple(contacts), True, "", eps, tuple(states), count.iters, count.uzawa,
+                          time.perf_counter() - t0)

@@ -1,0 +1,131 @@
+"""The beam model grasps (corot.grasp): claims checked against independent solutions.
+
+* one frictionless contact point at a contact node, pressed by a flat plate, is the paper's sliding
+  pad: ``corot.sense`` with the node's displacement gives the same force, ``corot.push`` with the
+  contact force the same displacement;
+* a two-finger grasp of a free object: the object is in equilibrium (the fingers' resultants add up
+  to its load), and mirrored fingers with a centred cylinder give mirrored contacts and a centred pose;
+* the penalty: without augmentations the force converges as 1/κ (the fitted rate), with them it does
+  not depend on κ;
+* Coulomb friction: a cylinder pressed and dragged along the face sticks (|F_t| < μ_f N, rising with
+  the drag) and then slips at μ_f N;
+* the result's JSON is strict.
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+import corot
+from corot.grasp import BeamGraspCase, BeamGraspControls, Face, solve_beam_grasp, solve_beam_push
+from corot.markers import MarkerMap
+from geometry.design import FinRayDesign
+from geometry.gripper import Gripper
+from geometry.obstacles import Cylinder, Plate, Pose
+
+DESIGN = FinRayDesign()
+MODEL = corot.from_design(DESIGN)
+
+
+def _node_face(label: int) -> Face:
+    """One contact point at contact node ``label``: the end (ξ = 1) of the front element that ends there,
+    offset back from its centre line to the face (where the default model's node sits)."""
+    node = int(MODEL.contact_nodes[label - 1])
+    e = int(np.flatnonzero((MODEL.conn[:, 1] == node) & np.char.startswith(np.asarray(MODEL.member), "front"))[0])
+    o = np.array([[-DESIGN.h_front / 2, 0.0]])
+    pts = MarkerMap(elem=np.array([e]), xi=np.ones(1), o=o, dofs=MODEL.dofs[[e]])
+    X = MODEL.X[[node]]
+    return Face(points=pts, w=np.full(1, 1e-3), s=X[:, 1].copy(), X=X, on_tip=np.zeros(1, bool))
+
+
+def test_one_contact_point_is_the_sliding_pad_of_sense_and_push():
+    label, D = 5, 3e-3
+    face = _node_face(label)
+    x0 = float(face.X[0, 0])
+    ctl = BeamGraspControls(gap_tol=1e-10, n_close=4)
+    res = solve_beam_push(DESIGN, Plate(), Pose((x0 - 1e-4, float(face.s[0]))), [[D + 1e-4, 0.0]], 0.0, ctl, face)
+    assert res.converged, res.message
+    node = int(MODEL.contact_nodes[label - 1])
+    ux = float(res.u[-1][3 * node])
+    F = res.contacts[-1].force_local_N
+    assert abs(ux - D) <= 1e-10  # the plate's face is where the node is, to the gap tolerance
+    assert abs(F[1]) <= 1e-12  # a flat plate pushes along its normal only
+    s = corot.sense(MODEL, [label], [ux], n_inc=4)
+    # both are Newton solutions of the same equations to ~1e-9 of the force
+    assert s.forces_N[0] == pytest.approx(F[0], rel=1e-7)
+    p = corot.push(MODEL, [label], [F[0]], n_inc=4)
+    assert p.displacements_m[0, 0] == pytest.approx(ux, rel=1e-7)
+
+
+@pytest.fixture(scope="module")
+def two_finger():
+    """A cylinder r 20 mm centred between mirrored fingers at 50 mm, stroke 6 mm, μ_f 0.3, with a weight."""
+    g = Gripper(opening_m=0.05)
+    weight = (0.0, -0.02, 0.0)
+    case = BeamGraspCase(stroke_m=6e-3, pose=Pose((0.0, 0.04)), mu_f=0.3, load_N=weight, pull=False)
+    return case, solve_beam_grasp(g, Cylinder(0.02), case, BeamGraspControls(n_close=2))
+
+
+def test_the_free_object_is_in_equilibrium(two_finger):
+    case, res = two_finger
+    assert res.converged, res.message
+    total = sum(np.array(f.force_world_N) for f in res.fingers)  # forces on the fingers
+    # the object: −(forces on the fingers) + load = 0, to Newton's tolerance (1e-9 of the contact force)
+    assert np.abs(total - np.array(case.load_N[:2])).max() <= 1e-8 * res.grip_force_N
+    assert 2 * case.mu_f * res.grip_force_N > abs(case.load_N[1])  # friction can hold the weight
+
+
+def test_mirrored_fingers_hold_a_centred_cylinder_symmetrically(two_finger):
+    _, res = two_finger
+    r, l = res.finger("right"), res.finger("left")
+    assert abs(res.pose[0]) <= 1e-12 and abs(res.pose[2]) <= 1e-9  # centred, not turned
+    assert r.force_world_N[0] == pytest.approx(-l.force_world_N[0], rel=1e-9)
+    assert r.force_world_N[1] == pytest.approx(l.force_world_N[1], rel=1e-9)
+    assert r.action_s_m == pytest.approx(l.action_s_m, abs=1e-12)
+    assert r.force_local_N == pytest.approx(l.force_local_N, rel=1e-9)
+
+
+def test_penalty_converges_as_one_over_kappa_and_uzawa_removes_it():
+    ob, y0 = Cylinder(0.02), 4.5 * DESIGN.crossbeam_spacing
+    pose0 = Pose((-DESIGN.h_front / 2 - 0.02, y0))
+
+    def force(kappa, n_aug):
+        ctl = BeamGraspControls(kappa=kappa, max_uzawa=n_aug, gap_tol=1e-10, n_close=2)
+        res = solve_beam_push(DESIGN, ob, pose0, [[3e-3, 0.0]], 0.0, ctl)
+        assert res.converged, res.message
+        return res.contacts[-1].force_local_N[0]
+
+    exact = force(1.0, 12)
+    kappas = np.array([3.0, 10.0, 20.0])  # one contact point at these: the asymptotic range
+    err = np.array([abs(force(k, 0) - exact) for k in kappas])
+    rate = np.polyfit(np.log(kappas), np.log(err), 1)[0]
+    assert -1.2 < rate < -0.8  # a penalty's error falls as 1/ε
+    assert force(0.1, 12) == pytest.approx(exact, rel=1e-6)  # gap_tol 1e-10 m of a 3 mm indentation  # with the augmentations κ does not matter
+
+
+def test_stick_then_slip_at_mu_f_N():
+    """Pressed in, the face already slides up the cylinder (it deflects under the push): F_t = +μ_f N. Dragged
+    back down the contact sticks (|F_t| < μ_f N, changing in proportion to the drag), then slips at −μ_f N."""
+    mu = 0.3
+    ob, y0 = Cylinder(0.02), 5 * DESIGN.crossbeam_spacing
+    pose0 = Pose((-DESIGN.h_front / 2 - 0.02, y0))
+    drags = [-1e-7, -2e-7, -3e-3]  # the sticking point slips past about 0.6 µm (ε_T w = 1.8e5 N/m)
+    res = solve_beam_push(DESIGN, ob, pose0, [[3e-3, 0.0]] + [[3e-3, d] for d in drags], mu,
+                          BeamGraspControls(n_close=2))
+    assert res.converged, res.message
+    pressed, small, twice, far = res.contacts
+    assert pressed.tangential_N == pytest.approx(mu * pressed.normal_N, rel=1e-9)
+    for c in (small, twice):
+        assert c.n_stick > 0 and abs(c.tangential_N) < mu * c.normal_N
+    d1, d2 = small.tangential_N - pressed.tangential_N, twice.tangential_N - pressed.tangential_N
+    assert d1 < 0 and d2 / d1 == pytest.approx(2.0, rel=0.05)  # elastic stick: linear in the drag
+    assert far.n_stick == 0 and far.tangential_N == pytest.approx(-mu * far.normal_N, rel=1e-9)
+
+
+def test_grasp_json_is_strict(two_finger):
+    _, res = two_finger
+    text = json.dumps(res.to_json(), allow_nan=False)
+    back = json.loads(text)
+    assert back["grip_force_N"] == pytest.approx(res.grip_force_N)
+    assert back["pull"] is None and back["pull_out_N"] is None
