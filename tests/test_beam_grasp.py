@@ -64,7 +64,8 @@ def two_finger():
     g = Gripper(opening_m=0.05)
     weight = (0.0, -0.02, 0.0)
     case = BeamGraspCase(stroke_m=6e-3, pose=Pose((0.0, 0.04)), mu_f=0.3, load_N=weight, pull=False)
-    return case, solve_beam_grasp(g, Cylinder(0.02), case, BeamGraspControls(n_close=2))
+    # both fingers solved (symmetry=False): the mirror symmetry is a result here, not an assumption
+    return case, solve_beam_grasp(g, Cylinder(0.02), case, BeamGraspControls(n_close=2), symmetry=False)
 
 
 def test_the_free_object_is_in_equilibrium(two_finger):
@@ -84,6 +85,18 @@ def test_mirrored_fingers_hold_a_centred_cylinder_symmetrically(two_finger):
     assert r.force_world_N[1] == pytest.approx(l.force_world_N[1], rel=1e-9)
     assert r.action_s_m == pytest.approx(l.action_s_m, abs=1e-12)
     assert r.force_local_N == pytest.approx(l.force_local_N, rel=1e-9)
+
+
+def test_the_mirrored_shortcut_is_the_two_finger_solution(two_finger):
+    """A mirror-symmetric grasp is solved on the right finger alone by default: the same grasp."""
+    case, full = two_finger
+    g = Gripper(opening_m=0.05)
+    half = solve_beam_grasp(g, Cylinder(0.02), case, BeamGraspControls(n_close=2))
+    assert half.converged, half.message
+    assert half.grip_force_N == pytest.approx(full.grip_force_N, rel=1e-8)  # Newton's tolerance, 1e-9
+    assert half.pose == pytest.approx(full.pose, abs=1e-10)
+    for side in ("right", "left"):
+        assert half.finger(side).force_world_N == pytest.approx(full.finger(side).force_world_N, rel=1e-8, abs=1e-12)
 
 
 def test_penalty_converges_as_one_over_kappa_and_uzawa_removes_it():

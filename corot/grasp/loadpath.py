@@ -27,17 +27,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from geometry.obstacles import Cylinder, Pose
+from geometry.obstacles import Cylinder, Pose, spatial_gap
 
 from ..assembly import SingularTangent
 from ..spec import DEFAULT, BeamSpec, build_model
 from .face import contact_face
 from .law import BeamContactLaw, ContactHistory
-from .results import BeamGraspResult, FingerContact, PullPath, finger_contact
+from .results import BeamGraspResult, FingerContact, PullPath, finger_contact, mirrored
 from .system import GraspSystem, make_part
 
 __all__ = ["BeamGraspControls", "BeamGraspCase", "BeamPushResult", "build_system", "solve_beam_grasp",
-           "solve_beam_push", "equilibrium"]
+           "solve_beam_push", "equilibrium", "first_touch", "mirror_symmetric"]
 
 log = logging.getLogger(__name__)
 
@@ -51,7 +51,7 @@ class BeamGraspControls:
     gap_tol : largest penetration accepted [m] (None: 1e-3 h_front)
     n_gp, n_tip : Gauss points per front element, points on the rounded tip
     n_close : closing increments; pull_step_m, max_pull_m : first pull step and the longest pull [m]
-    drop : fall of the pull force below its peak that ends the pull [-]
+    drop : fall of the pull force below its peak that ends the pull [-] (the object leaves the fingers)
     rtol, atol : Newton stops at ‖r‖ <= atol + rtol·(Σ|contact force| + |load|) [N]
     max_iter, max_cutbacks : Newton iterations per equilibrium, halvings of a step
     spec : the beam model (corot.BeamSpec; None: the packaged default, corot.DEFAULT_SPEC)
@@ -65,7 +65,7 @@ class BeamGraspControls:
     n_close: int = 3
     pull_step_m: float = 0.5e-3
     max_pull_m: float = 30e-3
-    drop: float = 0.02
+    drop: float = 0.5
     rtol: float = 1e-9
     atol: float = 1e-10
     max_iter: int = 30
@@ -119,7 +119,8 @@ def _part(side: str, design, spec: BeamSpec, n_gp: int, n_tip: int):
     return make_part(side, model, contact_face(model, design, n_gp, n_tip))
 
 
-def build_system(gripper, obstacle, mu_f: float, controls: BeamGraspControls, design=None, face=None):
+def build_system(gripper, obstacle, mu_f: float, controls: BeamGraspControls, design=None, face=None,
+                 mirror: bool = False):
     """The :class:`GraspSystem` of ``gripper`` (a geometry.gripper.Gripper), or of one finger of ``design`` in
     its own frame when ``gripper`` is None (its contact points ``face``, default :func:`contact_face`), with
     the law's penalty ε_N [N/m²] and the gap tolerance [m]."""
@@ -127,7 +128,7 @@ def build_system(gripper, obstacle, mu_f: float, controls: BeamGraspControls, de
     if gripper is None:
         sides, designs = ("single",), (design,)
     else:
-        sides = ("right", "left")
+        sides = ("right",) if mirror else ("right", "left")
         designs = tuple(gripper.design(s) for s in sides)
     parts = [_part(s, d, spec, controls.n_gp, controls.n_tip) for s, d in zip(sides, designs)]
     if face is not None:
@@ -138,7 +139,7 @@ def build_system(gripper, obstacle, mu_f: float, controls: BeamGraspControls, de
     eps = controls.kappa * d0.E * d0.b / d0.h_front
     law = BeamContactLaw(eps_N=eps, eps_T=eps, mu_f=float(mu_f))
     gap_tol = 1e-3 * d0.h_front if controls.gap_tol is None else controls.gap_tol
-    return GraspSystem(parts, gripper, obstacle, law), eps, gap_tol
+    return GraspSystem(parts, gripper, obstacle, law, mirror=mirror), eps, gap_tol
 
 
 @dataclass
@@ -214,24 +215,55 @@ class _Counter:
         return out[0]
 
 
-def _march(sysm, st, path, q_free, load, ctl, gap_tol, count, what: str):
-    """Follow ``path(s)`` -> (stroke, q) for s from 0 to 1 in ``ctl.n_close`` steps, halved on a failure:
-    the final _State or the reason."""
-    s, h, cuts = 0.0, 1.0 / ctl.n_close, 0
+def _march(sysm, st, path, q_free, load, ctl, gap_tol, count, what: str, s0: float = 0.0):
+    """Follow ``path(s)`` -> (stroke, q) for s from ``s0`` to 1 in ``ctl.n_close`` steps, halved on a failure,
+    each step started from the secant predictor of the last: the final _State or the reason."""
+    s, h, cuts, prev = s0, (1.0 - s0) / ctl.n_close, 0, None
     while s < 1.0 - 1e-12:
         s_new = min(1.0, s + h)
         stroke, q = path(s_new)
-        trial = _State(st.us, np.where(q_free, st.q, q), st.hists)
-        out = equilibrium(sysm, trial, stroke, load, q_free, ctl, gap_tol)
+        us, q_pred = st.us, np.where(q_free, st.q, q)
+        if prev is not None:  # the secant predictor: the last step's change, scaled to this one
+            a = (s_new - s) / (s - prev[0])
+            us = [u + a * (u - up) for u, up in zip(st.us, prev[1])]
+            q_pred = np.where(q_free, st.q + a * (st.q - prev[2]), q)
+        out = equilibrium(sysm, _State(us, q_pred, st.hists), stroke, load, q_free, ctl, gap_tol)
         if isinstance(out, str):
             cuts += 1
             if cuts > ctl.max_cutbacks:
                 return f"{what} stopped at {s:.4g} of the way after {ctl.max_cutbacks} halvings: {out}"
-            h *= 0.5
+            h, prev = 0.5 * h, None
             continue
+        prev = (s, st.us, st.q)
         st, s, cuts = count.add(out), s_new, 0
-        h = min(2 * h, 1.0 / ctl.n_close) if out[1] <= 6 * (out[2] + 1) else h
+        h = min(2 * h, (1.0 - s0) / ctl.n_close) if out[1] <= 6 * (out[2] + 1) else h
     return st
+
+
+def first_touch(sysm: GraspSystem, q: np.ndarray, stroke: float) -> float:
+    """The fraction of ``stroke`` [m] at which the undeformed faces first reach the object at pose ``q``, a
+    little before (the closing starts there): 0 if they touch at once, 1 if they never do."""
+    R, c = Pose((0.0, 0.0), q[2]).R, np.asarray(q[:2])
+
+    def gap(st):
+        g = np.inf
+        for k, part in enumerate(sysm.parts):
+            sig, bx = sysm.placement(k, st)
+            x = part.face.X.copy()
+            x[:, 0] = sig * x[:, 0] + bx
+            g = min(g, float(sysm.obstacle.body_gap((x - c) @ R)[0].min()))
+        return g
+
+    g0, g1 = gap(0.0), gap(stroke)
+    if g0 <= 0 or stroke == 0:
+        return 0.0
+    if g1 > 0:
+        return 1.0
+    lo, hi = 0.0, 1.0
+    for _ in range(30):  # bisection on the gap, monotone in the stroke
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if gap(mid * stroke) > 0 else (lo, mid)
+    return max(0.0, lo - 0.02 * (1.0 - lo))
 
 
 def _contacts(sysm: GraspSystem, st: _State, stroke: float) -> tuple:
@@ -241,70 +273,126 @@ def _contacts(sysm: GraspSystem, st: _State, stroke: float) -> tuple:
 
 
 def _pull(sysm, st, stroke, ctl, gap_tol, count, free):
-    """The displacement-controlled pull from the grasp ``st``: (PullPath, pull-out [N] or None, message)."""
+    """The displacement-controlled pull from the grasp ``st``: (PullPath, pull-out [N] or None, message).
+
+    Steps grow to 4 pull steps while the force changes by less than 5 % of its peak per step; once the
+    object is out (the force fell by ``drop`` below its peak, or no contact is left) the steps on both
+    sides of the peak are solved again in 8 steps each, from the state before it, so that the peak is
+    resolved to an eighth of the step that passed it."""
     q_free = free & np.array([True, False, True])
-    travel, force, sticks, past = [0.0], [float(-st.ev.f_q[1])], [_n_stick(st)], [False]
-    y0, y, h, peak, cuts = st.q[1], 0.0, ctl.pull_step_m, 0, 0
-    while y < ctl.max_pull_m - 1e-12:
-        y_new = min(ctl.max_pull_m, y + h)
-        q = st.q.copy()
-        q[1] = y0 + y_new
-        out = equilibrium(sysm, _State(st.us, q, st.hists), stroke, np.zeros(3), q_free, ctl, gap_tol)
+    path = [(0.0, float(-st.ev.f_q[1]), _n_stick(st), st)]
+    y0, h, cuts, prev = st.q[1], ctl.pull_step_m, 0, None
+    while path[-1][0] < ctl.max_pull_m - 1e-12:
+        y, st = path[-1][0], path[-1][3]
+        out = _pull_step(sysm, st, prev, y0, y, min(ctl.max_pull_m, y + h), stroke, q_free, ctl, gap_tol)
         if isinstance(out, str):
             cuts += 1
             if cuts > ctl.max_cutbacks:
-                msg = f"the pull stopped at {y * 1e3:.4g} mm: {out}"
-                return _pull_result(travel, force, sticks, past, peak, msg, ended=False)
-            h *= 0.5
+                return _pull_result(path, f"the pull stopped at {y * 1e3:.4g} mm: {out}", ended=False)
+            h, prev = 0.5 * h, None
             continue
-        st, y, cuts = count.add(out), y_new, 0
-        travel.append(y)
-        force.append(float(-st.ev.f_q[1]))  # the reaction on the held c_y: the pull [N]
-        sticks.append(_n_stick(st))
-        if force[-1] > force[peak]:
-            peak = len(force) - 1
-        past.append(force[-1] < force[peak])
-        if force[peak] > 0 and force[-1] < (1.0 - ctl.drop) * force[peak]:
-            return _pull_result(travel, force, sticks, past, peak, "", ended=True)
-        if not any(t.active.any() for t in st.ev.tractions):
-            return _pull_result(travel, force, sticks, past, peak, "", ended=True)
-        if out[1] <= 5 * (out[2] + 1):
-            h = min(1.5 * h, 4 * ctl.pull_step_m)
+        prev, cuts = (y, st.us, st.q), 0
+        path.append(_pull_record(count, out, y + h if y + h < ctl.max_pull_m else ctl.max_pull_m))
+        force = [f for _, f, _, _ in path]
+        peak = int(np.argmax(force))
+        if (force[peak] > 0 and force[-1] < (1.0 - ctl.drop) * force[peak]) or not any(
+                t.active.any() for t in path[-1][3].ev.tractions):
+            return _pull_result(_refined(sysm, path, peak, y0, stroke, q_free, ctl, gap_tol, count), "", ended=True)
+        change = abs(force[-1] - force[-2]) / max(abs(force[peak]), 1e-12)
+        grow = 1.5 if out[1] <= 5 * (out[2] + 1) else 1.0
+        h = float(np.clip(h * min(grow, 0.05 / max(change, 1e-12)), 0.5 * ctl.pull_step_m, 4 * ctl.pull_step_m))
     msg = f"no pull-out within the longest pull, {ctl.max_pull_m * 1e3:.4g} mm: the force was still rising"
-    return _pull_result(travel, force, sticks, past, peak, msg, ended=False)
+    return _pull_result(path, msg, ended=False)
+
+
+def _pull_step(sysm, st, prev, y0, y, y_new, stroke, q_free, ctl, gap_tol):
+    """One pull step from travel y to y_new [m] (the secant predictor of ``prev``): equilibrium's output."""
+    us, q = st.us, st.q.copy()
+    if prev is not None:
+        a = (y_new - y) / (y - prev[0])
+        us, q = [u + a * (u - up) for u, up in zip(st.us, prev[1])], st.q + a * (st.q - prev[2])
+    q[1] = y0 + y_new
+    return equilibrium(sysm, _State(us, q, st.hists), stroke, np.zeros(3), q_free, ctl, gap_tol)
+
+
+def _pull_record(count, out, y):
+    st = count.add(out)
+    return (y, float(-st.ev.f_q[1]), _n_stick(st), st)  # the reaction on the held c_y: the pull [N]
+
+
+def _refined(sysm, path, peak, y0, stroke, q_free, ctl, gap_tol, count):
+    """``path`` with the steps on both sides of its ``peak`` solved again in 8 steps each (a failure keeps
+    the coarse steps)."""
+    if peak == 0 or peak == len(path) - 1:
+        return path
+    y_a, y_b = path[peak - 1][0], path[peak + 1][0]
+    fine, st, prev = [], path[peak - 1][3], None
+    for y_new in np.linspace(y_a, y_b, 17)[1:-1]:
+        y = fine[-1][0] if fine else y_a
+        out = _pull_step(sysm, st, prev, y0, y, float(y_new), stroke, q_free, ctl, gap_tol)
+        if isinstance(out, str):
+            return path
+        prev = (y, st.us, st.q)
+        fine.append(_pull_record(count, out, float(y_new)))
+        st = fine[-1][3]
+    return path[:peak] + fine + path[peak + 1:]
 
 
 def _n_stick(st: _State) -> int:
     return int(sum(int(t.stick.sum()) for t in st.ev.tractions))
 
 
-def _pull_result(travel, force, sticks, past, peak, msg, ended: bool):
-    path = PullPath(travel_m=tuple(travel), force_N=tuple(force), n_stick=tuple(sticks), past_slip=tuple(past))
+def _pull_result(path, msg, ended: bool):
+    travel, force = [p[0] for p in path], [p[1] for p in path]
+    peak = int(np.argmax(force))
+    past = tuple(k > peak for k in range(len(path)))
+    pp = PullPath(travel_m=tuple(travel), force_N=tuple(force), n_stick=tuple(p[2] for p in path), past_slip=past)
     if ended and peak > 0:
-        return path, force[peak], (f"pulled out at {travel[peak] * 1e3:.4g} mm of travel; past it the force "
-                                   f"fell below the peak (slip)")
+        return pp, force[peak], (f"pulled out at {travel[peak] * 1e3:.4g} mm of travel; past it the force "
+                                 f"fell below the peak (slip)")
     if ended:
-        return path, None, "no load held: the pull force fell from the start (the object slides out)"
-    return path, None, msg or "the pull did not reach a peak"
+        return pp, None, "no load held: the pull force fell from the start (the object slides out)"
+    return pp, None, msg or "the pull did not reach a peak"
 
 
-def solve_beam_grasp(gripper, obstacle, case: BeamGraspCase, controls: BeamGraspControls | None = None
-                     ) -> BeamGraspResult:
+def mirror_symmetric(gripper, obstacle, case: BeamGraspCase) -> bool:
+    """True when the grasp is its own mirror image about the gripper's centre line x = 0: the same design on
+    both sides, the object's outline symmetric about x = 0 at its pose (checked on a ring of points about
+    it), no sideways load or moment."""
+    if gripper.left != gripper.right or case.load_N[0] != 0.0 or case.load_N[2] != 0.0:
+        return False
+    c = np.asarray(case.pose.c)
+    a = np.linspace(0.0, 2 * np.pi, 48, endpoint=False)
+    r = np.outer([2e-3, 1e-2, 3e-2], np.ones(len(a))).ravel()
+    P = c + np.column_stack([r * np.cos(np.tile(a, 3)), r * np.sin(np.tile(a, 3))])
+    M = P * np.array([-1.0, 1.0])
+    g = spatial_gap(obstacle, case.pose, P)[0]
+    gm = spatial_gap(obstacle, case.pose, M)[0]
+    return bool(np.allclose(g, gm, rtol=0.0, atol=1e-12))
+
+
+def solve_beam_grasp(gripper, obstacle, case: BeamGraspCase, controls: BeamGraspControls | None = None,
+                     symmetry: bool = True) -> BeamGraspResult:
     """A grasp in the beam model: the two fingers of ``gripper`` (geometry.gripper.Gripper) close by
     ``case.stroke_m`` on ``obstacle`` (a geometry.obstacles shape) held at ``case.pose``, release it under
-    ``case.load_N`` and, with ``case.pull``, pull it out along +y (module docstring).
+    ``case.load_N`` and, with ``case.pull``, pull it out along +y (module docstring). A mirror-symmetric
+    grasp (:func:`mirror_symmetric`) is solved on the right finger alone unless ``symmetry`` is False.
 
     Returns a :class:`BeamGraspResult`; ``converged=False`` with a message saying where and why."""
     t0 = time.perf_counter()
     ctl = BeamGraspControls() if controls is None else controls
-    sysm, eps, gap_tol = build_system(gripper, obstacle, case.mu_f, ctl)
+    mirror = symmetry and mirror_symmetric(gripper, obstacle, case)
+    sysm, eps, gap_tol = build_system(gripper, obstacle, case.mu_f, ctl, mirror=mirror)
     q0 = np.array([*case.pose.c, case.pose.theta])
     count = _Counter()
-    held = np.zeros(3, bool)
-    st = _march(sysm, _start(sysm, q0, 0.0), lambda s: (s * case.stroke_m, q0), held, np.zeros(3), ctl, gap_tol,
-                count, "closing")
-    free = np.array([True, True, not (isinstance(obstacle, Cylinder) and case.mu_f == 0.0)])
+    s0 = first_touch(sysm, q0, case.stroke_m)
+    free = np.array([not mirror, True, not (mirror or (isinstance(obstacle, Cylinder) and case.mu_f == 0.0))])
     hold, pull, pull_out, pull_msg = (math.nan,) * 3, None, None, "no pull asked"
+    if s0 >= 1.0:
+        return _failed(case, eps, ctl, gap_tol, f"the fingers do not reach the object within the stroke "
+                       f"{case.stroke_m * 1e3:.4g} mm", hold, count, t0)
+    st = _march(sysm, _start(sysm, q0, s0 * case.stroke_m), lambda s: (s * case.stroke_m, q0), np.zeros(3, bool),
+                np.zeros(3), ctl, gap_tol, count, "closing", s0)
     if not isinstance(st, str):
         hold = tuple(float(v) for v in -st.ev.f_q)
         out = equilibrium(sysm, st, case.stroke_m, np.asarray(case.load_N), free, ctl, gap_tol)
@@ -314,6 +402,8 @@ def solve_beam_grasp(gripper, obstacle, case: BeamGraspCase, controls: BeamGrasp
     if case.pull:
         pull, pull_out, pull_msg = _pull(sysm, st, case.stroke_m, ctl, gap_tol, count, free)
     fingers = _contacts(sysm, st, case.stroke_m)
+    if mirror:
+        fingers = (fingers[0], mirrored(fingers[0]))
     grip = 0.5 * sum(abs(f.force_world_N[0]) for f in fingers)
     return BeamGraspResult(converged=True, message="", stroke_m=case.stroke_m, mu_f=case.mu_f, eps_N=eps,
                            kappa=ctl.kappa, gap_tol=gap_tol, fingers=fingers, pose=tuple(st.q.tolist()),

@@ -14,11 +14,11 @@ state past it is reported as past slip, never with a held force.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-__all__ = ["FingerContact", "PullPath", "BeamGraspResult", "finger_contact", "strict"]
+__all__ = ["FingerContact", "PullPath", "BeamGraspResult", "finger_contact", "mirrored", "strict"]
 
 
 def strict(x):
@@ -92,6 +92,14 @@ def finger_contact(side: str, sig: float, face, tr, x_world, R) -> FingerContact
                          action_s_m=s_c, action_world_m=None if xa is None else tuple(xa.tolist()),
                          patch_m=patch, n_active=int(act.sum()), n_stick=int(tr.stick.sum()),
                          max_penetration_m=float(max(0.0, -tr.g[act].min())) if act.any() else 0.0)
+
+
+def mirrored(right: FingerContact) -> FingerContact:
+    """The left finger's contact of a mirror-symmetric grasp: the right finger's, mirrored about x = 0."""
+    fw = right.force_world_N
+    xa = right.action_world_m
+    return replace(right, side="left", force_world_N=(-fw[0], fw[1]),
+                   action_world_m=None if xa is None else (-xa[0], xa[1]))
 
 
 @dataclass(frozen=True)

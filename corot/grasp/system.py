@@ -76,9 +76,14 @@ class GraspSystem:
     :class:`geometry.gripper.Gripper`, or None for one finger in its own frame), the ``obstacle`` and the
     contact ``law``."""
 
-    def __init__(self, parts, gripper, obstacle, law: BeamContactLaw):
+    def __init__(self, parts, gripper, obstacle, law: BeamContactLaw, mirror: bool = False):
         self.parts, self.gripper, self.obstacle, self.law = tuple(parts), gripper, obstacle, law
         self.free = [~p.model.fixed for p in self.parts]
+        #: the right finger stands for both: a mirror-symmetric grasp (the left finger is its mirror image, the
+        #: object's x-force and moment vanish by symmetry, its y-force is twice the right finger's)
+        self.mirror = bool(mirror)
+        if self.mirror and [p.side for p in self.parts] != ["right"]:
+            raise ValueError("a mirrored system is solved on its right finger alone")
 
     def placement(self, k: int, stroke: float) -> tuple[float, float]:
         """(σ, b_x) of finger k after ``stroke`` [m]: x_world = σ·x_local + b_x."""
@@ -128,6 +133,10 @@ class GraspSystem:
             K_uq.append(blocks[1])
             K_qu.append(blocks[2])
             K_qq -= blocks[3]
+        if self.mirror:
+            f_q = np.array([0.0, 2.0 * f_q[1], 0.0])
+            if tangent:
+                K_qq, K_qu = 2.0 * K_qq, [2.0 * K for K in K_qu]
         r_q = -f_q - np.asarray(load, float)
         return Evaluation(r_u=r_u, r_q=r_q, K_e=K_e, K_uq=K_uq, K_qu=K_qu, K_qq=K_qq, tractions=trs, xi=xis,
                           x=xs, f_q=f_q)
