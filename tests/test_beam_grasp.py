@@ -142,3 +142,20 @@ def test_grasp_json_is_strict(two_finger):
     back = json.loads(text)
     assert back["grip_force_N"] == pytest.approx(res.grip_force_N)
     assert back["pull"] is None and back["pull_out_N"] is None
+
+
+def test_each_finger_of_a_frictionless_grasp_is_a_push_to_the_same_place():
+    """Frictionless contact has no history: each finger of the released two-finger grasp (both solved) carries
+    the force of one finger against the object moved straight to the same place in that finger's frame."""
+    g = Gripper(opening_m=0.05)
+    case = BeamGraspCase(stroke_m=6e-3, pose=Pose((0.0, 0.04)), mu_f=0.0, pull=False)
+    ctl = BeamGraspControls(n_close=2, gap_tol=1e-10, max_uzawa=12)  # both free of the penalty's error
+    res = solve_beam_grasp(g, Cylinder(0.02), case, ctl, symmetry=False)
+    assert res.converged, res.message
+    for side in ("right", "left"):
+        c_local = g.to_local(side, [res.pose[:2]], case.stroke_m)[0]
+        start = Pose((c_local[0] - 3e-3, c_local[1]))
+        push = solve_beam_push(DESIGN, Cylinder(0.02), start, [[3e-3, 0.0]], 0.0, ctl)
+        assert push.converged, push.message
+        assert push.contacts[-1].force_local_N[0] == pytest.approx(res.finger(side).force_local_N[0], rel=1e-6)
+        assert push.contacts[-1].action_s_m == pytest.approx(res.finger(side).action_s_m, abs=1e-9)

@@ -68,7 +68,7 @@ class BeamGraspControls:
     drop: float = 0.5
     rtol: float = 1e-9
     atol: float = 1e-10
-    max_iter: int = 30
+    max_iter: int = 16
     max_cutbacks: int = 8
     spec: BeamSpec | None = None
 
@@ -150,13 +150,19 @@ class _State:
     ev: object = None
 
 
-def _newton(sysm: GraspSystem, st: _State, stroke, load, q_free, ctl: BeamGraspControls):
-    """Newton from ``st`` (its histories held): (us, q, evaluation, iterations) or the reason it failed."""
+def _newton(sysm: GraspSystem, st: _State, stroke, load, q_free, ctl: BeamGraspControls, count):
+    """Newton from ``st`` (its histories held): (us, q, evaluation, iterations) or the reason it failed.
+
+    An iteration is counted in ``count`` whether the solve converges or not. A solve whose residual has
+    not halved in four iterations is given up (an active set or a stick/slip state cycling): the step is
+    then cut."""
     us, q = [u.copy() for u in st.us], st.q.copy()
     ev = sysm.evaluate(us, q, stroke, st.hists, load)
-    rn0 = None
+    rn0, norms = None, []
     for it in range(1, ctl.max_iter + 1):
+        count.iters += 1
         rn = sysm.residual_norm(ev, q_free)
+        norms.append(rn)
         if not math.isfinite(rn):
             return f"non-finite residual in Newton iteration {it} (an element inverted?)"
         scale = sum(float((p.face.w[:, None] * np.abs(t.t)).sum()) for p, t in zip(sysm.parts, ev.tractions))
@@ -165,6 +171,8 @@ def _newton(sysm: GraspSystem, st: _State, stroke, load, q_free, ctl: BeamGraspC
         rn0 = rn if rn0 is None else rn0
         if it >= 8 and rn > 1e3 * rn0:
             return f"Newton diverging: residual {rn:.3e} N in iteration {it}"
+        if it >= 8 and rn > 0.5 * norms[-5]:
+            return f"Newton stalled: residual {rn:.3e} N in iteration {it}"
         try:
             dus, dq = sysm.correction(ev, q_free)
         except SingularTangent as exc:
@@ -180,12 +188,12 @@ def _newton(sysm: GraspSystem, st: _State, stroke, load, q_free, ctl: BeamGraspC
     return f"Newton did not converge in {ctl.max_iter} iterations (residual {rn:.3e} N)"
 
 
-def equilibrium(sysm: GraspSystem, st: _State, stroke, load, q_free, ctl, gap_tol):
+def equilibrium(sysm: GraspSystem, st: _State, stroke, load, q_free, ctl, gap_tol, count):
     """Newton with Uzawa augmentations from ``st``: (new _State with advanced history, iterations,
     augmentations) or the reason it failed."""
     trial, its = st, 0
     for k in range(ctl.max_uzawa + 1):
-        out = _newton(sysm, trial, stroke, load, q_free, ctl)
+        out = _newton(sysm, trial, stroke, load, q_free, ctl, count)
         if isinstance(out, str):
             return out
         us, q, ev, it = out
@@ -210,7 +218,6 @@ class _Counter:
         self.iters = self.uzawa = 0
 
     def add(self, out):
-        self.iters += out[1]
         self.uzawa += out[2]
         return out[0]
 
@@ -218,7 +225,7 @@ class _Counter:
 def _march(sysm, st, path, q_free, load, ctl, gap_tol, count, what: str, s0: float = 0.0):
     """Follow ``path(s)`` -> (stroke, q) for s from ``s0`` to 1 in ``ctl.n_close`` steps, halved on a failure,
     each step started from the secant predictor of the last: the final _State or the reason."""
-    s, h, cuts, prev = s0, (1.0 - s0) / ctl.n_close, 0, None
+    s, h, cuts, prev = s0, 0.25 * (1.0 - s0) / ctl.n_close, 0, None  # a gentle first contact
     while s < 1.0 - 1e-12:
         s_new = min(1.0, s + h)
         stroke, q = path(s_new)
@@ -227,7 +234,7 @@ def _march(sysm, st, path, q_free, load, ctl, gap_tol, count, what: str, s0: flo
             a = (s_new - s) / (s - prev[0])
             us = [u + a * (u - up) for u, up in zip(st.us, prev[1])]
             q_pred = np.where(q_free, st.q + a * (st.q - prev[2]), q)
-        out = equilibrium(sysm, _State(us, q_pred, st.hists), stroke, load, q_free, ctl, gap_tol)
+        out = equilibrium(sysm, _State(us, q_pred, st.hists), stroke, load, q_free, ctl, gap_tol, count)
         if isinstance(out, str):
             cuts += 1
             if cuts > ctl.max_cutbacks:
@@ -284,7 +291,7 @@ def _pull(sysm, st, stroke, ctl, gap_tol, count, free):
     y0, h, cuts, prev = st.q[1], ctl.pull_step_m, 0, None
     while path[-1][0] < ctl.max_pull_m - 1e-12:
         y, st = path[-1][0], path[-1][3]
-        out = _pull_step(sysm, st, prev, y0, y, min(ctl.max_pull_m, y + h), stroke, q_free, ctl, gap_tol)
+        out = _pull_step(sysm, st, prev, y0, y, min(ctl.max_pull_m, y + h), stroke, q_free, ctl, gap_tol, count)
         if isinstance(out, str):
             cuts += 1
             if cuts > ctl.max_cutbacks:
@@ -305,14 +312,14 @@ def _pull(sysm, st, stroke, ctl, gap_tol, count, free):
     return _pull_result(path, msg, ended=False)
 
 
-def _pull_step(sysm, st, prev, y0, y, y_new, stroke, q_free, ctl, gap_tol):
+def _pull_step(sysm, st, prev, y0, y, y_new, stroke, q_free, ctl, gap_tol, count):
     """One pull step from travel y to y_new [m] (the secant predictor of ``prev``): equilibrium's output."""
     us, q = st.us, st.q.copy()
     if prev is not None:
         a = (y_new - y) / (y - prev[0])
         us, q = [u + a * (u - up) for u, up in zip(st.us, prev[1])], st.q + a * (st.q - prev[2])
     q[1] = y0 + y_new
-    return equilibrium(sysm, _State(us, q, st.hists), stroke, np.zeros(3), q_free, ctl, gap_tol)
+    return equilibrium(sysm, _State(us, q, st.hists), stroke, np.zeros(3), q_free, ctl, gap_tol, count)
 
 
 def _pull_record(count, out, y):
@@ -329,7 +336,7 @@ def _refined(sysm, path, peak, y0, stroke, q_free, ctl, gap_tol, count):
     fine, st, prev = [], path[peak - 1][3], None
     for y_new in np.linspace(y_a, y_b, 17)[1:-1]:
         y = fine[-1][0] if fine else y_a
-        out = _pull_step(sysm, st, prev, y0, y, float(y_new), stroke, q_free, ctl, gap_tol)
+        out = _pull_step(sysm, st, prev, y0, y, float(y_new), stroke, q_free, ctl, gap_tol, count)
         if isinstance(out, str):
             return path
         prev = (y, st.us, st.q)
@@ -395,7 +402,7 @@ def solve_beam_grasp(gripper, obstacle, case: BeamGraspCase, controls: BeamGrasp
                 np.zeros(3), ctl, gap_tol, count, "closing", s0)
     if not isinstance(st, str):
         hold = tuple(float(v) for v in -st.ev.f_q)
-        out = equilibrium(sysm, st, case.stroke_m, np.asarray(case.load_N), free, ctl, gap_tol)
+        out = equilibrium(sysm, st, case.stroke_m, np.asarray(case.load_N), free, ctl, gap_tol, count)
         st = out if isinstance(out, str) else count.add(out)
     if isinstance(st, str):
         return _failed(case, eps, ctl, gap_tol, st, hold, count, t0)
