@@ -3,9 +3,10 @@
 1. **close**: both bases travel towards the centre line by ``stroke`` (displacement control, in
    ``n_close`` increments, halved on a failure); the object is held at its start pose meanwhile (its
    reaction is the load that held it);
-2. **release**: the pose becomes unknown, in equilibrium with the contact and the external load
-   (the case's ``load_N``, e.g. its weight). A frictionless cylinder keeps its rotation held: nothing
-   determines it;
+2. **release**: the pose becomes unknown and the load that held it is handed over to the external
+   load (the case's ``load_N``, e.g. its weight) in steps: a frictionless object squeezed along the
+   fingers slides as the hold is let go, and where it finds no equilibrium it is not held (the message
+   says so). A frictionless cylinder keeps its rotation held: nothing determines it;
 3. **pull** (optional): the object's c_y is driven out of the gripper (+y) in steps, c_x and θ free,
    the pull force is the reaction on c_y. The pull-out force is the largest force held on that path:
    the path stops once the force has fallen ``drop`` below its peak (past slip), and the states after
@@ -40,6 +41,12 @@ __all__ = ["BeamGraspControls", "BeamGraspCase", "BeamPushResult", "build_system
            "solve_beam_push", "equilibrium", "first_touch", "mirror_symmetric"]
 
 log = logging.getLogger(__name__)
+
+
+#: a Newton solve whose residual stalls (four iterations without halving) below this fraction of the
+#: contact force is accepted: a contact point flips in and out at the edge of the contact (the penalty's
+#: kink), most often where the object is held softly (a frictionless release along the fingers)
+STALL_TOL = 1e-7
 
 
 @dataclass(frozen=True)
@@ -154,8 +161,8 @@ def _newton(sysm: GraspSystem, st: _State, stroke, load, q_free, ctl: BeamGraspC
     """Newton from ``st`` (its histories held): (us, q, evaluation, iterations) or the reason it failed.
 
     An iteration is counted in ``count`` whether the solve converges or not. A solve whose residual has
-    not halved in four iterations is given up (an active set or a stick/slip state cycling): the step is
-    then cut."""
+    not halved in four iterations is given up (an active set or a stick/slip state cycling) and the step
+    cut, unless the residual is below :data:`STALL_TOL` of the contact force."""
     us, q = [u.copy() for u in st.us], st.q.copy()
     ev = sysm.evaluate(us, q, stroke, st.hists, load)
     rn0, norms = None, []
@@ -166,12 +173,15 @@ def _newton(sysm: GraspSystem, st: _State, stroke, load, q_free, ctl: BeamGraspC
         if not math.isfinite(rn):
             return f"non-finite residual in Newton iteration {it} (an element inverted?)"
         scale = sum(float((p.face.w[:, None] * np.abs(t.t)).sum()) for p, t in zip(sysm.parts, ev.tractions))
-        if rn <= ctl.atol + ctl.rtol * (scale + float(np.abs(load).sum())):
+        tol_scale = scale + float(np.abs(load).sum())
+        if rn <= ctl.atol + ctl.rtol * tol_scale:
             return us, q, ev, it
         rn0 = rn if rn0 is None else rn0
         if it >= 8 and rn > 1e3 * rn0:
             return f"Newton diverging: residual {rn:.3e} N in iteration {it}"
         if it >= 8 and rn > 0.5 * norms[-5]:
+            if rn <= STALL_TOL * tol_scale:  # a contact point flipping at its threshold: equilibrium to 1e-7
+                return us, q, ev, it
             return f"Newton stalled: residual {rn:.3e} N in iteration {it}"
         try:
             dus, dq = sysm.correction(ev, q_free)
@@ -222,13 +232,13 @@ class _Counter:
         return out[0]
 
 
-def _march(sysm, st, path, q_free, load, ctl, gap_tol, count, what: str, s0: float = 0.0):
-    """Follow ``path(s)`` -> (stroke, q) for s from ``s0`` to 1 in ``ctl.n_close`` steps, halved on a failure,
-    each step started from the secant predictor of the last: the final _State or the reason."""
+def _march(sysm, st, path, q_free, ctl, gap_tol, count, what: str, s0: float = 0.0):
+    """Follow ``path(s)`` -> (stroke, q, load) for s from ``s0`` to 1 in ``ctl.n_close`` steps, halved on a
+    failure, each step started from the secant predictor of the last: the final _State or the reason."""
     s, h, cuts, prev = s0, 0.25 * (1.0 - s0) / ctl.n_close, 0, None  # a gentle first contact
     while s < 1.0 - 1e-12:
         s_new = min(1.0, s + h)
-        stroke, q = path(s_new)
+        stroke, q, load = path(s_new)
         us, q_pred = st.us, np.where(q_free, st.q, q)
         if prev is not None:  # the secant predictor: the last step's change, scaled to this one
             a = (s_new - s) / (s - prev[0])
@@ -398,12 +408,14 @@ def solve_beam_grasp(gripper, obstacle, case: BeamGraspCase, controls: BeamGrasp
     if s0 >= 1.0:
         return _failed(case, eps, ctl, gap_tol, f"the fingers do not reach the object within the stroke "
                        f"{case.stroke_m * 1e3:.4g} mm", hold, count, t0)
-    st = _march(sysm, _start(sysm, q0, s0 * case.stroke_m), lambda s: (s * case.stroke_m, q0), np.zeros(3, bool),
-                np.zeros(3), ctl, gap_tol, count, "closing", s0)
+    st = _march(sysm, _start(sysm, q0, s0 * case.stroke_m), lambda s: (s * case.stroke_m, q0, np.zeros(3)),
+                np.zeros(3, bool), ctl, gap_tol, count, "closing", s0)
     if not isinstance(st, str):
         hold = tuple(float(v) for v in -st.ev.f_q)
-        out = equilibrium(sysm, st, case.stroke_m, np.asarray(case.load_N), free, ctl, gap_tol, count)
-        st = out if isinstance(out, str) else count.add(out)
+        # the release: the holding load handed over to the case's load, the pose free
+        held, load = np.where(free, -st.ev.f_q, 0.0), np.asarray(case.load_N)
+        st = _march(sysm, st, lambda s: (case.stroke_m, q0, (1.0 - s) * held + s * load), free, ctl, gap_tol,
+                    count, "the release (the object not held: it slides in the grasp, no equilibrium)")
     if isinstance(st, str):
         return _failed(case, eps, ctl, gap_tol, st, hold, count, t0)
     if case.pull:
@@ -457,7 +469,7 @@ def solve_beam_push(design, obstacle, pose0: Pose, waypoints, mu_f: float = 0.0,
     held = np.zeros(3, bool)
     for j, target in enumerate(w):
         a = here.copy()
-        out = _march(sysm, st, lambda s, a=a, b=target: (0.0, q0 + a + s * (b - a)), held, np.zeros(3), ctl,
+        out = _march(sysm, st, lambda s, a=a, b=target: (0.0, q0 + a + s * (b - a), np.zeros(3)), held, ctl,
                      gap_tol, count, f"waypoint {j + 1}")
         if isinstance(out, str):
             return BeamPushResult(tuple(contacts), False, out, eps, tuple(states), count.iters, count.uzawa,
