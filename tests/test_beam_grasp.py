@@ -4,7 +4,10 @@
   pad: ``corot.sense`` with the node's displacement gives the same force, ``corot.push`` with the
   contact force the same displacement;
 * a two-finger grasp of a free object: the object is in equilibrium (the fingers' resultants add up
-  to its load), and mirrored fingers with a centred cylinder give mirrored contacts and a centred pose;
+  to its weight), mirrored fingers with a centred cylinder give mirrored contacts and a centred pose,
+  the one-finger shortcut of a mirrored grasp is the same grasp, and each finger of a frictionless
+  grasp carries the force of a single finger pushed to the same place; pulled out, the grasp slips
+  within the bound friction and the wrap allow;
 * the penalty: without augmentations the force converges as 1/κ (the fitted rate), with them it does
   not depend on κ;
 * Coulomb friction: a cylinder pressed and dragged along the face sticks (|F_t| < μ_f N, rising with
@@ -18,10 +21,10 @@ import numpy as np
 import pytest
 
 import corot
-from corot.grasp import BeamGraspCase, BeamGraspControls, Face, solve_beam_grasp, solve_beam_push
+from corot.grasp import BeamGraspControls, Face, solve_beam_grasp, solve_beam_push
 from corot.markers import MarkerMap
 from geometry.design import FinRayDesign
-from geometry.gripper import Gripper
+from geometry.gripper import GraspSetup, Gripper
 from geometry.obstacles import Cylinder, Plate, Pose
 
 DESIGN = FinRayDesign()
@@ -61,20 +64,20 @@ def test_one_contact_point_is_the_sliding_pad_of_sense_and_push():
 @pytest.fixture(scope="module")
 def two_finger():
     """A cylinder r 20 mm centred between mirrored fingers at 50 mm, stroke 6 mm, μ_f 0.3, with a weight."""
-    g = Gripper(opening_m=0.05)
-    weight = (0.0, -0.02, 0.0)
-    case = BeamGraspCase(stroke_m=6e-3, pose=Pose((0.0, 0.04)), mu_f=0.3, load_N=weight, pull=False)
+    setup = GraspSetup(obstacle=Cylinder(0.02), y_m=0.04, strokes_m=(6e-3,), mu_f=0.3, weight_N=0.02,
+                       gripper=Gripper(opening_m=0.05))
     # both fingers solved (symmetry=False): the mirror symmetry is a result here, not an assumption
-    return case, solve_beam_grasp(g, Cylinder(0.02), case, BeamGraspControls(n_close=2), symmetry=False)
+    return setup, solve_beam_grasp(setup, BeamGraspControls(n_close=2), symmetry=False)
 
 
 def test_the_free_object_is_in_equilibrium(two_finger):
-    case, res = two_finger
+    setup, res = two_finger
     assert res.converged, res.message
+    assert res.weight_held
     total = sum(np.array(f.force_world_N) for f in res.fingers)  # forces on the fingers
-    # the object: −(forces on the fingers) + load = 0, to Newton's tolerance (1e-9 of the contact force)
-    assert np.abs(total - np.array(case.load_N[:2])).max() <= 1e-8 * res.grip_force_N
-    assert 2 * case.mu_f * res.grip_force_N > abs(case.load_N[1])  # friction can hold the weight
+    # the object: −(forces on the fingers) + weight = 0, to Newton's tolerance (1e-9 of the contact force)
+    assert np.abs(total - np.array([0.0, -setup.weight_N])).max() <= 1e-8 * res.grip_force_N
+    assert 2 * setup.mu_f * res.grip_force_N > setup.weight_N  # friction can hold the weight
 
 
 def test_mirrored_fingers_hold_a_centred_cylinder_symmetrically(two_finger):
@@ -89,10 +92,9 @@ def test_mirrored_fingers_hold_a_centred_cylinder_symmetrically(two_finger):
 
 def test_the_mirrored_shortcut_is_the_two_finger_solution(two_finger):
     """A mirror-symmetric grasp is solved on the right finger alone by default: the same grasp."""
-    case, full = two_finger
-    g = Gripper(opening_m=0.05)
-    half = solve_beam_grasp(g, Cylinder(0.02), case, BeamGraspControls(n_close=2))
-    assert half.converged, half.message
+    setup, full = two_finger
+    half = solve_beam_grasp(setup, BeamGraspControls(n_close=2))
+    assert half.converged and half.mirrored and not full.mirrored, half.message
     assert half.grip_force_N == pytest.approx(full.grip_force_N, rel=1e-8)  # Newton's tolerance, 1e-9
     assert half.pose == pytest.approx(full.pose, abs=1e-10)
     for side in ("right", "left"):
@@ -144,16 +146,33 @@ def test_grasp_json_is_strict(two_finger):
     assert back["pull"] is None and back["pull_out_N"] is None
 
 
-def test_each_finger_of_a_frictionless_grasp_is_a_push_to_the_same_place():
-    """Frictionless contact has no history: each finger of the released two-finger grasp (both solved) carries
-    the force of one finger against the object moved straight to the same place in that finger's frame."""
+def test_the_pull_stops_at_gross_slip_and_holds_no_more_than_friction_allows():
+    """Pulled along the fingers, the grasp slips once every touching point slides; the pull-out force is the
+    largest pull held before that, and no more than friction's μ_f Σ N plus the frictionless grasp's own
+    resistance (the wrap): its pull-out, in the same grasp without friction."""
     g = Gripper(opening_m=0.05)
-    case = BeamGraspCase(stroke_m=6e-3, pose=Pose((0.0, 0.04)), mu_f=0.0, pull=False)
+    out = {}
+    for mu in (0.0, 0.3):
+        setup = GraspSetup(obstacle=Cylinder(0.02), y_m=0.04, strokes_m=(6e-3,), mu_f=mu, pull_m=3e-3, gripper=g)
+        out[mu] = solve_beam_grasp(setup, BeamGraspControls(n_close=2))
+        assert out[mu].converged and out[mu].slipped, out[mu].message
+    res = out[0.3]
+    normal = sum(f.normal_N for f in res.fingers)
+    assert res.pull_out_N == max(res.pull.force_N)
+    assert not any(res.pull.past_slip[: res.pull.force_N.index(res.pull_out_N) + 1])  # no held force past slip
+    assert 0.5 * 0.3 * normal < res.pull_out_N <= 1.1 * (0.3 * normal + out[0.0].pull_out_N)
+
+
+def test_each_finger_of_a_frictionless_grasp_is_a_push_to_the_same_place():
+    """Frictionless contact has no history: each finger of a two-finger grasp (both solved) carries the force
+    of one finger against the object moved straight to the same place in that finger's frame."""
+    g = Gripper(opening_m=0.05)
+    setup = GraspSetup(obstacle=Cylinder(0.02), y_m=0.04, strokes_m=(6e-3,), mu_f=0.0, gripper=g)
     ctl = BeamGraspControls(n_close=2, gap_tol=1e-10, max_uzawa=12)  # both free of the penalty's error
-    res = solve_beam_grasp(g, Cylinder(0.02), case, ctl, symmetry=False)
+    res = solve_beam_grasp(setup, ctl, symmetry=False)
     assert res.converged, res.message
     for side in ("right", "left"):
-        c_local = g.to_local(side, [res.pose[:2]], case.stroke_m)[0]
+        c_local = g.to_local(side, [res.pose[:2]], 6e-3)[0]
         start = Pose((c_local[0] - 3e-3, c_local[1]))
         push = solve_beam_push(DESIGN, Cylinder(0.02), start, [[3e-3, 0.0]], 0.0, ctl)
         assert push.converged, push.message

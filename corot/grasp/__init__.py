@@ -9,9 +9,12 @@ The room's steps, in the order of the data flow:
               by return mapping, in the object's body frame
 ``system``    the gripper as one system: two frames and the free object's pose (x, y, θ), residual,
               consistent tangent, the bordered Newton correction
-``loadpath``  the load path: close by the bases' stroke on the held object, release, pull until slip
-              (:func:`solve_beam_grasp`); one finger against an object on a prescribed path
-              (:func:`solve_beam_push`, the continuum reference's ``solve_grasp``)
+``loadpath``  the steps of a path: Newton with Uzawa augmentations, marching, the first touch; one finger
+              against an object on a prescribed path (:func:`solve_beam_push`, the continuum
+              reference's ``solve_grasp``)
+``gripper``   the two-finger grasp of a :class:`geometry.gripper.GraspSetup`: close on the object (held
+              until both fingers touch, then free), pull until slip or hang the weight
+              (:func:`solve_beam_grasp`)
 ``results``   :class:`BeamGraspResult` (frozen, strict JSON), :class:`FingerContact`, :class:`PullPath`
 
 Glossary (SI units): ξ body-frame position of a face point [m]; g gap [m] (< 0 penetration); n, τ
@@ -23,17 +26,11 @@ q = (c_x, c_y, θ) the object's pose [m, m, rad]; stroke each base's travel towa
 
 from .face import Face, contact_face, hessian_contracted
 from .law import BeamContactLaw, ContactHistory, Traction, traction
-from .loadpath import (
-    BeamGraspCase,
-    BeamGraspControls,
-    BeamPushResult,
-    build_system,
-    solve_beam_grasp,
-    solve_beam_push,
-)
+from .gripper import mirror_symmetric, solve_beam_grasp
+from .loadpath import BeamGraspControls, BeamPushResult, build_system, solve_beam_push
 from .results import BeamGraspResult, FingerContact, PullPath
 from .system import GraspSystem
 
 __all__ = ["Face", "contact_face", "hessian_contracted", "BeamContactLaw", "ContactHistory", "Traction", "traction",
-           "BeamGraspCase", "BeamGraspControls", "BeamPushResult", "build_system", "solve_beam_grasp",
+           "mirror_symmetric", "BeamGraspControls", "BeamPushResult", "build_system", "solve_beam_grasp",
            "solve_beam_push", "BeamGraspResult", "FingerContact", "PullPath", "GraspSystem"]

@@ -5,10 +5,10 @@ in its own frame (x normal to the front face, into the finger; y along it, up: t
 reference's convention, ``reference_fem.contact.results``) and in the world frame of the gripper. The
 point of action is the height along the face s [m] at which the normal force's moment balances,
 s_c = Σ w t_x s / Σ w t_x (the reference's definition); the patch is the s-range of the points in
-contact. The grip force is the mean of the two fingers' forces across the gripper, ½ (|F_x,right| +
-|F_x,left|) [N] (equal at equilibrium without a sideways load). The pull-out force is the largest pull
-along the fingers (+y, out of the gripper) that the grasp held on a displacement-controlled pull; a
-state past it is reported as past slip, never with a held force.
+contact. The grip force is the fingers' mean normal force (into each finger, local x) [N], the
+continuum reference's definition (``reference_fem.contact.gripper_results``). The pull-out force is the
+largest pull along the fingers (+y, out of the gripper) held on a displacement-controlled pull before
+the grasp slips (every touching point sliding); a state past slip is flagged, never given as held.
 """
 
 from __future__ import annotations
@@ -104,9 +104,9 @@ def mirrored(right: FingerContact) -> FingerContact:
 
 @dataclass(frozen=True)
 class PullPath:
-    """The displacement-controlled pull: object travel along +y [m], the pull force held there [N]
-    (the reaction on the held component), its sticking points, and whether the state lies past the
-    pull-out (the force has passed its peak)."""
+    """The displacement-controlled pull: object travel along +y [m], the pull force there [N] (the
+    reaction on the held c_y), the sticking points, and whether the state lies past slip (gross slip
+    reached, or the force fallen below its largest value)."""
 
     travel_m: tuple
     force_N: tuple
@@ -121,25 +121,31 @@ class PullPath:
 
 @dataclass(frozen=True)
 class BeamGraspResult:
-    """Outcome of :func:`corot.grasp.solve_beam_grasp`.
+    """Outcome of :func:`corot.grasp.solve_beam_grasp` on a :class:`geometry.gripper.GraspSetup`.
 
     Attributes
     ----------
-    converged, message : the grasp (closing and release) reached equilibrium; why not otherwise
-    stroke_m : each base's travel reached [m]; mu_f [-]; eps_N [N/m²], kappa [-], gap_tol [m] : the law
-    fingers : tuple of FingerContact at the grasp (closed, object released under its load)
+    converged, message : the closing (and the weight's hand-over) reached equilibrium; why not otherwise
+    strokes_m : the closing waypoints reached [m]; grip_path_N : the grip force at each [N]
+    mu_f [-]; eps_N [N/m²], kappa [-], gap_tol [m] : the contact law and its parameter
+    fingers : tuple of FingerContact at the grasp (closed; the weight on when there is one and no pull)
     pose : (c_x [m], c_y [m], θ [rad]) of the object at the grasp
-    grip_force_N : ½ (|F_x,right| + |F_x,left|) [N] at the grasp, None if not converged
-    hold_N : (3,) load [N, N, N·m] that held the object at its start pose at the end of closing
-    pull : PullPath or None (no pull asked, or the grasp failed)
-    pull_out_N : the largest pull held [N], None when not found (``pull_message`` says why)
-    pull_message : where the pull-out was found, or why not
-    n_iter : Newton iterations in all; n_uzawa : augmentations in all; wall_time_s
+    grip_force_N : the fingers' mean normal force (into each finger) at the end of closing [N], None if
+        not converged
+    hold_N : (3,) the load [N, N, N·m] that held the object's held coordinates at the end of closing
+        (the support; zero along its free ones)
+    weight_held : True/False whether the grip held the weight (None: no weight, or a pull)
+    pull : PullPath or None; pull_out_N : the largest pull held before gross slip [N], None when the pull
+        did not reach slip (``pull_max_N`` is then a lower bound) or there was none; slipped : it did
+    pull_message : where the grasp slipped, or why no pull-out is given
+    mirrored : the grasp is mirror-symmetric and was solved on the right finger alone
+    n_iter, n_uzawa, wall_time_s : Newton iterations (every one, converged or not), augmentations, time
     """
 
     converged: bool
     message: str
-    stroke_m: float
+    strokes_m: tuple
+    grip_path_N: tuple
     mu_f: float
     eps_N: float
     kappa: float
@@ -148,9 +154,13 @@ class BeamGraspResult:
     pose: tuple
     grip_force_N: float | None
     hold_N: tuple
+    weight_held: bool | None
     pull: PullPath | None
     pull_out_N: float | None
+    pull_max_N: float | None
+    slipped: bool
     pull_message: str
+    mirrored: bool
     n_iter: int
     n_uzawa: int
     wall_time_s: float
@@ -158,6 +168,8 @@ class BeamGraspResult:
     def __post_init__(self) -> None:
         if self.converged and self.grip_force_N is None:
             raise ValueError("a converged grasp must carry its grip force (N)")
+        if self.pull_out_N is not None and not self.slipped:
+            raise ValueError("a pull-out force is the largest pull held before slip: the pull must have slipped")
 
     def finger(self, side: str) -> FingerContact:
         for f in self.fingers:
@@ -168,10 +180,11 @@ class BeamGraspResult:
     def to_json(self) -> dict:
         """A dict that a strict JSON parser accepts (no NaN: None, with the messages saying why)."""
         return strict({"model": "beam", "converged": self.converged, "message": self.message,
-                       "stroke_m": self.stroke_m, "mu_f": self.mu_f, "eps_N_N_per_m2": self.eps_N,
-                       "kappa": self.kappa, "gap_tol_m": self.gap_tol,
+                       "strokes_m": self.strokes_m, "grip_path_N": self.grip_path_N, "mu_f": self.mu_f,
+                       "eps_N_N_per_m2": self.eps_N, "kappa": self.kappa, "gap_tol_m": self.gap_tol,
                        "fingers": [f.to_json() for f in self.fingers], "pose": self.pose,
-                       "grip_force_N": self.grip_force_N, "hold_N": self.hold_N,
+                       "grip_force_N": self.grip_force_N, "hold_N": self.hold_N, "weight_held": self.weight_held,
                        "pull": None if self.pull is None else self.pull.to_json(),
-                       "pull_out_N": self.pull_out_N, "pull_message": self.pull_message,
+                       "pull_out_N": self.pull_out_N, "pull_max_N": self.pull_max_N, "slipped": self.slipped,
+                       "pull_message": self.pull_message, "mirrored": self.mirrored,
                        "n_iter": self.n_iter, "n_uzawa": self.n_uzawa, "wall_time_s": self.wall_time_s})
