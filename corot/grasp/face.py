@@ -13,7 +13,7 @@ turned with the section)::
 
 A contact traction λ (2,) at a point needs the second derivative of x as well, contracted with it
 (the geometric part of the contact tangent): :func:`hessian_contracted` gives λ·∂²x/∂q_a∂q_b (6, 6)
-on the element's DOFs q = [u_A, w_A, θ_A, u_B, w_B, θ_B], from
+on the element's DOFs q = [u_A, w_A, θ_A, u_B, w_B, θ_B], from::
 
     ∂²P_A/∂θ_A² = −r_A,   ∂²d/∂θ_A² = r_A,   ∂²d/∂θ_B² = −r_B       (r = R(θ)·e, the rigid offsets)
     ∂²β = Dᵀ H_β D + ∇β·∂²d,   H_β = [[2d_x d_y, d_y² − d_x²], [d_y² − d_x², −2d_x d_y]] / l⁴

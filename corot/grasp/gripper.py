@@ -2,7 +2,7 @@
 
 The grasp is a :class:`geometry.gripper.GraspSetup` (the record both models read: the object, its start
 pose, the closing strokes, μ_f, the pull, the weight, the gripper and which fingers are on). The load path
-is the continuum reference's (``reference_fem.contact.gripper``):
+is the continuum reference's (its gripper grasp, on branch grasp-ref):
 
 1. **close**: the bases travel by the strokes (displacement control, each waypoint in ``n_close`` steps
    from the stroke at which the faces reach the object). Until every finger touches, the object is

@@ -4,7 +4,7 @@ Everything is written in the object's body frame: a face point at world position
 ξ = Rᵀ(x − c) of the object at pose (c, θ), where the object's surface gives the signed distance
 g(ξ), the outward normal n(ξ) and its derivative H = ∂n/∂ξ (``geometry.obstacles``). The traction
 on the finger is a force per unit face length [N/m] (the finger's depth b is inside it, as in every
-beam force):
+beam force)::
 
     p    = ⟨λ_N − ε_N g⟩₊                      normal traction (λ_N: the Uzawa multiplier, 0 for pure penalty)
     t_tr = t_old − ε_T τ·(ξ − ξ_old)            tangential predictor, τ = (−n_y, n_x), ξ_old the point's
@@ -15,7 +15,7 @@ beam force):
 (Wriggers 2006, Computational Contact Mechanics, §5.2, §6.3; the same law as the continuum
 reference's ``reference_fem.contact.forms``, there per area). The body-frame slip ξ − ξ_old is the
 relative motion of finger and object, whichever of them moves, so a free object needs no other
-history. Its derivative ∂t/∂ξ (2, 2):
+history. Its derivative ∂t/∂ξ (2, 2)::
 
     ∂(p n)/∂ξ   = −ε_N n nᵀ + p H
     ∂t_tr/∂ξ    = −ε_T (τ + (J H)ᵀ (ξ − ξ_old))ᵀ,   J the 90° rotation (∂τ/∂ξ = J H)

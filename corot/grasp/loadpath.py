@@ -46,7 +46,11 @@ STALL_TOL = 1e-7
 class BeamGraspControls:
     """Settings of a beam-model grasp.
 
-    kappa : penalty factor, ε_N = ε_T = κ E b / h_front [-]
+    Attributes
+    ----------
+    kappa : normal penalty factor, ε_N = κ E b / h_front [-]
+    kappa_T : tangential penalty factor, ε_T = κ_T E b / h_front [-] (the stick's elastic slip; the
+        augmentations act on the normal part only)
     max_uzawa : augmentations per equilibrium (0: pure penalty)
     gap_tol : largest penetration accepted [m] (None: 1e-3 h_front)
     n_gp, n_tip : Gauss points per front element, points on the rounded tip
@@ -54,12 +58,13 @@ class BeamGraspControls:
     pull_step_m : first pull step [m] (steps then grow to 4 of them while the force changes little)
     drop : fall of the pull force below its largest value that ends the pull (slip) [-]
     slip_steps : consecutive pull steps with every touching point slipping that end it (gross slip)
-    rtol, atol : Newton stops at ‖r‖ <= atol + rtol·(Σ|contact force| + |load|) [N]
+    rtol, atol : Newton stops at ‖r‖ <= atol + rtol·(Σ ‖contact force‖ + Σ ‖load‖) [N]
     max_iter, max_cutbacks : Newton iterations per equilibrium, halvings of a step
     spec : the beam model (corot.BeamSpec; None: the packaged default, corot.DEFAULT_SPEC)
     """
 
     kappa: float = 1.0
+    kappa_T: float = 1.0
     max_uzawa: int = 6
     gap_tol: float | None = None
     n_gp: int = 3
@@ -75,7 +80,7 @@ class BeamGraspControls:
     spec: BeamSpec | None = None
 
     def __post_init__(self) -> None:
-        for name, unit in (("kappa", "-"), ("pull_step_m", "m"), ("drop", "-"), ("rtol", "-"), ("atol", "N")):
+        for name, unit in (("kappa", "-"), ("kappa_T", "-"), ("pull_step_m", "m"), ("drop", "-"), ("rtol", "-"), ("atol", "N")):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v > 0):
                 raise ValueError(f"controls {name} must be a positive number ({unit}), got {v!r}")
@@ -111,7 +116,7 @@ def build_system(gripper, obstacle, mu_f: float, controls: BeamGraspControls, de
         parts = [make_part("single", parts[0].model, face)]
     d0 = designs[0]
     eps = controls.kappa * d0.E * d0.b / d0.h_front
-    law = BeamContactLaw(eps_N=eps, eps_T=eps, mu_f=float(mu_f))
+    law = BeamContactLaw(eps_N=eps, eps_T=controls.kappa_T * d0.E * d0.b / d0.h_front, mu_f=float(mu_f))
     gap_tol = 1e-3 * d0.h_front if controls.gap_tol is None else controls.gap_tol
     return GraspSystem(parts, gripper, obstacle, law, mirror=mirror), eps, gap_tol
 

@@ -6,7 +6,7 @@ reference's convention, ``reference_fem.contact.results``) and in the world fram
 point of action is the height along the face s [m] at which the normal force's moment balances,
 s_c = Σ w t_x s / Σ w t_x (the reference's definition); the patch is the s-range of the points in
 contact. The grip force is the fingers' mean normal force (into each finger, local x) [N], the
-continuum reference's definition (``reference_fem.contact.gripper_results``). The pull-out force is the
+continuum reference's definition (its gripper grasp, on branch grasp-ref). The pull-out force is the
 largest pull along the fingers (+y, out of the gripper) held on a displacement-controlled pull before
 the grasp slips (every touching point sliding); a state past slip is flagged, never given as held.
 """
@@ -40,6 +40,8 @@ def strict(x):
 class FingerContact:
     """One finger's contact at a state.
 
+    Attributes
+    ----------
     side : "right", "left" (or "single", one finger in its own frame)
     force_local_N : (2,) resultant on the finger in its frame (x into the finger, y up) [N]
     force_world_N : (2,) the same in the world frame [N]

@@ -11,7 +11,7 @@ generalised force at once::
 
 (A = diag(σ, 1), J the element Jacobian of the point, J90 the 90° rotation, written J in ∂ξ/∂θ). The
 residual is r_u = F_int(u) − f_u on each finger's free DOFs and r_q = −f_q − P on the object (P the
-external load on it, at its body origin: weight or pull; [N, N, N·m]). Its tangent
+external load on it, at its body origin: weight or pull; [N, N, N·m]). Its tangent::
 
     K = K_int − Σ w [(∂ξ/∂z)ᵀ (∂t/∂ξ) (∂ξ/∂z) + t·∂²ξ/∂z²],
     t·∂²ξ/∂u∂u = (A R t)·∂²x_loc (face.hessian_contracted),  t·∂²ξ/∂u_e∂θ = (J90 t)ᵀ Rᵀ A J,
