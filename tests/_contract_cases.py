@@ -51,6 +51,7 @@ OUTPUT_DIRS = [
     "idealisation --out {f} --quick",
     "estimate-validate --out {f} --quick",
     "grasp --out {f}",
+    "grasp --fingers 2 --out {f}",
     "tables --out {f} --no-progress",
     "designs --out {f} --no-progress",
 ]
@@ -67,6 +68,8 @@ OUTPUT_FILES = [
     ("reference --node 5 --disp 2mm --quick --plot {f}", ".png"),
     ("reference --node 5 --disp 2mm --quick --vtu {f}", ".vtu"),
     ("calibrate --no-progress --write {f}", ".json"),
+    ("grasp --fingers 2 --stroke 1mm --plot {f}", ".png"),
+    ("grasp --fingers 2 --stroke 1mm --vtu {f}", ".vtu"),
 ]
 BAD_OUTPUT_FILES = [
     ("a folder", "{a_folder}"),

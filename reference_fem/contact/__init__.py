@@ -30,10 +30,11 @@ from .boundary import ContactBoundary, boundary_edges, contact_boundary, front_f
 from .force import solve_grasp_force
 from .forms import ContactLaw, ContactState, contact_force, initial_state, point_traction
 from .grasp import DEFAULT_KAPPA, GraspOptions, GraspProblem, place_against, solve_grasp
-from .obstacles import SHAPES, BoxCorner, Cylinder, Plate, Pose, make_obstacle, spatial_gap
+from .obstacles import (OBJECTS, SHAPES, BoxCorner, Cylinder, Ellipse, Mirrored, Plate, Pose, RoundedBox, make_obstacle,
+                        plate_between, spatial_gap)
 from .results import GraspResult, plot_grasp, write_grasp_vtu
 
 __all__ = ["ContactBoundary", "boundary_edges", "contact_boundary", "front_face_edges", "ContactLaw", "ContactState",
            "contact_force", "initial_state", "point_traction", "DEFAULT_KAPPA", "GraspOptions", "GraspProblem",
-           "place_against", "solve_grasp", "solve_grasp_force", "SHAPES", "BoxCorner", "Cylinder", "Plate", "Pose", "make_obstacle",
-           "spatial_gap", "GraspResult", "plot_grasp", "write_grasp_vtu"]
+           "place_against", "solve_grasp", "solve_grasp_force", "SHAPES", "OBJECTS", "BoxCorner", "Cylinder", "Plate", "Pose",
+           "RoundedBox", "Ellipse", "Mirrored", "plate_between", "make_obstacle", "spatial_gap", "GraspResult", "plot_grasp", "write_grasp_vtu"]

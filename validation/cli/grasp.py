@@ -6,14 +6,18 @@ from __future__ import annotations
 import json
 import sys
 
+from validation.cli.gripper import add_gripper_options
+
 __all__ = ["register"]
 
 
 def register(sub) -> None:
     p = sub.add_parser("grasp", help="a rigid object pressed into the reference finger; the beam model's forces "
                                      "from the contact nodes' displacements (the paper's way)")
-    p.add_argument("--object", default="cylinder", choices=("cylinder", "plate", "box"))
-    p.add_argument("--radius", default="15mm", help="cylinder radius or box edge radius (default 15mm)")
+    p.add_argument("--object", default="cylinder", choices=("cylinder", "plate", "box", "ellipse"),
+                   help="the object (ellipse: two fingers only)")
+    p.add_argument("--radius", default=None, help="cylinder radius or box edge radius (default 15mm; two fingers: "
+                                                "20mm, a box's edge 3mm)")
     p.add_argument("--height", default=None, help="contact height on the front face, e.g. 32mm (default: node 4)")
     p.add_argument("--node", type=float, default=None, help="contact height as a node number, e.g. 4 or 4.5")
     p.add_argument("--indent", action="append", default=None, help="indentation(s), e.g. 4mm (repeat for a path)")
@@ -22,6 +26,7 @@ def register(sub) -> None:
     p.add_argument("--json", action="store_true", help="print the record as JSON")
     p.add_argument("--out", default=None, metavar="DIR", help="run the grasp study and write DIR/grasp.md")
     p.add_argument("--design", default=None, help="design JSON (default: the paper's finger)")
+    add_gripper_options(p)
     p.set_defaults(func=_run)
 
 
@@ -35,7 +40,7 @@ def _case(args, design):
         height = args.node * design.crossbeam_spacing
     else:
         height = parse_quantity(args.height, "m", "--height") if args.height else 4 * design.crossbeam_spacing
-    radius = None if args.object == "plate" else parse_quantity(args.radius, "m", "--radius")
+    radius = None if args.object == "plate" else parse_quantity(args.radius or "15mm", "m", "--radius")
     indent = [parse_quantity(v, "m", "--indent") for v in (args.indent or ["4mm"])]
     return GraspCase(args.object, radius, height, tuple(indent), args.mu, args.quick)
 
@@ -44,6 +49,10 @@ def _run(args) -> int:
     from geometry import FinRayDesign
     from validation.studies.grasp import evaluate_case, run_study
 
+    if args.fingers == 2:
+        from validation.cli.gripper import run_gripper
+
+        return run_gripper(args)
     design = FinRayDesign.load(args.design) if args.design else FinRayDesign()
     if args.out is not None:
         path = run_study(args.out, design, quick=True)
@@ -53,7 +62,9 @@ def _run(args) -> int:
 
     rec = evaluate_case(design, _case(args, design), cache_dir=default_cache_dir())
     if args.json:
-        json.dump(rec, sys.stdout, indent=1)
+        from validation.studies.gripper import strict
+
+        json.dump(strict(rec), sys.stdout, indent=1, allow_nan=False)  # an unreached waypoint: null, its reason beside
         print()
         return 0 if rec["converged"] else 1
     if not rec["converged"]:

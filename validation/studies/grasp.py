@@ -41,6 +41,7 @@ from corot.spec import DEFAULT
 from geometry.frame import beam_frame
 from reference_fem.contact import (
     make_obstacle,
+    plate_between,
     place_against,
     plot_grasp,
     solve_grasp,
@@ -103,6 +104,8 @@ def _mesh(design, quick: bool):
 
 #: version of the cached reference record's layout (:func:`reference_record`); part of the key
 RECORD_FORMAT = 1
+#: length of the plate pressed parallel to the face [m]
+PLATE_LENGTH_M = 40e-3
 
 
 def _key(design, case: GraspCase, mesh, points=None) -> str:
@@ -116,15 +119,19 @@ def _key(design, case: GraspCase, mesh, points=None) -> str:
 def reference_grasp(design, case: GraspCase, mesh=None):
     """The reference ``GraspResult`` of ``case`` on ``design`` (``mesh`` default: the case's quick or default mesh)."""
     mesh = _mesh(design, case.quick) if mesh is None else mesh
-    ob = make_obstacle(case.shape, case.radius_m)
-    pb_boundary = GraspProblem(mesh, ob, case.mu_f, "neo-hookean", "depth", GraspOptions()).boundary
+    ob, options = make_obstacle(case.shape, case.radius_m), GraspOptions()
+    if case.shape == "plate" and case.angle_rad == 0.0:
+        # a plate parallel to the face: 40 mm long about the height (an endless one reaches the clamped root and
+        # pushes the clamp: 901 N at 0.24 mm), on the rough law that a flush flat contact needs (contact.gripper)
+        ob, options = plate_between(4e-3, PLATE_LENGTH_M, 1e-3), GraspOptions(rough_m=None)
+    pb_boundary = GraspProblem(mesh, ob, case.mu_f, "neo-hookean", "depth", options).boundary
     lo, hi = 0.5 * design.crossbeam_spacing, float(design.height - design.R_node)
     if not lo <= case.height_m <= hi:
         raise ValueError(f"height {case.height_m * 1e3:.4g} mm is off the straight front face "
                          f"({lo * 1e3:.4g}..{hi * 1e3:.4g} mm)")
     pose0 = place_against(pb_boundary, ob, case.height_m, case.angle_rad, x_face=mesh.x_face)
     way = [[d, 0.0] for d in case.indent_m]
-    return solve_grasp(mesh, ob, pose0, way, mu_f=case.mu_f, boundary=pb_boundary)
+    return solve_grasp(mesh, ob, pose0, way, mu_f=case.mu_f, boundary=pb_boundary, options=options)
 
 
 @dataclass(frozen=True, eq=False)
