@@ -227,6 +227,10 @@ def plot_gripper(res: GripperResult, path, j: int = -1) -> None:
         if res.setup.mu_f > 0:
             bx.plot(f[3][:, 1] * 1e3, f[2] * 1e-3, ":", label=f"{side} finger: shear")
     fig.colorbar(sc, ax=ax, label="contact pressure [kPa]")
+    y_on = np.concatenate([f[3][f[1] > 1e-3 * vmax * 1e3, 1] for f in res.fields[j]])
+    if len(y_on):
+        pad = max(3e-3, 0.5 * (y_on.max() - y_on.min()))
+        bx.set_xlim((y_on.min() - pad) * 1e3, (y_on.max() + pad) * 1e3)
     ax.set_aspect("equal")
     ax.set_xlabel("x [mm]")
     ax.set_ylabel("y [mm]")
