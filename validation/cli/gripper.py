@@ -1,5 +1,6 @@
-"""``finray grasp --fingers 2``: the two-finger grasp (``validation.studies.gripper``): the continuum reference,
-and beside it the beam model's prediction and the sensor's reading, with their errors; ``--out DIR`` the study."""
+"""``finray grasp --fingers 2``: the two-finger grasp (``validation.studies.gripper``): the continuum reference
+(always on the quick mesh), and beside it the beam model's prediction and the sensor's reading, with their
+errors; ``--out DIR`` the study."""
 
 from __future__ import annotations
 
@@ -26,8 +27,8 @@ def add_gripper_options(p) -> None:
 
 
 def _setup(args):
-    from geometry import parse_quantity
-    from geometry.gripper import GraspSetup
+    from geometry import FinRayDesign, parse_quantity
+    from geometry.gripper import GraspSetup, touching_gripper
     from validation.studies.gripper import make_object
 
     radius = parse_quantity(args.radius, "m", "--radius") if args.radius is not None else None
@@ -48,7 +49,9 @@ def _setup(args):
     if not 0 <= pull <= 0.02:
         raise ValueError(f"--pull must lie in [0, 20] mm, got {args.pull}")
     weight = parse_quantity(args.weight, "N", "--weight") if args.weight is not None else 0.0
-    return GraspSetup(ob, height, tuple(sorted(strokes)), mu_f=args.mu, pull_m=pull, weight_N=weight)
+    design = FinRayDesign.load(args.design) if args.design else FinRayDesign()
+    return GraspSetup(ob, height, tuple(sorted(strokes)), mu_f=args.mu, pull_m=pull, weight_N=weight,
+                      gripper=touching_gripper(ob, design))
 
 
 def _fmt_ref(ref: dict) -> list[str]:
