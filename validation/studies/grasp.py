@@ -286,8 +286,8 @@ def study_cases(design, quick: bool = True) -> list[GraspCase]:
     - a plate tilted 10° (its face leaning away from the base, so that it meets the top of the face first);
     - r = 15 mm with μ_f = 0.3, 0.5 and 0.8 at nodes 4 and 6, 2–8 mm.
 
-    A plate parallel to the face is not in the study: it presses the clamped root of the front beam too,
-    where the face cannot move, and Newton does not converge there."""
+    A plate parallel to the face is not in the study (``finray grasp --object plate`` presses a 40 mm one on the
+    rough contact law, :func:`reference_grasp`)."""
     p = design.crossbeam_spacing
     push = (2e-3, 4e-3, 6e-3, 8e-3)
     heights = (2, 3, 3.5, 4, 4.5, 5, 5.5, 6, 6.5, 7, 8)
