@@ -55,6 +55,7 @@ OUTPUT_DIRS = [
     "estimate-validate --out {f} --quick",
     "grasp --out {f}",
     "camera render --out {f}",
+    "grasp --fingers 2 --out {f}",
     "tables --out {f} --no-progress",
     "designs --out {f} --no-progress",
 ]
@@ -73,6 +74,8 @@ OUTPUT_FILES = [
     ("calibrate --no-progress --write {f}", ".json"),
     ("see {a_file.txt} --camera {cam.json} --layout {markers.csv} --annotate {f}", ".mp4"),
     ("camera calibrate {a_file.txt} --write {f}", ".json"),
+    ("grasp --fingers 2 --stroke 1mm --plot {f}", ".png"),
+    ("grasp --fingers 2 --stroke 1mm --vtu {f}", ".vtu"),
 ]
 BAD_OUTPUT_FILES = [
     ("a folder", "{a_folder}"),
