@@ -15,6 +15,7 @@
     finray designs --out DIR [--quick] [--designs FILE] [--jobs N] [--scheduler ADDRESS]
     finray calibrate [--quick]
     finray idealisation --out DIR [--quick]
+    finray optimise --out DIR [--quick] [--objectives grip,sensing] [--jobs N] [--scheduler ADDRESS]
 
 Values take plain SI numbers or a unit suffix (10mm, 0.5N). Bad input: one
 line on stderr, exit code 2. Non-convergence: the message, exit code 1.
@@ -123,7 +124,7 @@ def build_parser(light: bool = False) -> argparse.ArgumentParser:
     if register is not None:
         register(sub)
 
-    from validation.cli import designs, grasp, idealisation, markers, snap, tables
+    from validation.cli import designs, grasp, idealisation, markers, optimise, snap, tables
 
     tables.register(sub)
     designs.register(sub, tables.run_options)
@@ -131,6 +132,7 @@ def build_parser(light: bool = False) -> argparse.ArgumentParser:
     markers.register(sub)
     snap.register(sub)
     grasp.register(sub)
+    optimise.register(sub, tables.run_options)
     return parser
 
 

@@ -1,0 +1,152 @@
+"""The grip objective behind one small interface: a grip model turns (beam model, design, task) into a
+:class:`GripState`.
+
+:class:`NodeContactGrip` is the paper's way of a grasp on the beam model. The object (a
+:mod:`geometry.obstacles` shape, pose angle 0: a cylinder's apex, a box's edge or a plate's face
+towards +x) first touches the front face at the task's height and is pressed ``stroke`` in +x. A
+labelled contact node whose face point lies behind the object's surface is held on it: its push is
+the surface's x at the node's undeformed height minus the point's x (``corot.sense``, sliding
+contact). The contact set is found by an active-set loop: nodes the object reaches are pushed; a
+pushed node whose force pulls (< 0) is released; a free node that the deformed finger brings behind
+the surface is added; until the set no longer changes. The grip force is the sum of the pushed
+nodes' normal forces (the object on the finger, +x).
+
+Approximations, stated: the object touches the finger only at the labelled contact nodes (the front
+beam between them may cross the surface, most where the pitch is long against the object's radius);
+each node is held at the surface's x at its undeformed height (a sliding node moves by u_y, small
+against the surface's curvature at these strokes: |u_y| is reported); friction is zero; the path
+is solved from the unloaded finger to the final contact set's pushes in proportion, so a snap is one
+of that path (``snapped``).
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from corot.finger import contact_dofs, sense
+from geometry.obstacles import Pose, make_obstacle, spatial_gap
+
+__all__ = ["GripState", "NodeContactGrip", "surface_push"]
+
+log = logging.getLogger(__name__)
+
+#: Load increments of the beam model's path from the unloaded finger to the stroke.
+N_INC = 4
+#: Passes of the active-set loop before a contact set that still changes is reported as not settled.
+MAX_PASSES = 12
+#: A free node counts as behind the surface when it lies this far behind it [m] (a thousandth of a
+#: micrometre: round-off of the solve, far below any stroke).
+PENETRATION_TOL_M = 1e-9
+
+
+@dataclass(frozen=True)
+class GripState:
+    """The beam model holding the object at the stroke.
+
+    Attributes
+    ----------
+    converged : the state was found (False: ``message`` says why; no force)
+    force_N : grip force, the sum of the contact nodes' normal forces [N] (None if not converged)
+    nodes : labels of the nodes in contact; disp_m : their pushes (m); forces_N : their forces [N]
+    height_m : the normal forces' centroid on the face [m]
+    snapped : the path to the stroke passed a snap (or ends on a post-snap branch)
+    stable : the final state is stable with the contacts held (None if not checked)
+    strain : the largest member surface strain of the final state [-] (corot.validity)
+    max_slide_m : the largest |u_y| of a contact node [m] (the approximation's measure)
+    result : the underlying corot.SenseResult (not serialised)
+    """
+
+    converged: bool
+    message: str
+    force_N: float | None = None
+    nodes: tuple = ()
+    disp_m: tuple = ()
+    forces_N: tuple = ()
+    height_m: float | None = None
+    snapped: bool = False
+    stable: bool | None = None
+    strain: float | None = None
+    max_slide_m: float | None = None
+    result: object = field(default=None, repr=False, compare=False)
+
+    def to_json(self) -> dict:
+        return {"converged": self.converged, "message": self.message, "force_N": self.force_N,
+                "nodes": list(self.nodes), "disp_m": list(self.disp_m), "forces_N": list(self.forces_N),
+                "height_m": self.height_m, "snapped": self.snapped, "stable": self.stable, "strain": self.strain,
+                "max_slide_m": self.max_slide_m}
+
+
+def surface_push(task, points: np.ndarray, stroke: float | None = None) -> np.ndarray:
+    """Per point (n, 2) [m] of the undeformed front face, the push in +x [m] that brings it onto the surface
+    of the task's object at ``stroke`` (default the task's) at the point's height; −inf where the object
+    does not reach that height (no surface on the horizontal line through it).
+
+    The object's apex touches the face point at the task's height when the stroke is 0 (so the push there is
+    the stroke). Found by bisection on the object's signed distance along x (the shapes are convex, so each
+    horizontal line crosses the surface once on its +x side).
+    """
+    s = task.stroke_m if stroke is None else stroke
+    obstacle = make_obstacle(task.shape, task.radius_m)
+    x_face = float(points[np.argmin(np.abs(points[:, 1] - task.height_m)), 0])
+    apex = obstacle.apex()
+    pose = Pose((x_face - float(apex[0]) + s, task.height_m))
+    y = points[:, 1]
+    hi = np.full(len(y), pose.c[0] + float(apex[0]) + 1e-3)  # beyond the apex: outside
+    # inside wherever the object reaches that height: a cylinder's centre line, 10 cm behind a plate's face or
+    # a box's edge (the box's faces open at ±45°, so it is 20 cm wide there)
+    lo = np.full(len(y), pose.c[0] - (0.0 if task.shape == "cylinder" else 0.1))
+    inside_lo = spatial_gap(obstacle, pose, np.column_stack([lo, y]))[0] < 0
+    for _ in range(60):  # 0.1 m / 2^60: below round-off
+        mid = 0.5 * (lo + hi)
+        g = spatial_gap(obstacle, pose, np.column_stack([mid, y]))[0]
+        lo, hi = np.where(g < 0, mid, lo), np.where(g < 0, hi, mid)
+    push = 0.5 * (lo + hi) - points[:, 0]
+    return np.where(inside_lo, push, -np.inf)
+
+
+@dataclass(frozen=True)
+class NodeContactGrip:
+    """The paper's way of a grasp on the beam model (module docstring)."""
+
+    name: str = "node contact (the paper's way: the contact nodes held on the object's surface)"
+    backend: str = "auto"
+
+    def solve(self, model, design, task) -> GripState:
+        """The :class:`GripState` of ``model`` (of ``design``) holding ``task``'s object at its stroke."""
+        points = model.X[model.contact_nodes]
+        d = surface_push(task, points)
+        labels = np.arange(1, len(points) + 1)
+        active = d > 0
+        if not active.any():
+            return GripState(False, f"the object ({task.label()}) reaches no contact node of the design")
+        ux_dofs = contact_dofs(model, labels)
+        seen = set()
+        for _ in range(MAX_PASSES):
+            lab = labels[active]
+            r = sense(model, lab, d[active], n_inc=N_INC, backend=self.backend)
+            if not r.converged:
+                return GripState(False, f"beam model at the stroke, contact nodes {lab.tolist()}: {r.message}")
+            ux = r.solve.u[ux_dofs[:, 0]]
+            behind = ~active & (ux < d - PENETRATION_TOL_M)
+            pulls = np.zeros_like(active)
+            pulls[lab - 1] = r.forces_N < 0
+            if not behind.any() and not pulls.any():
+                return self._state(r, lab, d[active], design, ux_dofs[active])
+            seen.add(tuple(active.tolist()))
+            active = (active & ~pulls) | behind
+            if not active.any() or tuple(active.tolist()) in seen:
+                break
+        return GripState(False, f"the contact set did not settle in {MAX_PASSES} passes (last {lab.tolist()})")
+
+    def _state(self, r, lab, disp, design, dofs) -> GripState:
+        F = np.asarray(r.forces_N, float)
+        total = float(F.sum())
+        y = design.crossbeam_spacing * lab
+        snapped = bool(r.solve.snaps) or r.post_snap
+        slide = float(np.max(np.abs(r.solve.u[dofs[:, 1]])))
+        return GripState(True, r.message, total, tuple(int(k) for k in lab), tuple(float(v) for v in disp),
+                         tuple(float(f) for f in F), float(np.sum(F * y) / total) if total > 0 else None,
+                         snapped, r.stable, float(r.strain.max_strain), slide, r)
