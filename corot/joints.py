@@ -137,7 +137,11 @@ def face_exits(design, frame) -> np.ndarray:
     """(n_elem, 2, 2) [m]: at each joint end of ``frame`` (``design`` on any mesh), where each of the
     member's two faces (left, right of its axis) leaves the joint's solid (:func:`face_exit`); 0 off joints."""
     outline = continuum_outline(design)
-    strips = [(np.asarray(m.start, float), np.asarray(m.end, float), m.h) for m in outline.members]
+    starts = np.array([m.start for m in outline.members], float).reshape(-1, 2)
+    stops = np.array([m.end for m in outline.members], float).reshape(-1, 2)
+    hs = np.array([m.h for m in outline.members], float)
+    axes = (stops - starts) / np.hypot(*(stops - starts).T)[:, None]
+    strip_rects = [_rectangle(a, b, h) for a, b, h in zip(starts, stops, hs)]
     far_away = _rectangle((1e3, 1e3), (1e3 + 1.0, 1e3), 1e-3)  # pads the strip lists to one length
     segment_length = _segment_lengths(frame)
     ends = list(zip(*np.nonzero(frame.joint_end)))
@@ -146,12 +150,9 @@ def face_exits(design, frame) -> np.ndarray:
         c = frame.X[frame.conn[e, end]]
         far = frame.X[frame.conn[e, 1 - end]]
         t = (far - c) / np.hypot(*(far - c))
-        rects = []
-        for start, stop, h in strips:
-            axis = (stop - start) / np.hypot(*(stop - start))
-            if _on_axis(c, t, start, axis) or _distance_to_segment(c, start, stop) > h / 2 * (1 + 1e-9):
-                continue  # the member's own strip, or one that does not meet this joint
-            rects.append(_rectangle(start, stop, h))
+        # skip the member's own strip and those that do not meet this joint (all strips at once)
+        skip = _on_axes(c, t, starts, axes) | (_distances_to_segments(c, starts, stops) > hs / 2 * (1 + 1e-9))
+        rects = [strip_rects[j] for j in np.flatnonzero(~skip)]
         for tau in (frame.h[e] / 2, -frame.h[e] / 2):
             C.append(c), T.append(t), TAU.append(tau), S.append(segment_length[e]), RECTS.append(rects)
     K = max(len(r) for r in RECTS) if RECTS else 0
@@ -165,16 +166,19 @@ def face_exits(design, frame) -> np.ndarray:
     return out
 
 
-def _on_axis(c, t, start, axis) -> bool:
-    """True when the line through ``c`` along ``t`` is the axis of the strip start + s·axis."""
-    return abs(t[0] * axis[1] - t[1] * axis[0]) < 1e-9 and abs(
-        (c - start)[0] * axis[1] - (c - start)[1] * axis[0]) < 1e-12
+def _on_axes(c, t, starts, axes) -> np.ndarray:
+    """(n_strip,) True where the line through ``c`` along ``t`` is the axis of the strip start + s·axis."""
+    d = c - starts
+    return (np.abs(t[0] * axes[:, 1] - t[1] * axes[:, 0]) < 1e-9) & (np.abs(d[:, 0] * axes[:, 1] - d[:, 1] * axes[:, 0])
+                                                                    < 1e-12)
 
 
-def _distance_to_segment(p, a, b) -> float:
+def _distances_to_segments(p, a, b) -> np.ndarray:
+    """(n_strip,) distance [m] of the point ``p`` (2,) to each segment a–b (n_strip, 2) (one pass over all of them:
+    a frame's 41 joint ends each meet about 14 strips, and a loop of scalar calls was a third of a build)."""
     ab = b - a
-    s = np.clip((p - a) @ ab / (ab @ ab), 0.0, 1.0)
-    return float(np.hypot(*(p - a - s * ab)))
+    s = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.einsum("ij,ij->i", ab, ab), 0.0, 1.0)
+    return np.hypot(*(p - a - s[:, None] * ab).T)
 
 
 def _segment_lengths(frame) -> np.ndarray:

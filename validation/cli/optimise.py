@@ -11,8 +11,9 @@ __all__ = ["register", "run_optimise"]
 
 log = logging.getLogger(__name__)
 
-#: ``--quick``: a small population and budget, the quick reference mesh, three reported designs.
-QUICK = {"pop": 8, "evaluations": 24, "report": 2}
+#: ``--quick``: a small population and budget, the quick reference mesh, one reported design (and those of the
+#: gains), each checked at its grip row alone: the smoke path of the command (a test runs it).
+QUICK = {"pop": 6, "evaluations": 12, "report": 1}
 
 
 def register(sub, run_options) -> None:
@@ -80,7 +81,7 @@ def run_optimise(args) -> int:
     out = out_folder(args.out, "--out")
     spec = config.inherit(DEFAULT)
     s = run_and_report(question, box, spec, out, config.quick, pop, n_eval, args.seed, config.n_jobs,
-                       config.scheduler, config.cache_dir, config.progress, n_report)
+                       config.scheduler, config.cache_dir, config.progress, n_report, grip_only=args.quick)
     for r in s["reported"]:
         vals = ", ".join(f"{o} {r[o]:.4g}" if r[o] is not None else f"{o} —" for o in question.objectives)
         err = "—" if r["check_max_error_pct"] is None else f"{r['check_max_error_pct']:.2f} %"

@@ -58,13 +58,16 @@ class DesignCheck:
                           "total_error_pct": list(te), "node_error_pct": list(ne)} for g, n, cols, te, ne in self.rows]}
 
 
-def check_rows(design, evaluation) -> list:
-    """The check rows of ``design`` (module docstring), its grip's pushes from ``evaluation``."""
+def check_rows(design, evaluation, grip_only: bool = False) -> list:
+    """The check rows of ``design`` (module docstring), its grip's pushes from ``evaluation``; ``grip_only``: the
+    grip row alone (``finray optimise --quick``)."""
     rows = []
     if evaluation.ok and evaluation.nodes:
         d = np.asarray(evaluation.disp_m, float)
         rows.append(Row("optimise", "grip", tuple(evaluation.nodes),
                         tuple(tuple(round(float(f * v), 9) for v in d) for f in GRIP_FRACTIONS), False))
+    if grip_only and rows:
+        return rows
     mid = (design.n_crossbeams + 1) // 2
     rows.append(Row("optimise", "single", (mid,), tuple((round(f * design.width, 9),) for f in SINGLE_FRACTIONS),
                     False))
@@ -89,13 +92,14 @@ def _errors(F, F_ref):
 
 
 def check_designs(items, spec, quick: bool, n_jobs: int = 1, scheduler=None, cache_dir=None,
-                  progress: bool = True) -> list:
-    """The :class:`DesignCheck` of each (label, design, evaluation) in ``items``, all reference jobs in one run."""
+                  progress: bool = True, grip_only: bool = False) -> list:
+    """The :class:`DesignCheck` of each (label, design, evaluation) in ``items``, all reference jobs in one run
+    (on the quick reference mesh with ``quick``; the grip row alone with ``grip_only``)."""
     plans, jobs = [], []
     for label, design, ev in items:
         config = RunConfig(design=design, quick=quick, n_jobs=n_jobs, scheduler=scheduler, cache_dir=cache_dir,
                            progress=progress)
-        rows = check_rows(design, ev)
+        rows = check_rows(design, ev, grip_only)
         plans.append((label, design, ev, rows, config))
         jobs += [config.job(row.nodes, "disp", row.columns) for row in rows]
     runner = plans[0][4].runner() if plans else None

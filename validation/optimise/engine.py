@@ -4,7 +4,7 @@ An :class:`Evaluator` is called with a batch of points (n, n_var) and returns th
 :class:`~validation.optimise.objectives.Evaluation`\\ s in order. Each one is first looked up in the
 evaluation cache: one JSON-lines file per question (``<cache>/optimise/<context>.jsonl``, the
 context the sha256 of the question, the box, the beam model and the code of ``corot``, ``geometry``
-and ``validation/optimise``), one line per point appended as it is computed, so an interrupted run
+and the evaluation's modules of this room, :func:`evaluation_code`), one line per point appended as it is computed, so an interrupted run
 resumes where it stopped (a damaged line is skipped with a warning and computed again). The points
 not cached are split into chunks and evaluated in local worker processes (spawned, one BLAS thread
 each, ending with their parent: ``validation.run.executor.init_worker``) or, with ``scheduler``, on
@@ -26,23 +26,29 @@ from validation.optimise.objectives import Evaluation, evaluate_point
 from validation.run.executor import SCHEDULER_TIMEOUT_S, SchedulerError, init_worker
 from validation.run.jobs import code_version
 
-__all__ = ["Evaluator", "context_key", "point_key", "evaluate_chunk"]
+__all__ = ["Evaluator", "context_key", "point_key", "evaluate_chunk", "evaluation_code"]
 
 log = logging.getLogger(__name__)
 
-#: Packages whose code changes an evaluation (validation/optimise is this room).
-CODE_ROOTS = ("corot", "geometry", "validation/optimise")
+#: Packages whose code changes an evaluation, and the modules of this room that do.
+CODE_ROOTS = ("corot", "geometry")
+CODE_MODULES = ("problem.py", "grip.py", "objectives.py")
 
 
-def _roots() -> list:
-    here = Path(__file__).resolve().parents[2]
-    return [here / r for r in CODE_ROOTS]
+def evaluation_code() -> str:
+    """The sha256 (16 hex digits) of the code an evaluation runs: corot, geometry and :data:`CODE_MODULES`
+    (the optimiser, the checks and the report do not change an evaluation, so their edits keep the cache)."""
+    here = Path(__file__).resolve().parent
+    h = hashlib.sha256(code_version([here.parents[1] / r for r in CODE_ROOTS]).encode())
+    for name in CODE_MODULES:
+        h.update((here / name).read_bytes())
+    return h.hexdigest()[:16]
 
 
 def context_key(question, box, spec) -> str:
     """The sha256 (24 hex digits) of everything but the point that can change an evaluation."""
     blob = json.dumps({"question": question.to_json(), "box": box.to_json(), "spec": spec.to_dict(),
-                       "code": code_version(_roots())}, sort_keys=True, default=str)
+                       "code": evaluation_code()}, sort_keys=True, default=str)
     return hashlib.sha256(blob.encode()).hexdigest()[:24]
 
 
@@ -80,7 +86,8 @@ class Evaluator:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             self.known = _read_cache(self.path)
         self.n_cached = self.n_computed = 0
-        self.compute_s = 0.0  # the evaluations' own seconds, summed over workers
+        self.compute_s = 0.0  # the evaluations' wall seconds, summed over workers
+        self.cpu_s = 0.0  # their CPU seconds
         self._pool = self._client = None
         from tqdm import tqdm
 
@@ -121,6 +128,7 @@ class Evaluator:
                     ev = Evaluation.from_json(d)
                     self.n_computed += 1
                     self.compute_s += ev.seconds
+                    self.cpu_s += ev.cpu_s
                     if fh is not None:
                         fh.write(json.dumps({"key": point_key(ev.x), "evaluation": d}) + "\n")
                     yield ev

@@ -7,8 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from geometry.obstacles import Pose, make_obstacle
-from validation.optimise.grip import NodeContactGrip
+from validation.optimise.grip import NodeContactGrip, object_pose
 from validation.report.figures import draw_frame, pyplot
 
 __all__ = ["plot_front", "plot_shapes", "UNITS"]
@@ -63,15 +62,13 @@ def plot_shapes(items, task, spec, path) -> None:
     """Deformed shapes of the beam model holding the object at the stroke, one panel per (label, design)."""
     plt = pyplot()
     fig, axes = plt.subplots(1, len(items), figsize=(4 * len(items), 5.5), squeeze=False)
-    obstacle = make_obstacle(task.shape, task.radius_m)
     for ax, (label, design) in zip(axes[0], items):
         model = spec.build(design)
         grip = NodeContactGrip().solve(model, design, task)
         draw_frame(ax, model, None, colors="0.75", linewidths=1.0)
         if grip.converged:
             draw_frame(ax, model, grip.result.solve.u, colors="C0", linewidths=1.6)
-            x_face = float(model.X[model.contact_nodes][0, 0])
-            pose = Pose((x_face - float(obstacle.apex()[0]) + task.stroke_m, task.height_m))
+            pose, obstacle = object_pose(task, float(model.X[model.contact_nodes][0, 0]))
             out = pose.to_space(obstacle.outline()) * 1e3
             ax.fill(out[:, 0], out[:, 1], color="C1", alpha=0.3, lw=0)
             ax.set_title(f"{label}: {grip.force_N:.3g} N, nodes {list(grip.nodes)}", fontsize=9)

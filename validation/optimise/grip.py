@@ -29,7 +29,7 @@ import numpy as np
 from corot.finger import contact_dofs, sense
 from geometry.obstacles import Pose, make_obstacle, spatial_gap
 
-__all__ = ["GripState", "NodeContactGrip", "surface_push"]
+__all__ = ["GripState", "NodeContactGrip", "surface_push", "object_pose"]
 
 log = logging.getLogger(__name__)
 
@@ -79,32 +79,44 @@ class GripState:
                 "max_slide_m": self.max_slide_m}
 
 
-def surface_push(task, points: np.ndarray, stroke: float | None = None) -> np.ndarray:
-    """Per point (n, 2) [m] of the undeformed front face, the push in +x [m] that brings it onto the surface
-    of the task's object at ``stroke`` (default the task's) at the point's height; −inf where the object
-    does not reach that height (no surface on the horizontal line through it).
-
-    The object's apex touches the face point at the task's height when the stroke is 0 (so the push there is
-    the stroke). Found by bisection on the object's signed distance along x (the shapes are convex, so each
-    horizontal line crosses the surface once on its +x side).
-    """
-    s = task.stroke_m if stroke is None else stroke
-    obstacle = make_obstacle(task.shape, task.radius_m)
-    x_face = float(points[np.argmin(np.abs(points[:, 1] - task.height_m)), 0])
-    apex = obstacle.apex()
-    pose = Pose((x_face - float(apex[0]) + s, task.height_m))
-    y = points[:, 1]
-    hi = np.full(len(y), pose.c[0] + float(apex[0]) + 1e-3)  # beyond the apex: outside
+def _surface_x(obstacle, height: float, y: np.ndarray):
+    """The x [m] of the object's surface on each horizontal line at ``y`` (n,) with its body origin at (0,
+    ``height``), and where the object reaches that line at all (n,) bool. Bisection on the signed distance
+    along x: the shapes are convex, so each line crosses the surface once on its +x side."""
+    pose = Pose((0.0, height))
+    hi = np.full(len(y), float(obstacle.apex()[0]) + 1e-3)  # beyond the apex: outside
     # inside wherever the object reaches that height: a cylinder's centre line, 10 cm behind a plate's face or
     # a box's edge (the box's faces open at ±45°, so it is 20 cm wide there)
-    lo = np.full(len(y), pose.c[0] - (0.0 if task.shape == "cylinder" else 0.1))
-    inside_lo = spatial_gap(obstacle, pose, np.column_stack([lo, y]))[0] < 0
+    lo = np.full(len(y), 0.0 if obstacle.name == "cylinder" else -0.1)
+    reached = spatial_gap(obstacle, pose, np.column_stack([lo, y]))[0] < 0
     for _ in range(60):  # 0.1 m / 2^60: below round-off
         mid = 0.5 * (lo + hi)
         g = spatial_gap(obstacle, pose, np.column_stack([mid, y]))[0]
         lo, hi = np.where(g < 0, mid, lo), np.where(g < 0, hi, mid)
-    push = 0.5 * (lo + hi) - points[:, 0]
-    return np.where(inside_lo, push, -np.inf)
+    return 0.5 * (lo + hi), reached
+
+
+def surface_push(task, points: np.ndarray, stroke: float | None = None) -> np.ndarray:
+    """Per point (n, 2) [m] of the undeformed front face (one x), the push in +x [m] that brings it onto the
+    surface of the task's object at ``stroke`` (default the task's) at the point's height; −inf where the
+    object does not reach that height.
+
+    The object's surface point at the task's height touches the face when the stroke is 0, so the push there
+    is the stroke (:func:`object_pose` places it so).
+    """
+    s = task.stroke_m if stroke is None else stroke
+    obstacle = make_obstacle(task.shape, task.radius_m)
+    x_s, reached = _surface_x(obstacle, task.height_m, np.append(points[:, 1], task.height_m))
+    return np.where(reached[:-1], x_s[:-1] - x_s[-1] + s, -np.inf)
+
+
+def object_pose(task, x_face: float, stroke: float | None = None):
+    """(the :class:`geometry.obstacles.Pose` of the task's object at ``stroke`` (default the task's) against a
+    front face at x = ``x_face`` [m], as :func:`surface_push` places it; the obstacle)."""
+    obstacle = make_obstacle(task.shape, task.radius_m)
+    s = task.stroke_m if stroke is None else stroke
+    x_top = _surface_x(obstacle, task.height_m, np.array([task.height_m]))[0][0]
+    return Pose((x_face - x_top + s, task.height_m)), obstacle
 
 
 @dataclass(frozen=True)

@@ -25,7 +25,7 @@ from __future__ import annotations
 import logging
 import math
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
@@ -62,7 +62,8 @@ class Evaluation:
     forces_N: tuple = ()
     height_m: float | None = None
     max_slide_m: float | None = None
-    seconds: float = 0.0
+    seconds: float = 0.0  # wall time of the evaluation [s] (a loaded machine's waits included)
+    cpu_s: float = 0.0  # CPU time of the evaluation's process [s]
 
     def to_json(self) -> dict:
         d = asdict(self)
@@ -106,7 +107,12 @@ def _sensing_paper(grip, sigma: float) -> float:
 
 def evaluate_point(question, box, spec, x, grip_model=None) -> Evaluation:
     """The :class:`Evaluation` of point ``x`` of ``box`` under ``question`` on the beam model ``spec``."""
-    t0 = time.perf_counter()
+    c0 = time.process_time()
+    ev = _evaluate(question, box, spec, x, grip_model, time.perf_counter())
+    return replace(ev, cpu_s=time.process_time() - c0)
+
+
+def _evaluate(question, box, spec, x, grip_model, t0) -> Evaluation:
     x = tuple(float(v) for v in box.snap_to_grid(x))
     design, why = check_design(box, x)
     if design is None:

@@ -90,8 +90,9 @@ def _table_md(rows, question) -> str:
 
 
 def run_and_report(question, box, spec, out: Path, quick: bool, pop_size: int, n_eval: int, seed: int,
-                   n_jobs: int, scheduler, cache_dir, progress: bool, n_report: int) -> dict:
-    """Optimise, check, write ``out`` (module docstring); the summary (as written to ``front.json``)."""
+                   n_jobs: int, scheduler, cache_dir, progress: bool, n_report: int, grip_only: bool = False) -> dict:
+    """Optimise, check, write ``out`` (module docstring); the summary (as written to ``front.json``). ``quick``:
+    the quick reference mesh; ``grip_only``: the grip row alone at each check."""
     run = optimise(question, box, spec, pop_size, n_eval, seed, n_jobs, scheduler, cache_dir, progress, n_report)
     g = gains(run)
     reported = list(run.reported)
@@ -103,7 +104,7 @@ def run_and_report(question, box, spec, out: Path, quick: bool, pop_size: int, n
     full = [box.design(box.snap_to_grid(run.evaluations[i].x)) for i in reported]
     items = [(design_label(n), d, run.evaluations[i]) for n, (i, d) in enumerate(zip(reported, full), start=1)]
     items.append(("table_I", FinRayDesign(), run.base))
-    checks = check_designs(items, spec, quick, n_jobs, scheduler, cache_dir, progress)
+    checks = check_designs(items, spec, quick, n_jobs, scheduler, cache_dir, progress, grip_only)
     return _write(run, items, checks, g, spec, out, quick)
 
 
@@ -158,8 +159,9 @@ def _summary(run, rows, checks, g, by_label, three, quick) -> dict:
         "question": run.question.to_json(), "box": run.box.to_json(), "quick_reference_mesh": quick,
         "population": run.pop_size, "seed": run.seed, "generations": run.n_gen, "evaluations": n_eval,
         "computed": run.n_computed, "cached": run.n_cached, "wall_s": run.wall_s,
-        "evaluation_cpu_s": run.compute_s, "s_per_evaluation": run.compute_s / run.n_computed if run.n_computed
-        else None, "load_average": list(os.getloadavg()) if hasattr(os, "getloadavg") else None,
+        "evaluation_wall_s": run.compute_s, "evaluation_cpu_s": run.cpu_s,
+        "s_per_evaluation": run.compute_s / run.n_computed if run.n_computed else None,
+        "cpu_s_per_evaluation": run.cpu_s / run.n_computed if run.n_computed else None, "load_average": list(os.getloadavg()) if hasattr(os, "getloadavg") else None,
         "front_size": len(run.front), "reported": rows, "checks": [c.to_json() for c in checks],
         "flagged": [c.label for c in checks if c.flagged], "gains": _verified(g, by_label, labels_of),
         "shapes": three, "table_I": run.base.to_json(),

@@ -67,7 +67,8 @@ def report_text(run, summary, table: str) -> str:
         f"NSGA-II (pymoo), population {summary['population']}, seed {summary['seed']}, {summary['generations']} "
         f"generations, {summary['evaluations']} evaluations ({summary['computed']} computed, {summary['cached']} "
         f"from the cache) in {summary['wall_s']:.1f} s wall; "
-        + (f"{s_per * 1e3:.1f} ms per computed evaluation (summed over workers)" if s_per else "all cached")
+        + (f"{s_per * 1e3:.1f} ms wall and {summary['cpu_s_per_evaluation'] * 1e3:.1f} ms CPU per computed "
+           "evaluation (in its worker)" if s_per else "all cached")
         + (f"; load average {load[0]:.2f}, {load[1]:.2f}, {load[2]:.2f} (1, 5, 15 min) at the end" if load else "")
         + f". Front: {summary['front_size']} non-dominated feasible designs; {len(run.reported)} reported.",
         "",

@@ -40,6 +40,7 @@ class OptimiseRun:
     n_gen: int
     wall_s: float
     compute_s: float
+    cpu_s: float
     n_computed: int
     n_cached: int
     pop_size: int
@@ -86,7 +87,7 @@ def optimise(question, box, spec, pop_size: int = 40, n_eval: int = 2000, seed: 
     F = res.F[list(front)] if front else np.zeros((0, len(question.objectives)))
     reported = tuple(front[i] for i in spread(F, n_report)) if front else ()
     return OptimiseRun(question, box, tuple(archive), front, reported, base, res.n_gen, time.perf_counter() - t0,
-                       evaluator.compute_s, evaluator.n_computed, evaluator.n_cached, pop_size, seed)
+                       evaluator.compute_s, evaluator.cpu_s, evaluator.n_computed, evaluator.n_cached, pop_size, seed)
 
 
 def gains(run: OptimiseRun) -> dict:
