@@ -53,6 +53,7 @@ OUTPUT_DIRS = [
     "grasp --out {f}",
     "tables --out {f} --no-progress",
     "designs --out {f} --no-progress",
+    "optimise --out {f} --quick --no-progress",
 ]
 BAD_DIRS = [
     ("an existing file", "{a_file.txt}"),
@@ -141,6 +142,8 @@ BOUNDS = [
     ("idealisation --out {tmp}/ib --quick --layers 1000000", None, "--layers"),
     ("estimate-validate --out {tmp}/eb --trials 1000000000", None, "--trials must be at most 10000"),
     ("tables --out {tmp}/tb --no-progress --mesh-size 1e-9", None, "elements through"),
+    ("optimise --out {tmp}/ob --evaluations 100000000", None, "--evaluations must be at most 1000000"),
+    ("optimise --out {tmp}/ob --pop 100000", None, "--pop must be at most 1000"),
     ("reference --node 5 --disp 2mm --mesh-size 1e-9", None, "elements through"),
     ("convergence --node 5 --sizes 1e-9,1e-9,1e-9", None, "elements through"),
     ("idealisation --out {tmp}/ib --quick --mesh-size 1e-9", None, "--mesh-size"),
@@ -192,6 +195,9 @@ STRICT = [
     ("sense --node 5 --disp ''", None, "--disp"),
     ("push --node 5 --force ''", None, "--force"),
     ("sense --node 5 --disp 0.5", None, "beyond 0.04 m"),
+    ("optimise --out {tmp}/os --objectives grip,beauty", None, "--objectives"),
+    ("optimise --out {tmp}/os --vary h_front,colour", None, "--vary"),
+    ("optimise --out {tmp}/os --stroke -2mm", None, "--stroke"),
 ]
 #: --stream samples checked as the options are: (command line, the bad line); exit 2 at the end.
 STRICT_STREAM = [
@@ -281,4 +287,5 @@ SMOKE = {
 SMOKE_ELSEWHERE = {
     "designs": ("test_design_family", "test_held_out_gate_on_the_quick_mesh"),
     "grasp": ("test_grasp_gate", "test_grasp_cli_runs_and_converges"),
+    "optimise": ("test_optimise", "test_optimise_cli_quick_writes_the_front"),
 }
