@@ -249,6 +249,18 @@ class FrameModel:
         return 3 * len(self.X)
 
     # ------------------------------------------------------------------ derived, cached
+    def __getstate__(self) -> dict:
+        state = dict(self.__dict__)
+        state.pop("path_problems", None)  # solver state (compiled arrays, factors): rebuilt where it is needed
+        return state
+
+    @cached_property
+    def path_problems(self) -> dict:
+        """The model's path problems (:meth:`corot.path.PathProblem.of`): {free-DOF key: PathProblem}. They live in
+        the model, so they go with it (a problem refers to its model: in a weak-keyed table outside it, that
+        reference kept every model ever solved alive, 0.85 MB each, through an optimiser's thousands)."""
+        return {}
+
     @cached_property
     def fd_tangent(self) -> bool:
         """True when the element tangent comes from differences of the internal force (``cut_tangent``)."""

@@ -25,7 +25,6 @@ about 4·ε·EA), below which no residual can be driven (:meth:`PathProblem.tole
 from __future__ import annotations
 
 import warnings
-import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -56,8 +55,6 @@ def noise_floor(model: FrameModel) -> float:
     return 16.0 * np.finfo(float).eps * np.sqrt(model.n_elem) * max(float(np.max(model.EA)), bending)
 
 
-#: model -> {key: PathProblem}; entries die with their model (FrameModel hashes by identity)
-_PROBLEMS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 @dataclass(frozen=True, eq=False)
@@ -87,9 +84,7 @@ class PathProblem:
         compiled and the numpy problem of one set share their system."""
         free = ~model.fixed
         free[np.asarray(controlled, dtype=np.int64)] = False
-        cache = _PROBLEMS.get(model)
-        if cache is None:
-            cache = _PROBLEMS[model] = {}
+        cache = model.path_problems  # held by the model: the problems die with it (FrameModel.path_problems)
         key = (free.tobytes(), bool(compiled))
         problem = cache.get(key)
         if problem is None:

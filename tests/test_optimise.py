@@ -19,7 +19,7 @@ from corot import sense
 from corot.spec import DEFAULT
 from geometry import FinRayDesign
 from validation.optimise.engine import Evaluator
-from validation.optimise.grip import NodeContactGrip, surface_push
+from validation.optimise.grip import BeamGraspGrip, NodeContactGrip, surface_push
 from validation.optimise.nsga import non_dominated, run_nsga
 from validation.optimise.objectives import evaluate_point
 from validation.optimise.problem import DesignBox, GraspTask, OptimiseError, Question
@@ -91,10 +91,23 @@ def test_grip_contact_set_satisfies_the_contact_conditions():
     assert grip.force_N == pytest.approx(sum(grip.forces_N))
 
 
+def test_the_two_grip_models_agree_on_the_table_I_finger():
+    # the beam model's face contact (corot.grasp) and the paper's way at the contact nodes are two methods on the
+    # one beam model; the node contact's approximations (module docstring of validation/optimise/grip.py) stay
+    # within 2 % of the face contact on a 20 mm cylinder at 6 mm
+    design = FinRayDesign()
+    model = DEFAULT.build(design)
+    task = GraspTask("cylinder", 20e-3, 32e-3, 6e-3)
+    face, node = BeamGraspGrip().solve(model, design, task), NodeContactGrip().solve(model, design, task)
+    assert face.converged and node.converged, (face.message, node.message)
+    assert face.force_N == pytest.approx(node.force_N, rel=0.02)
+    assert face.height_m == pytest.approx(task.height_m, abs=0.5e-3)  # a symmetric patch about the first touch
+
+
 def test_paper_sensing_bound_equals_finite_differences_of_the_grip():
     design = FinRayDesign()
     box = DesignBox.of(["h_cross"], base=design)
-    q = Question(GraspTask("plate", None, 32e-3, 3e-3), objectives=("grip", "sensing-paper"))
+    q = Question(GraspTask("plate", None, 32e-3, 3e-3), objectives=("grip", "sensing-paper"), grip="node")
     ev = evaluate_point(q, box, DEFAULT, [design.h_cross])
     assert ev.ok, ev.reason
     model = DEFAULT.build(design)

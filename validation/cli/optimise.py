@@ -38,6 +38,9 @@ def register(sub, run_options) -> None:
     p.add_argument("--sigma", default="0.05mm", help="marker (and contact-node) standard deviation (default 0.05mm)")
     p.add_argument("--strain-limit", type=float, default=None, help="peak surface strain allowed (default the "
                                                                       "beam model's validity, 1.5)")
+    p.add_argument("--grip", default="beam-grasp", choices=("beam-grasp", "node"),
+                   help="the grip model: the beam model's grasp (corot.grasp, default) or the paper's way at the "
+                        "contact nodes (node: about 15 times faster, within about 1 %% of it on the Table I finger)")
     p.add_argument("--allow-snap", action="store_true", help="do not constrain the stroke to be snap-free")
     p.add_argument("--pop", type=Count("--pop", 4, 1000), default=None, help="population (default 40)")
     p.add_argument("--evaluations", type=Count("--evaluations", 4, 1000000), default=None,
@@ -59,7 +62,7 @@ def _question(args):
     objectives = tuple(s.strip() for s in args.objectives.split(",") if s.strip())
     kw = {} if args.strain_limit is None else {"strain_limit": args.strain_limit}
     return Question(task, objectives, no_snap=not args.allow_snap, n_markers=args.markers,
-                    sigma_m=parse_quantity(args.sigma, "m", "--sigma"), **kw)
+                    sigma_m=parse_quantity(args.sigma, "m", "--sigma"), grip=args.grip, **kw)
 
 
 @one_line_errors("optimise")

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from validation.optimise.grip import NodeContactGrip, object_pose
+from validation.optimise.grip import GRIP_MODELS, object_pose
 from validation.report.figures import draw_frame, pyplot
 
 __all__ = ["plot_front", "plot_shapes", "UNITS"]
@@ -58,16 +58,17 @@ def plot_front(run, checks, path) -> None:
     plt.close(fig)
 
 
-def plot_shapes(items, task, spec, path) -> None:
+def plot_shapes(items, question, spec, path) -> None:
     """Deformed shapes of the beam model holding the object at the stroke, one panel per (label, design)."""
     plt = pyplot()
     fig, axes = plt.subplots(1, len(items), figsize=(4 * len(items), 5.5), squeeze=False)
     for ax, (label, design) in zip(axes[0], items):
         model = spec.build(design)
-        grip = NodeContactGrip().solve(model, design, task)
+        task = question.task
+        grip = GRIP_MODELS[question.grip]().solve(model, design, task)
         draw_frame(ax, model, None, colors="0.75", linewidths=1.0)
         if grip.converged:
-            draw_frame(ax, model, grip.result.solve.u, colors="C0", linewidths=1.6)
+            draw_frame(ax, model, grip.u, colors="C0", linewidths=1.6)
             pose, obstacle = object_pose(task, float(model.X[model.contact_nodes][0, 0]))
             out = pose.to_space(obstacle.outline()) * 1e3
             ax.fill(out[:, 0], out[:, 1], color="C1", alpha=0.3, lw=0)
@@ -75,7 +76,7 @@ def plot_shapes(items, task, spec, path) -> None:
         else:
             ax.set_title(f"{label}: {grip.message[:60]}", fontsize=8)
         ax.set_aspect("equal")
-        ax.set_xlim(-30, design.width * 1e3 + 5)
+        ax.set_xlim(-35, design.width * 1e3 + 5)
         ax.set_ylim(-5, design.height * 1e3 + 5)
         ax.set_xlabel("x [mm]")
     axes[0][0].set_ylabel("y [mm]")

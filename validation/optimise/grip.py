@@ -27,9 +27,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from corot.finger import contact_dofs, sense
+from corot.grasp import BeamGraspControls, solve_beam_push
+from corot.validity import strain_check
 from geometry.obstacles import Pose, make_obstacle, spatial_gap
 
-__all__ = ["GripState", "NodeContactGrip", "surface_push", "object_pose"]
+__all__ = ["GripState", "NodeContactGrip", "BeamGraspGrip", "GRIP_MODELS", "surface_push", "object_pose"]
 
 log = logging.getLogger(__name__)
 
@@ -56,7 +58,8 @@ class GripState:
     stable : the final state is stable with the contacts held (None if not checked)
     strain : the largest member surface strain of the final state [-] (corot.validity)
     max_slide_m : the largest |u_y| of a contact node [m] (the approximation's measure)
-    result : the underlying corot.SenseResult (not serialised)
+    result : the underlying corot.SenseResult or corot.grasp.BeamPushResult (not serialised)
+    u : (n_dof,) the finger's displacements at the stroke [m, rad] (not serialised)
     """
 
     converged: bool
@@ -71,6 +74,7 @@ class GripState:
     strain: float | None = None
     max_slide_m: float | None = None
     result: object = field(default=None, repr=False, compare=False)
+    u: object = field(default=None, repr=False, compare=False)
 
     def to_json(self) -> dict:
         return {"converged": self.converged, "message": self.message, "force_N": self.force_N,
@@ -161,4 +165,49 @@ class NodeContactGrip:
         slide = float(np.max(np.abs(r.solve.u[dofs[:, 1]])))
         return GripState(True, r.message, total, tuple(int(k) for k in lab), tuple(float(v) for v in disp),
                          tuple(float(f) for f in F), float(np.sum(F * y) / total) if total > 0 else None,
-                         snapped, r.stable, float(r.strain.max_strain), slide, r)
+                         snapped, r.stable, float(r.strain.max_strain), slide, r, r.solve.u)
+
+
+@dataclass(frozen=True)
+class BeamGraspGrip:
+    """The beam model's own grasp (``corot.grasp.solve_beam_push``): the front face (Gauss points of the outer
+    face) meets the object, frictionless, the object pressed in +x through ``n_steps`` equal strokes to the
+    task's, as each finger of a closing gripper meets an object held at its centre (docs/beam_grasp.md).
+
+    The grip force is the finger's resultant normal force (x into the finger), its height the point of
+    action. ``snapped``: the grip force falls from one stroke step to the next (a limit point of the path;
+    the grasp's Newton steps do not report critical points). ``nodes``/``disp_m`` are the labelled contact
+    nodes within the contact patch and their pushes at the stroke (the continuum checks' pads)."""
+
+    name: str = "beam-model grasp (corot.grasp: the front face meets the object, frictionless)"
+    n_steps: int = 3
+
+    def solve(self, model, design, task) -> GripState:
+        """The :class:`GripState` of ``model`` (of ``design``) holding ``task``'s object at its stroke."""
+        x_face = float(model.X[model.contact_nodes][0, 0])
+        pose, obstacle = object_pose(task, x_face, stroke=0.0)
+        steps = [(task.stroke_m * j / self.n_steps, 0.0, 0.0) for j in range(1, self.n_steps + 1)]
+        res = solve_beam_push(design, obstacle, pose, steps, 0.0, BeamGraspControls(spec=model.spec))
+        if not res.converged:
+            return GripState(False, f"beam-model grasp: {res.message}")
+        path = [float(c.force_local_N[0]) for c in res.contacts]
+        c = res.contacts[-1]
+        if c.patch_m is None or not path[-1] > 0:
+            return GripState(False, f"the object ({task.label()}) does not touch the face")
+        u = res.u[-1]
+        dofs = contact_dofs(model, np.arange(1, len(model.contact_nodes) + 1))
+        y = model.X[model.contact_nodes][:, 1]
+        lo, hi = c.patch_m
+        inside = (y >= lo - 0.25 * design.crossbeam_spacing) & (y <= hi + 0.25 * design.crossbeam_spacing)
+        if not inside.any():
+            inside[np.argmin(np.abs(y - c.action_s_m))] = True
+        lab = np.flatnonzero(inside) + 1
+        drops = bool(np.any(np.diff(path) < 0))
+        return GripState(True, f"{len(path)} strokes, {res.n_iter} Newton iterations", path[-1],
+                         tuple(int(k) for k in lab), tuple(float(v) for v in u[dofs[inside, 0]]),
+                         (), float(c.action_s_m), drops, None, float(strain_check(model, u).max_strain),
+                         float(np.max(np.abs(u[dofs[inside, 1]]))), res, u)
+
+
+#: The grip models a question may name (``finray optimise --grip``).
+GRIP_MODELS = {"beam-grasp": BeamGraspGrip, "node": NodeContactGrip}

@@ -32,7 +32,7 @@ import numpy as np
 from corot import ModelError
 from corot.markers import member_lines
 from corot.placement import LoadCase, candidate_points, place_markers
-from validation.optimise.grip import NodeContactGrip
+from validation.optimise.grip import GRIP_MODELS
 from validation.optimise.problem import check_design
 
 __all__ = ["Evaluation", "evaluate_point", "objective_vector", "constraint_vector", "volume", "PENALTY"]
@@ -123,7 +123,7 @@ def _evaluate(question, box, spec, x, grip_model, t0) -> Evaluation:
     except ModelError as exc:
         return Evaluation(x, False, f"beam model cannot be built: {exc}", volume_m3=vol,
                           seconds=time.perf_counter() - t0)
-    grip = (grip_model or NodeContactGrip()).solve(model, design, question.task)
+    grip = (grip_model or GRIP_MODELS[question.grip]()).solve(model, design, question.task)
     if not grip.converged:
         return Evaluation(x, False, grip.message, volume_m3=vol, seconds=time.perf_counter() - t0)
     if not grip.force_N > 0:

@@ -123,7 +123,7 @@ def _write(run, items, checks, g, spec, out: Path, quick: bool) -> dict:
     (out / "front.md").write_text(table + "\n")
     plot_front(run, checks, out / "pareto_front.png")
     three = [items[p] for p in chosen_three(run)]
-    plot_shapes([(lab, d) for lab, d, _ in three], run.question.task, spec, out / "shapes.png")
+    plot_shapes([(lab, d) for lab, d, _ in three], run.question, spec, out / "shapes.png")
     by_label = {c.label: c for c in checks}
     summary = _summary(run, rows, checks, g, by_label, [lab for lab, _, _ in three], quick)
     (out / "front.json").write_text(json.dumps(summary, indent=1, allow_nan=False) + "\n")

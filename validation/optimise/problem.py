@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -161,11 +161,15 @@ class GraspTask:
         return f"{self.shape}{r} at {self.height_m * 1e3:g} mm, stroke {self.stroke_m * 1e3:g} mm"
 
 
+#: The grip models (validation.optimise.grip.GRIP_MODELS): the beam model's grasp, or the paper's way at the nodes.
+GRIPS = ("beam-grasp", "node")
+
+
 @dataclass(frozen=True)
 class Question:
     """A design question: the task, the objectives (names of :data:`OBJECTIVES`), the constraints' limits and
     the sensing budget (``n_markers`` markers of σ ``sigma_m`` [m] on the members, ``sigma_m`` too for the
-    paper's way, per contact node)."""
+    paper's way, per contact node) and the grip model (:data:`GRIPS`)."""
 
     task: GraspTask = GraspTask()
     objectives: tuple = ("grip", "sensing")
@@ -174,7 +178,7 @@ class Question:
     n_markers: int = 12
     sigma_m: float = 0.05e-3
     marker_spacing_m: float = 4e-3
-    extra: dict = field(default_factory=dict)
+    grip: str = "beam-grasp"
 
     def __post_init__(self) -> None:
         if not self.objectives:
@@ -191,6 +195,11 @@ class Question:
             raise OptimiseError(f"--markers must be an integer in 2..60, got {self.n_markers!r}")
         if not (math.isfinite(self.sigma_m) and self.sigma_m > 0):
             raise OptimiseError(f"--sigma must be a positive length (m), got {self.sigma_m!r}")
+        if self.grip not in GRIPS:
+            raise OptimiseError(f"--grip must be one of {GRIPS}, got {self.grip!r}")
+        if self.grip != "node" and "sensing-paper" in self.objectives:
+            raise OptimiseError("--objectives sensing-paper needs --grip node (the paper's way senses at the contact "
+                                "nodes)")
 
     def to_json(self) -> dict:
         d = dataclasses.asdict(self)

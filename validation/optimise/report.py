@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from validation.optimise.checks import FLAG_PCT, GRIP_FRACTIONS, SINGLE_FRACTIONS
 from validation.optimise.figures import UNITS
-from validation.optimise.grip import NodeContactGrip
+from validation.optimise.grip import GRIP_MODELS
 from validation.optimise.problem import OBJECTIVES
 
 __all__ = ["report_text"]
@@ -61,7 +61,7 @@ def report_text(run, summary, table: str) -> str:
         "Box (the validated design family's ranges; SI): " + ", ".join(
             f"{v.name} {v.lower:g}–{v.upper:g}" for v in run.box.variables) + ".",
         "",
-        f"Grip model: {NodeContactGrip().name} (its approximations: `validation/optimise/grip.py`).",
+        f"Grip model: {GRIP_MODELS[q.grip]().name} (`validation/optimise/grip.py`).",
         "",
         "## Run", "",
         f"NSGA-II (pymoo), population {summary['population']}, seed {summary['seed']}, {summary['generations']} "
