@@ -168,3 +168,19 @@ def test_optimise_cli_quick_writes_the_front(tmp_path, capsys):
         over = chk["max_abs_pct"] is None or chk["max_abs_pct"] > 2.0 or bool(chk["reasons"])
         assert chk["flagged"] == over
     assert "table_I" in (out / "report.md").read_text()
+
+
+def test_evaluations_on_a_dask_scheduler_equal_the_local_ones():
+    distributed = pytest.importorskip("distributed")
+    box = DesignBox.of(["h_front"])
+    q = Question(objectives=("grip", "volume"), grip="node")
+    X = np.array([[1e-3], [1.5e-3], [0.7e-3]])
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster:
+        remote = Evaluator(q, box, DEFAULT, scheduler=cluster.scheduler_address)
+        a = remote(X)
+        remote.close()
+    local = Evaluator(q, box, DEFAULT)
+    b = local(X)
+    local.close()
+    assert [e.grip_N for e in a] == [e.grip_N for e in b]  # the same calls, the same arithmetic
