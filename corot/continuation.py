@@ -40,6 +40,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from geometry.critical import Snap, format_controlled
+from geometry.interrupts import deferred_signals
 
 from .assembly import SingularTangent, assemble_vector, evaluate, matvec_elements
 from .path import Loading, Newton, PathProblem
@@ -268,7 +269,11 @@ class _Path:
 def _negative_pivots(ab) -> int:
     """Negative pivots of the banded LDLᵀ of ``ab`` (compiled when numba is installed)."""
     kernel = _ldl_kernel()
-    neg = -1 if kernel is None else int(kernel(np.ascontiguousarray(ab.T)))
+    if kernel is None:
+        neg = -1
+    else:
+        with deferred_signals():  # Ctrl-C after the compiled call (geometry.interrupts)
+            neg = int(kernel(np.ascontiguousarray(ab.T)))
     if neg < 0:  # no numba, or a zero pivot: the eigenvalues themselves (sbevx, about 12 ms on the finger)
         from scipy.linalg import eigvals_banded
 

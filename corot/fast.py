@@ -28,12 +28,12 @@ load level of the path (0..1).
 from __future__ import annotations
 
 import math
-import signal
-import threading
 import time
 
 import numba
 import numpy as np
+
+from geometry.interrupts import deferred_signals
 
 from .element import K_INDEX, K_SIGN
 
@@ -192,8 +192,14 @@ def _elements(dX, L0, beta0, cut, EA_l, Kb, ll, nh, ecc, has_ecc, dofs, u, KI, K
             Ke[5, 5] += r2x * fx + r2y * fy
 
 
-@numba.njit(cache=True)
 def max_strain(q_l, inv_EA, c_EI):
+    """The compiled :func:`_max_strain` (its docstring), Ctrl-C held off until it returns."""
+    with deferred_signals():
+        return _max_strain(q_l, inv_EA, c_EI)
+
+
+@numba.njit(cache=True)
+def _max_strain(q_l, inv_EA, c_EI):
     """(largest surface strain [-], its element) of local forces ``q_l`` (n_elem, 3): the measure of
     :func:`corot.validity.element_strains`, ``inv_EA`` and ``c_EI`` its per-element factors; the first
     element with a force that is not a finite number gives (inf, that element)."""
@@ -706,30 +712,6 @@ CHUNK = 256
 CHUNK_S = 0.1
 
 
-class _DeferredInterrupt:
-    """While compiled code runs, Ctrl-C is recorded instead of raised (a KeyboardInterrupt raised in a numba
-    dispatcher's argument handling corrupts its call), and raised as KeyboardInterrupt between chunks or
-    at the end. Only in the main thread with Python's default SIGINT handler; elsewhere nothing changes."""
-
-    def __enter__(self):
-        self.hit = False
-        self.old = None
-        if threading.current_thread() is threading.main_thread() and \
-                signal.getsignal(signal.SIGINT) is signal.default_int_handler:
-            self.old = signal.signal(signal.SIGINT, self._record)
-        return self
-
-    def _record(self, signum, frame):
-        self.hit = True
-
-    def __exit__(self, kind, exc, tb):
-        if self.old is not None:
-            signal.signal(signal.SIGINT, self.old)
-        if self.hit and kind is None:
-            raise KeyboardInterrupt
-        return False
-
-
 def solve(fs: FastSystem, u0, loading, newton, n_inc, warm=None):
     """Run :func:`path_kernel` on a :class:`FastSystem` from ``u0`` (n_dof,).
 
@@ -741,7 +723,8 @@ def solve(fs: FastSystem, u0, loading, newton, n_inc, warm=None):
 
     The compiled march returns to Python after :data:`CHUNK` increment attempts and is resumed
     (:func:`_march`) in chunks of about :data:`CHUNK_S` seconds, Ctrl-C deferred to between chunks
-    (:class:`_DeferredInterrupt`), so Ctrl-C stops a long path within a bounded time; the results are
+    (``geometry.interrupts.deferred_signals``, over the first call too: a signal inside a dispatcher's call
+    corrupts it), so Ctrl-C stops a long path within a bounded time; the results are
     those of one uninterrupted march, bit for bit.
     """
     import time
@@ -757,14 +740,12 @@ def solve(fs: FastSystem, u0, loading, newton, n_inc, warm=None):
              int(newton.max_cutbacks))
     budget = CHUNK
     t0 = time.perf_counter()
-    out = path_kernel(
-        *consts, u0, c, v, F0, F1, *rules, _EMPTY if fac0 is None else fac0,
-        _EMPTY3 if K0 is None else K0, _EMPTY if Fint0 is None else Fint0, budget,
-    )  # fmt: skip
-    if out[17][5] != MARCHING:  # the one call of every short path: nothing more to pay
-        return out[:12]
-    with _DeferredInterrupt() as ctrl_c:  # a long march: Ctrl-C between its chunks
-        while out[17][5] == MARCHING and not ctrl_c.hit:
+    with deferred_signals() as ctrl_c:  # Ctrl-C and SIGTERM between compiled calls, never inside one
+        out = path_kernel(
+            *consts, u0, c, v, F0, F1, *rules, _EMPTY if fac0 is None else fac0,
+            _EMPTY3 if K0 is None else K0, _EMPTY if Fint0 is None else Fint0, budget,
+        )  # fmt: skip
+        while out[17][5] == MARCHING and ctrl_c.hit is None:  # a long march: in chunks
             dt = time.perf_counter() - t0
             budget = max(1, min(65536, int(budget * CHUNK_S / max(dt, 1e-6))))
             t0 = time.perf_counter()

@@ -44,6 +44,7 @@ import numpy as np
 
 from geometry.design import FinRayDesign
 from geometry.inputs import InputError, loads_json, read_text
+from geometry.outputs import open_text
 
 from .model import FrameModel, ModelError
 
@@ -193,12 +194,15 @@ MAX_MARKER_MM = 1000.0
 SIGMA_MM_RANGE = (1e-6, 100.0)
 
 
-def check_mm(x, key: str, label: str) -> float:
+def check_mm(x, key: str, label: str, text: bool = False) -> float:
     """``x`` as a float [mm]: the one rule of every marker number, from a file or a ``--stream`` frame.
 
-    ModelError naming ``label`` and ``key`` unless ``x`` is a number (a JSON ``true`` is not), finite,
-    within :data:`MAX_MARKER_MM` and, for a standard deviation (``sigma*``), within :data:`SIGMA_MM_RANGE`.
+    ModelError naming ``label`` and ``key`` unless ``x`` is a number (a JSON ``true`` is not, nor a JSON
+    string ``"10"``: text only where the format is text, ``text=True``, a CSV field), finite, within
+    :data:`MAX_MARKER_MM` and, for a standard deviation (``sigma*``), within :data:`SIGMA_MM_RANGE`.
     """
+    if isinstance(x, str) and not text:
+        raise ModelError(f"{label}: {key} must be a number (mm), not the string {x!r:.40}")
     if isinstance(x, bool) or not isinstance(x, (int, float, str)):
         raise ModelError(f"{label}: {key} must be a number (mm), got {x!r:.40}")
     try:
@@ -213,11 +217,15 @@ def check_mm(x, key: str, label: str) -> float:
     return v
 
 
+class _CsvRow(dict):
+    """A record of a CSV marker file: its fields are text (a JSON record's are numbers)."""
+
+
 def _num(row: dict, key: str, label: str):
     v = row.get(key)
-    if v is None or (isinstance(v, str) and not v.strip()):
+    if v is None or (isinstance(v, str) and not v.strip() and isinstance(row, _CsvRow)):
         return None
-    return check_mm(v, key, label)
+    return check_mm(v, key, label, text=isinstance(row, _CsvRow))
 
 
 def _marker_row(row: dict, design, label: str):
@@ -321,12 +329,16 @@ def _parse_csv(text: str, path: Path):
         raise ModelError(f"{path.name}, line {bad}: not a CSV line ({exc})") from None
     (_, header), body = parsed[0], parsed[1:]
     header = [h.strip() for h in header]
+    twice = sorted({h for h in header if header.count(h) > 1})
+    if twice:
+        raise ModelError(f"{path.name}, line {parsed[0][0]}: column(s) {', '.join(map(repr, twice))} given twice in "
+                         f"the header")
     rows, where = [], []
     for i, values in body:
         if len(values) != len(header):
             raise ModelError(f"{path.name}, line {i}: {len(values)} values for the header's {len(header)} columns "
                              f"({', '.join(header)})")
-        rows.append({k: v.strip() for k, v in zip(header, values)})
+        rows.append(_CsvRow({k: v.strip() for k, v in zip(header, values)}))
         where.append(f"line {i}")
     return rows, where
 
@@ -341,7 +353,7 @@ def _csv_ok(line: str) -> bool:
 
 def write_markers(markers: MarkerSet, path) -> None:
     """Write ``markers`` as CSV (member, s_mm, offset_mm, ux_mm, uy_mm, sigma_x_mm, sigma_y_mm)."""
-    with open(path, "w", newline="") as fh:
+    with open_text(path, newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["member", "s_mm", "offset_mm", "ux_mm", "uy_mm", "sigma_x_mm", "sigma_y_mm"])
         for m, s, o, d, sg in zip(markers.member, markers.s_m, markers.offset_m, markers.disp_m, markers.sigma_m):

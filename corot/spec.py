@@ -34,6 +34,7 @@ from .model import (
     ModelError,
     build_model,
 )
+from geometry.outputs import dumps_strict, write_text
 
 __all__ = ["BeamSpec", "DEFAULT", "PAPER_MU", "default_spec", "load_spec", "save_spec", "from_design"]
 
@@ -228,7 +229,7 @@ def save_spec(spec: BeamSpec, path, **meta) -> None:
 
     if "model" in meta:
         raise ValueError("meta must not hold a 'model' entry: it is the spec's")
-    Path(path).write_text(json.dumps({"model": spec.to_dict(), **meta}, indent=2) + "\n")
+    write_text(Path(path), dumps_strict({"model": spec.to_dict(), **meta}, indent=2) + "\n")
 
 
 def default_spec() -> BeamSpec:

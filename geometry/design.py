@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from geometry.inputs import InputError, loads_json, read_text
+from geometry.outputs import write_text
 
 __all__ = ["DesignError", "FinRayDesign"]
 
@@ -206,7 +207,7 @@ class FinRayDesign:
 
     def save(self, path: str | Path) -> None:
         """Write the design as JSON (SI units)."""
-        Path(path).write_text(json.dumps(self.to_dict(), indent=2) + "\n")
+        write_text(Path(path), json.dumps(self.to_dict(), indent=2) + "\n")
 
     @classmethod
     def load(cls, path: str | Path) -> "FinRayDesign":

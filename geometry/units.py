@@ -6,11 +6,12 @@ unit are accepted, so ``--disp 2N`` is an error, not a surprise.
 
 from __future__ import annotations
 
-import json
 import math
 import re
 
 import numpy as np
+
+from geometry.outputs import dumps_strict
 
 __all__ = ["parse_quantity", "QuantityError", "finite_json", "dumps_json"]
 
@@ -79,5 +80,5 @@ def finite_json(obj):
 
 
 def dumps_json(obj, **kw) -> str:
-    """JSON text of ``obj`` with non-finite numbers as null (:func:`finite_json`): never ``NaN``."""
-    return json.dumps(finite_json(obj), allow_nan=False, **kw)
+    """JSON text of ``obj`` with non-finite numbers as null: never ``NaN`` (``geometry.outputs.dumps_strict``)."""
+    return dumps_strict(obj, **kw)

@@ -13,12 +13,13 @@ import argparse
 import functools
 import logging
 import sys
-from pathlib import Path
 
 import numpy as np
 
 from geometry.depth import DEFAULT_PLANE, PLANES
 from geometry.inputs import Count
+from geometry.outputs import OutputFailed, is_output_failure
+from geometry.outputs import check_output_file as check_output
 from geometry.units import (  # re-exported: one parser for every command
     dumps_json,
     parse_quantity,
@@ -44,6 +45,8 @@ def one_line_errors(command: str):
             try:
                 return func(args)
             except OSError as exc:
+                if is_output_failure(exc):  # a full disk: an output failure (exit 1), not bad input
+                    raise OutputFailed(f"{exc.filename or 'an output'}: {exc.strerror or exc}") from None
                 where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
                 raise ValueError(f"{where}{exc.strerror or exc}") from None
 
@@ -52,15 +55,11 @@ def one_line_errors(command: str):
     return wrap
 
 
-def check_output_file(path, option: str) -> None:
-    """ValueError naming ``option`` if ``path`` cannot be written as a file (a directory, or no parent folder)."""
-    if path is None:
-        return
-    p = Path(path)
-    if p.is_dir():
-        raise ValueError(f"{option} {path} is a directory; give a file name")
-    if not p.parent.is_dir():
-        raise ValueError(f"{option} {path}: folder {p.parent} does not exist")
+def check_output_file(path, option: str, endings=None) -> None:
+    """ValueError naming ``option`` if ``path`` cannot be written as a file (``geometry.outputs``: a folder,
+    no parent folder, a FIFO or a device; only ``stat``, nothing created)."""
+    check_output(path, option, endings)
+
 
 def _plane(args) -> str:
     """The idealisation of ``--plane`` / ``--plane-strain`` (ValueError when they disagree)."""
@@ -106,7 +105,7 @@ def register(subparsers) -> None:
     p.add_argument("--plot", help="draw the deformed finger to this image file")
     p.add_argument("--3d", dest="solid3d", action="store_true",
                    help="the 3D solid: the finger extruded over its half depth (pads, neo-Hookean only)")
-    p.add_argument("--layers", type=Count("--layers", 1, 16), default=2,
+    p.add_argument("--layers", type=Count("--layers", 1, 16), default=None,
                    help="with --3d: element layers over the half depth, 1..16 (default 2)")
     _add_common(p)
     p.set_defaults(func=run_reference, loads=None)
@@ -143,6 +142,9 @@ def run_reference(args) -> int:
 
     check_output_file(args.vtu, "--vtu")
     check_output_file(args.plot, "--plot")
+    if args.layers is not None and not getattr(args, "solid3d", False):
+        raise ValueError(f"--layers {args.layers} sets the 3D solid's layers: give --3d too (the 2D reference has "
+                         f"none)")
     design = _design(args)
     nodes = [design.check_label(k) for k in args.node]
     loads = args.loads or []
@@ -211,9 +213,7 @@ def _solve_3d(args, mesh, nodes, kind, values):
 
     if args.plane_strain or args.plane is not None or args.material != "neo-hookean" or args.contact != "pad":
         raise ValueError("--3d takes neither --plane nor --plane-strain nor --material svk nor --contact point")
-    if args.layers < 1:
-        raise ValueError(f"--layers must be at least 1, got {args.layers}")
-    return solve_solid3d(extrude(mesh, n_layer=args.layers), nodes, **{kind: values})
+    return solve_solid3d(extrude(mesh, n_layer=2 if args.layers is None else args.layers), nodes, **{kind: values})
 
 
 @one_line_errors("convergence")

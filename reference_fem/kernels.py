@@ -22,6 +22,8 @@ import os
 
 import numpy as np
 
+from geometry.interrupts import deferred_signals
+
 __all__ = ["available", "neo_hookean_elements"]
 
 ENV_VAR = "FINRAY_REFERENCE_KERNEL"
@@ -173,6 +175,7 @@ def neo_hookean_elements(B, ue, dV, lam: float, mu: float, f: float, want_K: boo
     P = np.zeros((n_elem, n_qp, 2, 2))
     J = np.ones((n_elem, n_qp))
     lam3 = np.ones((n_elem, n_qp))
-    _compiled(np.ascontiguousarray(B), np.ascontiguousarray(ue), np.ascontiguousarray(dV), float(lam), float(mu),
-              float(f), bool(want_K), fe, Ke, P, J, lam3)
+    with deferred_signals():  # Ctrl-C after the compiled call, never inside its dispatcher (geometry.interrupts)
+        _compiled(np.ascontiguousarray(B), np.ascontiguousarray(ue), np.ascontiguousarray(dV), float(lam),
+                  float(mu), float(f), bool(want_K), fe, Ke, P, J, lam3)
     return fe, (Ke if want_K else None), P, J, lam3

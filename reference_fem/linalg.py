@@ -32,6 +32,7 @@ the backend of new solvers explicitly.
 
 from __future__ import annotations
 
+import functools
 import logging
 import os
 import warnings
@@ -39,6 +40,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
+
+from geometry.interrupts import deferred_signals
 
 __all__ = ["BACKENDS", "Factor", "SymmetricSolver", "default_backend", "cholmod_available"]
 
@@ -93,6 +96,12 @@ class Factor:
         return None if self.n_negative is None else self.n_negative == 0
 
 
+def _deferred(solve, b):
+    """``solve(b)`` with Ctrl-C held off until CHOLMOD returns (``geometry.interrupts``)."""
+    with deferred_signals():
+        return solve(b)
+
+
 def _superlu(K: sp.spmatrix) -> Factor:
     import scipy.sparse.linalg as spla
 
@@ -144,7 +153,7 @@ class SymmetricSolver:
         # CSR of a symmetric matrix read as CSC is the same matrix: no transpose needed
         A = sp.csc_matrix((K.data, K.indices, K.indptr), shape=K.shape) if sp.isspmatrix_csr(K) else sp.csc_matrix(K)
         try:
-            with warnings.catch_warnings():
+            with warnings.catch_warnings(), deferred_signals():  # Ctrl-C never inside CHOLMOD's callbacks
                 warnings.simplefilter("error")  # CHOLMOD warns on a zero pivot: treat it as a failure
                 if self._symbolic is None:
                     self._symbolic = analyze(A, mode="simplicial", ordering_method="amd")
@@ -155,4 +164,5 @@ class SymmetricSolver:
             return None
         if not np.all(np.isfinite(D)) or np.any(D == 0):
             return None
-        return Factor(solve=f.solve_A, n_negative=int(np.count_nonzero(D < 0)), backend="cholmod")
+        return Factor(solve=functools.partial(_deferred, f.solve_A), n_negative=int(np.count_nonzero(D < 0)),
+                      backend="cholmod")

@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from geometry import DesignError, FinRayDesign, continuum_outline
+from geometry.outputs import replacing
 
 __all__ = [
     "ReferenceMesh",
@@ -580,4 +581,5 @@ def write_mesh(mesh: ReferenceMesh, path) -> None:
     field_data = {"solid": np.array([0, 2])}
     field_data.update({k: np.array([i + 1, 1]) for i, k in enumerate(names)})
     pts = np.column_stack([mesh.points, np.zeros(mesh.n_vertex)])
-    meshio.write(str(path), meshio.Mesh(pts, cells, cell_data={"group": group}, field_data=field_data))
+    with replacing(path) as tmp:
+        meshio.write(str(tmp), meshio.Mesh(pts, cells, cell_data={"group": group}, field_data=field_data))

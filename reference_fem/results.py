@@ -10,6 +10,7 @@ import numpy as np
 from geometry.depth import plane_label
 
 from . import validity
+from geometry.outputs import replacing, save_figure
 
 __all__ = ["ReferenceResult", "write_vtu", "plot_deformed"]
 
@@ -231,15 +232,9 @@ def write_vtu(res: ReferenceResult, path) -> None:
 
     pts = np.column_stack([res.points, np.zeros(len(res.points))])
     disp = np.column_stack([res.vertex_displacements, np.zeros(len(res.points))])
-    meshio.write(
-        str(path),
-        meshio.Mesh(
-            pts,
-            [("triangle", res.triangles)],
-            point_data={"displacement": disp},
-            cell_data={"von_mises_cauchy": [res.von_mises_Pa]},
-        ),
-    )
+    with replacing(path) as tmp:  # a transaction: a failed write leaves the target as it was
+        meshio.write(str(tmp), meshio.Mesh(pts, [("triangle", res.triangles)], point_data={"displacement": disp},
+                                           cell_data={"von_mises_cauchy": [res.von_mises_Pa]}))
 
 
 def plot_deformed(res: ReferenceResult, path, scale: float = 1.0) -> None:
@@ -279,5 +274,5 @@ def plot_deformed(res: ReferenceResult, path, scale: float = 1.0) -> None:
         loads = "no waypoint reached"
     ax.set_title(f"{res.material}, {res.plane_label}, {res.contact}\n{loads}", fontsize=8)
     fig.tight_layout()
-    fig.savefig(str(path), dpi=150)
+    save_figure(fig, str(path), dpi=150)
     plt.close(fig)

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from geometry.critical import Snap
+from geometry.outputs import dumps_strict, open_text, write_text
 from reference_fem.validity import STRAIN_LIMIT, strain_message
 from validation.paper import paper_error
 
@@ -308,7 +309,7 @@ def write_records_csv(records, path, paper_tables: dict | None = None) -> Path:
     """
     path = Path(path)
     keys = [f.name for f in fields(ErrorRecord)] + ["paper_error_pct"]
-    with path.open("w", newline="", encoding="utf-8") as fh:
+    with open_text(path, newline="") as fh:
         w = csv.writer(fh)
         w.writerow(keys)
         for rec in records:
@@ -324,7 +325,7 @@ def write_records_json(records, path) -> Path:
         return None if isinstance(v, float) and math.isnan(v) else v
 
     path = Path(path)
-    path.write_text(json.dumps([{k: clean(v) for k, v in asdict(r).items()} for r in records], indent=1))
+    write_text(path, dumps_strict([{k: clean(v) for k, v in asdict(r).items()} for r in records], indent=1))
     return path
 
 

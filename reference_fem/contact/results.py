@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .obstacles import Pose
+from geometry.outputs import replacing, save_figure
 
 __all__ = ["StepRecord", "step_record", "GraspResult", "write_grasp_vtu", "plot_grasp"]
 
@@ -193,13 +194,14 @@ def write_grasp_vtu(res: GraspResult, path, j: int = -1) -> None:
 
     pts = np.column_stack([res.points, np.zeros(len(res.points))])
     d = np.column_stack([res.vertex_displacements(j), np.zeros(len(res.points))])
-    meshio.write(str(path), meshio.Mesh(pts, [("triangle", res.triangles)], point_data={"displacement": d}))
+    with replacing(path) as tmp:
+        meshio.write(str(tmp), meshio.Mesh(pts, [("triangle", res.triangles)], point_data={"displacement": d}))
     xc = np.column_stack([res.x_m[j], np.zeros(len(res.s_m))])
     verts = np.arange(len(res.s_m)).reshape(-1, 1)
     p = Path(path)
-    meshio.write(str(p.with_name(p.stem + "_contact.vtu")),
-                 meshio.Mesh(xc, [("vertex", verts)], point_data={"pressure_Pa": res.pressure_Pa[j],
-                                                                 "shear_Pa": res.shear_Pa[j], "s_m": res.s_m}))
+    with replacing(p.with_name(p.stem + "_contact.vtu")) as tmp:
+        meshio.write(str(tmp), meshio.Mesh(xc, [("vertex", verts)], point_data={
+            "pressure_Pa": res.pressure_Pa[j], "shear_Pa": res.shear_Pa[j], "s_m": res.s_m}))
 
 
 def plot_grasp(res: GraspResult, path, j: int = -1) -> None:
@@ -243,5 +245,5 @@ def plot_grasp(res: GraspResult, path, j: int = -1) -> None:
         bx.set_xlim((s_a.min() - pad) * 1e3, (s_a.max() + pad) * 1e3)
     bx.legend()
     fig.tight_layout()
-    fig.savefig(str(path), dpi=130)
+    save_figure(fig, str(path), dpi=130)
     plt.close(fig)

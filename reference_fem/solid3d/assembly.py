@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
+from geometry.interrupts import deferred_signals
 from reference_fem.material import lame
 
 from .material import Solid3DState, neo_hookean_3d
@@ -135,7 +136,8 @@ class LowerPattern:
     def data(self, Ke: np.ndarray) -> np.ndarray:
         """The CSC lower-triangle values (nnz,) [N/m] from element tangents Ke (n_elem, 54, 54)."""
         if _fast is not None:
-            return _fast.scatter(self.slot, self.coef, self.src, Ke.reshape(-1), len(self.indices))
+            with deferred_signals():  # Ctrl-C after the compiled call (geometry.interrupts)
+                return _fast.scatter(self.slot, self.coef, self.src, Ke.reshape(-1), len(self.indices))
         return np.bincount(self.slot, weights=self.coef * Ke.ravel()[self.src], minlength=len(self.indices))
 
     def lower(self, data: np.ndarray) -> sp.csc_matrix:
@@ -158,10 +160,11 @@ def lower_pattern(edofs: np.ndarray, T: sp.csr_matrix, chunk: int = 1500) -> Low
     T.sort_indices()
     n_red = T.shape[1]
     if _fast is not None:
-        rows, cols, src, coef = _fast.pattern_entries(np.ascontiguousarray(edofs, dtype=np.int64),
-                                                      T.indptr.astype(np.int64), T.indices.astype(np.int64),
-                                                      T.data.astype(np.float64))
-        indptr, indices, slot = _fast.compress_columns(rows, cols, n_red)
+        with deferred_signals():  # Ctrl-C after the compiled calls (geometry.interrupts)
+            rows, cols, src, coef = _fast.pattern_entries(np.ascontiguousarray(edofs, dtype=np.int64),
+                                                          T.indptr.astype(np.int64), T.indices.astype(np.int64),
+                                                          T.data.astype(np.float64))
+            indptr, indices, slot = _fast.compress_columns(rows, cols, n_red)
         return LowerPattern(src=src, coef=coef, slot=slot, indptr=indptr, indices=indices, n_red=n_red)
     return _lower_pattern_numpy(edofs, T, n_red, chunk)
 

@@ -9,11 +9,10 @@ that they start fast. The beam-model options (``--design``, ``--model``,
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 import sys
 
-from validation.cli.guard import CliError
+from validation.cli.guard import CliError, stdin_lines
 
 log = logging.getLogger(__name__)
 
@@ -154,6 +153,7 @@ def check_load(out, unit: str, name: str, design):
 
 def run_sense(args) -> int:
     from corot import sense
+    from geometry.outputs import dumps_strict
 
     if args.stream:
         return _run_stream(args)
@@ -171,7 +171,7 @@ def run_sense(args) -> int:
     if args.json:
         out = res.to_json()
         out.update(model_json(model))
-        print(json.dumps(out, indent=2))
+        print(dumps_strict(out, indent=2))
     elif not res.converged:  # no value to print: one line, where and why
         print(f"finray sense: no solution: {res.message}", file=sys.stderr)
     else:
@@ -202,6 +202,7 @@ def exit_code(converged: bool, strain) -> int:
 
 def run_push(args) -> int:
     from corot import push
+    from geometry.outputs import dumps_strict
 
     model = beam_model(args)
     forces = _pairs(args, args.force, "N", "force")
@@ -214,7 +215,7 @@ def run_push(args) -> int:
     if args.json:
         out = res.to_json()
         out.update(model_json(model))
-        print(json.dumps(out, indent=2))
+        print(dumps_strict(out, indent=2))
     else:
         print(f"model: {model.description}")
         print(f"{'node':>4} {'force [N]':>10} {'ux [mm]':>10} {'uy [mm]':>10}")
@@ -249,6 +250,7 @@ def _run_stream(args) -> int:
     """``sense --stream``: one JSON line of forces and flags per stdin line; exit 2 if a line was bad, 1 if a
     sample did not converge or lies beyond the model's validity (its ``strain``)."""
     from corot import ModelError, Sensor
+    from geometry.outputs import dumps_strict
 
     if args.disp:
         raise CliError("--stream reads the displacements from stdin: leave out --disp")
@@ -257,7 +259,10 @@ def _run_stream(args) -> int:
     kw = {} if args.steps is None else {"n_inc": args.steps}
     sensor = Sensor(model, args.node, contact=args.contact, backend=backend_of(args, stream=True), **kw)
     code = 0
-    for k, line in enumerate(sys.stdin, start=1):
+    for k, line, too_long in stdin_lines():
+        if too_long:
+            sys.stdout.write(dumps_strict({"sample": k, "error": too_long, "converged": False}) + "\n")
+            return 2
         if not line.strip():
             continue
         try:
@@ -268,20 +273,21 @@ def _run_stream(args) -> int:
             out = {"sample": k, "error": str(exc), "converged": False}
             code = 2
         out["sample"] = k
-        sys.stdout.write(json.dumps(out) + "\n")
+        sys.stdout.write(dumps_strict(out) + "\n")
         sys.stdout.flush()
     return code
 
 
 def run_solve(args) -> int:
     from corot import load_frame, solve_frame
+    from geometry.outputs import dumps_strict
 
     spec = load_frame(args.frame)
     res = solve_frame(spec)
     disp = res.u.reshape(-1, 3)
     reac = res.F_ext.reshape(-1, 3).copy()
     if args.json:
-        print(json.dumps({
+        print(dumps_strict({
             "converged": bool(res.converged),
             "message": res.message,
             "displacements": disp.tolist(),

@@ -4,12 +4,11 @@
 
 from __future__ import annotations
 
-import json
 import logging
 import sys
 
 from validation.cli.beam import backend_of, beam_model, load_design, model_json
-from validation.cli.guard import CliError
+from validation.cli.guard import CliError, stdin_lines
 
 log = logging.getLogger(__name__)
 
@@ -25,6 +24,7 @@ def run_estimate(args) -> int:
         raise CliError("--layout goes with --place N (a marker layout to write)")
     from corot.estimate import MarkerEstimator
     from corot.markers import read_markers
+    from geometry.outputs import dumps_strict
 
     design = load_design(args.design)
     markers = read_markers(args.markers, design)
@@ -38,7 +38,7 @@ def run_estimate(args) -> int:
         out = res.to_json()
         out.update(model_json(model))
         out["markers"] = markers.n
-        print(json.dumps(out, indent=2))
+        print(dumps_strict(out, indent=2))
     elif res.ok:
         print(f"model: {model.description}; {markers.n} markers ({markers.name})")
         print(f"{'contact':>7} {'force [N]':>10} {'± 1σ':>8} {'height [mm]':>12} {'± 1σ':>8}"
@@ -122,9 +122,13 @@ def _frame(line: str, markers, design):
 
 def _run_estimate_stream(est, markers, design) -> int:
     from corot import ModelError
+    from geometry.outputs import dumps_strict
 
     code = 0
-    for k, line in enumerate(sys.stdin, start=1):
+    for k, line, too_long in stdin_lines():
+        if too_long:
+            sys.stdout.write(dumps_strict({"frame": k, "status": "bad input", "error": too_long}) + "\n")
+            return 2
         if not line.strip():
             continue
         try:
@@ -135,6 +139,6 @@ def _run_estimate_stream(est, markers, design) -> int:
             out = {"frame": k, "status": "bad input", "error": str(exc)}
             code = 2
         out["frame"] = k
-        sys.stdout.write(json.dumps(out) + "\n")
+        sys.stdout.write(dumps_strict(out) + "\n")
         sys.stdout.flush()
     return code

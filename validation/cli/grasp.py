@@ -3,8 +3,7 @@
 
 from __future__ import annotations
 
-import json
-import sys
+from geometry.outputs import dumps_strict
 
 __all__ = ["register"]
 
@@ -12,32 +11,81 @@ __all__ = ["register"]
 def register(sub) -> None:
     p = sub.add_parser("grasp", help="a rigid object pressed into the reference finger; the beam model's forces "
                                      "from the contact nodes' displacements (the paper's way)")
-    p.add_argument("--object", default="cylinder", choices=("cylinder", "plate", "box"))
-    p.add_argument("--radius", default="15mm", help="cylinder radius or box edge radius (default 15mm)")
+    p.add_argument("--object", default=None, choices=("cylinder", "plate", "box"), help="default cylinder")
+    p.add_argument("--radius", default=None, help="cylinder radius or box edge radius (default 15mm; not with "
+                                                  "a plate)")
     p.add_argument("--height", default=None, help="contact height on the front face, e.g. 32mm (default: node 4)")
-    p.add_argument("--node", type=float, default=None, help="contact height as a node number, e.g. 4 or 4.5")
+    p.add_argument("--node", default=None, help="contact height as a node number, e.g. 4 or 4.5")
     p.add_argument("--indent", action="append", default=None, help="indentation(s), e.g. 4mm (repeat for a path)")
-    p.add_argument("--mu", type=float, default=0.0, help="Coulomb friction coefficient (default 0)")
+    p.add_argument("--mu", default=None, help="Coulomb friction coefficient, 0..2 (default 0)")
     p.add_argument("--quick", action="store_true", help="the quick reference mesh")
     p.add_argument("--json", action="store_true", help="print the record as JSON")
-    p.add_argument("--out", default=None, metavar="DIR", help="run the grasp study and write DIR/grasp.md")
+    p.add_argument("--out", default=None, metavar="DIR", help="run the grasp study (its own cases, the quick "
+                                                             "mesh) and write DIR/grasp.md")
     p.add_argument("--design", default=None, help="design JSON (default: the paper's finger)")
     p.set_defaults(func=_run)
 
 
+#: The options of one grasp, which ``--out`` (the study, its own cases) does not take.
+_CASE_OPTIONS = ("object", "radius", "height", "node", "indent", "mu", "json")
+
+
+def _number(text: str, option: str) -> float:
+    """``text`` as a finite plain number; ValueError naming ``option`` and the text as typed."""
+    import math
+
+    try:
+        v = float(text)
+    except ValueError:
+        raise ValueError(f"{option} must be a number, got {text[:40]!r}") from None
+    if not math.isfinite(v):
+        raise ValueError(f"{option} must be a finite number, got {text[:40]!r}")
+    return v
+
+
 def _case(args, design):
+    """The GraspCase of the options, each checked against the finger's own scale, the option named as typed."""
     from geometry import parse_quantity
     from validation.studies.grasp import GraspCase
 
+    shape = args.object or "cylinder"
     if args.height is not None and args.node is not None:
         raise ValueError("give --height or --node, not both")
+    top = design.height
     if args.node is not None:
-        height = args.node * design.crossbeam_spacing
+        node, n_top = _number(args.node, "--node"), top / design.crossbeam_spacing
+        if not 0 < node <= n_top:
+            raise ValueError(f"--node {args.node} must lie in (0, {n_top:g}] (node numbers up the front face; "
+                             f"{n_top:g} is the tip)")
+        height = node * design.crossbeam_spacing
+    elif args.height is not None:
+        height = parse_quantity(args.height, "m", "--height")
+        if not 0 < height <= top:
+            raise ValueError(f"--height {args.height} must lie in (0, {top * 1e3:g} mm] (the finger's height)")
     else:
-        height = parse_quantity(args.height, "m", "--height") if args.height else 4 * design.crossbeam_spacing
-    radius = None if args.object == "plate" else parse_quantity(args.radius, "m", "--radius")
-    indent = [parse_quantity(v, "m", "--indent") for v in (args.indent or ["4mm"])]
-    return GraspCase(args.object, radius, height, tuple(indent), args.mu, args.quick)
+        height = 4 * design.crossbeam_spacing
+    radius = None
+    if shape == "plate":
+        if args.radius is not None:
+            raise ValueError(f"--radius {args.radius}: a plate has no radius (give --object cylinder or box)")
+    else:
+        text = args.radius or "15mm"
+        radius = parse_quantity(text, "m", "--radius")
+        lo, hi = design.h_front / 10, 10 * top
+        if not lo <= radius <= hi:
+            raise ValueError(f"--radius {text} must lie in {lo * 1e3:g}..{hi * 1e3:g} mm (a tenth of the front wall "
+                             f"to ten times the finger's height)")
+    indent = []
+    for text in args.indent or ["4mm"]:
+        v = parse_quantity(text, "m", "--indent")
+        if not 0 < v < design.width / 2:
+            raise ValueError(f"--indent {text} must lie in (0, {design.width / 2 * 1e3:g}) mm (half the finger's "
+                             f"width)")
+        indent.append(v)
+    mu = 0.0 if args.mu is None else _number(args.mu, "--mu")
+    if not 0 <= mu <= 2:
+        raise ValueError(f"--mu {args.mu} must lie in 0..2 (a Coulomb friction coefficient)")
+    return GraspCase(shape, radius, height, tuple(indent), mu, args.quick)
 
 
 def _run(args) -> int:
@@ -46,6 +94,9 @@ def _run(args) -> int:
 
     design = FinRayDesign.load(args.design) if args.design else FinRayDesign()
     if args.out is not None:
+        given = [f"--{k}" for k in _CASE_OPTIONS if getattr(args, k) not in (None, False)]
+        if given:
+            raise ValueError(f"--out runs the grasp study on its own cases: it takes no {', '.join(given)}")
         path = run_study(args.out, design, quick=True)
         print(f"wrote {path}")
         return 0
@@ -53,8 +104,7 @@ def _run(args) -> int:
 
     rec = evaluate_case(design, _case(args, design), cache_dir=default_cache_dir())
     if args.json:
-        json.dump(rec, sys.stdout, indent=1)
-        print()
+        print(dumps_strict(rec, indent=1))
         return 0 if rec["converged"] else 1
     if not rec["converged"]:
         print(f"NOT CONVERGED: {rec['message']}")

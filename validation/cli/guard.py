@@ -31,7 +31,7 @@ import tempfile
 import warnings
 from pathlib import Path
 
-__all__ = ["guarded", "OutputError", "check_paths", "EXIT_OUTPUT", "EXIT_INTERRUPTED", "EXIT_TERMINATED",
+__all__ = ["guarded", "OutputError", "check_paths", "stdin_lines", "MAX_LINE_CHARS", "EXIT_OUTPUT", "EXIT_INTERRUPTED", "EXIT_TERMINATED",
            "INPUT_FILES", "OUTPUT_FILES", "OUTPUT_DIRS", "ascii_fallback"]
 
 log = logging.getLogger(__name__)
@@ -105,6 +105,17 @@ class _Stream:
         return getattr(self._s, name)
 
 
+class _Quiet(_Stream):
+    """stderr: a write that fails (closed, full) is dropped, so that the exit code stays the cause's (a bad
+    input is 2 whether or not its line can be shown)."""
+
+    def _call(self, what, *a):
+        try:
+            return super()._call(what, *a)
+        except OutputError:
+            return len(a[0]) if a and isinstance(a[0], str) else None
+
+
 def _occupy_closed_fds() -> None:
     """A closed fd 0, 1 or 2 gets /dev/null, so that no file the run opens takes its place."""
     for fd in (0, 1, 2):
@@ -137,7 +148,7 @@ def _say(command: str, message: str) -> None:
     try:
         sys.stderr.write(ascii_fallback(line, getattr(sys.stderr, "encoding", None)) + "\n")
         sys.stderr.flush()
-    except (OSError, ValueError, AttributeError):
+    except Exception:  # noqa: BLE001 - stderr closed or full: the exit code still says it
         pass
 
 
@@ -167,12 +178,16 @@ def _signals():
 def guarded(command: str, run, bad_input) -> int:
     """Run ``run()`` (returns the exit code) under the CLI's contract (see the module); ``bad_input()``:
     the exception types that are bad input (exit 2, their message)."""
-    from geometry.inputs import read_once
-
+    try:
+        from geometry.inputs import read_once
+        from geometry.outputs import OutputFailed, is_output_failure
+    except KeyboardInterrupt:  # Ctrl-C while the first packages load: one line as always
+        _say(command, "interrupted (Ctrl-C)")
+        return EXIT_INTERRUPTED
     _occupy_closed_fds()
     _TERMINATED[0] = False
     out, err = sys.stdout, sys.stderr
-    sys.stdout, sys.stderr = _Stream(out, "stdout"), _Stream(err, "stderr")
+    sys.stdout, sys.stderr = _Stream(out, "stdout"), _Quiet(err, "stderr")
     try:
         with _signals(), read_once(), warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)  # numpy's: the results carry their own flags
@@ -181,6 +196,9 @@ def guarded(command: str, run, bad_input) -> int:
             return code
     except OutputError as exc:
         _silence_stdout()
+        _say(command, f"error: {exc}")
+        return EXIT_OUTPUT
+    except OutputFailed as exc:  # an output file: the disk is full (the file is unchanged)
         _say(command, f"error: {exc}")
         return EXIT_OUTPUT
     except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM (Terminated, or what a cleanup made of it)
@@ -194,7 +212,7 @@ def guarded(command: str, run, bad_input) -> int:
         return int(exc.code or 0) if isinstance(exc.code, (int, type(None))) else 2
     except (OSError, UnicodeError, RecursionError, MemoryError) as exc:
         _say(command, f"error: {_os_message(exc)}")
-        return 2
+        return EXIT_OUTPUT if is_output_failure(exc) else 2
     except Exception as exc:  # noqa: BLE001 - the boundary: one line, never a traceback
         if isinstance(exc, bad_input()):
             _say(command, f"error: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}")
@@ -207,6 +225,35 @@ def guarded(command: str, run, bad_input) -> int:
         return 1
     finally:
         sys.stdout, sys.stderr = out, err
+
+
+#: The longest ``--stream`` line read [characters] (1 MiB; a frame of 60 markers is about 2 kB).
+MAX_LINE_CHARS = 2**20
+
+
+def stdin_lines(limit: int = MAX_LINE_CHARS):
+    """The lines of stdin as (number, text, error): ``error`` is None, or, for a line longer than ``limit``
+    characters, the one-line reason naming the line and the limit (the last item: the stream stops there,
+    since what follows cannot be told apart from the rest of that line). CliError if stdin is closed."""
+    stream = sys.stdin
+    if stream is None or getattr(stream, "closed", False):
+        raise CliError("stdin is closed: --stream reads one sample per line from stdin (give it a pipe or a file)")
+    k = 0
+    while True:
+        try:
+            line = stream.readline(limit + 1)
+        except UnicodeDecodeError as exc:
+            raise CliError(f"stdin line {k + 1} is not UTF-8 text ({exc.reason})") from None
+        except (OSError, ValueError) as exc:
+            raise CliError(f"stdin cannot be read ({getattr(exc, 'strerror', None) or exc})") from None
+        if not line:
+            return
+        k += 1
+        if len(line) > limit:
+            yield k, "", f"line {k} is longer than the limit of {limit} characters ({limit // 2**20} MiB): the stream " \
+                         f"stops here"
+            return
+        yield k, line, None
 
 
 def _interrupted(exc: BaseException) -> bool:
@@ -261,8 +308,10 @@ def numba_cache_dir(writable=_writable) -> str | None:
 
 def check_paths(args) -> None:
     """ValueError naming the option for a path option of ``args`` that cannot be used: every input file is
-    read now (once, bounded: ``geometry.inputs``), every output file and folder must be creatable."""
-    from geometry.inputs import InputError, read_text, show_path
+    read now (once, bounded: ``geometry.inputs``), every output file and folder must be creatable
+    (``geometry.outputs``: only ``stat``, nothing created or opened; a FIFO or a device refused)."""
+    from geometry.inputs import InputError, read_text
+    from geometry.outputs import check_output_dir, check_output_file
 
     for dest, what in INPUT_FILES.items():
         path = getattr(args, dest, None)
@@ -274,47 +323,8 @@ def check_paths(args) -> None:
     for dest, endings in OUTPUT_FILES.items():
         path = getattr(args, dest, None)
         if isinstance(path, str):
-            _check_output_file(path, f"--{dest}", endings, show_path(path))
+            check_output_file(path, f"--{dest}", endings)
     for dest in OUTPUT_DIRS:
         path = getattr(args, dest, None)
         if isinstance(path, str):
-            _check_output_dir(path, f"--{dest}", show_path(path))
-
-
-def _check_output_file(path: str, option: str, endings, shown: str) -> None:
-    p = Path(path)
-    if endings and p.suffix.lower() not in endings:
-        raise ValueError(f"{option} {shown}: give a file name ending in {', '.join(endings)}")
-    if p.is_dir():
-        raise ValueError(f"{option} {shown} is a directory; give a file name")
-    if not p.parent.is_dir():
-        raise ValueError(f"{option} {shown}: folder {p.parent.name or p.parent} does not exist")
-    existed = p.exists()
-    try:
-        with open(p, "ab"):
-            pass
-    except OSError as exc:
-        raise ValueError(f"{option} {shown} cannot be written: {exc.strerror or exc}") from None
-    if not existed:
-        p.unlink(missing_ok=True)
-
-
-def _check_output_dir(path: str, option: str, shown: str) -> None:
-    """ValueError naming ``option`` unless the folder ``path`` is, or can be made, a writable folder (probed
-    with a temporary file in it or in its nearest existing parent; nothing is left behind)."""
-    p = Path(path)
-    try:
-        if p.exists() and not p.is_dir():
-            raise ValueError(f"{option} {shown} is a file, not a folder")
-        if any(len(os.fsencode(part)) > 255 for part in p.parts):
-            raise OSError(36, "File name too long")
-        ancestor = p
-        while not ancestor.exists() and ancestor != ancestor.parent:
-            ancestor = ancestor.parent
-        if not ancestor.is_dir():
-            raise OSError(20, f"{ancestor.name} is not a folder")
-        fd, probe = tempfile.mkstemp(dir=ancestor, prefix=".finray-probe-")
-        os.close(fd)
-        os.unlink(probe)
-    except OSError as exc:
-        raise ValueError(f"{option} {shown}: the folder cannot be written ({exc.strerror or exc})") from None
+            check_output_dir(path, f"--{dest}")

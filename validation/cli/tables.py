@@ -101,7 +101,14 @@ def run_config(args):
         raise ValueError("--scheduler needs an address, e.g. tcp://host:8786")
     cache = None if args.no_cache else (args.cache or default_cache_dir())
     if cache is not None:
-        out_folder(cache, "--cache" if args.cache else "the cache folder ($FINRAY_CACHE or ~/.cache/finray)")
+        name = "--cache" if args.cache else "the cache folder ($FINRAY_CACHE or ~/.cache/finray)"
+        if Path(cache).exists() and not Path(cache).is_dir():
+            raise ValueError(f"{name} {cache} is a file, not a folder")
+        try:
+            out_folder(cache, name)
+        except ValueError as exc:  # cannot be created (a read-only or full disk): one warning, uncached
+            log.warning("%s: the run continues uncached", exc)
+            cache = None
     return RunConfig(design=design, quick=args.quick, mesh_size=size, n_jobs=args.jobs, scheduler=args.scheduler,
                      cache_dir=cache, progress=not args.no_progress, contact=args.contact,
                      plane=getattr(args, "plane", "depth"))

@@ -33,6 +33,7 @@ import numpy as np
 
 from geometry import FinRayDesign
 from geometry.depth import DEPTH_LAW, DepthLaw, plane_label, strain_weight
+from geometry.outputs import write_text
 from reference_fem import build_mesh, solve_reference
 from validation.studies.depth_cases import DATA_FILE, load_dataset
 
@@ -202,7 +203,7 @@ def write(law: DepthLaw, fit_rms: float, fit_max: float, cells, path: Path = LAW
             "fit": {"rms_pct": fit_rms, "max_pct": fit_max},
             "sets": {s: summary(cells, s, TARGET_NODES if s != "beside" else frozenset((1, 9)))
                      for s in ("training", "held-out", "beside")}}
-    Path(path).write_text(json.dumps(data, indent=2) + "\n")
+    write_text(Path(path), json.dumps(data, indent=2) + "\n")
 
 
 def load_law_summary(path: Path = LAW_FILE) -> dict | None:

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from geometry.outputs import open_text, save_figure, write_text
 from validation.fit.joint_fit import reference_post_snap, scaled_force_error
 
 __all__ = ["DesignCell", "DesignSummary", "cells_of", "summarise_designs", "write_design_table",
@@ -162,7 +163,7 @@ def write_design_table(path, design_id: str, cells, new_label: str, old_label: s
     if notes:
         lines += ["", "N.A. and marked cells:"] + [f"{k}. {n}" for k, n in enumerate(notes, start=1)]
     path = Path(path)
-    path.write_text("\n".join(lines) + "\n")
+    write_text(path, "\n".join(lines) + "\n")
     return path
 
 
@@ -204,7 +205,7 @@ def write_summary(out, summaries, setup: str) -> tuple[Path, Path]:
                       f"{fmt(agg['worst_max_force_old'])} % old.", ""]
     lines += ["![error against each design parameter](errors_vs_parameters.png)", ""]
     md = out / "summary.md"
-    md.write_text("\n".join(lines))
+    write_text(md, "\n".join(lines))
 
     def clean(v):
         return None if isinstance(v, float) and not math.isfinite(v) else v
@@ -213,7 +214,7 @@ def write_summary(out, summaries, setup: str) -> tuple[Path, Path]:
             "aggregate": {sp: {k: clean(v) for k, v in aggregate(summaries, sp).items()} for sp in
                           ("training", "held-out")}}
     js = out / "summary.json"
-    js.write_text(json.dumps(data, indent=1, allow_nan=False) + "\n")
+    write_text(js, json.dumps(data, indent=1, allow_nan=False) + "\n")
     return md, js
 
 
@@ -221,7 +222,7 @@ def write_cells_csv(path, cells) -> Path:
     """Every cell, one CSV line each (empty for N.A.)."""
     path = Path(path)
     names = [f.name for f in fields(DesignCell)]
-    with path.open("w", newline="") as fh:
+    with open_text(path, newline="") as fh:
         w = csv.writer(fh)
         w.writerow(names)
         for c in cells:
@@ -259,6 +260,6 @@ def plot_errors_vs_parameters(path, summaries, family) -> Path:
     fig.suptitle("Beam model against the reference over the design family")
     fig.tight_layout()
     path = Path(path)
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
     return path

@@ -9,6 +9,7 @@ import textwrap
 
 import numpy as np
 
+from geometry.outputs import save_figure
 from validation.paper import paper_errors
 
 __all__ = ["draw_frame", "plot_finger", "plot_error_lines", "plot_deformed_overlay"]
@@ -64,7 +65,7 @@ def plot_finger(model, u, labels, forces, path, title: str = "") -> None:
     ax.set_title(title or "Fin-Ray finger: co-rotational model")
     ax.legend(loc="upper right", fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=130)
+    save_figure(fig, path, dpi=130)
     plt.close(fig)
 
 
@@ -168,7 +169,7 @@ def plot_error_lines(records, path, table: str = "II", models=None, method: str 
     fig.suptitle(title or f"Error ratio (u_ref − D)/D per node: table {table}, method {method}", fontsize=10)
     fig.legend(list(handles.values()), list(handles), loc="outside lower center", fontsize=8,
                ncol=min(len(handles), 6), frameon=False)
-    fig.savefig(path, dpi=130)
+    save_figure(fig, path, dpi=130)
     plt.close(fig)
 
 
@@ -234,5 +235,5 @@ def plot_deformed_overlay(model, u_beam, ref_points, ref_triangles, ref_vertex_d
     ax.set_title(title or "Beam model over the reference (deformed)")
     ax.legend(loc="upper right", fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=130)
+    save_figure(fig, path, dpi=130)
     plt.close(fig)

@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from corot.estimate import MarkerEstimator
+from geometry.outputs import save_figure
 from reference_fem.assembly import discretise
 from validation.report.marker_targets import select, summarise
 from validation.studies.marker_layouts import front_markers, sample_field
@@ -74,7 +75,7 @@ def plot_marker_case(mesh, model, design, cases, sol, path, n_markers: int = 12,
         ax.set_ylabel("y [mm]")
         ax.legend(loc="upper right", fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=130)
+    save_figure(fig, path, dpi=130)
     plt.close(fig)
 
 
@@ -107,5 +108,5 @@ def plot_error_vs_noise(results, sigmas, keys, path) -> None:
         a.grid(True, which="both", alpha=0.3)
     a1.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=130)
+    save_figure(fig, path, dpi=130)
     plt.close(fig)

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from urllib.parse import quote
 
+from geometry.outputs import write_text
 from geometry.units import dumps_json
 from validation.paper import paper_reproduction
 from validation.records import write_records_csv, write_records_json
@@ -104,7 +105,7 @@ def write_report(out_dir, sections, title: str = "Fin-Ray finger: validation rep
                 else:
                     lines.append(f"- [{p.as_posix()}]({link})")
             lines.append("")
-    report.write_text("\n".join(lines).rstrip() + "\n", encoding="utf-8")
+    write_text(report, "\n".join(lines).rstrip() + "\n")
     log.info("wrote %s (%d sections, %d files)", report, len(sections), len(rel))
     return report
 
@@ -115,8 +116,8 @@ def _table_sections(out: Path, records) -> tuple[list, list]:
     for table, model, short, method in dict.fromkeys((r.table, r.model, r.model_short, r.method) for r in records):
         stem = output_name(table, short, method)
         md = markdown.table_markdown(records, table, model, method=method)
-        (out / f"{stem}.md").write_text(md)
-        (out / f"{stem}.tex").write_text(latex.table_latex(records, table, model, method=method))
+        write_text((out / f"{stem}.md"), md)
+        write_text((out / f"{stem}.tex"), latex.table_latex(records, table, model, method=method))
         sections.append((f"Table {table}: {model}, {method} method", f"[{stem}.md]({stem}.md), "
                                                                       f"[{stem}.tex]({stem}.tex)\n\n{md}"))
         listing.append(f"| `{stem}.md`, `{stem}.tex` | Table {table} | {model} | {method} |")
@@ -134,7 +135,7 @@ def write_outputs(out, records, run: RunSummary, figures=()) -> Path:
     write_records_csv(records, out / "errors.csv")
     write_records_json(records, out / "errors.json")
     summary = summary_table(records)
-    (out / "summary.json").write_text(dumps_json(summary, indent=2, default=float))  # NaN (N.A.) as null
+    write_text((out / "summary.json"), dumps_json(summary, indent=2, default=float))  # NaN (N.A.) as null
     sections = [("Setup", run.setup)]
     if run.calibration:
         sections.append(("Calibration (Table II single-node cases, force error)", run.calibration))
@@ -144,7 +145,7 @@ def write_outputs(out, records, run: RunSummary, figures=()) -> Path:
     rep = paper_reproduction(records)
     if rep.cells:
         md = markdown.reproduction_markdown(rep)
-        (out / "table_paper_reproduction.md").write_text(md)
+        write_text((out / "table_paper_reproduction.md"), md)
         sections.append(("The paper's model against our reference, beside the paper's e against Ansys", md))
         listing.append("| `table_paper_reproduction.md` | II-IV | paper mu = 0.7 | exact |")
     sections.append(("Figures", "\n".join(f"![{f}]({f})" for f in figures)))

@@ -100,6 +100,7 @@ class DiskCache:
     def __init__(self, directory: str | Path | None):
         self.dir = None if directory is None else Path(directory)
         self._why_abandoned = ""
+        self.unwritable = False  # a write failed (a full disk, a read-only folder): the run goes on uncached
         if self.dir is not None:
             if self.dir.exists() and not self.dir.is_dir():
                 raise CacheDirError(f"cache directory {self.dir} is a file, not a directory")
@@ -230,6 +231,8 @@ class DiskCache:
         if self.dir is None:
             return True
         path = self.dir / f"{key}.claim"
+        if self.unwritable:
+            return True
         for _ in range(2):
             try:
                 fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
@@ -239,11 +242,25 @@ class DiskCache:
                 log.warning("claim %s taken over: %s", path, self._why_abandoned)
                 path.unlink(missing_ok=True)  # abandoned: take it over
                 continue
-            with os.fdopen(fd, "w") as fh:
-                json.dump({"pid": os.getpid(), "host": socket.gethostname(), "run": "finray",
-                           "started": _process_start(os.getpid())}, fh)
+            except OSError as exc:  # the folder cannot be written: compute it here, uncached
+                self._give_up(exc)
+                return True
+            try:
+                with os.fdopen(fd, "w") as fh:
+                    json.dump({"pid": os.getpid(), "host": socket.gethostname(), "run": "finray",
+                               "started": _process_start(os.getpid())}, fh)
+            except OSError as exc:
+                path.unlink(missing_ok=True)
+                self._give_up(exc)
             return True
         return False
+
+    def _give_up(self, exc: OSError) -> None:
+        """After a write that failed: one warning, then no more writes (the run continues uncached)."""
+        if not self.unwritable:
+            log.warning("cache folder %s cannot be written (%s): the run continues uncached", self.dir,
+                        exc.strerror or exc)
+        self.unwritable = True
 
     def claimed_by_other(self, key: str) -> bool:
         """True while another live finray run holds the claim of ``key``.
@@ -301,16 +318,26 @@ class DiskCache:
             pass
 
     def _write(self, name: str, write) -> None:
-        """Write the entry ``name`` atomically (a temporary file renamed); a folder in its place is removed."""
+        """Write the entry ``name`` atomically (a temporary file renamed); a folder in its place is removed. A
+        write that fails (a full disk, a read-only folder) is one warning, and the run continues uncached."""
         target = self.dir / name
+        if self.unwritable:
+            return
         if target.is_dir() and not target.is_symlink():
             log.warning("cache entry %s is a folder: removed and rewritten", target)
             shutil.rmtree(target, ignore_errors=True)
-        fd, tmp = tempfile.mkstemp(dir=self.dir, suffix=".tmp")
+        try:
+            fd, tmp = tempfile.mkstemp(dir=self.dir, suffix=".tmp")
+        except OSError as exc:
+            self._give_up(exc)
+            return
         try:
             with os.fdopen(fd, "wb") as fh:
                 write(fh)
             os.replace(tmp, self.dir / name)
+        except OSError as exc:  # a full disk or a read-only folder: one warning, the run continues uncached
+            Path(tmp).unlink(missing_ok=True)
+            self._give_up(exc)
         except BaseException:
             Path(tmp).unlink(missing_ok=True)
             raise

@@ -21,16 +21,13 @@ from validation.run import jobs as keys
 from validation.run import reference
 from validation.run.cache import DiskCache
 from validation.run.jobs import ReferenceJob
+from validation.run.scheduler import SchedulerError, probe_scheduler
 
 log = logging.getLogger(__name__)
 
 
 class RunInterrupted(KeyboardInterrupt):
     """Ctrl-C during :meth:`Runner.run`; the message says what was saved to the cache."""
-
-
-class SchedulerError(ValueError):
-    """The Dask scheduler given cannot be used (unreachable, or dask.distributed missing)."""
 
 
 #: Seconds to wait for a Dask scheduler to answer before reporting it unreachable.
@@ -324,8 +321,12 @@ class Runner:
             from distributed import as_completed as dask_completed
         except ImportError:
             raise SchedulerError("--scheduler needs dask.distributed (pip install 'finray[dask]')") from None
+        probe_scheduler(self.scheduler, SCHEDULER_TIMEOUT_S)
         try:
             client = Client(self.scheduler, timeout=SCHEDULER_TIMEOUT_S)
+        except MemoryError:
+            raise SchedulerError(f"{self.scheduler!r} is not a Dask scheduler (its answer is no Dask "
+                                 f"handshake)") from None
         except (OSError, TimeoutError, ValueError, TypeError) as exc:
             why = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
             raise SchedulerError(f"Dask scheduler {self.scheduler!r} is unreachable within "

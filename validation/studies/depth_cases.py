@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from geometry import FinRayDesign
+from geometry.outputs import write_text
 from reference_fem import build_mesh, solve_reference
 from reference_fem.solid3d import extrude, solve_solid3d
 
@@ -209,7 +210,7 @@ def _cached(case: DepthCase, mesh: MeshSpec3D, parts: Path | None, solve: bool =
     rec = solve_case(case, mesh)
     if path is not None:
         path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(rec))
+        write_text(path, json.dumps(rec))
     return rec
 
 
@@ -268,7 +269,7 @@ def build_dataset(out: Path, quick: bool = False, mesh: MeshSpec3D = MeshSpec3D(
             "not_solved": missing,
             "run_wall_time_s": time.perf_counter() - t0}
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(data, indent=1) + "\n")
+    write_text(out, json.dumps(data, indent=1) + "\n")
     return data
 
 

@@ -39,6 +39,7 @@ from corot.control import solve_displacement_control
 from corot.finger import sense
 from corot.spec import DEFAULT
 from geometry.frame import beam_frame
+from geometry.outputs import dumps_strict, write_text
 from reference_fem.contact import (
     make_obstacle,
     place_against,
@@ -358,8 +359,8 @@ def write_table(records: list, out: Path, wall: float, pitch: float) -> Path:
               f"Wall time {wall:.0f} s.", ""]
     lines += [f"![{rec['label']}]({rec['figure']})" for rec in records if rec.get("figure")]
     out = Path(out)
-    (out / "grasp.md").write_text("\n".join(lines) + "\n")
-    (out / "grasp.json").write_text(json.dumps(records, indent=1))
+    write_text((out / "grasp.md"), "\n".join(lines) + "\n")
+    write_text((out / "grasp.json"), dumps_strict(records, indent=1))
     return out / "grasp.md"
 
 

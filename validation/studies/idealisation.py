@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from geometry import FinRayDesign
+from geometry.outputs import save_figure, write_text
 from reference_fem.solid3d.solver import DEFAULT_MAX_ITER as SOLID_MAX_ITER
 from reference_fem.solid3d.solver import DEFAULT_RTOL as SOLID_RTOL
 from reference_fem.solver import DEFAULT_MAX_ITER, DEFAULT_RTOL
@@ -208,7 +209,7 @@ def plot_ratios(results: dict, spots, path) -> None:
         ax.legend(fontsize=7)
     axes[0, 0].set_ylabel("F_3D / F_2D")
     fig.tight_layout()
-    fig.savefig(str(path), dpi=130)
+    save_figure(fig, str(path), dpi=130)
     plt.close(fig)
 
 
@@ -291,7 +292,7 @@ def run_idealisation(out, quick: bool = False, mesh: MeshSpec | None = None, nod
         solved = [sp for sp in spots + others if (sp, "3d") in results]
         plot_ratios(results, solved, fig)
         body = sections + ["## Forces and ratios\n\n" + ratio_table(results, solved)] + list(extra)
-        (out / "idealisation.md").write_text("\n\n".join(body) + "\n")
+        write_text((out / "idealisation.md"), "\n\n".join(body) + "\n")
         return body
 
     stage(spots)
@@ -313,5 +314,5 @@ def run_idealisation(out, quick: bool = False, mesh: MeshSpec | None = None, nod
                 f"(as first solved; cached results count their original time). Study wall time "
                 f"{time.perf_counter() - t0:.0f} s.")
     md = "\n\n".join(body) + "\n"
-    (out / "idealisation.md").write_text(md)
+    write_text((out / "idealisation.md"), md)
     return {"markdown": md, "figure": fig, "converged": all(r.converged for r in results.values())}

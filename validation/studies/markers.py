@@ -36,6 +36,7 @@ from corot.estimate import MarkerEstimator
 from corot.placement import candidate_points
 from geometry import FinRayDesign
 from geometry.depth import DEFAULT_PLANE
+from geometry.outputs import dumps_strict, write_text
 from reference_fem import PadAt, build_mesh, solve_reference
 from reference_fem.problem import pad_system
 from validation.fit.depth_fit import idealisation_note
@@ -329,11 +330,11 @@ def _write(out, results, sigmas, layouts, cases, sol, mesh, model, design, t_ref
         md += ["", "Waypoints the reference did not reach (left out):", ""] + [f"- {u}" for u in unreached]
     md += ["", "Figures: `estimate_finger.png` (the deformed reference with the markers, true and estimated "
            "contacts), `estimate_noise.png` (errors against noise)."]
-    (out / "estimate.md").write_text("\n".join(md) + "\n")
+    write_text((out / "estimate.md"), "\n".join(md) + "\n")
     summary = {f"{p}:{lay}:{n}:{s * 1e3:g}": summarise(select(results, (lay, n), s, p))
                for p in (1, 2) for lay, n in keys for s in sigmas}
-    (out / "estimate.json").write_text(json.dumps({"quick": quick, "summary": summary}, indent=1, default=float))
-    (out / "estimate_frames.json").write_text(json.dumps(results, default=_plain))
+    write_text((out / "estimate.json"), dumps_strict({"quick": quick, "summary": summary}, indent=1, default=float))
+    write_text((out / "estimate_frames.json"), dumps_strict(results, default=_plain))
 
     plot_error_vs_noise(results, sigmas, keys, out / "estimate_noise.png")
     plot_marker_case(mesh, model, design, cases, sol, out / "estimate_finger.png")

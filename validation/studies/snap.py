@@ -27,6 +27,7 @@ import corot
 from corot import sense
 from geometry import FinRayDesign
 from geometry.depth import DEFAULT_PLANE
+from geometry.outputs import save_figure, write_text
 from reference_fem import build_mesh, solve_reference
 from validation.fit.depth_fit import idealisation_note
 from validation.report.figures import draw_frame, pyplot
@@ -76,7 +77,7 @@ def _plot_path(nodes, beam_D, beam_F, ref, path) -> None:
     ax.set_title(f"nodes {'+'.join(map(str, nodes))}: the path through its critical points")
     ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=130)
+    save_figure(fig, path, dpi=130)
     plt.close(fig)
 
 
@@ -99,7 +100,7 @@ def _plot_shapes(model, nodes, states, path) -> None:
     fig.suptitle(f"nodes {'+'.join(map(str, nodes))}: reference mesh (grey), beam model (red), undeformed (dashed)",
                  fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    save_figure(fig, path, dpi=120)
     plt.close(fig)
 
 
@@ -139,5 +140,5 @@ def run_snap_study(out, quick: bool = False, cases=CASES, mesh_size: float | Non
         _plot_path(nodes, bD, bF, ref, out / f"snap_{name}_path.png")
         _plot_shapes(model, nodes, [(f"{(d_snap - BEFORE) * 1e3:.2f} mm, before the snap", before.solve.u, ref_before),
                                     ("10 mm, after the snap", beam.solve.u, ref)], out / f"snap_{name}_shapes.png")
-    (out / "snap.md").write_text("\n".join(lines) + "\n")
+    write_text((out / "snap.md"), "\n".join(lines) + "\n")
     return lines
