@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from geometry.inputs import InputError, loads_json, read_text
+from geometry.inputs import InputError, loads_json, read_text, show_path
 
 from .control import solve_path
 from .model import KAPPA, FrameModel, ModelError
@@ -167,10 +167,8 @@ def load_frame(path: str | Path) -> FrameSpec:
         raise ModelError(str(exc)) from None
     try:
         return parse_frame(data)
-    except (TypeError, ValueError) as exc:
-        if isinstance(exc, ModelError):
-            raise
-        raise ModelError(f"frame file {path}: {exc}") from None
+    except (TypeError, ValueError) as exc:  # the file named, whatever the field
+        raise ModelError(f"frame file {show_path(path)}: {exc}") from None
 
 
 def solve_frame(spec: FrameSpec, **kw) -> SolveResult:

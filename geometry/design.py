@@ -56,6 +56,10 @@ _UNITS = {
 }
 
 
+#: The thinnest wall a design may have, as a fraction of its width (0.04 mm on the paper's 40 mm finger).
+MIN_WALL_FRACTION = 1e-3
+
+
 @dataclass(frozen=True)
 class FinRayDesign:
     """A Fin-Ray finger. Defaults are the paper's Table I (force-estimation μ = 0.7).
@@ -120,6 +124,10 @@ class FinRayDesign:
                     f"alpha = {self.alpha:.4g} rad: crossbeam {k} leaves the finger "
                     f"(it meets the back beam at y = {y * 1e3:.3f} mm, outside (0, {self.height * 1e3:.3f}) mm)"
                 )
+        for name in ("h_front", "h_back", "h_cross"):  # thinner than this no mesher resolves the wall
+            if getattr(self, name) < self.width * MIN_WALL_FRACTION:
+                raise DesignError(f"{name} = {getattr(self, name)!r} m is thinner than {MIN_WALL_FRACTION:g} of the "
+                                  f"width ({self.width * MIN_WALL_FRACTION * 1e3:.3g} mm), the limit")
         gap = self.crossbeam_spacing * math.cos(self.alpha)
         for name in ("h_front", "h_back", "h_cross"):
             if getattr(self, name) >= gap:

@@ -141,6 +141,10 @@ FILES = {
                                         "steps": 2}),
 }
 
+FILES["h_front_tiny.json"] = '{"h_front": 1e-7}'
+FILES["design_ok.json"] = "{}"
+FILES["frame_steps_5000_digits.json"] = _frame(steps=1)[:-1].replace('"steps": 1', '"steps": ' + "9" * 5000) + "}"
+
 REF = "reference --node 5 --quick"
 TAB = "tables --out {tmp}/out --cache {tmp}/cache --no-progress"
 CAL = "calibrate --cache {tmp}/cache --no-progress"
@@ -346,6 +350,39 @@ CLI = [
     ("", 2, "required: command"),
     ("bend --node 5", 2, "invalid choice: 'bend'"),
     ("sense --node 5 --disp 2mm --colour red", 2, "unrecognized arguments: --colour"),
+    # --- issue #33: an option the chosen mode ignores is refused; sizes bounded by the finger's own scale
+    ("reference --node 5 --disp 1mm --quick --layers 4", 2, "--layers 4"),
+    ("grasp --quick --object plate --radius abc", 2, "--radius abc: a plate has no radius"),
+    ("grasp --quick --object plate --radius 5mm", 2, "a plate has no radius"),
+    ("grasp --quick --radius 1e9", 2, "--radius 1e9 must lie in 0.1..800 mm"),
+    ("grasp --quick --radius 0.01mm", 2, "--radius 0.01mm"),
+    ("grasp --quick --radius abc", 2, "--radius"),
+    ("grasp --quick --indent 30mm", 2, "--indent 30mm must lie in (0, 20) mm"),
+    ("grasp --quick --indent abc", 2, "--indent"),
+    ("grasp --quick --node=-2", 2, "--node -2 must lie in (0, 10]"),
+    ("grasp --quick --node 11", 2, "--node 11"),
+    ("grasp --quick --node abc", 2, "--node must be a number, got 'abc'"),
+    ("grasp --quick --height 90mm", 2, "--height 90mm must lie in (0, 80 mm]"),
+    ("grasp --quick --mu nan", 2, "--mu must be a finite number"),
+    ("grasp --quick --mu 3", 2, "--mu 3 must lie in 0..2"),
+    ("grasp --out {tmp}/g --indent abc", 2, "it takes no --indent"),
+    ("grasp --out {tmp}/g --json --object box", 2, "--object, --json"),
+    ("calibrate --no-progress --design {design_ok.json} --cases {cases_user.json}", 2, "--cases"),
+    ("calibrate --no-progress --design {design_ok.json} --fit-E", 2, "--fit-E"),
+    ("calibrate --no-progress --family --cases {cases_user.json}", 2, "--cases"),
+    ("estimate-validate --out {tmp}/ev --seed 99999999999999999999", 2, "--seed"),
+    ("estimate-validate --out {tmp}/ev --seed -1", 2, "--seed must be at least 0"),
+    ("reference --node 5 --disp 1mm --quick --design {h_front_tiny.json}", 2, "h_front"),
+    ("solve {frame_steps_5000_digits.json}", 2, "frame_steps_5000_digits.json"),
+    ("tables --out '' --no-progress", 2, "--out ''"),
+    ("snap --out '' --quick", 2, "--out ''"),
+    ("designs --out '' --no-progress", 2, "--out ''"),
+    ("idealisation --out '' --quick", 2, "--out ''"),
+    ("estimate-validate --out '' --quick", 2, "--out ''"),
+    ("grasp --out ''", 2, "--out ''"),
+    ("sense --node 5 --disp 2mm --plot ''", 2, "--plot ''"),
+    ("estimate --place 6 --layout ''", 2, "--layout ''"),
+    ("calibrate --no-progress --write ''", 2, "--write ''"),
 ]
 
 

@@ -18,7 +18,8 @@ def register(sub) -> None:
     p.add_argument("--quick", action="store_true", help="the quick mesh, fewer cases, noise levels and trials")
     p.add_argument("--trials", type=Count("--trials", 1, 10_000), default=None,
                    help="noisy frames per case and noise level, 1..10000")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=Count("--seed", 0, 2**32 - 1), default=0,
+                   help="the noise's random seed, 0..4294967295 (default 0)")
     p.set_defaults(func=_run)
 
 

@@ -129,6 +129,10 @@ def run_calibrate(args) -> int:
     if args.family and args.design:
         raise ValueError("give --family (fit on a design file's training designs) or --design FILE (one design), "
                          "not both")
+    for mode, given in (("--family", args.family), ("--design FILE", args.design)):
+        ignored = [o for o, v in (("--cases", args.cases), ("--fit-E", args.fit_E)) if v]
+        if given and ignored:  # that mode fits the joint rule on its own cases, E held
+            raise ValueError(f"calibrate {mode} fits the joint rule on its own cases: it takes no {', '.join(ignored)}")
     config = run_config(args)
     if args.family:
         return run_calibrate_family(args, config)
