@@ -282,3 +282,69 @@ SMOKE_ELSEWHERE = {
     "designs": ("test_design_family", "test_held_out_gate_on_the_quick_mesh"),
     "grasp": ("test_grasp_gate", "test_grasp_cli_runs_and_converges"),
 }
+
+# ====================================================================== issue #33: a hostile new user's classes
+# ------------------------------------------------------------------ 12. outputs are transactions
+#: Every output file option in a run that fails after its pre-check ({f} the output, a bad value later on):
+#: the target (an existing file, or a dangling symlink's target) is left exactly as it was.
+FAILED_RUNS = [
+    ("sense --node 5 --disp 0.5 --plot {f}", ".png"),
+    ("push --node 5 --force 1e9 --plot {f}", ".png"),
+    ("reference --node 5 --disp 1mm --quick --layers 4 --plot {f}", ".png"),
+    ("reference --node 5 --disp 1mm --quick --layers 4 --vtu {f}", ".vtu"),
+    ("estimate --place 6 --layout {f} --sigma 0", ".csv"),
+    ("calibrate --no-progress --write {f} --family --design {design.json}", ".json"),
+]
+#: Quick runs that write an output file, with the write made to fail (a full disk): exit 1, the target unchanged.
+FULL_DISK_RUNS = [
+    ("sense --node 5 --disp 2mm --plot {f}", ".png"),
+    ("push --node 5 --force 0.1N --plot {f}", ".png"),
+    ("reference --node 5 --disp 1mm --quick --vtu {f}", ".vtu"),
+    ("reference --node 5 --disp 1mm --quick --plot {f}", ".png"),
+    ("estimate --place 4 --layout {f}", ".csv"),
+]
+#: Outputs that are no regular file: (kind, how it is made); each refused by its pre-check at once.
+NOT_REGULAR = ["fifo", "symlink to /dev/full", "/dev/null", "symlink to a fifo"]
+
+# ------------------------------------------------------------------ 13. streams are bounded
+#: (command line, stdin, the line number the error names): a line over the limit, no newline.
+LONG_LINES = [
+    ("sense --node 5 --stream", "{long}", "line 1"),
+    ("sense --node 5 --stream", "[0.001]\n{long}", "line 2"),
+    ("estimate --markers {markers.csv} --stream", "{long}", "line 1"),
+    ("estimate --markers {markers.csv} --stream", "{frame_line}\n\n{long}\n{frame_line}\n", "line 3"),
+]
+#: --stream commands with stdin closed (``<&-``): one line, exit 2.
+CLOSED_STDIN = ["sense --node 5 --stream", "estimate --markers {markers.csv} --stream"]
+#: Strings where a stream takes numbers: an error line each, exit 2.
+STRING_STREAM = [
+    ("sense --node 5 --stream", '["0.001"]'),
+    ("sense --node 5 --stream", '{"disp_m": ["0.001"]}'),
+    ("estimate --markers {markers.csv} --stream", "{string_frame_line}"),
+    ("estimate --markers {markers.csv} --stream", "{string_sigma_frame_line}"),
+]
+
+# ------------------------------------------------------------------ 14. exit codes by cause, whatever stderr is
+#: Bad input, run with stderr closed, full or None: exit 2 all the same.
+BAD_WITH_BROKEN_STDERR = [
+    "push --node 5 --force 1e9",
+    "sense --node 5 --disp abc",
+    "reference --node 5 --disp 1mm --quick --layers 4",
+    "grasp --quick --node=-2",
+    "estimate --markers {tmp}/missing.csv",
+]
+BROKEN_STDERRS = ["full", "closed", "none"]
+
+# ------------------------------------------------------------------ 15. strict JSON from every --json output
+#: Every quick --json (or --stream) output: (command line, stdin), parsed with a strict parser.
+JSON_OUTPUTS = [
+    ("sense --node 5 --disp 2mm --json", None),
+    ("sense --node 9 --disp 10mm --json", None),  # a snap on the way: critical points in the record
+    ("push --node 5 --force 0.1N --json", None),
+    ("solve {frame.json} --json", None),
+    ("estimate --markers {markers.csv} --json", None),
+    ("push --node 9 --force 0.5N --json", None),
+    ("sense --node 5 --stream", "[0.002]\n[0.5]\n[0.003]\n"),
+    ("estimate --markers {markers.csv} --stream", "{frame_line}\n{huge_frame_line}\n"),
+    ("reference --node 5 --disp 1mm --quick --json", None),
+]

@@ -125,6 +125,9 @@ LINES = {
     "sigma_true_frame_line": json.dumps({"disp_mm": _PAIRS, "sigma_mm": True}),
     "sigma_tiny_frame_line": json.dumps({"disp_mm": _PAIRS, "sigma_mm": 1e-300}),
     "huge_frame_line": json.dumps({"disp_mm": [[1e300, 0.0]] * N_MARKERS}),
+    "string_frame_line": json.dumps({"disp_mm": [["0.01", "0"]] * N_MARKERS}),
+    "string_sigma_frame_line": json.dumps({"disp_mm": _PAIRS, "sigma_mm": "0.05"}),
+    "long": "1" * (2**20 + 10),  # over the stream's line limit, no newline
 }
 
 
@@ -541,3 +544,194 @@ def test_the_battery_has_at_least_250_cases():
          + len(C.ABANDONED_CLAIMS) + 2 + len(C.CACHE_COMMANDS) + 1 + len(C.ASCII_COMMANDS) + 1 + len(C.FOREIGN) + 1
          + len(C.SMOKE))
     assert n >= 250
+
+
+# ====================================================================== 12. outputs are transactions (issue #33)
+def _targets(tmp_path, ext):
+    """An existing file, and a dangling symlink (with where it points): the two kinds of target a run must keep."""
+    old = tmp_path / f"old{ext}"
+    old.write_bytes(b"the user's file")
+    link = tmp_path / f"link{ext}"
+    link.symlink_to(tmp_path / f"pointed{ext}")
+    return old, link
+
+
+@pytest.mark.parametrize("line, ext", C.FAILED_RUNS)
+def test_a_failed_run_leaves_every_output_as_it_was(capsys, files, tmp_path, line, ext):
+    old, link = _targets(tmp_path, ext)
+    for target in (old, link):
+        code, out, err = _run(capsys, _argv(line, files, f=str(target)))
+        assert_bad_input(code, out, err)
+    assert old.read_bytes() == b"the user's file" and link.is_symlink()
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([old.name, link.name])  # nothing created
+
+
+@pytest.mark.parametrize("line, ext", C.FULL_DISK_RUNS)
+def test_a_full_disk_is_exit_1_and_the_file_unchanged(capsys, monkeypatch, files, tmp_path, line, ext):
+    from geometry import outputs
+
+    old, _ = _targets(tmp_path, ext)
+
+    def full(src, dst):  # the disk fills as the output is completed
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(outputs.os, "replace", full)
+    code, out, err = _run(capsys, _argv(line, files, f=str(old)))
+    assert code == 1 and _one_line(err) and "No space left" in err and "Traceback" not in err, (code, err)
+    assert old.read_bytes() == b"the user's file"
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([old.name, f"link{ext}"])  # no partial file
+
+
+def _not_regular(tmp_path, kind, ext):
+    if kind == "/dev/null":
+        return "/dev/null"
+    p = tmp_path / f"x{ext}"
+    if kind == "fifo":
+        os.mkfifo(p)
+    elif kind == "symlink to a fifo":
+        os.mkfifo(tmp_path / "fifo")
+        p.symlink_to(tmp_path / "fifo")
+    else:
+        p.symlink_to("/dev/full")
+    return str(p)
+
+
+@pytest.mark.parametrize("kind", C.NOT_REGULAR)
+@pytest.mark.parametrize("line, ext", C.OUTPUT_FILES + [("estimate --place 4 --layout {f}", ".csv")])
+def test_an_output_that_is_no_regular_file_is_refused_at_once(capsys, files, tmp_path, line, ext, kind):
+    option = next(w for w in line.split() if w.startswith("--") and "{f}" in line.split(w, 1)[1][:5])
+    t0 = time.perf_counter()
+    code, out, err = _run(capsys, _argv(line, files, f=_not_regular(tmp_path, kind, ext)))
+    assert_bad_input(code, out, err, option)
+    assert ("regular file" in err or kind == "/dev/null") and time.perf_counter() - t0 < 10  # never opened
+
+
+# ====================================================================== 13. streams are bounded (issue #33)
+@pytest.mark.parametrize("line, stdin, where", C.LONG_LINES)
+def test_a_stream_line_over_the_limit_is_refused_with_its_number(capsys, files, line, stdin, where):
+    code, out, err = _run(capsys, _argv(line, files), stdin=_fill(stdin, files))
+    assert_stream_bad_line(code, out, err)
+    last = json.loads(out.splitlines()[-1])
+    assert where in last["error"] and "limit" in last["error"]
+
+
+@pytest.mark.parametrize("line", C.CLOSED_STDIN)
+def test_a_closed_stdin_is_one_line(capsys, monkeypatch, files, line):
+    old = sys.stdin
+    monkeypatch.setattr(sys, "stdin", None)  # what Python makes of a closed fd 0 (<&-)
+    try:
+        code = main(_argv(line, files))
+    finally:
+        sys.stdin = old
+    out, err = capsys.readouterr()
+    assert_bad_input(code, out, err, "stdin is closed")
+
+
+@pytest.mark.parametrize("line, bad", C.STRING_STREAM)
+def test_a_string_is_never_a_number_in_a_stream(capsys, files, line, bad):
+    assert_stream_bad_line(*_run(capsys, _argv(line, files), stdin=_fill(bad, files) + "\n"))
+
+
+# ====================================================================== 14. exit codes by cause (issue #33)
+@pytest.mark.parametrize("kind", C.BROKEN_STDERRS)
+@pytest.mark.parametrize("line", C.BAD_WITH_BROKEN_STDERR)
+def test_bad_input_is_exit_2_whatever_stderr_is(capsys, monkeypatch, files, line, kind):
+    monkeypatch.setattr(sys, "stderr", None if kind == "none" else _Broken(kind))
+    assert main(_argv(line, files)) == 2
+
+
+def test_a_cache_that_cannot_be_written_is_one_warning_and_the_run_goes_on(tmp_path, monkeypatch, caplog):
+    from validation.records import ReferenceOutcome
+
+    store = cache.DiskCache(tmp_path)
+
+    def full(*a, **k):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(cache.tempfile, "mkstemp", full)
+    monkeypatch.setattr(cache.os, "open", full)
+    value = ReferenceOutcome([[0.3]], [[1e-3]], True, "ok", n_reached=1)
+    for key in ("a", "b", "c"):
+        assert store.claim(key)  # computed here, uncached
+        store.put(key, value)
+        assert store.get(key) is None
+    warned = [r for r in caplog.records if "continues uncached" in r.getMessage()]
+    assert len(warned) == 1 and "No space left" in warned[0].getMessage()
+
+
+# ====================================================================== 15. strict JSON (issue #33)
+@pytest.mark.parametrize("line, stdin", C.JSON_OUTPUTS)
+def test_every_json_output_parses_strictly(capsys, files, line, stdin):
+    from geometry.outputs import loads_strict
+
+    code, out, err = _run(capsys, _argv(line, files), stdin=_fill(stdin, files) if stdin else None)
+    assert code in (0, 1, 2) and "Traceback" not in err, err
+    rows = [out] if "--stream" not in line else out.splitlines()
+    assert rows and all(loads_strict(r) is not None for r in rows)  # NaN, Infinity refused
+
+
+# ====================================================================== 16. a scheduler that is none (issue #33)
+def _listener(answer: bytes | None):
+    srv = socket.socket()
+    srv.bind(("127.0.0.1", 0))
+    srv.listen(4)
+    held = []
+
+    def serve():
+        while True:
+            try:
+                conn, _ = srv.accept()
+            except OSError:
+                return
+            held.append(conn)
+            if answer is not None:
+                conn.sendall(answer)
+
+    threading.Thread(target=serve, daemon=True).start()
+    return srv, held
+
+
+@pytest.mark.parametrize("answer, word", [(None, "does not answer within 1 s"),
+                                          (b"HTTP/1.1 400 Bad Request\r\n\r\n", "not a Dask scheduler"),
+                                          (b"", "not a Dask scheduler")])
+def test_a_scheduler_that_is_none_is_named_within_its_timeout(answer, word):
+    from validation.run.scheduler import SchedulerError, probe_scheduler
+
+    srv, held = _listener(answer)
+    if answer == b"":  # accepts, then closes
+        srv.close()
+        srv, held = _listener(None)
+        threading.Timer(0.2, lambda: [c.close() for c in held]).start()
+    address = f"tcp://127.0.0.1:{srv.getsockname()[1]}"
+    t0 = time.perf_counter()
+    try:
+        with pytest.raises(SchedulerError, match=word) as info:
+            probe_scheduler(address, 1.0)
+    finally:
+        srv.close()
+    assert f"--scheduler {address}" in str(info.value) and time.perf_counter() - t0 < 5
+
+
+# ====================================================================== 17. Ctrl-C inside compiled code (issue #33)
+@pytest.mark.slow
+def test_snap_under_ctrl_c_never_dies_of_a_signal(files, tmp_path):
+    # the case of the intermittent exit 139: 50 runs, each interrupted at a spread of moments of its work
+    # (imports, meshing, numba kernels, CHOLMOD factors); each must say so in one line and exit 130
+    import random
+
+    rng = random.Random(33)
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    codes = []
+    for k in range(50):
+        p = subprocess.Popen([sys.executable, "-m", "validation", "snap", "--out", str(tmp_path / f"s{k}"),
+                              "--mesh-size", "1mm", "--case", "9"], stdout=subprocess.DEVNULL,
+                             stderr=subprocess.PIPE, env=env, text=True)
+        try:
+            p.communicate(timeout=rng.uniform(0.5, 8.0))
+        except subprocess.TimeoutExpired:
+            p.send_signal(signal.SIGINT)
+        _, err = p.communicate(timeout=120)
+        codes.append(p.returncode)
+        assert p.returncode in (0, 130), (k, p.returncode, err[-2000:])
+        assert "Traceback" not in err and (p.returncode == 0 or _one_line(err)), err[-2000:]
+    assert codes.count(130) >= 25, codes  # most runs were interrupted mid-way

@@ -7,7 +7,10 @@ of the README is kept:
 - bad input (a usage error, an unreadable, missing or malformed file, an
   option beyond its limit): one line on stderr naming it, exit 2;
 - an output that cannot be written (a full disk, a pipe closed early, a
-  closed stdout): one line, exit :data:`EXIT_OUTPUT`;
+  closed stdout): one line, exit :data:`EXIT_OUTPUT`; an output file is a
+  transaction (``geometry.outputs``: the target is unchanged by a failure);
+- the exit code is the cause's: a stderr that is closed or full drops the
+  line, never changes the code (:class:`_Quiet`);
 - Ctrl-C: one line, exit 130; SIGTERM: one line, exit 143 (claims released
   on the way out, as on Ctrl-C);
 - any other exception that escapes a command: one line naming its type, exit 1
@@ -15,7 +18,8 @@ of the README is kept:
 
 The path options of every command are checked by name before the command
 runs (:data:`INPUT_FILES`, :data:`OUTPUT_FILES`, :data:`OUTPUT_DIRS`): an input
-is read once (``geometry.inputs``), an output must be creatable. Adding an
+is read once (``geometry.inputs``), an output must be creatable (``geometry.outputs``: only ``stat``, a
+FIFO or a device refused). ``--stream`` reads stdin by :func:`stdin_lines` (bounded lines). Adding an
 option of one of these kinds to a command needs only its name in the list.
 """
 
