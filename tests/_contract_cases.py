@@ -339,7 +339,7 @@ BROKEN_STDERRS = ["full", "closed", "none"]
 #: Every quick --json (or --stream) output: (command line, stdin), parsed with a strict parser.
 JSON_OUTPUTS = [
     ("sense --node 5 --disp 2mm --json", None),
-    ("sense --node 9 --disp 10mm --json", None),  # a snap on the way: critical points in the record
+    ("sense --node 5 --node 7 --disp 4mm --disp 2mm --json", None),
     ("push --node 5 --force 0.1N --json", None),
     ("solve {frame.json} --json", None),
     ("estimate --markers {markers.csv} --json", None),
