@@ -157,6 +157,9 @@ def _say(command: str, message: str) -> None:
 
 
 _TERMINATED = [False]  # SIGTERM arrived during this run (a cleanup may re-raise it as another interrupt)
+#: Ctrl-C arrived during this run: an exception that follows it (a module half imported when it came, then
+#: imported again: pybind11's "already registered") is the interruption's, exit 130.
+_INTERRUPTED = [False]
 
 
 @contextlib.contextmanager
@@ -172,11 +175,20 @@ def _signals():
         _TERMINATED[0] = True
         raise Terminated("terminated (SIGTERM)")
 
+    def on_int(signum, frame):  # Python's own, and it remembers: an error a Ctrl-C caused is an interruption
+        _INTERRUPTED[0] = True
+        raise KeyboardInterrupt
+
     old = signal.signal(signal.SIGTERM, on_term)
+    old_int = signal.getsignal(signal.SIGINT)
+    if old_int is signal.default_int_handler:
+        signal.signal(signal.SIGINT, on_int)
     try:
         yield
     finally:
         signal.signal(signal.SIGTERM, old)
+        if old_int is signal.default_int_handler:
+            signal.signal(signal.SIGINT, old_int)
 
 
 def guarded(command: str, run, bad_input) -> int:
@@ -189,7 +201,7 @@ def guarded(command: str, run, bad_input) -> int:
         _say(command, "interrupted (Ctrl-C)")
         return EXIT_INTERRUPTED
     _occupy_closed_fds()
-    _TERMINATED[0] = False
+    _TERMINATED[0] = _INTERRUPTED[0] = False
     out, err = sys.stdout, sys.stderr
     sys.stdout, sys.stderr = _Stream(out, "stdout"), _Quiet(err, "stderr")
     try:
@@ -218,12 +230,12 @@ def guarded(command: str, run, bad_input) -> int:
         _say(command, f"error: {_os_message(exc)}")
         return EXIT_OUTPUT if is_output_failure(exc) else 2
     except Exception as exc:  # noqa: BLE001 - the boundary: one line, never a traceback
+        if _interrupted(exc) or _INTERRUPTED[0] or _TERMINATED[0]:  # Ctrl-C inside a library that wrapped it
+            _say(command, "terminated (SIGTERM)" if _TERMINATED[0] else "interrupted (Ctrl-C)")
+            return EXIT_TERMINATED if _TERMINATED[0] else EXIT_INTERRUPTED
         if isinstance(exc, bad_input()):
             _say(command, f"error: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}")
             return 2
-        if _interrupted(exc):  # Ctrl-C inside a library call that wrapped it (a numba dispatcher: SystemError)
-            _say(command, "interrupted (Ctrl-C)")
-            return EXIT_TERMINATED if _TERMINATED[0] else EXIT_INTERRUPTED
         log.debug("unexpected error", exc_info=True)
         _say(command, f"failed: {type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}")
         return 1
