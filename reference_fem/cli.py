@@ -156,6 +156,7 @@ def run_reference(args) -> int:
     kind = kinds.pop()
     unit = "N" if kind == "force" else "m"
     values = np.array([parse_quantity(v, unit, f"--{kind}") for _, v in loads])
+    _check_loads(design, kind, unit, [v for _, v in loads], values)
     mesh_size = parse_quantity(args.mesh_size, "m", "--mesh-size") if args.mesh_size else None
     if mesh_size is not None and mesh_size <= 0:
         raise ValueError(f"--mesh-size must be a positive length (m), got {args.mesh_size}")
@@ -205,6 +206,21 @@ def run_reference(args) -> int:
         print(f"finray: no valid solution: {res.strain_message()}", file=sys.stderr)
         return 1
     return 0 if res.converged else 1
+
+
+def _check_loads(design, kind: str, unit: str, typed, values) -> None:
+    """ValueError naming ``--disp``/``--force`` and the value as typed beyond the solver's limit
+    (``reference_fem.solver.load_limits``), before the mesh is built."""
+    from .solver import MAX_FORCE_EBH
+
+    if unit == "m":
+        limit, why = float(design.width), "the finger's width (the pad would cross the back beam)"
+    else:
+        limit = MAX_FORCE_EBH * design.E * design.b * min(design.h_front, design.h_back, design.h_cross)
+        why = "E·b·h of the thinnest wall (a force that would double the wall's length)"
+    for text, v in zip(typed, values):
+        if abs(v) > limit:
+            raise ValueError(f"--{kind} {str(text)[:40]} is beyond {limit:g} {unit}, {why}")
 
 
 def _solve_3d(args, mesh, nodes, kind, values):

@@ -175,6 +175,16 @@ NAMES = [
     ("solve {frame_E_1M_digits.json}", "'E'"),
     ("estimate --markers {markers_latin1.csv}", "not UTF-8"),
     ("sense --node 5 --disp 2mm --design {latin1.json}", "not UTF-8"),
+    # issue #33: the value as typed, with its unit, never a derived quantity
+    ("sense --node 5 --disp 50mm", "--disp 50mm is beyond"),
+    ("push --node 5 --force 2kN", "--force 2kN is beyond"),
+    ("grasp --quick --node=-2", "--node -2"),
+    ("grasp --quick --height 0.2", "--height 0.2 must"),
+    ("grasp --quick --indent 25mm --indent 2mm", "--indent 25mm"),
+    ("reference --node 5 --disp 1mm --quick --layers 3", "--layers 3"),
+    ("reference --node 5 --disp 50mm --quick", "--disp 50mm is beyond 0.04 m"),
+    ("reference --node 5 --force 1e9 --quick", "--force 1e9 is beyond"),
+    ("estimate-validate --out {tmp}/en --seed 12345678901234567890", "--seed"),
 ]
 
 # ------------------------------------------------------------------ 6. strict parsing, one rule per field

@@ -128,12 +128,13 @@ def _pairs(args, values, unit, name):
     if len(args.node) != len(values):
         raise CliError(f"give one {name} per --node ({len(args.node)} nodes, {len(values)} values)")
     out = np.array([parse_quantity(v, unit, f"--{name}") for v in values])
-    return check_load(out, unit, f"--{name}", load_design(args.design))
+    return check_load(out, unit, f"--{name}", load_design(args.design), typed=values)
 
 
-def check_load(out, unit: str, name: str, design):
+def check_load(out, unit: str, name: str, design, typed=None):
     """``out`` (pushes [m] or forces [N]) as an array if each lies within what the finger can take: the one
-    rule of ``--disp``/``--force`` and of every ``--stream`` sample; CliError naming ``name`` otherwise."""
+    rule of ``--disp``/``--force`` and of every ``--stream`` sample; CliError naming ``name`` and the value as
+    the user typed it (``typed``, else in SI) otherwise."""
     import numpy as np
 
     out = np.asarray(out, dtype=float)
@@ -146,8 +147,9 @@ def check_load(out, unit: str, name: str, design):
         what = "E·b·h of the thinnest wall (it would stretch that wall to twice its length)"
     big = np.abs(out) > limit
     if big.any():
-        v = out[np.argmax(big)]
-        raise CliError(f"{name} {v:g} {unit} is beyond {limit:g} {unit}, {what}")
+        i = int(np.argmax(big))
+        shown = f"{out[i]:g} {unit}" if typed is None else str(typed[i])[:40]
+        raise CliError(f"{name} {shown} is beyond {limit:g} {unit}, {what}")
     return out
 
 

@@ -160,6 +160,8 @@ _TERMINATED = [False]  # SIGTERM arrived during this run (a cleanup may re-raise
 #: Ctrl-C arrived during this run: an exception that follows it (a module half imported when it came, then
 #: imported again: pybind11's "already registered") is the interruption's, exit 130.
 _INTERRUPTED = [False]
+_LOST = [0]  # the signal of a KeyboardInterrupt raised inside a finalizer (Python drops those), 0 if none
+_ACTIVE = [False]  # the guard's handlers are in force
 
 
 @contextlib.contextmanager
@@ -179,6 +181,22 @@ def _signals():
         _INTERRUPTED[0] = True
         raise KeyboardInterrupt
 
+    main_id = threading.main_thread().ident
+
+    def again(sig):
+        if _LOST[0] and _ACTIVE[0]:
+            signal.pthread_kill(main_id, sig)
+
+    def lost(hook):  # a signal that landed in a finalizer (the GC's): not printed and lost, but sent again once
+        if issubclass(hook.exc_type, KeyboardInterrupt):  # the finalizer has returned, and remembered (exit 130)
+            sig = signal.SIGTERM if issubclass(hook.exc_type, Terminated) else signal.SIGINT
+            _LOST[0] = sig
+            threading.Timer(0.05, again, (sig,)).start()
+        else:
+            old_hook(hook)
+
+    old_hook, sys.unraisablehook = sys.unraisablehook, lost
+    _ACTIVE[0] = True
     old = signal.signal(signal.SIGTERM, on_term)
     old_int = signal.getsignal(signal.SIGINT)
     if old_int is signal.default_int_handler:
@@ -186,6 +204,8 @@ def _signals():
     try:
         yield
     finally:
+        _ACTIVE[0] = False
+        sys.unraisablehook = old_hook
         signal.signal(signal.SIGTERM, old)
         if old_int is signal.default_int_handler:
             signal.signal(signal.SIGINT, old_int)
@@ -202,6 +222,7 @@ def guarded(command: str, run, bad_input) -> int:
         return EXIT_INTERRUPTED
     _occupy_closed_fds()
     _TERMINATED[0] = _INTERRUPTED[0] = False
+    _LOST[0] = 0
     out, err = sys.stdout, sys.stderr
     sys.stdout, sys.stderr = _Stream(out, "stdout"), _Quiet(err, "stderr")
     try:
@@ -209,6 +230,8 @@ def guarded(command: str, run, bad_input) -> int:
             warnings.simplefilter("ignore", RuntimeWarning)  # numpy's: the results carry their own flags
             code = int(run())
             sys.stdout.flush()
+            if _LOST[0]:  # a Ctrl-C or SIGTERM landed in a finalizer and the run went on to its end
+                raise Terminated("terminated (SIGTERM)") if _LOST[0] == signal.SIGTERM else KeyboardInterrupt
             return code
     except OutputError as exc:
         _silence_stdout()
