@@ -166,7 +166,9 @@ _ACTIVE = [False]  # the guard's handlers are in force
 
 @contextlib.contextmanager
 def _signals():
-    """SIGTERM raises :class:`Terminated` in the main thread while the command runs (restored after)."""
+    """While the command runs (restored after): SIGTERM raises :class:`Terminated` in the main thread, Ctrl-C
+    KeyboardInterrupt as Python's own handler does and is remembered (an error it causes is still exit 130),
+    and one that lands in a finalizer (which Python prints and drops) is sent again once it has returned."""
     import threading
 
     if threading.current_thread() is not threading.main_thread():
@@ -191,6 +193,7 @@ def _signals():
         if issubclass(hook.exc_type, KeyboardInterrupt):  # the finalizer has returned, and remembered (exit 130)
             sig = signal.SIGTERM if issubclass(hook.exc_type, Terminated) else signal.SIGINT
             _LOST[0] = sig
+            _TERMINATED[0] = _TERMINATED[0] or sig == signal.SIGTERM
             threading.Timer(0.05, again, (sig,)).start()
         else:
             old_hook(hook)
@@ -250,6 +253,9 @@ def guarded(command: str, run, bad_input) -> int:
     except SystemExit as exc:  # argparse inside a command, or sys.exit
         return int(exc.code or 0) if isinstance(exc.code, (int, type(None))) else 2
     except (OSError, UnicodeError, RecursionError, MemoryError) as exc:
+        if _INTERRUPTED[0] or _TERMINATED[0]:  # what a Ctrl-C or SIGTERM left half done
+            _say(command, "terminated (SIGTERM)" if _TERMINATED[0] else "interrupted (Ctrl-C)")
+            return EXIT_TERMINATED if _TERMINATED[0] else EXIT_INTERRUPTED
         _say(command, f"error: {_os_message(exc)}")
         return EXIT_OUTPUT if is_output_failure(exc) else 2
     except Exception as exc:  # noqa: BLE001 - the boundary: one line, never a traceback
