@@ -116,8 +116,8 @@ def check_output_file(path, option: str, endings=None, stdout_ok: bool = False) 
                 raise ValueError(f"{option} {shown} is {_kind(mode)}, not a regular file: give a file name")
         if _is_pseudo(target):
             raise ValueError(f"{option} {shown}: under /proc, /sys or /dev, not a place for an output file")
-        if not os.access(target.parent, os.W_OK | os.X_OK):
-            raise OSError(errno.EACCES, "Permission denied")
+        if not os.access(target.parent, os.W_OK | os.X_OK) or target.exists() and not os.access(target, os.W_OK):
+            raise OSError(errno.EACCES, "Permission denied")  # a read-only file is not replaced either
     except OSError as exc:
         raise ValueError(f"{option} {shown} cannot be written: {exc.strerror or exc}") from None
 
