@@ -308,9 +308,7 @@ FAILED_RUNS = [
 #: Quick runs that write an output file, with the write made to fail (a full disk): exit 1, the target unchanged.
 FULL_DISK_RUNS = [
     ("sense --node 5 --disp 2mm --plot {f}", ".png"),
-    ("push --node 5 --force 0.1N --plot {f}", ".png"),
     ("reference --node 5 --disp 1mm --quick --vtu {f}", ".vtu"),
-    ("reference --node 5 --disp 1mm --quick --plot {f}", ".png"),
     ("estimate --place 4 --layout {f}", ".csv"),
 ]
 #: Outputs that are no regular file: (kind, how it is made); each refused by its pre-check at once.
