@@ -44,7 +44,8 @@ def _number(text: str, option: str) -> float:
 
 
 def _case(args, design):
-    """The GraspCase of the options, each checked against the finger's own scale, the option named as typed."""
+    """The GraspCase of the options, each checked against the finger's own scale (the bounds of
+    ``validation.studies.grasp.reference_grasp``, before any mesh), the option named as typed."""
     from geometry import parse_quantity
     from validation.studies.grasp import GraspCase
 
@@ -52,16 +53,18 @@ def _case(args, design):
     if args.height is not None and args.node is not None:
         raise ValueError("give --height or --node, not both")
     top = design.height
+    lo, hi = 0.5 * design.crossbeam_spacing, float(design.height - design.R_node)  # the straight front face
     if args.node is not None:
-        node, n_top = _number(args.node, "--node"), top / design.crossbeam_spacing
-        if not 0 < node <= n_top:
-            raise ValueError(f"--node {args.node} must lie in (0, {n_top:g}] (node numbers up the front face; "
-                             f"{n_top:g} is the tip)")
-        height = node * design.crossbeam_spacing
+        node, step = _number(args.node, "--node"), design.crossbeam_spacing
+        if not lo <= node * step <= hi:
+            raise ValueError(f"--node {args.node} must lie in {lo / step:g}..{hi / step:.4g} (node numbers along "
+                             f"the straight front face, {lo * 1e3:g}..{hi * 1e3:.4g} mm)")
+        height = node * step
     elif args.height is not None:
         height = parse_quantity(args.height, "m", "--height")
-        if not 0 < height <= top:
-            raise ValueError(f"--height {args.height} must lie in (0, {top * 1e3:g} mm] (the finger's height)")
+        if not lo <= height <= hi:
+            raise ValueError(f"--height {args.height} must lie in {lo * 1e3:g}..{hi * 1e3:.4g} mm (the straight "
+                             f"front face)")
     else:
         height = 4 * design.crossbeam_spacing
     radius = None
