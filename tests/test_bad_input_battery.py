@@ -554,7 +554,7 @@ def test_bad_api_call(files, call, exc, word):
 def test_the_battery_has_at_least_100_cases_over_every_subcommand():
     commands = {shlex.split(line)[0] for line, _, _ in CLI if line}
     assert commands == {"sense", "push", "solve", "reference", "convergence", "tables", "calibrate", "bend",
-                        "designs"}
+                        "designs", "grasp", "snap", "idealisation", "estimate-validate", "estimate"}
     assert len(CLI) + len(API) >= 100
 
 
