@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from geometry.inputs import InputError, loads_json, read_text
+from geometry.outputs import write_text
 
 __all__ = ["DesignError", "FinRayDesign"]
 
@@ -53,6 +54,10 @@ _UNITS = {
     "R_node": "m",
     "alpha": "rad",
 }
+
+
+#: The thinnest wall a design may have, as a fraction of its width (0.04 mm on the paper's 40 mm finger).
+MIN_WALL_FRACTION = 1e-3
 
 
 @dataclass(frozen=True)
@@ -119,6 +124,10 @@ class FinRayDesign:
                     f"alpha = {self.alpha:.4g} rad: crossbeam {k} leaves the finger "
                     f"(it meets the back beam at y = {y * 1e3:.3f} mm, outside (0, {self.height * 1e3:.3f}) mm)"
                 )
+        for name in ("h_front", "h_back", "h_cross"):  # thinner than this no mesher resolves the wall
+            if getattr(self, name) < self.width * MIN_WALL_FRACTION:
+                raise DesignError(f"{name} = {getattr(self, name)!r} m is thinner than {MIN_WALL_FRACTION:g} of the "
+                                  f"width ({self.width * MIN_WALL_FRACTION * 1e3:.3g} mm), the limit")
         gap = self.crossbeam_spacing * math.cos(self.alpha)
         for name in ("h_front", "h_back", "h_cross"):
             if getattr(self, name) >= gap:
@@ -206,7 +215,7 @@ class FinRayDesign:
 
     def save(self, path: str | Path) -> None:
         """Write the design as JSON (SI units)."""
-        Path(path).write_text(json.dumps(self.to_dict(), indent=2) + "\n")
+        write_text(Path(path), json.dumps(self.to_dict(), indent=2) + "\n")
 
     @classmethod
     def load(cls, path: str | Path) -> "FinRayDesign":

@@ -187,6 +187,16 @@ NAMES = [
     ("solve {frame_E_1M_digits.json}", "'E'"),
     ("estimate --markers {markers_latin1.csv}", "not UTF-8"),
     ("sense --node 5 --disp 2mm --design {latin1.json}", "not UTF-8"),
+    # issue #33: the value as typed, with its unit, never a derived quantity
+    ("sense --node 5 --disp 50mm", "--disp 50mm is beyond"),
+    ("push --node 5 --force 2kN", "--force 2kN is beyond"),
+    ("grasp --quick --node=-2", "--node -2"),
+    ("grasp --quick --height 0.2", "--height 0.2 must"),
+    ("grasp --quick --indent 25mm --indent 2mm", "--indent 25mm"),
+    ("reference --node 5 --disp 1mm --quick --layers 3", "--layers 3"),
+    ("reference --node 5 --disp 50mm --quick", "--disp 50mm is beyond 0.04 m"),
+    ("reference --node 5 --force 1e9 --quick", "--force 1e9 is beyond"),
+    ("estimate-validate --out {tmp}/en --seed 12345678901234567890", "--seed"),
 ]
 
 # ------------------------------------------------------------------ 6. strict parsing, one rule per field
@@ -300,3 +310,67 @@ SMOKE_ELSEWHERE = {
     "camera": ("test_camera_cli", "test_camera_calibrate_writes_a_camera_file"),
     "optimise": ("test_optimise", "test_optimise_cli_quick_writes_the_front"),
 }
+
+# ====================================================================== issue #33: a hostile new user's classes
+# ------------------------------------------------------------------ 12. outputs are transactions
+#: Every output file option in a run that fails after its pre-check ({f} the output, a bad value later on):
+#: the target (an existing file, or a dangling symlink's target) is left exactly as it was.
+FAILED_RUNS = [
+    ("sense --node 5 --disp 0.5 --plot {f}", ".png"),
+    ("push --node 5 --force 1e9 --plot {f}", ".png"),
+    ("reference --node 5 --disp 1mm --quick --layers 4 --plot {f}", ".png"),
+    ("reference --node 5 --disp 1mm --quick --layers 4 --vtu {f}", ".vtu"),
+    ("estimate --place 6 --layout {f} --sigma 0", ".csv"),
+    ("calibrate --no-progress --write {f} --family --design {design.json}", ".json"),
+]
+#: Quick runs that write an output file, with the write made to fail (a full disk): exit 1, the target unchanged.
+FULL_DISK_RUNS = [
+    ("sense --node 5 --disp 2mm --plot {f}", ".png"),
+    ("reference --node 5 --disp 1mm --quick --vtu {f}", ".vtu"),
+    ("estimate --place 4 --layout {f}", ".csv"),
+]
+#: Outputs that are no regular file: (kind, how it is made); each refused by its pre-check at once.
+NOT_REGULAR = ["fifo", "symlink to /dev/full", "/dev/null", "symlink to a fifo"]
+
+# ------------------------------------------------------------------ 13. streams are bounded
+#: (command line, stdin, the line number the error names): a line over the limit, no newline.
+LONG_LINES = [
+    ("sense --node 5 --stream", "{long}", "line 1"),
+    ("sense --node 5 --stream", "[0.001]\n{long}", "line 2"),
+    ("estimate --markers {markers.csv} --stream", "{long}", "line 1"),
+    ("estimate --markers {markers.csv} --stream", "{frame_line}\n\n{long}\n{frame_line}\n", "line 3"),
+]
+#: --stream commands with stdin closed (``<&-``): one line, exit 2.
+CLOSED_STDIN = ["sense --node 5 --stream", "estimate --markers {markers.csv} --stream"]
+#: Strings where a stream takes numbers: an error line each, exit 2.
+STRING_STREAM = [
+    ("sense --node 5 --stream", '["0.001"]'),
+    ("sense --node 5 --stream", '{"disp_m": ["0.001"]}'),
+    ("estimate --markers {markers.csv} --stream", "{string_frame_line}"),
+    ("estimate --markers {markers.csv} --stream", "{string_sigma_frame_line}"),
+]
+
+# ------------------------------------------------------------------ 14. exit codes by cause, whatever stderr is
+#: Bad input, run with stderr closed, full or None: exit 2 all the same.
+BAD_WITH_BROKEN_STDERR = [
+    "push --node 5 --force 1e9",
+    "sense --node 5 --disp abc",
+    "reference --node 5 --disp 1mm --quick --layers 4",
+    "grasp --quick --node=-2",
+    "estimate --markers {tmp}/missing.csv",
+]
+BROKEN_STDERRS = ["full", "closed", "none"]
+
+# ------------------------------------------------------------------ 15. strict JSON from every --json output
+#: Every quick --json (or --stream) output: (command line, stdin), parsed with a strict parser.
+JSON_OUTPUTS = [
+    ("sense --node 5 --disp 2mm --json", None),
+    ("sense --node 5 --node 7 --disp 4mm --disp 2mm --json", None),
+    ("push --node 5 --force 0.1N --json", None),
+    ("solve {frame.json} --json", None),
+    ("estimate --markers {markers.csv} --json", None),
+    ("push --node 9 --force 0.5N --json", None),
+    ("sense --node 5 --stream", "[0.002]\n[0.5]\n[0.003]\n"),
+    ("estimate --markers {markers.csv} --stream", "{frame_line}\n{huge_frame_line}\n"),
+    ("reference --node 5 --disp 1mm --quick --json", None),
+]

@@ -9,11 +9,10 @@ that they start fast. The beam-model options (``--design``, ``--model``,
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 import sys
 
-from validation.cli.guard import CliError, ready
+from validation.cli.guard import CliError, ready, stdin_lines
 
 log = logging.getLogger(__name__)
 
@@ -129,12 +128,13 @@ def _pairs(args, values, unit, name):
     if len(args.node) != len(values):
         raise CliError(f"give one {name} per --node ({len(args.node)} nodes, {len(values)} values)")
     out = np.array([parse_quantity(v, unit, f"--{name}") for v in values])
-    return check_load(out, unit, f"--{name}", load_design(args.design))
+    return check_load(out, unit, f"--{name}", load_design(args.design), typed=values)
 
 
-def check_load(out, unit: str, name: str, design):
+def check_load(out, unit: str, name: str, design, typed=None):
     """``out`` (pushes [m] or forces [N]) as an array if each lies within what the finger can take: the one
-    rule of ``--disp``/``--force`` and of every ``--stream`` sample; CliError naming ``name`` otherwise."""
+    rule of ``--disp``/``--force`` and of every ``--stream`` sample; CliError naming ``name`` and the value as
+    the user typed it (``typed``, else in SI) otherwise."""
     import numpy as np
 
     out = np.asarray(out, dtype=float)
@@ -147,13 +147,15 @@ def check_load(out, unit: str, name: str, design):
         what = "E·b·h of the thinnest wall (it would stretch that wall to twice its length)"
     big = np.abs(out) > limit
     if big.any():
-        v = out[np.argmax(big)]
-        raise CliError(f"{name} {v:g} {unit} is beyond {limit:g} {unit}, {what}")
+        i = int(np.argmax(big))
+        shown = f"{out[i]:g} {unit}" if typed is None else str(typed[i])[:40]
+        raise CliError(f"{name} {shown} is beyond {limit:g} {unit}, {what}")
     return out
 
 
 def run_sense(args) -> int:
     from corot import sense
+    from geometry.outputs import dumps_strict
 
     if args.stream:
         return _run_stream(args)
@@ -171,7 +173,7 @@ def run_sense(args) -> int:
     if args.json:
         out = res.to_json()
         out.update(model_json(model))
-        print(json.dumps(out, indent=2))
+        print(dumps_strict(out, indent=2))
     elif not res.converged:  # no value to print: one line, where and why
         print(f"finray sense: no solution: {res.message}", file=sys.stderr)
     else:
@@ -202,6 +204,7 @@ def exit_code(converged: bool, strain) -> int:
 
 def run_push(args) -> int:
     from corot import push
+    from geometry.outputs import dumps_strict
 
     model = beam_model(args)
     forces = _pairs(args, args.force, "N", "force")
@@ -214,7 +217,7 @@ def run_push(args) -> int:
     if args.json:
         out = res.to_json()
         out.update(model_json(model))
-        print(json.dumps(out, indent=2))
+        print(dumps_strict(out, indent=2))
     else:
         print(f"model: {model.description}")
         print(f"{'node':>4} {'force [N]':>10} {'ux [mm]':>10} {'uy [mm]':>10}")
@@ -249,6 +252,7 @@ def _run_stream(args) -> int:
     """``sense --stream``: one JSON line of forces and flags per stdin line; exit 2 if a line was bad, 1 if a
     sample did not converge or lies beyond the model's validity (its ``strain``)."""
     from corot import ModelError, Sensor
+    from geometry.outputs import dumps_strict
 
     if args.disp:
         raise CliError("--stream reads the displacements from stdin: leave out --disp")
@@ -258,7 +262,10 @@ def _run_stream(args) -> int:
     sensor = Sensor(model, args.node, contact=args.contact, backend=backend_of(args, stream=True), **kw)
     code = 0
     ready("stdin")
-    for k, line in enumerate(sys.stdin, start=1):
+    for k, line, too_long in stdin_lines():
+        if too_long:
+            sys.stdout.write(dumps_strict({"sample": k, "error": too_long, "converged": False}) + "\n")
+            return 2
         if not line.strip():
             continue
         ready(f"sample {k}")
@@ -270,13 +277,14 @@ def _run_stream(args) -> int:
             out = {"sample": k, "error": str(exc), "converged": False}
             code = 2
         out["sample"] = k
-        sys.stdout.write(json.dumps(out) + "\n")
+        sys.stdout.write(dumps_strict(out) + "\n")
         sys.stdout.flush()
     return code
 
 
 def run_solve(args) -> int:
     from corot import load_frame, solve_frame
+    from geometry.outputs import dumps_strict
 
     spec = load_frame(args.frame)
     ready("solve")
@@ -284,7 +292,7 @@ def run_solve(args) -> int:
     disp = res.u.reshape(-1, 3)
     reac = res.F_ext.reshape(-1, 3).copy()
     if args.json:
-        print(json.dumps({
+        print(dumps_strict({
             "converged": bool(res.converged),
             "message": res.message,
             "displacements": disp.tolist(),

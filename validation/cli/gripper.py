@@ -26,6 +26,21 @@ def add_gripper_options(p) -> None:
     p.add_argument("--full", action="store_true", help="with --out: the whole study grid (long)")
 
 
+def _friction(text) -> float:
+    """``--mu`` as typed: a finite Coulomb coefficient in 0..2 (default 0); ValueError naming it otherwise."""
+    import math
+
+    if text is None:
+        return 0.0
+    try:
+        mu = float(text)
+    except ValueError:
+        raise ValueError(f"--mu must be a number, got {str(text)[:40]!r}") from None
+    if not (math.isfinite(mu) and 0 <= mu <= 2):
+        raise ValueError(f"--mu {text} must lie in 0..2 (a Coulomb friction coefficient)")
+    return mu
+
+
 def _setup(args):
     from geometry import FinRayDesign, parse_quantity
     from geometry.gripper import GraspSetup, touching_gripper
@@ -38,9 +53,10 @@ def _setup(args):
         if len(parts) != 2:
             raise ValueError(f"--size must be two lengths A,B (e.g. 12mm,20mm), got {args.size!r}")
         size = tuple(parse_quantity(v, "m", "--size") for v in parts)
-    if args.object == "cylinder" and radius is None:
+    shape = args.object or "cylinder"
+    if shape == "cylinder" and radius is None:
         radius = 20e-3
-    ob = make_object(args.object, radius, size)
+    ob = make_object(shape, radius, size)
     height = parse_quantity(args.height, "m", "--height") if args.height else 0.04
     strokes = tuple(parse_quantity(v, "m", "--stroke") for v in (args.stroke or ["2mm", "4mm", "6mm"]))
     if any(not 0 < v <= 0.012 for v in strokes):
@@ -50,7 +66,7 @@ def _setup(args):
         raise ValueError(f"--pull must lie in [0, 20] mm, got {args.pull}")
     weight = parse_quantity(args.weight, "N", "--weight") if args.weight is not None else 0.0
     design = FinRayDesign.load(args.design) if args.design else FinRayDesign()
-    return GraspSetup(ob, height, tuple(sorted(strokes)), mu_f=args.mu, pull_m=pull, weight_N=weight,
+    return GraspSetup(ob, height, tuple(sorted(strokes)), mu_f=_friction(args.mu), pull_m=pull, weight_N=weight,
                       gripper=touching_gripper(ob, design))
 
 
