@@ -26,15 +26,14 @@ The camera file (JSON, :func:`save_camera`, :func:`load_camera`)::
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, replace
-from pathlib import Path
 
 import numpy as np
 
 from corot.model import ModelError
 from geometry.inputs import InputError, loads_json, read_text
+from geometry.outputs import write_json
 
 __all__ = ["Camera", "load_camera", "save_camera", "rodrigues", "CAMERA_FORMAT"]
 
@@ -201,7 +200,7 @@ class Camera:
 
 
 def save_camera(camera: Camera, path) -> None:
-    Path(path).write_text(json.dumps(camera.to_json(), indent=2) + "\n", encoding="utf-8")
+    write_json(path, camera.to_json(), indent=2)
 
 
 def load_camera(path) -> Camera:

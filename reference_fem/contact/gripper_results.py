@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from geometry.obstacles import Pose
+from geometry.outputs import save_figure
 
 __all__ = ["GripperResult", "finger_summary", "write_gripper_vtu", "plot_gripper"]
 
@@ -243,5 +244,5 @@ def plot_gripper(res: GripperResult, path, j: int = -1) -> None:
         title += f", pull {w['pull_m'] * 1e3:.3g} mm, P = {w['pull_force_N']:.3f} N"
     bx.set_title(title, fontsize=9)
     fig.tight_layout()
-    fig.savefig(str(path), dpi=130)
+    save_figure(fig, path, dpi=130)
     plt.close(fig)

@@ -9,6 +9,7 @@ import numpy as np
 
 from validation.optimise.grip import GRIP_MODELS, object_pose
 from validation.report.figures import draw_frame, pyplot
+from geometry.outputs import save_figure
 
 __all__ = ["plot_front", "plot_shapes", "UNITS"]
 
@@ -54,7 +55,7 @@ def plot_front(run, checks, path) -> None:
     ax.set_title(f"{run.question.task.label()}", fontsize=9)
     ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=130)
+    save_figure(fig, path, dpi=130)
     plt.close(fig)
 
 
@@ -81,5 +82,5 @@ def plot_shapes(items, question, spec, path) -> None:
         ax.set_xlabel("x [mm]")
     axes[0][0].set_ylabel("y [mm]")
     fig.tight_layout()
-    fig.savefig(path, dpi=130)
+    save_figure(fig, path, dpi=130)
     plt.close(fig)

@@ -15,7 +15,6 @@ against the continuum reference (:func:`validation.optimise.checks.check_designs
 from __future__ import annotations
 
 import csv
-import json
 import logging
 import os
 from pathlib import Path
@@ -28,6 +27,7 @@ from validation.optimise.figures import UNITS, plot_front, plot_shapes
 from validation.optimise.objectives import objective_vector
 from validation.optimise.report import report_text
 from validation.optimise.study import gains, optimise
+from geometry.outputs import open_text, write_json, write_text
 
 __all__ = ["run_and_report", "chosen_three", "design_label"]
 
@@ -115,19 +115,19 @@ def _write(run, items, checks, g, spec, out: Path, quick: bool) -> dict:
     for (label, design, ev), chk in zip(items, checks):
         design.save(out / "designs" / f"{label}.json")
         rows.append(_row(label, ev, chk, run.question, run.box.names))
-    with open(out / "front.csv", "w", newline="") as fh:
+    with open_text(out / "front.csv", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
     table = _table_md(rows, run.question)
-    (out / "front.md").write_text(table + "\n")
+    write_text(out / "front.md", table + "\n")
     plot_front(run, checks, out / "pareto_front.png")
     three = [items[p] for p in chosen_three(run)]
     plot_shapes([(lab, d) for lab, d, _ in three], run.question, spec, out / "shapes.png")
     by_label = {c.label: c for c in checks}
     summary = _summary(run, rows, checks, g, by_label, [lab for lab, _, _ in three], quick)
-    (out / "front.json").write_text(json.dumps(summary, indent=1, allow_nan=False) + "\n")
-    (out / "report.md").write_text(report_text(run, summary, table))
+    write_json(out / "front.json", summary, indent=1)
+    write_text(out / "report.md", report_text(run, summary, table))
     return summary
 
 

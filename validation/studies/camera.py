@@ -18,8 +18,6 @@ noise and with Gaussian noise of the camera's measured plane error per component
 
 from __future__ import annotations
 
-import hashlib
-import json
 from dataclasses import asdict
 from pathlib import Path
 
@@ -28,7 +26,7 @@ import numpy as np
 from corot.camera.calibrate import Board, calibrate, plane_axes, plane_pose
 from corot.camera.pipeline import See
 from corot.estimate import MarkerEstimator
-from validation.run.jobs import code_version
+from validation.run.jobs import record_key
 from validation.studies.camera_render import (NOISY, SceneMaker, board_in_plane, board_poses, occluder_disc,
                                              render_board,
                                              render_finger, true_camera)
@@ -86,8 +84,7 @@ def pad_reference(mesh, height_m: float, pushes_m, cache_dir=None) -> dict:
 def grasp_reference(design, mesh, case: GraspCase, cache_dir=None) -> dict:
     """The reference grasp's fields, normal forces and points of action (as :func:`pad_reference`), cached as
     npz under ``cache_dir`` (key: the case, the design, the mesh and the reference's code)."""
-    key = hashlib.sha256(json.dumps({"case": asdict(case), "design": design.to_dict(), "n": mesh.n_vertex,
-                                     "code": code_version(), "v": 1}, sort_keys=True).encode()).hexdigest()[:20]
+    key = record_key({"case": asdict(case), "design": design.to_dict(), "n": mesh.n_vertex, "v": 1}, 20)
     path = None if cache_dir is None else Path(cache_dir) / f"camera-grasp-{key}.npz"
     if path is not None and path.exists():
         with np.load(path) as z:

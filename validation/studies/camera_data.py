@@ -31,6 +31,7 @@ from validation.studies.camera import (PLANE_ORIGIN_MM, calibration_views, grasp
                                        pad_reference, sequence)
 from validation.studies.camera_render import NOISY, SceneMaker, occluder_disc, render_finger, true_camera
 from validation.studies.grasp import GraspCase
+from geometry.outputs import open_text
 
 __all__ = ["write_dataset", "reference_of", "layout_of", "occluder_of"]
 
@@ -92,7 +93,7 @@ def write_dataset(out, size=(640, 480), n_frames: int = 60, case: str = "grasp",
         writer.write(img)
         rows.append((k, f"{F:.6f}", f"{y * 1e3:.4f}", way))
     writer.release()
-    with open(out / "truth.csv", "w", newline="", encoding="utf-8") as f:
+    with open_text(out / "truth.csv", newline="") as f:
         w = csv.writer(f)
         w.writerow(["frame", "F_ref_N", "y_ref_mm", "waypoint"])
         w.writerows(rows)

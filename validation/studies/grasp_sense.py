@@ -14,7 +14,6 @@ displacements with Gaussian noise σ = 0.05 mm (seeded), read one after another 
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +21,7 @@ import numpy as np
 from corot.grasp_reading import GraspReader
 from validation.studies.grasp import GraspCase, evaluate_case
 from validation.studies.grasp_markers import N_MARKERS, SIGMA_M, grasp_layouts
+from geometry.outputs import write_json, write_text
 
 __all__ = ["held_out_cases", "sense_rows", "run_sense_study"]
 
@@ -113,6 +113,6 @@ def run_sense_study(out, design, model, cases=None, n_frames: int = 20, cache_di
             "auto: coverage | auto: models; flags | none: bias / RMS | none: bound | none: coverage | "
             "none: models; flags |", "|" + "---|" * 13]
     lines = [_line(rec, r, p) for rec in records for r, p in zip(rec["sense"], rec["rows"])]
-    (out / "grasp_sense.md").write_text("\n".join(head + lines) + "\n")
-    (out / "grasp_sense.json").write_text(json.dumps(records, indent=1, default=float))
+    write_text(out / "grasp_sense.md", "\n".join(head + lines) + "\n")
+    write_json(out / "grasp_sense.json", records, indent=1, default=float)
     return out / "grasp_sense.md"

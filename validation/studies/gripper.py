@@ -16,8 +16,7 @@ For one :class:`geometry.gripper.GraspSetup` (object, height, strokes, μ_f, pul
 
 from __future__ import annotations
 
-import hashlib
-import json
+import zlib
 import logging
 import math
 import time
@@ -32,7 +31,8 @@ from reference_fem.contact.gripper import solve_gripper
 from reference_fem.contact.gripper_results import plot_gripper, write_gripper_vtu
 from reference_fem.mesh import build_mesh
 from validation.run.cache import DiskCache, default_cache_dir
-from validation.run.jobs import code_version
+from validation.run.jobs import record_key
+from geometry.outputs import write_json, write_text
 
 __all__ = ["make_object", "reference_record", "beam_prediction", "sensor_reading", "compare", "evaluate_setup",
            "study_setups", "run_study", "strict"]
@@ -77,12 +77,11 @@ def make_object(shape: str, radius: float | None = None, size: tuple | None = No
 
 
 def _key(setup: GraspSetup, mesh) -> str:
-    d = {"format": RECORD_FORMAT, "setup": repr(setup), "n_vertex": mesh.n_vertex, "code": code_version()}
-    return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:24]
+    return record_key({"format": RECORD_FORMAT, "setup": repr(setup), "n_vertex": mesh.n_vertex}, 24)
 
 
 def _stem(setup: GraspSetup) -> str:
-    return "gripper_" + hashlib.sha256(repr(setup).encode()).hexdigest()[:10]
+    return f"gripper_{zlib.crc32(repr(setup).encode()):08x}"  # a file name, stable across code versions
 
 
 def reference_record(setup: GraspSetup, mesh, cache_dir=None, out_dir=None, plot=None, vtu=None) -> dict:
@@ -223,6 +222,6 @@ def run_study(out, full: bool = False, quick: bool = True, cache_dir=None, setup
     lines += ["", f"Wall time {time.perf_counter() - t0:.0f} s; reference CPU time {cpu:.0f} s (records from the "
                   "cache cost nothing).", ""]
     lines += [f"![{r['label']}]({r['reference']['figure']})" for r in records if r["reference"].get("figure")]
-    (out / "gripper.md").write_text("\n".join(lines) + "\n")
-    (out / "gripper.json").write_text(json.dumps(strict(records), indent=1, allow_nan=False))
+    write_text(out / "gripper.md", "\n".join(lines) + "\n")
+    write_json(out / "gripper.json", strict(records), indent=1)
     return out / "gripper.md"
