@@ -19,6 +19,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 from corot import Sensor, evaluate, from_design, sense  # noqa: E402
 from corot.path import PathProblem  # noqa: E402
+from corot import PathControls  # noqa: E402
 from geometry import FinRayDesign  # noqa: E402
 
 
@@ -34,7 +35,7 @@ def best_of(fn, repeat=7, number=20):
 
 def sensor_update_time(model, labels, start, backend, n=40, repeat=5) -> float:
     """Best of ``repeat`` passes [s per update]: a Sensor from ``start`` [m] on, 0.1 mm more each update."""
-    sensor = Sensor(model, labels, backend=backend)
+    sensor = Sensor(model, labels, controls=PathControls.of(n_inc=1, backend=backend))
     best = np.inf
     for _ in range(repeat):
         sensor.reset()
@@ -123,15 +124,15 @@ def bench(model):
         print(f"--- backend {backend}")
         for name, labels, D in cases:
             for n_inc in (None, 10):
-                kw = {} if n_inc is None else {"n_inc": n_inc}
-                r = sense(model, labels, D, backend=backend, **kw)
-                best, med = best_of(lambda: sense(model, labels, D, backend=backend, **kw))
+                c = PathControls(n_inc=2 if n_inc is None else n_inc, backend=backend)
+                r = sense(model, labels, D, controls=c)
+                best, med = best_of(lambda: sense(model, labels, D, controls=c))
                 print(f"full solve, {name}, {r.solve.n_inc} increments{' (the default)' if n_inc is None else ''}: "
                       f"best {best * 1e3:6.2f} ms, median {med * 1e3:6.2f} ms "
                       f"({int(r.solve.n_iter.sum())} corrector iterations)")
 
         # a control loop: the measured displacement moves by 0.1 mm per frame
-        prev = sense(model, [5], [6e-3], backend=backend)
+        prev = sense(model, [5], [6e-3], controls=PathControls.of(n_inc=2, backend=backend))
         start = prev
         best = np.inf
         for _ in range(5):
@@ -139,18 +140,17 @@ def bench(model):
             t0 = time.perf_counter()
             iters = 0
             for d in 6e-3 + 1e-4 * np.arange(1, 41):
-                prev = sense(model, [5], [d], n_inc=1, start=prev, backend=backend)
+                prev = sense(model, [5], [d], start=prev, controls=PathControls.of(n_inc=1, backend=backend))
                 iters += int(prev.solve.n_iter.sum())
             best = min(best, (time.perf_counter() - t0) / 40)
         print(f"warm update (sense, start=previous), one node, 0.1 mm per frame: {best * 1e3:6.3f} ms per update "
               f"({iters / 40:.1f} corrector iterations each)")
         best = sensor_update_time(model, [5], [6e-3], backend)
         print(f"warm update (corot.Sensor), one node, 0.1 mm per frame: {best * 1e3:6.3f} ms per update")
-        prev = sense(model, [2, 5, 8], [2e-3, 4e-3, 6e-3], backend=backend)
+        prev = sense(model, [2, 5, 8], [2e-3, 4e-3, 6e-3], controls=PathControls.of(n_inc=2, backend=backend))
         t0 = time.perf_counter()
         for k in range(1, 41):
-            prev = sense(model, [2, 5, 8], [2e-3 + 1e-4 * k, 4e-3 + 1e-4 * k, 6e-3 + 1e-4 * k], n_inc=1, start=prev,
-                         backend=backend)
+            prev = sense(model, [2, 5, 8], [2e-3 + 1e-4 * k, 4e-3 + 1e-4 * k, 6e-3 + 1e-4 * k], start=prev, controls=PathControls.of(n_inc=1, backend=backend))
         dt = (time.perf_counter() - t0) / 40
         print(f"warm update (sense, start=previous), three nodes, 0.1 mm per frame: {dt * 1e3:6.3f} ms per update")
         best = sensor_update_time(model, [2, 5, 8], [2e-3, 4e-3, 6e-3], backend)

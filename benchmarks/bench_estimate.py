@@ -21,7 +21,9 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 from corot import from_design, solve_path  # noqa: E402
 from corot.estimate import MarkerEstimator  # noqa: E402
+from corot.spec import Finger  # noqa: E402
 from corot.markers import MarkerSet, marker_kinematics  # noqa: E402
+from corot import Loading, PathControls, WarmStart  # noqa: E402
 from geometry import FinRayDesign  # noqa: E402
 
 
@@ -30,7 +32,7 @@ def frames(model, est, rng, sigma=0.05e-3):
     out, u, F0 = [], None, None
     for f in force:
         F1, _ = est._loads(np.array([f, 36.5]), 1)
-        res = solve_path(model, loads=F1, loads0=F0, u0=u, n_inc=1)
+        res = solve_path(model, Loading.of(model, loads=F1, loads0=F0), PathControls.of(n_inc=1), WarmStart(u, None))
         u, F0 = res.u, F1
         x, _ = marker_kinematics(model, est.mm, u, jacobian=False)
         out.append(x - est.X + rng.normal(0.0, sigma, x.shape))
@@ -43,7 +45,7 @@ def main():
     n = 12
     ms = MarkerSet(member=("front",) * n, s_m=np.linspace(4e-3, 76e-3, n), offset_m=np.zeros(n),
                    disp_m=np.zeros((n, 2)), sigma_m=np.full((n, 2), 0.05e-3))
-    est = MarkerEstimator(model, ms, design)
+    est = MarkerEstimator(Finger.of(model), ms)
     force, data = frames(model, est, np.random.default_rng(0))
     est.update(data[0])  # compile or load numba's cache
     best = None

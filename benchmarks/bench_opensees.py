@@ -31,6 +31,7 @@ import numpy as np
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 from corot import from_design, sense  # noqa: E402
+from corot import PathControls  # noqa: E402
 from geometry import FinRayDesign  # noqa: E402
 
 LABEL = 5
@@ -121,15 +122,15 @@ def compare(ops, mesh):
     node = model.contact_nodes[LABEL - 1]
     osf = OpenSeesFrame(ops, model, node)
     f_os = osf.path(D_COLD, N_COLD)
-    r = sense(model, [LABEL], [D_COLD], n_inc=N_COLD, backend="numba")
+    r = sense(model, [LABEL], [D_COLD], controls=PathControls.of(n_inc=N_COLD, backend="numba"))
     f_co = r.forces_N[0]
     # interleaved: each repeat times corot and OpenSees back to back, so a burst of load on the shared
     # machine hits both; the minimum over the repeats is kept for each. Each timed call follows an untimed
     # one of its own kind (corot: the same call; OpenSees: its reset and set-up), so both find their
     # data in the caches
-    cold = lambda: sense(model, [LABEL], [D_COLD], n_inc=N_COLD, backend="numba")  # noqa: E731
+    cold = lambda: sense(model, [LABEL], [D_COLD], controls=PathControls.of(n_inc=N_COLD, backend="numba"))  # noqa: E731
     t_co_cold, t_os_cold = race(cold, cold, lambda: osf.start(D_COLD / N_COLD), lambda: osf.run(N_COLD))
-    auto = lambda: sense(model, [LABEL], [D_COLD], backend="numba")  # noqa: E731
+    auto = lambda: sense(model, [LABEL], [D_COLD], controls=PathControls.of(n_inc=2, backend="numba"))  # noqa: E731
     t_co_auto, _ = race(auto, auto, lambda: None, lambda: None)
 
     # warm: one increment from the equilibrium at 6 mm (OpenSees: back to it, untimed, before every step)
@@ -137,11 +138,11 @@ def compare(ops, mesh):
         osf.path(D_WARM0, 6)
         osf.analysis(DD_WARM)
 
-    prev = sense(model, [LABEL], [D_WARM0], backend="numba")
-    warm = lambda: sense(model, [LABEL], [D_WARM0 + DD_WARM], n_inc=1, start=prev, backend="numba")  # noqa: E731
+    prev = sense(model, [LABEL], [D_WARM0], controls=PathControls.of(n_inc=2, backend="numba"))
+    warm = lambda: sense(model, [LABEL], [D_WARM0 + DD_WARM], start=prev, controls=PathControls.of(n_inc=1, backend="numba"))  # noqa: E731
     t_co_warm, t_os_warm = race(warm, warm, os_to_warm_start, lambda: osf.run(1))
     f_os_w = ops.getLoadFactor(1)
-    w = sense(model, [LABEL], [D_WARM0 + DD_WARM], n_inc=1, start=prev, backend="numba")
+    w = sense(model, [LABEL], [D_WARM0 + DD_WARM], start=prev, controls=PathControls.of(n_inc=1, backend="numba"))
     rel = abs(f_co - f_os) / abs(f_os)
     rel_w = abs(w.forces_N[0] - f_os_w) / abs(f_os_w)
     print(f"{model.n_dof:>5} DOFs | F = {f_co:.9f} N, OpenSees {f_os:.9f} N (rel. diff. {rel:.1e}; warm {rel_w:.1e}) | "
@@ -163,7 +164,7 @@ def main():
         return
     from corot import from_design as _fd
 
-    sense(_fd(FinRayDesign(), mesh="dense"), [LABEL], [1e-3], backend="numba")  # compile or load the cache
+    sense(_fd(FinRayDesign(), mesh="dense"), [LABEL], [1e-3], controls=PathControls.of(n_inc=2, backend="numba"))  # compile or load the cache
     print(f"corot vs OpenSeesPy, plain frame, node {LABEL}: cold 0 -> {D_COLD * 1e3:g} mm in {N_COLD} increments, "
           f"warm one increment of {DD_WARM * 1e3:g} mm from {D_WARM0 * 1e3:g} mm (ratio = OpenSees / corot)")
     for mesh in ("dense", 8, 16):

@@ -21,6 +21,7 @@ import numpy as np
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 from corot import Sensor, from_design, sense  # noqa: E402
+from corot import PathControls  # noqa: E402
 from geometry import FinRayDesign  # noqa: E402
 
 LABELS = [3, 5, 7]
@@ -33,7 +34,7 @@ def main():
     print(f"model: {model!r}")
     for backend in ("numba", "numpy"):
         try:
-            sensor = Sensor(model, LABELS, backend=backend)
+            sensor = Sensor(model, LABELS, controls=PathControls.of(n_inc=1, backend=backend))
         except Exception as exc:  # noqa: BLE001 - numba missing: say so and go on
             print(f"--- backend {backend}: {exc}")
             continue
@@ -49,7 +50,7 @@ def main():
         iters = np.array([r.n_iter for r in readings])
         flags = sum(not r.converged for r in readings), sum(r.snapped for r in readings), \
             sum(not r.stable for r in readings)
-        cold = [(k, sense(model, LABELS, traj[k], backend=backend).forces_N) for k in range(0, len(traj), 50)]
+        cold = [(k, sense(model, LABELS, traj[k], controls=PathControls.of(n_inc=2, backend=backend)).forces_N) for k in range(0, len(traj), 50)]
         diff = max(float(np.abs(readings[k].forces_N - f).max() / max(np.abs(f).max(), 1e-12)) for k, f in cold[1:])
         print(f"--- backend {backend}: {len(traj) / best:7.0f} updates/s ({best / len(traj) * 1e3:.3f} ms each), "
               f"{iters.mean():.2f} corrector iterations per update (max {iters.max()}); not converged / snapped / "

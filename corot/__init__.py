@@ -18,17 +18,19 @@ from .control import (
     solve_paper_displacement_control,
     solve_path,
 )
+from .contact_control import ContactControl
+from .controls import ArcControls, NewtonControls, PaperControls, PathControls, WarmStart
 from .element import ElementState, element_constants, element_state
 from .estimate import Estimate, MarkerEstimator, estimate_contacts
 from .finger import PushResult, SenseResult, contact_dofs, push, sense
 from .frame_io import FrameSpec, load_frame, solve_frame
 from .markers import MarkerSet, read_markers, write_markers
 from .model import AXIAL_LAWS, CONTACT_POINTS, KAPPA, LENGTH_MODELS, FrameModel, ModelError, add_contact_links
-from .path import PathProblem
+from .path import Loading, PathProblem
 from .results import SolveResult
 from .sensor import Reading, Sensor
 from .spec import DEFAULT as DEFAULT_SPEC
-from .spec import BeamSpec, from_design
+from .spec import BeamSpec, Finger, from_design
 
 __all__ = [
     "BandedSystem",
@@ -72,4 +74,12 @@ __all__ = [
     "estimate_contacts",
     "BeamSpec",
     "DEFAULT_SPEC",
+    "Finger",
+    "ContactControl",
+    "Loading",
+    "NewtonControls",
+    "ArcControls",
+    "PathControls",
+    "PaperControls",
+    "WarmStart",
 ]

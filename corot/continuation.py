@@ -319,11 +319,9 @@ _KERNEL = False
 def _orient(model, phi):
     """φ with the sign of docs/snap.md: the front beam's tip moves in +x; below 1e-6·max|φ| the back beam's
     top junction decides. A generic frame: its largest translation is positive."""
-    n = len(model.contact_nodes)
-    if n:
-        for node in (n + 1, 2 * n + 1):  # the tip, then the back beam's last junction (geometry.beam_frame)
-            if abs(phi[3 * node]) >= 1e-6 * np.abs(phi).max():
-                return phi * np.sign(phi[3 * node])
+    for node in (model.tip_node, model.back_top_node):  # the frame's named nodes (geometry.BeamFrame)
+        if node is not None and abs(phi[3 * node]) >= 1e-6 * np.abs(phi).max():
+            return phi * np.sign(phi[3 * node])
     tr = phi.reshape(-1, 3)[:, :2].ravel()
     return phi * np.sign(tr[np.argmax(np.abs(tr))])
 

@@ -48,76 +48,60 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+import warnings
 
 import numpy as np
 
 from .backend import BACKENDS, fast_module, use_fast
-from .continuation import DEFAULT_EPS, follow
+from .continuation import follow
+from .controls import ArcControls, PaperControls, PathControls, WarmStart
 from .model import FrameModel, ModelError
 from .paper import solve_paper_displacement_control
 from .path import (DEFAULT_TOL, MAX_TOL, Increments, Loading, Newton, PathProblem, ToleranceWarning, WarmFactor,
-                   check_controlled, check_controls, check_vector)
+                   check_vector)
 from .results import SolveResult
 from .stepping import Marched, march, singular_point
+from .validity import check_at, section_factors
 
 __all__ = ["solve_path", "solve_force_control", "solve_displacement_control", "solve_paper_displacement_control",
-           "DEFAULT_TOL", "MAX_TOL", "BACKENDS", "ToleranceWarning", "WarmFactor", "singular_point"]
+           "DEFAULT_TOL", "MAX_TOL", "BACKENDS", "ToleranceWarning", "WarmFactor", "singular_point", "Loading",
+           "PathControls", "WarmStart"]
 
 log = logging.getLogger(__name__)
 
 
-def solve_path(
-    model: FrameModel,
-    loads=None,
-    controlled=None,
-    values=None,
-    n_inc: int = 10,
-    tol: float = DEFAULT_TOL,
-    max_iter: int = 100,
-    atol: float | None = None,
-    u0=None,
-    loads0=None,
-    max_cutbacks: int = 8,
-    backend: str = "auto",
-    max_correction: float = 1.0,
-    factor: WarmFactor | None = None,
-    continuation: bool = True,
-    eps: float = DEFAULT_EPS,
-) -> SolveResult:
+def solve_path(model: FrameModel, loading: Loading | None = None, controls: PathControls | None = None,
+               start: WarmStart | None = None, **legacy) -> SolveResult:
     """Follow applied loads and prescribed DOF values to their targets.
 
     Parameters
     ----------
     model : FrameModel
-    loads : (n_dof,) applied external forces at the end of the path [N, N·m]
-    controlled : (m,) DOF indices (3·node + dof) with prescribed values
-    values : (m,) prescribed values at the end of the path [m or rad]
-    n_inc : number of equal increments (paper Eq. 29); an increment that
-        fails is cut back by halves, at most ``max_cutbacks`` times in a row
-    tol, max_iter, atol : Newton controls (module docstring); an ``atol``
-        below the round-off floor is clamped to it (:class:`ToleranceWarning`)
-    u0 : (n_dof,) start displacements (a previous equilibrium, for warm starts)
-    factor : the ``SolveResult.factor`` of the path that ended at ``u0``: the
-        first predictor solves with it instead of factoring (compiled backend)
-    loads0 : (n_dof,) applied loads at the start state (default zero)
-    backend : "auto" (compiled when numba is installed, unless
-        ``FINRAY_BACKEND=numpy``), "numpy" or "numba" (module docstring)
-    max_correction : an increment whose Newton corrections move the state
-        further than its predictor step (norm ratio above this) is rejected
-        and cut back: Newton has left the connected equilibrium path, as it
-        can past a crossbeam's buckling point. Under displacement control,
-        from a stable start, an increment with an indefinite tangent at one
-        of its correctors (Cholesky failed) is rejected too: it spans a
-        stability limit (the ratio alone does not see every such step;
-        ``tests/test_branch_guard.py``)
-    continuation : under displacement control, a path whose increments
-        cannot reach the target on a stable state (a critical point lies on
-        it) is followed on by arc length through its critical points
-        (:func:`corot.continuation.follow`, docs/snap.md); False stops there
-        and reports why, as force control does. Not for literal Eq. 6 cuts
-        (``model.fd_tangent``): without a strain energy their tangent is not
-        symmetric and stability is not defined
-    eps : the imperfection factor ε of a bifurcation (docs/snap.md)
+    loading : :class:`corot.path.Loading`: the controlled DOFs (m,) (3·node + dof), their values at the end
+        of the path [m or rad], the applied loads (n_dof,) at its start and end [N, N·m]; build it with
+        :meth:`Loading.of` (checked against the model) or :meth:`corot.ContactControl.loading`. None: no load
+    controls : :class:`corot.PathControls` (default ``PathControls()``):
+        ``n_inc`` equal increments (paper Eq. 29), each cut back by halves where it fails, at most
+        ``newton.max_cutbacks`` times in a row; the Newton controls (module docstring; an ``atol`` below
+        the round-off floor is clamped to it, :class:`ToleranceWarning`); ``backend`` "auto" (compiled when
+        numba is installed, unless ``FINRAY_BACKEND=numpy``), "numpy" or "numba". ``newton.max_correction``:
+        an increment whose Newton corrections move the state further than its predictor step (norm ratio
+        above this) is rejected and cut back: Newton has left the connected equilibrium path, as it can past
+        a crossbeam's buckling point. Under displacement control, from a stable start, an increment with an
+        indefinite tangent at one of its correctors (Cholesky failed) is rejected too: it spans a stability
+        limit (the ratio alone does not see every such step; ``tests/test_branch_guard.py``). ``arc``: under
+        displacement control, a path whose increments cannot reach the target on a stable state (a critical
+        point lies on it) is followed on by arc length through its critical points
+        (:func:`corot.continuation.follow`, docs/snap.md, with the imperfection factor ``arc.eps``); None
+        stops there and reports why, as force control does. Not for literal Eq. 6 cuts
+        (``model.fd_tangent``): without a strain energy their tangent is not symmetric and stability is not
+        defined
+    start : :class:`corot.WarmStart`: the start displacements (a previous equilibrium) and the
+        ``SolveResult.factor`` of the path that ended there (the first predictor solves with it instead of
+        factoring, compiled backend); None: the unloaded frame
+    legacy : the old keyword form (``loads``, ``controlled``, ``values``, ``loads0``, ``u0``, ``factor``,
+        ``n_inc``, ``tol``, ``atol``, ``max_iter``, ``max_correction``, ``max_cutbacks``, ``backend``,
+        ``continuation``, ``eps``), kept for one release with a DeprecationWarning
 
     Returns
     -------
@@ -127,40 +111,57 @@ def solve_path(
         equilibrium. Past critical points, ``critical_points``, ``snap`` and
         ``stable`` say what the path went through.
     """
-    check_controls(n_inc, tol, max_iter)
-    loading, u = _loading(model, loads, loads0, controlled, values, u0)
-    if not (np.isfinite(eps) and eps > 0):
-        raise ModelError(f"eps (imperfection factor, -) must be positive, got {eps!r}")
-    compiled = use_fast(backend) and not model.fd_tangent
+    if legacy or not (loading is None or isinstance(loading, Loading)):
+        if loading is not None:  # the old second positional argument: the loads
+            legacy["loads"] = loading
+        return _legacy(model, legacy, controls, start, "solve_path(model, loads=..., n_inc=..., tol=...)")
+    loading = Loading.of(model) if loading is None else loading.check_fits(model)
+    controls = PathControls() if controls is None else controls
+    if not isinstance(controls, PathControls):
+        raise ModelError(f"controls must be a corot.PathControls, got {type(controls).__name__}")
+    u = np.zeros(model.n_dof)
+    if start is not None:
+        u = check_vector(model, "the start displacements u0", start.u).copy()
+    u[model.fixed] = 0.0
+    factor = None if start is None else start.factor
+    compiled = use_fast(controls.backend) and not model.fd_tangent
     problem = PathProblem.of(model, loading.c, compiled=compiled)
-    newton = Newton(tol=tol, atol=problem.tolerance(atol), max_iter=max_iter, max_correction=max_correction,
-                    max_cutbacks=max_cutbacks)
+    newton = controls.newton.resolve(problem)
     # the continuation needs a symmetric tangent (a strain energy) to tell stable from unstable; the literal
     # Eq. 6 cuts have none (their central-difference tangent is not symmetric): their paths stop as before
-    arc = continuation and len(loading.c) > 0 and not model.fd_tangent
+    arc = controls.arc if (len(loading.c) > 0 and not model.fd_tangent) else None
     if compiled:
-        res = _compiled_path(problem, loading, newton, u, n_inc, factor, eps if arc else None)
+        res = _compiled_path(problem, loading, newton, u, controls.n_inc, factor, arc)
         if res is not None:
             return res
         log.debug("the compiled path stopped at a failing increment; rerunning with numpy")
-    return _numpy_path(problem, loading, newton, u, n_inc, factor, continuation, eps)
+    return _numpy_path(problem, loading, newton, u, controls.n_inc, factor, controls.arc)
 
 
-def _loading(model: FrameModel, loads, loads0, controlled, values, u0) -> tuple[Loading, np.ndarray]:
-    """The checked :class:`Loading` of a path and its start displacements (n_dof,), zero at the supports."""
-    F1 = check_vector(model, "loads", loads)
-    F0 = check_vector(model, "loads0", loads0)
-    c, v = check_controlled(model, controlled, values)
-    u = np.zeros(model.n_dof) if u0 is None else check_vector(model, "u0", u0).copy()
-    u[model.fixed] = 0.0
-    return Loading(c, v, F0, F1), u
+#: the data names of the old keyword form (the rest are controls, :meth:`PathControls.of`)
+_LEGACY_DATA = ("loads", "controlled", "values", "loads0", "u0", "factor")
+
+
+def _legacy(model: FrameModel, kw: dict, controls, start, form: str) -> SolveResult:
+    """The old keyword form of :func:`solve_path`: its records built from ``kw``, with a DeprecationWarning."""
+    warnings.warn(f"{form} is deprecated and goes in the next release: pass the records, "
+                  "solve_path(model, Loading.of(model, ...), PathControls(...), WarmStart(u0, factor))",
+                  DeprecationWarning, stacklevel=3)
+    data = {k: kw.pop(k) for k in _LEGACY_DATA if k in kw}
+    loading = Loading.of(model, data.get("loads"), data.get("controlled"), data.get("values"), data.get("loads0"))
+    controls = PathControls.of(controls, **kw)
+    if data.get("u0") is not None or data.get("factor") is not None:
+        u0 = np.zeros(model.n_dof) if data.get("u0") is None else check_vector(model, "u0", data["u0"])
+        start = WarmStart(u0, data.get("factor"))
+    return solve_path(model, loading, controls, start)
 
 
 def _numpy_path(problem: PathProblem, loading: Loading, newton: Newton, u, n_inc: int, factor,
-                continuation: bool, eps: float) -> SolveResult:
+                arc_controls: ArcControls | None) -> SolveResult:
     """The path by the numpy increments (:func:`corot.stepping.march`), on by arc length where it cannot reach
-    its target on a stable state and ``continuation`` allows (:func:`_continue`)."""
+    its target on a stable state and ``arc_controls`` allows (:func:`_continue`)."""
     model, c = problem.model, loading.c
+    continuation = arc_controls is not None
     arc = continuation and len(c) > 0 and not model.fd_tangent
     m = march(problem, loading, newton, u, n_inc, factor, snap_on_jump=not arc)
     converged = m.lam >= 1.0 - 1e-12
@@ -169,7 +170,7 @@ def _numpy_path(problem: PathProblem, loading: Loading, newton: Newton, u, n_inc
     if arc and not (converged and stable):
         inc = Increments(np.array(m.path_lam), np.array(m.path_u), np.array(m.path_F),
                          np.array(m.n_iter, dtype=np.int64), tuple(m.norms), m.chol[1])
-        return _continue(problem, loading, newton, m.path_u[0], eps, inc)
+        return _continue(problem, loading, newton, m.path_u[0], arc_controls, inc)
     message = m.message
     if not converged and continuation and len(c) and model.fd_tangent:
         message += ("; not followed past it: the literal Eq. 6 cuts have no strain energy, so the "
@@ -195,20 +196,20 @@ def _marched_result(problem: PathProblem, loading: Loading, m: Marched, message:
 
 
 def _compiled_path(problem: PathProblem, loading: Loading, newton: Newton, u, n_inc: int, factor,
-                   arc_eps: float | None) -> SolveResult | None:
-    """The path through :mod:`corot.fast`, on by arc length (imperfection factor ``arc_eps``; None: not
-    followed) where it ends unstable or stops; None: it stopped at a failing increment and the numpy code
-    reruns it (for its messages)."""
+                   arc: ArcControls | None) -> SolveResult | None:
+    """The path through :mod:`corot.fast`, on by arc length (``arc``; None: not followed) where it ends
+    unstable or stops; None: it stopped at a failing increment and the numpy code reruns it (for its
+    messages)."""
     res, partial = _solve_path_fast(problem, loading, newton, u, n_inc, factor)
     if res is not None and (res.stable is not False or problem.is_stable(res.u, res.factor)):
         return res if res.stable is not False else dataclasses.replace(res, stable=True)
-    if res is not None and arc_eps is None:
+    if res is not None and arc is None:
         return res
     if res is not None:  # it ended on an unstable state: that crossing does not count
         partial = Increments(res.path_lam, res.path_u, res.path_F, res.n_iter, tuple(res.residual_norms),
                              res.n_indefinite)
-    if arc_eps is not None:
-        return _continue(problem, loading, newton, u, arc_eps, partial)
+    if arc is not None:
+        return _continue(problem, loading, newton, u, arc, partial)
     return None
 
 
@@ -252,10 +253,12 @@ def _solve_path_fast(problem: PathProblem, loading: Loading, newton: Newton, u, 
         method="exact" if len(c) else "force",
         n_indefinite=int(n_indef),
         factor=WarmFactor(problem.system, C, "numba", path_u[n_done], K_eq, path_F[n_done]) if fac_ok else None,
+        # the kernel's local forces at the final state: its strain check without another evaluation
+        strain=check_at(problem.model, *fast_module().max_strain(q_eq, *section_factors(problem.model))),
     ), None
 
 
-def _continue(problem: PathProblem, loading: Loading, newton: Newton, u0, eps: float,
+def _continue(problem: PathProblem, loading: Loading, newton: Newton, u0, arc: ArcControls,
               inc: Increments) -> SolveResult:
     """The path on from its increments ``inc`` (stable equilibria from ``u0``) by arc length (docs/snap.md).
 
@@ -268,7 +271,7 @@ def _continue(problem: PathProblem, loading: Loading, newton: Newton, u0, eps: f
     i = max([k for k in range(len(path_lam)) if path_lam[k] <= lam_end - 0.1] or [0])
     while i > 0 and not problem.is_stable(path_u[i]):  # increments can step over a bifurcation
         i -= 1
-    out = follow(problem, loading, newton, path_u[i], u0[loading.c].copy(), eps=eps)
+    out = follow(problem, loading, newton, path_u[i], u0[loading.c].copy(), eps=arc.eps, budget=arc.budget())
     return _continued_result(loading, inc, i, out)
 
 
@@ -314,29 +317,50 @@ def _continued_result(loading: Loading, inc: Increments, i: int, out) -> SolveRe
     )
 
 
-def solve_force_control(model: FrameModel, loads, n_inc: int = 10, **kw) -> SolveResult:
-    """Force control (Part I, Algorithm 3): apply ``loads`` (n_dof,) [N, N·m] in ``n_inc`` increments."""
-    return solve_path(model, loads=loads, n_inc=n_inc, **kw)
+def solve_force_control(model: FrameModel, loads, controls: PathControls | None = None,
+                        start: WarmStart | None = None, **legacy) -> SolveResult:
+    """Force control (Part I, Algorithm 3): apply ``loads`` (n_dof,) [N, N·m] by ``controls``
+    (:class:`corot.PathControls`; ``legacy``: the old keyword form, deprecated)."""
+    if legacy:
+        return _legacy(model, dict(legacy, loads=loads), controls, start, "solve_force_control(model, loads, n_inc=...)")
+    return solve_path(model, Loading.of(model, loads=loads), controls, start)
 
 
-def solve_displacement_control(
-    model: FrameModel, controlled, values, n_inc: int = 10, method: str = "exact", **kw
-) -> SolveResult:
+def solve_displacement_control(model: FrameModel, controlled, values, controls=None, method: str = "exact",
+                               start: WarmStart | None = None, **legacy) -> SolveResult:
     """Displacement control (Part II, Algorithm 4) of the DOFs ``controlled`` to ``values``.
 
     ``method="exact"`` (default) treats the prescribed values as Dirichlet
-    data and hits them to round-off; ``method="paper"`` runs Eqs. (29)–(42)
-    literally (see :func:`solve_paper_displacement_control`).
+    data and hits them to round-off, by ``controls`` (:class:`corot.PathControls`);
+    ``method="paper"`` runs Eqs. (29)–(42) literally (see :func:`solve_paper_displacement_control`) by
+    ``controls`` (:class:`corot.PaperControls`), from ``start.u``; it has no warm factor, cut-backs,
+    backend or continuation, and refuses them rather than dropping them. ``legacy``: the old keyword
+    form (``n_inc=``, ``tol=``, ``u0=`` ...), kept for one release with a DeprecationWarning.
     """
     if method == "exact":
-        return solve_path(model, controlled=controlled, values=values, n_inc=n_inc, **kw)
-    if method == "paper":
-        kw.pop("max_cutbacks", None)
-        kw.pop("loads0", None)
-        kw.pop("backend", None)
-        kw.pop("factor", None)
-        kw.pop("max_correction", None)
-        kw.pop("continuation", None)
-        kw.pop("eps", None)
-        return solve_paper_displacement_control(model, controlled, values, n_inc=n_inc, **kw)
-    raise ModelError(f"method must be 'exact' or 'paper', got {method!r}")
+        if legacy:
+            return _legacy(model, dict(legacy, controlled=controlled, values=values), controls, start,
+                           "solve_displacement_control(model, controlled, values, n_inc=...)")
+        return solve_path(model, Loading.of(model, controlled=controlled, values=values), controls, start)
+    if method != "paper":
+        raise ModelError(f"method must be 'exact' or 'paper', got {method!r}")
+    if legacy:
+        warnings.warn("solve_displacement_control(..., method='paper', n_inc=...) is deprecated and goes in the "
+                      "next release: pass controls=PaperControls(...), start=WarmStart(u0)", DeprecationWarning,
+                      stacklevel=2)
+        u0 = legacy.pop("u0", None)
+        if u0 is not None:
+            start = WarmStart(u0)
+        loads = legacy.pop("loads", None)
+        if loads is not None:
+            raise ModelError("method='paper' takes no other applied loads; use method='exact'")
+        controls = PaperControls.of(**legacy) if controls is None else controls
+    controls = PaperControls() if controls is None else controls
+    if not isinstance(controls, PaperControls):
+        raise ModelError(f"method='paper' takes corot.PaperControls (it has no cut-backs, backend or "
+                         f"continuation), got {type(controls).__name__}")
+    if start is not None and start.factor is not None:
+        raise ModelError("method='paper' cannot use a warm factor (WarmStart.factor): give WarmStart(u) alone")
+    c = dataclasses.asdict(controls)
+    return solve_paper_displacement_control(model, controlled, values, n_inc=c.pop("n_inc"),
+                                            u0=None if start is None else start.u, **c)

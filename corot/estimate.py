@@ -52,18 +52,19 @@ from __future__ import annotations
 import itertools
 import math
 import time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from geometry import FinRayDesign
-
 from .assembly import SingularTangent, evaluate
 from .control import solve_path
+from .controls import NewtonControls, PathControls, WarmStart
 from .markers import (MarkerMap, MarkerSet, beam_ends, check_on_design, locate, marker_kinematics, member_elements,
                       point_load)
 from .model import FrameModel, ModelError
-from .path import PathProblem
+from .path import Loading, PathProblem
+from .spec import Finger
 
 __all__ = ["Estimate", "MarkerEstimator", "estimate_contacts", "MAX_CONDITION", "ALPHA"]
 
@@ -200,9 +201,12 @@ class MarkerEstimator:
 
     Parameters
     ----------
-    model : FrameModel of a finger (``corot.from_design(design)``)
+    finger : :class:`corot.Finger` (its design and model travel together, so they cannot mismatch); the
+        old form, a FrameModel with ``design=``, is kept for one release with a DeprecationWarning (a
+        model built by :func:`corot.from_design` carries its design, which is used; a ``design`` that
+        is not the model's is refused)
     markers : MarkerSet: the marker points (their observations are the first frame's, if used)
-    design : the model's FinRayDesign (default: the paper's Table I finger)
+    design : deprecated (the finger's design)
     max_contacts : 0..3
     friction : also estimate a tangential force per contact
     min_separation : smallest distance between two contacts in the cold scan [m]
@@ -213,15 +217,16 @@ class MarkerEstimator:
     start); :meth:`reset` forgets them.
     """
 
-    def __init__(self, model: FrameModel, markers: MarkerSet, design=None, max_contacts: int = 3,
+    def __init__(self, finger, markers: MarkerSet, design=None, max_contacts: int = 3,
                  friction: bool = False, min_separation: float = 3e-3, backend: str = "auto", max_iter: int = 60):
+        model, design = finger_parts(finger, design)
         if isinstance(max_contacts, bool) or not isinstance(max_contacts, (int, np.integer)) or \
                 not 0 <= max_contacts <= 3:
             raise ModelError(f"max_contacts must be 0, 1, 2 or 3, got {max_contacts!r}")
         if not (np.isfinite(min_separation) and min_separation > 0):
             raise ModelError(f"min_separation must be a positive length (m), got {min_separation!r}")
         self.model = model
-        self.design = FinRayDesign() if design is None else design
+        self.design = design
         self.markers = check_on_design(markers, self.design)
         self.mm = locate(model, self.markers, self.design)
         self.X = self.markers.material_points(self.design)
@@ -293,8 +298,9 @@ class MarkerEstimator:
         u0 = None if start is None else start.u
         F0 = None if start is None else start.F_ext
         self.n_solves += 1
-        res = solve_path(self.model, loads=F1, loads0=F0, u0=u0, n_inc=n_inc, backend=self.backend,
-                         factor=None if start is None else start.factor, max_cutbacks=MAX_CUTBACKS)
+        controls = PathControls(n_inc=n_inc, backend=self.backend, newton=NewtonControls(max_cutbacks=MAX_CUTBACKS))
+        res = solve_path(self.model, Loading.of(self.model, loads=F1, loads0=F0), controls,
+                         None if start is None else WarmStart(u0, start.factor))
         if not res.converged or res.snaps:
             # a trial that snaps has left the connected equilibrium path: the step is rejected (and shortened)
             return None, res.message
@@ -711,7 +717,28 @@ class _FrontFace:
         return MarkerMap(elem=e, xi=xi, o=o, dofs=self.model.dofs[e]), 1.0 / L
 
 
-def estimate_contacts(model: FrameModel, markers: MarkerSet, design=None, **kw) -> Estimate:
-    """One frame, cold: the contacts that the observed displacements of ``markers`` show (see the module docstring)."""
-    est = MarkerEstimator(model, markers, design=design, **kw)
+def finger_parts(finger, design=None) -> tuple:
+    """(model, design) of a :class:`corot.Finger`, or of the old form (a FrameModel and ``design``, with a
+    DeprecationWarning): the model's own design unless ``design`` is given, and a ModelError when a given
+    design is not the model's or neither has one (never the Table I default in silence)."""
+    if isinstance(finger, Finger):
+        if design is not None and design != finger.design:
+            raise ModelError("design= differs from the finger's design: pass the Finger alone")
+        return finger.model, finger.design
+    if not isinstance(finger, FrameModel):
+        raise ModelError(f"expected a corot.Finger, got {type(finger).__name__}")
+    warnings.warn("MarkerEstimator(model, markers, design=...) is deprecated and goes in the next release: pass "
+                  "a corot.Finger(design, spec), which carries both", DeprecationWarning, stacklevel=3)
+    own = finger.design
+    if design is None and own is None:
+        raise ModelError("this model carries no design (a generic frame): pass corot.Finger(design, spec)")
+    if design is not None and own is not None and design != own:
+        raise ModelError("design= is not the design this model was built from: pass corot.Finger(design, spec)")
+    return finger, own if design is None else design
+
+
+def estimate_contacts(finger, markers: MarkerSet, design=None, **kw) -> Estimate:
+    """One frame, cold: the contacts that the observed displacements of ``markers`` show (see the module docstring).
+    ``finger``: a :class:`corot.Finger` (a FrameModel with ``design=``: deprecated, as :class:`MarkerEstimator`)."""
+    est = MarkerEstimator(finger, markers, design=design, **kw)
     return est.update(markers.disp_m, markers.sigma_m)

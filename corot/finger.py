@@ -4,55 +4,53 @@
 ``push``: contact forces -> deformed shape (force control).
 
 Contact is ``"sliding"`` (only the push ux prescribed, the node free to
-slide and rotate, as in the paper) or ``"sticking"`` (ux prescribed and uy
-held at its start value). Forces are those the object exerts on the finger,
-+x into the finger.
+slide and rotate, as in the paper), ``"sticking"`` (ux prescribed and uy
+held at its start value) or ``"xy"`` (ux and uy both prescribed, as
+measured): :class:`corot.contact_control.ContactControl` says what each
+means, once. Forces are those the object exerts on the finger, +x into the
+finger. Both take a :class:`corot.Finger` (or its model) and the control
+records of :mod:`corot.controls`.
 """
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
 from .assembly import evaluate, matvec_elements
-from .control import solve_displacement_control, solve_force_control
+from .contact_control import MODES, ContactControl, check_labels, label_dofs, ux_of
+from .control import solve_displacement_control, solve_path
+from .controls import PaperControls, PathControls, WarmStart
 from .model import FrameModel, ModelError
-from .path import PathProblem
+from .path import Loading, PathProblem
 from .results import SolveResult
+from .spec import Finger
 from .validity import strain_check
 
-__all__ = ["SenseResult", "PushResult", "sense", "push", "contact_dofs", "check_labels", "label_dofs", "CONTACTS"]
+__all__ = ["SenseResult", "PushResult", "sense", "push", "contact_dofs", "check_labels", "label_dofs", "CONTACTS",
+           "model_of"]
 
-CONTACTS = ("sliding", "sticking")
+#: the contact modes (:data:`corot.contact_control.MODES`)
+CONTACTS = MODES
+
+#: the increments of a :func:`sense` by default (a short path; cut back where it needs it)
+SENSE_N_INC = 2
 
 
-def check_labels(model: FrameModel, labels) -> np.ndarray:
-    """The contact labels ``labels`` (k,) as int64, checked: integers 1..n, none repeated."""
-    labels = np.atleast_1d(np.asarray(labels))
-    if labels.dtype.kind not in "iuf":  # True is not label 1, nor "5" label 5
-        raise ModelError(f"node labels must be integers, got {labels.tolist()!r:.60}")
-    n = len(model.contact_nodes)
-    if n == 0:
-        raise ModelError("this model has no labelled contact nodes (a generic frame): use corot.control directly")
-    if labels.size == 0:
-        raise ModelError("give at least one contact node label")
-    for k in labels:
-        if not float(k).is_integer() or not 1 <= int(k) <= n:
-            raise ModelError(f"node label {k} does not exist: contact nodes are labelled 1..{n}")
-    if len(set(labels.tolist())) != len(labels):
-        raise ModelError(f"a contact node label is repeated: {labels.tolist()}")
-    return labels.astype(np.int64)
+def model_of(finger) -> FrameModel:
+    """The :class:`FrameModel` of a :class:`corot.Finger` (or the model itself)."""
+    if isinstance(finger, Finger):
+        return finger.model
+    if isinstance(finger, FrameModel):
+        return finger
+    raise ModelError(f"expected a corot.Finger (or its FrameModel), got {type(finger).__name__}")
 
 
 def contact_dofs(model: FrameModel, labels) -> np.ndarray:
     """(k, 2) global (ux, uy) DOF indices of contact labels."""
     return label_dofs(model, check_labels(model, labels))
-
-
-def label_dofs(model: FrameModel, labels: np.ndarray) -> np.ndarray:
-    """(k, 2) global (ux, uy) DOF indices of checked contact labels (:func:`check_labels`)."""
-    return 3 * model.contact_nodes[labels - 1][:, None] + np.arange(2)
 
 
 @dataclass(frozen=True)
@@ -67,6 +65,7 @@ class SenseResult:
     forces_N : (k,) x-force the object exerts on the finger at each node [N], or None when
         not converged (``message`` says where and why; ``solve`` holds the last equilibrium)
     tangential_N : (k,) y-force at each node [N] (zero by construction for sliding contact)
+    prescribed_uy_m : (k,) the prescribed uy [m] of the "xy" contact, None otherwise
     tensile_labels : labels whose force pulls the finger (force_N < 0): the object would have to stick
     contact, method : options used
     solve : the underlying SolveResult (path of every increment, reactions, residuals)
@@ -113,7 +112,12 @@ class SenseResult:
         snap = self.solve.snap
         if snap is None:
             return None
-        return snap.displacement_from if self.contact == "sliding" else snap.displacement_from[0::2]
+        return ux_of(self.contact, snap.displacement_from)
+
+    @property
+    def prescribed_uy_m(self) -> np.ndarray | None:
+        """(k,) the prescribed uy of each node [m] ("xy" contact), or None."""
+        return self.solve.prescribed[1::2] if self.contact == "xy" else None
 
     def __repr__(self) -> str:
         f = "None" if self.forces_N is None else np.array2string(self.forces_N, precision=5)
@@ -180,59 +184,68 @@ class SenseResult:
             "strain": None if self.model is None else self.strain.to_json(),
             "contact": self.contact,
             "method": self.method,
+            **({"prescribed_uy_m": self.prescribed_uy_m.tolist()} if self.contact == "xy" else {}),
         }
 
 
 def sense(
-    model: FrameModel,
+    finger,
     labels,
     disp,
     contact: str = "sliding",
     method: str = "exact",
-    n_inc: int = 2,
     start: SenseResult | None = None,
-    **kw,
+    controls: PathControls | PaperControls | None = None,
+    **legacy,
 ) -> SenseResult:
-    """Contact forces at contact nodes ``labels`` pushed by ``disp`` [m] in +x.
+    """Contact forces at contact nodes ``labels`` of ``finger`` pushed by ``disp`` [m] in +x.
 
-    ``start``: a previous SenseResult on the same nodes to continue from
-    (a warm start, as in a control loop); the increments then run from its
-    equilibrium to the new displacements.
+    Parameters
+    ----------
+    finger : :class:`corot.Finger` (or its FrameModel)
+    labels : (k,) contact labels 1..n
+    disp : (k,) the push u_x of each node [m]; (k, 2) [[u_x, u_y], ...] for ``contact="xy"``
+    contact : "sliding", "sticking" or "xy" (:class:`corot.ContactControl`)
+    method : "exact" (Dirichlet data, round-off) or "paper" (Eqs. 29–42 literally)
+    start : a previous SenseResult on the same nodes and contact to continue from (a warm start, as in a
+        control loop); the increments then run from its equilibrium to the new displacements
+    controls : :class:`corot.PathControls` (default ``n_inc=2``), or :class:`corot.PaperControls` for
+        ``method="paper"``
+    legacy : the old keyword form (``n_inc=``, ``tol=``, ``backend=`` ...), kept for one release with a
+        DeprecationWarning
     """
-    labels = check_labels(model, labels)
-    disp = np.atleast_1d(np.asarray(disp, dtype=float))
-    if disp.shape != labels.shape:
-        raise ModelError(f"{len(labels)} node labels but {disp.size} displacements (m)")
-    if not np.all(np.isfinite(disp)):
-        raise ModelError("contact displacements must be finite numbers (m)")
-    if contact not in CONTACTS:
-        raise ModelError(f"contact must be one of {CONTACTS}, got {contact!r}")
-    dofs = label_dofs(model, labels)
-    u0 = None
+    model = model_of(finger)
+    control = ContactControl(model, labels, contact)
+    if legacy:
+        warnings.warn("sense(..., n_inc=..., tol=..., backend=...) is deprecated and goes in the next release: "
+                      "pass controls=corot.PathControls(...) (PaperControls for method='paper')",
+                      DeprecationWarning, stacklevel=2)
+        legacy.setdefault("n_inc", SENSE_N_INC)
+        controls = PaperControls.of(**legacy) if method == "paper" else PathControls.of(controls, **legacy)
+    u0 = factor = None
     if start is not None:
-        if not np.array_equal(start.labels, labels) or start.contact != contact:
+        if not np.array_equal(start.labels, control.labels) or start.contact != contact:
             raise ModelError("a warm start must come from a result on the same nodes and contact")
-        u0 = start.solve.u
-        kw.setdefault("factor", start.solve.factor)
-    if contact == "sliding":
-        controlled, values = dofs[:, 0], disp
+        u0, factor = start.solve.u, start.solve.factor
+    loading = control.loading(disp, u0)
+    if method == "paper":
+        res = solve_displacement_control(model, loading.c, loading.v, controls or PaperControls(n_inc=SENSE_N_INC),
+                                         method="paper", start=None if u0 is None else WarmStart(u0))
+    elif method == "exact":
+        res = solve_path(model, loading, controls or PathControls(n_inc=SENSE_N_INC),
+                         None if u0 is None else WarmStart(u0, factor))
     else:
-        uy0 = np.zeros(len(labels)) if u0 is None else u0[dofs[:, 1]]
-        controlled = dofs.ravel()
-        values = np.column_stack([disp, uy0]).ravel()
-    res = solve_displacement_control(model, controlled, values, n_inc=n_inc, method=method, u0=u0, **kw)
-    F = res.F_ext
-    forces = F[dofs[:, 0]]
-    tang = F[dofs[:, 1]] if contact == "sticking" else np.zeros(len(labels))
+        raise ModelError(f"method must be 'exact' or 'paper', got {method!r}")
+    forces, tang = control.forces(res.F_ext)
     if not res.converged:  # no value: where and why are in the message, the last equilibrium in ``solve``
         forces = tang = None
     return SenseResult(
-        labels=labels,
-        prescribed_m=disp,
-        achieved_m=res.u[dofs[:, 0]],
+        labels=control.labels,
+        prescribed_m=control.unpack(loading.v),
+        achieved_m=res.u[control.dofs[:, 0]],
         forces_N=forces,
         tangential_N=tang,
-        tensile_labels=() if forces is None else tuple(int(k) for k, f in zip(labels, forces) if f < 0),
+        tensile_labels=() if forces is None else tuple(int(k) for k, f in zip(control.labels, forces) if f < 0),
         contact=contact,
         method=method,
         solve=res,
@@ -280,7 +293,7 @@ class PushResult:
             "nodes": self.labels.tolist(),
             "forces_N": self.forces_N.tolist(),
             "displacements_m": self.displacements_m.tolist(),
-            "tip_displacement_m": self.tip_displacement_m.tolist(),
+            "tip_displacement_m": None if self.tip_displacement_m is None else self.tip_displacement_m.tolist(),
             "converged": bool(self.converged),
             "message": self.message,
             "increments": int(self.solve.n_inc),
@@ -295,12 +308,16 @@ def _strain(model: FrameModel | None, res: SolveResult):
     return res.strain if res.strain is not None else strain_check(model, res.u)
 
 
-def push(model: FrameModel, labels, forces, n_inc: int = 10, tangential=None, **kw) -> PushResult:
-    """Deformed finger under x-forces ``forces`` [N] at contact points ``labels``.
+def push(finger, labels, forces, tangential=None, controls: PathControls | None = None,
+         start: WarmStart | None = None, **legacy) -> PushResult:
+    """Deformed finger under x-forces ``forces`` [N] at contact points ``labels`` (force control).
 
     ``tangential``: y-forces [N] at the same points (for instance the
     ``tangential_N`` of a sticking-contact :func:`sense`), zero by default.
+    ``controls``: :class:`corot.PathControls` (default ``n_inc=10``); ``legacy``: the old keyword form
+    (``n_inc=``, ``tol=`` ...), kept for one release with a DeprecationWarning.
     """
+    model = model_of(finger)
     labels = check_labels(model, labels)
     forces = np.atleast_1d(np.asarray(forces, dtype=float))
     if forces.shape != labels.shape:
@@ -310,17 +327,21 @@ def push(model: FrameModel, labels, forces, n_inc: int = 10, tangential=None, **
     tang = np.zeros(len(labels)) if tangential is None else np.atleast_1d(np.asarray(tangential, dtype=float))
     if tang.shape != labels.shape or not np.all(np.isfinite(tang)):
         raise ModelError(f"tangential forces must be {len(labels)} finite numbers (N), one per node label")
+    if legacy:
+        warnings.warn("push(..., n_inc=..., tol=..., backend=...) is deprecated and goes in the next release: "
+                      "pass controls=corot.PathControls(...)", DeprecationWarning, stacklevel=2)
+        controls = PathControls.of(controls, **legacy)
     dofs = label_dofs(model, labels)
     F = np.zeros(model.n_dof)
     F[dofs[:, 0]] = forces
     F[dofs[:, 1]] = tang
-    res = solve_force_control(model, F, n_inc=n_inc, **kw)
-    tip = int(len(model.contact_nodes) + 1)  # geometry numbering: the tip follows the last junction
+    res = solve_path(model, Loading.of(model, loads=F), controls, start)
+    tip = model.tip_node  # the frame's numbering (geometry.BeamFrame.tip); None for a generic frame
     return PushResult(
         labels=labels,
         forces_N=forces,
         displacements_m=res.u[dofs],
-        tip_displacement_m=res.u[3 * tip : 3 * tip + 2],
+        tip_displacement_m=None if tip is None else res.u[3 * tip : 3 * tip + 2],
         solve=res,
         model=model,
     )

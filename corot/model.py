@@ -149,6 +149,10 @@ class FrameModel:
     spec : the :class:`corot.spec.BeamSpec` the model was built from, or None
     root : (n_elem, 2) rotational compliance [1/(N·m)] of a spring at each element end between its
         rigid zone and its flexible part (0 or None: none), :func:`corot.element.bending_matrix`
+    design : the :class:`geometry.FinRayDesign` the model was built from (before the spec's ``E_scale``),
+        or None for a generic frame
+    tip_node, back_top_node : the finger's tip node and the back beam's top junction
+        (:class:`geometry.BeamFrame` ``tip``, ``back_top``), or None for a generic frame
     """
 
     X: np.ndarray
@@ -167,6 +171,9 @@ class FrameModel:
     offset: np.ndarray | None = None
     spec: object = None
     root: np.ndarray | None = None
+    design: object = None
+    tip_node: int | None = None
+    back_top_node: int | None = None
 
     def __repr__(self) -> str:
         n_c = len(self.contact_nodes)
@@ -324,6 +331,7 @@ def build_model(design, spec) -> FrameModel:
         When a member is not longer than its two rigid zones (the message
         names it, its zones and what to change).
     """
+    given = design
     if spec.E_scale != 1.0:  # a calibration that fitted the modulus
         design = design.replace(E=design.E * spec.E_scale)
     mu = PAPER_MU if spec.mu is None else spec.mu
@@ -359,6 +367,9 @@ def build_model(design, spec) -> FrameModel:
         cut_tangent=spec.cut_tangent,
         spec=spec,
         root=root_compliance(design, frame, spec.joint_spring, E_eff) if spec.length_model == "rigid" else None,
+        design=given,
+        tip_node=frame.tip,
+        back_top_node=frame.back_top,
     )
     if spec.contact_point == "face":
         # the outer face of the front beam is at x = -h_front/2 (the finger lies at x > 0)

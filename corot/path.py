@@ -161,6 +161,46 @@ class Loading:
     F0: np.ndarray
     F1: np.ndarray
 
+    def __post_init__(self) -> None:
+        # the one check of the values a path is given (shapes agree, finite); :meth:`check_fits` checks them
+        # against a model
+        c = np.asarray(self.c, dtype=np.int64).ravel()
+        v = np.asarray(self.v, dtype=float).ravel()
+        if c.shape != v.shape:
+            raise ModelError(f"{len(c)} controlled DOFs but {len(v)} prescribed values")
+        if not np.all(np.isfinite(v)):
+            raise ModelError("prescribed displacements must be finite numbers (m or rad)")
+        F0, F1 = np.asarray(self.F0, dtype=float), np.asarray(self.F1, dtype=float)
+        for name, F in (("loads", F1), ("loads0", F0)):
+            if F.ndim != 1 or F.shape != F1.shape or not np.all(np.isfinite(F)):
+                raise ModelError(f"{name} must be finite (N, N·m), one entry per DOF, got shape {F.shape}")
+        for name, a in (("c", c), ("v", v), ("F0", F0), ("F1", F1)):
+            object.__setattr__(self, name, a)
+
+    @classmethod
+    def of(cls, model: FrameModel, loads=None, controlled=None, values=None, loads0=None) -> Loading:
+        """The checked loading of ``model``: applied loads ``loads`` (n_dof,) at λ = 1 and ``loads0`` at λ = 0
+        [N, N·m] (zero by default), DOFs ``controlled`` (m,) (3·node + dof) prescribed to ``values`` (m,)
+        [m or rad] at λ = 1."""
+        F1, F0 = check_vector(model, "loads", loads), check_vector(model, "loads0", loads0)
+        return cls(*check_controlled(model, controlled, values), F0, F1)
+
+    def check_fits(self, model: FrameModel) -> Loading:
+        """``self`` if it fits ``model`` (one load per DOF; controlled DOFs in range, not repeated, not a
+        support); ModelError naming what does not."""
+        if self.F1.shape != (model.n_dof,):
+            raise ModelError(f"loads must have one entry per DOF ({model.n_dof}), got shape {self.F1.shape}")
+        c = self.c
+        if len(c):
+            if c.min() < 0 or c.max() >= model.n_dof:
+                raise ModelError(f"controlled DOF indices must lie in 0..{model.n_dof - 1} (3·node + dof)")
+            if len(set(c.tolist())) != len(c):
+                raise ModelError("a DOF is prescribed twice")
+            if np.any(model.fixed[c]):
+                d = int(c[np.flatnonzero(model.fixed[c])[0]])
+                raise ModelError(f"DOF {d} ({dof_label(d)}) is a support and cannot be prescribed")
+        return self
+
 
 @dataclass(frozen=True)
 class Newton:

@@ -39,6 +39,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .estimate import MarkerEstimator
+from .spec import Finger
 from .markers import MarkerSet, member_lines
 from .model import FrameModel, ModelError
 
@@ -145,7 +146,7 @@ def representative_loads(design, friction: bool = False) -> tuple:
 def information(model: FrameModel, design, candidates: MarkerSet, loads, friction: bool = False) -> list:
     """Per load case, the candidates' whitened sensitivity blocks (n_cand, 2, n_p) per [N, m, N]
     (:meth:`corot.estimate.MarkerEstimator.sensitivity` at the load, the candidates' σ)."""
-    est = MarkerEstimator(model, candidates, design, max_contacts=3, friction=friction)
+    est = MarkerEstimator(Finger.of(model), candidates, max_contacts=3, friction=friction)
     out = []
     for c in loads:
         J = est.sensitivity(c.forces_N, c.heights_m, c.tangential_N if friction and c.tangential_N else None)

@@ -4,12 +4,14 @@
 factor of its tangent; :meth:`Sensor.update` takes the measured
 displacements of the contact points and returns the contact forces as a
 :class:`Reading`, solved from the previous equilibrium in ``n_inc``
-increments (one by default: samples of a control loop are close). With the
-compiled backend an update is one call of :func:`corot.fast.path_kernel`,
-cut-backs included; an update it cannot finish is rerun through
-:func:`corot.control.solve_path`, which says where and why the path ends
-(a singular point, a snap). A failed update leaves the state at the last
-equilibrium, so the next sample continues from there.
+increments (one by default: samples of a control loop are close). An
+update is one :func:`corot.control.solve_path` from the last equilibrium
+and its factor (a :class:`corot.WarmStart`): with the compiled backend one
+call of :func:`corot.fast.path_kernel`, cut-backs included, and where it
+cannot finish the numpy code, which says where and why the path ends (a
+singular point, a snap). What a measured displacement prescribes is the
+sensor's :class:`corot.ContactControl`. A failed update leaves the state at
+the last equilibrium, so the next sample continues from there.
 
 Units: displacements [m] of the contact points in +x (into the finger),
 forces [N] the object exerts on the finger, +x positive.
@@ -17,16 +19,18 @@ forces [N] the object exerts on the finger, +x positive.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
-from .backend import fast_module, use_fast
+from .backend import use_fast
+from .contact_control import ContactControl, ux_of
 from .control import solve_path
-from .finger import CONTACTS, check_labels, label_dofs
-from .model import FrameModel, ModelError
-from .path import DEFAULT_TOL, Loading, Newton, PathProblem, WarmFactor
-from .validity import check_at, section_factors, strain_check
+from .controls import PathControls, WarmStart
+from .finger import model_of
+from .model import ModelError
+from .validity import strain_check
 
 __all__ = ["Sensor", "Reading"]
 
@@ -100,82 +104,55 @@ class Reading:
 
 
 class Sensor:
-    """Contact forces at the contact points ``labels`` of ``model``, updated sample by sample.
+    """Contact forces at the contact points ``labels`` of ``finger``, updated sample by sample.
 
     Parameters
     ----------
-    model : FrameModel with labelled contact points
+    finger : :class:`corot.Finger` (or its FrameModel) with labelled contact points
     labels : contact labels 1..n, in the order of the displacements given to :meth:`update`
-    contact : "sliding" (only ux prescribed) or "sticking" (uy held at its start value, 0)
-    n_inc : increments per update (cut back automatically where the path needs it)
-    tol, atol, max_iter, max_correction, max_cutbacks, backend : as in :func:`corot.solve_path`
+    contact : "sliding" (only ux prescribed), "sticking" (uy held at its start value, 0) or "xy" (ux and uy
+        both measured: :meth:`update` takes (k, 2) pairs), :class:`corot.ContactControl`
+    controls : :class:`corot.PathControls` of each update (default ``n_inc=1``: samples are close), passed
+        to :func:`corot.solve_path` unchanged
+    legacy : the old keyword form (``n_inc``, ``tol``, ``atol``, ``max_iter``, ``max_correction``,
+        ``max_cutbacks``, ``backend``), kept for one release with a DeprecationWarning
 
     The sensor is stateful by design (it holds the last equilibrium ``u``
     and its factor); :meth:`reset` returns it to the unloaded finger.
     """
 
-    def __init__(self, model: FrameModel, labels, contact: str = "sliding", n_inc: int = 1,
-                 tol: float = DEFAULT_TOL, atol: float | None = None, max_iter: int = 100,
-                 max_correction: float = 1.0, max_cutbacks: int = 8, backend: str = "auto"):
-        if contact not in CONTACTS:
-            raise ModelError(f"contact must be one of {CONTACTS}, got {contact!r}")
-        if isinstance(n_inc, bool) or not isinstance(n_inc, (int, np.integer)) or n_inc < 1:
-            raise ModelError(f"n_inc (increments per update) must be a positive integer, got {n_inc!r}")
+    def __init__(self, finger, labels, contact: str = "sliding", controls: PathControls | None = None, **legacy):
+        model = model_of(finger)
+        self.control = ContactControl(model, labels, contact)
+        if legacy:
+            warnings.warn("Sensor(..., n_inc=..., tol=..., backend=...) is deprecated and goes in the next "
+                          "release: pass controls=corot.PathControls(...)", DeprecationWarning, stacklevel=2)
+            controls = PathControls.of(controls or PathControls(n_inc=1), **legacy)
+        self.controls = PathControls(n_inc=1) if controls is None else controls
+        if not isinstance(self.controls, PathControls):
+            raise ModelError(f"controls must be a corot.PathControls, got {type(self.controls).__name__}")
         self.model = model
-        self.labels = check_labels(model, labels)
+        self.labels = self.control.labels
         self.contact = contact
-        dofs = label_dofs(model, self.labels)
-        self._x = dofs[:, 0]
-        self._y = dofs[:, 1]
-        self._c = np.ascontiguousarray(dofs[:, 0] if contact == "sliding" else dofs.ravel(), dtype=np.int64)
-        self._n_inc = int(n_inc)
-        # the problem's system is the one solve_path finds for these controls: its warm factors fit both
-        self._problem = PathProblem.of(model, self._c)
-        self._newton = Newton(tol=float(tol), atol=self._problem.tolerance(atol), max_iter=int(max_iter),
-                              max_correction=float(max_correction), max_cutbacks=int(max_cutbacks))
-        self._backend = backend
-        self._fast = use_fast(backend) and not model.fd_tangent
-        if self._fast:
-            self._problem = PathProblem.of(model, self._c, compiled=True)
-        self._zero = np.zeros(model.n_dof)
         self.reset()
 
     def reset(self) -> None:
         """Back to the unloaded finger (zero displacements, no factor)."""
         self.u = np.zeros(self.model.n_dof)
         self._factor = None
-        self._values = np.zeros(len(self._c))
         self._snap_disp = None  # where the state's branch was reached through a snap (docs/snap.md)
 
     def __repr__(self) -> str:
+        fast = use_fast(self.controls.backend) and not self.model.fd_tangent
         return (f"Sensor(nodes {self.labels.tolist()}, {self.contact} contact, "
-                f"{'numba' if self._fast else 'numpy'} backend, {self.model.n_dof} DOFs)")
+                f"{'numba' if fast else 'numpy'} backend, {self.model.n_dof} DOFs)")
 
     def update(self, displacements) -> Reading:
-        """Forces at the sample's contact displacements ``displacements`` (k,) [m], from the last equilibrium."""
-        d = np.asarray(displacements, dtype=float).ravel()
-        if d.shape != self.labels.shape:
-            raise ModelError(f"{len(self.labels)} contact points but {d.size} displacements (m)")
-        if not np.all(np.isfinite(d)):
-            raise ModelError("contact displacements must be finite numbers (m)")
-        v = d if self.contact == "sliding" else np.column_stack([d, self.u[self._y]]).ravel()
-        if self._fast:
-            f = self._factor if self._factor is not None and self._factor.kind == "numba" else None
-            K0, F0 = (None, None) if f is None else f.state_at(self.u)
-            ok, n_done, _, path_u, path_F, n_iter, _, C, fac_ok, n_indef, K_eq, q_eq = self._fs_solve(
-                v, None if f is None else f.C, K0, F0)
-            if ok:
-                self.u = path_u[n_done].copy()
-                self._factor = WarmFactor(self._problem.system, C, "numba", self.u, K_eq, path_F[n_done]) \
-                    if fac_ok else None
-                # a rejected trial increment can count an indefinite factorisation: then check the state itself
-                stable = n_indef == 0 or self._problem.is_stable(self.u, self._factor)
-                return self._reading(d, path_F[n_done], True, False, stable, "converged",
-                                     int(n_iter[:n_done].sum()), q_l=q_eq)
-        o = self._newton
-        res = solve_path(self.model, controlled=self._c, values=v, u0=self.u, atol=o.atol, backend=self._backend,
-                         factor=self._factor, n_inc=self._n_inc, tol=o.tol, max_iter=o.max_iter,
-                         max_correction=o.max_correction, max_cutbacks=o.max_cutbacks)
+        """Forces at the sample's contact displacements ``displacements`` [m], from the last equilibrium:
+        (k,) u_x, or (k, 2) [u_x, u_y] pairs for the "xy" contact."""
+        loading = self.control.loading(displacements, self.u)
+        d = ux_of(self.contact, loading.v)
+        res = solve_path(self.model, loading, self.controls, WarmStart(self.u, self._factor))
         if not res.converged:
             # the state stays at the last equilibrium of the sample before (the next one continues from there)
             return self._reading(d, None, False, False, res.n_indefinite == 0, res.message,
@@ -183,27 +160,19 @@ class Sensor:
         self.u = res.u.copy()
         self._factor = res.factor
         if res.snap is not None:
-            self._snap_disp = res.snap.displacement_from[: len(d)] if self.contact == "sliding" else \
-                res.snap.displacement_from[0::2]
+            self._snap_disp = ux_of(self.contact, res.snap.displacement_from)
         stable = res.stable if res.stable is not None else res.n_indefinite == 0
         return self._reading(d, res.F_ext, True, res.snap is not None, stable, res.message,
-                             int(res.n_iter.sum()), res.critical_points)
+                             int(res.n_iter.sum()), res.critical_points, res.strain)
 
-    def _fs_solve(self, v, fac0, K0, F0):
-        """One compiled update (:func:`corot.fast.solve`) from the sensor's state to the controlled values ``v``."""
-        return fast_module().solve(self._problem.fast, self.u, Loading(self._c, v, self._zero, self._zero),
-                                   self._newton, self._n_inc, (fac0, K0, F0))
-
-    def _reading(self, d, F, converged, snapped, stable, message, n_iter, critical_points=(), q_l=None) -> Reading:
-        """The Reading of the state; ``q_l`` the local forces there where the compiled kernel returned them."""
-        forces = None if F is None else F[self._x].copy()
-        tang = None if F is None else (F[self._y].copy() if self.contact == "sticking" else np.zeros(len(d)))
-        strain = None
-        if converged and q_l is not None:  # the compiled kernel's local forces at the state
-            strain = check_at(self.model, *fast_module().max_strain(q_l, *section_factors(self.model)))
-        elif converged:
+    def _reading(self, d, F, converged, snapped, stable, message, n_iter, critical_points=(), strain=None) -> Reading:
+        """The Reading of the state; ``strain`` its check where the path computed it."""
+        forces = tang = None
+        if F is not None:
+            forces, tang = self.control.forces(F)
+        if converged and strain is None:
             strain = strain_check(self.model, self.u)
         return Reading(labels=self.labels, displacements_m=d, forces_N=forces, tangential_N=tang,
                        converged=converged, snapped=snapped, stable=stable, message=message, n_iter=n_iter,
                        post_snap=self._snap_disp is not None, snap_disp_m=self._snap_disp,
-                       critical_points=tuple(critical_points), strain=strain)
+                       critical_points=tuple(critical_points), strain=strain if converged else None)

@@ -15,13 +15,15 @@ not given.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import resources
 
 import numpy as np
 
 from geometry.depth import DEFAULT_PLANE, PLANES
+from geometry.design import FinRayDesign
 from geometry.inputs import InputError, loads_json, read_text
 
 from .model import (
@@ -35,10 +37,21 @@ from .model import (
     build_model,
 )
 
-__all__ = ["BeamSpec", "DEFAULT", "PAPER_MU", "default_spec", "load_spec", "save_spec", "from_design"]
+__all__ = ["BeamSpec", "DEFAULT", "PAPER_MU", "Finger", "default_spec", "load_spec", "save_spec", "from_design",
+           "joint_rule"]
 
 _MESHES = ("sparse", "dense")
 
+#: the options of the rigid zones' rule: giving mu without one of them selects the "radius" rule
+_JOINT_OPTIONS = frozenset({"joints", "zone_factor", "zone_root"})
+
+
+def joint_rule(changes: dict) -> dict:
+    """``changes`` of a :class:`BeamSpec` with the one rule of option changes: a node-radius factor ``mu``
+    given without a joint option selects ``joints="radius"`` (mu is that rule's constant)."""
+    if changes.get("mu") is not None and not _JOINT_OPTIONS & set(changes):
+        return {**changes, "joints": "radius"}
+    return changes
 
 
 
@@ -124,6 +137,11 @@ class BeamSpec:
         changes.setdefault("name", "")
         changes.setdefault("source", "")
         return dataclasses.replace(self, **changes)
+
+    def changed(self, **changes) -> "BeamSpec":
+        """A copy with the user's option ``changes`` (:meth:`replace` after :func:`joint_rule`); no changes:
+        ``self``."""
+        return self.replace(**joint_rule(changes)) if changes else self
 
     def build(self, design):
         """The :class:`corot.model.FrameModel` of ``design`` (a :class:`geometry.FinRayDesign`)."""
@@ -293,8 +311,73 @@ def from_design(
                                      cut_tangent=cut_tangent, contact_point=contact_point, joints=joints,
                                      zone_factor=zone_factor, zone_root=zone_root, plane=plane).items()
                if v is not None}
-    if "mu" in changes and not {"joints", "zone_factor", "zone_root"} & set(changes):
-        changes["joints"] = "radius"  # a node-radius factor is the radius rule's constant
-    spec = DEFAULT if spec is None else spec
-    spec = spec.replace(**changes) if changes else spec
-    return build_model(design, spec)
+    return build_model(design, (DEFAULT if spec is None else spec).changed(**changes))
+
+
+@dataclass(frozen=True)
+class Finger:
+    """One finger: a design and the spec of its beam model, with the model built once (``model``).
+
+    Everything that must match travels together: the model knows its design
+    (``model.design``), the node numbering is the frame's (``tip_node``), and
+    a :class:`corot.ContactControl` of the finger is made from its model.
+
+    Attributes
+    ----------
+    design : geometry.FinRayDesign (default: the paper's Table I finger)
+    spec : BeamSpec of the model (default: the packaged calibrated ``DEFAULT``)
+    """
+
+    design: FinRayDesign = field(default_factory=FinRayDesign)
+    spec: BeamSpec = DEFAULT
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.design, FinRayDesign):
+            raise ModelError(f"Finger.design must be a geometry.FinRayDesign, got {type(self.design).__name__}")
+        if not isinstance(self.spec, BeamSpec):
+            raise ModelError(f"Finger.spec must be a corot.BeamSpec, got {type(self.spec).__name__}")
+
+    @functools.cached_property
+    def model(self) -> FrameModel:
+        """The :class:`corot.model.FrameModel` of the design by the spec (built on first use, then kept)."""
+        return build_model(self.design, self.spec)
+
+    @property
+    def tip_node(self) -> int:
+        """The node of the tip (:attr:`geometry.BeamFrame.tip`)."""
+        return self.model.tip_node
+
+    @property
+    def n_contacts(self) -> int:
+        """Contact labels 1..n."""
+        return int(self.design.n_crossbeams)
+
+    def replace(self, **spec_changes) -> "Finger":
+        """This design with the spec's options changed (:meth:`BeamSpec.changed`: mu alone selects the
+        "radius" rule)."""
+        return Finger(self.design, self.spec.changed(**spec_changes))
+
+    def load_limits(self) -> dict:
+        """The largest |contact displacement| [m] and |force| [N] (:meth:`geometry.FinRayDesign.load_limits`)."""
+        return self.design.load_limits()
+
+    @classmethod
+    def of(cls, model: FrameModel) -> "Finger":
+        """The finger of a model built from a design (:func:`from_design`, :meth:`BeamSpec.build`), the model
+        kept as its own (not rebuilt); ModelError for a generic frame, which has no design."""
+        if not isinstance(model, FrameModel) or model.design is None or model.spec is None:
+            raise ModelError("a Finger needs a model built from a design (corot.from_design): this one has none")
+        finger = cls(model.design, model.spec)
+        finger.__dict__["model"] = model  # the cached_property's slot: the given model is the finger's
+        return finger
+
+    @classmethod
+    def from_files(cls, design_path=None, model_path=None, **spec_changes) -> "Finger":
+        """The finger of a design file (None: Table I) and a model file (None: ``DEFAULT``, the packaged
+        calibrated model), each read once, with the spec's options changed by ``spec_changes``."""
+        design = FinRayDesign.load(design_path) if design_path else FinRayDesign()
+        spec = load_spec(model_path) if model_path else DEFAULT
+        return cls(design, spec.changed(**spec_changes))
+
+    def __repr__(self) -> str:
+        return f"Finger({self.design.n_crossbeams} crossbeams, {self.spec.describe()})"

@@ -10,6 +10,7 @@ Run: python examples/design_file.py
 from pathlib import Path
 
 from corot import from_design, sense
+from corot import PathControls
 from geometry import FinRayDesign
 
 DESIGN = Path(__file__).with_name("design_stiff.json")
@@ -21,7 +22,7 @@ def main():
     forces = {}
     for name, design in (("paper", paper), ("stiff", stiff)):
         model = from_design(design, mesh="dense", length_model="rigid", mu=0.387, shear=True)
-        res = sense(model, labels=[4, 6], disp=[5e-3, 5e-3], tol=1e-10)
+        res = sense(model, labels=[4, 6], disp=[5e-3, 5e-3], controls=PathControls.of(n_inc=2, tol=1e-10))
         if not res.converged:
             raise RuntimeError(res.message)
         forces[name] = res.forces_N

@@ -10,7 +10,7 @@ Run: python examples/estimate_from_markers.py
 
 from pathlib import Path
 
-from corot import from_design
+from corot import Finger
 from corot.estimate import MarkerEstimator
 from corot.markers import read_markers
 from geometry import FinRayDesign
@@ -20,7 +20,7 @@ def main(path=None):
     path = Path(__file__).with_name("markers_36mm.csv") if path is None else Path(path)
     design = FinRayDesign()
     markers = read_markers(path, design)
-    estimator = MarkerEstimator(from_design(design), markers, design)
+    estimator = MarkerEstimator(Finger(design), markers)
     est = estimator.update(markers.disp_m, markers.sigma_m)
     print(est)
     return est

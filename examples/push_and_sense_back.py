@@ -9,6 +9,7 @@ Run: python examples/push_and_sense_back.py [finger.png]
 import sys
 
 from corot import from_design, push, sense
+from corot import PathControls
 from geometry import FinRayDesign
 
 FORCE = 0.8  # [N] on node 5, into the finger
@@ -16,11 +17,11 @@ FORCE = 0.8  # [N] on node 5, into the finger
 
 def main(plot=None):
     model = from_design(FinRayDesign(), mesh="dense", length_model="rigid", mu=0.387, shear=True)
-    pushed = push(model, labels=[5], forces=[FORCE], tol=1e-10)
+    pushed = push(model, labels=[5], forces=[FORCE], controls=PathControls.of(tol=1e-10))
     ux = pushed.displacements_m[0, 0]
     print(f"push {FORCE} N at node 5: ux = {ux * 1e3:.4f} mm, tip moves "
           f"{pushed.tip_displacement_m[0] * 1e3:.3f} mm, {pushed.tip_displacement_m[1] * 1e3:.3f} mm")
-    back = sense(model, labels=[5], disp=[ux], tol=1e-10)
+    back = sense(model, labels=[5], disp=[ux], controls=PathControls.of(n_inc=2, tol=1e-10))
     print(f"sense {ux * 1e3:.4f} mm at node 5: {back.forces_N[0]:.6f} N")
     if plot:
         from validation.report.figures import plot_finger

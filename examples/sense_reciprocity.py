@@ -11,6 +11,7 @@ Run: python examples/sense_reciprocity.py
 import numpy as np
 
 from corot import from_design, sense
+from corot import PathControls
 from geometry import FinRayDesign
 
 PUSH = 1e-5  # [m]: small enough that the central difference is the tangent
@@ -24,7 +25,7 @@ def main():
         for sign in (1.0, -1.0):
             disp = np.zeros(2)
             disp[j] = sign * PUSH
-            res = sense(model, labels=[3, 7], disp=disp, tol=1e-12)
+            res = sense(model, labels=[3, 7], disp=disp, controls=PathControls.of(n_inc=2, tol=1e-12))
             if not res.converged:
                 raise RuntimeError(res.message)
             F.append(res.forces_N)

@@ -4,6 +4,7 @@ Run: python examples/sense_two_nodes.py
 """
 
 from corot import from_design, push, sense
+from corot import PathControls
 from geometry import FinRayDesign
 
 
@@ -14,7 +15,7 @@ def main():
     result = sense(model, labels=[3, 7], disp=[4e-3, 8e-3])
     for k, f in zip(result.labels, result.forces_N):
         print(f"node {k}: {f:.4f} N")
-    back = push(model, result.labels, result.forces_N, tol=1e-10)
+    back = push(model, result.labels, result.forces_N, controls=PathControls.of(tol=1e-10))
     print("push with those forces gives ux =", back.displacements_m[:, 0])
     return result, back
 

@@ -29,7 +29,7 @@ import numpy as np
 
 from geometry.inputs import InputError, loads_json, read_text
 
-__all__ = ["DesignError", "FinRayDesign"]
+__all__ = ["DesignError", "FinRayDesign", "MAX_FORCE_EBH"]
 
 
 class DesignError(ValueError):
@@ -39,6 +39,11 @@ class DesignError(ValueError):
 #: More crossbeams than this would not leave room for joints of any realistic size (and would make
 #: meshes of millions of elements): a bound on input, not on the model.
 MAX_CROSSBEAMS = 100
+
+#: The largest contact force either model accepts, as a multiple of E·b·h (h the thinnest wall): under
+#: Hooke's law that force stretches the wall to twice its length, far beyond the strains the material
+#: laws were made for (the largest forces of the paper's cases are below 0.2·E·b·h).
+MAX_FORCE_EBH = 1.0
 
 _UNITS = {
     "width": "m",
@@ -144,6 +149,13 @@ class FinRayDesign:
     def contact_labels(self) -> tuple[int, ...]:
         """Labels 1..n of the contact nodes, base to tip."""
         return tuple(range(1, self.n_crossbeams + 1))
+
+    def load_limits(self) -> dict:
+        """The largest |contact displacement| [m] and |contact force| [N] a solve on this finger accepts, the one
+        rule of both models and the CLI: ``{"m": W, "N": MAX_FORCE_EBH·E·b·h_min}``. A contact point pushed
+        further than the width W would cross the back beam; h_min is the thinnest wall."""
+        wall = min(self.h_front, self.h_back, self.h_cross)
+        return {"m": float(self.width), "N": MAX_FORCE_EBH * float(self.E) * float(self.b) * float(wall)}
 
     def check_label(self, label: int) -> int:
         """Return ``label`` if it names a contact node, else raise DesignError."""

@@ -48,12 +48,13 @@ class BeamFrame:
     X : (n_node, 2) initial nodal coordinates [m]
     conn : (n_elem, 2) node indices of each element
     family : (n_elem,) FRONT, BACK or CROSS
-    h : (n_elem,) in-plane section thickness [m]
-    b : out-of-plane width [m]
+    h : (n_elem,) in-plane section thickness [m] (the depth b is the design's)
     joint_end : (n_elem, 2) True where an element end sits at a physical joint
     clamped : node indices whose three DOFs are fixed (the base corners)
     contact_nodes : (n,) node index of contact label k at position k-1
     joint_nodes : node indices of physical joints (junctions and tip)
+    tip : node index of the tip, where the front and back beams meet (n + 1)
+    back_top : node index of the back beam's junction with the top crossbeam (2n + 1)
     member : (n_elem,) name of the physical member each element belongs to,
         e.g. "crossbeam 1" or "front beam, base to node 1"
     """
@@ -62,11 +63,12 @@ class BeamFrame:
     conn: np.ndarray
     family: np.ndarray
     h: np.ndarray
-    b: float
     joint_end: np.ndarray
     clamped: tuple[int, ...]
     contact_nodes: np.ndarray
     joint_nodes: tuple[int, ...]
+    tip: int = -1
+    back_top: int = -1
     design: FinRayDesign = field(repr=False, default=None)
     member: tuple = ()
 
@@ -132,11 +134,12 @@ def beam_frame(design: FinRayDesign, mesh: str | int = "dense") -> BeamFrame:
         conn=conn,
         family=fam,
         h=np.array([thickness[f] for f in fam]),
-        b=design.b,
         joint_end=is_joint[conn],
         clamped=(0, back_base),
         contact_nodes=np.arange(1, n + 1),
         joint_nodes=joint_nodes,
+        tip=tip,
+        back_top=back_node(n),
         design=design,
         member=tuple(member),
     )

@@ -51,8 +51,7 @@ class ContinuumOutline:
     joint_radius: float  # [m]
     pads: tuple[Pad, ...]
     x_face: float  # outer face of the front beam [m]
-    y_base: float  # clamped base line [m]
-    b: float  # out-of-plane thickness [m]
+    y_base: float  # clamped base line [m] (the depth b is the design's)
 
     def pad(self, label: int) -> Pad:
         for p in self.pads:
@@ -82,5 +81,4 @@ def continuum_outline(design: FinRayDesign) -> ContinuumOutline:
         pads=pads,
         x_face=x_face,
         y_base=0.0,
-        b=design.b,
     )

@@ -21,6 +21,7 @@ import time
 import numpy as np
 
 from geometry.depth import DEFAULT_PLANE, plane_label
+from geometry.design import MAX_FORCE_EBH
 
 from .continuation import MarchResult, describe_snap, fmt_load, march, substep_of
 from .material import cauchy_von_mises
@@ -39,26 +40,17 @@ DEFAULT_RTOL = 1e-9
 DEFAULT_MAX_ITER = 25
 
 
-#: The largest pad force the model represents, as a multiple of E·b·h (h the thinnest wall): under
-#: Hooke's law that force stretches the wall to twice its length, far beyond the strains the material
-#: laws were made for (the largest forces of the paper's cases are below 0.2·E·b·h).
-MAX_FORCE_EBH = 1.0
-
-
 def load_limits(mesh: ReferenceMesh) -> dict:
     """The largest |pad displacement| [m] and |pad force| [N] a solve on ``mesh`` accepts.
 
-    Displacement: the finger's width W (a strip: its larger extent); a pad
-    pushed further would cross the back beam. Force: ``MAX_FORCE_EBH``·E·b·h
-    with h the thinnest wall (a strip: its thickness).
+    A finger: its design's rule (:meth:`geometry.FinRayDesign.load_limits`, the beam model's and the
+    CLI's too). A strip: its larger extent, and ``MAX_FORCE_EBH``·E·b·h with h its thickness.
     """
-    extent = np.ptp(mesh.points, axis=0)
     design = getattr(mesh, "design", None)
     if design is not None:
-        width, wall = float(design.width), float(min(design.h_front, design.h_back, design.h_cross))
-    else:
-        width, wall = float(extent.max()), float(extent.min())
-    return {"m": width, "N": MAX_FORCE_EBH * float(mesh.E) * float(mesh.b) * wall}
+        return design.load_limits()
+    extent = np.ptp(mesh.points, axis=0)
+    return {"m": float(extent.max()), "N": MAX_FORCE_EBH * float(mesh.E) * float(mesh.b) * float(extent.min())}
 
 
 def _as_path(values, m: int, name: str, unit: str, limit: float | None = None) -> np.ndarray:

@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 from corot import sense
+from corot import PathControls
 from validation.cases import Table, load_cases
 from validation.fit.calibration import calibrate
 from validation.gates import check_gates, load_thresholds, paper_reproduction_gate
@@ -73,7 +74,7 @@ def test_the_tip_path_folds_where_the_beam_model_buckles(table2):
     assert ref.converged and ref.stable and ref.snaps, ref.message
     D_ref = ref.snaps[0].displacement_from[0]
     model = table2["best"].build(table2["config"].design)
-    beam = sense(model, [9], [10e-3], n_inc=20)
+    beam = sense(model, [9], [10e-3], controls=PathControls.of(n_inc=20))
     if model.fd_tangent:  # literal Eq. 6 cuts: no strain energy, not continued past the singular point
         assert not beam.converged and ("bifurcation" in beam.message or "limit point" in beam.message)
         D_beam = beam.solve.lam * 10e-3

@@ -15,6 +15,7 @@ from scipy.optimize import brentq
 from conftest import cantilever
 from corot import ModelError, from_design, sense, solve_force_control
 from corot.element import neo_hookean_uniaxial
+from corot import PathControls
 from geometry import FinRayDesign
 from reference_fem.material import stress_and_tangent
 
@@ -56,7 +57,7 @@ def test_bar_under_axial_force_stretches_as_the_continuum():
     for F in (10.0, 60.0, 150.0):
         loads = np.zeros(bar.n_dof)
         loads[-3] = F
-        r = solve_force_control(bar, loads, n_inc=10, tol=1e-12)
+        r = solve_force_control(bar, loads, controls=PathControls.of(n_inc=10, tol=1e-12))
         assert r.converged, r.message
         l1 = brentq(lambda s: A * uniaxial_P11(s) - F, 1.0, 3.0, xtol=1e-14)
         assert 1 + r.u[-3] / L == pytest.approx(l1, rel=1e-9)

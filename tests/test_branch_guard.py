@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from corot import from_design, sense
+from corot import PathControls
 from geometry import FinRayDesign
 
 CASES = [([1], [10e-3]), ([5], [10e-3]), ([9], [9e-3]), ([9], [10e-3]), ([7, 8, 9], [10e-3] * 3),
@@ -24,9 +25,9 @@ def model():
 @pytest.mark.filterwarnings("ignore")
 @pytest.mark.parametrize("labels, disp", CASES)
 def test_large_increments_agree_with_small_ones(model, labels, disp):
-    ref = sense(model, labels, disp, n_inc=50)
+    ref = sense(model, labels, disp, controls=PathControls.of(n_inc=50))
     for n_inc in (1, 2, 3, 5, 10):
-        r = sense(model, labels, disp, n_inc=n_inc)
+        r = sense(model, labels, disp, controls=PathControls.of(n_inc=n_inc))
         assert r.converged == ref.converged, (n_inc, r.message)
         if ref.converged:
             # both converged to round-off on the same path: the same force far below its size

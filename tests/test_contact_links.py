@@ -13,6 +13,7 @@ from scipy.integrate import solve_bvp
 
 from conftest import cantilever
 from corot import ModelError, add_contact_links, from_design, sense, solve_force_control
+from corot import PathControls
 from geometry import FinRayDesign
 
 
@@ -50,7 +51,7 @@ def test_push_through_a_rigid_arm_matches_the_elastica(F):
     end = model.contact_nodes[0]
     loads = np.zeros(model.n_dof)
     loads[3 * end] = F
-    res = solve_force_control(model, loads, n_inc=10, tol=1e-11)
+    res = solve_force_control(model, loads, controls=PathControls.of(n_inc=10, tol=1e-11))
     assert res.converged, res.message
     got = res.u[3 * end: 3 * end + 2]
     want = arm_elastica(F, a)
@@ -72,7 +73,7 @@ def test_the_rigid_arm_is_exact_its_error_is_the_beams_discretisation(F):
         end = model.contact_nodes[0]
         loads = np.zeros(model.n_dof)
         loads[3 * end] = F
-        res = solve_force_control(model, loads, n_inc=10)
+        res = solve_force_control(model, loads, controls=PathControls.of(n_inc=10))
         assert res.converged, res.message
         err.append(np.abs(res.u[3 * end: 3 * end + 2] - want).max())
     rate = np.polyfit(np.log([10, 20, 40]), np.log(err), 1)[0]
@@ -97,7 +98,7 @@ def test_face_and_centre_contact_agree_to_first_order():
     face = from_design(design, contact_point="face", **kw)
 
     def rel(D):
-        fc, ff = (sense(m, [5], [D], tol=1e-12).forces_N[0] for m in (centre, face))
+        fc, ff = (sense(m, [5], [D], controls=PathControls.of(n_inc=2, tol=1e-12)).forces_N[0] for m in (centre, face))
         return ff / fc - 1
 
     assert abs(rel(1e-5)) < 1e-5

@@ -29,6 +29,7 @@ import pytest
 
 from validation.cli.app import build_parser, main
 from validation.run import cache
+from corot import PathControls
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
@@ -334,10 +335,10 @@ def test_a_compiled_march_in_chunks_is_bit_identical_to_one_call(monkeypatch):
     from geometry import FinRayDesign
 
     model = from_design(FinRayDesign())
-    whole = sense(model, [9], [10e-3], backend="numba", n_inc=40)  # cut-backs and a snap on the way
+    whole = sense(model, [9], [10e-3], controls=PathControls.of(backend="numba", n_inc=40))  # cut-backs and a snap on the way
     monkeypatch.setattr(fast, "CHUNK", 1)
     monkeypatch.setattr(fast, "CHUNK_S", 0.0)
-    chunked = sense(model, [9], [10e-3], backend="numba", n_inc=40)
+    chunked = sense(model, [9], [10e-3], controls=PathControls.of(backend="numba", n_inc=40))
     for a, b in ((whole.solve.path_u, chunked.solve.path_u), (whole.forces_N, chunked.forces_N)):
         assert np.array_equal(a, b)
     assert whole.message == chunked.message

@@ -12,6 +12,7 @@ from scipy.special import ellipeinc, ellipkinc
 
 from conftest import cantilever
 from corot import solve_force_control
+from corot import PathControls
 
 
 def elastica_bvp(alpha):
@@ -66,7 +67,7 @@ def test_tip_displacement_within_0p2_percent_at_20_elements(alpha):
     P = alpha * EI / L**2
     F = np.zeros(model.n_dof)
     F[3 * 20 + 1] = P
-    res = solve_force_control(model, F, n_inc=20, tol=1e-10)
+    res = solve_force_control(model, F, controls=PathControls.of(n_inc=20, tol=1e-10))
     assert res.converged, res.message
     x_ref, y_ref = elastica_bvp(alpha)
     ux, uy = res.u[60], res.u[61]
@@ -84,7 +85,7 @@ def test_tip_deflection_converges_at_second_order():
         model = cantilever(n_elem=n, EA=1.2e5, EI=1.0)
         F = np.zeros(model.n_dof)
         F[3 * n + 1] = alpha
-        res = solve_force_control(model, F, n_inc=10, tol=1e-12)
+        res = solve_force_control(model, F, controls=PathControls.of(n_inc=10, tol=1e-12))
         assert res.converged, res.message
         tips.append(res.u[3 * n + 1])
     diffs = np.abs(np.diff(tips))

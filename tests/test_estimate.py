@@ -6,8 +6,10 @@ import numpy as np
 import pytest
 
 import corot
+from corot import Finger
 from corot.estimate import MarkerEstimator, estimate_contacts
 from corot.markers import MarkerSet, marker_kinematics
+from corot import Loading, PathControls
 from geometry import FinRayDesign
 
 DESIGN = FinRayDesign()
@@ -31,7 +33,7 @@ def frame(model, est, u):
 
 
 def test_one_contact_at_a_node_from_push(model):
-    est = MarkerEstimator(model, front(), DESIGN)
+    est = MarkerEstimator(Finger.of(model), front())
     pushed = corot.push(model, [5], [0.8])  # the nodal push: its own load vector and force-control path
     e = est.update(frame(model, est, pushed.solve.u))
     assert e.ok and e.n_contacts == 1
@@ -42,12 +44,12 @@ def test_one_contact_at_a_node_from_push(model):
 
 
 def test_two_contacts_and_friction_from_push(model):
-    est = MarkerEstimator(model, front(), DESIGN)
+    est = MarkerEstimator(Finger.of(model), front())
     pushed = corot.push(model, [3, 7], [0.5, 0.4])
     e = est.update(frame(model, est, pushed.solve.u))
     assert e.ok and e.n_contacts == 2  # one contact is rejected by its chi-square, three add nothing
     assert np.allclose(e.forces_N, [0.5, 0.4], rtol=1e-6) and np.allclose(e.heights_m, Y[[2, 6]], atol=1e-8)
-    est_f = MarkerEstimator(model, front(), DESIGN, max_contacts=1, friction=True)
+    est_f = MarkerEstimator(Finger.of(model), front(), max_contacts=1, friction=True)
     sticky = corot.push(model, [6], [0.6], tangential=[-0.1])
     e = est_f.update(frame(model, est_f, sticky.solve.u))
     assert e.ok and e.n_contacts == 1
@@ -55,16 +57,16 @@ def test_two_contacts_and_friction_from_push(model):
 
 
 def test_no_load_is_no_contact(model):
-    e = estimate_contacts(model, front(), DESIGN)
+    e = estimate_contacts(Finger.of(model), front())
     assert e.ok and e.n_contacts == 0 and e.chi2 == 0.0
 
 
 def test_intervals_cover_as_often_as_they_claim(model):
     """Between nodes, σ = 0.05 mm: the 1σ interval of force and height covers the truth in ~68 % of frames."""
-    est = MarkerEstimator(model, front(), DESIGN)
+    est = MarkerEstimator(Finger.of(model), front())
     p = np.array([0.55, 43.3])  # N, mm: between nodes 5 and 6
     F, _ = est._loads(p, 1)
-    u = corot.solve_path(model, loads=F, n_inc=5).u
+    u = corot.solve_path(model, Loading.of(model, loads=F), PathControls.of(n_inc=5)).u
     clean = frame(model, est, u)
     rng = np.random.default_rng(3)
     n = 200
@@ -81,8 +83,8 @@ def test_intervals_cover_as_often_as_they_claim(model):
 
 
 def test_warm_frames_agree_with_cold_ones(model):
-    est = MarkerEstimator(model, front(), DESIGN)
-    cold = MarkerEstimator(model, front(), DESIGN)
+    est = MarkerEstimator(Finger.of(model), front())
+    cold = MarkerEstimator(Finger.of(model), front())
     for i, f in enumerate((0.2, 0.35, 0.5)):
         d = frame(model, est, corot.push(model, [4], [f]).solve.u)
         w, c = est.update(d), cold.update(d)
@@ -101,7 +103,7 @@ def test_refuses_what_the_markers_cannot_determine(model, members, s, why):
     n = len(s)
     ms = MarkerSet(member=members, s_m=np.array(s), offset_m=np.zeros(n), disp_m=np.zeros((n, 2)),
                    sigma_m=np.full((n, 2), 5e-5))
-    est = MarkerEstimator(model, ms, DESIGN)
+    est = MarkerEstimator(Finger.of(model), ms)
     u = corot.push(model, [5], [0.6]).solve.u
     e = est.update(frame(model, est, u))
     assert e.status == "undetermined" and why in e.message

@@ -5,8 +5,10 @@ import numpy as np
 import pytest
 
 import corot
+from corot import Finger
 from corot.estimate import MarkerEstimator
 from corot.markers import MarkerSet, front_face_point, locate, marker_kinematics, point_load
+from corot import Loading, PathControls
 from geometry import FinRayDesign
 from validation.studies.marker_friction import ContactTruth, beam_model_sampler, friction_frames, points_sampler
 
@@ -33,9 +35,9 @@ def test_an_oblique_force_between_nodes_is_recovered(model):
     B, _ = point_load(model, fm)
     loads = np.zeros(model.n_dof)
     np.add.at(loads, fm.dofs[0], B[0].T @ np.array([F, T]))
-    u = corot.solve_path(model, loads=loads, n_inc=8, tol=1e-12).u
+    u = corot.solve_path(model, Loading.of(model, loads=loads), PathControls.of(n_inc=8, tol=1e-12)).u
     x, _ = marker_kinematics(model, locate(model, ms, DESIGN), u, jacobian=False)
-    est = MarkerEstimator(model, ms, DESIGN, friction=True)
+    est = MarkerEstimator(Finger.of(model), ms, friction=True)
     e = est.update(x - ms.material_points(DESIGN))
     assert e.ok and e.n_contacts == 1
     # noise-free data of the same model: the fit's convergence (1e-5 of its σ, σ_T ~ 0.1 N here) is what is left

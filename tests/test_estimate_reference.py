@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import corot
+from corot import Finger
 from corot.estimate import MarkerEstimator
 from geometry import DesignError, FinRayDesign
 from validation.studies.markers import (
@@ -61,7 +62,7 @@ def test_the_sampled_field_at_the_pad_centre_is_the_pad_displacement(mesh, betwe
 def test_estimator_finds_the_reference_contact_between_nodes(mesh, between):
     model = corot.from_design(DESIGN)
     ms = front_markers(DESIGN, 12, 0.05e-3)
-    est = MarkerEstimator(model, ms, DESIGN)
+    est = MarkerEstimator(Finger.of(model), ms)
     for j in range(2):
         e = est.update(sample_field(mesh, between["u"][j], ms.material_points(DESIGN)))
         assert e.ok and e.n_contacts == 1

@@ -13,6 +13,7 @@ pytest.importorskip("numba")
 
 from conftest import cantilever  # noqa: E402
 from corot import ModelError, from_design, sense, solve_path  # noqa: E402
+from corot import Loading, PathControls  # noqa: E402
 from geometry import FinRayDesign  # noqa: E402
 
 # both backends run the same Newton iterations; they differ only by the
@@ -74,7 +75,8 @@ def _agree(a, b, model):
 
 
 def _both(fn, **kw):
-    return fn(backend="numba", **kw), fn(backend="numpy", **kw)
+    """``fn(controls)`` on each backend, the controls the flat names ``kw`` (:meth:`corot.PathControls.of`)."""
+    return fn(PathControls.of(backend="numba", **kw)), fn(PathControls.of(backend="numpy", **kw))
 
 
 @pytest.mark.parametrize(
@@ -82,7 +84,7 @@ def _both(fn, **kw):
     [([5], [10e-3], "sliding"), ([2, 5, 8], [2e-3, 6e-3, 10e-3], "sliding"), ([3, 7], [4e-3, 8e-3], "sticking")],
 )
 def test_sense_backends_agree(finger, labels, disp, contact):
-    a, b = _both(lambda **kw: sense(finger, labels, disp, contact=contact, **kw))
+    a, b = _both(lambda c: sense(finger, labels, disp, contact=contact, controls=c), n_inc=2)
     _agree(a.solve, b.solve, finger)
     np.testing.assert_allclose(a.forces_N, b.forces_N, rtol=RTOL, atol=_noise_floor(finger))
     np.testing.assert_allclose(a.tangential_N, b.tangential_N, rtol=RTOL, atol=_noise_floor(finger))
@@ -92,13 +94,13 @@ def test_neo_hookean_axial_law_backends_agree():
     # node 1 at 10 mm stretches the base segment by a quarter, where the two axial laws differ
     nh = from_design(FinRayDesign(), mesh="dense", length_model="rigid", mu=0.387, shear=True, axial="neo-hookean",
                      contact_point="centre")
-    a, b = (sense(nh, (1, 2), (0.01, 0.006), backend=be) for be in ("numba", "numpy"))
+    a, b = (sense(nh, (1, 2), (0.01, 0.006), controls=PathControls.of(n_inc=2, backend=be)) for be in ("numba", "numpy"))
     _agree(a.solve, b.solve, nh)
 
 
 def test_warm_start_backends_agree(finger):
-    start = sense(finger, [5], [6e-3], backend="numpy")
-    a, b = _both(lambda **kw: sense(finger, [5], [6.3e-3], n_inc=1, start=start, **kw))
+    start = sense(finger, [5], [6e-3], controls=PathControls.of(n_inc=2, backend="numpy"))
+    a, b = _both(lambda c: sense(finger, [5], [6.3e-3], start=start, controls=c), n_inc=1)
     _agree(a.solve, b.solve, finger)
 
 
@@ -107,7 +109,7 @@ def test_force_control_backends_agree(finger):
 
     F = np.zeros(finger.n_dof)
     F[contact_dofs(finger, [4, 6])[:, 0]] = [0.5, 0.8]
-    a, b = _both(lambda **kw: solve_path(finger, loads=F, n_inc=5, **kw))
+    a, b = _both(lambda c: solve_path(finger, Loading.of(finger, loads=F), c), n_inc=5)
     _agree(a, b, finger)
     assert a.method == "force"
 
@@ -118,31 +120,31 @@ def test_cantilever_frame_backends_agree(kGA):
     F = np.zeros(model.n_dof)
     F[-2] = 2.0  # a large tip load: rotations of order 0.5 rad
     F[-1] = 0.3
-    _agree(*_both(lambda **kw: solve_path(model, loads=F, n_inc=8, **kw)), model)
+    _agree(*_both(lambda c: solve_path(model, Loading.of(model, loads=F), c), n_inc=8), model)
     c = [model.n_dof - 2]  # tip deflection prescribed
-    _agree(*_both(lambda **kw: solve_path(model, controlled=c, values=[0.4], n_inc=6, **kw)), model)
+    _agree(*_both(lambda o: solve_path(model, Loading.of(model, controlled=c, values=[0.4]), o), n_inc=6), model)
 
 
 def test_non_convergence_is_reported_by_both(finger):
     # one increment of 60 mm with two corrector iterations and no cut-back cannot converge
     # (the increments alone: continuation=False; past them both backends run the same numpy continuation)
-    a, b = _both(lambda **kw: sense(finger, [5], [60e-3], n_inc=1, max_iter=2, max_cutbacks=0, continuation=False,
-                                    **kw))
+    a, b = _both(lambda c: sense(finger, [5], [60e-3], controls=c), n_inc=1, max_iter=2, max_cutbacks=0,
+              continuation=False)
     assert not a.converged and not b.converged
     assert a.message == b.message
     assert a.solve.n_inc == b.solve.n_inc == 0
 
 
 def test_cut_back_path_is_the_numpy_one(finger):
-    a, b = _both(lambda **kw: sense(finger, [5], [20e-3], n_inc=1, max_iter=3, **kw))
+    a, b = _both(lambda c: sense(finger, [5], [20e-3], controls=c), n_inc=1, max_iter=3)
     assert a.message == b.message and a.solve.n_inc == b.solve.n_inc
     np.testing.assert_array_equal(a.solve.path_lam, b.solve.path_lam)
 
 
 def test_backend_switch(finger, monkeypatch):
     with pytest.raises(ModelError, match="backend"):
-        sense(finger, [5], [1e-3], backend="fortran")
+        sense(finger, [5], [1e-3], controls=PathControls.of(n_inc=2, backend="fortran"))
     monkeypatch.setenv("FINRAY_BACKEND", "numpy")
     a = sense(finger, [5], [1e-3])
-    b = sense(finger, [5], [1e-3], backend="numba")
+    b = sense(finger, [5], [1e-3], controls=PathControls.of(n_inc=2, backend="numba"))
     _agree(a.solve, b.solve, finger)

@@ -9,6 +9,7 @@ import pytest
 import corot
 from corot.markers import (MarkerSet, front_face_point, locate, marker_kinematics, point_load, read_markers,
                            write_markers)
+from corot import Loading, PathControls
 from geometry import FinRayDesign
 
 DESIGN = FinRayDesign()
@@ -62,7 +63,7 @@ def test_point_load_at_a_node_is_the_push_at_that_node(model):
     B, _ = point_load(model, fm)
     F = np.zeros(model.n_dof)
     np.add.at(F, fm.dofs[0], B[0].T @ np.array([0.7, 0.0]))
-    res = corot.solve_path(model, loads=F, n_inc=10)
+    res = corot.solve_path(model, Loading.of(model, loads=F), PathControls.of(n_inc=10))
     pushed = corot.push(model, [5], [0.7])
     # the same load vector: the same equilibrium to the solvers' round-off
     assert np.abs(res.u - pushed.solve.u).max() < 1e-12

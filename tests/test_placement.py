@@ -7,9 +7,11 @@ import pytest
 
 import corot
 from corot import ModelError
+from corot import Finger
 from corot.estimate import MarkerEstimator
 from corot.markers import MarkerSet, front_face_point, locate, marker_kinematics, point_load
 from corot.placement import candidate_points, place_markers, representative_loads
+from corot import Loading, PathControls
 from geometry import FinRayDesign
 
 DESIGN = FinRayDesign()
@@ -33,7 +35,7 @@ def forward(model, markers, F, y):
     B, _ = point_load(model, fm)
     loads = np.zeros(model.n_dof)
     np.add.at(loads, fm.dofs, np.einsum("kij,ki->kj", B, np.column_stack([F, np.zeros(len(F))])))
-    res = corot.solve_path(model, loads=loads, n_inc=8, tol=1e-12)
+    res = corot.solve_path(model, Loading.of(model, loads=loads), PathControls.of(n_inc=8, tol=1e-12))
     assert res.converged
     x, _ = marker_kinematics(model, locate(model, markers, DESIGN), res.u, jacobian=False)
     return x - markers.material_points(DESIGN)
@@ -66,7 +68,7 @@ def test_sensitivity_is_the_derivative_of_the_forward_solve(model):
     ms = MarkerSet(member=("front", "back", "cross 1", "cross 4"), s_m=np.array([30e-3, 60e-3, 12e-3, 6e-3]),
                    offset_m=np.zeros(4), disp_m=np.zeros((4, 2)), sigma_m=np.full((4, 2), SIGMA))
     F, y = np.array([0.5, 0.35]), np.array([18.3e-3, 42.7e-3])  # between nodes
-    J = MarkerEstimator(model, ms, DESIGN).sensitivity(F, y)
+    J = MarkerEstimator(Finger.of(model), ms).sensitivity(F, y)
     Jfd = fd_jacobian(model, ms, F, y)
     assert np.abs(J - Jfd).max() < 1e-4 * np.abs(Jfd).max()  # the forward solves converge to 1e-12
 

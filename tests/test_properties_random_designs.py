@@ -37,6 +37,7 @@ from hypothesis import HealthCheck, assume, event, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 from corot import ModelError, contact_dofs, from_design, push, sense  # noqa: E402
+from corot import PathControls  # noqa: E402
 from geometry import DesignError, FinRayDesign  # noqa: E402
 
 # Newton's relative tolerance for the property runs (the default 1e-3 is a control-loop setting):
@@ -114,7 +115,7 @@ def _finite(res) -> bool:
 def test_sense_is_finite_exact_and_closes_its_round_trip(case):
     design, opts, labels, disp = case
     model = _model(design, opts)
-    res = sense(model, labels, disp, tol=TOL, backend="numpy")
+    res = sense(model, labels, disp, controls=PathControls.of(n_inc=2, tol=TOL, backend="numpy"))
     event("converged" if res.converged else "not converged")
     if not res.converged:
         assert res.message  # never a silent failure
@@ -128,7 +129,7 @@ def test_sense_is_finite_exact_and_closes_its_round_trip(case):
     rises = _rises(model, res)
     event("round trip" if rises else "a force limit on the path")
     assume(rises)
-    back = push(model, labels, res.forces_N, tol=TOL, backend="numpy")
+    back = push(model, labels, res.forces_N, controls=PathControls.of(tol=TOL, backend="numpy"))
     if not back.converged:
         # rising forces rule out a limit point, not a bifurcation of the force-controlled path: a member
         # that buckles in a mode orthogonal to the load (which displacement control of the contacts
@@ -148,8 +149,8 @@ def test_numba_and_numpy_backends_agree(case):
     pytest.importorskip("numba")
     design, opts, labels, disp = case
     model = _model(design, opts)
-    a = sense(model, labels, disp, tol=TOL, backend="numba")
-    b = sense(model, labels, disp, tol=TOL, backend="numpy")
+    a = sense(model, labels, disp, controls=PathControls.of(n_inc=2, tol=TOL, backend="numba"))
+    b = sense(model, labels, disp, controls=PathControls.of(n_inc=2, tol=TOL, backend="numpy"))
     assert a.converged == b.converged and a.message == b.message
     if not a.converged:
         return

@@ -16,6 +16,7 @@ import pytest
 
 from conftest import cantilever
 from corot import from_design, solve_force_control
+from corot import PathControls
 from geometry import FinRayDesign
 
 EI, L = 2.0, 1.0
@@ -24,7 +25,7 @@ EI, L = 2.0, 1.0
 def _tip(model, load):
     F = np.zeros(model.n_dof)
     F[-3:] = load
-    res = solve_force_control(model, F, n_inc=1)
+    res = solve_force_control(model, F, controls=PathControls.of(n_inc=1))
     assert res.converged, res.message
     return res.u[-3:]
 

@@ -15,6 +15,7 @@ import pytest
 
 from corot import ToleranceWarning, from_design, push, sense
 from corot.path import noise_floor as _noise_floor
+from corot import PathControls
 from geometry import FinRayDesign
 
 D = 6e-3  # below every contact point's force limit (the tip's is at 9.07 mm), so force control returns D
@@ -61,10 +62,10 @@ def test_round_trip_with_centre_line_contact(centre_model, label, contact):
 def test_an_atol_below_the_round_off_floor_is_clamped_with_a_warning(default_model):
     floor = _noise_floor(default_model)
     with pytest.warns(ToleranceWarning, match="round-off floor"):
-        s = sense(default_model, [3, 4], [D, D], atol=1e-3 * floor)
+        s = sense(default_model, [3, 4], [D, D], controls=PathControls.of(n_inc=2, atol=1e-3 * floor))
     ref = sense(default_model, [3, 4], [D, D])
     # clamped: the same increments as the default (no cut-backs paid for an unreachable residual)
     assert s.solve.n_inc == ref.solve.n_inc and np.array_equal(s.solve.n_iter, ref.solve.n_iter)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        sense(default_model, [3, 4], [D, D], atol=2 * floor)  # above the floor: no warning
+        sense(default_model, [3, 4], [D, D], controls=PathControls.of(n_inc=2, atol=2 * floor))  # above the floor: no warning

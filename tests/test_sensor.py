@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from corot import ModelError, Sensor, from_design, push, sense
+from corot import PathControls
 from geometry import FinRayDesign
 
 LABELS = [3, 6]
@@ -40,7 +41,7 @@ def test_a_press_hold_release_stream_matches_cold_solves(model):
 
 def test_backends_agree_on_a_stream(model):
     pytest.importorskip("numba")
-    a, b = Sensor(model, LABELS, backend="numba"), Sensor(model, LABELS, backend="numpy")
+    a, b = Sensor(model, LABELS, controls=PathControls.of(n_inc=1, backend="numba")), Sensor(model, LABELS, controls=PathControls.of(n_inc=1, backend="numpy"))
     for d in trajectory(12):
         ra, rb = a.update(d), b.update(d)
         # the same Newton steps; the linear solves' round-off, amplified by the tangent's condition
@@ -55,7 +56,7 @@ def test_an_update_past_the_tips_snap_is_reported_and_the_stream_goes_on(model):
     assert "limit point" in r.message and "post-snap" in r.message
     again = sensor.update([8.5e-3])  # back from 10 mm: on the post-snap branch, which reaches down to 6.3 mm
     assert again.converged and again.post_snap and not again.snapped
-    post = sense(model, [9], [8.5e-3], n_inc=1, start=sense(model, [9], [10e-3]))
+    post = sense(model, [9], [8.5e-3], start=sense(model, [9], [10e-3]), controls=PathControls.of(n_inc=1))
     np.testing.assert_allclose(again.forces_N, post.forces_N, rtol=1e-9)
     assert again.forces_N[0] < 0.5 * sense(model, [9], [8.5e-3]).forces_N[0]  # not the pre-snap branch
 
@@ -70,7 +71,7 @@ def test_sticking_contact_holds_uy(model):
 
 def test_bad_samples_name_the_field_and_unit(model):
     sensor = Sensor(model, LABELS)
-    with pytest.raises(ModelError, match=r"2 contact points but 1 displacements \(m\)"):
+    with pytest.raises(ModelError, match=r"2 node labels but 1 displacements \(m\)"):
         sensor.update([1e-3])
     with pytest.raises(ModelError, match="finite"):
         sensor.update([np.nan, 1e-3])

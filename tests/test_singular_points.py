@@ -7,6 +7,7 @@ from conftest import cantilever
 from corot import FrameModel, from_design, sense
 from corot.assembly import evaluate
 from corot.control import singular_point, solve_path
+from corot import Loading, PathControls
 from geometry import FinRayDesign
 
 
@@ -25,7 +26,7 @@ def test_a_force_limit_point_is_named_at_the_closed_form_limit_load():
     F_max = float(np.max(2 * EA * (L0 - l) / L0 * (h - w) / l))
     loads = np.zeros(9)
     loads[4] = -1.5 * F_max
-    r = solve_path(m, loads=loads, n_inc=20, tol=1e-10)
+    r = solve_path(m, Loading.of(m, loads=loads), PathControls.of(n_inc=20, tol=1e-10))
     assert not r.converged
     assert r.lam * 1.5 * F_max == pytest.approx(F_max, rel=5e-3)
     assert "a limit point" in r.message and "would snap" in r.message
@@ -46,7 +47,7 @@ def test_an_euler_column_is_a_bifurcation_at_the_euler_load():
         d = -f * P_cr * L / EA
         # continuation=False: the straight path itself, past the bifurcation (the arc-length path would
         # take the buckled branch there: tests/test_snap_through.py)
-        r = solve_path(m, controlled=c, values=[d], n_inc=10, tol=1e-12, continuation=False)
+        r = solve_path(m, Loading.of(m, controlled=c, values=[d]), PathControls.of(n_inc=10, tol=1e-12, continuation=False))
         assert r.converged
         assert -r.F_ext[c[0]] == pytest.approx(f * P_cr, rel=1e-6)
         lowest[f] = singular_point(m, evaluate(m, r.u), free, c, [d], np.zeros(m.n_dof))
@@ -60,7 +61,7 @@ def test_the_finger_names_the_member_that_buckles():
     # before 10 mm; the message says it is a bifurcation and which members carry the mode
     m = from_design(FinRayDesign(), mesh="dense", length_model="rigid", mu=0.376, shear=True, axial="neo-hookean",
                     contact_point="centre")
-    s = sense(m, (9,), (10e-3,), tol=1e-9, continuation=False)  # stop there (by arc length it snaps on)
+    s = sense(m, (9,), (10e-3,), controls=PathControls.of(n_inc=2, tol=1e-9, continuation=False))  # stop there (by arc length it snaps on)
     assert not s.converged
     assert "a bifurcation" in s.message
     assert "crossbeam 1" in s.message or "back beam, node 1 to node 2" in s.message

@@ -27,6 +27,7 @@ from corot import (
     solve_frame,
     solve_path,
 )
+from corot import Loading, PathControls
 from geometry import FinRayDesign
 
 # ---------------------------------------------------------------- von Mises truss with a spring in series
@@ -132,7 +133,7 @@ def elastica_load(shortening, P_guess, L=1.0, EI=1.0, EA=1e6):
 def elastica():
     out = {}
     for n, eps in ((10, 1e-4), (20, 1e-4), (10, 1e-5), (10, 1e-3)):
-        out[n, eps] = solve_path(column(n), controlled=[3 * n + 1], values=[-0.1], n_inc=10, eps=eps)
+        out[n, eps] = solve_path(column(n), Loading.of(column(n), controlled=[3 * n + 1], values=[-0.1]), PathControls.of(n_inc=10, eps=eps))
     return out
 
 
@@ -205,7 +206,7 @@ def test_a_tip_case_at_10mm_snaps_and_lands_on_a_stable_equilibrium(finger, tip_
     assert r.critical_points[0].kind == "limit" and r.critical_points[0].n_negative == (0, 1)
     # the reported post-snap state at the snap's displacement lies on the branch the finger ends on:
     # warm-started back from 10 mm by plain increments
-    back = sense(finger, labels, snap.displacement_from, n_inc=10, start=r)
+    back = sense(finger, labels, snap.displacement_from, start=r, controls=PathControls.of(n_inc=10))
     assert back.converged and not back.post_snap
     np.testing.assert_allclose(back.forces_N, snap.reactions_after, rtol=1e-8, atol=1e-10)
 
@@ -215,7 +216,7 @@ def test_a_tip_case_does_not_depend_on_the_imperfection_factor(finger, tip_resul
     # every critical point on these paths is a limit point (passed by arc length, no imperfection used),
     # so the post-snap state must be the same to round-off for any ε
     for eps in (1e-5, 1e-3):
-        r = sense(finger, labels, [10e-3] * len(labels), eps=eps)
+        r = sense(finger, labels, [10e-3] * len(labels), controls=PathControls.of(n_inc=2, eps=eps))
         assert r.converged and r.post_snap
         np.testing.assert_allclose(r.forces_N, tip_results[labels].forces_N, rtol=1e-9, atol=1e-12)
 
@@ -236,7 +237,7 @@ def test_a_sensor_crossing_the_snap_flags_it_in_that_update(finger, tip_results)
 # ---------------------------------------------------------------- what the results and the CLI say
 def test_a_path_that_stops_gives_no_number_and_says_where(finger):
     # the first increment to 10 mm fails and may not be cut back; without continuation the path ends there
-    r = sense(finger, [9], [10e-3], n_inc=1, max_cutbacks=0, continuation=False)
+    r = sense(finger, [9], [10e-3], controls=PathControls.of(n_inc=1, max_cutbacks=0, continuation=False))
     assert not r.converged and r.forces_N is None and r.tangential_N is None  # never NaN
     assert "load level 0" in r.message and "failed" in r.message
     assert r.to_json()["forces_N"] is None

@@ -15,6 +15,7 @@ import pytest
 from corot import from_design, push, sense
 from corot.frame_io import parse_frame, solve_frame
 from corot.validity import STRAIN_LIMIT, strain_check
+from corot import PathControls
 from geometry import FinRayDesign
 
 E, b, h, L = 2e11, 0.01, 0.002, 0.5  # steel strip [Pa, m, m, m]
@@ -82,7 +83,7 @@ def test_every_sensor_reading_carries_the_check_of_its_state(finger, backend):
     from corot import Sensor
 
     pytest.importorskip("numba") if backend == "numba" else None
-    sensor = Sensor(finger, [1], backend=backend)
+    sensor = Sensor(finger, [1], controls=PathControls.of(n_inc=1, backend=backend))
     for d in np.arange(1.0, 17.0) * 1e-3:  # node 1, the tables' most strained cell, pushed on to 16 mm
         r = sensor.update([d])
         assert r.converged, r.message

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from corot import assemble_sparse, assemble_vector, evaluate, from_design
+from corot import PathControls
 from geometry import FinRayDesign
 
 
@@ -75,8 +76,8 @@ def test_cut_models_take_the_exact_tangent_and_reach_the_same_equilibrium_quadra
     K_fd = fd_tangent(exact, u)  # global differences, another step
     assert np.abs(K - K_fd).max() < 1e-5 * np.abs(K).max()
     assert np.abs(K - K.T).max() > 1e-4 * np.abs(K).max()  # Eq. 6 has no strain energy: K is not symmetric
-    a = sense(exact, (5,), (6e-3,), tol=1e-10)
-    b = sense(literal, (5,), (6e-3,), tol=1e-10, backend="numpy")
+    a = sense(exact, (5,), (6e-3,), controls=PathControls.of(n_inc=2, tol=1e-10))
+    b = sense(literal, (5,), (6e-3,), controls=PathControls.of(n_inc=2, tol=1e-10, backend="numpy"))
     assert a.converged and b.converged
     assert a.forces_N[0] == pytest.approx(b.forces_N[0], rel=1e-8)  # the same equilibrium
     assert a.solve.n_iter.max() <= 5 < b.solve.n_iter.min()  # quadratic against linear convergence

@@ -73,7 +73,12 @@ def build_parser(light: bool = False) -> argparse.ArgumentParser:
                    help="read one JSON list of displacements [m] (one per --node) per stdin line, write one JSON "
                         "line of forces and flags per sample, each warm-started from the previous equilibrium")
     s.add_argument("--method", default="exact", choices=["exact", "paper"])
-    s.add_argument("--contact", default="sliding", choices=["sliding", "sticking"])
+    s.add_argument("--uy", action="append",
+                   help="measured u_y of that node, e.g. 0.2mm (repeat, one per --node): u_x (--disp) and u_y both "
+                        "prescribed, contact xy (docs/cli.md)")
+    s.add_argument("--contact", default=None, choices=["sliding", "sticking", "xy"],
+                   help="sliding (u_x prescribed, the paper's; default), sticking (u_y held at 0) or xy (u_x and "
+                        "u_y measured: --uy, or [ux, uy] pairs per node with --stream)")
     s.add_argument("--plot", metavar="FILE.png")
     s.add_argument("--json", action="store_true")
     model_options(s)

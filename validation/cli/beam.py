@@ -62,7 +62,7 @@ def load_design(path):
 def beam_spec(args):
     """The :class:`corot.spec.BeamSpec` selected by the CLI options: the packaged default (or ``--model``),
     changed by the flags."""
-    from corot.spec import DEFAULT, load_spec
+    from corot.spec import DEFAULT, joint_rule, load_spec
 
     base = load_spec(args.model) if getattr(args, "model", None) else DEFAULT
     changes = {}
@@ -73,13 +73,13 @@ def beam_spec(args):
         changes["mu"] = None  # another length model: the paper's mu, unless --mu
     if args.mu is not None:
         changes["mu"] = args.mu
-        changes["joints"] = "radius"  # a node-radius factor is the radius rule's constant
     if args.no_shear:
         changes["shear"] = False
     if args.axial is not None:
         changes["axial"] = args.axial
     if args.contact_point is not None:
         changes["contact_point"] = args.contact_point
+    changes = joint_rule(changes)  # mu alone selects the radius rule (corot.spec.joint_rule, the one place)
     changes = {k: v for k, v in changes.items() if getattr(base, k) != v or k == "mu"}
     if changes.keys() == {"mu"} and changes["mu"] == base.mu:
         changes = {}
@@ -99,7 +99,28 @@ def _mesh_option(text: str):
 
 def beam_model(args, design=None):
     """The co-rotational model selected by the CLI options (the packaged calibrated default)."""
-    return beam_spec(args).build(design or load_design(args.design))
+    return finger_of(args, design).model
+
+
+def finger_of(args, design=None):
+    """The :class:`corot.Finger` selected by the CLI options: the design file (read here, once, unless
+    ``design`` is given) and the beam spec (:func:`beam_spec`)."""
+    from corot import Finger
+
+    return Finger(design or load_design(args.design), beam_spec(args))
+
+
+def path_controls(args, method: str = "exact", n_inc: int = 2, stream: bool = False):
+    """The control record of ``--steps`` and ``--backend``: :class:`corot.PathControls`, or
+    :class:`corot.PaperControls` for ``--method paper`` (which has no backend)."""
+    from corot import PaperControls, PathControls
+
+    n_inc = n_inc if args.steps is None else args.steps
+    if method == "paper":
+        if args.backend is not None:
+            raise CliError(f"--backend {args.backend} does not apply to --method paper (it has no compiled kernel)")
+        return PaperControls(n_inc=n_inc)
+    return PathControls(n_inc=n_inc, backend=backend_of(args, stream))
 
 
 def backend_of(args, stream: bool = False) -> str:
@@ -116,35 +137,28 @@ def model_json(model) -> dict:
     return {"model": model.description, "model_spec": None if model.spec is None else model.spec.to_dict()}
 
 
-#: the largest contact force the CLI accepts, as a multiple of E·b·h (h the thinnest wall): the force
-#: that would stretch that wall to twice its length in Hooke's law (the reference's limit as well)
-MAX_FORCE_EBH = 1.0
-
-
-def _pairs(args, values, unit, name):
+def _pairs(args, values, unit, name, limits):
     import numpy as np
 
     from geometry import parse_quantity
 
     if len(args.node) != len(values):
-        raise CliError(f"give one {name} per --node ({len(args.node)} nodes, {len(values)} values)")
-    out = np.array([parse_quantity(v, unit, f"--{name}") for v in values])
-    return check_load(out, unit, f"--{name}", load_design(args.design))
+        raise CliError(f"give one --{name} per --node ({len(args.node)} nodes, {len(values)} values)")
+    out = np.array([parse_quantity(v, unit, f"--{name}") for v in values])  # finite, in SI units
+    return check_load(out, unit, f"--{name}", limits)
 
 
-def check_load(out, unit: str, name: str, design):
-    """``out`` (pushes [m] or forces [N]) as an array if each lies within what the finger can take: the one
-    rule of ``--disp``/``--force`` and of every ``--stream`` sample; CliError naming ``name`` otherwise."""
+def check_load(out, unit: str, name: str, limits: dict):
+    """``out`` (pushes [m] or forces [N]) as an array if each lies within what the finger can take
+    (``limits``: :meth:`geometry.FinRayDesign.load_limits`, the rule of both models): the one rule of
+    ``--disp``/``--uy``/``--force`` and of every ``--stream`` sample; CliError naming ``name`` otherwise. A
+    non-finite value passes here: the quantity parser and the model's loading refuse it."""
     import numpy as np
 
     out = np.asarray(out, dtype=float)
-    if not np.all(np.isfinite(out)):
-        raise CliError(f"{name} must be finite numbers ({unit})")
-    if unit == "m":
-        limit, what = float(design.width), "the finger's width (a contact point pushed further crosses the back beam)"
-    else:
-        limit = MAX_FORCE_EBH * design.E * design.b * min(design.h_front, design.h_back, design.h_cross)
-        what = "E·b·h of the thinnest wall (it would stretch that wall to twice its length)"
+    limit = limits[unit]
+    what = ("the finger's width (a contact point pushed further crosses the back beam)" if unit == "m" else
+            "E·b·h of the thinnest wall (it would stretch that wall to twice its length)")
     big = np.abs(out) > limit
     if big.any():
         v = out[np.argmax(big)]
@@ -152,17 +166,37 @@ def check_load(out, unit: str, name: str, design):
     return out
 
 
+def contact_mode(args) -> str:
+    """``--contact``, with ``--uy`` (measured u_y per node) selecting "xy"; CliError for a conflict."""
+    uy = getattr(args, "uy", None)
+    if uy and args.contact not in (None, "xy"):
+        raise CliError(f"--uy prescribes the measured u_y of each node (contact xy): leave out --contact "
+                       f"{args.contact}")
+    if args.contact == "xy" and not uy and not args.stream:
+        raise CliError("--contact xy prescribes u_x and u_y: give one --uy per --node (e.g. --uy 0.2mm)")
+    return "xy" if uy else (args.contact or "sliding")
+
+
 def run_sense(args) -> int:
+    """``finray sense``: the pad displacement goes --disp → parse and limit (:func:`_pairs`) →
+    :class:`corot.ContactControl` (interleave, the finiteness check) → :func:`corot.solve_path` → forces."""
+    import numpy as np
+
     from corot import sense
 
+    contact = contact_mode(args)
     if args.stream:
-        return _run_stream(args)
+        return _run_stream(args, contact)
     if not args.disp:
         raise CliError("give one --disp per --node (or --stream)")
-    model = beam_model(args)
-    disp = _pairs(args, args.disp, "m", "disp")
-    kw = {} if args.steps is None else {"n_inc": args.steps}
-    res = sense(model, args.node, disp, contact=args.contact, method=args.method, backend=backend_of(args), **kw)
+    finger = finger_of(args)
+    limits = finger.load_limits()
+    disp = _pairs(args, args.disp, "m", "disp", limits)
+    if contact == "xy":
+        disp = np.column_stack([disp, _pairs(args, args.uy, "m", "uy", limits)])
+    res = sense(finger, args.node, disp, contact=contact, method=args.method,
+                controls=path_controls(args, args.method))
+    model = finger.model
     if args.plot:
         from validation.report.figures import plot_finger
 
@@ -203,10 +237,10 @@ def exit_code(converged: bool, strain) -> int:
 def run_push(args) -> int:
     from corot import push
 
-    model = beam_model(args)
-    forces = _pairs(args, args.force, "N", "force")
-    kw = {} if args.steps is None else {"n_inc": args.steps}
-    res = push(model, args.node, forces, backend=backend_of(args), **kw)
+    finger = finger_of(args)
+    model = finger.model
+    forces = _pairs(args, args.force, "N", "force", finger.load_limits())
+    res = push(finger, args.node, forces, controls=path_controls(args, n_inc=10))
     if args.plot:
         from validation.report.figures import plot_finger
 
@@ -220,48 +254,55 @@ def run_push(args) -> int:
         print(f"{'node':>4} {'force [N]':>10} {'ux [mm]':>10} {'uy [mm]':>10}")
         for k, f, (ux, uy) in zip(res.labels, res.forces_N, res.displacements_m):
             print(f"{k:>4} {f:>10.5f} {ux * 1e3:>10.4f} {uy * 1e3:>10.4f}")
-        tx, ty = res.tip_displacement_m
-        print(f" tip {'':>10} {tx * 1e3:>10.4f} {ty * 1e3:>10.4f}")
+        if res.tip_displacement_m is not None:
+            tx, ty = res.tip_displacement_m
+            print(f" tip {'':>10} {tx * 1e3:>10.4f} {ty * 1e3:>10.4f}")
         print(f"{'converged' if res.converged else 'NOT CONVERGED'}: {res.message}")
     return exit_code(res.converged, res.strain)
 
 
-def _stream_sample(line: str, n: int, design=None) -> list:
-    """The displacements [m] of one stream line: a JSON list of n numbers, or an object with ``disp_m``;
-    each checked as ``--disp`` is (:func:`check_load`)."""
+def _stream_sample(line: str, n: int, limits: dict | None = None, pairs: bool = False) -> list:
+    """The displacements [m] of one stream line: a JSON list of n numbers (n [ux, uy] pairs for the "xy"
+    contact, ``pairs``), or an object with ``disp_m``; each checked as ``--disp`` is (:func:`check_load`)."""
     from geometry.inputs import InputError, loads_json
 
+    what = f"{n} [ux, uy] pairs" if pairs else f"{n} displacements"
     try:
         d = loads_json(line, "the line")
     except InputError as exc:
-        raise CliError(f"{exc}: give a list of {n} displacements in m") from None
+        raise CliError(f"{exc}: give a list of {what} in m") from None
     if isinstance(d, dict):
         d = d.get("disp_m")
-    if not (isinstance(d, list) and len(d) == n and all(isinstance(x, (int, float)) and not isinstance(x, bool)
-                                                         for x in d)):
-        raise CliError(f"a sample must be a JSON list of {n} displacements in m (one per --node), got {line[:60]!r}")
-    if design is not None:
-        check_load(d, "m", "the sample's displacement", design)
+
+    def number(x) -> bool:
+        return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+    ok = isinstance(d, list) and len(d) == n and all(
+        (isinstance(x, list) and len(x) == 2 and all(map(number, x))) if pairs else number(x) for x in d)
+    if not ok:
+        raise CliError(f"a sample must be a JSON list of {what} in m (one per --node), got {line[:60]!r}")
+    if limits is not None:
+        check_load(d, "m", "the sample's displacement", limits)
     return d
 
 
-def _run_stream(args) -> int:
+def _run_stream(args, contact: str = "sliding") -> int:
     """``sense --stream``: one JSON line of forces and flags per stdin line; exit 2 if a line was bad, 1 if a
     sample did not converge or lies beyond the model's validity (its ``strain``)."""
     from corot import ModelError, Sensor
 
-    if args.disp:
-        raise CliError("--stream reads the displacements from stdin: leave out --disp")
-    design = load_design(args.design)
-    model = beam_model(args, design)
-    kw = {} if args.steps is None else {"n_inc": args.steps}
-    sensor = Sensor(model, args.node, contact=args.contact, backend=backend_of(args, stream=True), **kw)
+    if args.disp or getattr(args, "uy", None):
+        raise CliError("--stream reads the displacements from stdin: leave out --disp and --uy (give [ux, uy] "
+                       "pairs per node with --contact xy)")
+    finger = finger_of(args)
+    limits = finger.load_limits()
+    sensor = Sensor(finger, args.node, contact=contact, controls=path_controls(args, n_inc=1, stream=True))
     code = 0
     for k, line in enumerate(sys.stdin, start=1):
         if not line.strip():
             continue
         try:
-            reading = sensor.update(_stream_sample(line, len(sensor.labels), design))
+            reading = sensor.update(_stream_sample(line, len(sensor.labels), limits, pairs=contact == "xy"))
             out = reading.to_json()
             code = max(code, 0 if reading.valid else 1)  # not converged, or beyond the model's validity
         except (CliError, ModelError) as exc:

@@ -23,13 +23,14 @@ def run_estimate(args) -> int:
         raise CliError("give --markers FILE (a marker file to estimate from) or --place N --layout FILE.csv")
     if args.layout is not None:
         raise CliError("--layout goes with --place N (a marker layout to write)")
+    from corot import Finger
     from corot.estimate import MarkerEstimator
     from corot.markers import read_markers
 
     design = load_design(args.design)
     markers = read_markers(args.markers, design)
     model = beam_model(args, design)
-    est = MarkerEstimator(model, markers, design, max_contacts=args.max_contacts, friction=args.friction,
+    est = MarkerEstimator(Finger.of(model), markers, max_contacts=args.max_contacts, friction=args.friction,
                           backend=backend_of(args, stream=args.stream))
     if args.stream:
         return _run_estimate_stream(est, markers, design)

@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from corot.estimate import MarkerEstimator
+from corot.spec import Finger
 from reference_fem.assembly import discretise
 from validation.report.marker_targets import select, summarise
 from validation.studies.marker_layouts import front_markers, sample_field
@@ -52,7 +53,7 @@ def plot_marker_case(mesh, model, design, cases, sol, path, n_markers: int = 12,
                    lw=0.15)
         ax.triplot(Triangulation(P[:, 0], P[:, 1], mesh.triangles), color="0.55", lw=0.15)
         obs = sample_field(mesh, u, X) + rng.normal(0, sigma, X.shape)
-        est = MarkerEstimator(model, ms, design).update(obs)
+        est = MarkerEstimator(Finger.of(model), ms).update(obs)
         pos = (X + obs) * 1e3
         ax.plot(pos[:, 0], pos[:, 1], "o", ms=4, mfc="none", color="C0", label=f"{n_markers} markers (σ = "
                 f"{sigma * 1e3:g} mm)")

@@ -22,7 +22,7 @@ import time
 
 import numpy as np
 
-from corot import sense
+from corot import NewtonControls, PaperControls, PathControls, sense
 from validation.cases import Row
 from validation.records import BeamRow
 
@@ -39,6 +39,10 @@ PAPER_N_INC = 10
 TOL = 1e-9
 
 
+#: the exact method's controls of every column
+EXACT = PathControls(n_inc=N_INC_PER_COLUMN, newton=NewtonControls(tol=TOL))
+
+
 def beam_path(model, row: Row, method: str = "exact"):
     """Yield the :class:`corot.SenseResult` of each column of ``row`` in order, until one fails.
 
@@ -48,11 +52,11 @@ def beam_path(model, row: Row, method: str = "exact"):
     """
     if method == "paper":  # every column from the unloaded finger (module docstring)
         for D in row.columns:
-            yield sense(model, row.nodes, D, method=method, n_inc=PAPER_N_INC, tol=TOL)
+            yield sense(model, row.nodes, D, method=method, controls=PaperControls(n_inc=PAPER_N_INC, tol=TOL))
         return
     prev = None
     for D in row.columns:
-        r = sense(model, row.nodes, D, method=method, n_inc=N_INC_PER_COLUMN, start=prev, tol=TOL)
+        r = sense(model, row.nodes, D, method=method, start=prev, controls=EXACT)
         yield r
         if not r.converged:
             log.info("beam model stops at %s: %s", row.name, r.message)

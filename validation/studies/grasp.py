@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from corot.control import solve_displacement_control
+from corot.controls import PathControls
 from corot.finger import sense
 from corot.spec import DEFAULT
 from geometry.frame import beam_frame
@@ -168,16 +168,12 @@ def _node_heights(design) -> np.ndarray:
 def beam_forces(model, labels, disp_xy: np.ndarray, mu_f: float):
     """Beam forces (k, 2) [N] at contact nodes ``labels`` prescribed u_x (frictionless) or u_x and u_y (friction),
     or None with the message when the beam model does not converge."""
-    if mu_f == 0.0:
-        r = sense(model, labels, disp_xy[:, 0], n_inc=4)
-        if not r.converged:
-            return None, r.message
-        return np.column_stack([r.forces_N, np.zeros(len(labels))]), r.message
-    dofs = 3 * np.asarray(model.contact_nodes)[np.asarray(labels) - 1][:, None] + np.arange(2)
-    res = solve_displacement_control(model, dofs.ravel(), disp_xy.ravel(), n_inc=4)
-    if not res.converged:
-        return None, res.message
-    return res.F_ext[dofs], res.message
+    xy = mu_f != 0.0  # with friction the measured u_y is prescribed too (corot.ContactControl, mode "xy")
+    r = sense(model, labels, disp_xy if xy else disp_xy[:, 0], contact="xy" if xy else "sliding",
+              controls=PathControls(n_inc=4))
+    if not r.converged:
+        return None, r.message
+    return np.column_stack([r.forces_N, r.tangential_N]), r.message
 
 
 def reference_record(design, case: GraspCase, mesh, cache_dir=None, out_dir=None, points=None) -> dict:

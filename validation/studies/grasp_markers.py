@@ -25,6 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from corot.estimate import MarkerEstimator
+from corot.spec import Finger
 from corot.placement import place_markers
 
 __all__ = ["N_MARKERS", "SIGMA_M", "N_FRAMES", "grasp_layouts", "wants_markers", "marker_rows", "marker_summary",
@@ -86,8 +87,8 @@ def marker_rows(model, design, markers, rec: dict, seed=0) -> list[dict]:
     where a frame failed, ``failed``; with friction the mean reported 1σ of ΣT over F_x,ref, ``tangential_sigma``;
     and the scores of the noise-free frame by a separate estimator, ``noise_free``: the bias without the noise)."""
     friction = rec["case"]["mu_f"] > 0
-    est = MarkerEstimator(model, markers, design, friction=friction)
-    clean_est = MarkerEstimator(model, markers, design, friction=friction)
+    est = MarkerEstimator(Finger.of(model), markers, friction=friction)
+    clean_est = MarkerEstimator(Finger.of(model), markers, friction=friction)
     rng = np.random.default_rng(seed)
     sig = np.full((markers.n, 2), SIGMA_M)
     rows = []

@@ -29,6 +29,7 @@ import numpy as np
 
 from corot import from_design, solve_path
 from corot.estimate import MarkerEstimator
+from corot.spec import Finger
 from corot.markers import (
     MarkerSet,
     front_face_point,
@@ -38,6 +39,7 @@ from corot.markers import (
 )
 from corot.model import ModelError
 from corot.placement import place_markers
+from corot import Loading, PathControls
 from geometry import FinRayDesign
 
 __all__ = ["ContactTruth", "FrictionFrames", "friction_frames", "points_sampler", "beam_model_sampler",
@@ -117,7 +119,7 @@ def beam_model_sampler(model, design, truth: ContactTruth, n_inc: int = 10):
     F = np.zeros(model.n_dof)
     f = np.column_stack([truth.normal_N, truth.tangential_N])
     np.add.at(F, fm.dofs, np.einsum("kij,ki->kj", B, f))
-    res = solve_path(model, loads=F, n_inc=n_inc)
+    res = solve_path(model, Loading.of(model, loads=F), PathControls.of(n_inc=n_inc))
     if not res.converged or res.snaps:
         raise ModelError(f"the beam model under {truth} {'snaps' if res.converged else 'does not converge'}: "
                          f"{res.message}")
@@ -133,7 +135,7 @@ def friction_frames(sample, truth: ContactTruth, markers: MarkerSet, model, desi
                     sigma: float = 0.05e-3, seed=0, estimator: MarkerEstimator | None = None) -> FrictionFrames:
     """``n_frames`` noisy frames of the displaced finger ``sample`` (see the module docstring), estimated with
     friction, one after another (warm-started from the first, noise-free, frame), scored against ``truth``."""
-    est = MarkerEstimator(model, markers, design, friction=True) if estimator is None else estimator
+    est = MarkerEstimator(Finger.of(model), markers, friction=True) if estimator is None else estimator
     est.reset()
     clean = np.asarray(sample(markers), float)
     if clean.shape != (markers.n, 2) or not np.all(np.isfinite(clean)):
@@ -205,7 +207,7 @@ def friction_study(model, design, layouts: dict, mu: float = 0.5, n_frames: int 
     out = {}
     for name, ms in layouts.items():
         ms = ms.with_observations(np.zeros((ms.n, 2)), np.full((ms.n, 2), sigma))
-        est = MarkerEstimator(model, ms, design, friction=True)
+        est = MarkerEstimator(Finger.of(model), ms, friction=True)
         res = [friction_frames(beam_model_sampler(model, design, c), c, ms, model, design, n_frames, sigma,
                                [seed, i], est) for i, c in enumerate(cases)]
         for k in (1, 2):

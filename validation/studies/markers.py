@@ -33,6 +33,7 @@ import numpy as np
 
 import corot
 from corot.estimate import MarkerEstimator
+from corot.spec import Finger
 from corot.placement import candidate_points
 from geometry import FinRayDesign
 from geometry.depth import DEFAULT_PLANE
@@ -187,7 +188,7 @@ def _grid(model, design, frames, sigmas, n_trials, seed, layouts):
         for sigma in sigmas:
             ms = layouts[(layout, n)]
             ms = ms.with_observations(ms.disp_m, np.full((ms.n, 2), sigma))
-            est = MarkerEstimator(model, ms, design)
+            est = MarkerEstimator(Finger.of(model), ms)
             for i, (c, j, clean, F, y, push_mm) in enumerate(rows):
                 # one noise stream per layout, noise level and frame: a part of the grid run alone draws the
                 # same noise as the whole grid (the front layouts' streams are those of the front-only study)
