@@ -18,6 +18,8 @@ import numpy as np
 from geometry.inputs import InputError, loads_json, read_text
 
 from .control import solve_path
+from .controls import PathControls
+from .path import Loading
 from .model import KAPPA, FrameModel, ModelError
 from .results import SolveResult
 from .validity import strain_check
@@ -173,12 +175,13 @@ def load_frame(path: str | Path) -> FrameSpec:
         raise ModelError(f"frame file {path}: {exc}") from None
 
 
-def solve_frame(spec: FrameSpec, **kw) -> SolveResult:
-    """Solve a frame: loads and prescribed values reached together over ``spec.steps``.
+def solve_frame(spec: FrameSpec, controls: PathControls | None = None) -> SolveResult:
+    """Solve a frame: loads and prescribed values reached together over ``spec.steps`` (the increments of
+    ``controls``, :class:`corot.PathControls`, whose other controls apply).
 
     The result carries the largest member strain of its last equilibrium against the model's
     validity (``strain``, :mod:`corot.validity`).
     """
-    res = solve_path(spec.model, loads=spec.loads, controlled=spec.controlled, values=spec.values,
-                     n_inc=spec.steps, **kw)
+    loading = Loading.of(spec.model, loads=spec.loads, controlled=spec.controlled, values=spec.values)
+    res = solve_path(spec.model, loading, PathControls.of(controls, n_inc=spec.steps))
     return replace(res, strain=strain_check(spec.model, res.u))

@@ -104,7 +104,7 @@ def test_every_point_of_the_truss_path_is_on_the_closed_form_path_with_no_gap(tr
 
 def test_without_continuation_the_truss_path_stops_at_its_limit_point_and_says_so(truss):
     spec, w1, w2, target, _ = truss
-    r = solve_frame(spec, continuation=False)
+    r = solve_frame(spec, PathControls(arc=None))
     assert not r.converged and "limit point" in r.message
     assert r.lam * target <= spring_end(w1) * (1 + 1e-6)
 
@@ -133,7 +133,8 @@ def elastica_load(shortening, P_guess, L=1.0, EI=1.0, EA=1e6):
 def elastica():
     out = {}
     for n, eps in ((10, 1e-4), (20, 1e-4), (10, 1e-5), (10, 1e-3)):
-        out[n, eps] = solve_path(column(n), Loading.of(column(n), controlled=[3 * n + 1], values=[-0.1]), PathControls.of(n_inc=10, eps=eps))
+        m = column(n)
+        out[n, eps] = solve_path(m, Loading.of(m, controlled=[3 * n + 1], values=[-0.1]), PathControls.of(n_inc=10, eps=eps))
     return out
 
 
@@ -260,8 +261,8 @@ def test_the_cli_prints_the_snap_and_one_line_when_there_is_no_solution(monkeypa
     snapped = ", ".join(f"{x * 1e3:.4f}" for x in d["snap_disp_m"])
     assert f"POST-SNAP BRANCH: the finger snapped at [{snapped}] mm" in out  # the text says what the JSON says
     real = corot.sense
-    monkeypatch.setattr(corot, "sense", lambda *a, **k: real(*a, **dict(k, n_inc=1, max_cutbacks=0,
-                                                                          continuation=False)))
+    stop = corot.PathControls.of(n_inc=1, max_cutbacks=0, continuation=False)
+    monkeypatch.setattr(corot, "sense", lambda *a, **k: real(*a, **dict(k, controls=stop)))
     assert main(["sense", "--node", "9", "--disp", "10mm"]) == 1
     cap = capsys.readouterr()
     assert cap.out == "" and len(cap.err.strip().splitlines()) == 1 and "no solution" in cap.err

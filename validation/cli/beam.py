@@ -143,7 +143,7 @@ def _pairs(args, values, unit, name, limits):
     from geometry import parse_quantity
 
     if len(args.node) != len(values):
-        raise CliError(f"give one --{name} per --node ({len(args.node)} nodes, {len(values)} values)")
+        raise CliError(f"give one {name} per --node ({len(args.node)} nodes, {len(values)} values)")
     out = np.array([parse_quantity(v, unit, f"--{name}") for v in values])  # finite, in SI units
     return check_load(out, unit, f"--{name}", limits)
 
