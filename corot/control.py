@@ -61,7 +61,6 @@ from .path import (DEFAULT_TOL, MAX_TOL, Increments, Loading, Newton, PathProble
                    check_vector)
 from .results import SolveResult
 from .stepping import Marched, march, singular_point
-from .validity import check_at, section_factors
 
 __all__ = ["solve_path", "solve_force_control", "solve_displacement_control", "solve_paper_displacement_control",
            "DEFAULT_TOL", "MAX_TOL", "BACKENDS", "ToleranceWarning", "WarmFactor", "singular_point", "Loading",
@@ -253,8 +252,7 @@ def _solve_path_fast(problem: PathProblem, loading: Loading, newton: Newton, u, 
         method="exact" if len(c) else "force",
         n_indefinite=int(n_indef),
         factor=WarmFactor(problem.system, C, "numba", path_u[n_done], K_eq, path_F[n_done]) if fac_ok else None,
-        # the kernel's local forces at the final state: its strain check without another evaluation
-        strain=check_at(problem.model, *fast_module().max_strain(q_eq, *section_factors(problem.model))),
+        q_l=q_eq,  # the kernel's local forces at the final state: a strain check without another evaluation
     ), None
 
 

@@ -50,6 +50,8 @@ class SolveResult:
         when the path reached its end without one
     stable : the reported state is stable under its control (K_ff positive
         definite); None where not checked (force control)
+    q_l : (n_elem, 3) local forces [N, N·m] at the final state where the compiled kernel
+        returned them (a strain check without another evaluation, :class:`corot.Sensor`), else None
     """
 
     converged: bool
@@ -73,6 +75,7 @@ class SolveResult:
     critical_points: tuple = ()
     snap: object = None
     stable: bool | None = None
+    q_l: np.ndarray | None = field(default=None, repr=False, compare=False)
 
     def __repr__(self) -> str:
         return (f"SolveResult({'converged' if self.converged else 'NOT CONVERGED'}: {self.message[:120]}; "

@@ -24,13 +24,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .backend import use_fast
+from .backend import fast_module, use_fast
 from .contact_control import ContactControl, ux_of
 from .control import solve_path
 from .controls import PathControls, WarmStart
 from .finger import model_of
 from .model import ModelError
-from .validity import strain_check
+from .validity import check_at, section_factors, strain_check
 
 __all__ = ["Sensor", "Reading"]
 
@@ -162,8 +162,11 @@ class Sensor:
         if res.snap is not None:
             self._snap_disp = ux_of(self.contact, res.snap.displacement_from)
         stable = res.stable if res.stable is not None else res.n_indefinite == 0
+        strain = None
+        if res.q_l is not None:  # the compiled kernel's local forces at the state: no other evaluation
+            strain = check_at(self.model, *fast_module().max_strain(res.q_l, *section_factors(self.model)))
         return self._reading(d, res.F_ext, True, res.snap is not None, stable, res.message,
-                             int(res.n_iter.sum()), res.critical_points, res.strain)
+                             int(res.n_iter.sum()), res.critical_points, strain)
 
     def _reading(self, d, F, converged, snapped, stable, message, n_iter, critical_points=(), strain=None) -> Reading:
         """The Reading of the state; ``strain`` its check where the path computed it."""
