@@ -39,7 +39,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from geometry.critical import Snap, format_controlled
+from geometry.critical import CriticalPoint, Snap, format_controlled
 
 from .assembly import SingularTangent, assemble_vector, evaluate, matvec_elements
 from .path import Loading, Newton, PathProblem
@@ -50,48 +50,6 @@ log = logging.getLogger(__name__)
 
 DEFAULT_EPS = 1e-4  # the imperfection factor ε of docs/snap.md
 MAX_TURN = np.cos(np.radians(20.0))  # a step whose tangent turns by more is cut back
-
-
-@dataclass(frozen=True)
-class CriticalPoint:
-    """A critical point passed on the path (K_ff singular there).
-
-    Attributes
-    ----------
-    kind : "limit" (dλ/ds changes sign) or "bifurcation" (it keeps its sign)
-    lam : path parameter there [-]
-    displacement : (m,) the controlled values there [m or rad]
-    reactions : (m,) the forces at the controlled DOFs there [N or N·m]
-    members : the members (or elements) where |φ| is largest, largest first
-    n_negative : negative eigenvalues of K_ff before and after it
-    alignment : |φ·g| / (‖φ‖·‖g‖) in the diagonally scaled DOFs, g the load direction
-        ΔF_f − K_fc·D: zero at a bifurcation, of order one at a clear limit point; a
-        limit point with a tiny alignment is nearly a bifurcation
-    mode : (n_dof,) the critical mode φ, max |translation| = 1
-    """
-
-    kind: str
-    lam: float
-    displacement: np.ndarray
-    reactions: np.ndarray
-    members: tuple
-    n_negative: tuple
-    alignment: float
-    controlled: np.ndarray = field(repr=False)
-    mode: np.ndarray = field(repr=False)
-
-    def describe(self) -> str:
-        return (f"{'limit point' if self.kind == 'limit' else 'bifurcation'} at "
-                f"{format_controlled(self.displacement, self.controlled)} (lambda = {self.lam:.6g}, reactions "
-                f"{np.round(self.reactions, 4).tolist()}), mode in {', '.join(self.members)}")
-
-    def __repr__(self) -> str:
-        return f"CriticalPoint({self.describe()})"
-
-    def to_json(self) -> dict:
-        return {"kind": self.kind, "lam": self.lam, "displacement": self.displacement.tolist(),
-                "reactions": self.reactions.tolist(), "members": list(self.members),
-                "n_negative": list(self.n_negative), "alignment": self.alignment}
 
 
 @dataclass(eq=False)
@@ -606,7 +564,8 @@ def _locate(p, model, A, B, ds):
     f = p.system.free_dofs
     psi, g = phi[f] / d, p.g(crit.st)[f] * d
     align = abs(float(psi @ g)) / max(float(np.linalg.norm(psi) * np.linalg.norm(g)), 1e-300)
-    cp = CriticalPoint(kind=kind, lam=float(crit.lam), displacement=p.uc(crit.lam), reactions=crit.F_int[p.c].copy(),
-                       members=_members(model, phi), n_negative=(A.n_neg, B.n_neg), alignment=align,
-                       controlled=p.c, mode=phi)
+    members = _members(model, phi)
+    cp = CriticalPoint(kind=kind, lam=float(crit.lam), values=p.uc(crit.lam), reactions=crit.F_int[p.c].copy(),
+                       n_negative=(A.n_neg, B.n_neg), where=", ".join(members), controlled=p.c,
+                       detail={"members": members, "alignment": align, "mode": phi})
     return cp, lo[1]

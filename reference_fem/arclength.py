@@ -61,7 +61,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from geometry.critical import Snap
+from geometry.critical import CriticalPoint, Snap
 
 __all__ = ["ArcOptions", "CriticalPoint", "Snap", "PathResult", "follow_path", "lowest_mode"]
 
@@ -101,20 +101,6 @@ class ArcOptions:
     budget: float = 50.0
     eps: float = 1e-4
     max_restarts: int = 2
-
-
-@dataclass(frozen=True)
-class CriticalPoint:
-    """A critical point passed: ``kind`` "limit" or "bifurcation", λ there (interpolated between the two
-    states around it), the negative-pivot counts before and after, the controlled reactions there
-    (interpolated), and where the critical mode lives (``system.where``)."""
-
-    kind: str
-    lam: float
-    n_negative_before: int
-    n_negative_after: int
-    reaction: tuple
-    where: str = ""
 
 
 @dataclass(frozen=True, eq=False)
@@ -255,7 +241,8 @@ def _critical(system, a, b, ya, yb, ta, tb, alpha, mode, kink: bool):
     phi = phi_a if abs(mu_a) <= abs(mu_b) else phi_b
     where = system.where(phi) if hasattr(system, "where") else ""
     R = (1 - tau) * np.asarray(a.reaction, float) + tau * np.asarray(b.reaction, float)
-    cp = CriticalPoint(kind, float(lam), int(na), int(nb), tuple(float(v) for v in R), where)
+    # the controlled values are the caller's (a pad path knows its loads at λ: PadPath.critical)
+    cp = CriticalPoint(kind, float(lam), (), R, (na, nb), where)
     log.info("critical point: %s at λ = %.6f (negative pivots %d → %d; mode: %s)", kind, lam, na, nb, where)
     return cp, phi, R
 

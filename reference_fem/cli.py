@@ -139,7 +139,6 @@ def run_reference(args) -> int:
     """Run ``finray reference``; print a table or JSON; 0 if converged within the material law's validity
     (``reference_fem.validity``) else 1."""
     from . import build_mesh, plot_deformed, solve_reference, write_vtu
-    from .continuation import describe_snap
 
     check_output_file(args.vtu, "--vtu")
     check_output_file(args.plot, "--plot")
@@ -192,7 +191,7 @@ def run_reference(args) -> int:
         for c in res.critical_points:
             print(f"passed a {c.describe()}")
         for sn in res.snaps:
-            print(f"{describe_snap(sn)} (drop {', '.join(f'{v:.4g} N' for v in sn.force_drop)})")
+            print(sn.describe())
         if res.stable is not None:
             print(f"final state {'stable' if res.stable else 'not stable'} (free tangent "
                   f"{'positive definite' if res.stable else 'indefinite'})")

@@ -22,10 +22,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from geometry.critical import Snap
+from geometry.critical import CriticalPoint, Snap
 from geometry.outline import continuum_outline
 
-from .arclength import ArcOptions, CriticalPoint, follow_path
+from .arclength import ArcOptions, follow_path
 from .newton import NewtonOptions, Point, newton, start_point
 
 __all__ = ["Fold", "Substep", "MarchResult", "march", "fmt_load", "substep_of", "PadPath", "PadCritical",
@@ -175,30 +175,15 @@ def march(start: Point, load0, target, mode: str, opts: NewtonOptions, cap: floa
 
 
 
-@dataclass(frozen=True)
-class PadCritical:
-    """A critical point of a displacement-controlled pad path: ``kind`` ("limit" or "bifurcation"), the
-    pad displacements ``disp_m`` [m] and pad forces ``force_N`` [N] there, the negative-pivot counts of
-    the free tangent before and after, and ``where`` the critical mode is largest."""
-
-    kind: str
-    disp_m: tuple
-    force_N: tuple
-    n_negative_before: int
-    n_negative_after: int
-    where: str = ""
-
-    def describe(self) -> str:
-        return (f"{self.kind} point at {fmt_load(self.disp_m, 'disp')} ({', '.join(f'{v:.4g} N' for v in self.force_N)};"
-                f" negative pivots {self.n_negative_before} → {self.n_negative_after}; mode largest {self.where})")
+#: the reference's name of a critical point of a pad path, kept for one release
+#: (:class:`geometry.critical.CriticalPoint`, shared by both models)
+PadCritical = CriticalPoint
 
 
 def describe_snap(sn: Snap) -> str:
-    """The reference's sentence for the snap ``sn`` of a pad path (pad displacements, pad forces)."""
-    f = lambda v: ", ".join(f"{x:.4g} N" for x in v)  # noqa: E731
-    same = np.array_equal(sn.displacement_to, sn.displacement_from)
-    return (f"snap at {fmt_load(sn.displacement_from, 'disp')} from {f(sn.reactions_before)} to "
-            f"{f(sn.reactions_after)}" + ("" if same else f" (stable at {fmt_load(sn.displacement_to, 'disp')})"))
+    """The sentence of the snap ``sn`` of a pad path: :meth:`geometry.critical.Snap.describe`, the one sentence
+    of both models (kept as a name for one release)."""
+    return sn.describe()
 
 
 class _PadState:
@@ -301,9 +286,9 @@ class PadPath:
                 best, name = d, (f"crossbeam {n_cross}" if m.family == "cross" else f"{m.family} beam")
         return f"on the {name} {at}"
 
-    def critical(self, cp: CriticalPoint) -> PadCritical:
-        return PadCritical(cp.kind, tuple(float(v) for v in self.load(cp.lam)), cp.reaction,
-                           cp.n_negative_before, cp.n_negative_after, cp.where)
+    def critical(self, cp: CriticalPoint) -> CriticalPoint:
+        """``cp`` with the pad displacements at its λ as its controlled values."""
+        return dataclasses.replace(cp, values=self.load(cp.lam))
 
     def snap(self, sn: Snap | None) -> Snap | None:
         """``sn`` (in λ) with the pad displacements at its two states."""

@@ -103,7 +103,7 @@ class ReferenceResult:
         Pad displacements [m] of the limit points (folds) the path was
         followed through by arc length: the states beyond them are reached by
         a snap under displacement control.
-    critical_points : tuple of continuation.PadCritical
+    critical_points : tuple of geometry.critical.CriticalPoint
         Every critical point the displacement-controlled path passed, in
         order: kind ("limit" or "bifurcation"), pad displacements [m] and
         forces [N] there, negative pivots of the free tangent before and
@@ -211,9 +211,8 @@ class ReferenceResult:
             "n_cutbacks": int(self.n_cutbacks),
             "fold_m": [float(v) for v in self.fold_m],
             "passed_folds_m": [[float(v) for v in p] for p in self.passed_folds_m],
-            "critical_points": [{"kind": c.kind, "disp_m": list(c.disp_m), "force_N": list(c.force_N),
-                                 "n_negative_before": c.n_negative_before, "n_negative_after": c.n_negative_after,
-                                 "where": c.where} for c in self.critical_points],
+            # geometry.critical.CriticalPoint.from_json reads them back (and the older pad layout)
+            "critical_points": [c.to_json() for c in self.critical_points],
             "snaps": [s.to_json() for s in self.snaps],  # geometry.critical.Snap.from_json reads them back
             "stable": self.stable,
             "max_log_strain": _nan_list(np.asarray(self.max_strain, dtype=float)),

@@ -36,7 +36,7 @@ def test_the_tip_path_passes_its_fold_by_arc_length_and_says_so(tip_path):
     r = tip_path
     assert r.converged, r.message
     assert r.n_reached == 2 and r.stable
-    assert "critical point" in r.message and "snap at" in r.message, r.message
+    assert "critical point" in r.message and "snapped at" in r.message, r.message
     # the fold: where the path turns back, between 8.5 and 9.5 mm, not stepped over
     assert 8.5e-3 < r.passed_folds_m[0][0] < 9.5e-3
     assert r.fold_m == ()  # no fold left unpassed

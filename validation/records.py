@@ -81,8 +81,9 @@ class ReferenceOutcome:
         otherwise.
     critical_points : tuple of dict
         A displacement path's critical points passed by arc length
-        (``ReferenceResult.to_json()["critical_points"]``: kind, disp_m,
-        force_N, negative pivots before and after, where).
+        (``ReferenceResult.to_json()["critical_points"]``, the layout of
+        :meth:`geometry.critical.CriticalPoint.to_json`: kind, lam, displacement,
+        reactions, n_negative before and after, where; ``from_json`` reads it back).
     snaps : tuple of geometry.critical.Snap
         Its snaps (pad displacements ``displacement_from``, ``displacement_to`` [m], pad forces
         ``reactions_before``, ``reactions_after`` [N], ``force_drop``); given as records or as their JSON
