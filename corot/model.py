@@ -53,7 +53,7 @@ from functools import cached_property, lru_cache
 
 import numpy as np
 
-from geometry.depth import modulus_factor, strain_weight
+from geometry.depth import Idealisation
 from geometry.frame import CROSS, beam_frame
 
 from .element import ElementConstants, element_constants
@@ -151,6 +151,8 @@ class FrameModel:
         rigid zone and its flexible part (0 or None: none), :func:`corot.element.bending_matrix`
     design : the :class:`geometry.FinRayDesign` the model was built from (before the spec's ``E_scale``),
         or None for a generic frame
+    idealisation : the :class:`geometry.depth.Idealisation` (plane, f) its members' modulus was made with,
+        or None for a generic frame
     tip_node, back_top_node : the finger's tip node and the back beam's top junction
         (:class:`geometry.BeamFrame` ``tip``, ``back_top``), or None for a generic frame
     """
@@ -172,6 +174,7 @@ class FrameModel:
     spec: object = None
     root: np.ndarray | None = None
     design: object = None
+    idealisation: object = None
     tip_node: int | None = None
     back_top_node: int | None = None
 
@@ -320,10 +323,12 @@ def node_order(n_node: int, conn: np.ndarray) -> np.ndarray:
     return np.asarray(order[::-1], dtype=np.int64)
 
 
-def build_model(design, spec) -> FrameModel:
+def build_model(design, spec, idealisation: Idealisation | None = None) -> FrameModel:
     """The :class:`FrameModel` of ``design`` (a :class:`geometry.FinRayDesign`) by every option of ``spec``
     (a :class:`corot.spec.BeamSpec`; the module docstring says what they mean). The front door, with the
-    packaged default and option changes, is :func:`corot.spec.from_design`.
+    packaged default and option changes, is :func:`corot.spec.from_design`. ``idealisation``: the
+    depth's idealisation (:class:`geometry.depth.Idealisation`, the continuum reference's own record, so
+    that the beam can take the same f); None: ``Idealisation.of(design, spec.plane)``.
 
     Raises
     ------
@@ -332,12 +337,13 @@ def build_model(design, spec) -> FrameModel:
         names it, its zones and what to change).
     """
     given = design
+    ideal = Idealisation.of(design, spec.plane) if idealisation is None else idealisation
     if spec.E_scale != 1.0:  # a calibration that fitted the modulus
         design = design.replace(E=design.E * spec.E_scale)
     mu = PAPER_MU if spec.mu is None else spec.mu
     frame = beam_frame(design, spec.mesh)
     R_m = mu * design.R_node
-    EA, EI, kGA, E_eff = _rigidities(design, frame, spec)
+    EA, EI, kGA, E_eff = _rigidities(design, frame, spec, ideal)
     zeros = np.zeros((frame.n_elem, 2))
     arm, cut, X = zeros, zeros, frame.X
     if spec.length_model == "paper":
@@ -368,6 +374,7 @@ def build_model(design, spec) -> FrameModel:
         spec=spec,
         root=root_compliance(design, frame, spec.joint_spring, E_eff) if spec.length_model == "rigid" else None,
         design=given,
+        idealisation=ideal,
         tip_node=frame.tip,
         back_top_node=frame.back_top,
     )
@@ -377,12 +384,12 @@ def build_model(design, spec) -> FrameModel:
     return model
 
 
-def _rigidities(design, frame, spec):
+def _rigidities(design, frame, spec, ideal: Idealisation):
     """(EA, EI, κGA or None, E_eff) of ``frame``'s members [N, N·m², N, Pa]: E_eff = E·modulus_factor(f, ν)
-    with the design's plane-strain weight f under ``spec.plane`` (:mod:`geometry.depth`, the continuum
+    with the plane-strain weight f of the idealisation ``ideal`` (:mod:`geometry.depth`, the continuum
     reference's law), and the shear modulus E/(2(1 + ν)), which both plane laws share."""
     A = design.b * frame.h
-    E_eff = design.E * modulus_factor(strain_weight(spec.plane, design), design.nu)
+    E_eff = design.E * ideal.modulus_factor(design.nu)
     G = design.E / (2.0 * (1.0 + design.nu))
     return E_eff * A, E_eff * design.b * frame.h**3 / 12.0, (KAPPA * G * A if spec.shear else None), E_eff
 

@@ -22,7 +22,7 @@ from importlib import resources
 
 import numpy as np
 
-from geometry.depth import DEFAULT_PLANE, PLANES
+from geometry.depth import DEFAULT_PLANE, PLANES, Idealisation
 from geometry.design import FinRayDesign
 from geometry.inputs import InputError, loads_json, read_text
 
@@ -326,12 +326,18 @@ class Finger:
     ----------
     design : geometry.FinRayDesign (default: the paper's Table I finger)
     spec : BeamSpec of the model (default: the packaged calibrated ``DEFAULT``)
+    idealisation : the depth's idealisation (plane, f), :class:`geometry.depth.Idealisation`, the record the
+        continuum reference takes too; None: ``Idealisation.of(design, spec.plane)``
     """
 
     design: FinRayDesign = field(default_factory=FinRayDesign)
     spec: BeamSpec = DEFAULT
+    idealisation: Idealisation | None = None
 
     def __post_init__(self) -> None:
+        if self.idealisation is not None and not isinstance(self.idealisation, Idealisation):
+            raise ModelError(f"Finger.idealisation must be a geometry.depth.Idealisation or None, got "
+                             f"{type(self.idealisation).__name__}")
         if not isinstance(self.design, FinRayDesign):
             raise ModelError(f"Finger.design must be a geometry.FinRayDesign, got {type(self.design).__name__}")
         if not isinstance(self.spec, BeamSpec):
@@ -340,7 +346,7 @@ class Finger:
     @functools.cached_property
     def model(self) -> FrameModel:
         """The :class:`corot.model.FrameModel` of the design by the spec (built on first use, then kept)."""
-        return build_model(self.design, self.spec)
+        return build_model(self.design, self.spec, self.idealisation)
 
     @property
     def tip_node(self) -> int:
@@ -355,7 +361,7 @@ class Finger:
     def replace(self, **spec_changes) -> "Finger":
         """This design with the spec's options changed (:meth:`BeamSpec.changed`: mu alone selects the
         "radius" rule)."""
-        return Finger(self.design, self.spec.changed(**spec_changes))
+        return Finger(self.design, self.spec.changed(**spec_changes), self.idealisation)
 
     def load_limits(self) -> dict:
         """The largest |contact displacement| [m] and |force| [N] (:meth:`geometry.FinRayDesign.load_limits`)."""
@@ -367,7 +373,7 @@ class Finger:
         kept as its own (not rebuilt); ModelError for a generic frame, which has no design."""
         if not isinstance(model, FrameModel) or model.design is None or model.spec is None:
             raise ModelError("a Finger needs a model built from a design (corot.from_design): this one has none")
-        finger = cls(model.design, model.spec)
+        finger = cls(model.design, model.spec, model.idealisation)
         finger.__dict__["model"] = model  # the cached_property's slot: the given model is the finger's
         return finger
 

@@ -44,7 +44,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["PLANES", "DEFAULT_PLANE", "DepthLaw", "DEPTH_LAW", "strain_weight", "modulus_factor",
+__all__ = ["PLANES", "DEFAULT_PLANE", "DepthLaw", "DEPTH_LAW", "Idealisation", "strain_weight", "modulus_factor",
            "plane_label"]
 
 PLANES = ("stress", "strain", "depth")
@@ -110,6 +110,49 @@ def modulus_factor(f: float, nu: float) -> float:
     c11 = (1.0 - f) * ps + f * pe * (1.0 - nu)
     c12 = (1.0 - f) * ps * nu + f * pe * nu
     return c11 - c12 * c12 / c11
+
+
+@dataclass(frozen=True)
+class Idealisation:
+    """The 2D idealisation of the finger's depth, made once and taken by both models: the plane and the
+    plane-strain weight f of the mixed energy (module docstring).
+
+    Attributes
+    ----------
+    plane : "stress" (f = 0), "strain" (f = 1) or "depth" (f in [0, 1], the depth law's or a given one)
+    f : the plane-strain weight [-]
+    """
+
+    plane: str = DEFAULT_PLANE
+    f: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.plane not in PLANES:
+            raise ValueError(f"plane (the 2D idealisation) must be one of {PLANES}, got {self.plane!r}")
+        f = self.f
+        if isinstance(f, bool) or not (isinstance(f, (int, float)) and math.isfinite(f) and 0.0 <= f <= 1.0):
+            raise ValueError(f"f (the plane-strain weight, -) must be a number in [0, 1], got {f!r}")
+        want = {"stress": 0.0, "strain": 1.0}.get(self.plane)
+        if want is not None and f != want:
+            raise ValueError(f"plane {self.plane!r} has f = {want:g}, got f = {f!r} (use plane 'depth' for another f)")
+        object.__setattr__(self, "f", float(f))
+
+    @classmethod
+    def of(cls, design, plane: str = DEFAULT_PLANE, law: DepthLaw | None = None) -> Idealisation:
+        """The idealisation ``plane`` of ``design`` (the depth law ``law``, default :data:`DEPTH_LAW`)."""
+        return cls(plane, strain_weight(plane, design, law))
+
+    @classmethod
+    def fixed(cls, f: float) -> Idealisation:
+        """A depth idealisation with the weight ``f`` given (a fit varies it: ``validation/fit/depth_fit.py``)."""
+        return cls("depth", f)
+
+    def modulus_factor(self, nu: float) -> float:
+        """E_eff / E of this idealisation at Poisson's ratio ``nu`` (:func:`modulus_factor`)."""
+        return modulus_factor(self.f, nu)
+
+    def label(self) -> str:
+        return plane_label(self.plane, self.f)
 
 
 def plane_label(plane: str, f: float | None = None) -> str:

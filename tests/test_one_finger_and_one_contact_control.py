@@ -196,3 +196,21 @@ def test_finray_sense_stream_takes_ux_uy_pairs(monkeypatch, capsys):
     lines = [json.loads(x) for x in capsys.readouterr().out.splitlines()]
     assert lines[0]["converged"] and "error" not in lines[0]
     assert "[ux, uy] pairs" in lines[1]["error"]
+
+
+def test_the_beam_takes_the_idealisation_record_the_reference_takes():
+    from geometry.depth import Idealisation
+
+    d = FinRayDesign()
+    assert Idealisation.of(d, "depth").f == corot.Finger(d).model.idealisation.f
+    f = 0.3  # a weight a depth-law fit might try: the beam takes it as the reference does (strain_weight=)
+    m = Finger(d, corot.DEFAULT_SPEC.replace(mesh="sparse"), Idealisation.fixed(f)).model
+    nu = d.nu
+    # E_eff of the mixed energy written out (geometry/depth.py): C11 − C12²/C11 in units of E
+    ps, pe = 1 / (1 - nu**2), 1 / ((1 + nu) * (1 - 2 * nu))
+    c11, c12 = (1 - f) * ps + f * pe * (1 - nu), (1 - f) * ps * nu + f * pe * nu
+    E_eff = d.E * (c11 - c12**2 / c11)
+    frame = beam_frame(d, "sparse")
+    np.testing.assert_allclose(m.EA, E_eff * d.b * frame.h, rtol=1e-13)  # round-off of the same formula
+    with pytest.raises(ValueError, match="plane 'stress' has f = 0"):
+        Idealisation("stress", 0.5)
