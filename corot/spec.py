@@ -258,21 +258,7 @@ def default_spec() -> BeamSpec:
 DEFAULT = default_spec()
 
 
-def from_design(
-    design,
-    mesh: str | int | None = None,
-    length_model: str | None = None,
-    mu: float | None = None,
-    shear: bool | None = None,
-    axial: str | None = None,
-    cut_tangent: str | None = None,
-    contact_point: str | None = None,
-    spec=None,
-    joints: str | None = None,
-    zone_factor: float | None = None,
-    zone_root: float | None = None,
-    plane: str | None = None,
-) -> FrameModel:
+def from_design(design, spec: BeamSpec | None = None, **changes) -> FrameModel:
     """Build the beam model of a :class:`geometry.FinRayDesign`.
 
     Every option not given is taken from ``spec`` (a :class:`corot.spec.BeamSpec`),
@@ -285,6 +271,9 @@ def from_design(
     Parameters
     ----------
     design : geometry.FinRayDesign
+    spec : the BeamSpec the changes apply to (default ``DEFAULT``)
+    changes : fields of :class:`BeamSpec` to change (None: unchanged), through :meth:`BeamSpec.changed`
+        (so ``mu`` alone selects the ``"radius"`` rule); the common ones:
     mesh : "sparse" (30 nodes / 38 elements), "dense" (68 / 76) or elements per segment
     length_model : "paper", "joint", "rigid" or "none" (module docstring)
     mu : node-radius modification factor of the ``"radius"`` rule and of Eq. 6;
@@ -294,7 +283,6 @@ def from_design(
     axial : "linear" (Hooke) or "neo-hookean" axial law (module docstring)
     cut_tangent : "exact" or "paper" (see :class:`FrameModel`)
     contact_point : "centre" (the front beam's node) or "face" (its outer face, module docstring)
-    spec : the BeamSpec the other options change
     joints : "radius" or "solid", the rigid zones' rule (module docstring)
     zone_factor : rigid-zone factor of the ``"solid"`` rule [-]
     zone_root : root flexibility of the ``"solid"`` rule [-] (:func:`joint_arms`)
@@ -307,10 +295,12 @@ def from_design(
         When a member is not longer than its two rigid zones (the message
         names it, its zones and what to change).
     """
-    changes = {k: v for k, v in dict(mesh=mesh, length_model=length_model, mu=mu, shear=shear, axial=axial,
-                                     cut_tangent=cut_tangent, contact_point=contact_point, joints=joints,
-                                     zone_factor=zone_factor, zone_root=zone_root, plane=plane).items()
-               if v is not None}
+    names = {f.name for f in dataclasses.fields(BeamSpec)}
+    unknown = set(changes) - names
+    if unknown:
+        raise ModelError(f"from_design has no option {', '.join(sorted(unknown))}: the options are the fields of "
+                         f"BeamSpec ({', '.join(sorted(names))})")
+    changes = {k: v for k, v in changes.items() if v is not None}
     return build_model(design, (DEFAULT if spec is None else spec).changed(**changes))
 
 
