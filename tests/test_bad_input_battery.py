@@ -433,6 +433,12 @@ def _sense(labels, disp, **kw):
     return sense(from_design(load_design(), mesh="sparse", length_model="rigid", mu=0.4), labels, disp, **kw)
 
 
+def _controls(**flat):
+    from corot import PathControls
+
+    return PathControls.of(n_inc=2, **flat)
+
+
 def _frame_model(**kw):
     from corot import FrameModel
 
@@ -494,11 +500,11 @@ API = [
     (lambda f: _push([3, 4], [0.1]), "corot.ModelError", "forces (N)"),
     (lambda f: _sense([True], [1e-3]), "corot.ModelError", "node labels must be integers"),
     (lambda f: _sense(["5"], [1e-3]), "corot.ModelError", "node labels must be integers"),
-    (lambda f: _sense([5], [1e-3], tol=1e3), "corot.ModelError", "tol (relative residual tolerance, -)"),
-    (lambda f: _sense([5], [1e-3], tol=float("nan")), "corot.ModelError", "tol (relative"),
-    (lambda f: _sense([5], [1e-3], tol=True), "corot.ModelError", "tol (relative"),
-    (lambda f: _sense([5], [1e-3], atol=float("nan")), "corot.ModelError", "atol (absolute residual tolerance, N)"),
-    (lambda f: _sense([5], [1e-3], max_iter=2.5), "corot.ModelError", "max_iter"),
+    (lambda f: _sense([5], [1e-3], controls=_controls(tol=1e3)), "corot.ModelError", "tol (relative residual tolerance, -)"),
+    (lambda f: _sense([5], [1e-3], controls=_controls(tol=float("nan"))), "corot.ModelError", "tol (relative"),
+    (lambda f: _sense([5], [1e-3], controls=_controls(tol=True)), "corot.ModelError", "tol (relative"),
+    (lambda f: _sense([5], [1e-3], controls=_controls(atol=float("nan"))), "corot.ModelError", "atol (absolute residual tolerance, N)"),
+    (lambda f: _sense([5], [1e-3], controls=_controls(max_iter=2.5)), "corot.ModelError", "max_iter"),
     (lambda f: _frame_model(EA=True), "corot.ModelError", "A·E (EA) must be a number"),
     (lambda f: _frame_model(EI="1e3"), "corot.ModelError", "E·I (EI) must be a number"),
 ]
