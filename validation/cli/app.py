@@ -75,7 +75,7 @@ def build_parser(light: bool = False) -> argparse.ArgumentParser:
     s.add_argument("--method", default="exact", choices=["exact", "paper"])
     s.add_argument("--uy", action="append",
                    help="measured u_y of that node, e.g. 0.2mm (repeat, one per --node): u_x (--disp) and u_y both "
-                        "prescribed, contact xy (docs/cli.md)")
+                        "prescribed, contact xy (docs/architecture.md)")
     s.add_argument("--contact", default=None, choices=["sliding", "sticking", "xy"],
                    help="sliding (u_x prescribed, the paper's; default), sticking (u_y held at 0) or xy (u_x and "
                         "u_y measured: --uy, or [ux, uy] pairs per node with --stream)")
