@@ -30,7 +30,7 @@ import numpy as np
 from .model import FrameModel, ModelError
 from .path import Loading
 
-__all__ = ["ContactControl", "MODES", "check_labels", "label_dofs", "ux_of"]
+__all__ = ["ContactControl", "MODES", "check_labels", "label_dofs", "ux_of", "uy_of"]
 
 #: the contact modes: which DOFs of a contact node a measured displacement prescribes
 MODES = ("sliding", "sticking", "xy")
@@ -41,6 +41,12 @@ def ux_of(mode: str, values) -> np.ndarray:
     un-interleave (the values are u_x alone for "sliding", (u_x, u_y) pairs otherwise)."""
     values = np.asarray(values, dtype=float)
     return values if mode == "sliding" else values[0::2]
+
+
+def uy_of(mode: str, values) -> np.ndarray | None:
+    """(k,) the u_y of each node from the controlled values ``values`` (m,) [m] of contact ``mode``, or None
+    where the mode does not prescribe it ("sliding")."""
+    return None if mode == "sliding" else np.asarray(values, dtype=float)[1::2]
 
 
 def check_labels(model: FrameModel, labels) -> np.ndarray:

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .assembly import evaluate, matvec_elements
-from .contact_control import MODES, ContactControl, check_labels, label_dofs, ux_of
+from .contact_control import MODES, ContactControl, check_labels, label_dofs, ux_of, uy_of
 from .control import solve_displacement_control, solve_path
 from .controls import PaperControls, PathControls, WarmStart
 from .model import FrameModel, ModelError
@@ -117,7 +117,7 @@ class SenseResult:
     @property
     def prescribed_uy_m(self) -> np.ndarray | None:
         """(k,) the prescribed uy of each node [m] ("xy" contact), or None."""
-        return self.solve.prescribed[1::2] if self.contact == "xy" else None
+        return uy_of(self.contact, self.solve.prescribed) if self.contact == "xy" else None
 
     def __repr__(self) -> str:
         f = "None" if self.forces_N is None else np.array2string(self.forces_N, precision=5)
