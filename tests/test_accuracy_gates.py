@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 
 from corot import sense
+from corot import PathControls
 from corot.spec import PAPER_MU
 from validation.cases import Table, load_cases
 from validation.fit.calibration import calibrate
@@ -75,7 +76,7 @@ def test_the_tip_path_folds_where_the_beam_model_buckles(table2):
     assert ref.converged and ref.stable and ref.snaps, ref.message
     D_ref = ref.snaps[0].displacement_from[0]
     model = table2["best"].build(table2["config"].design)
-    beam = sense(model, [9], [10e-3], n_inc=20)
+    beam = sense(model, [9], [10e-3], controls=PathControls.of(n_inc=20))
     if model.fd_tangent:  # literal Eq. 6 cuts: no strain energy, not continued past the singular point
         assert not beam.converged and ("bifurcation" in beam.message or "limit point" in beam.message)
         D_beam = beam.solve.lam * 10e-3

@@ -27,6 +27,7 @@ from corot import (
     solve_frame,
     solve_path,
 )
+from corot import Loading, PathControls
 from geometry import FinRayDesign
 
 # ---------------------------------------------------------------- von Mises truss with a spring in series
@@ -103,7 +104,7 @@ def test_every_point_of_the_truss_path_is_on_the_closed_form_path_with_no_gap(tr
 
 def test_without_continuation_the_truss_path_stops_at_its_limit_point_and_says_so(truss):
     spec, w1, w2, target, _ = truss
-    r = solve_frame(spec, continuation=False)
+    r = solve_frame(spec, PathControls(arc=None))
     assert not r.converged and "limit point" in r.message
     assert r.lam * target <= spring_end(w1) * (1 + 1e-6)
 
@@ -132,7 +133,8 @@ def elastica_load(shortening, P_guess, L=1.0, EI=1.0, EA=1e6):
 def elastica():
     out = {}
     for n, eps in ((10, 1e-4), (20, 1e-4), (10, 1e-5), (10, 1e-3)):
-        out[n, eps] = solve_path(column(n), controlled=[3 * n + 1], values=[-0.1], n_inc=10, eps=eps)
+        m = column(n)
+        out[n, eps] = solve_path(m, Loading.of(m, controlled=[3 * n + 1], values=[-0.1]), PathControls.of(n_inc=10, eps=eps))
     return out
 
 
@@ -205,7 +207,7 @@ def test_a_tip_case_at_10mm_snaps_and_lands_on_a_stable_equilibrium(finger, tip_
     assert r.critical_points[0].kind == "limit" and r.critical_points[0].n_negative == (0, 1)
     # the reported post-snap state at the snap's displacement lies on the branch the finger ends on:
     # warm-started back from 10 mm by plain increments
-    back = sense(finger, labels, snap.displacement_from, n_inc=10, start=r)
+    back = sense(finger, labels, snap.displacement_from, start=r, controls=PathControls.of(n_inc=10))
     assert back.converged and not back.post_snap
     np.testing.assert_allclose(back.forces_N, snap.reactions_after, rtol=1e-8, atol=1e-10)
 
@@ -215,7 +217,7 @@ def test_a_tip_case_does_not_depend_on_the_imperfection_factor(finger, tip_resul
     # every critical point on these paths is a limit point (passed by arc length, no imperfection used),
     # so the post-snap state must be the same to round-off for any ε
     for eps in (1e-5, 1e-3):
-        r = sense(finger, labels, [10e-3] * len(labels), eps=eps)
+        r = sense(finger, labels, [10e-3] * len(labels), controls=PathControls.of(n_inc=2, eps=eps))
         assert r.converged and r.post_snap
         np.testing.assert_allclose(r.forces_N, tip_results[labels].forces_N, rtol=1e-9, atol=1e-12)
 
@@ -236,7 +238,7 @@ def test_a_sensor_crossing_the_snap_flags_it_in_that_update(finger, tip_results)
 # ---------------------------------------------------------------- what the results and the CLI say
 def test_a_path_that_stops_gives_no_number_and_says_where(finger):
     # the first increment to 10 mm fails and may not be cut back; without continuation the path ends there
-    r = sense(finger, [9], [10e-3], n_inc=1, max_cutbacks=0, continuation=False)
+    r = sense(finger, [9], [10e-3], controls=PathControls.of(n_inc=1, max_cutbacks=0, continuation=False))
     assert not r.converged and r.forces_N is None and r.tangential_N is None  # never NaN
     assert "load level 0" in r.message and "failed" in r.message
     assert r.to_json()["forces_N"] is None
@@ -259,8 +261,8 @@ def test_the_cli_prints_the_snap_and_one_line_when_there_is_no_solution(monkeypa
     snapped = ", ".join(f"{x * 1e3:.4f}" for x in d["snap_disp_m"])
     assert f"POST-SNAP BRANCH: the finger snapped at [{snapped}] mm" in out  # the text says what the JSON says
     real = corot.sense
-    monkeypatch.setattr(corot, "sense", lambda *a, **k: real(*a, **dict(k, n_inc=1, max_cutbacks=0,
-                                                                          continuation=False)))
+    stop = corot.PathControls.of(n_inc=1, max_cutbacks=0, continuation=False)
+    monkeypatch.setattr(corot, "sense", lambda *a, **k: real(*a, **dict(k, controls=stop)))
     assert main(["sense", "--node", "9", "--disp", "10mm"]) == 1
     cap = capsys.readouterr()
     assert cap.out == "" and len(cap.err.strip().splitlines()) == 1 and "no solution" in cap.err
