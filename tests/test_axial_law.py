@@ -67,8 +67,8 @@ def test_bar_under_axial_force_stretches_as_the_continuum():
 
 def test_the_law_changes_only_the_large_stretch_states():
     d = FinRayDesign()
-    lin = from_design(d, "dense", "rigid", 0.37, True, axial="linear", contact_point="centre")
-    nh = from_design(d, "dense", "rigid", 0.37, True, axial="neo-hookean", contact_point="centre")
+    lin = from_design(d, mesh="dense", length_model="rigid", mu=0.37, shear=True, axial="linear", contact_point="centre")
+    nh = from_design(d, mesh="dense", length_model="rigid", mu=0.37, shear=True, axial="neo-hookean", contact_point="centre")
     small = [sense(m, (5,), (0.01,)).forces_N[0] for m in (lin, nh)]
     assert small[1] == pytest.approx(small[0], rel=2e-3)  # members stretch well below 1 % at node 5
     # node 1 at 10 mm: the 8 mm base segment stretches by about a quarter

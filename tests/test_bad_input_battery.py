@@ -349,6 +349,15 @@ CLI = [
     # --- the command itself
     ("", 2, "required: command"),
     ("bend --node 5", 2, "invalid choice: 'bend'"),
+    # --- the camera, the optimiser: files, options and values named as typed
+    ("see {tmp}/no.mp4 --camera {tmp}/no.json --layout {tmp}/no.csv", 2, "--camera: camera file"),
+    ("see {nu_str.json} --camera {tmp}/no.json --layout {nu_str.json}", 2, "--camera"),
+    ("camera calibrate {tmp}/no.png --write {tmp}/cam.json", 2, "image"),
+    ("camera render --out {tmp}/cr --size 0x0", 2, "--size must be 64..8192 x 48..8192 px, got '0x0'"),
+    ("camera render --out {tmp}/cr --size abc", 2, "--size"),
+    ("optimise --out {tmp}/op --objectives grip,bogus", 2, "--objectives: ['bogus'] unknown"),
+    ("optimise --out {tmp}/op --stroke 50mm", 2, "--stroke must lie in (0, 20] mm, got 50mm"),
+    ("optimise --out {tmp}/op --stroke abc", 2, "--stroke"),
     ("sense --node 5 --disp 2mm --colour red", 2, "unrecognized arguments: --colour"),
     # --- issue #33: an option the chosen mode ignores is refused; sizes bounded by the finger's own scale
     ("reference --node 5 --disp 1mm --quick --layers 4", 2, "--layers 4"),
@@ -558,9 +567,13 @@ def test_bad_api_call(files, call, exc, word):
 
 
 def test_the_battery_has_at_least_100_cases_over_every_subcommand():
+    import argparse
+
+    from validation.cli.app import build_parser
+
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
     commands = {shlex.split(line)[0] for line, _, _ in CLI if line}
-    assert commands == {"sense", "push", "solve", "reference", "convergence", "tables", "calibrate", "bend",
-                        "designs", "grasp", "snap", "idealisation", "estimate-validate", "estimate"}
+    assert commands >= set(sub.choices), set(sub.choices) - commands  # every subcommand, and "bend" (none)
     assert len(CLI) + len(API) >= 100
 
 

@@ -180,7 +180,7 @@ def test_finray_sense_takes_the_measured_uy_per_node(capsys):
     assert out["tangential_forces_N"] == pytest.approx(lib.tangential_N.tolist(), rel=1e-12)
     for argv, fragment in ((["--uy", "0.8mm", "--contact", "sticking"], "leave out --contact sticking"),
                            (["--contact", "xy"], "give one --uy per --node"),
-                           (["--uy", "1m"], "--uy 1 m is beyond")):
+                           (["--uy", "1m"], "--uy 1m is beyond")):
         assert main(["sense", "--node", "5", "--disp", "6mm", *argv]) == 2
         err = capsys.readouterr().err
         assert len(err.strip().splitlines()) == 1 and fragment in err, err

@@ -135,6 +135,11 @@ class DesignBox:
         return {"variables": [dataclasses.asdict(v) for v in self.variables], "base": self.base.to_dict()}
 
 
+def _mm(value) -> str:
+    """A length [m] as the user types it, in mm (or as given when it is not a number)."""
+    return f"{value * 1e3:g}mm" if isinstance(value, (int, float)) and not isinstance(value, bool) else repr(value)
+
+
 @dataclass(frozen=True)
 class GraspTask:
     """The object and the stroke: ``shape`` ("cylinder", "plate", "box") of ``radius_m`` (a cylinder's, a box
@@ -150,11 +155,12 @@ class GraspTask:
             raise OptimiseError(f"--object must be one of {SHAPES}, got {self.shape!r}")
         if self.shape != "plate" and not (self.radius_m is not None and math.isfinite(self.radius_m)
                                           and self.radius_m > 0):
-            raise OptimiseError(f"--radius must be a positive length (m) for a {self.shape}, got {self.radius_m!r}")
+            raise OptimiseError(f"--radius must be a positive length for a {self.shape}, got "
+                                f"{_mm(self.radius_m)}")
         if not (math.isfinite(self.height_m) and self.height_m > 0):
-            raise OptimiseError(f"--height must be a positive length (m), got {self.height_m!r}")
+            raise OptimiseError(f"--height must be a positive length, got {_mm(self.height_m)}")
         if not (math.isfinite(self.stroke_m) and 0 < self.stroke_m <= 20e-3):
-            raise OptimiseError(f"--stroke must lie in (0, 20] mm (m), got {self.stroke_m!r}")
+            raise OptimiseError(f"--stroke must lie in (0, 20] mm, got {_mm(self.stroke_m)}")
 
     def label(self) -> str:
         r = "" if self.shape == "plate" else f" r = {self.radius_m * 1e3:g} mm"

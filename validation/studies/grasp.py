@@ -24,7 +24,6 @@ For one :class:`GraspCase` (object, radius, height, indentations, μ_f):
 
 from __future__ import annotations
 
-import json
 import logging
 import math
 import time
