@@ -1,3 +1,5 @@
+import signal
+
 import numpy as np
 import pytest
 
@@ -20,6 +22,17 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if "slow" in item.keywords:
             item.add_marker(skip)
+
+
+@pytest.fixture
+def sigint_raises():
+    """Ctrl-C raises KeyboardInterrupt in this process during the test, also when the suite was started with
+    SIGINT ignored (under nohup, or from a script in the background, where it is inherited as ignored)."""
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
 
 
 def cantilever(n_elem=20, L=1.0, EA=1e7, EI=1.0, kGA=None, arm=None, angle=0.0):

@@ -280,17 +280,6 @@ def test_a_real_broken_stdout_is_one_line_and_not_exit_0(files, line, how):
 INTERRUPT_S = 0.3  # the in-process commands below run for minutes: a Ctrl-C at 0.3 s lands inside their work
 
 
-@pytest.fixture
-def sigint_raises():
-    """Ctrl-C raises KeyboardInterrupt in this process during the test, also when the suite was started with
-    SIGINT ignored (under nohup, or from a script in the background, where it is inherited as ignored)."""
-    old = signal.signal(signal.SIGINT, signal.default_int_handler)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, old)
-
-
 class _CtrlCOnRead(io.StringIO):
     """A stdin that is pressed Ctrl-C the moment the command waits on it (its first read): the readiness
     signal is the read itself, not a guessed delay."""
@@ -771,7 +760,7 @@ def test_snap_under_ctrl_c_never_dies_of_a_signal(files, tmp_path):
     for k in range(50):
         p = subprocess.Popen([sys.executable, "-m", "validation", "snap", "--out", str(tmp_path / f"s{k}"),
                               "--mesh-size", "1mm", "--case", "9"], stdout=subprocess.DEVNULL,
-                             stderr=subprocess.PIPE, env=env, text=True)
+                             stderr=subprocess.PIPE, env=env, text=True, preexec_fn=_sigint_default)
         try:
             p.communicate(timeout=rng.uniform(0.5, 8.0))
         except subprocess.TimeoutExpired:

@@ -92,7 +92,7 @@ def test_json_is_strict_everywhere():
     assert math.isnan(float("nan"))  # (the parser above refused what json.loads would take)
 
 
-def test_a_signal_inside_a_deferred_block_is_delivered_when_it_ends():
+def test_a_signal_inside_a_deferred_block_is_delivered_when_it_ends(sigint_raises):
     reached = []
     with pytest.raises(KeyboardInterrupt):
         with deferred_signals() as held:
