@@ -45,8 +45,8 @@ import tempfile
 from pathlib import Path
 
 __all__ = ["OutputFailed", "check_output_file", "check_output_dir", "replacing", "write_text", "write_bytes",
-           "write_json", "save_figure", "open_text", "dumps_strict", "loads_strict", "is_output_failure",
-           "STDOUT"]
+           "write_json", "save_figure", "open_text", "dumps_strict", "loads_strict", "json_values",
+           "is_output_failure", "STDOUT"]
 
 #: The name that means stdout where a caller accepts it.
 STDOUT = "-"
@@ -239,16 +239,16 @@ def save_figure(fig, path, **kw) -> Path:
     return Path(path)
 
 
-def _plain(obj, default=None):
+def json_values(obj, default=None):
     """``obj`` with every non-finite float as None and numpy values, tuples and paths made plain; an object
     JSON does not know is given to ``default`` (its result made plain in turn)."""
     if isinstance(obj, dict):
-        return {k if isinstance(k, (str, int, float, bool)) or k is None else str(k): _plain(v, default)
+        return {k if isinstance(k, (str, int, float, bool)) or k is None else str(k): json_values(v, default)
                 for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
-        return [_plain(v, default) for v in obj]
+        return [json_values(v, default) for v in obj]
     if hasattr(obj, "tolist") and hasattr(obj, "dtype"):  # a numpy array or scalar (numba's bools too)
-        return _plain(obj.tolist(), default)
+        return json_values(obj.tolist(), default)
     if obj is None or isinstance(obj, (str, bool, int)):
         return obj
     if isinstance(obj, float):
@@ -256,14 +256,14 @@ def _plain(obj, default=None):
     if isinstance(obj, os.PathLike):
         return os.fspath(obj)
     if default is not None:
-        return _plain(default(obj), None)
+        return json_values(default(obj), None)
     return obj
 
 
 def dumps_strict(obj, default=None, **kw) -> str:
     """JSON text of ``obj``: NaN and ±inf as null, numpy values plain (numba's bools included); never
     ``NaN``. ``default`` turns what JSON does not know into what it does (else TypeError)."""
-    return json.dumps(_plain(obj, default), allow_nan=False, **kw)
+    return json.dumps(json_values(obj, default), allow_nan=False, **kw)
 
 
 def _no_constant(name):

@@ -13,27 +13,17 @@ the grasp slips (every touching point sliding); a state past slip is flagged, ne
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, replace
 
 import numpy as np
+from geometry.outputs import json_values
 
 __all__ = ["FingerContact", "PullPath", "BeamGraspResult", "finger_contact", "mirrored", "strict"]
 
 
-def strict(x):
-    """``x`` (numbers, arrays, tuples, dicts) as JSON values with non-finite numbers as None."""
-    if isinstance(x, dict):
-        return {k: strict(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple, np.ndarray)):
-        return [strict(v) for v in (x.tolist() if isinstance(x, np.ndarray) else x)]
-    if isinstance(x, (bool, np.bool_)):
-        return bool(x)
-    if isinstance(x, (int, np.integer)):
-        return int(x)
-    if isinstance(x, (float, np.floating)):
-        return float(x) if math.isfinite(float(x)) else None
-    return x
+#: ``x`` (numbers, arrays, tuples, dicts) as JSON values, non-finite numbers as None (the one rule,
+#: :func:`geometry.outputs.json_values`)
+strict = json_values
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import zlib
 import logging
-import math
 import time
 from pathlib import Path
 
@@ -33,6 +32,7 @@ from reference_fem.mesh import build_mesh
 from validation.run.cache import DiskCache, default_cache_dir
 from validation.run.jobs import record_key
 from geometry.outputs import write_json, write_text
+from geometry.outputs import json_values
 
 __all__ = ["make_object", "reference_record", "beam_prediction", "sensor_reading", "compare", "evaluate_setup",
            "study_setups", "run_study", "strict"]
@@ -43,19 +43,9 @@ log = logging.getLogger(__name__)
 RECORD_FORMAT = 1
 
 
-def strict(x):
-    """``x`` as JSON values: non-finite numbers as None (a strict parser accepts the result)."""
-    if isinstance(x, dict):
-        return {k: strict(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple, np.ndarray)):
-        return [strict(v) for v in (x.tolist() if isinstance(x, np.ndarray) else x)]
-    if isinstance(x, (bool, np.bool_)):
-        return bool(x)
-    if isinstance(x, (int, np.integer)):
-        return int(x)
-    if isinstance(x, (float, np.floating)):
-        return float(x) if math.isfinite(float(x)) else None
-    return x
+#: ``x`` (numbers, arrays, tuples, dicts) as JSON values, non-finite numbers as None (the one rule,
+#: :func:`geometry.outputs.json_values`)
+strict = json_values
 
 
 def make_object(shape: str, radius: float | None = None, size: tuple | None = None):
