@@ -36,6 +36,7 @@ import numpy as np
 
 from .estimate import MarkerEstimator
 from .model import FrameModel, ModelError
+from .spec import Finger
 from .patch import PatchEstimator, PatchFit, PatchLoad, chi2_ppf, chi2_sf
 
 __all__ = ["ALPHA", "BIAS_TOLERANCE", "FRICTION_MODES", "GraspReading", "GraspReader", "TwoFingerReading",
@@ -118,7 +119,9 @@ class GraspReader:
         if friction not in FRICTION_MODES:
             raise ModelError(f"friction must be one of {FRICTION_MODES}, got {friction!r}")
         self.friction = friction
-        self._cold = MarkerEstimator(model, markers, design, max_contacts=1, backend=backend)
+        if design is not None and design != model.design:  # never a finger read with another finger's design
+            raise ModelError("design differs from the model's own design: build the model from it (corot.Finger)")
+        self._cold = MarkerEstimator(Finger.of(model), markers, max_contacts=1, backend=backend)
         self._est = {(patch, fr): PatchEstimator(model, markers, design, patch=patch, friction=fr, backend=backend)
                      for patch in (False, True) for fr in (False, True)}
         self.markers = self._cold.markers

@@ -43,7 +43,8 @@ from .control import solve_path
 from .markers import MarkerMap, MarkerSet, beam_ends, check_on_design, locate, marker_kinematics, member_elements, \
     point_load
 from .model import FrameModel, ModelError
-from .path import PathProblem
+from .path import Loading, PathProblem
+from .controls import PathControls, WarmStart
 
 __all__ = ["N_QUAD", "PatchLoad", "PatchFit", "PatchEstimator", "patch_points", "chi2_sf", "chi2_ppf"]
 
@@ -245,8 +246,9 @@ class PatchEstimator:
         phi = np.zeros(len(geo[0])) if u0 is None else self._phi(geo, u0)
         for _ in range(8):
             F1 = self._load(p, phi, geo)
-            res = solve_path(self.model, loads=F1, loads0=F0, u0=u0, n_inc=1 if u0 is not None else 4,
-                             backend=self.backend, factor=fac, max_cutbacks=4)
+            res = solve_path(self.model, Loading.of(self.model, loads=F1, loads0=F0),
+                             PathControls.of(n_inc=1 if u0 is not None else 4, backend=self.backend, max_cutbacks=4),
+                             None if u0 is None else WarmStart(u0, fac))
             if not res.converged or res.snaps:
                 return None
             u0, F0, fac = res.u, F1, res.factor

@@ -54,10 +54,10 @@ def test_one_contact_point_is_the_sliding_pad_of_sense_and_push():
     F = res.contacts[-1].force_local_N
     assert abs(ux - D) <= 1e-10  # the plate's face is where the node is, to the gap tolerance
     assert abs(F[1]) <= 1e-12  # a flat plate pushes along its normal only
-    s = corot.sense(MODEL, [label], [ux], n_inc=4)
+    s = corot.sense(MODEL, [label], [ux], controls=corot.PathControls(n_inc=4))
     # both are Newton solutions of the same equations to ~1e-9 of the force
     assert s.forces_N[0] == pytest.approx(F[0], rel=1e-7)
-    p = corot.push(MODEL, [label], [F[0]], n_inc=4)
+    p = corot.push(MODEL, [label], [F[0]], controls=corot.PathControls(n_inc=4))
     assert p.displacements_m[0, 0] == pytest.approx(ux, rel=1e-7)
 
 

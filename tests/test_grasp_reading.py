@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 
 from corot.control import solve_force_control
+from corot.controls import PathControls
 from corot.grasp_reading import ALPHA, GraspReader, read_two_fingers
 from corot.markers import MarkerSet, front_face_point, locate, marker_kinematics, point_load
 from corot.patch import PatchEstimator, PatchLoad, patch_points
@@ -57,7 +58,7 @@ def _elliptic_x_load(model, design, F, yc, a, n=400):
 def test_distributed_load_recovered_from_noise_free_markers(finger):
     design, model, markers = finger
     F, yc, a = 0.6, 0.036, 3e-3
-    res = solve_force_control(model, _elliptic_x_load(model, design, F, yc, a), n_inc=4)
+    res = solve_force_control(model, _elliptic_x_load(model, design, F, yc, a), PathControls(n_inc=4))
     assert res.converged, res.message
     x, _ = marker_kinematics(model, locate(model, markers, design), res.u, jacobian=False)
     disp = x - markers.material_points(design)

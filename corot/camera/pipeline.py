@@ -37,6 +37,7 @@ import numpy as np
 from corot.estimate import MarkerEstimator
 from corot.markers import front_face_point, marker_kinematics
 from corot.model import ModelError
+from corot.spec import Finger
 
 from .detect import detect_dots, to_gray
 from .model import Camera
@@ -170,7 +171,7 @@ class See:
                                          s_m=self.markers.s_m[visible], offset_m=self.markers.offset_m[visible],
                                          disp_m=np.zeros((int(visible.sum()), 2)),
                                          sigma_m=self.markers.sigma_m[visible], name=self.markers.name)
-            est = MarkerEstimator(self.model, sub, self.design, max_contacts=self.options.max_contacts,
+            est = MarkerEstimator(Finger.of(self.model), sub, max_contacts=self.options.max_contacts,
                                   friction=self.options.friction, backend=self.backend)
             self._estimators[key] = est
             while len(self._estimators) > self.options.estimators:

@@ -26,6 +26,7 @@ import numpy as np
 from corot.camera.calibrate import Board, calibrate, plane_axes, plane_pose
 from corot.camera.pipeline import See
 from corot.estimate import MarkerEstimator
+from corot.spec import Finger
 from validation.run.jobs import record_key
 from validation.studies.camera_render import (NOISY, SceneMaker, board_in_plane, board_poses, occluder_disc,
                                              render_board,
@@ -165,8 +166,8 @@ def run_stream(see, truth_camera, mesh, markers, design, frames, look=NOISY, occ
 def exact_positions(model, markers, design, rows, sigma_mm: float, seed: int = 0) -> list:
     """The estimator fed the reference's exact marker displacements of each scored row: noise-free, and with
     Gaussian noise of ``sigma_mm`` per component (seeded); the force errors [-] and height errors [m] of both."""
-    clean = MarkerEstimator(model, markers, design, max_contacts=1)
-    noisy = MarkerEstimator(model, markers, design, max_contacts=1)
+    clean = MarkerEstimator(Finger.of(model), markers, max_contacts=1)
+    noisy = MarkerEstimator(Finger.of(model), markers, max_contacts=1)
     rng = np.random.default_rng(seed)
     out = []
     for r in rows:
