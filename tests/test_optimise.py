@@ -15,7 +15,7 @@ import json
 import numpy as np
 import pytest
 
-from corot import sense
+from corot import PathControls, sense
 from corot.spec import DEFAULT
 from geometry import FinRayDesign
 from validation.optimise.engine import Evaluator
@@ -117,8 +117,8 @@ def test_paper_sensing_bound_equals_finite_differences_of_the_grip():
     for k in range(len(nodes)):
         e = np.zeros(len(nodes))
         e[k] = step
-        Fp = sense(model, nodes, D + e, n_inc=4).forces_N
-        Fm = sense(model, nodes, D - e, n_inc=4).forces_N
+        Fp = sense(model, nodes, D + e, controls=PathControls(n_inc=4)).forces_N
+        Fm = sense(model, nodes, D - e, controls=PathControls(n_inc=4)).forces_N
         K[:, k] = (Fp - Fm) / (2 * step)
     expect = q.sigma_m * np.linalg.norm(K.sum(axis=0))  # var(ΣF) = σ² |1ᵀK|² for independent node errors
     assert ev.sensing_paper_N == pytest.approx(expect, rel=1e-4)  # finite differences to ~1e-6

@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from corot.controls import PathControls
 from corot.finger import contact_dofs, sense
 from corot.grasp import BeamGraspControls, solve_beam_push
 from corot.validity import strain_check
@@ -142,7 +143,7 @@ class NodeContactGrip:
         seen = set()
         for _ in range(MAX_PASSES):
             lab = labels[active]
-            r = sense(model, lab, d[active], n_inc=N_INC, backend=self.backend)
+            r = sense(model, lab, d[active], controls=PathControls(n_inc=N_INC, backend=self.backend))
             if not r.converged:
                 return GripState(False, f"beam model at the stroke, contact nodes {lab.tolist()}: {r.message}")
             ux = r.solve.u[ux_dofs[:, 0]]
