@@ -185,15 +185,7 @@ class Loading:
         support); ModelError naming what does not."""
         if self.F1.shape != (model.n_dof,):
             raise ModelError(f"loads must have one entry per DOF ({model.n_dof}), got shape {self.F1.shape}")
-        c = self.c
-        if len(c):
-            if c.min() < 0 or c.max() >= model.n_dof:
-                raise ModelError(f"controlled DOF indices must lie in 0..{model.n_dof - 1} (3·node + dof)")
-            if len(set(c.tolist())) != len(c):
-                raise ModelError("a DOF is prescribed twice")
-            if np.any(model.fixed[c]):
-                d = int(c[np.flatnonzero(model.fixed[c])[0]])
-                raise ModelError(f"DOF {d} ({dof_label(d)}) is a support and cannot be prescribed")
+        check_dofs(model, self.c)
         return self
 
 
@@ -264,22 +256,29 @@ class WarmFactor:
         return f"WarmFactor({self.system.n} unknowns, bandwidth {self.system.kl})"
 
 
+def check_dofs(model: FrameModel, c: np.ndarray) -> None:
+    """The controlled DOF indices ``c`` (m,) fit ``model``: in range, none twice, none a support; ModelError
+    naming the first that does not (the one rule of :meth:`Loading.check_fits` and :func:`check_controlled`)."""
+    if not len(c):
+        return
+    if c.min() < 0 or c.max() >= model.n_dof:
+        raise ModelError(f"controlled DOF indices must lie in 0..{model.n_dof - 1} (3·node + dof)")
+    if len(set(c.tolist())) != len(c):
+        raise ModelError("a DOF is prescribed twice")
+    if np.any(model.fixed[c]):
+        d = int(c[np.flatnonzero(model.fixed[c])[0]])
+        raise ModelError(f"DOF {d} ({dof_label(d)}) is a support and cannot be prescribed")
+
+
 def check_controlled(model: FrameModel, controlled, values):
     """(c, v): the controlled DOF indices (m,) int64 and their values (m,) [m or rad], checked."""
     c = np.asarray([] if controlled is None else controlled, dtype=np.int64).ravel()
     v = np.asarray([] if values is None else values, dtype=float).ravel()
     if c.shape != v.shape:
         raise ModelError(f"{len(c)} controlled DOFs but {len(v)} prescribed values")
-    if len(c):
-        if c.min() < 0 or c.max() >= model.n_dof:
-            raise ModelError(f"controlled DOF indices must lie in 0..{model.n_dof - 1} (3·node + dof)")
-        if len(set(c.tolist())) != len(c):
-            raise ModelError("a DOF is prescribed twice")
-        if np.any(model.fixed[c]):
-            d = int(c[np.flatnonzero(model.fixed[c])[0]])
-            raise ModelError(f"DOF {d} ({dof_label(d)}) is a support and cannot be prescribed")
-        if not np.all(np.isfinite(v)):
-            raise ModelError("prescribed displacements must be finite numbers (m or rad)")
+    check_dofs(model, c)
+    if not np.all(np.isfinite(v)):
+        raise ModelError("prescribed displacements must be finite numbers (m or rad)")
     return c, v
 
 
